@@ -1,0 +1,141 @@
+//! Whole-fleet queries on a coordination state: collision, clearance and risk.
+//!
+//! A coordination state is one arc length per robot (`s[i]` on `paths[i]`). A state
+//! collides exactly when some pair of robots does, and `d_e` is a minimum over pairs, so
+//! every query here is a loop over pairs of the same pairwise functions. Nothing allocates;
+//! the planner and the executor call these same functions.
+
+use crate::footprint::{clearance, collides, Footprint, Placed};
+use crate::path::Path;
+use crate::safety::{pair_distance, EstimatedPath, SafetyParams};
+use crate::MAX_ROBOTS;
+
+/// The robots' geometry: one path and one footprint per robot, in robot order.
+#[derive(Clone, Copy, Debug)]
+pub struct Fleet<'a> {
+    /// Each robot's path.
+    pub paths: &'a [Path],
+    /// Each robot's footprint.
+    pub footprints: &'a [Footprint],
+}
+
+/// The riskiest pair at a state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Risk {
+    /// `U_rep` at the state (eq. 9 of `d_e`).
+    pub potential: f64,
+    /// `d_e`, the minimum over pairs of `d_eij`, metres (infinite when no pair can meet).
+    pub distance: f64,
+    /// The pair that attains `d_e`, if any.
+    pub pair: Option<(usize, usize)>,
+}
+
+/// The closest pair at a state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Closest {
+    /// Smallest distance between two footprints, metres (0 when some pair overlaps).
+    pub clearance: f64,
+    /// The pair that attains it, if there are at least two robots.
+    pub pair: Option<(usize, usize)>,
+}
+
+impl<'a> Fleet<'a> {
+    /// Number of robots.
+    pub fn len(&self) -> usize {
+        self.paths.len().min(self.footprints.len()).min(MAX_ROBOTS)
+    }
+
+    /// True for an empty fleet.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn placed(&self, s: &[f64], out: &mut heapless::Vec<Placed, MAX_ROBOTS>) {
+        out.clear();
+        for i in 0..self.len().min(s.len()) {
+            let _ = out.push(self.footprints[i].place(&self.paths[i].pose(s[i])));
+        }
+    }
+
+    /// The first pair (in index order) whose footprints come closer than
+    /// `margin + inflation[i] + inflation[j]`, or `None` when the state is free.
+    /// `inflation` may be empty (no inflation).
+    pub fn first_collision(&self, s: &[f64], margin: f64, inflation: &[f64]) -> Option<(usize, usize)> {
+        let mut placed = heapless::Vec::new();
+        self.placed(s, &mut placed);
+        let infl = |i: usize| inflation.get(i).copied().unwrap_or(0.0);
+        for i in 0..placed.len() {
+            for j in i + 1..placed.len() {
+                if collides(&placed[i], &placed[j], margin + infl(i) + infl(j)) {
+                    return Some((i, j));
+                }
+            }
+        }
+        None
+    }
+
+    /// The smallest footprint clearance over all pairs.
+    pub fn closest(&self, s: &[f64]) -> Closest {
+        let mut placed = heapless::Vec::new();
+        self.placed(s, &mut placed);
+        let mut best = Closest { clearance: f64::INFINITY, pair: None };
+        for i in 0..placed.len() {
+            for j in i + 1..placed.len() {
+                let c = clearance(&placed[i], &placed[j]);
+                if c < best.clearance {
+                    best = Closest { clearance: c, pair: Some((i, j)) };
+                }
+            }
+        }
+        best
+    }
+
+    /// `d_e` and `U_rep` at a state (eqs. 8 and 9).
+    pub fn risk(&self, s: &[f64], params: &SafetyParams) -> Risk {
+        let mut est: heapless::Vec<(EstimatedPath, crate::geometry::Vec2), MAX_ROBOTS> = heapless::Vec::new();
+        for i in 0..self.len().min(s.len()) {
+            let (pose, k) = self.paths[i].pose_and_curvature(s[i]);
+            let _ = est.push((EstimatedPath::at(&pose, k), pose.position));
+        }
+        let mut best = Risk { potential: 0.0, distance: f64::INFINITY, pair: None };
+        for i in 0..est.len() {
+            for j in i + 1..est.len() {
+                let d = pair_distance(&est[i].0, est[i].1, &est[j].0, est[j].1);
+                if d < best.distance {
+                    best.distance = d;
+                    best.pair = Some((i, j));
+                }
+            }
+        }
+        best.potential = params.potential(best.distance);
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::{point, straight};
+
+    #[test]
+    fn crossing_pair_collides_only_near_the_crossing() {
+        let paths = [
+            straight(point(-5.0, 0.0), point(5.0, 0.0)).unwrap(),
+            straight(point(0.0, -5.0), point(0.0, 5.0)).unwrap(),
+        ];
+        let fp = Footprint::rectangle(1.0, 1.0).unwrap();
+        let footprints = [fp.clone(), fp];
+        let fleet = Fleet { paths: &paths, footprints: &footprints };
+        assert_eq!(fleet.first_collision(&[5.0, 5.0], 0.0, &[]), Some((0, 1)));
+        assert_eq!(fleet.first_collision(&[0.0, 0.0], 0.0, &[]), None);
+        // A at x = -1.6 spans x in [-2.1, -1.1]; B at the origin spans [-0.5, 0.5].
+        let c = fleet.closest(&[3.4, 5.0]);
+        assert!((c.clearance - 0.6).abs() < 1e-12);
+        assert_eq!(fleet.first_collision(&[3.4, 5.0], 0.5, &[]), None);
+        assert_eq!(fleet.first_collision(&[3.4, 5.0], 0.5, &[0.06, 0.06]), Some((0, 1)));
+        let params = SafetyParams::new(1.0, 4.0, 10.0).unwrap();
+        let r = fleet.risk(&[3.0, 4.0], &params);
+        assert!((r.distance - 3.0).abs() < 1e-12);
+        assert!((r.potential - 0.5 * (1.0 / 3.0 - 0.25f64).powi(2)).abs() < 1e-12);
+    }
+}

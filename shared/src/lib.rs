@@ -1,0 +1,23 @@
+//! Geometry, safety potential and limits shared by the paracord planner and executor.
+//!
+//! Everything here is `no_std` and allocation-free: paths are arc-length parameterised
+//! sequences of line and arc [`path::Segment`]s held in fixed-capacity storage, footprints
+//! are convex polygons of bounded size, and the collision and safety functions take slices
+//! and return plain numbers. The planner uses these functions to build its roadmap; the
+//! executor calls the very same functions on the robots' actual states, so what was
+//! planned is exactly what is monitored.
+#![no_std]
+#![deny(missing_docs)]
+
+pub mod fleet;
+pub mod footprint;
+pub mod geometry;
+pub mod path;
+pub mod safety;
+
+/// Largest fleet paracord coordinates. Scenarios with more robots are rejected.
+pub const MAX_ROBOTS: usize = 32;
+/// Largest number of line/arc segments in one robot's path.
+pub const MAX_SEGMENTS: usize = 64;
+/// Largest number of vertices of a footprint polygon.
+pub const MAX_FOOTPRINT_VERTICES: usize = 32;
