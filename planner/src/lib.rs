@@ -1,14 +1,174 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
+//! The paracord planner: Pareto-optimal, safety-aware coordination of robots on fixed
+//! paths, after *Pareto-optimal coordination of multiple robots with safety guarantees*
+//! (sections 2 to 6).
+//!
+//! The pipeline, one module per step:
+//! [`scenario`] (read and check) -> [`space`] (the coordination space, collision and
+//! forbidden regions) -> [`roadmap`] (sampling with transfer, k-nearest connection) ->
+//! [`search`] (A*) -> [`schedule`] (velocities, metrics) -> [`export`] (files).
+//! [`plan`] runs the whole pipeline twice on one roadmap: time only (mu = 0) and
+//! time + safety.
+
+pub mod export;
+pub mod roadmap;
+pub mod scenario;
+pub mod schedule;
+pub mod search;
+pub mod space;
+
+use std::fmt;
+use std::time::{Duration, Instant};
+
+use roadmap::{Roadmap, GOAL, START};
+use scenario::Scenario;
+use schedule::{Metrics, Plan};
+use search::Adjacency;
+use space::Space;
+
+/// One optimised plan.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// The weight of the safety cost used in the search.
+    pub mu: f64,
+    /// The timed coordination path.
+    pub plan: Plan,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// Time spent in the search.
+    pub search_time: Duration,
+    /// Vertices the search expanded.
+    pub expanded: usize,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// Both plans of a scenario and how they were found.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The coordination space.
+    pub space: Space,
+    /// The roadmap both plans were found on.
+    pub roadmap: Roadmap,
+    /// Time spent building the roadmap.
+    pub roadmap_time: Duration,
+    /// The plan that minimises time only (mu = 0).
+    pub time_only: Solution,
+    /// The plan that minimises time + mu * safety cost.
+    pub time_safety: Solution,
+}
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
+/// Why no plan was found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoPath {
+    /// Robot names.
+    pub robots: Vec<String>,
+    /// Roadmap vertices.
+    pub vertices: usize,
+    /// Roadmap edges.
+    pub edges: usize,
+    /// Vertices connected to the start, ignoring direction.
+    pub start_component: usize,
+    /// Vertices connected to the goal, ignoring direction.
+    pub goal_component: usize,
+    /// Whether start and goal are connected when edge direction is ignored.
+    pub same_component: bool,
+    /// Samples drawn, and dropped because they could not be made usable.
+    pub drawn: usize,
+    /// Samples dropped.
+    pub dropped: usize,
+}
+
+impl fmt::Display for NoPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "no collision-free coordination of {} was found on the roadmap.",
+            self.robots.join(", ")
+        )?;
+        writeln!(
+            f,
+            "  roadmap: {} vertices, {} edges ({} samples drawn, {} could not be made collision-free)",
+            self.vertices, self.edges, self.drawn, self.dropped
+        )?;
+        if self.same_component {
+            writeln!(
+                f,
+                "  start and goal are connected, but only through edges that move some robot backwards"
+            )?;
+        } else {
+            writeln!(
+                f,
+                "  start and goal are in different components ({} vertices reach the start, {} the goal)",
+                self.start_component, self.goal_component
+            )?;
+        }
+        write!(
+            f,
+            "  try: more samples (--samples {}), more neighbours (planner.neighbours), a smaller \
+             planner.step or planner.margin, a higher planner.u_max (or lower eta / d_star), or \
+             planner.allow_reverse = true; if the robots block each other for good, change a path",
+            (self.vertices * 4).max(1000)
+        )
     }
+}
+
+impl std::error::Error for NoPath {}
+
+fn solve(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64) -> Option<Solution> {
+    let t0 = Instant::now();
+    let found = search::astar(space, rm, adj, mu)?;
+    let states: Vec<&[f64]> = found.vertices.iter().map(|&v| rm.state(v)).collect();
+    let plan = Plan::timed(space, &states);
+    let search_time = t0.elapsed();
+    let metrics = schedule::evaluate(space, &plan);
+    Some(Solution {
+        mu,
+        plan,
+        metrics,
+        search_time,
+        expanded: found.expanded,
+    })
+}
+
+/// Plans a checked scenario: builds one roadmap and searches it twice. `progress`
+/// receives a line per stage.
+pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, NoPath> {
+    let space = Space::new(sc);
+    let p = &sc.params;
+    let t0 = Instant::now();
+    let roadmap = roadmap::build(
+        &space,
+        p.samples,
+        p.neighbours,
+        p.seed,
+        p.allow_reverse,
+        progress,
+    );
+    let roadmap_time = t0.elapsed();
+    let adj = Adjacency::new(&roadmap);
+    let no_path = || {
+        let comp = search::components(&roadmap);
+        let count = |c: usize| comp.iter().filter(|&&x| x == c).count();
+        NoPath {
+            robots: sc.robots.iter().map(|r| r.name.clone()).collect(),
+            vertices: roadmap.len(),
+            edges: roadmap.edges.len(),
+            start_component: count(comp[START]),
+            goal_component: count(comp[GOAL]),
+            same_component: comp[START] == comp[GOAL],
+            drawn: roadmap.stats.drawn,
+            dropped: roadmap.stats.dropped,
+        }
+    };
+    let Some(time_only) = solve(&space, &roadmap, &adj, 0.0) else {
+        return Err(no_path());
+    };
+    let Some(time_safety) = solve(&space, &roadmap, &adj, p.mu) else {
+        return Err(no_path());
+    };
+    Ok(Outcome {
+        space,
+        roadmap,
+        roadmap_time,
+        time_only,
+        time_safety,
+    })
 }

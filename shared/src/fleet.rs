@@ -52,15 +52,26 @@ impl<'a> Fleet<'a> {
 
     fn placed(&self, s: &[f64], out: &mut heapless::Vec<Placed, MAX_ROBOTS>) {
         out.clear();
-        for i in 0..self.len().min(s.len()) {
-            let _ = out.push(self.footprints[i].place(&self.paths[i].pose(s[i])));
+        let robots = self
+            .paths
+            .iter()
+            .zip(self.footprints)
+            .zip(s)
+            .take(MAX_ROBOTS);
+        for ((path, footprint), &si) in robots {
+            let _ = out.push(footprint.place(&path.pose(si)));
         }
     }
 
     /// The first pair (in index order) whose footprints come closer than
     /// `margin + inflation[i] + inflation[j]`, or `None` when the state is free.
     /// `inflation` may be empty (no inflation).
-    pub fn first_collision(&self, s: &[f64], margin: f64, inflation: &[f64]) -> Option<(usize, usize)> {
+    pub fn first_collision(
+        &self,
+        s: &[f64],
+        margin: f64,
+        inflation: &[f64],
+    ) -> Option<(usize, usize)> {
         let mut placed = heapless::Vec::new();
         self.placed(s, &mut placed);
         let infl = |i: usize| inflation.get(i).copied().unwrap_or(0.0);
@@ -78,12 +89,18 @@ impl<'a> Fleet<'a> {
     pub fn closest(&self, s: &[f64]) -> Closest {
         let mut placed = heapless::Vec::new();
         self.placed(s, &mut placed);
-        let mut best = Closest { clearance: f64::INFINITY, pair: None };
+        let mut best = Closest {
+            clearance: f64::INFINITY,
+            pair: None,
+        };
         for i in 0..placed.len() {
             for j in i + 1..placed.len() {
                 let c = clearance(&placed[i], &placed[j]);
                 if c < best.clearance {
-                    best = Closest { clearance: c, pair: Some((i, j)) };
+                    best = Closest {
+                        clearance: c,
+                        pair: Some((i, j)),
+                    };
                 }
             }
         }
@@ -92,12 +109,17 @@ impl<'a> Fleet<'a> {
 
     /// `d_e` and `U_rep` at a state (eqs. 8 and 9).
     pub fn risk(&self, s: &[f64], params: &SafetyParams) -> Risk {
-        let mut est: heapless::Vec<(EstimatedPath, crate::geometry::Vec2), MAX_ROBOTS> = heapless::Vec::new();
-        for i in 0..self.len().min(s.len()) {
-            let (pose, k) = self.paths[i].pose_and_curvature(s[i]);
+        let mut est: heapless::Vec<(EstimatedPath, crate::geometry::Vec2), MAX_ROBOTS> =
+            heapless::Vec::new();
+        for (path, &si) in self.paths.iter().zip(s).take(self.len()) {
+            let (pose, k) = path.pose_and_curvature(si);
             let _ = est.push((EstimatedPath::at(&pose, k), pose.position));
         }
-        let mut best = Risk { potential: 0.0, distance: f64::INFINITY, pair: None };
+        let mut best = Risk {
+            potential: 0.0,
+            distance: f64::INFINITY,
+            pair: None,
+        };
         for i in 0..est.len() {
             for j in i + 1..est.len() {
                 let d = pair_distance(&est[i].0, est[i].1, &est[j].0, est[j].1);
@@ -125,14 +147,20 @@ mod tests {
         ];
         let fp = Footprint::rectangle(1.0, 1.0).unwrap();
         let footprints = [fp.clone(), fp];
-        let fleet = Fleet { paths: &paths, footprints: &footprints };
+        let fleet = Fleet {
+            paths: &paths,
+            footprints: &footprints,
+        };
         assert_eq!(fleet.first_collision(&[5.0, 5.0], 0.0, &[]), Some((0, 1)));
         assert_eq!(fleet.first_collision(&[0.0, 0.0], 0.0, &[]), None);
         // A at x = -1.6 spans x in [-2.1, -1.1]; B at the origin spans [-0.5, 0.5].
         let c = fleet.closest(&[3.4, 5.0]);
         assert!((c.clearance - 0.6).abs() < 1e-12);
         assert_eq!(fleet.first_collision(&[3.4, 5.0], 0.5, &[]), None);
-        assert_eq!(fleet.first_collision(&[3.4, 5.0], 0.5, &[0.06, 0.06]), Some((0, 1)));
+        assert_eq!(
+            fleet.first_collision(&[3.4, 5.0], 0.5, &[0.06, 0.06]),
+            Some((0, 1))
+        );
         let params = SafetyParams::new(1.0, 4.0, 10.0).unwrap();
         let r = fleet.risk(&[3.0, 4.0], &params);
         assert!((r.distance - 3.0).abs() < 1e-12);

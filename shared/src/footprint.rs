@@ -37,9 +37,14 @@ impl fmt::Display for FootprintError {
         match *self {
             FootprintError::NonFinite => write!(f, "a footprint number is not finite"),
             FootprintError::NonPositive => write!(f, "footprint dimensions must be > 0"),
-            FootprintError::TooFewVertices => write!(f, "a footprint polygon needs at least 3 vertices"),
+            FootprintError::TooFewVertices => {
+                write!(f, "a footprint polygon needs at least 3 vertices")
+            }
             FootprintError::TooManyVertices => {
-                write!(f, "a footprint polygon may have at most {MAX_FOOTPRINT_VERTICES} vertices")
+                write!(
+                    f,
+                    "a footprint polygon may have at most {MAX_FOOTPRINT_VERTICES} vertices"
+                )
             }
             FootprintError::NotConvex { index } => write!(
                 f,
@@ -108,7 +113,11 @@ impl Footprint {
         let area2: f64 = (0..n).map(|i| cross(points[i], points[(i + 1) % n])).sum();
         let mut vertices = Vertices::new();
         for i in 0..n {
-            let p = if area2 >= 0.0 { points[i] } else { points[n - 1 - i] };
+            let p = if area2 >= 0.0 {
+                points[i]
+            } else {
+                points[n - 1 - i]
+            };
             // Capacity was checked above.
             let _ = vertices.push(p);
         }
@@ -140,7 +149,11 @@ impl Footprint {
         for v in &self.vertices {
             let _ = world.push(pose.transform(*v));
         }
-        Placed { vertices: world, center: pose.position, radius: self.radius }
+        Placed {
+            vertices: world,
+            center: pose.position,
+            radius: self.radius,
+        }
     }
 }
 
@@ -177,7 +190,8 @@ pub fn overlaps(a: &Placed, b: &Placed) -> bool {
     if d > a.radius + b.radius {
         return false;
     }
-    !(separated_by_edges_of(&a.vertices, &b.vertices) || separated_by_edges_of(&b.vertices, &a.vertices))
+    !(separated_by_edges_of(&a.vertices, &b.vertices)
+        || separated_by_edges_of(&b.vertices, &a.vertices))
 }
 
 fn boundary_distance(a: &[Vec2], b: &[Vec2]) -> f64 {
@@ -219,7 +233,10 @@ mod tests {
     use super::*;
 
     fn at(x: f64, y: f64, heading: f64) -> Pose {
-        Pose { position: vec2(x, y), heading }
+        Pose {
+            position: vec2(x, y),
+            heading,
+        }
     }
 
     #[test]
@@ -258,14 +275,31 @@ mod tests {
 
     #[test]
     fn polygon_winding_and_convexity() {
-        let cw = [vec2(0.0, 0.0), vec2(0.0, 1.0), vec2(1.0, 1.0), vec2(1.0, 0.0)];
+        let cw = [
+            vec2(0.0, 0.0),
+            vec2(0.0, 1.0),
+            vec2(1.0, 1.0),
+            vec2(1.0, 0.0),
+        ];
         let f = Footprint::polygon(&cw).unwrap();
         let v = f.vertices();
         let area2: f64 = (0..4).map(|i| cross(v[i], v[(i + 1) % 4])).sum();
         assert!(area2 > 0.0);
-        let dent = [vec2(0.0, 0.0), vec2(2.0, 0.0), vec2(1.0, 0.5), vec2(2.0, 2.0), vec2(0.0, 2.0)];
-        assert!(matches!(Footprint::polygon(&dent), Err(FootprintError::NotConvex { .. })));
-        assert_eq!(Footprint::rectangle(0.0, 1.0), Err(FootprintError::NonPositive));
+        let dent = [
+            vec2(0.0, 0.0),
+            vec2(2.0, 0.0),
+            vec2(1.0, 0.5),
+            vec2(2.0, 2.0),
+            vec2(0.0, 2.0),
+        ];
+        assert!(matches!(
+            Footprint::polygon(&dent),
+            Err(FootprintError::NotConvex { .. })
+        ));
+        assert_eq!(
+            Footprint::rectangle(0.0, 1.0),
+            Err(FootprintError::NonPositive)
+        );
         assert_eq!(Footprint::circle(f64::NAN), Err(FootprintError::NonFinite));
     }
 

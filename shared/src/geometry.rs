@@ -96,7 +96,10 @@ mod tests {
 
     #[test]
     fn pose_transform_rotates_then_translates() {
-        let pose = Pose { position: vec2(1.0, 2.0), heading: PI / 2.0 };
+        let pose = Pose {
+            position: vec2(1.0, 2.0),
+            heading: PI / 2.0,
+        };
         let w = pose.transform(vec2(1.0, 0.0));
         assert!((w - vec2(1.0, 3.0)).norm() < 1e-12);
     }

@@ -63,7 +63,12 @@ impl Segment {
                 position: start + unit(heading) * u,
                 heading: wrap_angle(heading),
             },
-            Segment::Arc { center, radius, start_angle, turn } => {
+            Segment::Arc {
+                center,
+                radius,
+                start_angle,
+                turn,
+            } => {
                 let sign = turn.signum();
                 let phi = start_angle + sign * u / radius;
                 Pose {
@@ -134,7 +139,11 @@ impl fmt::Display for PathError {
             PathError::Reversal { index } => {
                 write!(f, "the path doubles back on itself at waypoint {index}")
             }
-            PathError::CornerDoesNotFit { index, needed, available } => write!(
+            PathError::CornerDoesNotFit {
+                index,
+                needed,
+                available,
+            } => write!(
                 f,
                 "the corner radius does not fit the segment from waypoint {} to {index}: the \
                  rounded corners need {needed:.4} m but the segment is {available:.4} m long; \
@@ -169,7 +178,8 @@ impl Path {
         if points.len() < 2 {
             return Err(PathError::TooFewWaypoints);
         }
-        if !corner_radius.is_finite() || points.iter().any(|p| !p.x.is_finite() || !p.y.is_finite()) {
+        if !corner_radius.is_finite() || points.iter().any(|p| !p.x.is_finite() || !p.y.is_finite())
+        {
             return Err(PathError::NonFinite);
         }
         for i in 1..points.len() {
@@ -195,7 +205,10 @@ impl Path {
                 return Err(PathError::Reversal { index: i });
             }
             if corner_radius <= 0.0 {
-                return Err(PathError::SharpCorner { index: i, angle_deg: phi.abs().to_degrees() });
+                return Err(PathError::SharpCorner {
+                    index: i,
+                    angle_deg: phi.abs().to_degrees(),
+                });
             }
             turns[i] = phi;
             tangents[i] = corner_radius * libm::tan(phi.abs() / 2.0);
@@ -204,7 +217,11 @@ impl Path {
             let available = (points[i] - points[i - 1]).norm();
             let needed = tangents[i - 1] + tangents[i];
             if needed > available + 1e-9 {
-                return Err(PathError::CornerDoesNotFit { index: i, needed, available });
+                return Err(PathError::CornerDoesNotFit {
+                    index: i,
+                    needed,
+                    available,
+                });
             }
         }
         let heading0 = angle_of(points[1] - points[0]);
@@ -238,9 +255,16 @@ impl Path {
     }
 
     fn locate(&self, s: f64) -> (usize, f64) {
-        let s = if s.is_nan() { 0.0 } else { s.clamp(0.0, self.length) };
+        let s = if s.is_nan() {
+            0.0
+        } else {
+            s.clamp(0.0, self.length)
+        };
         // Last segment whose start is <= s.
-        let k = self.starts.partition_point(|&start| start <= s).saturating_sub(1);
+        let k = self
+            .starts
+            .partition_point(|&start| start <= s)
+            .saturating_sub(1);
         (k, s - self.starts[k])
     }
 
@@ -282,12 +306,19 @@ impl PathBuilder {
         } else {
             Some(PathError::NonFinite)
         };
-        PathBuilder { position: start, heading: wrap_angle(heading), segments: heapless::Vec::new(), error }
+        PathBuilder {
+            position: start,
+            heading: wrap_angle(heading),
+            segments: heapless::Vec::new(),
+            error,
+        }
     }
 
     fn push(mut self, seg: Segment) -> Result<PathBuilder, PathError> {
         let end = seg.pose(seg.length());
-        self.segments.push(seg).map_err(|_| PathError::TooManySegments)?;
+        self.segments
+            .push(seg)
+            .map_err(|_| PathError::TooManySegments)?;
         self.position = end.position;
         self.heading = end.heading;
         Ok(self)
@@ -302,9 +333,15 @@ impl PathBuilder {
             return Err(PathError::NonFinite);
         }
         if length <= 0.0 {
-            return Err(PathError::NonPositive { index: self.segments.len() });
+            return Err(PathError::NonPositive {
+                index: self.segments.len(),
+            });
         }
-        let seg = Segment::Line { start: self.position, heading: self.heading, length };
+        let seg = Segment::Line {
+            start: self.position,
+            heading: self.heading,
+            length,
+        };
         self.push(seg)
     }
 
@@ -317,12 +354,19 @@ impl PathBuilder {
             return Err(PathError::NonFinite);
         }
         if radius <= 0.0 || turn == 0.0 {
-            return Err(PathError::NonPositive { index: self.segments.len() });
+            return Err(PathError::NonPositive {
+                index: self.segments.len(),
+            });
         }
         let sign = turn.signum();
         let center = self.position + unit(self.heading + sign * PI / 2.0) * radius;
         let start_angle = self.heading - sign * PI / 2.0;
-        let seg = Segment::Arc { center, radius, start_angle, turn };
+        let seg = Segment::Arc {
+            center,
+            radius,
+            start_angle,
+            turn,
+        };
         self.push(seg)
     }
 
@@ -343,7 +387,12 @@ impl PathBuilder {
             length += seg.length();
             max_abs_curvature = max_abs_curvature.max(seg.curvature().abs());
         }
-        Ok(Path { segments: self.segments, starts, length, max_abs_curvature })
+        Ok(Path {
+            segments: self.segments,
+            starts,
+            length,
+            max_abs_curvature,
+        })
     }
 }
 
@@ -373,7 +422,8 @@ mod tests {
     #[test]
     fn rounded_corner_is_tangent_and_has_right_length() {
         // An L: (0,0) -> (2,0) -> (2,2) with a 0.5 m corner radius.
-        let p = Path::from_waypoints(&[point(0.0, 0.0), point(2.0, 0.0), point(2.0, 2.0)], 0.5).unwrap();
+        let p = Path::from_waypoints(&[point(0.0, 0.0), point(2.0, 0.0), point(2.0, 2.0)], 0.5)
+            .unwrap();
         let expected = 1.5 + PI / 2.0 * 0.5 + 1.5;
         assert!((p.length() - expected).abs() < 1e-12);
         assert_eq!(p.segments().len(), 3);
@@ -391,7 +441,8 @@ mod tests {
 
     #[test]
     fn right_turn_has_negative_curvature() {
-        let p = Path::from_waypoints(&[point(0.0, 0.0), point(2.0, 0.0), point(2.0, -2.0)], 1.0).unwrap();
+        let p = Path::from_waypoints(&[point(0.0, 0.0), point(2.0, 0.0), point(2.0, -2.0)], 1.0)
+            .unwrap();
         assert!(p.curvature(1.2) < 0.0);
         let end = p.pose(p.length());
         assert!((end.heading + PI / 2.0).abs() < 1e-12);
@@ -418,7 +469,10 @@ mod tests {
 
     #[test]
     fn bad_waypoints_are_rejected() {
-        assert_eq!(Path::from_waypoints(&[point(0.0, 0.0)], 0.0), Err(PathError::TooFewWaypoints));
+        assert_eq!(
+            Path::from_waypoints(&[point(0.0, 0.0)], 0.0),
+            Err(PathError::TooFewWaypoints)
+        );
         assert_eq!(
             Path::from_waypoints(&[point(0.0, 0.0), point(0.0, 0.0)], 0.0),
             Err(PathError::DuplicateWaypoint { index: 1 })
@@ -440,7 +494,8 @@ mod tests {
             Err(PathError::NonFinite)
         );
         // Collinear waypoints need no radius.
-        let p = Path::from_waypoints(&[point(0.0, 0.0), point(1.0, 0.0), point(3.0, 0.0)], 0.0).unwrap();
+        let p = Path::from_waypoints(&[point(0.0, 0.0), point(1.0, 0.0), point(3.0, 0.0)], 0.0)
+            .unwrap();
         assert!((p.length() - 3.0).abs() < 1e-12);
     }
 }

@@ -41,10 +41,16 @@ impl EstimatedPath {
     pub fn at(pose: &Pose, curvature: f64) -> EstimatedPath {
         let t = vec2(libm::cos(pose.heading), libm::sin(pose.heading));
         if curvature.abs() < LINE_CURVATURE {
-            EstimatedPath::Line { point: pose.position, direction: t }
+            EstimatedPath::Line {
+                point: pose.position,
+                direction: t,
+            }
         } else {
             let n = vec2(-t.y, t.x);
-            EstimatedPath::Circle { center: pose.position + n / curvature, radius: 1.0 / curvature.abs() }
+            EstimatedPath::Circle {
+                center: pose.position + n / curvature,
+                radius: 1.0 / curvature.abs(),
+            }
         }
     }
 
@@ -134,10 +140,30 @@ fn circle_circle(c1: Vec2, r1: f64, c2: Vec2, r2: f64) -> Meeting {
 pub fn pair_distance(a: &EstimatedPath, pa: Vec2, b: &EstimatedPath, pb: Vec2) -> f64 {
     use EstimatedPath::{Circle, Line};
     let meeting = match (*a, *b) {
-        (Line { point: p1, direction: d1 }, Line { point: p2, direction: d2 }) => line_line(p1, d1, p2, d2),
+        (
+            Line {
+                point: p1,
+                direction: d1,
+            },
+            Line {
+                point: p2,
+                direction: d2,
+            },
+        ) => line_line(p1, d1, p2, d2),
         (Line { point, direction }, Circle { center, radius })
-        | (Circle { center, radius }, Line { point, direction }) => line_circle(point, direction, center, radius),
-        (Circle { center: c1, radius: r1 }, Circle { center: c2, radius: r2 }) => circle_circle(c1, r1, c2, r2),
+        | (Circle { center, radius }, Line { point, direction }) => {
+            line_circle(point, direction, center, radius)
+        }
+        (
+            Circle {
+                center: c1,
+                radius: r1,
+            },
+            Circle {
+                center: c2,
+                radius: r2,
+            },
+        ) => circle_circle(c1, r1, c2, r2),
     };
     match meeting {
         Meeting::Coincident => a.along(pa, pb),
@@ -209,12 +235,18 @@ mod tests {
     use core::f64::consts::PI;
 
     fn line(x: f64, y: f64, heading: f64) -> (EstimatedPath, Vec2) {
-        let pose = Pose { position: vec2(x, y), heading };
+        let pose = Pose {
+            position: vec2(x, y),
+            heading,
+        };
         (EstimatedPath::at(&pose, 0.0), pose.position)
     }
 
     fn circle(x: f64, y: f64, heading: f64, k: f64) -> (EstimatedPath, Vec2) {
-        let pose = Pose { position: vec2(x, y), heading };
+        let pose = Pose {
+            position: vec2(x, y),
+            heading,
+        };
         (EstimatedPath::at(&pose, k), pose.position)
     }
 
@@ -238,7 +270,13 @@ mod tests {
     #[test]
     fn contours_are_parallelograms() {
         // Points of equal d around a right-angle crossing lie on |x| + |y| = const.
-        for (x, y) in [(2.0, 0.0), (1.0, 1.0), (-0.5, 1.5), (-2.0, 0.0), (0.3, -1.7)] {
+        for (x, y) in [
+            (2.0, 0.0),
+            (1.0, 1.0),
+            (-0.5, 1.5),
+            (-2.0, 0.0),
+            (0.3, -1.7),
+        ] {
             let v = d(line(x, 0.0, 0.0), line(0.0, y, PI / 2.0));
             assert!((v - 2.0).abs() < 1e-12, "({x},{y}) gave {v}");
         }

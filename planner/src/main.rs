@@ -1,0 +1,230 @@
+//! `paracord`: the command-line front of the planner.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use paracord_planner::export::{self, RoadmapSize};
+use paracord_planner::scenario::Scenario;
+use paracord_planner::{Outcome, Solution};
+
+/// Exit code for bad input (an unreadable or invalid scenario, an unwritable output).
+const EXIT_INPUT: u8 = 1;
+/// Exit code when no collision-free coordination was found.
+const EXIT_NO_PATH: u8 = 3;
+
+#[derive(Parser)]
+#[command(
+    name = "paracord",
+    version,
+    about = "Coordinates robots on fixed paths: collision-free, Pareto-optimal, safety-aware velocity schedules",
+    long_about = "paracord plans when each robot should go how fast along its fixed path so that no two \
+                  robots ever collide, all finish as early as possible (at every instant at least one \
+                  robot drives at top speed) and they keep away from likely collision points.\n\n\
+                  Scenarios are TOML files; see config/README.md for every key and its default."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a scenario twice (time only, and time + safety), print both, write the schedules.
+    ///
+    /// Writes DIR/schedule.json (time + safety), DIR/schedule-time-only.json,
+    /// DIR/trajectory.csv and DIR/trajectory-time-only.csv. Exit code 1: bad input;
+    /// 3: no collision-free coordination found (nothing is written).
+    Plan(PlanArgs),
+}
+
+#[derive(Args)]
+struct PlanArgs {
+    /// The scenario file (TOML), e.g. config/paper-experiment.toml.
+    scenario: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long, short, default_value = "out")]
+    out: PathBuf,
+    /// Weight of the safety cost in the time + safety plan [scenario: planner.mu, default 1].
+    #[arg(long)]
+    mu: Option<f64>,
+    /// Number of random samples n [scenario: planner.samples, default 1000].
+    #[arg(long)]
+    samples: Option<usize>,
+    /// Neighbours k per vertex and direction [scenario: planner.neighbours, default 10].
+    #[arg(long)]
+    neighbours: Option<usize>,
+    /// Seed of the sampler [scenario: planner.seed, default 1].
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Period of the trajectory.csv rows, s [scenario: dt, default 0.1].
+    #[arg(long)]
+    dt: Option<f64>,
+    /// Print only the table, no progress.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn positive(name: &str, v: f64) -> anyhow::Result<f64> {
+    anyhow::ensure!(
+        v.is_finite() && v > 0.0,
+        "--{name} must be a finite number > 0, got {v}"
+    );
+    Ok(v)
+}
+
+fn load(args: &PlanArgs) -> anyhow::Result<Scenario> {
+    let mut sc = Scenario::load(&args.scenario)?;
+    if let Some(mu) = args.mu {
+        anyhow::ensure!(
+            mu.is_finite() && mu >= 0.0,
+            "--mu must be a finite number >= 0, got {mu}"
+        );
+        sc.params.mu = mu;
+    }
+    if let Some(n) = args.samples {
+        sc.params.samples = n;
+    }
+    if let Some(k) = args.neighbours {
+        anyhow::ensure!(k >= 1, "--neighbours must be at least 1");
+        sc.params.neighbours = k;
+    }
+    if let Some(seed) = args.seed {
+        sc.params.seed = seed;
+    }
+    if let Some(dt) = args.dt {
+        sc.dt = positive("dt", dt)?;
+    }
+    Ok(sc)
+}
+
+fn row(label: &str, s: &Solution, roadmap_ms: f64, involved_safety: bool) -> String {
+    let m = &s.metrics;
+    let safety = if involved_safety {
+        format!("{:.4}", m.safety_cost)
+    } else {
+        format!("({:.4})", m.safety_cost)
+    };
+    format!(
+        "{label:<14} {:>12.3} {:>12.3} {:>12} {:>10.4} {:>14.4} {:>12.1} {:>9}",
+        m.makespan,
+        m.motion_cost,
+        safety,
+        m.max_potential,
+        m.min_clearance,
+        roadmap_ms + s.search_time.as_secs_f64() * 1e3,
+        s.plan.len(),
+    )
+}
+
+fn print_table(sc: &Scenario, o: &Outcome) {
+    let ms = o.roadmap_time.as_secs_f64() * 1e3;
+    println!(
+        "scenario {}: {} robots; roadmap {} vertices, {} edges, built in {:.1} ms (n = {}, k = {}, step = {} m, seed = {})",
+        sc.name,
+        sc.robots.len(),
+        o.roadmap.len(),
+        o.roadmap.edges.len(),
+        ms,
+        sc.params.samples,
+        sc.params.neighbours,
+        sc.params.step,
+        sc.params.seed
+    );
+    println!(
+        "{:<14} {:>12} {:>12} {:>12} {:>10} {:>14} {:>12} {:>9}",
+        "plan",
+        "makespan [s]",
+        "motion cost",
+        "safety cost",
+        "max U_rep",
+        "min clear. [m]",
+        "plan [ms]",
+        "knots"
+    );
+    println!("{}", row("time only", &o.time_only, ms, false));
+    println!(
+        "{}",
+        row(
+            &format!("time+safety({})", o.time_safety.mu),
+            &o.time_safety,
+            ms,
+            true
+        )
+    );
+    println!("(safety cost: eq. 14 without mu; in brackets where it was not optimised; plan time includes the shared roadmap)");
+}
+
+fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
+    let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    let sc = load(&args).map_err(input)?;
+    let quiet = args.quiet;
+    let start = Instant::now();
+    let mut progress = |msg: &str| {
+        if !quiet {
+            eprintln!("[{:>7.1} ms] {msg}", start.elapsed().as_secs_f64() * 1e3);
+        }
+    };
+    progress(&format!(
+        "planning {} ({} robots)",
+        sc.name,
+        sc.robots.len()
+    ));
+    let outcome = paracord_planner::plan(&sc, &mut progress)
+        .map_err(|e| (EXIT_NO_PATH, anyhow::Error::new(e)))?;
+    print_table(&sc, &outcome);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create the output directory {}", args.out.display()))
+        .map_err(input)?;
+    let size = RoadmapSize {
+        vertices: outcome.roadmap.len(),
+        edges: outcome.roadmap.edges.len(),
+    };
+    let files = [
+        (
+            "schedule.json",
+            "trajectory.csv",
+            "time+safety",
+            &outcome.time_safety,
+        ),
+        (
+            "schedule-time-only.json",
+            "trajectory-time-only.csv",
+            "time-only",
+            &outcome.time_only,
+        ),
+    ];
+    for (json, csv, objective, sol) in files {
+        let text = export::schedule_json(&sc, &sol.plan, &sol.metrics, objective, sol.mu, size);
+        let path = args.out.join(json);
+        export::write_atomic(&path, &text)
+            .with_context(|| format!("cannot write {}", path.display()))
+            .map_err(input)?;
+        let text = export::trajectory_csv(&sc, &outcome.space, &sol.plan, sc.dt);
+        let path = args.out.join(csv);
+        export::write_atomic(&path, &text)
+            .with_context(|| format!("cannot write {}", path.display()))
+            .map_err(input)?;
+    }
+    progress(&format!(
+        "wrote {}/schedule.json, schedule-time-only.json, trajectory.csv, trajectory-time-only.csv",
+        args.out.display()
+    ));
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan(args) => run_plan(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(code)
+        }
+    }
+}

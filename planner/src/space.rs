@@ -1,0 +1,216 @@
+//! The coordination space: one arc length per robot, with the collision region and the
+//! forbidden region (U_rep > U_max) removed.
+//!
+//! Collision checks between check points are made safe by inflation (the paper's
+//! Remark 1): an edge is checked at points where no robot has moved more than `step`
+//! along its path since the last one, so every state on the edge is within `step / 2` of a
+//! checked state for every robot at once. A body point at distance `R` from the path point
+//! of a robot whose path curvature is at most `K` moves at most `(1 + R K)` metres per metre
+//! of path, so each checked state must keep `margin + inflation_i + inflation_j` between
+//! robots `i` and `j`, with `inflation_i = step / 2 * (1 + R_i K_i)`. Then the whole
+//! continuous schedule keeps at least `margin`.
+
+use paracord_shared::fleet::Fleet;
+use paracord_shared::footprint::Footprint;
+use paracord_shared::path::Path;
+use paracord_shared::safety::SafetyParams;
+use paracord_shared::MAX_ROBOTS;
+
+use crate::scenario::Scenario;
+
+/// Per-robot inflation that covers motion between check points `step` apart.
+pub fn inflation(paths: &[Path], footprints: &[Footprint], step: f64) -> Vec<f64> {
+    paths
+        .iter()
+        .zip(footprints)
+        .map(|(p, f)| 0.5 * step * (1.0 + f.radius() * p.max_abs_curvature()))
+        .collect()
+}
+
+/// Cost and risk of moving along a straight segment of the coordination space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeCost {
+    /// `L_m` (eq. 17): the time the slowest-to-finish robot needs at top speed, s.
+    pub motion: f64,
+    /// `L_s` (eq. 14 without mu) when travelled from the first state to the second.
+    pub safety_forward: f64,
+    /// `L_s` when travelled the other way (only rising potential counts).
+    pub safety_backward: f64,
+    /// Largest `U_rep` at the check points.
+    pub max_potential: f64,
+}
+
+/// The coordination space of a scenario.
+#[derive(Clone, Debug)]
+pub struct Space {
+    /// Each robot's path.
+    pub paths: Vec<Path>,
+    /// Each robot's footprint.
+    pub footprints: Vec<Footprint>,
+    /// Top speeds, m/s.
+    pub max_speeds: Vec<f64>,
+    /// Path lengths, m.
+    pub lengths: Vec<f64>,
+    /// Per-robot inflation of the collision test, m (see the module docs).
+    pub inflation: Vec<f64>,
+    /// Clearance margin, m.
+    pub margin: f64,
+    /// Safety map parameters.
+    pub safety: SafetyParams,
+    /// Largest motion of one robot between checks, m.
+    pub step: f64,
+}
+
+impl Space {
+    /// The space of a checked scenario.
+    pub fn new(sc: &Scenario) -> Space {
+        let paths: Vec<Path> = sc.robots.iter().map(|r| r.path.clone()).collect();
+        let footprints: Vec<Footprint> = sc.robots.iter().map(|r| r.footprint.clone()).collect();
+        let inflation = inflation(&paths, &footprints, sc.params.step);
+        Space {
+            lengths: paths.iter().map(|p| p.length()).collect(),
+            max_speeds: sc.max_speeds(),
+            paths,
+            footprints,
+            inflation,
+            margin: sc.params.margin,
+            safety: sc.params.safety,
+            step: sc.params.step,
+        }
+    }
+
+    /// Number of robots (the dimension of the space).
+    pub fn dim(&self) -> usize {
+        self.paths.len()
+    }
+
+    /// The shared-crate view of the robots.
+    pub fn fleet(&self) -> Fleet<'_> {
+        Fleet {
+            paths: &self.paths,
+            footprints: &self.footprints,
+        }
+    }
+
+    /// The start state (every robot at the start of its path).
+    pub fn start(&self) -> Vec<f64> {
+        vec![0.0; self.dim()]
+    }
+
+    /// The goal state (every robot at the end of its path).
+    pub fn goal(&self) -> Vec<f64> {
+        self.lengths.clone()
+    }
+
+    /// `U_rep` at a state.
+    pub fn potential(&self, s: &[f64]) -> f64 {
+        self.fleet().risk(s, &self.safety).potential
+    }
+
+    /// True when no pair collides under the inflated test.
+    pub fn collision_free(&self, s: &[f64]) -> bool {
+        self.fleet()
+            .first_collision(s, self.margin, &self.inflation)
+            .is_none()
+    }
+
+    /// A state usable by the planner: collision-free and not forbidden. Returns its
+    /// potential when usable.
+    pub fn usable(&self, s: &[f64]) -> Option<f64> {
+        if !self.collision_free(s) {
+            return None;
+        }
+        let u = self.potential(s);
+        (u <= self.safety.u_max).then_some(u)
+    }
+
+    /// `L_m` of eq. 17.
+    pub fn motion_cost(&self, a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .zip(&self.max_speeds)
+            .map(|((x, y), v)| (y - x).abs() / v)
+            .fold(0.0, f64::max)
+    }
+
+    /// Number of pieces an edge is cut into so that no robot moves more than `step` in one.
+    pub fn pieces(&self, a: &[f64], b: &[f64], step: f64) -> usize {
+        let longest = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (y - x).abs())
+            .fold(0.0, f64::max);
+        ((longest / step).ceil() as usize).max(1)
+    }
+
+    /// Checks the straight edge from `a` to `b` (both usable, with potentials `ua`, `ub`)
+    /// every `step` and returns its costs, or `None` when some check point collides or is
+    /// forbidden.
+    pub fn check_edge(&self, a: &[f64], ua: f64, b: &[f64], ub: f64) -> Option<EdgeCost> {
+        self.walk_edge(a, ua, b, ub, true)
+    }
+
+    /// The costs of the edge from `a` to `b` at the same check points as
+    /// [`Space::check_edge`], without rejecting anything.
+    pub fn edge_cost(&self, a: &[f64], b: &[f64]) -> EdgeCost {
+        let (ua, ub) = (self.potential(a), self.potential(b));
+        // With `require_usable == false` every check point yields a value.
+        self.walk_edge(a, ua, b, ub, false).unwrap_or(EdgeCost {
+            motion: self.motion_cost(a, b),
+            safety_forward: f64::INFINITY,
+            safety_backward: f64::INFINITY,
+            max_potential: f64::INFINITY,
+        })
+    }
+
+    fn walk_edge(
+        &self,
+        a: &[f64],
+        ua: f64,
+        b: &[f64],
+        ub: f64,
+        require_usable: bool,
+    ) -> Option<EdgeCost> {
+        let m = self.dim();
+        let n = self.pieces(a, b, self.step);
+        let length: f64 = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (y - x) * (y - x))
+            .sum::<f64>()
+            .sqrt();
+        let de = length / n as f64;
+        let mut x = [0.0f64; MAX_ROBOTS];
+        let mut prev = ua;
+        let mut cost = EdgeCost {
+            motion: self.motion_cost(a, b),
+            safety_forward: 0.0,
+            safety_backward: 0.0,
+            max_potential: ua.max(ub),
+        };
+        for j in 1..=n {
+            let u = if j == n {
+                ub
+            } else {
+                let f = j as f64 / n as f64;
+                for i in 0..m {
+                    x[i] = a[i] + (b[i] - a[i]) * f;
+                }
+                if require_usable {
+                    self.usable(&x[..m])?
+                } else {
+                    self.potential(&x[..m])
+                }
+            };
+            let trapezoid = 0.5 * (u + prev) * de;
+            if u > prev {
+                cost.safety_forward += trapezoid;
+            } else if u < prev {
+                cost.safety_backward += trapezoid;
+            }
+            cost.max_potential = cost.max_potential.max(u);
+            prev = u;
+        }
+        Some(cost)
+    }
+}
