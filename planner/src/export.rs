@@ -224,20 +224,25 @@ pub fn trajectory_csv(sc: &Scenario, space: &Space, plan: &Plan, dt: f64) -> Str
                 0.0
             };
             let pose = space.paths[i].pose(s);
-            // Keep theta in (-pi, pi] after rounding to six decimals.
-            let theta = if pose.heading < -std::f64::consts::PI + 1e-6 {
-                std::f64::consts::PI
-            } else {
-                pose.heading
-            };
+            let theta = angle_text(pose.heading);
             let _ = writeln!(
                 out,
-                "{t:.6},{},{s:.6},{v:.6},{:.6},{:.6},{theta:.6}",
+                "{t:.6},{},{s:.6},{v:.6},{:.6},{:.6},{theta}",
                 sc.robots[i].name, pose.position.x, pose.position.y
             );
         }
     }
     out
+}
+
+/// An angle in (-pi, pi] as text: six decimals, or the exact shortest form where rounding
+/// to six decimals would leave the interval (next to +-pi).
+fn angle_text(theta: f64) -> String {
+    let short = format!("{theta:.6}");
+    match short.parse::<f64>() {
+        Ok(x) if x > -std::f64::consts::PI && x <= std::f64::consts::PI => short,
+        _ => format!("{theta}"),
+    }
 }
 
 /// Writes `text` to `path` atomically (a temporary file renamed into place).

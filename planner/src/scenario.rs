@@ -253,9 +253,10 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn line_col(&self, offset: usize) -> (usize, usize) {
-        let before = &self.text[..offset.min(self.text.len())];
+        let before = self.text.get(..offset).unwrap_or(self.text);
         let line = before.matches('\n').count() + 1;
-        let column = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let column = before[line_start..].chars().count() + 1;
         (line, column)
     }
 
@@ -509,6 +510,9 @@ impl Ctx<'_> {
                 let (Some(start), Some(heading)) = (&p.start, &p.heading) else {
                     return Err(self.err(Some(span), key, "segments need start = [x, y] and heading (degrees)"));
                 };
+                if segs.get_ref().is_empty() {
+                    return Err(self.err(Some(segs.span()), format!("{key}.segments"), "give at least one segment"));
+                }
                 let st = start.get_ref();
                 let mut b = PathBuilder::new(vec2(st[0], st[1]), heading.get_ref().to_radians());
                 for (j, s) in segs.get_ref().iter().enumerate() {

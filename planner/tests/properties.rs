@@ -1,0 +1,293 @@
+//! Properties every plan must have, over random scenarios (proptest): collision-free when
+//! re-checked ten times finer than `step`, speed limits kept, a robot at top speed on
+//! every leg, no robot moving backwards, from the start state to the goal state; and the
+//! same seed giving the same bytes.
+
+#![allow(clippy::needless_range_loop)] // index loops over robots read clearer in checks
+
+use std::path::Path as FsPath;
+
+use paracord_planner::export::{schedule_json, RoadmapSize};
+use paracord_planner::scenario::Scenario;
+use paracord_planner::schedule::Plan;
+use paracord_planner::space::Space;
+use proptest::prelude::*;
+
+const TOL: f64 = 1e-9;
+
+/// Re-checks a plan and returns the first violated property.
+fn verify(space: &Space, plan: &Plan) -> Result<(), String> {
+    let m = space.dim();
+    let first = plan.knot(0);
+    let last = plan.knot(plan.len() - 1);
+    for i in 0..m {
+        if first[i].abs() > TOL {
+            return Err(format!("robot {i} starts at s = {}", first[i]));
+        }
+        if (last[i] - space.lengths[i]).abs() > TOL {
+            return Err(format!(
+                "robot {i} ends at s = {} of {}",
+                last[i], space.lengths[i]
+            ));
+        }
+    }
+    let fleet = space.fleet();
+    let fine = space.step / 10.0;
+    let mut x = vec![0.0; m];
+    for k in 0..plan.len() - 1 {
+        let v = plan.leg_velocity(k);
+        let mut top = 0.0f64;
+        for i in 0..m {
+            if v[i] < -TOL {
+                return Err(format!(
+                    "robot {i} moves backwards on leg {k}: v = {}",
+                    v[i]
+                ));
+            }
+            let ratio = v[i].abs() / space.max_speeds[i];
+            if ratio > 1.0 + 1e-9 {
+                return Err(format!(
+                    "robot {i} exceeds its top speed on leg {k}: {} > {}",
+                    v[i], space.max_speeds[i]
+                ));
+            }
+            top = top.max(ratio);
+        }
+        if top < 1.0 - 1e-9 {
+            return Err(format!("no robot at top speed on leg {k} (best {top})"));
+        }
+        let (a, b) = (plan.knot(k), plan.knot(k + 1));
+        let n = space.pieces(a, b, fine);
+        for j in 0..=n {
+            let f = j as f64 / n as f64;
+            for i in 0..m {
+                x[i] = a[i] + (b[i] - a[i]) * f;
+            }
+            let c = fleet.closest(&x);
+            if c.clearance < space.margin - TOL {
+                return Err(format!(
+                    "clearance {} < margin {} at {x:?} (pair {:?})",
+                    c.clearance, space.margin, c.pair
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn footprint_toml(kind: u8, a: f64, b: f64) -> String {
+    match kind {
+        0 => format!("{{ length = {a}, width = {b} }}"),
+        1 => format!("{{ radius = {} }}", a / 2.0),
+        _ => format!(
+            "{{ polygon = [[{}, 0.0], [0.0, {}], [{}, 0.0], [0.0, {}]] }}",
+            a / 2.0,
+            b / 2.0,
+            -a / 2.0,
+            -b / 2.0
+        ),
+    }
+}
+
+#[derive(Debug, Clone)]
+struct RobotGen {
+    start: (f64, f64),
+    mid: (f64, f64),
+    end: (f64, f64),
+    turning: bool,
+    speed: f64,
+    kind: u8,
+    size: (f64, f64),
+}
+
+fn robot_gen() -> impl Strategy<Value = RobotGen> {
+    (
+        (-5.0..5.0f64, -5.0..5.0f64),
+        (-2.0..2.0f64, -2.0..2.0f64),
+        (-5.0..5.0f64, -5.0..5.0f64),
+        any::<bool>(),
+        0.2..2.0f64,
+        0u8..3,
+        (0.3..1.0f64, 0.3..1.0f64),
+    )
+        .prop_map(|(start, mid, end, turning, speed, kind, size)| RobotGen {
+            start,
+            mid,
+            end,
+            turning,
+            speed,
+            kind,
+            size,
+        })
+}
+
+fn scenario_toml(robots: &[RobotGen], seed: u64, allow_reverse: bool) -> String {
+    let mut t = format!(
+        "[planner]\nsamples = 150\nneighbours = 8\nstep = 0.05\neta = 1.0\nd_star = 1.0\nu_max = 20.0\nmu = 1.0\nseed = {seed}\nmargin = 0.02\nallow_reverse = {allow_reverse}\n"
+    );
+    for (i, r) in robots.iter().enumerate() {
+        let path = if r.turning {
+            format!(
+                "{{ waypoints = [[{}, {}], [{}, {}], [{}, {}]], corner_radius = 0.3 }}",
+                r.start.0, r.start.1, r.mid.0, r.mid.1, r.end.0, r.end.1
+            )
+        } else {
+            format!(
+                "{{ waypoints = [[{}, {}], [{}, {}]] }}",
+                r.start.0, r.start.1, r.end.0, r.end.1
+            )
+        };
+        t.push_str(&format!(
+            "\n[[robots]]\nname = \"R{i}\"\nmax_speed = {}\nfootprint = {}\npath = {path}\n",
+            r.speed,
+            footprint_toml(r.kind, r.size.0, r.size.1)
+        ));
+    }
+    t
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_plan_is_collision_free_and_pareto_timed(
+        robots in proptest::collection::vec(robot_gen(), 2..4),
+        seed in 0u64..1000,
+    ) {
+        let text = scenario_toml(&robots, seed, false);
+        // Random paths may be invalid (a corner that does not fit) or start overlapping:
+        // those are rejected with an error, which other tests cover.
+        let Ok(sc) = Scenario::parse(&text, FsPath::new("random.toml")) else { return Ok(()) };
+        let Ok(outcome) = paracord_planner::plan(&sc, &mut |_| {}) else { return Ok(()) };
+        for sol in [&outcome.time_only, &outcome.time_safety] {
+            if let Err(e) = verify(&outcome.space, &sol.plan) {
+                return Err(TestCaseError::fail(format!("{e}\nscenario:\n{text}")));
+            }
+            prop_assert!(sol.metrics.min_clearance >= sc.params.margin - TOL);
+            prop_assert!(sol.metrics.max_potential <= sc.params.safety.u_max);
+            prop_assert!((sol.metrics.makespan - sol.plan.makespan()).abs() < TOL);
+        }
+        // Lower bound: no robot can finish faster than at top speed all the way.
+        let lower = outcome.space.lengths.iter().zip(&outcome.space.max_speeds).map(|(l, v)| l / v).fold(0.0, f64::max);
+        prop_assert!(outcome.time_only.metrics.makespan >= lower - TOL);
+        // The time-only plan is never slower than the time + safety plan.
+        prop_assert!(outcome.time_only.metrics.makespan <= outcome.time_safety.metrics.makespan + TOL);
+    }
+}
+
+#[test]
+fn verifier_catches_a_collision_and_a_speeding_robot() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/paper-experiment.toml"
+    );
+    let sc = Scenario::load(FsPath::new(file)).unwrap();
+    let space = Space::new(&sc);
+    let (l1, l2) = (space.lengths[0], space.lengths[1]);
+    // Both robots driving through the crossing together at their own top speeds collide.
+    let t = (l1 / 0.2f64).max(l2 / 0.1);
+    let straight = Plan {
+        dim: 2,
+        times: vec![0.0, t],
+        states: vec![0.0, 0.0, l1, l2],
+    };
+    let e = verify(&space, &straight).unwrap_err();
+    assert!(e.contains("clearance"), "{e}");
+    // The same path in half the time breaks the speed limit.
+    let fast = Plan {
+        dim: 2,
+        times: vec![0.0, t / 2.0],
+        states: vec![0.0, 0.0, l1, l2],
+    };
+    assert!(verify(&space, &fast).unwrap_err().contains("top speed"));
+}
+
+#[test]
+fn crossing_pair_yields_a_plan_with_the_known_lower_bound() {
+    // Two robots crossing at right angles; A is fast and far, B slow: B at top speed all the
+    // way is possible (A passes first), so the time-only optimum is B's L/v = 10 s and a
+    // plan cannot beat it.
+    let text = r#"
+        [planner]
+        samples = 400
+        step = 0.02
+        [[robots]]
+        name = "A"
+        max_speed = 2.0
+        footprint = { length = 0.4, width = 0.4 }
+        path = { waypoints = [[-3.0, 0.0], [3.0, 0.0]] }
+        [[robots]]
+        name = "B"
+        max_speed = 0.5
+        footprint = { radius = 0.2 }
+        path = { waypoints = [[0.0, -2.5], [0.0, 2.5]] }
+    "#;
+    let sc = Scenario::parse(text, FsPath::new("cross.toml")).unwrap();
+    let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
+    verify(&out.space, &out.time_only.plan).unwrap();
+    verify(&out.space, &out.time_safety.plan).unwrap();
+    let makespan = out.time_only.metrics.makespan;
+    assert!(makespan >= 10.0 - TOL);
+    assert!(
+        makespan < 10.0 * 1.05,
+        "time-only makespan {makespan} is more than 5% above the optimum 10 s"
+    );
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_roadmap() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/paper-experiment.toml"
+    );
+    let sc = Scenario::load(FsPath::new(file)).unwrap();
+    let json = |sc: &Scenario| {
+        let o = paracord_planner::plan(sc, &mut |_| {}).unwrap();
+        let size = RoadmapSize {
+            vertices: o.roadmap.len(),
+            edges: o.roadmap.edges.len(),
+        };
+        (
+            schedule_json(
+                sc,
+                &o.time_safety.plan,
+                &o.time_safety.metrics,
+                "time+safety",
+                o.time_safety.mu,
+                size,
+            ),
+            o.roadmap.states.clone(),
+        )
+    };
+    let (a, ra) = json(&sc);
+    let (b, rb) = json(&sc);
+    assert_eq!(a, b);
+    assert_eq!(ra, rb);
+    let mut other = sc.clone();
+    other.params.seed += 1;
+    let (_, rc) = json(&other);
+    assert_ne!(ra, rc, "a different seed must sample a different roadmap");
+}
+
+#[test]
+fn reversing_allowed_still_keeps_every_property_but_direction() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/paper-experiment.toml"
+    );
+    let mut sc = Scenario::load(FsPath::new(file)).unwrap();
+    sc.params.allow_reverse = true;
+    sc.params.samples = 400;
+    let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
+    let plan = &out.time_safety.plan;
+    for k in 0..plan.len() - 1 {
+        let v = plan.leg_velocity(k);
+        let top = v
+            .iter()
+            .zip(&out.space.max_speeds)
+            .map(|(v, m)| v.abs() / m)
+            .fold(0.0, f64::max);
+        assert!((top - 1.0).abs() < 1e-9);
+    }
+    assert!(out.time_safety.metrics.min_clearance >= sc.params.margin - TOL);
+}

@@ -1,0 +1,267 @@
+//! Runs `paracord plan` on every shipped scenario as a user would, then checks what it
+//! wrote, independently of the planner: the schedule is rebuilt from `schedule.json`
+//! alone (paths from their segments, footprints from their polygons) and re-checked at
+//! 1 cm of robot motion with the shared crate's collision test.
+
+#![allow(clippy::needless_range_loop)] // index loops over robots read clearer in checks
+
+use std::f64::consts::PI;
+
+use paracord_shared::fleet::Fleet;
+use paracord_tests::{paracord, read_schedule, shipped_scenarios, ScheduleFile};
+
+const TOL: f64 = 1e-9;
+
+fn check_schedule(name: &str, sch: &ScheduleFile) {
+    let paths: Vec<_> = sch.robots.iter().map(|r| r.rebuild_path()).collect();
+    let fps: Vec<_> = sch.robots.iter().map(|r| r.rebuild_footprint()).collect();
+    let fleet = Fleet {
+        paths: &paths,
+        footprints: &fps,
+    };
+    let m = paths.len();
+    for (r, p) in sch.robots.iter().zip(&paths) {
+        assert!(
+            (r.path_length - p.length()).abs() < 1e-9,
+            "{name}: path_length of {}",
+            r.name
+        );
+        // Counter-clockwise footprint.
+        let v = &r.footprint;
+        let area2: f64 = (0..v.len())
+            .map(|i| {
+                let (a, b) = (v[i], v[(i + 1) % v.len()]);
+                a[0] * b[1] - a[1] * b[0]
+            })
+            .sum();
+        assert!(
+            area2 > 0.0,
+            "{name}: footprint of {} is not counter-clockwise",
+            r.name
+        );
+    }
+    let first = &sch.knots[0];
+    let last = sch.knots.last().unwrap();
+    assert_eq!(first.t, 0.0);
+    assert!(
+        first.s.iter().all(|s| *s == 0.0),
+        "{name}: does not start at 0"
+    );
+    for i in 0..m {
+        assert!(
+            (last.s[i] - paths[i].length()).abs() < TOL,
+            "{name}: robot {i} does not reach its goal"
+        );
+    }
+    assert!((last.t - sch.metrics.makespan).abs() < TOL);
+    assert!((sch.metrics.motion_cost - sch.metrics.makespan).abs() < 1e-6);
+    assert!(sch.metrics.min_clearance >= sch.planner.margin - TOL);
+    let mut worst = f64::INFINITY;
+    let mut x = vec![0.0; m];
+    for w in sch.knots.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let dt = b.t - a.t;
+        assert!(dt > 0.0, "{name}: knot times must increase");
+        let mut top = 0.0f64;
+        for i in 0..m {
+            let v = (b.s[i] - a.s[i]) / dt;
+            assert!(
+                v >= -TOL || sch.planner.allow_reverse,
+                "{name}: robot {i} reverses"
+            );
+            let ratio = v.abs() / sch.robots[i].max_speed;
+            assert!(
+                ratio <= 1.0 + 1e-9,
+                "{name}: robot {i} over its top speed ({v})"
+            );
+            top = top.max(ratio);
+        }
+        assert!(
+            top >= 1.0 - 1e-9,
+            "{name}: no robot at top speed between t = {} and {}",
+            a.t,
+            b.t
+        );
+        // Re-check at 1 cm of robot motion.
+        let longest = (0..m).map(|i| (b.s[i] - a.s[i]).abs()).fold(0.0, f64::max);
+        let n = (longest / 0.01).ceil().max(1.0) as usize;
+        for j in 0..=n {
+            let f = j as f64 / n as f64;
+            for i in 0..m {
+                x[i] = a.s[i] + (b.s[i] - a.s[i]) * f;
+            }
+            let c = fleet.closest(&x);
+            worst = worst.min(c.clearance);
+            assert!(
+                c.clearance >= sch.planner.margin - TOL,
+                "{name}: clearance {} at {x:?}",
+                c.clearance
+            );
+            assert!(
+                fleet.first_collision(&x, 0.0, &[]).is_none(),
+                "{name}: overlap at {x:?}"
+            );
+        }
+    }
+    assert!(
+        worst >= sch.metrics.min_clearance - 1e-3,
+        "{name}: reported min_clearance is not the minimum"
+    );
+}
+
+fn check_csv(name: &str, sch: &ScheduleFile, csv: &str) {
+    let paths: Vec<_> = sch.robots.iter().map(|r| r.rebuild_path()).collect();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,robot,s,v,x,y,theta"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let m = sch.robots.len();
+    assert_eq!(rows.len() % m, 0);
+    let steps = rows.len() / m;
+    let expected = (sch.metrics.makespan / sch.dt - 1e-9).ceil() as usize + 1;
+    assert_eq!(
+        steps, expected,
+        "{name}: rows every dt up to and including the makespan"
+    );
+    for (k, group) in rows.chunks(m).enumerate() {
+        let t: f64 = group[0][0].parse().unwrap();
+        let want_t = if k + 1 == steps {
+            sch.metrics.makespan
+        } else {
+            k as f64 * sch.dt
+        };
+        assert!(
+            (t - want_t).abs() < 1e-5,
+            "{name}: row time {t}, expected {want_t}"
+        );
+        for (i, row) in group.iter().enumerate() {
+            assert_eq!(row.len(), 7);
+            assert_eq!(row[0], group[0][0], "{name}: rows ordered by t then robot");
+            assert_eq!(row[1], sch.robots[i].name);
+            let num = |j: usize| row[j].parse::<f64>().unwrap();
+            let (s, v, xx, yy, th) = (num(2), num(3), num(4), num(5), num(6));
+            assert!(th > -PI && th <= PI, "{name}: theta {th} out of (-pi, pi]");
+            assert!(v <= sch.robots[i].max_speed + 1e-5 && v >= -1e-6);
+            if k + 1 == steps {
+                assert_eq!(v, 0.0);
+                assert!((s - paths[i].length()).abs() < 1e-5);
+            }
+            let pose = paths[i].pose(s);
+            assert!((pose.position.x - xx).abs() < 1e-5 && (pose.position.y - yy).abs() < 1e-5);
+        }
+    }
+}
+
+#[test]
+fn every_shipped_scenario_plans_and_its_outputs_check_out() {
+    let scenarios = shipped_scenarios();
+    assert!(
+        scenarios.len() >= 4,
+        "expected the shipped scenarios in config/"
+    );
+    for file in scenarios {
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        let dir = tempfile::tempdir().unwrap();
+        let out = paracord(&[
+            "plan",
+            file.to_str().unwrap(),
+            "--out",
+            dir.path().to_str().unwrap(),
+            "-q",
+        ]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{name}: {}\n{}",
+            stdout,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            stdout.contains("time only") && stdout.contains("time+safety"),
+            "{name}: table missing:\n{stdout}"
+        );
+        for (json, csv) in [
+            ("schedule.json", "trajectory.csv"),
+            ("schedule-time-only.json", "trajectory-time-only.csv"),
+        ] {
+            let sch = read_schedule(&dir.path().join(json));
+            assert_eq!(sch.scenario, name);
+            check_schedule(&format!("{name}/{json}"), &sch);
+            let text = std::fs::read_to_string(dir.path().join(csv)).unwrap();
+            check_csv(&format!("{name}/{csv}"), &sch, &text);
+        }
+        let safe = read_schedule(&dir.path().join("schedule.json"));
+        let fast = read_schedule(&dir.path().join("schedule-time-only.json"));
+        assert!(
+            fast.metrics.makespan <= safe.metrics.makespan + TOL,
+            "{name}: time-only plan slower than time+safety"
+        );
+        assert!(
+            safe.metrics.safety_cost <= fast.metrics.safety_cost + 1e-6
+                || safe.metrics.makespan < fast.metrics.makespan,
+            "{name}: the time+safety plan is dominated by the time-only plan"
+        );
+    }
+}
+
+#[test]
+fn same_seed_gives_byte_identical_schedules_and_flags_override() {
+    let file = "config/paper-experiment.toml";
+    let run = |extra: &[&str]| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut args = vec!["plan", file, "--out", dir.path().to_str().unwrap(), "-q"];
+        args.extend_from_slice(extra);
+        let out = paracord(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let read = |f: &str| std::fs::read(dir.path().join(f)).unwrap();
+        (
+            read("schedule.json"),
+            read("schedule-time-only.json"),
+            read("trajectory.csv"),
+        )
+    };
+    let a = run(&[]);
+    let b = run(&[]);
+    assert!(
+        a == b,
+        "the same scenario and seed must give byte-identical outputs"
+    );
+    let c = run(&[
+        "--seed",
+        "7",
+        "--samples",
+        "300",
+        "--mu",
+        "5",
+        "--dt",
+        "0.05",
+    ]);
+    assert_ne!(a.0, c.0);
+    let text = String::from_utf8(c.0).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["dt"], 0.05);
+    assert_eq!(v["mu"], 5.0);
+    assert_eq!(v["planner"]["seed"], 7);
+    assert_eq!(v["planner"]["samples"], 300);
+}
+
+#[test]
+fn help_explains_the_plan_command() {
+    let out = paracord(&["plan", "--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for word in [
+        "SCENARIO",
+        "--out",
+        "--mu",
+        "--samples",
+        "--seed",
+        "--dt",
+        "schedule.json",
+    ] {
+        assert!(text.contains(word), "plan --help lacks {word}:\n{text}");
+    }
+}
