@@ -125,6 +125,7 @@ pub fn schedule_json(
                         start,
                         heading,
                         length,
+                        ..
                     } => SegmentOut::Line {
                         start: [start.x, start.y],
                         heading,

@@ -6,6 +6,7 @@
 //! the planner and the executor call these same functions.
 
 use crate::footprint::{clearance, collides, Footprint, Placed};
+use crate::geometry::Pose;
 use crate::path::Path;
 use crate::safety::{pair_distance, EstimatedPath, SafetyParams};
 use crate::MAX_ROBOTS;
@@ -50,17 +51,23 @@ impl<'a> Fleet<'a> {
         self.len() == 0
     }
 
-    fn placed(&self, s: &[f64], out: &mut heapless::Vec<Placed, MAX_ROBOTS>) {
-        out.clear();
-        let robots = self
-            .paths
-            .iter()
-            .zip(self.footprints)
-            .zip(s)
-            .take(MAX_ROBOTS);
-        for ((path, footprint), &si) in robots {
-            let _ = out.push(footprint.place(&path.pose(si)));
+    fn poses(&self, s: &[f64]) -> heapless::Vec<Pose, MAX_ROBOTS> {
+        let mut out = heapless::Vec::new();
+        for (path, &si) in self.paths.iter().zip(s).take(self.len()) {
+            let _ = out.push(path.pose(si));
         }
+        out
+    }
+
+    fn place(&self, i: usize, pose: &Pose) -> Placed {
+        self.footprints[i].place(pose)
+    }
+
+    /// Lower bound on the clearance of robots `i` and `j` from their bounding circles.
+    fn bound(&self, poses: &[Pose], i: usize, j: usize) -> f64 {
+        (poses[i].position - poses[j].position).norm()
+            - self.footprints[i].radius()
+            - self.footprints[j].radius()
     }
 
     /// The first pair (in index order) whose footprints come closer than
@@ -72,12 +79,15 @@ impl<'a> Fleet<'a> {
         margin: f64,
         inflation: &[f64],
     ) -> Option<(usize, usize)> {
-        let mut placed = heapless::Vec::new();
-        self.placed(s, &mut placed);
+        let poses = self.poses(s);
         let infl = |i: usize| inflation.get(i).copied().unwrap_or(0.0);
-        for i in 0..placed.len() {
-            for j in i + 1..placed.len() {
-                if collides(&placed[i], &placed[j], margin + infl(i) + infl(j)) {
+        for i in 0..poses.len() {
+            for j in i + 1..poses.len() {
+                let need = margin + infl(i) + infl(j);
+                if self.bound(&poses, i, j) >= need {
+                    continue;
+                }
+                if collides(&self.place(i, &poses[i]), &self.place(j, &poses[j]), need) {
                     return Some((i, j));
                 }
             }
@@ -87,15 +97,19 @@ impl<'a> Fleet<'a> {
 
     /// The smallest footprint clearance over all pairs.
     pub fn closest(&self, s: &[f64]) -> Closest {
-        let mut placed = heapless::Vec::new();
-        self.placed(s, &mut placed);
+        let poses = self.poses(s);
         let mut best = Closest {
             clearance: f64::INFINITY,
             pair: None,
         };
-        for i in 0..placed.len() {
-            for j in i + 1..placed.len() {
-                let c = clearance(&placed[i], &placed[j]);
+        for i in 0..poses.len() {
+            for j in i + 1..poses.len() {
+                // Pairs whose bounding circles are farther apart than the best so far
+                // cannot be closer.
+                if self.bound(&poses, i, j) >= best.clearance {
+                    continue;
+                }
+                let c = clearance(&self.place(i, &poses[i]), &self.place(j, &poses[j]));
                 if c < best.clearance {
                     best = Closest {
                         clearance: c,

@@ -233,10 +233,7 @@ mod tests {
     use super::*;
 
     fn at(x: f64, y: f64, heading: f64) -> Pose {
-        Pose {
-            position: vec2(x, y),
-            heading,
-        }
+        Pose::new(vec2(x, y), heading)
     }
 
     #[test]

@@ -62,13 +62,25 @@ pub struct Pose {
     pub position: Vec2,
     /// Heading of the body x axis (the path tangent), radians in (-pi, pi].
     pub heading: f64,
+    /// Unit vector along the heading (kept so that hot loops need no trigonometry).
+    pub tangent: Vec2,
 }
 
 impl Pose {
+    /// A pose at `position` heading `heading` radians.
+    #[inline]
+    pub fn new(position: Vec2, heading: f64) -> Pose {
+        Pose {
+            position,
+            heading: wrap_angle(heading),
+            tangent: unit(heading),
+        }
+    }
+
     /// Maps a point from the body frame into the world frame.
     #[inline]
     pub fn transform(&self, body: Vec2) -> Vec2 {
-        let (s, c) = libm::sincos(self.heading);
+        let (c, s) = (self.tangent.x, self.tangent.y);
         self.position + vec2(c * body.x - s * body.y, s * body.x + c * body.y)
     }
 }
@@ -96,10 +108,7 @@ mod tests {
 
     #[test]
     fn pose_transform_rotates_then_translates() {
-        let pose = Pose {
-            position: vec2(1.0, 2.0),
-            heading: PI / 2.0,
-        };
+        let pose = Pose::new(vec2(1.0, 2.0), PI / 2.0);
         let w = pose.transform(vec2(1.0, 0.0));
         assert!((w - vec2(1.0, 3.0)).norm() < 1e-12);
     }

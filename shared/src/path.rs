@@ -23,6 +23,8 @@ pub enum Segment {
         start: Vec2,
         /// Direction of travel, radians.
         heading: f64,
+        /// Unit vector of the direction of travel.
+        direction: Vec2,
         /// Length, metres.
         length: f64,
     },
@@ -59,9 +61,15 @@ impl Segment {
     /// Pose at arc length `u` from the start of this segment.
     pub fn pose(&self, u: f64) -> Pose {
         match *self {
-            Segment::Line { start, heading, .. } => Pose {
-                position: start + unit(heading) * u,
-                heading: wrap_angle(heading),
+            Segment::Line {
+                start,
+                heading,
+                direction,
+                ..
+            } => Pose {
+                position: start + direction * u,
+                heading,
+                tangent: direction,
             },
             Segment::Arc {
                 center,
@@ -71,9 +79,11 @@ impl Segment {
             } => {
                 let sign = turn.signum();
                 let phi = start_angle + sign * u / radius;
+                let radial = unit(phi);
                 Pose {
-                    position: center + unit(phi) * radius,
+                    position: center + radial * radius,
                     heading: wrap_angle(phi + sign * PI / 2.0),
+                    tangent: vec2(-radial.y, radial.x) * sign,
                 }
             }
         }
@@ -340,6 +350,7 @@ impl PathBuilder {
         let seg = Segment::Line {
             start: self.position,
             heading: self.heading,
+            direction: unit(self.heading),
             length,
         };
         self.push(seg)

@@ -39,7 +39,7 @@ pub enum EstimatedPath {
 impl EstimatedPath {
     /// The estimated path of a robot at `pose` on a path of signed curvature `curvature`.
     pub fn at(pose: &Pose, curvature: f64) -> EstimatedPath {
-        let t = vec2(libm::cos(pose.heading), libm::sin(pose.heading));
+        let t = pose.tangent;
         if curvature.abs() < LINE_CURVATURE {
             EstimatedPath::Line {
                 point: pose.position,
@@ -235,18 +235,12 @@ mod tests {
     use core::f64::consts::PI;
 
     fn line(x: f64, y: f64, heading: f64) -> (EstimatedPath, Vec2) {
-        let pose = Pose {
-            position: vec2(x, y),
-            heading,
-        };
+        let pose = Pose::new(vec2(x, y), heading);
         (EstimatedPath::at(&pose, 0.0), pose.position)
     }
 
     fn circle(x: f64, y: f64, heading: f64, k: f64) -> (EstimatedPath, Vec2) {
-        let pose = Pose {
-            position: vec2(x, y),
-            heading,
-        };
+        let pose = Pose::new(vec2(x, y), heading);
         (EstimatedPath::at(&pose, k), pose.position)
     }
 
