@@ -1,7 +1,10 @@
 //! The coordination roadmap (section 4): sampling with collision transfer (Algorithm 1)
 //! and k-nearest-neighbour connection with step-size checking (Algorithm 2).
 //!
-//! Vertex 0 is the start `(0, ..., 0)` and vertex 1 the goal `(L_1, ..., L_m)`. With
+//! Vertex 0 is the start `(0, ..., 0)` and vertex 1 the goal `(L_1, ..., L_m)`. Samples
+//! are uniform in `[0, L_1] x ... x [0, L_m]`, except that a share [`ON_FACES`] of them has
+//! some coordinates put exactly at the robot's goal or start, so that the roadmap also
+//! covers the faces where robots wait. With
 //! `allow_reverse = false` every edge is directed so that no robot moves backwards along
 //! it, and each vertex is joined to its `k` nearest vertices ahead of it and its `k`
 //! nearest behind it (nearest in time: each coordinate scaled by the robot's top speed).
@@ -96,6 +99,13 @@ impl Sampler {
     }
 }
 
+/// Share of samples with at least one coordinate put exactly at a robot's goal or start.
+/// The roadmap then has vertices where some robots have finished (or not yet set off), so
+/// a robot can arrive early and wait there (a zero component) instead of creeping to the
+/// end with the others. Two thirds of those coordinates go to the goal, one third to the
+/// start.
+pub const ON_FACES: f64 = 0.2;
+
 /// Algorithm 1's transfer: move one randomly chosen robot along its path, one `step` at a
 /// time, until the state is usable. Tries the other direction, then the other robots.
 fn transfer(space: &Space, x: &mut [f64], rng: &mut Sampler) -> Option<f64> {
@@ -139,11 +149,21 @@ fn sample(
         states.extend_from_slice(&s);
     }
     let mut x = vec![0.0; m];
+    // Per coordinate, so that a share ON_FACES of samples has at least one on a face.
+    let per_coordinate = 1.0 - (1.0 - ON_FACES).powf(1.0 / m as f64);
+    let at_goal = per_coordinate * 2.0 / 3.0;
     let budget = samples.saturating_mul(20).max(100);
     while potentials.len() < samples + 2 && stats.drawn < budget {
         stats.drawn += 1;
         for (xi, l) in x.iter_mut().zip(&space.lengths) {
-            *xi = rng.unit() * l;
+            let u = rng.unit();
+            *xi = if u < at_goal {
+                *l
+            } else if u < per_coordinate {
+                0.0
+            } else {
+                rng.unit() * l
+            };
         }
         let u = match space.usable(&x) {
             Some(u) => u,
