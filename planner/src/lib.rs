@@ -10,7 +10,9 @@
 //! time + safety.
 
 pub mod export;
+pub mod figures;
 pub mod roadmap;
+pub mod saved;
 pub mod scenario;
 pub mod schedule;
 pub mod search;

@@ -7,6 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use paracord_planner::export::{self, RoadmapSize};
+use paracord_planner::saved::{read_schedule, SavedRoadmap};
 use paracord_planner::scenario::Scenario;
 use paracord_planner::{Outcome, Solution};
 
@@ -35,9 +36,25 @@ enum Command {
     /// Plan a scenario twice (time only, and time + safety), print both, write the schedules.
     ///
     /// Writes DIR/schedule.json (time + safety), DIR/schedule-time-only.json,
-    /// DIR/trajectory.csv and DIR/trajectory-time-only.csv. Exit code 1: bad input;
+    /// DIR/trajectory.csv, DIR/trajectory-time-only.csv and the figures:
+    /// coordination.svg/png (two robots) or coordination-pairs.svg/png (three or more),
+    /// velocities.svg/png, workspace.svg/png and animation.gif. Exit code 1: bad input;
     /// 3: no collision-free coordination found (nothing is written).
     Plan(PlanArgs),
+    /// Redraw the figures of a planned output directory from its saved files.
+    ///
+    /// Reads DIR/schedule.json and DIR/schedule-time-only.json (and DIR/roadmap.json when
+    /// present) and writes the figures into DIR.
+    Report(ReportArgs),
+}
+
+#[derive(Args)]
+struct ReportArgs {
+    /// The output directory of an earlier `paracord plan`.
+    dir: PathBuf,
+    /// Do not draw the roadmap even if DIR/roadmap.json exists.
+    #[arg(long)]
+    no_roadmap: bool,
 }
 
 #[derive(Args)]
@@ -65,6 +82,12 @@ struct PlanArgs {
     /// Print only the table, no progress.
     #[arg(long, short)]
     quiet: bool,
+    /// Also write DIR/roadmap.json and draw the roadmap in the coordination-space figure.
+    #[arg(long)]
+    roadmap: bool,
+    /// Do not draw figures (SVG, PNG and GIF); `paracord report DIR` can draw them later.
+    #[arg(long)]
+    no_figures: bool,
 }
 
 fn positive(name: &str, v: f64) -> anyhow::Result<f64> {
@@ -212,6 +235,51 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         "wrote {}/schedule.json, schedule-time-only.json, trajectory.csv, trajectory-time-only.csv",
         args.out.display()
     ));
+    if args.roadmap {
+        let path = args.out.join("roadmap.json");
+        let text = serde_json::to_string(&SavedRoadmap::of(&outcome.roadmap)).unwrap_or_default();
+        export::write_atomic(&path, &text)
+            .with_context(|| format!("cannot write {}", path.display()))
+            .map_err(input)?;
+    } else {
+        // A roadmap left from an earlier run would not match this plan.
+        let _ = std::fs::remove_file(args.out.join("roadmap.json"));
+    }
+    if !args.no_figures {
+        let files = figures(&args.out, false).map_err(input)?;
+        progress(&format!("drew {} figures", files.len()));
+    }
+    Ok(())
+}
+
+fn figures(dir: &std::path::Path, no_roadmap: bool) -> anyhow::Result<Vec<PathBuf>> {
+    let safe = read_schedule(&dir.join("schedule.json"))?;
+    let fast = read_schedule(&dir.join("schedule-time-only.json"))?;
+    let rm_path = dir.join("roadmap.json");
+    let roadmap = if !no_roadmap && rm_path.exists() {
+        Some(SavedRoadmap::read(&rm_path)?)
+    } else {
+        None
+    };
+    let inputs = paracord_planner::figures::Inputs {
+        safe: &safe,
+        fast: &fast,
+        roadmap: roadmap.as_ref(),
+    };
+    Ok(paracord_planner::figures::write_all(dir, &inputs)?)
+}
+
+fn run_report(args: ReportArgs) -> Result<(), (u8, anyhow::Error)> {
+    let t0 = Instant::now();
+    let files = figures(&args.dir, args.no_roadmap).map_err(|e| (EXIT_INPUT, e))?;
+    for f in &files {
+        println!("{}", f.display());
+    }
+    eprintln!(
+        "drew {} figures in {:.1} s",
+        files.len(),
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
@@ -219,6 +287,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Plan(args) => run_plan(args),
+        Command::Report(args) => run_report(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

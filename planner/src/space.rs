@@ -79,6 +79,40 @@ impl Space {
         }
     }
 
+    /// The space of robots given part by part (as read back from a schedule file).
+    pub fn from_parts(
+        paths: Vec<Path>,
+        footprints: Vec<Footprint>,
+        max_speeds: Vec<f64>,
+        margin: f64,
+        safety: SafetyParams,
+        step: f64,
+    ) -> Space {
+        let inflation = inflation(&paths, &footprints, step);
+        Space {
+            lengths: paths.iter().map(|p| p.length()).collect(),
+            max_speeds,
+            paths,
+            footprints,
+            inflation,
+            margin,
+            safety,
+            step,
+        }
+    }
+
+    /// The space of robots `i` and `j` alone (for pairwise projections).
+    pub fn pair(&self, i: usize, j: usize) -> Space {
+        Space::from_parts(
+            vec![self.paths[i].clone(), self.paths[j].clone()],
+            vec![self.footprints[i].clone(), self.footprints[j].clone()],
+            vec![self.max_speeds[i], self.max_speeds[j]],
+            self.margin,
+            self.safety,
+            self.step,
+        )
+    }
+
     /// Number of robots (the dimension of the space).
     pub fn dim(&self) -> usize {
         self.paths.len()

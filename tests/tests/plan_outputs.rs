@@ -151,6 +151,37 @@ fn check_csv(name: &str, sch: &ScheduleFile, csv: &str) {
     }
 }
 
+/// The figures of a plan with `m` robots, as `paracord plan` and `paracord report` write them.
+fn figure_files(m: usize) -> Vec<&'static str> {
+    let mut v = if m == 2 {
+        vec!["coordination.svg", "coordination.png"]
+    } else {
+        vec!["coordination-pairs.svg", "coordination-pairs.png"]
+    };
+    v.extend([
+        "velocities.svg",
+        "velocities.png",
+        "workspace.svg",
+        "workspace.png",
+        "animation.gif",
+    ]);
+    v
+}
+
+fn check_figures(name: &str, dir: &std::path::Path, m: usize) {
+    for f in figure_files(m) {
+        let bytes = std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{name}: {f}: {e}"));
+        assert!(bytes.len() > 2000, "{name}: {f} is nearly empty");
+        let ok = match f.rsplit('.').next() {
+            Some("png") => bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+            Some("gif") => bytes.starts_with(b"GIF89a"),
+            _ => std::str::from_utf8(&bytes)
+                .is_ok_and(|t| t.contains("<svg") && t.contains("</svg>")),
+        };
+        assert!(ok, "{name}: {f} is not a valid file of its kind");
+    }
+}
+
 #[test]
 fn every_shipped_scenario_plans_and_its_outputs_check_out() {
     let scenarios = shipped_scenarios();
@@ -189,6 +220,7 @@ fn every_shipped_scenario_plans_and_its_outputs_check_out() {
             let text = std::fs::read_to_string(dir.path().join(csv)).unwrap();
             check_csv(&format!("{name}/{csv}"), &sch, &text);
         }
+        check_figures(&name, dir.path(), fast_len(dir.path()));
         let safe = read_schedule(&dir.path().join("schedule.json"));
         let fast = read_schedule(&dir.path().join("schedule-time-only.json"));
         assert!(
@@ -203,12 +235,85 @@ fn every_shipped_scenario_plans_and_its_outputs_check_out() {
     }
 }
 
+fn fast_len(dir: &std::path::Path) -> usize {
+    read_schedule(&dir.join("schedule.json")).robots.len()
+}
+
+#[test]
+fn report_redraws_the_figures_from_saved_outputs_with_the_roadmap() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = paracord(&[
+        "plan",
+        "config/paper-experiment.toml",
+        "--out",
+        d,
+        "-q",
+        "--no-figures",
+        "--samples",
+        "200",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        !dir.path().join("coordination.png").exists(),
+        "--no-figures drew figures"
+    );
+    let out = paracord(&["report", d]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    check_figures("report", dir.path(), 2);
+    let plain = std::fs::read(dir.path().join("coordination.svg")).unwrap();
+    // With the roadmap saved, the coordination space also shows its vertices and edges.
+    let out = paracord(&[
+        "plan",
+        "config/paper-experiment.toml",
+        "--out",
+        d,
+        "-q",
+        "--roadmap",
+        "--samples",
+        "200",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rm: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("roadmap.json")).unwrap()).unwrap();
+    assert_eq!(rm["vertices"].as_array().unwrap().len(), 202);
+    let with_roadmap = std::fs::read(dir.path().join("coordination.svg")).unwrap();
+    assert!(
+        with_roadmap.len() > plain.len() + 10_000,
+        "the roadmap is not drawn"
+    );
+    // A directory without schedules is an input error, not a panic.
+    let empty = tempfile::tempdir().unwrap();
+    let out = paracord(&["report", empty.path().to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("schedule.json"));
+}
+
 #[test]
 fn same_seed_gives_byte_identical_schedules_and_flags_override() {
     let file = "config/paper-experiment.toml";
     let run = |extra: &[&str]| {
         let dir = tempfile::tempdir().unwrap();
-        let mut args = vec!["plan", file, "--out", dir.path().to_str().unwrap(), "-q"];
+        let mut args = vec![
+            "plan",
+            file,
+            "--out",
+            dir.path().to_str().unwrap(),
+            "-q",
+            "--no-figures",
+        ];
         args.extend_from_slice(extra);
         let out = paracord(&args);
         assert!(
