@@ -12,8 +12,10 @@
 pub mod fleet;
 pub mod footprint;
 pub mod geometry;
+pub mod msg;
 pub mod path;
 pub mod safety;
+pub mod wire;
 
 /// Largest fleet paracord coordinates. Scenarios with more robots are rejected.
 pub const MAX_ROBOTS: usize = 32;

@@ -1,0 +1,55 @@
+//! Schedules built by hand for the executor's tests.
+
+#![allow(dead_code)]
+
+use paracord_shared::wire::{encode, Schedule, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION};
+
+/// `m` robots on parallel-ish crossing lines through the origin region: robot i starts at
+/// angle i * pi / m on a circle of radius 5 and drives 10 m straight through the centre.
+/// The plan sends them one after another (robot i starts when robot i-1 has finished), so
+/// it is collision-free by construction.
+pub fn crossing_one_by_one(m: usize, speed: f64) -> Box<Schedule> {
+    let mut robots = Vec::new();
+    for i in 0..m {
+        let a = i as f64 * std::f64::consts::PI / m as f64;
+        let mut footprint = heapless::Vec::new();
+        for (x, y) in [(-0.2, -0.15), (0.2, -0.15), (0.2, 0.15), (-0.2, 0.15)] {
+            footprint.push([x, y]).unwrap();
+        }
+        let mut segments = heapless::Vec::new();
+        segments.push(WireSegment::Line(10.0)).unwrap();
+        robots.push(WireRobot {
+            name: heapless::String::try_from(format!("R{i}").as_str()).unwrap(),
+            max_speed: speed,
+            start: [-5.0 * a.cos(), -5.0 * a.sin()],
+            heading: a,
+            segments,
+            footprint,
+        });
+    }
+    let mut knots = Vec::new();
+    let mut s = vec![0.0; m];
+    let leg = 10.0 / speed;
+    knots.push(WireKnot { t: 0.0, s: heapless::Vec::from_slice(&s).unwrap() });
+    for i in 0..m {
+        s[i] = 10.0;
+        knots.push(WireKnot { t: (i + 1) as f64 * leg, s: heapless::Vec::from_slice(&s).unwrap() });
+    }
+    let header = WireHeader {
+        magic: MAGIC,
+        version: VERSION,
+        robots: m as u16,
+        knots: knots.len() as u32,
+        dt: 0.1,
+        eta: 0.01,
+        d_star: 1.0,
+        u_max: 1e6,
+        margin: 0.02,
+        step: 0.05,
+    };
+    let mut buf = vec![0u8; MAX_ENCODED];
+    let n = encode(&mut buf, &header, &robots, &knots).unwrap();
+    let mut sch = Box::new(Schedule::new());
+    sch.decode_from(&buf[..n]).unwrap();
+    sch
+}

@@ -1,0 +1,161 @@
+//! The fixed-size messages that cross shared memory between the executor and the robot
+//! drivers. Every type is `#[repr(C)]`, plain old data and [`ZeroCopySend`], with an
+//! explicit iceoryx2 type name so that every binary sees the same type.
+//!
+//! Enumerations travel as `u32` codes, never as Rust enums: a message from another process
+//! may hold any bit pattern, and an unknown code must be rejected, not trusted.
+
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+
+use crate::MAX_ROBOTS;
+
+/// What the executor asks of a robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Mode {
+    /// Follow the plan at its pace.
+    Run = 1,
+    /// Follow the plan at reduced pace (risk above the warning level).
+    Slow = 2,
+    /// Stand still: every setpoint is zero until the cause clears.
+    Hold = 3,
+    /// The run is over (finished or aborted): stand still.
+    Stop = 4,
+}
+
+impl Mode {
+    /// The mode of a wire code, or `None` for an unknown code.
+    pub fn from_code(code: u32) -> Option<Mode> {
+        match code {
+            1 => Some(Mode::Run),
+            2 => Some(Mode::Slow),
+            3 => Some(Mode::Hold),
+            4 => Some(Mode::Stop),
+            _ => None,
+        }
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Run => "run",
+            Mode::Slow => "slow",
+            Mode::Hold => "hold",
+            Mode::Stop => "stop",
+        }
+    }
+}
+
+/// What a driver says of its robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum DriverStatus {
+    /// Following setpoints.
+    Ok = 1,
+    /// Stopped by its own watchdog (setpoints too old).
+    Watchdog = 2,
+    /// A fault on the robot (motor, e-stop): it cannot move.
+    Fault = 3,
+}
+
+impl DriverStatus {
+    /// The status of a wire code, or `None` for an unknown code.
+    pub fn from_code(code: u32) -> Option<DriverStatus> {
+        match code {
+            1 => Some(DriverStatus::Ok),
+            2 => Some(DriverStatus::Watchdog),
+            3 => Some(DriverStatus::Fault),
+            _ => None,
+        }
+    }
+}
+
+/// One velocity setpoint for one robot, sent every control cycle.
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::Setpoint")]
+pub struct Setpoint {
+    /// Increases by one with every setpoint sent to this robot.
+    pub seq: u64,
+    /// Plan time tau the setpoint belongs to, s.
+    pub plan_time: f64,
+    /// Send time on the monotonic clock, ns.
+    pub send_time_ns: u64,
+    /// Commanded speed along the path, m/s.
+    pub velocity: f64,
+    /// Where the plan has the robot at `plan_time`, m along its path.
+    pub reference_s: f64,
+    /// [`Mode`] code.
+    pub mode: u32,
+    /// Index of the robot in the schedule.
+    pub robot: u32,
+}
+
+/// A driver's report of its robot.
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::Feedback")]
+pub struct Feedback {
+    /// Increases by one with every report.
+    pub seq: u64,
+    /// Time of the measurement on the driver's monotonic clock, ns.
+    pub time_ns: u64,
+    /// Position along the path, m.
+    pub s: f64,
+    /// Speed along the path, m/s.
+    pub v: f64,
+    /// World x, m.
+    pub x: f64,
+    /// World y, m.
+    pub y: f64,
+    /// Heading, rad.
+    pub theta: f64,
+    /// Sequence number of the last setpoint the driver applied.
+    pub setpoint_seq: u64,
+    /// [`DriverStatus`] code.
+    pub status: u32,
+    /// Index of the robot in the schedule.
+    pub robot: u32,
+}
+
+impl Feedback {
+    /// True when every number is finite and the status code is known.
+    pub fn is_well_formed(&self) -> bool {
+        [self.s, self.v, self.x, self.y, self.theta].iter().all(|x| x.is_finite())
+            && DriverStatus::from_code(self.status).is_some()
+    }
+}
+
+/// The executor's state, published every cycle for monitors and tests.
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("paracord::ExecutorStatus")]
+pub struct ExecutorStatus {
+    /// Cycle number.
+    pub cycle: u64,
+    /// Time of the cycle on the executor's clock, ns.
+    pub time_ns: u64,
+    /// Plan time tau, s.
+    pub plan_time: f64,
+    /// `U_rep` at the actual coordination state.
+    pub u_rep: f64,
+    /// Smallest footprint clearance at the actual state, m.
+    pub min_clearance: f64,
+    /// Deadlines missed so far.
+    pub overruns: u64,
+    /// Planned minus actual position per robot, m (robots beyond `robots` are 0).
+    pub tracking_error: [f64; MAX_ROBOTS],
+    /// [`Mode`] code.
+    pub mode: u32,
+    /// Number of robots.
+    pub robots: u32,
+    /// Robot that caused the current hold, or -1.
+    pub hold_robot: i32,
+    /// Code of the hold's cause (see the executor's `HoldCause`), 0 when not holding.
+    pub hold_cause: u32,
+}
+
+const _: () = assert!(core::mem::size_of::<Setpoint>() == 48);
+const _: () = assert!(core::mem::size_of::<Feedback>() == 72);
+const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 8 * MAX_ROBOTS + 16);

@@ -1,0 +1,406 @@
+//! The schedule as it travels through shared memory: postcard bytes with a format
+//! version, decoded in place into fixed-capacity storage ([`Schedule`]).
+//!
+//! The bytes are a [`WireHeader`], then one [`WireRobot`] per robot, then one [`WireKnot`]
+//! per knot, each postcard-encoded. Decoding reads them one at a time, so no large value is
+//! ever built on the stack, and checks everything: a truncated, corrupted, wrong-version or
+//! over-capacity schedule is rejected with a [`WireError`] and leaves the destination empty.
+
+use core::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use crate::fleet::Fleet;
+use crate::footprint::Footprint;
+use crate::geometry::vec2;
+use crate::path::{Path, PathBuilder};
+use crate::safety::SafetyParams;
+use crate::{MAX_FOOTPRINT_VERTICES, MAX_ROBOTS, MAX_SEGMENTS};
+
+/// First bytes of every encoded schedule.
+pub const MAGIC: [u8; 4] = *b"PCSC";
+/// Version of the encoding; a decoder takes only its own version.
+pub const VERSION: u16 = 1;
+/// Largest number of knots in a schedule.
+pub const MAX_KNOTS: usize = 1024;
+/// Longest robot name, bytes.
+pub const MAX_NAME: usize = 32;
+/// Largest encoded schedule, bytes (a bound for shared-memory slices).
+pub const MAX_ENCODED: usize = 64 + MAX_ROBOTS * (MAX_NAME + 48 + MAX_SEGMENTS * 18 + MAX_FOOTPRINT_VERTICES * 16) + MAX_KNOTS * (10 + 8 * (MAX_ROBOTS + 1));
+
+/// The header of an encoded schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WireHeader {
+    /// [`MAGIC`].
+    pub magic: [u8; 4],
+    /// [`VERSION`].
+    pub version: u16,
+    /// Number of robots that follow.
+    pub robots: u16,
+    /// Number of knots that follow the robots.
+    pub knots: u32,
+    /// Trajectory period of the plan, s.
+    pub dt: f64,
+    /// Safety potential eta.
+    pub eta: f64,
+    /// Safety potential d*, m.
+    pub d_star: f64,
+    /// Potential limit U_max.
+    pub u_max: f64,
+    /// Clearance margin, m.
+    pub margin: f64,
+    /// Planner step, m.
+    pub step: f64,
+}
+
+/// One segment of a robot's path.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum WireSegment {
+    /// A straight line of this length, m.
+    Line(f64),
+    /// An arc: radius (m) and signed turn (rad, positive left).
+    Arc(f64, f64),
+}
+
+/// One robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WireRobot {
+    /// Name.
+    pub name: heapless::String<MAX_NAME>,
+    /// Top speed, m/s.
+    pub max_speed: f64,
+    /// Start of the path, m.
+    pub start: [f64; 2],
+    /// Heading at the start, rad.
+    pub heading: f64,
+    /// The path's segments.
+    pub segments: heapless::Vec<WireSegment, MAX_SEGMENTS>,
+    /// The footprint polygon, body frame, counter-clockwise.
+    pub footprint: heapless::Vec<[f64; 2], MAX_FOOTPRINT_VERTICES>,
+}
+
+/// One knot of the coordination path in time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WireKnot {
+    /// Time, s.
+    pub t: f64,
+    /// Position of each robot along its path, m.
+    pub s: heapless::Vec<f64, MAX_ROBOTS>,
+}
+
+/// Why encoded schedule bytes were rejected.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WireError {
+    /// The bytes end before the schedule does.
+    Truncated,
+    /// The bytes do not decode (corrupted, or a list over its capacity).
+    Corrupt,
+    /// The bytes do not start with [`MAGIC`].
+    NotASchedule,
+    /// Another version of the encoding.
+    Version {
+        /// The version found.
+        found: u16,
+    },
+    /// More robots than [`MAX_ROBOTS`], or fewer than two.
+    RobotCount {
+        /// The count found.
+        found: usize,
+    },
+    /// More knots than [`MAX_KNOTS`], or fewer than two.
+    KnotCount {
+        /// The count found.
+        found: usize,
+    },
+    /// A parameter of the header is not a finite positive number.
+    BadParameter(&'static str),
+    /// Robot `index` is invalid (name, speed, path or footprint).
+    BadRobot {
+        /// Index of the robot.
+        index: usize,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// Knot `index` is invalid (wrong length, not finite, time not increasing, off a path).
+    BadKnot {
+        /// Index of the knot.
+        index: usize,
+    },
+    /// Bytes are left after the last knot.
+    TrailingBytes {
+        /// How many.
+        count: usize,
+    },
+}
+
+impl fmt::Display for WireError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            WireError::Truncated => write!(f, "the schedule is truncated"),
+            WireError::Corrupt => write!(f, "the schedule is corrupted (or a list exceeds its capacity)"),
+            WireError::NotASchedule => write!(f, "the bytes are not a paracord schedule"),
+            WireError::Version { found } => write!(f, "schedule format version {found}, this executor reads version {VERSION}"),
+            WireError::RobotCount { found } => write!(f, "{found} robots: a schedule has 2 to {MAX_ROBOTS}"),
+            WireError::KnotCount { found } => write!(f, "{found} knots: a schedule has 2 to {MAX_KNOTS}"),
+            WireError::BadParameter(what) => write!(f, "the schedule's {what} is not a finite number > 0"),
+            WireError::BadRobot { index, what } => write!(f, "robot {index} of the schedule: {what}"),
+            WireError::BadKnot { index } => write!(
+                f,
+                "knot {index} of the schedule is invalid (wrong length, not finite, time not increasing, or off a path)"
+            ),
+            WireError::TrailingBytes { count } => write!(f, "{count} unexpected bytes after the schedule"),
+        }
+    }
+}
+
+/// A knot in fixed storage: positions beyond the robot count are zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Knot {
+    /// Time, s.
+    pub t: f64,
+    /// Positions, m.
+    pub s: [f64; MAX_ROBOTS],
+}
+
+/// A decoded schedule in fixed-capacity storage (about 450 KB: keep it boxed).
+#[derive(Clone, Debug)]
+pub struct Schedule {
+    /// Trajectory period of the plan, s.
+    pub dt: f64,
+    /// Safety potential parameters.
+    pub safety: SafetyParams,
+    /// Clearance margin, m.
+    pub margin: f64,
+    /// Planner step, m.
+    pub step: f64,
+    /// Robot names.
+    pub names: heapless::Vec<heapless::String<MAX_NAME>, MAX_ROBOTS>,
+    /// Top speeds, m/s.
+    pub max_speeds: heapless::Vec<f64, MAX_ROBOTS>,
+    /// Paths.
+    pub paths: heapless::Vec<Path, MAX_ROBOTS>,
+    /// Footprints.
+    pub footprints: heapless::Vec<Footprint, MAX_ROBOTS>,
+    /// Knots of the coordination path in time.
+    pub knots: heapless::Vec<Knot, MAX_KNOTS>,
+}
+
+fn take<'a, T: Deserialize<'a>>(bytes: &'a [u8]) -> Result<(T, &'a [u8]), WireError> {
+    postcard::take_from_bytes(bytes).map_err(|e| match e {
+        postcard::Error::DeserializeUnexpectedEnd => WireError::Truncated,
+        _ => WireError::Corrupt,
+    })
+}
+
+impl Default for Schedule {
+    fn default() -> Self {
+        Schedule::new()
+    }
+}
+
+impl Schedule {
+    /// An empty schedule.
+    pub fn new() -> Schedule {
+        Schedule {
+            dt: 0.0,
+            safety: SafetyParams { eta: 1.0, d_star: 1.0, u_max: 1.0 },
+            margin: 0.0,
+            step: 0.0,
+            names: heapless::Vec::new(),
+            max_speeds: heapless::Vec::new(),
+            paths: heapless::Vec::new(),
+            footprints: heapless::Vec::new(),
+            knots: heapless::Vec::new(),
+        }
+    }
+
+    fn clear(&mut self) {
+        self.names.clear();
+        self.max_speeds.clear();
+        self.paths.clear();
+        self.footprints.clear();
+        self.knots.clear();
+    }
+
+    /// Decodes `bytes` into `self`, replacing what was there. On error `self` is empty.
+    pub fn decode_from(&mut self, bytes: &[u8]) -> Result<(), WireError> {
+        self.clear();
+        let r = self.decode_inner(bytes);
+        if r.is_err() {
+            self.clear();
+        }
+        r
+    }
+
+    fn decode_inner(&mut self, bytes: &[u8]) -> Result<(), WireError> {
+        if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
+            return Err(if bytes.is_empty() { WireError::Truncated } else { WireError::NotASchedule });
+        }
+        let (h, mut rest): (WireHeader, _) = take(bytes)?;
+        if h.version != VERSION {
+            return Err(WireError::Version { found: h.version });
+        }
+        let m = h.robots as usize;
+        if !(2..=MAX_ROBOTS).contains(&m) {
+            return Err(WireError::RobotCount { found: m });
+        }
+        let n = h.knots as usize;
+        if !(2..=MAX_KNOTS).contains(&n) {
+            return Err(WireError::KnotCount { found: n });
+        }
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        for (x, what) in [(h.dt, "dt"), (h.step, "step"), (h.eta, "eta"), (h.d_star, "d_star"), (h.u_max, "u_max")] {
+            if !positive(x) {
+                return Err(WireError::BadParameter(what));
+            }
+        }
+        if !(h.margin.is_finite() && h.margin >= 0.0) {
+            return Err(WireError::BadParameter("margin"));
+        }
+        self.dt = h.dt;
+        self.step = h.step;
+        self.margin = h.margin;
+        self.safety = SafetyParams { eta: h.eta, d_star: h.d_star, u_max: h.u_max };
+        for index in 0..m {
+            let (r, next): (WireRobot, _) = take(rest)?;
+            rest = next;
+            let bad = |what| WireError::BadRobot { index, what };
+            if r.name.is_empty() {
+                return Err(bad("empty name"));
+            }
+            if !positive(r.max_speed) {
+                return Err(bad("top speed is not a finite number > 0"));
+            }
+            let mut b = PathBuilder::new(vec2(r.start[0], r.start[1]), r.heading);
+            for seg in &r.segments {
+                b = match *seg {
+                    WireSegment::Line(len) => b.line(len),
+                    WireSegment::Arc(radius, turn) => b.arc(radius, turn),
+                }
+                .map_err(|_| bad("invalid path"))?;
+            }
+            let path = b.build().map_err(|_| bad("invalid path"))?;
+            let mut pts = [vec2(0.0, 0.0); MAX_FOOTPRINT_VERTICES];
+            for (p, q) in pts.iter_mut().zip(&r.footprint) {
+                *p = vec2(q[0], q[1]);
+            }
+            let fp = Footprint::polygon(&pts[..r.footprint.len()]).map_err(|_| bad("invalid footprint"))?;
+            // Capacities equal MAX_ROBOTS and m <= MAX_ROBOTS: these pushes cannot fail.
+            let _ = self.names.push(r.name);
+            let _ = self.max_speeds.push(r.max_speed);
+            let _ = self.paths.push(path);
+            let _ = self.footprints.push(fp);
+        }
+        for index in 0..n {
+            let (k, next): (WireKnot, _) = take(rest)?;
+            rest = next;
+            let bad = WireError::BadKnot { index };
+            if k.s.len() != m || !k.t.is_finite() {
+                return Err(bad);
+            }
+            let prev_t = self.knots.last().map(|p| p.t);
+            if (index == 0 && k.t != 0.0) || prev_t.is_some_and(|p| k.t <= p) {
+                return Err(bad);
+            }
+            let mut s = [0.0; MAX_ROBOTS];
+            for (i, &x) in k.s.iter().enumerate() {
+                let l = self.paths[i].length();
+                if !x.is_finite() || x < -1e-9 || x > l + 1e-9 {
+                    return Err(bad);
+                }
+                s[i] = x;
+            }
+            let _ = self.knots.push(Knot { t: k.t, s });
+        }
+        if !rest.is_empty() {
+            return Err(WireError::TrailingBytes { count: rest.len() });
+        }
+        Ok(())
+    }
+
+    /// Number of robots (0 when empty).
+    pub fn dim(&self) -> usize {
+        self.paths.len()
+    }
+
+    /// True when no schedule is loaded.
+    pub fn is_empty(&self) -> bool {
+        self.knots.is_empty()
+    }
+
+    /// The plan's duration, s.
+    pub fn makespan(&self) -> f64 {
+        self.knots.last().map(|k| k.t).unwrap_or(0.0)
+    }
+
+    /// The robots' geometry.
+    pub fn fleet(&self) -> Fleet<'_> {
+        Fleet { paths: &self.paths, footprints: &self.footprints }
+    }
+
+    /// Index of the leg (knot pair `k`, `k + 1`) that contains time `t`.
+    fn leg(&self, t: f64) -> usize {
+        let n = self.knots.len();
+        let k = self.knots.partition_point(|knot| knot.t <= t);
+        k.clamp(1, n - 1) - 1
+    }
+
+    /// The planned state at time `t` (clamped to the plan) into `out[..dim]`.
+    pub fn state_at(&self, t: f64, out: &mut [f64]) {
+        if self.knots.is_empty() {
+            return;
+        }
+        let m = self.dim().min(out.len());
+        let last = self.knots[self.knots.len() - 1];
+        if t >= last.t {
+            out[..m].copy_from_slice(&last.s[..m]);
+            return;
+        }
+        let k = self.leg(t.max(0.0));
+        let (a, b) = (&self.knots[k], &self.knots[k + 1]);
+        let f = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
+        for i in 0..m {
+            out[i] = a.s[i] + (b.s[i] - a.s[i]) * f;
+        }
+    }
+
+    /// The planned velocities at time `t` (those of the leg starting at or before `t`;
+    /// zero at and after the end) into `out[..dim]`.
+    pub fn velocity_at(&self, t: f64, out: &mut [f64]) {
+        let m = self.dim().min(out.len());
+        if self.knots.len() < 2 || t >= self.makespan() {
+            out[..m].iter_mut().for_each(|v| *v = 0.0);
+            return;
+        }
+        let k = self.leg(t.max(0.0));
+        let (a, b) = (&self.knots[k], &self.knots[k + 1]);
+        for i in 0..m {
+            out[i] = (b.s[i] - a.s[i]) / (b.t - a.t);
+        }
+    }
+}
+
+/// Encodes a schedule into `buf` and returns the number of bytes written. `robots` and
+/// `knots` must hold as many items as the header says.
+pub fn encode(buf: &mut [u8], header: &WireHeader, robots: &[WireRobot], knots: &[WireKnot]) -> Result<usize, WireError> {
+    if robots.len() != header.robots as usize {
+        return Err(WireError::RobotCount { found: robots.len() });
+    }
+    if knots.len() != header.knots as usize {
+        return Err(WireError::KnotCount { found: knots.len() });
+    }
+    fn put<T: Serialize>(item: &T, buf: &mut [u8], used: &mut usize) -> Result<(), WireError> {
+        let n = postcard::to_slice(item, &mut buf[*used..]).map_err(|_| WireError::Truncated)?.len();
+        *used += n;
+        Ok(())
+    }
+    let mut used = 0;
+    put(header, buf, &mut used)?;
+    for r in robots {
+        put(r, buf, &mut used)?;
+    }
+    for k in knots {
+        put(k, buf, &mut used)?;
+    }
+    Ok(used)
+}
