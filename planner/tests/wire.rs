@@ -1,0 +1,479 @@
+//! The shared-memory schedule encoding (`paracord_shared::wire`) against the planner's
+//! encoder (`export::schedule_wire`): a round trip on every shipped scenario, and the
+//! decoder's rejection of truncated, corrupted, wrong-version, over-capacity and invalid
+//! bytes, always leaving the destination empty on error.
+
+#![allow(clippy::needless_range_loop)] // index loops over robots read clearer in checks
+
+use std::path::{Path as FsPath, PathBuf};
+use std::sync::OnceLock;
+
+use paracord_planner::export::schedule_wire;
+use paracord_planner::scenario::Scenario;
+use paracord_planner::schedule::Plan;
+use paracord_planner::space::Space;
+use paracord_shared::geometry::wrap_angle;
+use paracord_shared::wire::{
+    Schedule, WireError, WireHeader, WireKnot, WireRobot, MAX_KNOTS, VERSION,
+};
+use paracord_shared::MAX_ROBOTS;
+use proptest::prelude::*;
+
+const TOL: f64 = 1e-9;
+
+/// A change made to one part of a good schedule (with an argument `A`).
+type Change<T, A = ()> = Box<dyn Fn(&mut T, A)>;
+
+/// A shipped scenario, planned (with fewer samples) and encoded.
+struct Planned {
+    file: String,
+    names: Vec<String>,
+    space: Space,
+    plan: Plan,
+    dt: f64,
+    bytes: Vec<u8>,
+}
+
+fn config_files() -> Vec<PathBuf> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../config");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no scenarios in {dir}");
+    files
+}
+
+fn plan_file(file: &FsPath) -> Planned {
+    let mut sc = Scenario::load(file).unwrap();
+    sc.params.samples = 300;
+    let out = paracord_planner::plan(&sc, &mut |_| {})
+        .unwrap_or_else(|_| panic!("{} has no plan with 300 samples", file.display()));
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    let plan = out.time_safety.plan;
+    let bytes = schedule_wire(&names, &out.space, &plan, sc.dt).unwrap();
+    Planned {
+        file: file.display().to_string(),
+        names,
+        space: out.space,
+        plan,
+        dt: sc.dt,
+        bytes,
+    }
+}
+
+/// Every shipped scenario, planned once for all tests.
+fn planned() -> &'static [Planned] {
+    static PLANNED: OnceLock<Vec<Planned>> = OnceLock::new();
+    PLANNED.get_or_init(|| config_files().iter().map(|f| plan_file(f)).collect())
+}
+
+fn by_dim(dim: usize) -> &'static Planned {
+    planned()
+        .iter()
+        .find(|p| p.space.dim() == dim)
+        .unwrap_or_else(|| panic!("no shipped scenario with {dim} robots"))
+}
+
+fn decoded(bytes: &[u8]) -> Box<Schedule> {
+    let mut s = Box::new(Schedule::new());
+    s.decode_from(bytes).unwrap();
+    s
+}
+
+fn assert_empty(s: &Schedule, what: &str) {
+    assert_eq!(s.dim(), 0, "{what}: dim after an error");
+    assert!(s.is_empty(), "{what}: knots left after an error");
+    assert!(s.names.is_empty() && s.max_speeds.is_empty() && s.footprints.is_empty());
+}
+
+/// The encoded schedule split into its parts.
+struct Parts {
+    header: WireHeader,
+    robots: Vec<WireRobot>,
+    knots: Vec<WireKnot>,
+}
+
+impl Parts {
+    fn split(bytes: &[u8]) -> Parts {
+        let (header, mut rest): (WireHeader, _) = postcard::take_from_bytes(bytes).unwrap();
+        let mut robots = Vec::new();
+        for _ in 0..header.robots {
+            let (r, next): (WireRobot, _) = postcard::take_from_bytes(rest).unwrap();
+            robots.push(r);
+            rest = next;
+        }
+        let mut knots = Vec::new();
+        for _ in 0..header.knots {
+            let (k, next): (WireKnot, _) = postcard::take_from_bytes(rest).unwrap();
+            knots.push(k);
+            rest = next;
+        }
+        assert!(rest.is_empty());
+        Parts {
+            header,
+            robots,
+            knots,
+        }
+    }
+
+    fn encode(&self) -> Vec<u8> {
+        let mut out = postcard::to_allocvec(&self.header).unwrap();
+        for r in &self.robots {
+            out.extend(postcard::to_allocvec(r).unwrap());
+        }
+        for k in &self.knots {
+            out.extend(postcard::to_allocvec(k).unwrap());
+        }
+        out
+    }
+}
+
+/// Decodes `bad` into a schedule that holds a good one, expects `want`, and an empty
+/// schedule afterwards.
+fn expect_error(good: &[u8], bad: &[u8], want: WireError, what: &str) {
+    let mut s = decoded(good);
+    assert_eq!(s.decode_from(bad), Err(want), "{what}");
+    assert_empty(&s, what);
+}
+
+#[test]
+fn every_shipped_scenario_survives_the_round_trip() {
+    for p in planned() {
+        let f = &p.file;
+        let s = decoded(&p.bytes);
+        let m = p.space.dim();
+        assert_eq!(s.dim(), m, "{f}");
+        assert!((s.dt - p.dt).abs() < TOL, "{f}");
+        assert_eq!(s.step, p.space.step, "{f}");
+        assert_eq!(s.margin, p.space.margin, "{f}");
+        assert_eq!(s.safety, p.space.safety, "{f}");
+        for i in 0..m {
+            assert_eq!(s.names[i].as_str(), p.names[i], "{f}");
+            assert_eq!(s.max_speeds[i], p.space.max_speeds[i], "{f}");
+            let (l, l0) = (s.paths[i].length(), p.space.paths[i].length());
+            assert!((l - l0).abs() < TOL, "{f} robot {i}: length {l} vs {l0}");
+            assert!((l0 - p.space.lengths[i]).abs() < TOL, "{f}");
+            let (fa, fb) = (s.footprints[i].vertices(), p.space.footprints[i].vertices());
+            assert_eq!(fa.len(), fb.len(), "{f} robot {i}: footprint vertices");
+            for (a, b) in fa.iter().zip(fb) {
+                assert!((a - b).norm() < TOL, "{f} robot {i}: vertex {a:?} vs {b:?}");
+            }
+            for j in 0..=50 {
+                let u = l0 * j as f64 / 50.0;
+                let (a, b) = (s.paths[i].pose(u), p.space.paths[i].pose(u));
+                assert!(
+                    (a.position - b.position).norm() < TOL
+                        && wrap_angle(a.heading - b.heading).abs() < TOL,
+                    "{f} robot {i} at s = {u}: {a:?} vs {b:?}"
+                );
+            }
+        }
+        assert_eq!(s.knots.len(), p.plan.len(), "{f}");
+        for k in 0..p.plan.len() {
+            let knot = &s.knots[k];
+            assert_eq!(knot.t, p.plan.times[k], "{f} knot {k}");
+            assert_eq!(&knot.s[..m], p.plan.knot(k), "{f} knot {k}");
+            assert!(knot.s[m..].iter().all(|&x| x == 0.0), "{f} knot {k}");
+        }
+        assert_eq!(s.makespan(), p.plan.makespan(), "{f}");
+        let (mut a, mut b) = (vec![0.0; m], vec![0.0; m]);
+        for j in 0..200 {
+            let t = p.plan.makespan() * j as f64 / 199.0;
+            s.state_at(t, &mut a);
+            p.plan.state_at(t, &mut b);
+            for i in 0..m {
+                assert!((a[i] - b[i]).abs() < TOL, "{f} at t = {t}: {a:?} vs {b:?}");
+            }
+        }
+        let mut v = vec![0.0; m];
+        for k in 0..p.plan.len() - 1 {
+            let (t0, t1) = (p.plan.times[k], p.plan.times[k + 1]);
+            s.velocity_at((t0 + t1) / 2.0, &mut v);
+            let (a, b) = (p.plan.knot(k), p.plan.knot(k + 1));
+            for i in 0..m {
+                let want = (b[i] - a[i]) / (t1 - t0);
+                assert!(
+                    (v[i] - want).abs() < TOL,
+                    "{f} leg {k} robot {i}: v = {} vs {want}",
+                    v[i]
+                );
+            }
+        }
+        s.velocity_at(p.plan.makespan(), &mut v);
+        assert!(v.iter().all(|&x| x == 0.0), "{f}: moving at the end");
+    }
+}
+
+#[test]
+fn every_truncation_is_rejected_and_leaves_the_schedule_empty() {
+    for p in planned() {
+        let mut s = Box::new(Schedule::new());
+        for len in 0..p.bytes.len() {
+            s.decode_from(&p.bytes).unwrap();
+            let what = format!("{} cut to {len} of {} bytes", p.file, p.bytes.len());
+            let r = s.decode_from(&p.bytes[..len]);
+            assert!(r.is_err(), "{what}: accepted");
+            assert_empty(&s, &what);
+        }
+    }
+}
+
+#[test]
+fn a_truncation_after_the_magic_is_reported_as_truncated() {
+    for p in planned() {
+        let mut s = Box::new(Schedule::new());
+        for len in 4..p.bytes.len() {
+            let r = s.decode_from(&p.bytes[..len]);
+            assert_eq!(
+                r,
+                Err(WireError::Truncated),
+                "{} cut to {len} of {} bytes",
+                p.file,
+                p.bytes.len()
+            );
+        }
+        assert_eq!(s.decode_from(&[]), Err(WireError::Truncated));
+    }
+}
+
+fn corruption_target() -> &'static Planned {
+    by_dim(2)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn a_corrupted_byte_never_panics_and_never_yields_an_invalid_schedule(
+        at in any::<prop::sample::Index>(),
+        value in any::<u8>(),
+    ) {
+        let p = corruption_target();
+        let mut bytes = p.bytes.clone();
+        let at = at.index(bytes.len());
+        bytes[at] = value;
+        let mut s = decoded(&p.bytes);
+        match s.decode_from(&bytes) {
+            Err(e) => {
+                prop_assert_eq!(s.dim(), 0, "byte {} = {}: {:?}", at, value, e);
+                prop_assert!(s.is_empty(), "byte {} = {}: {:?}", at, value, e);
+            }
+            Ok(()) => {
+                let m = s.dim();
+                prop_assert!((2..=MAX_ROBOTS).contains(&m));
+                prop_assert!(s.knots.len() >= 2 && s.knots.len() <= MAX_KNOTS);
+                prop_assert_eq!(s.knots[0].t, 0.0);
+                for k in 0..s.knots.len() {
+                    let knot = &s.knots[k];
+                    prop_assert!(knot.t.is_finite(), "byte {} = {}: knot {} t", at, value, k);
+                    if k > 0 {
+                        prop_assert!(knot.t > s.knots[k - 1].t, "byte {} = {}: knot {} t", at, value, k);
+                    }
+                    for i in 0..m {
+                        let (x, l) = (knot.s[i], s.paths[i].length());
+                        // The decoder allows 1e-9 of rounding beyond either end.
+                        prop_assert!(
+                            x.is_finite() && x >= -TOL && x <= l + TOL,
+                            "byte {} = {}: knot {} robot {} at {} of {}", at, value, k, i, x, l
+                        );
+                    }
+                    prop_assert!(knot.s[m..].iter().all(|&x| x == 0.0));
+                }
+                for i in 0..m {
+                    prop_assert!(s.max_speeds[i].is_finite() && s.max_speeds[i] > 0.0);
+                    prop_assert!(!s.names[i].is_empty());
+                }
+                prop_assert!(s.dt.is_finite() && s.dt > 0.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn wrong_magic_is_not_a_schedule() {
+    let good = &corruption_target().bytes;
+    let mut bad = good.clone();
+    bad[0] ^= 0xff;
+    expect_error(good, &bad, WireError::NotASchedule, "first byte changed");
+    let mut bad = good.clone();
+    bad[3] = b'X';
+    expect_error(good, &bad, WireError::NotASchedule, "fourth byte changed");
+}
+
+#[test]
+fn another_version_is_rejected_with_its_number() {
+    let good = &corruption_target().bytes;
+    let (mut header, rest): (WireHeader, _) = postcard::take_from_bytes(good).unwrap();
+    assert_eq!(header.version, VERSION);
+    header.version = 2;
+    let mut bad = postcard::to_allocvec(&header).unwrap();
+    bad.extend_from_slice(rest);
+    expect_error(good, &bad, WireError::Version { found: 2 }, "version 2");
+}
+
+#[test]
+fn robot_and_knot_counts_out_of_range_are_rejected() {
+    let good = &corruption_target().bytes;
+    let parts = Parts::split(good);
+    assert_eq!(
+        parts.encode(),
+        *good,
+        "split and re-encode must give the same bytes"
+    );
+    for robots in [0u16, 1, 33, u16::MAX] {
+        let mut p = Parts::split(good);
+        p.header.robots = robots;
+        let want = WireError::RobotCount {
+            found: robots as usize,
+        };
+        expect_error(good, &p.encode(), want, &format!("{robots} robots"));
+    }
+    for knots in [0u32, 1, MAX_KNOTS as u32 + 1, u32::MAX] {
+        let mut p = Parts::split(good);
+        p.header.knots = knots;
+        let want = WireError::KnotCount {
+            found: knots as usize,
+        };
+        expect_error(good, &p.encode(), want, &format!("{knots} knots"));
+    }
+}
+
+#[test]
+fn trailing_bytes_are_rejected_with_their_count() {
+    let good = &corruption_target().bytes;
+    for extra in [1usize, 3, 100] {
+        let mut bad = good.clone();
+        bad.extend(std::iter::repeat_n(0u8, extra));
+        let want = WireError::TrailingBytes { count: extra };
+        expect_error(good, &bad, want, &format!("{extra} extra bytes"));
+    }
+}
+
+#[test]
+fn invalid_knots_are_rejected_with_their_index() {
+    let good = &corruption_target().bytes;
+    let n = Parts::split(good).knots.len();
+    assert!(n >= 3, "the plan needs 3 knots for this test, has {n}");
+    let cases: Vec<(&str, usize, Change<WireKnot, f64>)> = vec![
+        ("NaN position", 1, Box::new(|k, _| k.s[0] = f64::NAN)),
+        (
+            "infinite position",
+            1,
+            Box::new(|k, _| k.s[1] = f64::INFINITY),
+        ),
+        ("negative position", 1, Box::new(|k, _| k.s[0] = -0.01)),
+        (
+            "position beyond the path",
+            n - 1,
+            Box::new(|k, _| k.s[0] += 0.01),
+        ),
+        ("time repeated", 2, Box::new(|k, prev| k.t = prev)),
+        ("time going back", 2, Box::new(|k, prev| k.t = prev - 0.001)),
+        ("time NaN", 1, Box::new(|k, _| k.t = f64::NAN)),
+        ("first time not zero", 0, Box::new(|k, _| k.t = 0.5)),
+        (
+            "a robot missing",
+            1,
+            Box::new(|k, _| {
+                k.s.pop();
+            }),
+        ),
+        (
+            "a robot too many",
+            1,
+            Box::new(|k, _| {
+                k.s.push(0.0).unwrap();
+            }),
+        ),
+    ];
+    for (what, index, change) in cases {
+        let mut p = Parts::split(good);
+        let prev = if index > 0 { p.knots[index - 1].t } else { 0.0 };
+        change(&mut p.knots[index], prev);
+        expect_error(good, &p.encode(), WireError::BadKnot { index }, what);
+    }
+}
+
+#[test]
+fn invalid_robots_and_parameters_are_rejected() {
+    let good = &corruption_target().bytes;
+    for speed in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut p = Parts::split(good);
+        p.robots[1].max_speed = speed;
+        let mut s = decoded(good);
+        let r = s.decode_from(&p.encode());
+        assert!(
+            matches!(r, Err(WireError::BadRobot { index: 1, .. })),
+            "max_speed {speed}: {r:?}"
+        );
+        assert_empty(&s, "bad max_speed");
+    }
+    let robot_cases: Vec<(&str, Change<WireRobot>)> = vec![
+        ("empty name", Box::new(|r, _| r.name.clear())),
+        ("no segments", Box::new(|r, _| r.segments.clear())),
+        ("NaN start", Box::new(|r, _| r.start[0] = f64::NAN)),
+        (
+            "two footprint vertices",
+            Box::new(|r, _| r.footprint.truncate(2)),
+        ),
+        (
+            "NaN footprint vertex",
+            Box::new(|r, _| r.footprint[0][1] = f64::NAN),
+        ),
+    ];
+    for (what, change) in robot_cases {
+        let mut p = Parts::split(good);
+        change(&mut p.robots[0], ());
+        let mut s = decoded(good);
+        let r = s.decode_from(&p.encode());
+        assert!(
+            matches!(r, Err(WireError::BadRobot { index: 0, .. })),
+            "{what}: {r:?}"
+        );
+        assert_empty(&s, what);
+    }
+    let header_cases: Vec<(&str, Change<WireHeader>)> = vec![
+        ("dt", Box::new(|h, _| h.dt = 0.0)),
+        ("step", Box::new(|h, _| h.step = f64::NAN)),
+        ("eta", Box::new(|h, _| h.eta = -1.0)),
+        ("d_star", Box::new(|h, _| h.d_star = f64::INFINITY)),
+        ("u_max", Box::new(|h, _| h.u_max = 0.0)),
+        ("margin", Box::new(|h, _| h.margin = -0.1)),
+    ];
+    for (what, change) in header_cases {
+        let mut p = Parts::split(good);
+        change(&mut p.header, ());
+        expect_error(good, &p.encode(), WireError::BadParameter(what), what);
+    }
+}
+
+#[test]
+fn decoding_replaces_a_previous_schedule_completely() {
+    let (two, three) = (by_dim(2), by_dim(3));
+    for (first, second) in [(three, two), (two, three)] {
+        let mut s = decoded(&first.bytes);
+        assert_eq!(s.dim(), first.space.dim());
+        s.decode_from(&second.bytes).unwrap();
+        let fresh = decoded(&second.bytes);
+        let m = second.space.dim();
+        assert_eq!(s.dim(), m);
+        assert_eq!(s.names, fresh.names);
+        assert_eq!(s.max_speeds, fresh.max_speeds);
+        assert_eq!(s.paths, fresh.paths);
+        assert_eq!(s.footprints, fresh.footprints);
+        assert_eq!(s.knots, fresh.knots);
+        assert_eq!(s.knots.len(), second.plan.len());
+        for k in 0..second.plan.len() {
+            assert_eq!(s.knots[k].t, second.plan.times[k]);
+            assert_eq!(&s.knots[k].s[..m], second.plan.knot(k));
+            assert!(s.knots[k].s[m..].iter().all(|&x| x == 0.0));
+        }
+        assert_eq!(s.dt, fresh.dt);
+        assert_eq!(s.safety, fresh.safety);
+        assert_eq!(s.margin, fresh.margin);
+        assert_eq!(s.step, fresh.step);
+    }
+}
