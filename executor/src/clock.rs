@@ -14,7 +14,10 @@ pub trait Clock {
 
 /// CLOCK_MONOTONIC, ns. The same clock in every process of the machine.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: clock_gettime writes into the timespec we own; CLOCK_MONOTONIC always exists.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
@@ -37,7 +40,14 @@ impl Clock for MonotonicClock {
         };
         loop {
             // SAFETY: a valid timespec; a null remainder is allowed with TIMER_ABSTIME.
-            let r = unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
+            let r = unsafe {
+                libc::clock_nanosleep(
+                    libc::CLOCK_MONOTONIC,
+                    libc::TIMER_ABSTIME,
+                    &ts,
+                    std::ptr::null_mut(),
+                )
+            };
             if r != libc::EINTR {
                 break;
             }
@@ -54,7 +64,9 @@ pub struct SimClock {
 impl SimClock {
     /// A clock at `start_ns`.
     pub fn new(start_ns: u64) -> SimClock {
-        SimClock { now: Cell::new(start_ns) }
+        SimClock {
+            now: Cell::new(start_ns),
+        }
     }
 
     /// Moves the clock forward by `dt_ns`.

@@ -79,13 +79,19 @@ impl Config {
             return Err(ConfigError("rate_hz must be in (0, 1000]"));
         }
         if !pos(self.lag_tolerance) || !pos(self.feedback_timeout) || !pos(self.goal_tolerance) {
-            return Err(ConfigError("lag_tolerance, feedback_timeout and goal_tolerance must be > 0"));
+            return Err(ConfigError(
+                "lag_tolerance, feedback_timeout and goal_tolerance must be > 0",
+            ));
         }
-        if !(self.gain.is_finite() && self.gain >= 0.0) || !(self.max_correction.is_finite() && self.max_correction >= 0.0) {
+        let non_negative = |x: f64| x.is_finite() && x >= 0.0;
+        if !(non_negative(self.gain) && non_negative(self.max_correction)) {
             return Err(ConfigError("gain and max_correction must be >= 0"));
         }
-        if !(self.u_warn_fraction > 0.0 && self.u_warn_fraction <= 1.0) || !(self.slow_factor > 0.0 && self.slow_factor <= 1.0) {
-            return Err(ConfigError("u_warn_fraction and slow_factor must be in (0, 1]"));
+        let fraction = |x: f64| x > 0.0 && x <= 1.0;
+        if !(fraction(self.u_warn_fraction) && fraction(self.slow_factor)) {
+            return Err(ConfigError(
+                "u_warn_fraction and slow_factor must be in (0, 1]",
+            ));
         }
         Ok(())
     }
@@ -147,11 +153,15 @@ impl HoldCause {
         let n = |i: usize| names.get(i).map(|s| s.as_str()).unwrap_or("?").to_string();
         match *self {
             HoldCause::NoFeedback(i) => format!("no feedback from {}", n(i)),
-            HoldCause::StaleFeedback(i) => format!("feedback from {} too old (driver stalled or dead)", n(i)),
+            HoldCause::StaleFeedback(i) => {
+                format!("feedback from {} too old (driver stalled or dead)", n(i))
+            }
             HoldCause::Malformed(i) => format!("malformed feedback from {}", n(i)),
             HoldCause::DriverFault(i) => format!("driver of {} reports a fault", n(i)),
             HoldCause::Risk(i, j) => format!("U_rep above U_max between {} and {}", n(i), n(j)),
-            HoldCause::Clearance(i, j) => format!("clearance below the margin between {} and {}", n(i), n(j)),
+            HoldCause::Clearance(i, j) => {
+                format!("clearance below the margin between {} and {}", n(i), n(j))
+            }
             HoldCause::Stopped => "stopped on request".to_string(),
         }
     }
@@ -201,8 +211,15 @@ pub struct Output {
     pub status: ExecutorStatus,
 }
 
-const ZERO_SETPOINT: Setpoint =
-    Setpoint { seq: 0, plan_time: 0.0, send_time_ns: 0, velocity: 0.0, reference_s: 0.0, mode: Mode::Hold as u32, robot: 0 };
+const ZERO_SETPOINT: Setpoint = Setpoint {
+    seq: 0,
+    plan_time: 0.0,
+    send_time_ns: 0,
+    velocity: 0.0,
+    reference_s: 0.0,
+    mode: Mode::Hold as u32,
+    robot: 0,
+};
 
 /// The executor's state between cycles.
 pub struct Executor {
@@ -251,7 +268,10 @@ impl Executor {
             hold: None,
             finished: false,
             stopped: false,
-            output: Output { setpoints: [ZERO_SETPOINT; MAX_ROBOTS], status },
+            output: Output {
+                setpoints: [ZERO_SETPOINT; MAX_ROBOTS],
+                status,
+            },
             stats: Stats {
                 cycles: 0,
                 max_error: [0.0; MAX_ROBOTS],
@@ -303,6 +323,18 @@ impl Executor {
     /// From now on every setpoint is zero with mode stop (on SIGINT or SIGTERM).
     pub fn stop(&mut self) {
         self.stopped = true;
+    }
+
+    /// Robots with no feedback, or none newer than the timeout, at `now_ns`.
+    pub fn silent_robots(&self, now_ns: u64) -> heapless::Vec<usize, MAX_ROBOTS> {
+        let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
+        let mut out = heapless::Vec::new();
+        for i in 0..self.schedule.dim() {
+            if self.latest[i].is_none() || now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
+                let _ = out.push(i);
+            }
+        }
+        out
     }
 
     /// Counts a missed deadline in the status.
@@ -376,7 +408,11 @@ impl Executor {
         if cause != self.hold {
             if let Some(c) = cause {
                 self.stats.hold_count += 1;
-                let _ = self.stats.holds.push(HoldRecord { cause: c, plan_time: self.tau, cycles: 0 });
+                let _ = self.stats.holds.push(HoldRecord {
+                    cause: c,
+                    plan_time: self.tau,
+                    cycles: 0,
+                });
             }
             self.hold = cause;
         }
@@ -415,7 +451,9 @@ impl Executor {
         self.tau = (self.tau + rate * dt).min(makespan);
         // Arrival.
         if cause.is_none() && self.tau >= makespan {
-            let arrived = (0..m).all(|i| (self.schedule.paths[i].length() - actual[i]).abs() <= self.config.goal_tolerance);
+            let arrived = (0..m).all(|i| {
+                (self.schedule.paths[i].length() - actual[i]).abs() <= self.config.goal_tolerance
+            });
             if arrived {
                 self.finished = true;
             }

@@ -11,4 +11,7 @@
 
 pub mod clock;
 pub mod control;
+pub mod driver;
+pub mod runner;
 pub mod sim;
+pub mod transport;

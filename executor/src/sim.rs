@@ -103,7 +103,11 @@ impl SimRobot {
             return;
         }
         let runs = matches!(Mode::from_code(sp.mode), Some(Mode::Run) | Some(Mode::Slow));
-        self.command = if runs && sp.velocity.is_finite() { sp.velocity.clamp(-self.max_speed, self.max_speed) } else { 0.0 };
+        self.command = if runs && sp.velocity.is_finite() {
+            sp.velocity.clamp(-self.max_speed, self.max_speed)
+        } else {
+            0.0
+        };
         self.last_setpoint_ns = Some(now_ns);
         self.last_setpoint_seq = sp.seq;
     }
@@ -114,7 +118,8 @@ impl SimRobot {
             self.rng ^= self.rng >> 12;
             self.rng ^= self.rng << 25;
             self.rng ^= self.rng >> 27;
-            ((self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+            ((self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5)
+                / (1u64 << 53) as f64
         };
         let (a, b) = (next(), next());
         (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
@@ -123,11 +128,20 @@ impl SimRobot {
     /// Advances the robot to `now_ns`.
     pub fn step(&mut self, now_ns: u64) {
         let start = *self.start_ns.get_or_insert(now_ns);
-        let dt = self.last_ns.map(|l| now_ns.saturating_sub(l) as f64 * 1e-9).unwrap_or(0.0);
+        let dt = self
+            .last_ns
+            .map(|l| now_ns.saturating_sub(l) as f64 * 1e-9)
+            .unwrap_or(0.0);
         self.last_ns = Some(now_ns);
-        let age = self.last_setpoint_ns.map(|t| now_ns.saturating_sub(t) as f64 * 1e-9);
+        let age = self
+            .last_setpoint_ns
+            .map(|t| now_ns.saturating_sub(t) as f64 * 1e-9);
         self.watchdog_tripped = age.is_none_or(|a| a > self.params.watchdog);
-        let mut target = if self.watchdog_tripped { 0.0 } else { self.command * self.params.speed_factor };
+        let mut target = if self.watchdog_tripped {
+            0.0
+        } else {
+            self.command * self.params.speed_factor
+        };
         let t = (now_ns - start) as f64 * 1e-9;
         let p = &self.params;
         if p.stall_duration > 0.0 && t >= p.stall_start && t < p.stall_start + p.stall_duration {
@@ -148,7 +162,11 @@ impl SimRobot {
     /// The feedback a driver would report at `now_ns`.
     pub fn feedback(&mut self, now_ns: u64) -> Feedback {
         self.seq += 1;
-        let noise = if self.params.noise > 0.0 { self.params.noise * self.gaussian() } else { 0.0 };
+        let noise = if self.params.noise > 0.0 {
+            self.params.noise * self.gaussian()
+        } else {
+            0.0
+        };
         let s = (self.s + noise).clamp(0.0, self.path.length());
         let pose = self.path.pose(s);
         Feedback {
@@ -160,7 +178,11 @@ impl SimRobot {
             y: pose.position.y,
             theta: pose.heading,
             setpoint_seq: self.last_setpoint_seq,
-            status: if self.watchdog_tripped { DriverStatus::Watchdog } else { DriverStatus::Ok } as u32,
+            status: if self.watchdog_tripped {
+                DriverStatus::Watchdog
+            } else {
+                DriverStatus::Ok
+            } as u32,
             robot: self.index,
         }
     }

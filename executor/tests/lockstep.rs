@@ -18,11 +18,23 @@ impl Run {
     fn new(m: usize, params: &[SimParams]) -> Run {
         let sch = common::crossing_one_by_one(m, 1.0);
         let robots = (0..m)
-            .map(|i| SimRobot::new(i as u32, sch.paths[i].clone(), sch.max_speeds[i], params[i % params.len()]))
+            .map(|i| {
+                SimRobot::new(
+                    i as u32,
+                    sch.paths[i].clone(),
+                    sch.max_speeds[i],
+                    params[i % params.len()],
+                )
+            })
             .collect();
         let exec = Executor::new(sch, Config::default()).unwrap();
         let period = exec.config().period_ns();
-        Run { exec, robots, now: 1_000_000_000, period }
+        Run {
+            exec,
+            robots,
+            now: 1_000_000_000,
+            period,
+        }
     }
 
     /// One lockstep step; `drop_feedback(i)` suppresses robot i's feedback this step.
@@ -61,10 +73,20 @@ fn nominal_run_finishes_near_the_planned_makespan_without_contact() {
         assert!(steps < 100_000, "the run never finished");
     }
     let elapsed = steps as f64 * run.period as f64 * 1e-9;
-    assert!(elapsed >= makespan, "finished faster than planned: {elapsed} < {makespan}");
-    assert!(elapsed < makespan * 1.15 + 1.0, "nominal run took {elapsed} s for a {makespan} s plan");
+    assert!(
+        elapsed >= makespan,
+        "finished faster than planned: {elapsed} < {makespan}"
+    );
+    assert!(
+        elapsed < makespan * 1.15 + 1.0,
+        "nominal run took {elapsed} s for a {makespan} s plan"
+    );
     for (i, r) in run.robots.iter().enumerate() {
-        assert!((r.s() - 10.0).abs() <= run.exec.config().goal_tolerance, "robot {i} at {}", r.s());
+        assert!(
+            (r.s() - 10.0).abs() <= run.exec.config().goal_tolerance,
+            "robot {i} at {}",
+            r.s()
+        );
     }
     assert_eq!(run.exec.stats().hold_count, 0, "a nominal run never holds");
 }
@@ -72,7 +94,11 @@ fn nominal_run_finishes_near_the_planned_makespan_without_contact() {
 #[test]
 fn a_stalled_robot_stops_plan_time_and_the_others_wait() {
     // Robot 1 stalls for 3 s just as its turn begins (robot 0 finishes at 10 s).
-    let stall = SimParams { stall_start: 10.5, stall_duration: 3.0, ..SimParams::default() };
+    let stall = SimParams {
+        stall_start: 10.5,
+        stall_duration: 3.0,
+        ..SimParams::default()
+    };
     let mut run = Run::new(3, &[SimParams::default(), stall, SimParams::default()]);
     let mut max_tau_gap = 0.0f64;
     let mut steps = 0;
@@ -83,14 +109,20 @@ fn a_stalled_robot_stops_plan_time_and_the_others_wait() {
         // While robot 1 is stuck before its goal, robot 2 (whose turn comes after it)
         // must not have moved.
         if run.robots[1].s() < 9.0 {
-            assert!(run.robots[2].s() < 0.05, "robot 2 moved while robot 1 was stalled");
+            assert!(
+                run.robots[2].s() < 0.05,
+                "robot 2 moved while robot 1 was stalled"
+            );
         }
         assert!(run.clearance() > 0.0);
         steps += 1;
     }
     assert!(run.exec.finished());
     let elapsed = steps as f64 * run.period as f64 * 1e-9;
-    assert!(elapsed > run.exec.schedule().makespan() + 2.5, "the stall did not delay the run ({elapsed} s)");
+    assert!(
+        elapsed > run.exec.schedule().makespan() + 2.5,
+        "the stall did not delay the run ({elapsed} s)"
+    );
     assert!(run.exec.stats().max_error[1] <= 2.0 * run.exec.config().lag_tolerance + 0.1);
 }
 
@@ -108,15 +140,23 @@ fn stale_feedback_holds_the_fleet_naming_the_robot_and_resumes() {
         if mode == Mode::Hold && t > 2.0 && held_at.is_none() {
             held_at = Some(t);
             assert_eq!(run.exec.hold(), Some(HoldCause::StaleFeedback(1)));
-            assert!(run.exec.output().setpoints[..2].iter().all(|s| s.velocity == 0.0));
+            assert!(run.exec.output().setpoints[..2]
+                .iter()
+                .all(|s| s.velocity == 0.0));
         }
         steps += 1;
     }
     let held_at = held_at.expect("no hold on lost feedback");
     let timeout = run.exec.config().feedback_timeout;
     // Lost after 3 s; stale after the timeout; held within one more cycle.
-    assert!(held_at <= 3.0 + timeout + 2.0 * run.period as f64 * 1e-9 + 1e-9, "held at {held_at} s");
-    assert!(run.exec.finished(), "the run did not resume after the feedback returned");
+    assert!(
+        held_at <= 3.0 + timeout + 2.0 * run.period as f64 * 1e-9 + 1e-9,
+        "held at {held_at} s"
+    );
+    assert!(
+        run.exec.finished(),
+        "the run did not resume after the feedback returned"
+    );
 }
 
 #[test]
@@ -125,7 +165,9 @@ fn malformed_and_missing_feedback_hold_and_never_move_robots() {
     let mut exec = Executor::new(sch, Config::default()).unwrap();
     // Nothing received yet.
     let out = exec.cycle(0, &[None, None]);
-    assert!(out.setpoints[..2].iter().all(|s| s.velocity == 0.0 && s.mode == Mode::Hold as u32));
+    assert!(out.setpoints[..2]
+        .iter()
+        .all(|s| s.velocity == 0.0 && s.mode == Mode::Hold as u32));
     assert_eq!(exec.hold(), Some(HoldCause::NoFeedback(0)));
     let good = |robot: u32, seq: u64| Feedback {
         seq,
@@ -159,13 +201,21 @@ fn malformed_and_missing_feedback_hold_and_never_move_robots() {
 #[test]
 fn same_inputs_same_outputs() {
     let trace = || {
-        let noisy = SimParams { noise: 0.01, seed: 7, ..SimParams::default() };
+        let noisy = SimParams {
+            noise: 0.01,
+            seed: 7,
+            ..SimParams::default()
+        };
         let mut run = Run::new(3, &[noisy]);
         let mut out = Vec::new();
         for _ in 0..3000 {
             run.step(&|_, _| false);
             let st = run.exec.output().status;
-            out.push((st.plan_time.to_bits(), st.tracking_error.map(f64::to_bits), run.exec.output().setpoints[0].velocity.to_bits()));
+            out.push((
+                st.plan_time.to_bits(),
+                st.tracking_error.map(f64::to_bits),
+                run.exec.output().setpoints[0].velocity.to_bits(),
+            ));
         }
         out
     };

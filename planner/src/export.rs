@@ -255,7 +255,12 @@ pub fn write_atomic(path: &FsPath, text: &str) -> io::Result<()> {
 
 /// The schedule in the shared-memory encoding (see `paracord_shared::wire`): what
 /// `paracord publish` puts on the fleet's schedule service.
-pub fn schedule_wire(names: &[String], space: &Space, plan: &Plan, dt: f64) -> Result<Vec<u8>, String> {
+pub fn schedule_wire(
+    names: &[String],
+    space: &Space,
+    plan: &Plan,
+    dt: f64,
+) -> Result<Vec<u8>, String> {
     use paracord_shared::wire::{WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, VERSION};
     let m = space.dim();
     let header = WireHeader {
@@ -281,15 +286,23 @@ pub fn schedule_wire(names: &[String], space: &Space, plan: &Plan, dt: f64) -> R
                 Segment::Line { length, .. } => WireSegment::Line(length),
                 Segment::Arc { radius, turn, .. } => WireSegment::Arc(radius, turn),
             };
-            segments.push(w).map_err(|_| "too many segments".to_string())?;
+            segments
+                .push(w)
+                .map_err(|_| "too many segments".to_string())?;
         }
         let mut footprint = heapless::Vec::new();
         for v in space.footprints[i].vertices() {
-            footprint.push([v.x, v.y]).map_err(|_| "too many footprint vertices".to_string())?;
+            footprint
+                .push([v.x, v.y])
+                .map_err(|_| "too many footprint vertices".to_string())?;
         }
         let robot = WireRobot {
-            name: heapless::String::try_from(name.as_str())
-                .map_err(|_| format!("robot name {name:?} is longer than {} bytes", paracord_shared::wire::MAX_NAME))?,
+            name: heapless::String::try_from(name.as_str()).map_err(|_| {
+                format!(
+                    "robot name {name:?} is longer than {} bytes",
+                    paracord_shared::wire::MAX_NAME
+                )
+            })?,
             max_speed: space.max_speeds[i],
             start: [start.position.x, start.position.y],
             heading: start.heading,
@@ -299,7 +312,11 @@ pub fn schedule_wire(names: &[String], space: &Space, plan: &Plan, dt: f64) -> R
         out.extend(postcard::to_allocvec(&robot).map_err(enc)?);
     }
     for k in 0..plan.len() {
-        let knot = WireKnot { t: plan.times[k], s: heapless::Vec::from_slice(plan.knot(k)).map_err(|_| "too many robots".to_string())? };
+        let knot = WireKnot {
+            t: plan.times[k],
+            s: heapless::Vec::from_slice(plan.knot(k))
+                .map_err(|_| "too many robots".to_string())?,
+        };
         out.extend(postcard::to_allocvec(&knot).map_err(enc)?);
     }
     Ok(out)

@@ -46,6 +46,49 @@ enum Command {
     /// Reads DIR/schedule.json and DIR/schedule-time-only.json (and DIR/roadmap.json when
     /// present) and writes the figures into DIR.
     Report(ReportArgs),
+    /// Put a planned schedule on the fleet's schedule service and keep it on offer.
+    ///
+    /// Reads DIR/schedule.json (the time + safety plan) and offers it, with history, on
+    /// paracord/FLEET/schedule, so that an executor or driver started later still receives
+    /// it. Runs until SIGINT/SIGTERM or --for seconds.
+    Publish(PublishArgs),
+    /// Plan a scenario and run it: the executor and one simulated driver per robot as
+    /// separate processes over iceoryx2, to the end, then print the executor's summary.
+    Demo(DemoArgs),
+}
+
+#[derive(Args)]
+struct PublishArgs {
+    /// The output directory of an earlier `paracord plan`.
+    dir: PathBuf,
+    /// The fleet: services are named paracord/FLEET/...
+    #[arg(long, default_value = "paracord")]
+    fleet: String,
+    /// Stop offering after this many seconds (default: until interrupted).
+    #[arg(long = "for")]
+    seconds: Option<f64>,
+}
+
+#[derive(Args)]
+struct DemoArgs {
+    /// The scenario to run.
+    #[arg(default_value = "config/paper-experiment.toml")]
+    scenario: PathBuf,
+    /// Where the plan's files go.
+    #[arg(long, short, default_value = "out/demo")]
+    out: PathBuf,
+    /// Control rate of the executor, Hz.
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// Fleet name (default: demo-PID, unique per run).
+    #[arg(long)]
+    fleet: Option<String>,
+    /// Extra arguments for every simulated driver (e.g. "--noise 0.005").
+    #[arg(long, allow_hyphen_values = true, default_value = "")]
+    sim_args: String,
+    /// Also draw the figures of the plan.
+    #[arg(long)]
+    figures: bool,
 }
 
 #[derive(Args)]
@@ -283,11 +326,143 @@ fn run_report(args: ReportArgs) -> Result<(), (u8, anyhow::Error)> {
     Ok(())
 }
 
+/// The wire bytes of DIR/schedule.json.
+fn wire_of(dir: &std::path::Path) -> anyhow::Result<Vec<u8>> {
+    let saved = read_schedule(&dir.join("schedule.json"))?;
+    export::schedule_wire(&saved.names, &saved.space, &saved.plan, saved.dt)
+        .map_err(anyhow::Error::msg)
+}
+
+fn run_publish(args: PublishArgs) -> Result<(), (u8, anyhow::Error)> {
+    let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    let bytes = wire_of(&args.dir).map_err(input)?;
+    let stop = paracord_executor::runner::stop_on_signals();
+    paracord_executor::transport::clean_stale_resources();
+    let offer = paracord_executor::transport::SchedulePublisher::offer(&args.fleet, &bytes)
+        .map_err(|e| input(e.into()))?;
+    eprintln!(
+        "offering {} ({} bytes) on paracord/{}/schedule; Ctrl-C to stop",
+        args.dir.join("schedule.json").display(),
+        bytes.len(),
+        args.fleet
+    );
+    let t0 = Instant::now();
+    while !stop.load(std::sync::atomic::Ordering::Relaxed)
+        && args.seconds.is_none_or(|s| t0.elapsed().as_secs_f64() < s)
+    {
+        offer.serve();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    Ok(())
+}
+
+/// A binary next to this one (paracord-exec, paracord-sim).
+fn sibling(name: &str) -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe()?;
+    let path = exe.with_file_name(name);
+    anyhow::ensure!(
+        path.exists(),
+        "{} not found next to {}: build the workspace (cargo build --release)",
+        name,
+        exe.display()
+    );
+    Ok(path)
+}
+
+fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
+    use std::process::{Command as Proc, Stdio};
+    let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    let exec_bin = sibling("paracord-exec").map_err(input)?;
+    let sim_bin = sibling("paracord-sim").map_err(input)?;
+    let plan_args = PlanArgs {
+        scenario: args.scenario.clone(),
+        out: args.out.clone(),
+        mu: None,
+        samples: None,
+        neighbours: None,
+        seed: None,
+        dt: None,
+        quiet: true,
+        roadmap: false,
+        no_figures: !args.figures,
+    };
+    run_plan(plan_args)?;
+    let bytes = wire_of(&args.out).map_err(input)?;
+    let saved = read_schedule(&args.out.join("schedule.json")).map_err(|e| input(e.into()))?;
+    let fleet = args
+        .fleet
+        .clone()
+        .unwrap_or_else(|| format!("demo-{}", std::process::id()));
+    let stale = paracord_executor::transport::clean_stale_resources();
+    if stale > 0 {
+        eprintln!("demo: removed resources of {stale} crashed processes from shared memory");
+    }
+    let offer = paracord_executor::transport::SchedulePublisher::offer(&fleet, &bytes)
+        .map_err(|e| input(e.into()))?;
+    let stop = paracord_executor::runner::stop_on_signals();
+    let mut sims = Vec::new();
+    for name in &saved.names {
+        let mut cmd = Proc::new(&sim_bin);
+        cmd.args(["--fleet", &fleet, "--robot", name])
+            .args(args.sim_args.split_whitespace())
+            .stdin(Stdio::null());
+        sims.push(
+            cmd.spawn()
+                .with_context(|| format!("cannot start {}", sim_bin.display()))
+                .map_err(input)?,
+        );
+    }
+    eprintln!(
+        "demo: fleet {fleet}: executor at {} Hz and {} simulated drivers",
+        args.rate,
+        sims.len()
+    );
+    let mut exec = Proc::new(&exec_bin)
+        .args(["--fleet", &fleet, "--rate", &args.rate.to_string()])
+        .stdin(Stdio::null())
+        .spawn()
+        .with_context(|| format!("cannot start {}", exec_bin.display()))
+        .map_err(input)?;
+    let status = loop {
+        if let Some(st) = exec.try_wait().map_err(|e| input(e.into()))? {
+            break st;
+        }
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            // SAFETY: kill with a valid pid of our own child.
+            unsafe { libc::kill(exec.id() as i32, libc::SIGINT) };
+        }
+        offer.serve();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    // Give the drivers a moment to see the stop, then end and reap them.
+    let t0 = Instant::now();
+    for sim in &mut sims {
+        while sim.try_wait().ok().flatten().is_none() && t0.elapsed().as_secs_f64() < 2.0 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        if sim.try_wait().ok().flatten().is_none() {
+            // SAFETY: kill with a valid pid of our own child.
+            unsafe { libc::kill(sim.id() as i32, libc::SIGTERM) };
+        }
+        let _ = sim.wait();
+    }
+    if status.success() {
+        Ok(())
+    } else {
+        Err((
+            status.code().unwrap_or(1) as u8,
+            anyhow::anyhow!("the executor ended with {status}"),
+        ))
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Plan(args) => run_plan(args),
         Command::Report(args) => run_report(args),
+        Command::Publish(args) => run_publish(args),
+        Command::Demo(args) => run_demo(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

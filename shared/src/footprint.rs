@@ -55,6 +55,8 @@ impl fmt::Display for FootprintError {
     }
 }
 
+impl core::error::Error for FootprintError {}
+
 /// Vertices of a polygon, counter-clockwise.
 pub type Vertices = heapless::Vec<Vec2, MAX_FOOTPRINT_VERTICES>;
 

@@ -122,7 +122,9 @@ pub struct Feedback {
 impl Feedback {
     /// True when every number is finite and the status code is known.
     pub fn is_well_formed(&self) -> bool {
-        [self.s, self.v, self.x, self.y, self.theta].iter().all(|x| x.is_finite())
+        [self.s, self.v, self.x, self.y, self.theta]
+            .iter()
+            .all(|x| x.is_finite())
             && DriverStatus::from_code(self.status).is_some()
     }
 }

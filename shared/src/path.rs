@@ -170,6 +170,8 @@ impl fmt::Display for PathError {
     }
 }
 
+impl core::error::Error for PathError {}
+
 /// An arc-length parameterised path.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Path {

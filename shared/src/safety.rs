@@ -189,6 +189,8 @@ impl fmt::Display for SafetyError {
     }
 }
 
+impl core::error::Error for SafetyError {}
+
 /// Parameters of the repulsive potential (eq. 9) and its limit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SafetyParams {

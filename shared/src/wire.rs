@@ -26,7 +26,9 @@ pub const MAX_KNOTS: usize = 1024;
 /// Longest robot name, bytes.
 pub const MAX_NAME: usize = 32;
 /// Largest encoded schedule, bytes (a bound for shared-memory slices).
-pub const MAX_ENCODED: usize = 64 + MAX_ROBOTS * (MAX_NAME + 48 + MAX_SEGMENTS * 18 + MAX_FOOTPRINT_VERTICES * 16) + MAX_KNOTS * (10 + 8 * (MAX_ROBOTS + 1));
+pub const MAX_ENCODED: usize = 64
+    + MAX_ROBOTS * (MAX_NAME + 48 + MAX_SEGMENTS * 18 + MAX_FOOTPRINT_VERTICES * 16)
+    + MAX_KNOTS * (10 + 8 * (MAX_ROBOTS + 1));
 
 /// The header of an encoded schedule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -203,7 +205,11 @@ impl Schedule {
     pub fn new() -> Schedule {
         Schedule {
             dt: 0.0,
-            safety: SafetyParams { eta: 1.0, d_star: 1.0, u_max: 1.0 },
+            safety: SafetyParams {
+                eta: 1.0,
+                d_star: 1.0,
+                u_max: 1.0,
+            },
             margin: 0.0,
             step: 0.0,
             names: heapless::Vec::new(),
@@ -234,7 +240,11 @@ impl Schedule {
 
     fn decode_inner(&mut self, bytes: &[u8]) -> Result<(), WireError> {
         if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
-            return Err(if bytes.is_empty() { WireError::Truncated } else { WireError::NotASchedule });
+            return Err(if bytes.is_empty() {
+                WireError::Truncated
+            } else {
+                WireError::NotASchedule
+            });
         }
         let (h, mut rest): (WireHeader, _) = take(bytes)?;
         if h.version != VERSION {
@@ -249,7 +259,13 @@ impl Schedule {
             return Err(WireError::KnotCount { found: n });
         }
         let positive = |x: f64| x.is_finite() && x > 0.0;
-        for (x, what) in [(h.dt, "dt"), (h.step, "step"), (h.eta, "eta"), (h.d_star, "d_star"), (h.u_max, "u_max")] {
+        for (x, what) in [
+            (h.dt, "dt"),
+            (h.step, "step"),
+            (h.eta, "eta"),
+            (h.d_star, "d_star"),
+            (h.u_max, "u_max"),
+        ] {
             if !positive(x) {
                 return Err(WireError::BadParameter(what));
             }
@@ -260,7 +276,11 @@ impl Schedule {
         self.dt = h.dt;
         self.step = h.step;
         self.margin = h.margin;
-        self.safety = SafetyParams { eta: h.eta, d_star: h.d_star, u_max: h.u_max };
+        self.safety = SafetyParams {
+            eta: h.eta,
+            d_star: h.d_star,
+            u_max: h.u_max,
+        };
         for index in 0..m {
             let (r, next): (WireRobot, _) = take(rest)?;
             rest = next;
@@ -284,7 +304,8 @@ impl Schedule {
             for (p, q) in pts.iter_mut().zip(&r.footprint) {
                 *p = vec2(q[0], q[1]);
             }
-            let fp = Footprint::polygon(&pts[..r.footprint.len()]).map_err(|_| bad("invalid footprint"))?;
+            let fp = Footprint::polygon(&pts[..r.footprint.len()])
+                .map_err(|_| bad("invalid footprint"))?;
             // Capacities equal MAX_ROBOTS and m <= MAX_ROBOTS: these pushes cannot fail.
             let _ = self.names.push(r.name);
             let _ = self.max_speeds.push(r.max_speed);
@@ -335,7 +356,10 @@ impl Schedule {
 
     /// The robots' geometry.
     pub fn fleet(&self) -> Fleet<'_> {
-        Fleet { paths: &self.paths, footprints: &self.footprints }
+        Fleet {
+            paths: &self.paths,
+            footprints: &self.footprints,
+        }
     }
 
     /// Index of the leg (knot pair `k`, `k + 1`) that contains time `t`.
@@ -359,8 +383,8 @@ impl Schedule {
         let k = self.leg(t.max(0.0));
         let (a, b) = (&self.knots[k], &self.knots[k + 1]);
         let f = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
-        for i in 0..m {
-            out[i] = a.s[i] + (b.s[i] - a.s[i]) * f;
+        for ((o, sa), sb) in out[..m].iter_mut().zip(&a.s).zip(&b.s) {
+            *o = sa + (sb - sa) * f;
         }
     }
 
@@ -374,23 +398,32 @@ impl Schedule {
         }
         let k = self.leg(t.max(0.0));
         let (a, b) = (&self.knots[k], &self.knots[k + 1]);
-        for i in 0..m {
-            out[i] = (b.s[i] - a.s[i]) / (b.t - a.t);
+        for ((o, sa), sb) in out[..m].iter_mut().zip(&a.s).zip(&b.s) {
+            *o = (sb - sa) / (b.t - a.t);
         }
     }
 }
 
 /// Encodes a schedule into `buf` and returns the number of bytes written. `robots` and
 /// `knots` must hold as many items as the header says.
-pub fn encode(buf: &mut [u8], header: &WireHeader, robots: &[WireRobot], knots: &[WireKnot]) -> Result<usize, WireError> {
+pub fn encode(
+    buf: &mut [u8],
+    header: &WireHeader,
+    robots: &[WireRobot],
+    knots: &[WireKnot],
+) -> Result<usize, WireError> {
     if robots.len() != header.robots as usize {
-        return Err(WireError::RobotCount { found: robots.len() });
+        return Err(WireError::RobotCount {
+            found: robots.len(),
+        });
     }
     if knots.len() != header.knots as usize {
         return Err(WireError::KnotCount { found: knots.len() });
     }
     fn put<T: Serialize>(item: &T, buf: &mut [u8], used: &mut usize) -> Result<(), WireError> {
-        let n = postcard::to_slice(item, &mut buf[*used..]).map_err(|_| WireError::Truncated)?.len();
+        let n = postcard::to_slice(item, &mut buf[*used..])
+            .map_err(|_| WireError::Truncated)?
+            .len();
         *used += n;
         Ok(())
     }
@@ -404,3 +437,5 @@ pub fn encode(buf: &mut [u8], header: &WireHeader, robots: &[WireRobot], knots: 
     }
     Ok(used)
 }
+
+impl core::error::Error for WireError {}

@@ -2,7 +2,9 @@
 
 #![allow(dead_code)]
 
-use paracord_shared::wire::{encode, Schedule, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION};
+use paracord_shared::wire::{
+    encode, Schedule, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION,
+};
 
 /// `m` robots on parallel-ish crossing lines through the origin region: robot i starts at
 /// angle i * pi / m on a circle of radius 5 and drives 10 m straight through the centre.
@@ -30,10 +32,16 @@ pub fn crossing_one_by_one(m: usize, speed: f64) -> Box<Schedule> {
     let mut knots = Vec::new();
     let mut s = vec![0.0; m];
     let leg = 10.0 / speed;
-    knots.push(WireKnot { t: 0.0, s: heapless::Vec::from_slice(&s).unwrap() });
+    knots.push(WireKnot {
+        t: 0.0,
+        s: heapless::Vec::from_slice(&s).unwrap(),
+    });
     for i in 0..m {
         s[i] = 10.0;
-        knots.push(WireKnot { t: (i + 1) as f64 * leg, s: heapless::Vec::from_slice(&s).unwrap() });
+        knots.push(WireKnot {
+            t: (i + 1) as f64 * leg,
+            s: heapless::Vec::from_slice(&s).unwrap(),
+        });
     }
     let header = WireHeader {
         magic: MAGIC,

@@ -1,0 +1,149 @@
+//! `paracord-exec`: the real-time executor process of a fleet.
+
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use clap::Parser;
+use paracord_executor::clock::{Clock, MonotonicClock};
+use paracord_executor::control::{Config, Executor, HoldCause};
+use paracord_executor::runner::{apply_rt, stop_on_signals, summary, Ending, Loop, RtSettings};
+use paracord_executor::transport::{clean_stale_resources, receive_schedule, ExecutorPorts};
+use paracord_shared::wire::Schedule;
+
+/// Follows the fleet's schedule in real time: streams setpoints to every robot's driver,
+/// reads their feedback, and slows or holds the fleet when a robot lags, feedback fails
+/// or risk grows. Exit codes: 0 finished, 1 error, 2 stopped by a signal, 3 timed out.
+#[derive(Parser)]
+#[command(name = "paracord-exec", version)]
+struct Args {
+    /// The fleet: services are named paracord/FLEET/...
+    #[arg(long, default_value = "paracord")]
+    fleet: String,
+    /// Control rate, Hz (up to 1000).
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// How long to wait for a schedule, s.
+    #[arg(long, default_value_t = 10.0)]
+    schedule_timeout: f64,
+    /// How long to wait for every driver's first feedback, s.
+    #[arg(long, default_value_t = 10.0)]
+    driver_timeout: f64,
+    /// Tracking error beyond which plan time slows, m (it stops at twice this).
+    #[arg(long, default_value_t = Config::default().lag_tolerance)]
+    lag_tolerance: f64,
+    /// Feedback older than this holds the fleet, s.
+    #[arg(long, default_value_t = Config::default().feedback_timeout)]
+    feedback_timeout: f64,
+    /// Give up (and hold) after this many seconds; default: 3 x makespan + 30 s.
+    #[arg(long)]
+    max_seconds: Option<f64>,
+    /// Lock memory with mlockall.
+    #[arg(long)]
+    mlock: bool,
+    /// Run with SCHED_FIFO at this priority (1-99).
+    #[arg(long)]
+    priority: Option<i32>,
+    /// Pin to this CPU.
+    #[arg(long)]
+    cpu: Option<usize>,
+}
+
+fn run(args: Args) -> anyhow::Result<Ending> {
+    let stop = stop_on_signals();
+    let config = Config {
+        rate_hz: args.rate,
+        lag_tolerance: args.lag_tolerance,
+        feedback_timeout: args.feedback_timeout,
+        ..Config::default()
+    };
+    config.validate()?;
+    let stale = clean_stale_resources();
+    if stale > 0 {
+        eprintln!("paracord-exec: removed resources of {stale} dead processes from shared memory");
+    }
+    let bytes = receive_schedule(
+        &args.fleet,
+        "exec",
+        Duration::from_secs_f64(args.schedule_timeout),
+    )?;
+    let mut schedule = Box::new(Schedule::new());
+    schedule
+        .decode_from(&bytes)
+        .context("rejected the schedule; no robot was moved")?;
+    let names: Vec<String> = schedule.names.iter().map(|n| n.to_string()).collect();
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    eprintln!(
+        "paracord-exec: fleet {}: schedule of {} robots ({}), makespan {:.2} s, {} knots; control at {} Hz",
+        args.fleet,
+        names.len(),
+        names.join(", "),
+        schedule.makespan(),
+        schedule.knots.len(),
+        config.rate_hz
+    );
+    for line in apply_rt(&RtSettings {
+        lock_memory: args.mlock,
+        priority: args.priority,
+        cpu: args.cpu,
+    }) {
+        eprintln!("paracord-exec: {line}");
+    }
+    let mut ports = ExecutorPorts::open(&args.fleet, &refs)?;
+    let clock = MonotonicClock;
+    // Hold every robot until every driver has reported.
+    let mut waiting = Executor::new(schedule.clone(), config)?;
+    let mut lp = Loop::new();
+    let t0 = Instant::now();
+    let period = config.period_ns();
+    let mut deadline = clock.now_ns();
+    loop {
+        lp.cycle(&mut waiting, &mut ports, &clock);
+        match waiting.hold() {
+            Some(HoldCause::NoFeedback(_)) | Some(HoldCause::StaleFeedback(_)) => {}
+            _ => break,
+        }
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return Ok(Ending::Stopped);
+        }
+        if t0.elapsed().as_secs_f64() > args.driver_timeout {
+            let missing: Vec<&str> = waiting
+                .silent_robots(clock.now_ns())
+                .iter()
+                .map(|&i| names[i].as_str())
+                .collect();
+            bail!(
+                "no feedback from {} after {:.1} s: start a driver for each (e.g. paracord-sim --fleet {} --robot NAME)",
+                missing.join(", "),
+                args.driver_timeout,
+                args.fleet
+            );
+        }
+        deadline += period;
+        clock.sleep_until(deadline);
+    }
+    eprintln!(
+        "paracord-exec: all {} drivers reporting after {:.2} s; running",
+        names.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    let mut exec = Executor::new(schedule, config)?;
+    let max_seconds = args
+        .max_seconds
+        .unwrap_or(3.0 * exec.schedule().makespan() + 30.0);
+    let stats = Loop::new().run(&mut exec, &mut ports, &clock, stop, max_seconds);
+    print!("{}", summary(&exec, &stats));
+    Ok(stats.ending)
+}
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(Ending::Finished) => ExitCode::SUCCESS,
+        Ok(Ending::Stopped) => ExitCode::from(2),
+        Ok(Ending::TimedOut) => ExitCode::from(3),
+        Err(e) => {
+            eprintln!("paracord-exec: error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

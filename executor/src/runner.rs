@@ -1,0 +1,267 @@
+//! The fixed-rate loop around [`Executor::cycle`]: absolute deadlines on a [`Clock`],
+//! overruns counted and skipped (never caught up in a burst), cycle times recorded in a
+//! preallocated histogram, and the real-time settings of the process.
+//!
+//! Nothing in [`run`]'s loop allocates: the feedback buffer, the histogram and every port
+//! are set up before the first cycle.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use hdrhistogram::Histogram;
+use paracord_shared::msg::Feedback;
+use paracord_shared::MAX_ROBOTS;
+
+use crate::clock::Clock;
+use crate::control::Executor;
+use crate::transport::ExecutorPorts;
+
+/// What the process asks of the operating system for real-time work.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RtSettings {
+    /// Lock all memory (mlockall) so the loop never page-faults.
+    pub lock_memory: bool,
+    /// SCHED_FIFO priority (1 to 99), if any.
+    pub priority: Option<i32>,
+    /// Pin the process to this CPU, if any.
+    pub cpu: Option<usize>,
+}
+
+/// Applies `rt` and returns one line per setting: granted, or why not.
+pub fn apply_rt(rt: &RtSettings) -> Vec<String> {
+    let mut out = Vec::new();
+    let os_err = || std::io::Error::last_os_error();
+    if rt.lock_memory {
+        // SAFETY: mlockall takes flags only.
+        let r = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+        out.push(if r == 0 {
+            "mlockall: granted".into()
+        } else {
+            format!("mlockall: not permitted ({}), going on", os_err())
+        });
+    }
+    if let Some(p) = rt.priority {
+        let param = libc::sched_param { sched_priority: p };
+        // SAFETY: pid 0 is this process; param is a valid sched_param.
+        let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        out.push(if r == 0 {
+            format!("SCHED_FIFO {p}: granted")
+        } else {
+            format!("SCHED_FIFO {p}: not permitted ({}), going on", os_err())
+        });
+    }
+    if let Some(cpu) = rt.cpu {
+        // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes within it.
+        let r = unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(cpu, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+        };
+        out.push(if r == 0 {
+            format!("pinned to CPU {cpu}")
+        } else {
+            format!(
+                "pinning to CPU {cpu}: not permitted ({}), going on",
+                os_err()
+            )
+        });
+    }
+    out
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Installs SIGINT and SIGTERM handlers that ask the loop to stop; returns the flag.
+pub fn stop_on_signals() -> &'static AtomicBool {
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+    &STOP
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// Every robot reached its goal.
+    Finished,
+    /// Stopped by a signal (hold setpoints were sent).
+    Stopped,
+    /// The run took longer than allowed (hold setpoints were sent).
+    TimedOut,
+}
+
+/// Measurements of a run's loop.
+pub struct LoopStats {
+    /// How the run ended.
+    pub ending: Ending,
+    /// Cycle times (read, decide, write), ns.
+    pub cycle_ns: Histogram<u64>,
+    /// Lateness of each cycle's start against its deadline, ns.
+    pub late_ns: Histogram<u64>,
+    /// Wall time of the run, s.
+    pub elapsed: f64,
+    /// Deadlines missed.
+    pub overruns: u64,
+}
+
+/// The loop's preallocated state.
+pub struct Loop {
+    feedback: [Option<Feedback>; MAX_ROBOTS],
+    cycle_ns: Histogram<u64>,
+    late_ns: Histogram<u64>,
+}
+
+impl Default for Loop {
+    fn default() -> Self {
+        Loop::new()
+    }
+}
+
+impl Loop {
+    /// Allocates everything the loop needs.
+    pub fn new() -> Loop {
+        // Bounds 1 ns to 100 s at 3 significant digits: recording never resizes.
+        let h =
+            || Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid histogram bounds");
+        Loop {
+            feedback: [None; MAX_ROBOTS],
+            cycle_ns: h(),
+            late_ns: h(),
+        }
+    }
+
+    /// One cycle: read the newest feedback, decide, write setpoints and status. Returns the
+    /// time the cycle took, ns.
+    pub fn cycle<C: Clock>(
+        &mut self,
+        exec: &mut Executor,
+        ports: &mut ExecutorPorts,
+        clock: &C,
+    ) -> u64 {
+        let m = exec.schedule().dim();
+        let start = clock.now_ns();
+        ports.read_feedback(&mut self.feedback[..m]);
+        let out = exec.cycle(start, &self.feedback[..m]);
+        ports.send(&out.setpoints[..m], &out.status, clock.now_ns());
+        let took = clock.now_ns().saturating_sub(start);
+        let _ = self.cycle_ns.record(took.max(1));
+        took
+    }
+
+    /// Runs the fixed-rate loop until the run finishes, `stop` is set, or `max_seconds`
+    /// pass. After a stop or a time-out it sends stop setpoints for a few cycles.
+    pub fn run<C: Clock>(
+        mut self,
+        exec: &mut Executor,
+        ports: &mut ExecutorPorts,
+        clock: &C,
+        stop: &AtomicBool,
+        max_seconds: f64,
+    ) -> LoopStats {
+        let period = exec.config().period_ns();
+        let t0 = clock.now_ns();
+        let mut deadline = t0 + period;
+        let mut overruns = 0u64;
+        let ending = loop {
+            clock.sleep_until(deadline);
+            let now = clock.now_ns();
+            let _ = self.late_ns.record(now.saturating_sub(deadline).max(1));
+            if now >= deadline + period {
+                // Skip the missed deadlines instead of running them in a burst.
+                let missed = (now - deadline) / period;
+                overruns += missed;
+                exec.count_overrun(missed);
+                deadline += missed * period;
+            }
+            let timed_out = (now - t0) as f64 * 1e-9 > max_seconds;
+            if stop.load(Ordering::Relaxed) || timed_out {
+                exec.stop();
+                for _ in 0..3 {
+                    self.cycle(exec, ports, clock);
+                    deadline += period;
+                    clock.sleep_until(deadline);
+                }
+                break if timed_out {
+                    Ending::TimedOut
+                } else {
+                    Ending::Stopped
+                };
+            }
+            self.cycle(exec, ports, clock);
+            if exec.finished() {
+                // Tell the drivers the run is over.
+                self.cycle(exec, ports, clock);
+                break Ending::Finished;
+            }
+            deadline += period;
+        };
+        LoopStats {
+            ending,
+            cycle_ns: self.cycle_ns,
+            late_ns: self.late_ns,
+            elapsed: (clock.now_ns() - t0) as f64 * 1e-9,
+            overruns,
+        }
+    }
+}
+
+/// The end-of-run summary: elapsed against planned, tracking, risk, holds, timing.
+pub fn summary(exec: &Executor, stats: &LoopStats) -> String {
+    use std::fmt::Write as _;
+    let sch = exec.schedule();
+    let st = exec.stats();
+    let mut s = String::new();
+    let us = |h: &Histogram<u64>, q: f64| h.value_at_quantile(q) as f64 / 1e3;
+    let _ = writeln!(
+        s,
+        "run {:?}: elapsed {:.2} s, planned makespan {:.2} s ({:+.1}%)",
+        stats.ending,
+        stats.elapsed,
+        sch.makespan(),
+        (stats.elapsed / sch.makespan() - 1.0) * 100.0
+    );
+    for i in 0..sch.dim() {
+        let _ = writeln!(
+            s,
+            "  {:<12} max tracking error {:.4} m",
+            sch.names[i].as_str(),
+            st.max_error[i]
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  max U_rep at actual state {:.4} (U_max {}), min clearance {:.4} m (margin {})",
+        st.max_u, sch.safety.u_max, st.min_clearance, sch.margin
+    );
+    let _ = writeln!(
+        s,
+        "  holds {} ({} cycles), slowed {} cycles",
+        st.hold_count, st.hold_cycles, st.slow_cycles
+    );
+    for h in &st.holds {
+        let _ = writeln!(
+            s,
+            "    at plan time {:.2} s for {} cycles: {}",
+            h.plan_time,
+            h.cycles,
+            h.cause.describe(&sch.names)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  cycles {} at {} Hz, overruns {}, cycle time p50 {:.1} us p99 {:.1} us max {:.1} us, start lateness p99 {:.1} us",
+        st.cycles,
+        exec.config().rate_hz,
+        stats.overruns,
+        us(&stats.cycle_ns, 0.5),
+        us(&stats.cycle_ns, 0.99),
+        stats.cycle_ns.max() as f64 / 1e3,
+        us(&stats.late_ns, 0.99)
+    );
+    s
+}
