@@ -23,7 +23,7 @@ use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoin
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
-/// Tuning of the control policy (see `config/executor.toml` for the defaults).
+/// Tuning of the control policy (see `config/runtime/executor.toml` for the defaults).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
     /// Control rate, Hz (1 to 1000).

@@ -13,5 +13,6 @@ pub mod clock;
 pub mod control;
 pub mod driver;
 pub mod runner;
+pub mod settings;
 pub mod sim;
 pub mod transport;

@@ -20,21 +20,24 @@ struct Args {
     /// The fleet: services are named paracord/FLEET/...
     #[arg(long, default_value = "paracord")]
     fleet: String,
-    /// Control rate, Hz (up to 1000).
-    #[arg(long, default_value_t = 100.0)]
-    rate: f64,
+    /// Runtime settings file (see config/runtime/executor.toml for every key and its default).
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Control rate, Hz (up to 1000) [default 100].
+    #[arg(long)]
+    rate: Option<f64>,
     /// How long to wait for a schedule, s.
     #[arg(long, default_value_t = 10.0)]
     schedule_timeout: f64,
     /// How long to wait for every driver's first feedback, s.
     #[arg(long, default_value_t = 10.0)]
     driver_timeout: f64,
-    /// Tracking error beyond which plan time slows, m (it stops at twice this).
-    #[arg(long, default_value_t = Config::default().lag_tolerance)]
-    lag_tolerance: f64,
-    /// Feedback older than this holds the fleet, s.
-    #[arg(long, default_value_t = Config::default().feedback_timeout)]
-    feedback_timeout: f64,
+    /// Tracking error beyond which plan time slows, m (it stops at twice this) [default 0.1].
+    #[arg(long)]
+    lag_tolerance: Option<f64>,
+    /// Feedback older than this holds the fleet, s [default 0.1].
+    #[arg(long)]
+    feedback_timeout: Option<f64>,
     /// Give up (and hold) after this many seconds; default: 3 x makespan + 30 s.
     #[arg(long)]
     max_seconds: Option<f64>,
@@ -51,12 +54,16 @@ struct Args {
 
 fn run(args: Args) -> anyhow::Result<Ending> {
     let stop = stop_on_signals();
-    let config = Config {
-        rate_hz: args.rate,
-        lag_tolerance: args.lag_tolerance,
-        feedback_timeout: args.feedback_timeout,
-        ..Config::default()
+    let (mut config, mut rt) = match &args.config {
+        Some(path) => paracord_executor::settings::load(path).map_err(anyhow::Error::msg)?,
+        None => (Config::default(), RtSettings::default()),
     };
+    config.rate_hz = args.rate.unwrap_or(config.rate_hz);
+    config.lag_tolerance = args.lag_tolerance.unwrap_or(config.lag_tolerance);
+    config.feedback_timeout = args.feedback_timeout.unwrap_or(config.feedback_timeout);
+    rt.lock_memory |= args.mlock;
+    rt.priority = args.priority.or(rt.priority);
+    rt.cpu = args.cpu.or(rt.cpu);
     config.validate()?;
     let stale = clean_stale_resources();
     if stale > 0 {
@@ -82,11 +89,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         schedule.knots.len(),
         config.rate_hz
     );
-    for line in apply_rt(&RtSettings {
-        lock_memory: args.mlock,
-        priority: args.priority,
-        cpu: args.cpu,
-    }) {
+    for line in apply_rt(&rt) {
         eprintln!("paracord-exec: {line}");
     }
     let mut ports = ExecutorPorts::open(&args.fleet, &refs)?;

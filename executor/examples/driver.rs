@@ -1,0 +1,41 @@
+//! A minimal robot driver: connect, follow setpoints, report odometry.
+//!
+//! Replace `Robot` with your hardware. Run with a schedule on offer:
+//! `cargo run -p paracord-executor --example driver -- FLEET ROBOT`.
+
+use std::time::Duration;
+
+use paracord_executor::clock::monotonic_ns;
+use paracord_executor::driver::Driver;
+
+/// Stands in for a real robot: integrates the commanded speed.
+struct Robot {
+    s: f64,
+    v: f64,
+}
+
+impl Robot {
+    fn drive(&mut self, speed: f64, dt: f64) {
+        self.v = speed;
+        self.s += speed * dt;
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let fleet = args.next().unwrap_or_else(|| "paracord".into());
+    let name = args.next().ok_or("usage: driver FLEET ROBOT")?;
+    let mut driver = Driver::connect(&fleet, &name, Duration::from_secs(10))?;
+    let mut robot = Robot { s: 0.0, v: 0.0 };
+    let period = Duration::from_millis(10);
+    loop {
+        let now = monotonic_ns();
+        driver.poll(now);
+        // 0 when no fresh setpoint arrived within the watchdog time (0.5 s).
+        let speed = driver.command(now);
+        robot.drive(speed, period.as_secs_f64());
+        robot.s = robot.s.clamp(0.0, driver.path().length());
+        driver.report(now, robot.s, robot.v, false);
+        std::thread::sleep(period);
+    }
+}
