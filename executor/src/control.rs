@@ -325,6 +325,11 @@ impl Executor {
         self.stopped = true;
     }
 
+    /// The newest feedback of robot `i`.
+    pub fn latest_feedback(&self, i: usize) -> Option<Feedback> {
+        self.latest.get(i).copied().flatten()
+    }
+
     /// Robots with no feedback, or none newer than the timeout, at `now_ns`.
     pub fn silent_robots(&self, now_ns: u64) -> heapless::Vec<usize, MAX_ROBOTS> {
         let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;

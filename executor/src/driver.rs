@@ -93,7 +93,7 @@ impl Driver {
                 known: schedule.names.iter().map(|n| n.to_string()).collect(),
             });
         };
-        let ports = DriverPorts::open(fleet, robot)?;
+        let ports = DriverPorts::open(fleet, robot, index as u32)?;
         Ok(Driver {
             ports,
             index: index as u32,

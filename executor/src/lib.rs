@@ -15,4 +15,5 @@ pub mod driver;
 pub mod runner;
 pub mod settings;
 pub mod sim;
+pub mod trace;
 pub mod transport;

@@ -13,6 +13,7 @@ use paracord_shared::MAX_ROBOTS;
 
 use crate::clock::Clock;
 use crate::control::Executor;
+use crate::trace::Trace;
 use crate::transport::ExecutorPorts;
 
 /// What the process asks of the operating system for real-time work.
@@ -105,6 +106,8 @@ pub struct LoopStats {
     pub late_ns: Histogram<u64>,
     /// Wall time of the run, s.
     pub elapsed: f64,
+    /// The trace, when one was recorded.
+    pub trace: Option<Trace>,
     /// Deadlines missed.
     pub overruns: u64,
 }
@@ -114,6 +117,8 @@ pub struct Loop {
     feedback: [Option<Feedback>; MAX_ROBOTS],
     cycle_ns: Histogram<u64>,
     late_ns: Histogram<u64>,
+    trace: Option<Trace>,
+    start_ns: Option<u64>,
 }
 
 impl Default for Loop {
@@ -132,7 +137,15 @@ impl Loop {
             feedback: [None; MAX_ROBOTS],
             cycle_ns: h(),
             late_ns: h(),
+            trace: None,
+            start_ns: None,
         }
+    }
+
+    /// Records every cycle into `trace` (preallocated; see [`Trace`]).
+    pub fn with_trace(mut self, trace: Trace) -> Loop {
+        self.trace = Some(trace);
+        self
     }
 
     /// One cycle: read the newest feedback, decide, write setpoints and status. Returns the
@@ -150,6 +163,10 @@ impl Loop {
         ports.send(&out.setpoints[..m], &out.status, clock.now_ns());
         let took = clock.now_ns().saturating_sub(start);
         let _ = self.cycle_ns.record(took.max(1));
+        if let Some(trace) = &mut self.trace {
+            let t0 = *self.start_ns.get_or_insert(start);
+            trace.record(start.saturating_sub(t0) as f64 * 1e-9, exec);
+        }
         took
     }
 
@@ -206,6 +223,7 @@ impl Loop {
             late_ns: self.late_ns,
             elapsed: (clock.now_ns() - t0) as f64 * 1e-9,
             overruns,
+            trace: self.trace,
         }
     }
 }

@@ -3,13 +3,16 @@
 //! Services of fleet `F` (robot names `R`):
 //! - `paracord/F/schedule`: the encoded schedule (`[u8]` slice) with history 1, so an
 //!   executor or driver started later still receives it;
-//! - `paracord/F/R/setpoint`: executor to driver, [`Setpoint`];
-//! - `paracord/F/R/feedback`: driver to executor, [`Feedback`];
-//! - `paracord/F/status`: the executor's [`ExecutorStatus`], for monitors.
+//! - `paracord/F/setpoints`: a blackboard created by the executor, key `i` holding robot
+//!   i's newest [`Setpoint`] and key [`STATUS_KEY`] the executor's [`ExecutorStatus`];
+//! - `paracord/F/R/feedback`: driver to executor, [`Feedback`] (publish-subscribe).
 //!
-//! Real-time paths never block: publishers discard data for a full subscriber buffer and
-//! subscribers use safe overflow, so a slow reader loses old samples, never the writer's
-//! time. Receiving drains a subscriber and keeps the newest sample.
+//! Setpoints and status go through a blackboard because iceoryx2 0.10's publisher
+//! allocates a small reference count for every loaned sample, while a blackboard update
+//! copies into shared memory without touching the heap: the executor's loop stays
+//! allocation-free. A driver reads the newest setpoint; a new sequence number tells it that
+//! the executor is alive. Receiving feedback drains a subscriber (safe overflow, no
+//! allocation) and keeps the newest sample.
 
 use std::fmt;
 use std::time::{Duration, Instant};
@@ -17,7 +20,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use paracord_shared::msg::{ExecutorStatus, Feedback, Setpoint};
+use paracord_shared::msg::{ExecutorStatus, Feedback, Mode, Setpoint};
 
 /// A failure of the IPC layer, with what was being done.
 #[derive(Debug, Clone, PartialEq)]
@@ -134,38 +137,102 @@ fn send<T: std::fmt::Debug + ZeroCopySend + 'static>(publisher: &Pub<T>, value: 
     }
 }
 
-/// The executor's ports.
+/// Blackboard key of the executor's status (robots use keys 0 to m - 1).
+pub const STATUS_KEY: u64 = u64::MAX;
+
+type Board = iceoryx2::service::port_factory::blackboard::PortFactory<ipc::Service, u64>;
+type EntryMut<T> = iceoryx2::port::writer::EntryHandleMut<ipc::Service, u64, T>;
+type Entry<T> = iceoryx2::port::reader::EntryHandle<ipc::Service, u64, T>;
+
+fn hold_setpoint(robot: u32) -> Setpoint {
+    Setpoint {
+        seq: 0,
+        plan_time: 0.0,
+        send_time_ns: 0,
+        velocity: 0.0,
+        reference_s: 0.0,
+        mode: Mode::Hold as u32,
+        robot,
+    }
+}
+
+fn empty_status(robots: u32) -> ExecutorStatus {
+    ExecutorStatus {
+        cycle: 0,
+        time_ns: 0,
+        plan_time: 0.0,
+        u_rep: 0.0,
+        min_clearance: 0.0,
+        overruns: 0,
+        tracking_error: [0.0; paracord_shared::MAX_ROBOTS],
+        mode: Mode::Hold as u32,
+        robots,
+        hold_robot: -1,
+        hold_cause: 0,
+    }
+}
+
+/// The executor's ports. (Fields drop in order: entries before their writer and service.)
 pub struct ExecutorPorts {
-    _node: Node<ipc::Service>,
-    setpoints: Vec<Pub<Setpoint>>,
+    setpoints: Vec<EntryMut<Setpoint>>,
+    status: EntryMut<ExecutorStatus>,
+    _writer: iceoryx2::port::writer::Writer<ipc::Service, u64>,
+    _board: Board,
     feedback: Vec<Sub<Feedback>>,
-    status: Pub<ExecutorStatus>,
-    /// Sends that failed (no memory for a sample), counted, never waited for.
+    _node: Node<ipc::Service>,
+    /// Sends that failed, counted, never waited for (always 0 with a blackboard).
     pub failed_sends: u64,
 }
 
 impl ExecutorPorts {
-    /// Opens the setpoint, feedback and status services of `fleet` for `robots`.
+    /// Creates the setpoint blackboard and opens the feedback services of `fleet` for
+    /// `robots`. Fails when another executor of the fleet is running.
     pub fn open(fleet: &str, robots: &[&str]) -> Result<ExecutorPorts, TransportError> {
         let node = node(&format!("paracord-exec-{fleet}"))?;
+        let name = service_name(fleet, "setpoints")?;
+        let mut creator = node
+            .service_builder(&name)
+            .blackboard_creator::<u64>()
+            .max_readers(MAX_NODES)
+            .max_nodes(MAX_NODES);
+        for i in 0..robots.len() {
+            creator = creator.add::<Setpoint>(i as u64, hold_setpoint(i as u32));
+        }
+        let board = creator.add::<ExecutorStatus>(STATUS_KEY, empty_status(robots.len() as u32)).create().map_err(|e| {
+            TransportError(format!(
+                "cannot create paracord/{fleet}/setpoints ({e:?}): is another executor of fleet {fleet} running, \
+                 or are drivers of an earlier run still attached? Stop them and start again"
+            ))
+        })?;
+        let writer = board
+            .writer_builder()
+            .create()
+            .map_err(err("cannot write the setpoint blackboard"))?;
         let mut setpoints = Vec::with_capacity(robots.len());
+        for i in 0..robots.len() {
+            setpoints.push(
+                writer
+                    .entry::<Setpoint>(&(i as u64))
+                    .map_err(err("cannot write a setpoint entry"))?,
+            );
+        }
+        let status = writer
+            .entry::<ExecutorStatus>(&STATUS_KEY)
+            .map_err(err("cannot write the status entry"))?;
         let mut feedback = Vec::with_capacity(robots.len());
         for r in robots {
-            setpoints.push(publisher::<Setpoint>(
-                &node,
-                &service_name(fleet, &format!("{r}/setpoint"))?,
-            )?);
             feedback.push(subscriber::<Feedback>(
                 &node,
                 &service_name(fleet, &format!("{r}/feedback"))?,
             )?);
         }
-        let status = publisher::<ExecutorStatus>(&node, &service_name(fleet, "status")?)?;
         Ok(ExecutorPorts {
-            _node: node,
             setpoints,
-            feedback,
             status,
+            _writer: writer,
+            _board: board,
+            feedback,
+            _node: node,
             failed_sends: 0,
         })
     }
@@ -177,46 +244,105 @@ impl ExecutorPorts {
         }
     }
 
-    /// Sends one setpoint per robot, stamped `send_time_ns`, and the status.
+    /// Writes one setpoint per robot, stamped `send_time_ns`, and the status.
     pub fn send(&mut self, setpoints: &[Setpoint], status: &ExecutorStatus, send_time_ns: u64) {
-        for (p, sp) in self.setpoints.iter().zip(setpoints) {
+        for (entry, sp) in self.setpoints.iter().zip(setpoints) {
             let mut sp = *sp;
             sp.send_time_ns = send_time_ns;
-            if !send(p, sp) {
-                self.failed_sends += 1;
-            }
+            entry.update_with_copy(sp);
         }
-        if !send(&self.status, *status) {
-            self.failed_sends += 1;
+        self.status.update_with_copy(*status);
+    }
+}
+
+/// Opens the fleet's setpoint blackboard for reading, if the executor has created it.
+fn open_board(
+    node: &Node<ipc::Service>,
+    fleet: &str,
+) -> Option<(Board, iceoryx2::port::reader::Reader<ipc::Service, u64>)> {
+    let name = service_name(fleet, "setpoints").ok()?;
+    let board = node
+        .service_builder(&name)
+        .blackboard_opener::<u64>()
+        .max_readers(MAX_NODES)
+        .max_nodes(MAX_NODES)
+        .open()
+        .ok()?;
+    let reader = board.reader_builder().create().ok()?;
+    Some((board, reader))
+}
+
+/// Reads one entry of the setpoint blackboard, opening it when the executor appears.
+struct BoardEntry<T: Copy + ZeroCopySend + 'static> {
+    entry: Option<Entry<T>>,
+    reader: Option<iceoryx2::port::reader::Reader<ipc::Service, u64>>,
+    board: Option<Board>,
+    key: u64,
+}
+
+impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
+    fn new(key: u64) -> Self {
+        BoardEntry {
+            entry: None,
+            reader: None,
+            board: None,
+            key,
         }
+    }
+
+    fn get(&mut self, node: &Node<ipc::Service>, fleet: &str) -> Option<T> {
+        if self.entry.is_none() {
+            let (board, reader) = open_board(node, fleet)?;
+            self.entry = Some(reader.entry::<T>(&self.key).ok()?);
+            self.reader = Some(reader);
+            self.board = Some(board);
+        }
+        self.entry.as_ref().map(|e| *e.get())
+    }
+}
+
+impl<T: Copy + ZeroCopySend + 'static> Drop for BoardEntry<T> {
+    fn drop(&mut self) {
+        // The entry before its reader, the reader before the service.
+        self.entry = None;
+        self.reader = None;
+        self.board = None;
     }
 }
 
 /// A driver's ports (see [`crate::driver::Driver`] for the API drivers use).
 pub struct DriverPorts {
-    _node: Node<ipc::Service>,
-    setpoint: Sub<Setpoint>,
+    setpoint: BoardEntry<Setpoint>,
+    last_seq: Option<u64>,
     feedback: Pub<Feedback>,
+    fleet: String,
+    node: Node<ipc::Service>,
 }
 
 impl DriverPorts {
-    /// Opens the setpoint and feedback services of `robot` in `fleet`.
-    pub fn open(fleet: &str, robot: &str) -> Result<DriverPorts, TransportError> {
+    /// Opens the feedback service of robot `index` (`robot`) in `fleet`; the setpoints are
+    /// read once the executor has created them.
+    pub fn open(fleet: &str, robot: &str, index: u32) -> Result<DriverPorts, TransportError> {
         let node = node(&format!("paracord-driver-{fleet}-{robot}"))?;
-        let setpoint =
-            subscriber::<Setpoint>(&node, &service_name(fleet, &format!("{robot}/setpoint"))?)?;
         let feedback =
             publisher::<Feedback>(&node, &service_name(fleet, &format!("{robot}/feedback"))?)?;
         Ok(DriverPorts {
-            _node: node,
-            setpoint,
+            setpoint: BoardEntry::new(index as u64),
+            last_seq: None,
             feedback,
+            fleet: fleet.to_string(),
+            node,
         })
     }
 
-    /// The newest setpoint since the last call.
-    pub fn newest_setpoint(&self) -> Option<Setpoint> {
-        newest(&self.setpoint)
+    /// The newest setpoint, if the executor wrote a new one since the last call.
+    pub fn newest_setpoint(&mut self) -> Option<Setpoint> {
+        let sp = self.setpoint.get(&self.node, &self.fleet)?;
+        if sp.seq == 0 || Some(sp.seq) == self.last_seq {
+            return None;
+        }
+        self.last_seq = Some(sp.seq);
+        Some(sp)
     }
 
     /// Publishes feedback; false when it could not be sent.
@@ -225,18 +351,19 @@ impl DriverPorts {
     }
 }
 
-/// A monitor of the executor's status (tests, dashboards).
+/// A monitor of the executor's status and the robots' feedback (tests, dashboards).
 pub struct StatusMonitor {
-    _node: Node<ipc::Service>,
-    status: Sub<ExecutorStatus>,
+    status: BoardEntry<ExecutorStatus>,
+    last_cycle: Option<u64>,
     feedback: Vec<Sub<Feedback>>,
+    fleet: String,
+    node: Node<ipc::Service>,
 }
 
 impl StatusMonitor {
-    /// Subscribes to the status of `fleet` and the feedback of `robots`.
+    /// Watches the status of `fleet` and the feedback of `robots`.
     pub fn open(fleet: &str, robots: &[&str]) -> Result<StatusMonitor, TransportError> {
         let node = node(&format!("paracord-monitor-{fleet}-{}", std::process::id()))?;
-        let status = subscriber::<ExecutorStatus>(&node, &service_name(fleet, "status")?)?;
         let mut feedback = Vec::new();
         for r in robots {
             feedback.push(subscriber::<Feedback>(
@@ -245,15 +372,22 @@ impl StatusMonitor {
             )?);
         }
         Ok(StatusMonitor {
-            _node: node,
-            status,
+            status: BoardEntry::new(STATUS_KEY),
+            last_cycle: None,
             feedback,
+            fleet: fleet.to_string(),
+            node,
         })
     }
 
-    /// The newest status since the last call.
-    pub fn newest_status(&self) -> Option<ExecutorStatus> {
-        newest(&self.status)
+    /// The newest status, if the executor wrote a new one since the last call.
+    pub fn newest_status(&mut self) -> Option<ExecutorStatus> {
+        let st = self.status.get(&self.node, &self.fleet)?;
+        if st.cycle == 0 || Some(st.cycle) == self.last_cycle {
+            return None;
+        }
+        self.last_cycle = Some(st.cycle);
+        Some(st)
     }
 
     /// The newest feedback of robot `i` since the last call.

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use paracord_planner::export::{self, RoadmapSize};
-use paracord_planner::saved::{read_schedule, SavedRoadmap};
+use paracord_planner::saved::{read_schedule, SavedRoadmap, SavedTrace};
 use paracord_planner::scenario::Scenario;
 use paracord_planner::{Outcome, Solution};
 
@@ -304,10 +304,23 @@ fn figures(dir: &std::path::Path, no_roadmap: bool) -> anyhow::Result<Vec<PathBu
     } else {
         None
     };
+    // A trace from an earlier run of a different plan would not match: only a trace
+    // newer than the schedule is drawn.
+    let trace_path = dir.join("trace.csv");
+    let newer = |a: &std::path::Path, b: &std::path::Path| -> bool {
+        let m = |p: &std::path::Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+        matches!((m(a), m(b)), (Some(x), Some(y)) if x >= y)
+    };
+    let trace = if trace_path.exists() && newer(&trace_path, &dir.join("schedule.json")) {
+        Some(SavedTrace::read(&trace_path)?)
+    } else {
+        None
+    };
     let inputs = paracord_planner::figures::Inputs {
         safe: &safe,
         fast: &fast,
         roadmap: roadmap.as_ref(),
+        trace: trace.as_ref(),
     };
     Ok(paracord_planner::figures::write_all(dir, &inputs)?)
 }
@@ -417,8 +430,11 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
         args.rate,
         sims.len()
     );
+    let trace_path = args.out.join("trace.csv");
     let mut exec = Proc::new(&exec_bin)
         .args(["--fleet", &fleet, "--rate", &args.rate.to_string()])
+        .arg("--trace")
+        .arg(&trace_path)
         .stdin(Stdio::null())
         .spawn()
         .with_context(|| format!("cannot start {}", exec_bin.display()))
@@ -445,6 +461,14 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
             unsafe { libc::kill(sim.id() as i32, libc::SIGTERM) };
         }
         let _ = sim.wait();
+    }
+    if args.figures && trace_path.exists() {
+        let files = figures(&args.out, false).map_err(input)?;
+        eprintln!(
+            "demo: drew {} figures (planned against actual) in {}",
+            files.len(),
+            args.out.display()
+        );
     }
     if status.success() {
         Ok(())

@@ -242,3 +242,85 @@ impl SavedRoadmap {
         Ok(rm)
     }
 }
+
+/// An executor trace (`trace.csv` written by `paracord-exec --trace`): per cycle, the time
+/// since the start, plan time, mode, and each robot's reported position and speed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SavedTrace {
+    /// Robot names in order.
+    pub names: Vec<String>,
+    /// Time since the start of the run, s.
+    pub t: Vec<f64>,
+    /// Plan time, s.
+    pub plan_time: Vec<f64>,
+    /// Mode names.
+    pub mode: Vec<String>,
+    /// `s[i][k]`: robot i's position at cycle k, m.
+    pub s: Vec<Vec<f64>>,
+    /// `v[i][k]`: robot i's speed at cycle k, m/s.
+    pub v: Vec<Vec<f64>>,
+}
+
+impl SavedTrace {
+    /// Reads `trace.csv`.
+    pub fn read(file: &FsPath) -> Result<SavedTrace, ReadError> {
+        let err = |message: String| ReadError {
+            file: file.to_path_buf(),
+            message,
+        };
+        let text = std::fs::read_to_string(file).map_err(|e| err(format!("cannot read: {e}")))?;
+        let mut lines = text.lines();
+        if lines.next() != Some("t,plan_time,mode,robot,s,v") {
+            return Err(err(
+                "not a paracord trace (header t,plan_time,mode,robot,s,v)".into(),
+            ));
+        }
+        let mut tr = SavedTrace {
+            names: Vec::new(),
+            t: Vec::new(),
+            plan_time: Vec::new(),
+            mode: Vec::new(),
+            s: Vec::new(),
+            v: Vec::new(),
+        };
+        for (n, line) in lines.enumerate() {
+            let f: Vec<&str> = line.split(',').collect();
+            let bad = || {
+                err(format!(
+                    "line {}: expected t,plan_time,mode,robot,s,v",
+                    n + 2
+                ))
+            };
+            if f.len() != 6 {
+                return Err(bad());
+            }
+            let num = |x: &str| x.parse::<f64>().map_err(|_| bad());
+            let (t, tau, s, v) = (num(f[0])?, num(f[1])?, num(f[4])?, num(f[5])?);
+            let i = match tr.names.iter().position(|r| r == f[3]) {
+                Some(i) => i,
+                None => {
+                    // New names appear only in the first cycle.
+                    if tr.s.first().is_some_and(|col| col.len() > 1) {
+                        return Err(bad());
+                    }
+                    tr.names.push(f[3].to_string());
+                    tr.s.push(Vec::new());
+                    tr.v.push(Vec::new());
+                    tr.names.len() - 1
+                }
+            };
+            if i == 0 {
+                tr.t.push(t);
+                tr.plan_time.push(tau);
+                tr.mode.push(f[2].to_string());
+            }
+            tr.s[i].push(s);
+            tr.v[i].push(v);
+        }
+        let k = tr.t.len();
+        if tr.s.iter().chain(&tr.v).any(|col| col.len() != k) {
+            return Err(err("every cycle needs a row for every robot".into()));
+        }
+        Ok(tr)
+    }
+}

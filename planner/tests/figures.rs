@@ -56,6 +56,7 @@ fn collision_pixels_match_the_planner_and_plans_avoid_them() {
             safe: &safe,
             fast: &fast,
             roadmap: None,
+            trace: None,
         },
         &mut files,
     )

@@ -41,6 +41,9 @@ struct Args {
     /// Give up (and hold) after this many seconds; default: 3 x makespan + 30 s.
     #[arg(long)]
     max_seconds: Option<f64>,
+    /// Write a trace of the run (one row per robot and cycle) to this CSV file.
+    #[arg(long)]
+    trace: Option<std::path::PathBuf>,
     /// Lock memory with mlockall.
     #[arg(long)]
     mlock: bool,
@@ -134,8 +137,23 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     let max_seconds = args
         .max_seconds
         .unwrap_or(3.0 * exec.schedule().makespan() + 30.0);
-    let stats = Loop::new().run(&mut exec, &mut ports, &clock, stop, max_seconds);
+    let mut lp = Loop::new();
+    if args.trace.is_some() {
+        let rows = (max_seconds * config.rate_hz).ceil() as usize + 16;
+        lp = lp.with_trace(paracord_executor::trace::Trace::new(names.len(), rows));
+    }
+    let stats = lp.run(&mut exec, &mut ports, &clock, stop, max_seconds);
     print!("{}", summary(&exec, &stats));
+    if let (Some(path), Some(trace)) = (&args.trace, &stats.trace) {
+        trace
+            .write_csv(path, &refs)
+            .with_context(|| format!("cannot write the trace {}", path.display()))?;
+        eprintln!(
+            "paracord-exec: wrote {} cycles to {}",
+            trace.rows(),
+            path.display()
+        );
+    }
     Ok(stats.ending)
 }
 

@@ -171,6 +171,7 @@ struct Panel<'a> {
     title: String,
     fast: Vec<(f64, f64)>,
     safe: Vec<(f64, f64)>,
+    actual: Vec<(f64, f64)>,
     roadmap: Option<(&'a SavedRoadmap, usize, usize, bool)>,
 }
 
@@ -275,6 +276,14 @@ where
         p.safe.iter().copied(),
         style::TIME_SAFETY.stroke_width(3),
     ))?;
+    if !p.actual.is_empty() {
+        chart.draw_series(DashedLineSeries::new(
+            p.actual.iter().copied(),
+            2,
+            3,
+            style::ACTUAL.stroke_width(2),
+        ))?;
+    }
     chart.draw_series([(0.0, 0.0), (lx, ly)].map(|c| Circle::new(c, 4, style::INK.filled())))?;
     Ok(layout)
 }
@@ -284,6 +293,7 @@ fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     u_max: f64,
     roadmap: bool,
+    actual: bool,
     font: u32,
 ) -> Result<(), FigureError>
 where
@@ -327,6 +337,16 @@ where
         style::TIME_SAFETY.stroke_width(3),
     ))?;
     area.draw(&text("time + safety", y))?;
+    if actual {
+        y += f * 2;
+        for k in 0..5 {
+            area.draw(&PathElement::new(
+                vec![(x + 7 * k, y), (x + 7 * k + 3, y)],
+                style::ACTUAL.stroke_width(2),
+            ))?;
+        }
+        area.draw(&text("actual (executor trace)", y))?;
+    }
     if roadmap {
         y += f * 2;
         area.draw(&Circle::new((x + 15, y), 2, style::ROADMAP_VERTEX.filled()))?;
@@ -344,6 +364,18 @@ fn panel_for<'a>(inputs: &Inputs<'a>, i: usize, j: usize, title: String) -> Pane
         title,
         fast: projected(&inputs.fast.plan, i, j),
         safe: projected(&inputs.safe.plan, i, j),
+        actual: inputs
+            .trace
+            .filter(|tr| tr.s.len() == inputs.safe.space.dim())
+            .map(|tr| {
+                tr.s[i]
+                    .iter()
+                    .zip(&tr.s[j])
+                    .map(|(a, b)| (*a, *b))
+                    .filter(|(a, b)| a.is_finite() && b.is_finite())
+                    .collect()
+            })
+            .unwrap_or_default(),
         roadmap: inputs
             .roadmap
             .map(|rm| (rm, i, j, inputs.safe.space.dim() == 2)),
@@ -366,6 +398,7 @@ where
         &right,
         inputs.safe.space.safety.u_max,
         inputs.roadmap.is_some(),
+        inputs.trace.is_some(),
         15,
     )?;
     root.present()?;
@@ -467,6 +500,7 @@ where
         &right,
         inputs.safe.space.safety.u_max,
         inputs.roadmap.is_some(),
+        inputs.trace.is_some(),
         14,
     )?;
     root.present()?;

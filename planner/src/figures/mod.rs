@@ -13,7 +13,7 @@ pub mod workspace;
 use std::fmt;
 use std::path::{Path as FsPath, PathBuf};
 
-use crate::saved::{Saved, SavedRoadmap};
+use crate::saved::{Saved, SavedRoadmap, SavedTrace};
 
 /// A figure could not be drawn or written.
 #[derive(Debug)]
@@ -43,6 +43,8 @@ pub struct Inputs<'a> {
     pub fast: &'a Saved,
     /// The roadmap, when it should be drawn.
     pub roadmap: Option<&'a SavedRoadmap>,
+    /// What the robots really did (an executor trace), when there is one.
+    pub trace: Option<&'a SavedTrace>,
 }
 
 /// Writes every figure into `dir` and returns the files written.

@@ -22,6 +22,8 @@ pub const ROADMAP_VERTEX: RGBColor = RGBColor(165, 165, 165);
 pub const TIME_ONLY: RGBColor = RGBColor(230, 97, 1);
 /// The time + safety plan (drawn solid and thicker).
 pub const TIME_SAFETY: RGBColor = RGBColor(37, 52, 148);
+/// What the robots really did (from an executor trace), drawn dotted.
+pub const ACTUAL: RGBColor = RGBColor(0, 140, 70);
 /// Text and axes.
 pub const INK: RGBColor = RGBColor(0, 0, 0);
 

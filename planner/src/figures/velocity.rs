@@ -10,7 +10,7 @@ use plotters::prelude::*;
 
 use super::style::{self, FONT};
 use super::{FigureError, Inputs};
-use crate::saved::Saved;
+use crate::saved::{Saved, SavedTrace};
 
 /// The step curve of robot `i`'s speed.
 fn steps(saved: &Saved, i: usize) -> Vec<(f64, f64)> {
@@ -106,7 +106,7 @@ where
         .copied()
         .fold(0.0, f64::max)
         * 1.25;
-    let panels = root.split_evenly((2, 1));
+    let panels = root.split_evenly((if inputs.trace.is_some() { 3 } else { 2 }, 1));
     let title = |s: &Saved, what: &str| format!("{what}: makespan {:.2} s", s.metrics.makespan);
     panel(
         &panels[0],
@@ -125,7 +125,71 @@ where
         t_max,
         v_max,
     )?;
+    if let Some(tr) = inputs.trace {
+        actual_panel(
+            &panels[2],
+            inputs.safe,
+            tr,
+            t_max.max(tr.t.last().copied().unwrap_or(0.0)),
+            v_max,
+        )?;
+    }
     root.present()?;
+    Ok(())
+}
+
+/// Each robot's reported speed over the run's time, from an executor trace.
+fn actual_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    saved: &Saved,
+    tr: &SavedTrace,
+    t_max: f64,
+    v_max: f64,
+) -> Result<(), FigureError>
+where
+    DB::ErrorType: 'static,
+{
+    let held = tr.mode.iter().filter(|m| m.as_str() == "hold").count();
+    let title = format!(
+        "actual (executor trace): {:.2} s, {held} cycles held",
+        tr.t.last().copied().unwrap_or(0.0)
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 18))
+        .margin(10)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_max, 0.0..v_max)?;
+    chart
+        .configure_mesh()
+        .x_desc("time since start [s]")
+        .y_desc("speed [m/s]")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 15))
+        .light_line_style(RGBColor(240, 240, 240))
+        .draw()?;
+    for (i, v) in tr.v.iter().enumerate().take(saved.space.dim()) {
+        let colour = style::robot(i);
+        let pts: Vec<(f64, f64)> =
+            tr.t.iter()
+                .zip(v)
+                .filter(|(_, v)| v.is_finite())
+                .map(|(t, v)| (*t, *v))
+                .collect();
+        chart
+            .draw_series(LineSeries::new(pts, colour.stroke_width(2)))?
+            .label(tr.names.get(i).cloned().unwrap_or_default())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(style::INK)
+        .draw()?;
     Ok(())
 }
 
@@ -138,10 +202,15 @@ pub fn write(
     inputs: &Inputs<'_>,
     files: &mut Vec<PathBuf>,
 ) -> Result<(), FigureError> {
+    let size = if inputs.trace.is_some() {
+        (SIZE.0, SIZE.1 * 3 / 2)
+    } else {
+        SIZE
+    };
     let svg = dir.join("velocities.svg");
-    render(SVGBackend::new(&svg, SIZE).into_drawing_area(), inputs)?;
+    render(SVGBackend::new(&svg, size).into_drawing_area(), inputs)?;
     let png = dir.join("velocities.png");
-    render(BitMapBackend::new(&png, SIZE).into_drawing_area(), inputs)?;
+    render(BitMapBackend::new(&png, size).into_drawing_area(), inputs)?;
     files.push(svg);
     files.push(png);
     Ok(())

@@ -1,0 +1,263 @@
+//! The executor's control loop does not touch the heap once it is running: a counting
+//! global allocator watches 10,000 cycles of `Loop::cycle` (read feedback over iceoryx2,
+//! decide, send setpoints and status) with 8 robots driven by simulated drivers on another
+//! thread, and must see zero allocations, reallocations and frees.
+//!
+//! Its own test binary, because a `#[global_allocator]` replaces the allocator of the whole
+//! binary. Only the thread that sets `COUNTING` is counted, so the driver thread (which
+//! stands in for other processes) does not disturb the count.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use paracord_executor::clock::{monotonic_ns, Clock, MonotonicClock};
+use paracord_executor::control::{Config, Executor};
+use paracord_executor::runner::Loop;
+use paracord_executor::sim::{SimParams, SimRobot};
+use paracord_executor::transport::{DriverPorts, ExecutorPorts};
+
+const ROBOTS: usize = 8;
+const COUNTED_CYCLES: usize = 10_000;
+const WARMUP_CYCLES: usize = 500;
+
+/// Counts heap traffic of the threads that have `COUNTING` set.
+struct CountingAlloc;
+
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+static REALLOCS: AtomicU64 = AtomicU64::new(0);
+static FREES: AtomicU64 = AtomicU64::new(0);
+static BYTES: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    // Const-initialised and without a destructor: reading it never allocates and never
+    // registers anything, so it is safe to use from inside the allocator.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn counting() -> bool {
+    COUNTING.try_with(|c| c.get()).unwrap_or(false)
+}
+
+fn set_counting(on: bool) {
+    COUNTING.with(|c| c.set(on));
+}
+
+fn reset_counts() {
+    ALLOCS.store(0, Ordering::SeqCst);
+    REALLOCS.store(0, Ordering::SeqCst);
+    FREES.store(0, Ordering::SeqCst);
+    BYTES.store(0, Ordering::SeqCst);
+}
+
+/// (allocations, reallocations, frees, bytes requested).
+fn counts() -> (u64, u64, u64, u64) {
+    (
+        ALLOCS.load(Ordering::SeqCst),
+        REALLOCS.load(Ordering::SeqCst),
+        FREES.load(Ordering::SeqCst),
+        BYTES.load(Ordering::SeqCst),
+    )
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; counting only touches
+// atomics and a const thread-local, neither of which allocates.
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if counting() {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+            BYTES.fetch_add(layout.size() as u64, Ordering::Relaxed);
+        }
+        System.alloc(layout)
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        if counting() {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+            BYTES.fetch_add(layout.size() as u64, Ordering::Relaxed);
+        }
+        System.alloc_zeroed(layout)
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if counting() {
+            REALLOCS.fetch_add(1, Ordering::Relaxed);
+            BYTES.fetch_add(new_size as u64, Ordering::Relaxed);
+        }
+        System.realloc(ptr, layout, new_size)
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        if counting() {
+            FREES.fetch_add(1, Ordering::Relaxed);
+        }
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+/// The counter is really the allocator of this binary and really counts this thread.
+fn prove_the_counter_is_active() {
+    reset_counts();
+    set_counting(true);
+    let b = std::hint::black_box(Box::new([7u8; 64]));
+    let mut v: Vec<u64> = std::hint::black_box(Vec::with_capacity(4));
+    v.extend_from_slice(&[1, 2, 3, 4, 5]); // grows: a reallocation
+    drop(std::hint::black_box(v));
+    drop(std::hint::black_box(b));
+    set_counting(false);
+    let (allocs, reallocs, frees, bytes) = counts();
+    assert!(
+        allocs >= 2 && reallocs >= 1 && frees >= 2 && bytes >= 64,
+        "the counting allocator is not active: {allocs} allocations, {reallocs} reallocations, \
+         {frees} frees, {bytes} bytes"
+    );
+    // Another thread is not counted.
+    reset_counts();
+    set_counting(true);
+    let other = std::thread::spawn(|| {
+        let v = std::hint::black_box(vec![0u8; 1024]);
+        v.len()
+    });
+    set_counting(false);
+    assert_eq!(other.join().unwrap(), 1024);
+    reset_counts();
+}
+
+/// Simulated drivers of every robot on one thread, until `stop`; publishes each robot's
+/// true s (f64 bits) to `s_bits`.
+fn drive(
+    fleet: String,
+    names: Vec<String>,
+    mut sims: Vec<SimRobot>,
+    stop: Arc<AtomicBool>,
+    s_bits: Arc<Vec<AtomicU64>>,
+) {
+    // Ports are not Send: open them on this thread.
+    let mut ports: Vec<DriverPorts> = names
+        .iter()
+        .enumerate()
+        .map(|(i, r)| DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
+        .collect();
+    while !stop.load(Ordering::Relaxed) {
+        let now = monotonic_ns();
+        for (i, (p, sim)) in ports.iter_mut().zip(sims.iter_mut()).enumerate() {
+            if let Some(sp) = p.newest_setpoint() {
+                sim.apply(now, &sp);
+            }
+            sim.step(now);
+            p.send_feedback(sim.feedback(now));
+            s_bits[i].store(sim.s().to_bits(), Ordering::Relaxed);
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
+#[test]
+fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
+    prove_the_counter_is_active();
+
+    // Start-up: everything here may allocate.
+    let fleet = format!("noalloc-{}", std::process::id());
+    let sch = common::crossing_one_by_one(ROBOTS, 1.0);
+    let names: Vec<String> = sch.names.iter().map(|n| n.to_string()).collect();
+    let sims: Vec<SimRobot> = (0..ROBOTS)
+        .map(|i| {
+            SimRobot::new(
+                i as u32,
+                sch.paths[i].clone(),
+                sch.max_speeds[i],
+                SimParams::default(),
+            )
+        })
+        .collect();
+    let config = Config {
+        rate_hz: 1000.0,
+        ..Config::default()
+    };
+    let mut exec = Executor::new(sch, config).expect("executor");
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let mut lp = Loop::new();
+    let clock = MonotonicClock;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let s_bits: Arc<Vec<AtomicU64>> = Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
+    let driver = {
+        let (fleet, names, stop, s_bits) =
+            (fleet.clone(), names.clone(), stop.clone(), s_bits.clone());
+        std::thread::spawn(move || drive(fleet, names, sims, stop, s_bits))
+    };
+    let pause = Duration::from_micros(100);
+
+    // Warm-up (not counted): until every driver reports, then a few hundred cycles more so
+    // every lazily made connection exists.
+    let t0 = Instant::now();
+    loop {
+        lp.cycle(&mut exec, &mut ports, &clock);
+        if exec.hold().is_none() {
+            break;
+        }
+        if t0.elapsed() > Duration::from_secs(10) {
+            stop.store(true, Ordering::Relaxed);
+            let _ = driver.join();
+            panic!(
+                "no feedback from every driver after 10 s: still holding ({:?}), silent robots {:?}",
+                exec.hold(),
+                exec.silent_robots(clock.now_ns())
+            );
+        }
+        std::thread::sleep(pause);
+    }
+    for _ in 0..WARMUP_CYCLES {
+        lp.cycle(&mut exec, &mut ports, &clock);
+        std::thread::sleep(pause);
+    }
+    let s0 = f64::from_bits(s_bits[0].load(Ordering::Relaxed));
+    let tau0 = exec.plan_time();
+    let holds0 = exec.stats().hold_count;
+    let cycles0 = exec.stats().cycles;
+
+    // Counted: the real-time loop.
+    reset_counts();
+    set_counting(true);
+    for _ in 0..COUNTED_CYCLES {
+        lp.cycle(&mut exec, &mut ports, &clock);
+        std::thread::sleep(pause);
+    }
+    set_counting(false);
+    let (allocs, reallocs, frees, bytes) = counts();
+
+    let hold = exec.hold();
+    let tau1 = exec.plan_time();
+    let holds = exec.stats().hold_count - holds0;
+    let cycles = exec.stats().cycles - cycles0;
+    stop.store(true, Ordering::Relaxed);
+    driver.join().expect("driver thread");
+    let s1 = f64::from_bits(s_bits[0].load(Ordering::Relaxed));
+    println!(
+        "no_alloc: {cycles} cycles with {ROBOTS} robots: {allocs} allocations, {reallocs} \
+         reallocations, {frees} frees ({bytes} bytes); plan time {tau0:.3} -> {tau1:.3} s, \
+         robot 0 s {s0:.3} -> {s1:.3} m, holds begun {holds}, failed sends {}",
+        ports.failed_sends
+    );
+
+    assert_eq!(cycles, COUNTED_CYCLES as u64);
+    assert_eq!(
+        hold, None,
+        "the fleet was holding at the end of the counted run"
+    );
+    assert!(tau1 > tau0, "plan time did not advance: {tau0} -> {tau1}");
+    assert!(s1 > s0 + 0.1, "robot 0 did not move: s {s0} -> {s1}");
+    assert!(
+        allocs == 0 && reallocs == 0 && frees == 0,
+        "the control loop touched the heap in {COUNTED_CYCLES} cycles: {allocs} allocations, \
+         {reallocs} reallocations, {frees} frees ({bytes} bytes)"
+    );
+}
