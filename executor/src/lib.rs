@@ -12,6 +12,8 @@
 pub mod clock;
 pub mod control;
 pub mod driver;
+pub mod faults;
+pub mod lockstep;
 pub mod runner;
 pub mod settings;
 pub mod sim;

@@ -59,6 +59,7 @@ pub struct SimRobot {
     seq: u64,
     rng: u64,
     watchdog_tripped: bool,
+    blocked: bool,
 }
 
 impl SimRobot {
@@ -79,6 +80,7 @@ impl SimRobot {
             seq: 0,
             rng: params.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
             watchdog_tripped: false,
+            blocked: false,
         }
     }
 
@@ -90,6 +92,21 @@ impl SimRobot {
     /// Speed along the path, m/s.
     pub fn v(&self) -> f64 {
         self.v
+    }
+
+    /// Blocks the wheels (a stall) or frees them.
+    pub fn set_blocked(&mut self, blocked: bool) {
+        self.blocked = blocked;
+    }
+
+    /// Sets the fraction of the commanded speed the robot achieves.
+    pub fn set_speed_factor(&mut self, factor: f64) {
+        self.params.speed_factor = factor;
+    }
+
+    /// Sets the noise on the reported position, m.
+    pub fn set_noise(&mut self, sigma: f64) {
+        self.params.noise = sigma;
     }
 
     /// True when the watchdog has stopped the robot.
@@ -144,7 +161,11 @@ impl SimRobot {
         };
         let t = (now_ns - start) as f64 * 1e-9;
         let p = &self.params;
-        if p.stall_duration > 0.0 && t >= p.stall_start && t < p.stall_start + p.stall_duration {
+        if self.blocked
+            || (p.stall_duration > 0.0
+                && t >= p.stall_start
+                && t < p.stall_start + p.stall_duration)
+        {
             target = 0.0;
             self.v = 0.0;
         }

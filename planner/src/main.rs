@@ -15,6 +15,8 @@ use paracord_planner::{Outcome, Solution};
 const EXIT_INPUT: u8 = 1;
 /// Exit code when no collision-free coordination was found.
 const EXIT_NO_PATH: u8 = 3;
+/// Exit code of `paracord hil` when a run broke a property.
+const EXIT_VIOLATION: u8 = 4;
 
 #[derive(Parser)]
 #[command(
@@ -55,6 +57,31 @@ enum Command {
     /// Plan a scenario and run it: the executor and one simulated driver per robot as
     /// separate processes over iceoryx2, to the end, then print the executor's summary.
     Demo(DemoArgs),
+    /// Run one hardware-in-the-loop case: the scenario's plan, executed in lockstep on a
+    /// simulated clock by the executor and simulated drivers, with a fault script.
+    ///
+    /// Prints the outcome (ending, time against the makespan, holds, clearance and U_rep at
+    /// the simulated true poses, the trace hash) and every property the run broke. Exit
+    /// code 0: all properties held; 4: some did not.
+    Hil(HilArgs),
+}
+
+#[derive(Args)]
+struct HilArgs {
+    /// The scenario.
+    scenario: PathBuf,
+    /// The fault script (see config/faults/README.md); default: no fault.
+    #[arg(long)]
+    faults: Option<PathBuf>,
+    /// Seed of the simulated noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Control rate, Hz.
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// Write the trace (a line per cycle) to this file.
+    #[arg(long)]
+    trace: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -480,6 +507,74 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
     }
 }
 
+fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
+    use paracord_executor::faults::{self, FaultScript};
+    let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
+    let script = match &args.faults {
+        Some(f) => faults::load(f).map_err(|e| input(anyhow::Error::msg(e)))?,
+        None => FaultScript::none(),
+    };
+    let config = paracord_executor::control::Config {
+        rate_hz: args.rate,
+        ..Default::default()
+    };
+    config.validate().map_err(|e| input(e.into()))?;
+    let outcome = paracord_planner::plan(&sc, &mut |_| {})
+        .map_err(|e| (EXIT_NO_PATH, anyhow::Error::new(e)))?;
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    let bytes = export::schedule_wire(&names, &outcome.space, &outcome.time_safety.plan, sc.dt)
+        .map_err(|e| input(anyhow::Error::msg(e)))?;
+    let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
+    schedule
+        .decode_from(&bytes)
+        .map_err(|e| input(anyhow::anyhow!("the encoded schedule is invalid: {e}")))?;
+    let sim = paracord_executor::sim::SimParams::default();
+    let t0 = Instant::now();
+    let out = paracord_executor::lockstep::run(&schedule, &script, config, sim, args.seed);
+    println!(
+        "hil {} x {}: {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
+        sc.name,
+        script.name,
+        out.ending,
+        out.elapsed,
+        out.makespan,
+        (out.elapsed / out.makespan - 1.0) * 100.0,
+        out.cycles,
+        t0.elapsed().as_secs_f64()
+    );
+    println!(
+        "  min clearance at true poses {:.4} m, max U_rep at true state {:.4} (U_max {})",
+        out.min_clearance, out.max_u, sc.params.safety.u_max
+    );
+    println!("  holds {}", out.holds.len());
+    for (cause, at, cycles) in &out.holds {
+        println!("    at plan time {at:.2} s for {cycles} cycles: {cause}");
+    }
+    println!(
+        "  trace hash {:016x} ({} lines)",
+        out.hash,
+        out.trace.lines().count()
+    );
+    if let Some(path) = &args.trace {
+        export::write_atomic(path, &out.trace)
+            .with_context(|| format!("cannot write {}", path.display()))
+            .map_err(input)?;
+    }
+    if out.violations.is_empty() {
+        println!("  all properties held");
+        Ok(())
+    } else {
+        for v in &out.violations {
+            println!("  VIOLATED: {v}");
+        }
+        Err((
+            EXIT_VIOLATION,
+            anyhow::anyhow!("{} properties violated", out.violations.len()),
+        ))
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -487,6 +582,7 @@ fn main() -> ExitCode {
         Command::Report(args) => run_report(args),
         Command::Publish(args) => run_publish(args),
         Command::Demo(args) => run_demo(args),
+        Command::Hil(args) => run_hil(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
