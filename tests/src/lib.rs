@@ -1,9 +1,13 @@
 //! Helpers for paracord's cross-process tests: find and run the binaries, read what they
 //! write back into the shared crate's types, and check it independently of the planner.
 
+use std::io::Read;
+use std::os::unix::process::CommandExt;
 use std::path::{Path as FsPath, PathBuf};
-use std::process::{Command, Output};
-use std::sync::OnceLock;
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::{Duration, Instant};
 
 use paracord_shared::footprint::Footprint;
 use paracord_shared::geometry::vec2;
@@ -15,39 +19,65 @@ pub fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The directory of this build profile's binaries: `target/<profile>`.
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test> -> target/<profile>
+    exe.parent()
+        .and_then(|d| d.parent())
+        .expect("target dir")
+        .to_path_buf()
+}
+
+/// Runs `cargo build --quiet ARGS` from the workspace root in this build profile.
+fn cargo_build(args: &[&str], what: &str) {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(workspace())
+        .args(["build", "--quiet"])
+        .args(args);
+    if bin_dir().file_name().is_some_and(|n| n == "release") {
+        cmd.arg("--release");
+    }
+    let status = cmd.status().expect("run cargo build");
+    assert!(status.success(), "cargo build of {what} failed");
+}
+
 /// The `paracord` binary of this build profile, rebuilt once per test process so that a
 /// test never runs a stale binary (a no-op when `cargo test --workspace` built it).
 pub fn paracord_bin() -> PathBuf {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
-        let exe = std::env::current_exe().expect("test executable path");
-        // target/<profile>/deps/<test> -> target/<profile>/paracord
-        let dir = exe
-            .parent()
-            .and_then(|d| d.parent())
-            .expect("target dir")
-            .to_path_buf();
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let mut cmd = Command::new(cargo);
-        cmd.current_dir(workspace()).args([
-            "build",
-            "--quiet",
-            "-p",
-            "paracord-planner",
-            "--bin",
-            "paracord",
-        ]);
-        if dir.file_name().is_some_and(|n| n == "release") {
-            cmd.arg("--release");
-        }
-        let status = cmd.status().expect("run cargo build");
-        assert!(
-            status.success(),
-            "cargo build of the paracord binary failed"
+        cargo_build(
+            &["-p", "paracord-planner", "--bin", "paracord"],
+            "the paracord binary",
         );
-        dir.join("paracord")
+        bin_dir().join("paracord")
     })
     .clone()
+}
+
+/// The directory holding `paracord-exec` and `paracord-sim` of this build profile, built
+/// once per test process (next to `paracord`, where `paracord demo` looks for them).
+fn executor_bins() -> &'static PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        cargo_build(
+            &["-p", "paracord-executor", "--bins"],
+            "the executor binaries",
+        );
+        bin_dir()
+    })
+}
+
+/// The `paracord-exec` binary of this build profile (built once per test process).
+pub fn exec_bin() -> PathBuf {
+    executor_bins().join("paracord-exec")
+}
+
+/// The `paracord-sim` binary of this build profile (built once per test process).
+pub fn sim_bin() -> PathBuf {
+    executor_bins().join("paracord-sim")
 }
 
 /// Runs `paracord` with `args` from the workspace root.
@@ -203,5 +233,218 @@ impl RobotOut {
     pub fn rebuild_footprint(&self) -> Footprint {
         let pts: Vec<_> = self.footprint.iter().map(|p| vec2(p[0], p[1])).collect();
         Footprint::polygon(&pts).expect("valid footprint")
+    }
+}
+
+/// Output of a child process's pipe, read by a thread as it comes.
+struct Capture {
+    text: Arc<Mutex<Vec<u8>>>,
+    eof: Arc<AtomicBool>,
+}
+
+impl Capture {
+    fn start<R: Read + Send + 'static>(mut pipe: R) -> Capture {
+        let text = Arc::new(Mutex::new(Vec::new()));
+        let eof = Arc::new(AtomicBool::new(false));
+        let (t, e) = (Arc::clone(&text), Arc::clone(&eof));
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            loop {
+                match pipe.read(&mut buf) {
+                    Ok(0) | Err(_) => break,
+                    Ok(n) => t
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .extend_from_slice(&buf[..n]),
+                }
+            }
+            e.store(true, Ordering::SeqCst);
+        });
+        Capture { text, eof }
+    }
+
+    fn text(&self) -> String {
+        let t = self.text.lock().unwrap_or_else(|p| p.into_inner());
+        String::from_utf8_lossy(&t).into_owned()
+    }
+}
+
+/// A process a test started, in its own process group, with stdout and stderr captured.
+///
+/// Dropping it (also when the test panics) ends the whole group: SIGTERM, up to 3 s to
+/// exit, then SIGKILL; the process is always reaped, so nothing a test starts outlives it.
+pub struct Proc {
+    name: String,
+    child: Child,
+    status: Option<ExitStatus>,
+    stdout: Capture,
+    stderr: Capture,
+}
+
+impl Proc {
+    /// Starts `cmd` (stdin null, stdout and stderr piped) from the workspace root;
+    /// `name` labels it in messages.
+    pub fn spawn(name: &str, mut cmd: Command) -> Proc {
+        cmd.current_dir(workspace())
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .process_group(0);
+        let mut child = cmd
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {name}: {e}"));
+        let stdout = Capture::start(child.stdout.take().expect("piped stdout"));
+        let stderr = Capture::start(child.stderr.take().expect("piped stderr"));
+        Proc {
+            name: name.to_string(),
+            child,
+            status: None,
+            stdout,
+            stderr,
+        }
+    }
+
+    /// `paracord ARGS`.
+    pub fn paracord(name: &str, args: &[&str]) -> Proc {
+        let mut cmd = Command::new(paracord_bin());
+        cmd.args(args);
+        Proc::spawn(name, cmd)
+    }
+
+    /// `paracord-exec ARGS`.
+    pub fn exec(name: &str, args: &[&str]) -> Proc {
+        let mut cmd = Command::new(exec_bin());
+        cmd.args(args);
+        Proc::spawn(name, cmd)
+    }
+
+    /// `paracord-sim ARGS`.
+    pub fn sim(name: &str, args: &[&str]) -> Proc {
+        let mut cmd = Command::new(sim_bin());
+        cmd.args(args);
+        Proc::spawn(name, cmd)
+    }
+
+    /// The label given at start.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The process id.
+    pub fn id(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Sends `sig` to the process (not its group); nothing once it has been reaped.
+    pub fn signal(&self, sig: libc::c_int) {
+        if self.status.is_none() {
+            // SAFETY: kill with the pid of our own child, which has not been reaped yet.
+            unsafe { libc::kill(self.child.id() as libc::pid_t, sig) };
+        }
+    }
+
+    /// SIGKILL, then reap; returns the exit status.
+    pub fn kill(&mut self) -> ExitStatus {
+        self.signal(libc::SIGKILL);
+        self.wait()
+    }
+
+    /// Waits for the process to exit and reaps it.
+    pub fn wait(&mut self) -> ExitStatus {
+        if let Some(st) = self.status {
+            return st;
+        }
+        let st = self.child.wait().expect("wait for a child");
+        self.status = Some(st);
+        st
+    }
+
+    /// The exit status if it has exited (reaping it).
+    pub fn try_wait(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            self.status = self.child.try_wait().expect("poll a child");
+        }
+        self.status
+    }
+
+    /// Waits up to `timeout` for the process to exit.
+    pub fn wait_timeout(&mut self, timeout: Duration) -> Option<ExitStatus> {
+        let t0 = Instant::now();
+        loop {
+            if let Some(st) = self.try_wait() {
+                return Some(st);
+            }
+            if t0.elapsed() >= timeout {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// Waits up to `timeout` for the process to exit; panics (with its stderr) if not.
+    pub fn expect_exit(&mut self, timeout: Duration) -> ExitStatus {
+        match self.wait_timeout(timeout) {
+            Some(st) => st,
+            None => panic!(
+                "{} did not exit within {:.1} s; stderr so far:\n{}",
+                self.name,
+                timeout.as_secs_f64(),
+                self.stderr()
+            ),
+        }
+    }
+
+    /// Waits (up to 2 s) until both pipes are closed, so that the output is complete.
+    /// Call after the process (and anything that inherited its pipes) has exited.
+    pub fn drain(&self) {
+        let t0 = Instant::now();
+        while !(self.stdout.eof.load(Ordering::SeqCst) && self.stderr.eof.load(Ordering::SeqCst))
+            && t0.elapsed() < Duration::from_secs(2)
+        {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// What it wrote on stdout so far.
+    pub fn stdout(&self) -> String {
+        self.stdout.text()
+    }
+
+    /// What it wrote on stderr so far.
+    pub fn stderr(&self) -> String {
+        self.stderr.text()
+    }
+
+    fn signal_group(&self, sig: libc::c_int) {
+        // SAFETY: the group was created for this child (process_group(0)); its id is the
+        // child's pid, and a group id is not reused while any member lives.
+        unsafe { libc::kill(-(self.child.id() as libc::pid_t), sig) };
+    }
+
+    fn group_alive(&self) -> bool {
+        // SAFETY: signal 0 only checks that the group exists.
+        unsafe { libc::kill(-(self.child.id() as libc::pid_t), 0) == 0 }
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if self.try_wait().is_none() {
+            // Ask politely first: every paracord process cleans its shared memory on
+            // SIGTERM (and `paracord demo` ends its own children).
+            self.signal_group(libc::SIGTERM);
+            if self.wait_timeout(Duration::from_secs(3)).is_none() {
+                self.signal_group(libc::SIGKILL);
+                self.wait();
+            }
+        }
+        // Members of the group that outlived the leader (children of a crashed demo).
+        let t0 = Instant::now();
+        while self.group_alive() && t0.elapsed() < Duration::from_secs(3) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        if self.group_alive() {
+            self.signal_group(libc::SIGKILL);
+        }
     }
 }

@@ -1,0 +1,593 @@
+//! The executor and its drivers as separate processes over iceoryx2, as a user runs them:
+//! `paracord demo` on every shipped scenario, the drivers' watchdog when the executor dies,
+//! the executor's hold when a driver dies, and the executor's refusals (a malformed
+//! schedule, missing drivers). Every process a test starts is ended and reaped by a
+//! [`Proc`] guard, also when the test fails.
+//!
+//! Timing bounds are those of the defaults: driver watchdog 0.5 s, simulated
+//! acceleration time 0.5 s (standstill to top speed), executor feedback timeout 0.1 s.
+
+use std::path::Path;
+use std::sync::{Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use paracord_executor::clock::monotonic_ns;
+use paracord_executor::transport::{
+    clean_stale_resources, receive_schedule, SchedulePublisher, StatusMonitor,
+};
+use paracord_shared::msg::{DriverStatus, Feedback, Mode};
+use paracord_shared::wire::Schedule;
+use paracord_tests::{exec_bin, paracord, read_schedule, shipped_scenarios, sim_bin, Proc};
+use tempfile::TempDir;
+
+/// Driver watchdog of `paracord-sim` (its default), s.
+const WATCHDOG: f64 = 0.5;
+/// Time of `paracord-sim` from standstill to top speed (its default), s.
+const ACCEL_TIME: f64 = 0.5;
+/// Feedback timeout of `paracord-exec` (its default), s.
+const FEEDBACK_TIMEOUT: f64 = 0.1;
+/// Below this a robot stands still, m/s.
+const AT_REST: f64 = 1e-3;
+
+/// These tests measure real-time behaviour: run them one at a time even without
+/// `--test-threads=1`.
+fn serial() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A fleet name no other test (or test run) uses.
+fn fleet(name: &str) -> String {
+    format!("t-{name}-{}", std::process::id())
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn secs(ns: u64) -> f64 {
+    ns as f64 * 1e-9
+}
+
+/// `paracord plan SCENARIO --out DIR --no-figures -q` into a new temporary directory.
+fn plan(scenario: &str) -> TempDir {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let out = paracord(&[
+        "plan",
+        scenario,
+        "--out",
+        s(dir.path()),
+        "--no-figures",
+        "-q",
+    ]);
+    assert!(
+        out.status.success(),
+        "paracord plan {scenario} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
+}
+
+/// Builds every binary before a test starts its clocks.
+fn build() {
+    assert!(exec_bin().exists() && sim_bin().exists());
+}
+
+/// The number after `key` in `line` (e.g. `"elapsed "` in `"elapsed 12.3 s"`).
+fn number_after(line: &str, key: &str) -> f64 {
+    let rest = &line[line
+        .find(key)
+        .unwrap_or_else(|| panic!("{key:?} not in {line:?}"))
+        + key.len()..];
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+'))
+        .unwrap_or(rest.len());
+    rest[..end]
+        .parse()
+        .unwrap_or_else(|e| panic!("no number after {key:?} in {line:?}: {e}"))
+}
+
+#[test]
+fn demo_completes_on_every_shipped_scenario() {
+    let _serial = serial();
+    build();
+    let scenarios = shipped_scenarios();
+    assert!(!scenarios.is_empty());
+    for scenario in &scenarios {
+        let stem = scenario.file_stem().unwrap().to_string_lossy().to_string();
+        let out = tempfile::tempdir().expect("temporary directory");
+        let fleet = fleet(&format!("demo-{stem}"));
+        let mut demo = Proc::paracord(
+            &format!("paracord demo {stem}"),
+            &[
+                "demo",
+                s(scenario),
+                "--out",
+                s(out.path()),
+                "--fleet",
+                &fleet,
+            ],
+        );
+        let status = demo.expect_exit(Duration::from_secs(240));
+        demo.drain();
+        let (stdout, stderr) = (demo.stdout(), demo.stderr());
+        assert_eq!(
+            status.code(),
+            Some(0),
+            "{stem}: demo ended with {status}\nstdout:\n{stdout}\nstderr:\n{stderr}"
+        );
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("run "))
+            .unwrap_or_else(|| panic!("{stem}: no summary on stdout:\n{stdout}\n{stderr}"));
+        eprintln!("{stem}: {line}");
+        assert!(
+            line.starts_with("run Finished:"),
+            "{stem}: {line}\n{stdout}"
+        );
+        let elapsed = number_after(line, "elapsed ");
+        let makespan = number_after(line, "planned makespan ");
+        let planned = read_schedule(&out.path().join("schedule.json"))
+            .metrics
+            .makespan;
+        assert!(
+            (makespan - planned).abs() < 0.01,
+            "{stem}: the executor ran a makespan of {makespan} s, the plan has {planned} s"
+        );
+        assert!(
+            (elapsed - makespan).abs() <= 0.3 * makespan + 2.0,
+            "{stem}: elapsed {elapsed} s against a makespan of {makespan} s\n{stdout}"
+        );
+        let clearance_line = stdout
+            .lines()
+            .find(|l| l.contains("min clearance "))
+            .unwrap_or_else(|| panic!("{stem}: no clearance in the summary:\n{stdout}"));
+        let clearance = number_after(clearance_line, "min clearance ");
+        assert!(
+            clearance > 0.0,
+            "{stem}: min clearance {clearance} m\n{stdout}"
+        );
+        let holds_line = stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with("holds "))
+            .unwrap_or_else(|| panic!("{stem}: no holds in the summary:\n{stdout}"));
+        assert_eq!(
+            number_after(holds_line, "holds "),
+            0.0,
+            "{stem}: the fleet was held\n{stdout}"
+        );
+        eprintln!("{stem}: min clearance {clearance} m, {}", holds_line.trim());
+    }
+}
+
+/// A planned scenario on offer (`paracord publish`), one `paracord-sim` per robot, the
+/// executor, and a monitor of the executor's status and the robots' feedback.
+struct Fleet {
+    _dir: TempDir,
+    name: String,
+    robots: Vec<String>,
+    max_speeds: Vec<f64>,
+    monitor: StatusMonitor,
+    // Fields drop in order: the executor first, then the drivers, then the publisher.
+    exec: Proc,
+    sims: Vec<Proc>,
+    _publish: Proc,
+    /// Newest feedback seen per robot.
+    latest: Vec<Option<Feedback>>,
+}
+
+impl Fleet {
+    fn start(test: &str, scenario: &str) -> Fleet {
+        build();
+        let dir = plan(scenario);
+        let sch = read_schedule(&dir.path().join("schedule.json"));
+        let robots: Vec<String> = sch.robots.iter().map(|r| r.name.clone()).collect();
+        let max_speeds = sch.robots.iter().map(|r| r.max_speed).collect();
+        let name = fleet(test);
+        let refs: Vec<&str> = robots.iter().map(|r| r.as_str()).collect();
+        let monitor = StatusMonitor::open(&name, &refs).expect("open a status monitor");
+        let publish = Proc::paracord(
+            "paracord publish",
+            &["publish", s(dir.path()), "--fleet", &name],
+        );
+        let sims = robots
+            .iter()
+            .map(|r| {
+                Proc::sim(
+                    &format!("paracord-sim {r}"),
+                    &["--fleet", &name, "--robot", r],
+                )
+            })
+            .collect();
+        let exec = Proc::exec("paracord-exec", &["--fleet", &name]);
+        Fleet {
+            _dir: dir,
+            latest: vec![None; robots.len()],
+            name,
+            robots,
+            max_speeds,
+            monitor,
+            exec,
+            sims,
+            _publish: publish,
+        }
+    }
+
+    /// Takes the newest feedback of every robot.
+    fn poll(&mut self) {
+        for i in 0..self.robots.len() {
+            if let Some(fb) = self.monitor.newest_feedback(i) {
+                self.latest[i] = Some(fb);
+            }
+        }
+    }
+
+    fn speeds(&self) -> Vec<f64> {
+        self.latest
+            .iter()
+            .map(|f| f.map(|f| f.v).unwrap_or(0.0))
+            .collect()
+    }
+
+    /// What every process wrote on stderr so far.
+    fn stderr(&self) -> String {
+        let mut out = format!("{}:\n{}", self.exec.name(), self.exec.stderr());
+        for p in &self.sims {
+            out += &format!("{}:\n{}", p.name(), p.stderr());
+        }
+        out + &format!("publish:\n{}", self._publish.stderr())
+    }
+
+    /// Waits (up to 20 s) until every robot drives faster than 0.5 m/s (in
+    /// paper-two-robots A1 waits for A2 until about 9 s into the plan).
+    fn wait_until_moving(&mut self) {
+        let t0 = Instant::now();
+        loop {
+            self.poll();
+            if self.speeds().iter().all(|v| *v > 0.5) {
+                return;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "fleet {}: not every robot faster than 0.5 m/s after 20 s (speeds {:?})\n{}",
+                self.name,
+                self.speeds(),
+                self.stderr()
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
+/// Ends every process of `fleet`, then removes what the killed ones left in shared
+/// memory.
+fn shut_down(fleet: Fleet) {
+    drop(fleet);
+    clean_stale_resources();
+}
+
+#[test]
+fn killing_the_executor_makes_drivers_stop_within_the_watchdog() {
+    let _serial = serial();
+    let mut f = Fleet::start("kill-exec", "config/paper-two-robots.toml");
+    f.wait_until_moving();
+    f.poll();
+    let m = f.robots.len();
+    let v0 = f.speeds();
+    let killed = monotonic_ns();
+    f.exec.kill();
+    // Until its watchdog trips a driver follows the last setpoint (a robot may still
+    // accelerate), then ramps down at the acceleration limit: the bound per robot is
+    // watchdog + (speed at the trip / top speed) x acceleration time + 0.3 s slack.
+    let mut watchdog_at: Vec<Option<(f64, f64)>> = vec![None; m];
+    let mut rest_at: Vec<Option<f64>> = vec![None; m];
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(3) {
+        for i in 0..m {
+            if let Some(fb) = f.monitor.newest_feedback(i) {
+                if fb.time_ns < killed {
+                    continue;
+                }
+                let at = secs(fb.time_ns - killed);
+                if fb.status == DriverStatus::Watchdog as u32 {
+                    watchdog_at[i].get_or_insert((at, fb.v));
+                }
+                if fb.v.abs() < AT_REST {
+                    rest_at[i].get_or_insert(at);
+                } else {
+                    rest_at[i] = None;
+                }
+                f.latest[i] = Some(fb);
+            }
+        }
+        if rest_at.iter().all(|r| r.is_some()) && watchdog_at.iter().all(|w| w.is_some()) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let bound = |i: usize| {
+        let v = watchdog_at[i].map_or(0.0, |w| w.1).abs().max(v0[i].abs());
+        WATCHDOG + (v / f.max_speeds[i]).min(1.0) * ACCEL_TIME + 0.3
+    };
+    for i in 0..m {
+        eprintln!(
+            "executor killed: {} at {:.3} m/s (top {}): watchdog after {}, at rest after {} (bound {:.3} s)",
+            f.robots[i],
+            v0[i],
+            f.max_speeds[i],
+            watchdog_at[i].map_or("never".into(), |(t, v)| format!("{t:.3} s at {v:.3} m/s")),
+            rest_at[i].map_or("never".into(), |t| format!("{t:.3} s")),
+            bound(i)
+        );
+    }
+    for i in 0..m {
+        let r = &f.robots[i];
+        let rest = rest_at[i].unwrap_or_else(|| {
+            panic!(
+                "{r} still moves {:.2} s after the executor was killed (v = {:?})\n{}",
+                t0.elapsed().as_secs_f64(),
+                f.latest[i].map(|fb| fb.v),
+                f.stderr()
+            )
+        });
+        assert!(
+            rest <= bound(i),
+            "{r} came to rest {rest:.3} s after the executor was killed, bound {:.3} s",
+            bound(i)
+        );
+        let (wd, _) = watchdog_at[i]
+            .unwrap_or_else(|| panic!("{r}: the driver never reported its watchdog (status 2)"));
+        assert!(
+            (WATCHDOG - 0.05..=WATCHDOG + 0.1).contains(&wd),
+            "{r}: watchdog reported {wd:.3} s after the kill, expected {WATCHDOG} s"
+        );
+        assert_eq!(
+            f.latest[i].map(|fb| fb.status),
+            Some(DriverStatus::Watchdog as u32),
+            "{r}: status after stopping"
+        );
+    }
+    shut_down(f);
+}
+
+#[test]
+fn killing_a_driver_holds_the_others() {
+    let _serial = serial();
+    let mut f = Fleet::start("kill-sim", "config/paper-two-robots.toml");
+    assert_eq!(f.robots, ["A1", "A2"]);
+    f.wait_until_moving();
+    let _ = f.monitor.newest_status(); // drain
+    f.poll();
+    let v0 = f.speeds();
+    let killed = monotonic_ns();
+    f.sims[1].kill();
+    // The executor's status: Hold naming A2 (index 1) with cause 2 (stale feedback).
+    let bound = FEEDBACK_TIMEOUT + 0.2;
+    let t0 = Instant::now();
+    let mut last = None;
+    let held_at = loop {
+        if let Some(st) = f.monitor.newest_status() {
+            if st.time_ns >= killed
+                && st.mode == Mode::Hold as u32
+                && st.hold_robot == 1
+                && st.hold_cause == 2
+            {
+                break secs(st.time_ns - killed);
+            }
+            last = Some(st);
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs_f64(bound + 1.0),
+            "no hold for A2's stale feedback {:.2} s after killing its driver; last status {last:?}\n{}",
+            t0.elapsed().as_secs_f64(),
+            f.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    let held_ns = killed + (held_at * 1e9) as u64;
+    // A1 is held to a stop by the executor's setpoints, not by its watchdog.
+    let mut rest_at = None;
+    let mut a1 = None;
+    let t1 = Instant::now();
+    while rest_at.is_none() && t1.elapsed() < Duration::from_secs(3) {
+        if let Some(fb) = f.monitor.newest_feedback(0) {
+            if fb.time_ns >= held_ns {
+                assert_eq!(
+                    fb.status,
+                    DriverStatus::Ok as u32,
+                    "A1 should be held by setpoints, its watchdog must not trip: {fb:?}"
+                );
+                if fb.v.abs() < AT_REST {
+                    rest_at = Some(secs(fb.time_ns - held_ns));
+                }
+            }
+            a1 = Some(fb);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    eprintln!(
+        "driver of A2 killed (A1 at {:.3} m/s, A2 at {:.3} m/s): hold (A2, stale feedback) after {held_at:.3} s (bound {bound:.3} s); A1 at rest {} after the hold",
+        v0[0],
+        v0[1],
+        rest_at.map_or("never".into(), |t| format!("{t:.3} s"))
+    );
+    assert!(
+        held_at <= bound,
+        "hold {held_at:.3} s after the kill, bound {bound:.3} s"
+    );
+    let rest = rest_at
+        .unwrap_or_else(|| panic!("A1 still moves 3 s after the hold: {a1:?}\n{}", f.stderr()));
+    assert!(
+        rest <= 1.5,
+        "A1 came to rest {rest:.3} s after the hold, bound 1.5 s"
+    );
+    // The executor still holds; SIGINT ends it with code 2 and a summary naming the hold.
+    let st = f.monitor.newest_status();
+    assert!(
+        st.is_none_or(|st| st.mode == Mode::Hold as u32 && st.hold_cause == 2),
+        "the executor no longer holds: {st:?}"
+    );
+    f.exec.signal(libc::SIGINT);
+    let status = f.exec.expect_exit(Duration::from_secs(5));
+    f.exec.drain();
+    assert_eq!(
+        status.code(),
+        Some(2),
+        "paracord-exec after SIGINT: {status}\n{}",
+        f.exec.stderr()
+    );
+    let summary = f.exec.stdout();
+    assert!(
+        summary.starts_with("run Stopped:"),
+        "summary after SIGINT:\n{summary}"
+    );
+    assert!(
+        summary.contains("feedback from A2 too old"),
+        "the summary does not name the hold:\n{summary}"
+    );
+    shut_down(f);
+}
+
+/// xorshift64*: deterministic garbage.
+fn garbage(n: usize, seed: u64) -> Vec<u8> {
+    let mut x = seed | 1;
+    (0..n)
+        .map(|_| {
+            x ^= x >> 12;
+            x ^= x << 25;
+            x ^= x >> 27;
+            (x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 56) as u8
+        })
+        .collect()
+}
+
+/// The wire bytes of `scenario`'s plan, as `paracord publish` offers them.
+fn valid_wire(scenario: &str) -> Vec<u8> {
+    let dir = plan(scenario);
+    let fleet = fleet("source");
+    let _publish = Proc::paracord(
+        "paracord publish",
+        &["publish", s(dir.path()), "--fleet", &fleet],
+    );
+    receive_schedule(&fleet, "test", Duration::from_secs(10)).expect("the published schedule")
+}
+
+/// Offers `bytes` on a new fleet and runs the executor and a driver against it: both
+/// must refuse, and the executor must never publish a status (it would once it runs: the
+/// status lives on the setpoint blackboard it creates only after decoding the schedule).
+fn reject(case: &str, bytes: &[u8]) {
+    let fleet = fleet(&format!("bad-{case}"));
+    let mut monitor = StatusMonitor::open(&fleet, &[]).expect("open a status monitor");
+    let offer = SchedulePublisher::offer(&fleet, bytes).expect("offer the bytes");
+    let mut exec = Proc::exec(
+        "paracord-exec",
+        &["--fleet", &fleet, "--schedule-timeout", "5"],
+    );
+    let mut sim = Proc::sim(
+        "paracord-sim A1",
+        &["--fleet", &fleet, "--robot", "A1", "--timeout", "5"],
+    );
+    let t0 = Instant::now();
+    let mut statuses = 0;
+    let (status, sim_status) = loop {
+        offer.serve();
+        if monitor.newest_status().is_some() {
+            statuses += 1;
+        }
+        if let (Some(a), Some(b)) = (exec.try_wait(), sim.try_wait()) {
+            break (a, b);
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(15),
+            "{case}: paracord-exec or paracord-sim still runs after 15 s\n{}\n{}",
+            exec.stderr(),
+            sim.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    exec.drain();
+    sim.drain();
+    let sim_stderr = sim.stderr();
+    assert_eq!(
+        sim_status.code(),
+        Some(1),
+        "{case}: paracord-sim: {sim_status}\n{sim_stderr}"
+    );
+    assert!(
+        sim_stderr.contains("schedule is invalid"),
+        "{case}: the driver does not say the schedule is invalid:\n{sim_stderr}"
+    );
+    if monitor.newest_status().is_some() {
+        statuses += 1;
+    }
+    let stderr = exec.stderr();
+    eprintln!(
+        "{case} ({} bytes): paracord-exec {status} after {:.2} s: {}\n  paracord-sim {sim_status}: {}",
+        bytes.len(),
+        t0.elapsed().as_secs_f64(),
+        stderr.trim(),
+        sim_stderr.trim()
+    );
+    assert_eq!(status.code(), Some(1), "{case}: {status}\n{stderr}");
+    assert!(
+        stderr.contains("rejected the schedule"),
+        "{case}: stderr does not say the schedule was rejected:\n{stderr}"
+    );
+    assert!(
+        !stderr.contains("no schedule on"),
+        "{case}: the executor did not receive the offer:\n{stderr}"
+    );
+    assert_eq!(statuses, 0, "{case}: the executor published a status");
+}
+
+#[test]
+fn a_malformed_schedule_is_rejected_and_no_robot_moves() {
+    let _serial = serial();
+    build();
+    let valid = valid_wire("config/paper-experiment.toml");
+    let mut check = Box::new(Schedule::new());
+    check
+        .decode_from(&valid)
+        .expect("the published schedule decodes");
+    let half = &valid[..valid.len() / 2];
+    assert!(check.decode_from(half).is_err());
+    let mut noise = b"PCSC".to_vec();
+    noise.extend(garbage(500, 7));
+    assert!(check.decode_from(&noise).is_err());
+    reject("magic-then-noise", &noise);
+    reject("truncated", half);
+    reject("noise", &garbage(300, 11));
+    clean_stale_resources();
+}
+
+#[test]
+fn executor_names_missing_drivers() {
+    let _serial = serial();
+    build();
+    let dir = plan("config/paper-experiment.toml");
+    let fleet = fleet("no-drivers");
+    let _publish = Proc::paracord(
+        "paracord publish",
+        &["publish", s(dir.path()), "--fleet", &fleet],
+    );
+    let mut exec = Proc::exec(
+        "paracord-exec",
+        &["--fleet", &fleet, "--driver-timeout", "1"],
+    );
+    let status = exec.expect_exit(Duration::from_secs(15));
+    exec.drain();
+    let stderr = exec.stderr();
+    let error = stderr
+        .lines()
+        .find(|l| l.contains("error"))
+        .unwrap_or_else(|| panic!("no error on stderr:\n{stderr}"));
+    eprintln!("no drivers: paracord-exec {status}: {error}");
+    assert_eq!(status.code(), Some(1), "{status}\n{stderr}");
+    for r in ["A1", "A2"] {
+        assert!(error.contains(r), "the error does not name {r}: {error}");
+    }
+    assert!(
+        error.contains("paracord-sim"),
+        "the error does not say how to start a driver: {error}"
+    );
+}
