@@ -1,15 +1,22 @@
-//! Lockstep hardware-in-the-loop runs in one process: the executor and one simulated
-//! driver per robot on a simulated clock advanced in fixed steps, with a fault script.
+//! Lockstep hardware-in-the-loop runs: the executor and one simulated driver per robot on
+//! a simulated clock advanced in fixed steps, with a fault script, either in one process
+//! ([`run`]) or as separate processes over iceoryx2 ([`exec_loop`] in `paracord-exec
+//! --lockstep`, [`LockstepDriver`] in `paracord-sim --lockstep`), each step acknowledged
+//! before the next.
 //!
-//! Each step: every live driver applies the setpoint of the last cycle, steps its robot
-//! and reports (faults may stall, slow or perturb the robot, and delay or drop its
-//! feedback); then the executor runs one cycle on what arrived. The run is checked
-//! independently of the executor's own monitor: footprints at the simulated *true* poses
-//! never touch, U_rep at the true state stays within U_max, a hold begins in the very
-//! cycle its cause becomes observable, every setpoint reaches its live driver in order,
-//! and the run finishes once transient faults end. Every cycle writes a line of the trace;
-//! the same schedule, fault script and seed give byte-identical traces.
+//! Step k (time `k * period`): every live driver applies the setpoint of cycle k - 1,
+//! steps its robot and reports (faults may stall, slow or perturb the robot, and delay or
+//! drop its feedback); then the executor runs cycle k on what arrived. Both modes run the
+//! same code on the same numbers, so they write the same trace: a line per cycle with plan
+//! time, mode, U_rep, clearance, hold cause, and per robot the setpoint speed and the
+//! feedback position the executor holds. Its FNV-1a hash is the run's fingerprint.
+//!
+//! In one process the run is also checked independently of the executor's own monitor:
+//! footprints at the simulated *true* poses never touch, U_rep there stays within U_max, a
+//! hold begins in the very cycle its cause becomes observable, every setpoint reaches its
+//! live driver in order, and the run finishes once transient faults end.
 
+use std::collections::VecDeque;
 use std::fmt::Write as _;
 
 use paracord_shared::msg::{Feedback, Mode, Setpoint};
@@ -19,6 +26,9 @@ use paracord_shared::MAX_ROBOTS;
 use crate::control::{Config, Executor};
 use crate::faults::{FaultScript, Kind, Trigger};
 use crate::sim::{SimParams, SimRobot};
+
+/// Simulated time of step 0, ns.
+pub const START_NS: u64 = 1_000_000_000;
 
 /// One run's result.
 #[derive(Clone, Debug)]
@@ -32,7 +42,7 @@ pub struct Outcome {
     pub makespan: f64,
     /// Executor cycles run.
     pub cycles: u64,
-    /// Holds: cause, start time (s since the run began), cycles.
+    /// Holds: cause, plan time when it began, cycles.
     pub holds: Vec<(String, f64, u64)>,
     /// Smallest clearance between footprints at the true poses, m.
     pub min_clearance: f64,
@@ -40,8 +50,10 @@ pub struct Outcome {
     pub max_u: f64,
     /// Every property the run broke (empty: all held).
     pub violations: Vec<String>,
-    /// The trace: a line per cycle.
+    /// The trace: a line per cycle (what the executor saw and did).
     pub trace: String,
+    /// The robots' true positions, a line per cycle (not part of the hash).
+    pub truth: String,
     /// FNV-1a hash of the trace.
     pub hash: u64,
 }
@@ -53,10 +65,6 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-struct Active {
-    since: Option<f64>,
-}
-
 fn window(kind: &Kind) -> Option<f64> {
     match *kind {
         Kind::Stall { duration } | Kind::Dropout { duration } => Some(duration),
@@ -64,7 +72,240 @@ fn window(kind: &Kind) -> Option<f64> {
     }
 }
 
-/// Runs `schedule` in lockstep with `faults` and returns what happened.
+/// The seed of robot `i`'s simulation.
+pub fn robot_seed(seed: u64, i: usize) -> u64 {
+    seed.wrapping_add(i as u64 * 7919)
+}
+
+/// One simulated driver in lockstep, with the faults of a script that concern it.
+pub struct LockstepDriver {
+    sim: SimRobot,
+    base: SimParams,
+    faults: Vec<(Kind, Trigger, Option<f64>)>,
+    queue: VecDeque<(f64, Feedback)>,
+    alive: bool,
+    last_seq: u64,
+    delivered: Option<Feedback>,
+    last_delivery: f64,
+    out_of_order: Option<String>,
+}
+
+impl LockstepDriver {
+    /// Driver of robot `index` of `schedule` under `script`.
+    pub fn new(
+        schedule: &Schedule,
+        index: usize,
+        script: &FaultScript,
+        sim: SimParams,
+        seed: u64,
+    ) -> LockstepDriver {
+        let names: Vec<&str> = schedule.names.iter().map(|n| n.as_str()).collect();
+        let faults = script
+            .faults
+            .iter()
+            .filter(|f| !matches!(f.kind, Kind::KillExecutor | Kind::Jitter { .. }))
+            .filter(|f| {
+                f.robot
+                    .as_ref()
+                    .is_none_or(|r| r.resolve(&names) == Some(index))
+            })
+            .map(|f| (f.kind, f.trigger, None))
+            .collect();
+        let p = SimParams {
+            seed: robot_seed(seed, index),
+            ..sim
+        };
+        LockstepDriver {
+            sim: SimRobot::new(
+                index as u32,
+                schedule.paths[index].clone(),
+                schedule.max_speeds[index],
+                p,
+            ),
+            base: sim,
+            faults,
+            queue: VecDeque::new(),
+            alive: true,
+            last_seq: 0,
+            delivered: None,
+            last_delivery: 0.0,
+            out_of_order: None,
+        }
+    }
+
+    /// The simulated robot.
+    pub fn sim(&self) -> &SimRobot {
+        &self.sim
+    }
+
+    /// False once a kill-driver fault struck.
+    pub fn alive(&self) -> bool {
+        self.alive
+    }
+
+    /// The feedback the executor most recently received from this driver.
+    pub fn delivered(&self) -> Option<Feedback> {
+        self.delivered
+    }
+
+    /// Step k: apply the setpoint of the last cycle (plan time `plan_time`), step the robot
+    /// to `k * period` and report. Returns the feedback that reaches the executor now.
+    pub fn step(
+        &mut self,
+        k: u64,
+        period: u64,
+        plan_time: f64,
+        setpoint: Option<Setpoint>,
+    ) -> Option<Feedback> {
+        let t = k as f64 * period as f64 * 1e-9;
+        let now = START_NS + k * period;
+        let s_before = self.sim.s();
+        for (kind, trigger, since) in &mut self.faults {
+            if since.is_none() {
+                let hit = match *trigger {
+                    Trigger::Time(x) => t >= x,
+                    Trigger::PlanTime(x) => plan_time >= x,
+                    Trigger::Position(x) => s_before >= x,
+                };
+                if hit {
+                    *since = Some(t);
+                    if matches!(kind, Kind::KillDriver) {
+                        self.alive = false;
+                    }
+                }
+            }
+        }
+        let on = |kind: &Kind, since: &Option<f64>| {
+            since.is_some_and(|s| window(kind).is_none_or(|d| t < s + d))
+        };
+        let (mut blocked, mut factor, mut noise, mut delay, mut dropped) =
+            (false, self.base.speed_factor, self.base.noise, 0.0, false);
+        for (kind, _, since) in &self.faults {
+            if !on(kind, since) {
+                continue;
+            }
+            match *kind {
+                Kind::Stall { .. } => blocked = true,
+                Kind::Slow { factor: x } => factor = x,
+                Kind::Noise { sigma } => noise = sigma,
+                Kind::Delay { seconds } => delay = seconds,
+                Kind::Dropout { .. } => dropped = true,
+                _ => {}
+            }
+        }
+        if self.alive {
+            if let Some(sp) = setpoint {
+                if self.last_seq != 0 && sp.seq != self.last_seq + 1 && self.out_of_order.is_none()
+                {
+                    self.out_of_order = Some(format!(
+                        "setpoint {} arrived after {} (lost or out of order)",
+                        sp.seq, self.last_seq
+                    ));
+                }
+                self.last_seq = sp.seq;
+                self.sim.apply(now, &sp);
+            }
+        }
+        self.sim.set_blocked(blocked);
+        self.sim.set_speed_factor(factor);
+        self.sim.set_noise(noise);
+        self.sim.step(now);
+        if !self.alive {
+            return None;
+        }
+        let fb = self.sim.feedback(now);
+        if !dropped {
+            self.queue.push_back((t + delay, fb));
+        }
+        let mut out = None;
+        while self.queue.front().is_some_and(|(due, _)| *due <= t + 1e-12) {
+            out = self.queue.pop_front().map(|(_, f)| f);
+        }
+        if out.is_some() {
+            self.delivered = out;
+            self.last_delivery = t;
+        }
+        out
+    }
+}
+
+/// The executor's side of a fault script: its death and its clock's jitter.
+pub struct ExecFaults {
+    kill: Option<Trigger>,
+    jitter: Option<(Trigger, f64)>,
+    rng: u64,
+}
+
+impl ExecFaults {
+    /// The executor-side faults of `script`.
+    pub fn new(script: &FaultScript, seed: u64) -> ExecFaults {
+        let mut ef = ExecFaults {
+            kill: None,
+            jitter: None,
+            rng: seed | 1,
+        };
+        for f in &script.faults {
+            match f.kind {
+                Kind::KillExecutor => ef.kill = Some(f.trigger),
+                Kind::Jitter { seconds } => ef.jitter = Some((f.trigger, seconds)),
+                _ => {}
+            }
+        }
+        ef
+    }
+
+    fn hit(trigger: Trigger, t: f64, plan_time: f64) -> bool {
+        match trigger {
+            Trigger::Time(x) => t >= x,
+            Trigger::PlanTime(x) => plan_time >= x,
+            Trigger::Position(_) => false,
+        }
+    }
+
+    /// True when the executor is dead at time `t`.
+    pub fn killed(&self, t: f64, plan_time: f64) -> bool {
+        self.kill.is_some_and(|tr| Self::hit(tr, t, plan_time))
+    }
+
+    /// The executor's clock at step k, with jitter.
+    pub fn now(&mut self, k: u64, period: u64, plan_time: f64) -> u64 {
+        let now = START_NS + k * period;
+        let t = k as f64 * period as f64 * 1e-9;
+        match self.jitter {
+            Some((tr, seconds)) if Self::hit(tr, t, plan_time) => {
+                self.rng ^= self.rng << 13;
+                self.rng ^= self.rng >> 7;
+                self.rng ^= self.rng << 17;
+                let u = (self.rng >> 11) as f64 / (1u64 << 53) as f64;
+                (now as i64 + ((u * 2.0 - 1.0) * seconds * 1e9) as i64) as u64
+            }
+            _ => now,
+        }
+    }
+}
+
+/// The trace line of executor cycle `k`.
+pub fn trace_line(k: u64, exec: &Executor, out: &mut String) {
+    let m = exec.schedule().dim();
+    let o = exec.output();
+    let st = &o.status;
+    let mode = Mode::from_code(st.mode).map(|m| m.name()).unwrap_or("?");
+    let _ = write!(
+        out,
+        "{k} {:.6} {mode} {:.6} {:.6} {} |",
+        st.plan_time,
+        st.u_rep,
+        st.min_clearance.min(1e9),
+        st.hold_cause
+    );
+    for i in 0..m {
+        let s = exec.latest_feedback(i).map(|f| f.s).unwrap_or(f64::NAN);
+        let _ = write!(out, " {:.6} {s:.6}", o.setpoints[i].velocity);
+    }
+    out.push('\n');
+}
+
+/// Runs `schedule` in lockstep with `faults` in one process and checks it.
 pub fn run(
     schedule: &Schedule,
     faults: &FaultScript,
@@ -76,266 +317,123 @@ pub fn run(
     let names: Vec<&str> = schedule.names.iter().map(|n| n.as_str()).collect();
     let period = config.period_ns();
     let dt = period as f64 * 1e-9;
+    let mut outcome = Outcome {
+        ending: "rejected",
+        elapsed: 0.0,
+        makespan: schedule.makespan(),
+        cycles: 0,
+        holds: Vec::new(),
+        min_clearance: f64::INFINITY,
+        max_u: 0.0,
+        violations: Vec::new(),
+        trace: String::new(),
+        truth: String::new(),
+        hash: 0,
+    };
     let mut exec = match Executor::new(Box::new(schedule.clone()), config) {
         Ok(e) => e,
         Err(e) => {
-            return Outcome {
-                ending: "rejected",
-                elapsed: 0.0,
-                makespan: schedule.makespan(),
-                cycles: 0,
-                holds: Vec::new(),
-                min_clearance: 0.0,
-                max_u: 0.0,
-                violations: vec![e.to_string()],
-                trace: String::new(),
-                hash: 0,
-            }
+            outcome.violations.push(e.to_string());
+            return outcome;
         }
     };
-    let mut sims: Vec<SimRobot> = (0..m)
-        .map(|i| {
-            let p = SimParams {
-                seed: seed.wrapping_add(i as u64 * 7919),
-                ..sim
-            };
-            SimRobot::new(
-                i as u32,
-                schedule.paths[i].clone(),
-                schedule.max_speeds[i],
-                p,
-            )
-        })
+    let mut drivers: Vec<LockstepDriver> = (0..m)
+        .map(|i| LockstepDriver::new(schedule, i, faults, sim, seed))
         .collect();
-    let targets: Vec<Vec<usize>> = faults
-        .faults
-        .iter()
-        .map(|f| match &f.robot {
-            Some(r) => r.resolve(&names).into_iter().collect(),
-            None => (0..m).collect(),
-        })
-        .collect();
-    let mut active: Vec<Active> = faults
-        .faults
-        .iter()
-        .map(|_| Active { since: None })
-        .collect();
-    let mut driver_alive = vec![true; m];
-    let mut exec_alive = true;
-    let mut died_at: Option<f64> = None;
+    let mut exec_faults = ExecFaults::new(faults, seed);
     let mut inflight: [Option<Setpoint>; MAX_ROBOTS] = [None; MAX_ROBOTS];
-    let mut queues: Vec<std::collections::VecDeque<(f64, Feedback)>> = vec![Default::default(); m];
-    let mut last_delivery = vec![0.0f64; m];
-    let mut last_seq = vec![0u64; m];
     let mut violations: Vec<String> = Vec::new();
-    let note = |v: String, list: &mut Vec<String>| {
-        if list.len() < 20 && !list.contains(&v) {
-            list.push(v);
+    let mut note = |v: String| {
+        if violations.len() < 20 && !violations.contains(&v) {
+            violations.push(v);
         }
     };
-    let mut jitter_rng = seed | 1;
     let fleet = schedule.fleet();
-    let mut trace = String::new();
-    let (mut min_clearance, mut max_u) = (f64::INFINITY, 0.0f64);
     let max_time = 3.0 * schedule.makespan() + 30.0;
     let timeout = config.feedback_timeout;
+    let mut died_at: Option<f64> = None;
     let mut held_since: Option<f64> = None;
     let mut k: u64 = 0;
     let ending = loop {
         let t = k as f64 * dt;
-        let now = 1_000_000_000 + k * period;
-        // Triggers.
-        for ((f, a), tg) in faults.faults.iter().zip(active.iter_mut()).zip(&targets) {
-            if a.since.is_some() {
-                continue;
-            }
-            let hit = match f.trigger {
-                Trigger::Time(x) => t >= x,
-                Trigger::PlanTime(x) => exec.plan_time() >= x,
-                Trigger::Position(x) => sims
-                    .get(tg.first().copied().unwrap_or(0))
-                    .is_some_and(|s| s.s() >= x),
-            };
-            if hit {
-                a.since = Some(t);
-            }
-        }
-        let is_on = |a: &Active, kind: &Kind| {
-            a.since
-                .is_some_and(|s| window(kind).is_none_or(|d| t < s + d))
-        };
-        // Drivers.
+        let plan_time = exec.plan_time();
         let mut delivered: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
-        for i in 0..m {
-            let mut blocked = false;
-            let mut factor = sim.speed_factor;
-            let mut noise = sim.noise;
-            let mut delay = 0.0;
-            let mut dropped = false;
-            for ((f, a), tg) in faults.faults.iter().zip(&active).zip(&targets) {
-                if !tg.contains(&i) || !is_on(a, &f.kind) {
-                    continue;
-                }
-                match f.kind {
-                    Kind::Stall { .. } => blocked = true,
-                    Kind::Slow { factor: x } => factor = x,
-                    Kind::Noise { sigma } => noise = sigma,
-                    Kind::Delay { seconds } => delay = seconds,
-                    Kind::Dropout { .. } => dropped = true,
-                    Kind::KillDriver => driver_alive[i] = false,
-                    Kind::KillExecutor | Kind::Jitter { .. } => {}
-                }
-            }
-            let s = &mut sims[i];
-            if driver_alive[i] {
-                if let Some(sp) = inflight[i].take() {
-                    if last_seq[i] != 0 && sp.seq != last_seq[i] + 1 {
-                        note(
-                            format!(
-                                "{}: setpoint {} arrived after {} (lost or out of order)",
-                                names[i], sp.seq, last_seq[i]
-                            ),
-                            &mut violations,
-                        );
-                    }
-                    last_seq[i] = sp.seq;
-                    s.apply(now, &sp);
-                }
-            }
-            s.set_blocked(blocked);
-            s.set_speed_factor(factor);
-            s.set_noise(noise);
-            s.step(now);
-            if driver_alive[i] {
-                let fb = s.feedback(now);
-                if !dropped {
-                    queues[i].push_back((t + delay, fb));
-                }
-                while queues[i].front().is_some_and(|(due, _)| *due <= t + 1e-12) {
-                    if let Some((_, fb)) = queues[i].pop_front() {
-                        delivered[i] = Some(fb);
-                        last_delivery[i] = t;
-                    }
-                }
-            }
+        for (i, d) in drivers.iter_mut().enumerate() {
+            delivered[i] = d.step(k, period, plan_time, inflight[i].take());
         }
-        // Executor.
-        if faults
-            .faults
-            .iter()
-            .zip(&active)
-            .any(|(f, a)| matches!(f.kind, Kind::KillExecutor) && a.since.is_some())
-            && exec_alive
-        {
-            exec_alive = false;
+        if died_at.is_none() && exec_faults.killed(t, plan_time) {
             died_at = Some(t);
         }
-        let mut line = String::new();
-        if exec_alive {
-            let mut jitter = 0i64;
-            for (f, a) in faults.faults.iter().zip(&active) {
-                if let (Kind::Jitter { seconds }, Some(_)) = (f.kind, a.since) {
-                    jitter_rng ^= jitter_rng << 13;
-                    jitter_rng ^= jitter_rng >> 7;
-                    jitter_rng ^= jitter_rng << 17;
-                    let u = (jitter_rng >> 11) as f64 / (1u64 << 53) as f64;
-                    jitter = ((u * 2.0 - 1.0) * seconds * 1e9) as i64;
-                }
-            }
-            let out = exec
-                .cycle((now as i64 + jitter) as u64, &delivered[..m])
-                .clone();
+        if died_at.is_none() {
+            let now = exec_faults.now(k, period, plan_time);
+            exec.cycle(now, &delivered[..m]);
+            let out = exec.output();
             let mode = Mode::from_code(out.status.mode).unwrap_or(Mode::Hold);
-            for i in 0..m {
+            for (i, d) in drivers.iter().enumerate() {
                 inflight[i] = Some(out.setpoints[i]);
                 // A hold must begin in the cycle its cause becomes observable.
                 if k > 0
-                    && t - last_delivery[i] > timeout + dt + 1e-9
+                    && t - d.last_delivery > timeout + dt + 1e-9
                     && !matches!(mode, Mode::Hold | Mode::Stop)
                 {
-                    note(
-                        format!(
-                            "{}: no feedback for {:.3} s but mode is {}",
-                            names[i],
-                            t - last_delivery[i],
-                            mode.name()
-                        ),
-                        &mut violations,
-                    );
+                    note(format!(
+                        "{}: no feedback for {:.3} s but mode is {}",
+                        names[i],
+                        t - d.last_delivery,
+                        mode.name()
+                    ));
                 }
             }
-            let _ = write!(
-                line,
-                "{k} {:.6} {} {:.6} {:.6} {} |",
-                out.status.plan_time,
-                mode.name(),
-                out.status.u_rep,
-                out.status.min_clearance.min(1e9),
-                out.status.hold_cause
-            );
-            for (sp, fb) in out.setpoints.iter().zip(&delivered).take(m) {
-                let fb = fb.map(|f| f.s).unwrap_or(f64::NAN);
-                let _ = write!(line, " {:.6} {:.6}", sp.velocity, fb);
-            }
+            trace_line(k, &exec, &mut outcome.trace);
             held_since = if mode == Mode::Hold {
                 held_since.or(Some(t))
             } else {
                 None
             };
         } else {
-            let _ = write!(line, "{k} dead |");
+            let _ = writeln!(outcome.trace, "{k} dead");
         }
         // Independent checks at the true poses.
-        let truth: Vec<f64> = sims.iter().map(|s| s.s()).collect();
+        let truth: Vec<f64> = drivers.iter().map(|d| d.sim().s()).collect();
         let c = fleet.closest(&truth).clearance;
         let u = fleet.risk(&truth, &schedule.safety).potential;
-        min_clearance = min_clearance.min(c);
-        max_u = max_u.max(u);
+        outcome.min_clearance = outcome.min_clearance.min(c);
+        outcome.max_u = outcome.max_u.max(u);
         if c <= 0.0 {
-            note(
-                format!("footprints touch at t = {t:.2} s (true positions {truth:?})"),
-                &mut violations,
-            );
+            note(format!(
+                "footprints touch at t = {t:.2} s (true positions {truth:?})"
+            ));
         }
         if u > schedule.safety.u_max {
-            note(
-                format!("U_rep {u:.3} above U_max at t = {t:.2} s (true positions)"),
-                &mut violations,
-            );
+            note(format!(
+                "U_rep {u:.3} above U_max at t = {t:.2} s (true positions)"
+            ));
         }
         for s in &truth {
-            let _ = write!(line, " {s:.6}");
+            let _ = write!(outcome.truth, "{s:.6} ");
         }
-        trace.push_str(&line);
-        trace.push('\n');
-        // Endings.
+        outcome.truth.push('\n');
         if exec.finished() {
             break "finished";
         }
         if let Some(d) = died_at {
             if t > d + sim.watchdog + sim.accel_time + 1.0 {
-                for (i, s) in sims.iter().enumerate() {
-                    if s.v().abs() > 1e-9 {
-                        note(
-                            format!(
-                                "{} still moving {:.2} s after the executor died",
-                                names[i],
-                                t - d
-                            ),
-                            &mut violations,
-                        );
+                for (i, dr) in drivers.iter().enumerate() {
+                    if dr.sim().v().abs() > 1e-9 {
+                        note(format!(
+                            "{} still moving {:.2} s after the executor died",
+                            names[i],
+                            t - d
+                        ));
                     }
                 }
                 break "stopped";
             }
         }
-        if driver_alive.iter().any(|a| !a) && held_since.is_some_and(|h| t > h + 3.0) {
-            for (i, s) in sims.iter().enumerate() {
-                if driver_alive[i] && s.v().abs() > 1e-9 {
-                    note(
-                        format!("{} still moving while the fleet is held", names[i]),
-                        &mut violations,
-                    );
+        if drivers.iter().any(|d| !d.alive()) && held_since.is_some_and(|h| t > h + 3.0) {
+            for (i, dr) in drivers.iter().enumerate() {
+                if dr.alive() && dr.sim().v().abs() > 1e-9 {
+                    note(format!("{} still moving while the fleet is held", names[i]));
                 }
             }
             break "held";
@@ -345,28 +443,94 @@ pub fn run(
         }
         k += 1;
     };
+    for (i, d) in drivers.iter().enumerate() {
+        if let Some(v) = &d.out_of_order {
+            note(format!("{}: {v}", names[i]));
+        }
+    }
     if !faults.is_permanent() && ending != "finished" {
-        violations.push(format!(
+        note(format!(
             "the run did not finish after its transient faults ({ending})"
         ));
     }
     let st = exec.stats();
-    let holds = st
+    outcome.holds = st
         .holds
         .iter()
         .map(|h| (h.cause.describe(&schedule.names), h.plan_time, h.cycles))
         .collect();
-    let hash = fnv1a(trace.as_bytes());
-    Outcome {
-        ending,
-        elapsed: k as f64 * dt,
-        makespan: schedule.makespan(),
-        cycles: st.cycles,
-        holds,
-        min_clearance,
-        max_u,
-        violations,
-        trace,
-        hash,
+    outcome.ending = ending;
+    outcome.elapsed = k as f64 * dt;
+    outcome.cycles = st.cycles;
+    outcome.violations = violations;
+    outcome.hash = fnv1a(outcome.trace.as_bytes());
+    outcome
+}
+
+/// The executor's side of a cross-process lockstep run: cycle k starts once every driver
+/// has acknowledged step k (a feedback message whose `setpoint_seq` is k; a message with
+/// `seq` 0 acknowledges without a measurement). `read` returns the newest message per
+/// robot, `write` sends a cycle's output; `wait` is called between polls and returns false
+/// to give up. Returns the trace and how the run ended.
+pub fn exec_loop(
+    exec: &mut Executor,
+    script: &FaultScript,
+    seed: u64,
+    mut read: impl FnMut(&mut [Option<Feedback>]),
+    mut write: impl FnMut(&Executor),
+    mut wait: impl FnMut() -> bool,
+) -> Result<(String, &'static str), String> {
+    let m = exec.schedule().dim();
+    let period = exec.config().period_ns();
+    let dt = period as f64 * 1e-9;
+    let max_time = 3.0 * exec.schedule().makespan() + 30.0;
+    let mut exec_faults = ExecFaults::new(script, seed);
+    let mut trace = String::new();
+    let mut k: u64 = 0;
+    loop {
+        let mut acked = [false; MAX_ROBOTS];
+        let mut delivered: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
+        let mut buf: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
+        while !acked[..m].iter().all(|a| *a) {
+            read(&mut buf[..m]);
+            for i in 0..m {
+                if let Some(fb) = buf[i].take() {
+                    if fb.setpoint_seq == k {
+                        acked[i] = true;
+                        delivered[i] = (fb.seq != 0).then_some(fb);
+                    }
+                }
+            }
+            if !acked[..m].iter().all(|a| *a) && !wait() {
+                let missing: Vec<&str> = (0..m)
+                    .filter(|&i| !acked[i])
+                    .map(|i| exec.schedule().names[i].as_str())
+                    .collect();
+                return Err(format!(
+                    "lockstep step {k}: no acknowledgement from {}",
+                    missing.join(", ")
+                ));
+            }
+        }
+        let t = k as f64 * dt;
+        let plan_time = exec.plan_time();
+        if exec_faults.killed(t, plan_time) {
+            return Ok((trace, "stopped"));
+        }
+        let now = exec_faults.now(k, period, plan_time);
+        exec.cycle(now, &delivered[..m]);
+        write(exec);
+        trace_line(k, exec, &mut trace);
+        if exec.finished() {
+            // One more cycle tells the drivers the run is over.
+            exec.stop();
+            exec.cycle(now + period, &[None; MAX_ROBOTS][..m]);
+            write(exec);
+            return Ok((trace, "finished"));
+        }
+        if t > max_time {
+            return Ok((trace, "timed out"));
+        }
+        k += 1;
     }
 }

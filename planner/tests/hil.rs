@@ -139,16 +139,15 @@ fn golden_traces_are_unchanged() {
         let out = lockstep::run(&sch, &script, Config::default(), SimParams::default(), 1);
         let mut text = format!(
             "# paracord golden trace: scenario {scenario}, faults {fault}, seed 1, 100 Hz, lockstep\n\
-             # line: cycle plan_time mode U_rep clearance hold_cause | per robot: setpoint_v feedback_s ... | true s per robot\n\
+             # line: cycle plan_time mode U_rep clearance hold_cause | per robot: setpoint_v feedback_s ... # true s per robot\n\
              hash {:016x}\nlines {}\nending {}\n",
             out.hash,
             out.trace.lines().count(),
             out.ending
         );
-        for (i, line) in out.trace.lines().enumerate() {
+        for (i, (line, truth)) in out.trace.lines().zip(out.truth.lines()).enumerate() {
             if i % 250 == 0 {
-                text.push_str(line);
-                text.push('\n');
+                text.push_str(&format!("{line} # {}\n", truth.trim_end()));
             }
         }
         let path = workspace().join(format!("tests/golden/{scenario}--{fault}.txt"));
