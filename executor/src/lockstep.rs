@@ -29,6 +29,9 @@ use crate::sim::{SimParams, SimRobot};
 
 /// Simulated time of step 0, ns.
 pub const START_NS: u64 = 1_000_000_000;
+/// A hold that lasts this long ends the run as `held` (a driver died, or a fault that
+/// does not clear), s.
+pub const HELD_FOR: f64 = 3.0;
 
 /// One run's result.
 #[derive(Clone, Debug)]
@@ -430,7 +433,7 @@ pub fn run(
                 break "stopped";
             }
         }
-        if drivers.iter().any(|d| !d.alive()) && held_since.is_some_and(|h| t > h + 3.0) {
+        if held_since.is_some_and(|h| t > h + HELD_FOR) {
             for (i, dr) in drivers.iter().enumerate() {
                 if dr.alive() && dr.sim().v().abs() > 1e-9 {
                     note(format!("{} still moving while the fleet is held", names[i]));
@@ -485,7 +488,15 @@ pub fn exec_loop(
     let dt = period as f64 * 1e-9;
     let max_time = 3.0 * exec.schedule().makespan() + 30.0;
     let mut exec_faults = ExecFaults::new(script, seed);
+    if script
+        .faults
+        .iter()
+        .any(|f| matches!(f.kind, Kind::KillExecutor))
+    {
+        return Err("kill-executor runs in one process (paracord hil) or in real time, not in a cross-process lockstep".into());
+    }
     let mut trace = String::new();
+    let mut held_since: Option<f64> = None;
     let mut k: u64 = 0;
     loop {
         let mut acked = [false; MAX_ROBOTS];
@@ -527,6 +538,11 @@ pub fn exec_loop(
             exec.cycle(now + period, &[None; MAX_ROBOTS][..m]);
             write(exec);
             return Ok((trace, "finished"));
+        }
+        let held = exec.output().status.mode == Mode::Hold as u32;
+        held_since = if held { held_since.or(Some(t)) } else { None };
+        if held_since.is_some_and(|h| t > h + HELD_FOR) {
+            return Ok((trace, "held"));
         }
         if t > max_time {
             return Ok((trace, "timed out"));

@@ -82,6 +82,10 @@ struct HilArgs {
     /// Write the trace (a line per cycle) to this file.
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Also run the case across processes (paracord-exec --lockstep and one paracord-sim
+    /// --lockstep per robot over iceoryx2) and check that its trace hash is the same.
+    #[arg(long)]
+    cross_process: bool,
 }
 
 #[derive(Args)]
@@ -561,6 +565,26 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
             .with_context(|| format!("cannot write {}", path.display()))
             .map_err(input)?;
     }
+    let kills_executor = script
+        .faults
+        .iter()
+        .any(|f| matches!(f.kind, paracord_executor::faults::Kind::KillExecutor));
+    if args.cross_process && kills_executor {
+        println!("  cross-process: skipped (kill-executor runs in one process or in real time)");
+    } else if args.cross_process {
+        let hash = hil_cross_process(&args, &names, &bytes, sc.dt).map_err(input)?;
+        let same = hash == out.hash;
+        println!(
+            "  cross-process trace hash {hash:016x}: {}",
+            if same { "the same" } else { "DIFFERENT" }
+        );
+        if !same {
+            return Err((
+                EXIT_VIOLATION,
+                anyhow::anyhow!("the cross-process trace differs from the in-process one"),
+            ));
+        }
+    }
     if out.violations.is_empty() {
         println!("  all properties held");
         Ok(())
@@ -573,6 +597,84 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
             anyhow::anyhow!("{} properties violated", out.violations.len()),
         ))
     }
+}
+
+/// Runs a hil case across processes and returns the executor's trace hash.
+fn hil_cross_process(
+    args: &HilArgs,
+    names: &[String],
+    bytes: &[u8],
+    _dt: f64,
+) -> anyhow::Result<u64> {
+    use std::process::{Command as Proc, Stdio};
+    let exec_bin = sibling("paracord-exec")?;
+    let sim_bin = sibling("paracord-sim")?;
+    let fleet = format!("hil-{}", std::process::id());
+    paracord_executor::transport::clean_stale_resources();
+    let offer = paracord_executor::transport::SchedulePublisher::offer(&fleet, bytes)?;
+    let rate = args.rate.to_string();
+    let seed = args.seed.to_string();
+    let mut common: Vec<String> = vec![
+        "--fleet".into(),
+        fleet.clone(),
+        "--rate".into(),
+        rate,
+        "--seed".into(),
+        seed,
+        "--lockstep".into(),
+    ];
+    if let Some(f) = &args.faults {
+        common.push("--faults".into());
+        common.push(f.display().to_string());
+    }
+    let mut children = Vec::new();
+    for name in names {
+        children.push(
+            Proc::new(&sim_bin)
+                .args(&common)
+                .args(["--robot", name])
+                .stdin(Stdio::null())
+                .spawn()?,
+        );
+    }
+    let mut exec = Proc::new(&exec_bin)
+        .args(&common)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .spawn()?;
+    let status = loop {
+        if let Some(st) = exec.try_wait()? {
+            break st;
+        }
+        offer.serve();
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    };
+    let mut stdout = String::new();
+    if let Some(mut out) = exec.stdout.take() {
+        use std::io::Read as _;
+        out.read_to_string(&mut stdout)?;
+    }
+    for c in &mut children {
+        let t0 = Instant::now();
+        while c.try_wait()?.is_none() && t0.elapsed().as_secs_f64() < 2.0 {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        if c.try_wait()?.is_none() {
+            let _ = c.kill();
+        }
+        let _ = c.wait();
+    }
+    anyhow::ensure!(
+        status.success() || status.code() == Some(2),
+        "the lockstep executor ended with {status}: {stdout}"
+    );
+    let hash = stdout
+        .split_whitespace()
+        .skip_while(|w| *w != "hash")
+        .nth(1)
+        .and_then(|h| u64::from_str_radix(h, 16).ok())
+        .ok_or_else(|| anyhow::anyhow!("no trace hash in the executor's output: {stdout}"))?;
+    Ok(hash)
 }
 
 fn main() -> ExitCode {

@@ -44,6 +44,16 @@ struct Args {
     /// Write a trace of the run (one row per robot and cycle) to this CSV file.
     #[arg(long)]
     trace: Option<std::path::PathBuf>,
+    /// Lockstep mode: a simulated clock advanced one period per step, each step waiting
+    /// for every driver's acknowledgement (drivers run `paracord-sim --lockstep`).
+    #[arg(long)]
+    lockstep: bool,
+    /// Lockstep: the fault script (executor-side faults: kill-executor, jitter).
+    #[arg(long)]
+    faults: Option<std::path::PathBuf>,
+    /// Lockstep: the seed (of the clock jitter).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Lock memory with mlockall.
     #[arg(long)]
     mlock: bool,
@@ -96,6 +106,9 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         eprintln!("paracord-exec: {line}");
     }
     let mut ports = ExecutorPorts::open(&args.fleet, &refs)?;
+    if args.lockstep {
+        return lockstep(&args, schedule, config, &mut ports, &refs);
+    }
     let clock = MonotonicClock;
     // Hold every robot until every driver has reported.
     let mut waiting = Executor::new(schedule.clone(), config)?;
@@ -155,6 +168,63 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         );
     }
     Ok(stats.ending)
+}
+
+/// Runs the schedule in lockstep with `paracord-sim --lockstep` drivers; prints the trace
+/// hash and writes the trace to `--trace`.
+fn lockstep(
+    args: &Args,
+    schedule: Box<Schedule>,
+    config: Config,
+    ports: &mut ExecutorPorts,
+    names: &[&str],
+) -> anyhow::Result<Ending> {
+    let script = match &args.faults {
+        Some(f) => paracord_executor::faults::load(f).map_err(anyhow::Error::msg)?,
+        None => paracord_executor::faults::FaultScript::none(),
+    };
+    let mut exec = Executor::new(schedule, config)?;
+    let stop = stop_on_signals();
+    let last_progress = std::cell::Cell::new(Instant::now());
+    let limit = Duration::from_secs_f64(args.driver_timeout);
+    let ports_cell = std::cell::RefCell::new(ports);
+    let (trace, ending) = paracord_executor::lockstep::exec_loop(
+        &mut exec,
+        &script,
+        args.seed,
+        |buf| {
+            ports_cell.borrow().read_feedback(buf);
+        },
+        |e| {
+            let out = e.output();
+            ports_cell
+                .borrow_mut()
+                .send(&out.setpoints[..names.len()], &out.status, 0);
+            last_progress.set(Instant::now());
+        },
+        || {
+            std::thread::sleep(Duration::from_micros(20));
+            !stop.load(std::sync::atomic::Ordering::Relaxed)
+                && last_progress.get().elapsed() < limit
+        },
+    )
+    .map_err(anyhow::Error::msg)?;
+    let hash = paracord_executor::lockstep::fnv1a(trace.as_bytes());
+    println!(
+        "lockstep {ending}: {} cycles, plan time {:.2} s of {:.2} s, trace hash {hash:016x}",
+        exec.stats().cycles,
+        exec.plan_time(),
+        exec.schedule().makespan()
+    );
+    if let Some(path) = &args.trace {
+        std::fs::write(path, &trace)
+            .with_context(|| format!("cannot write the trace {}", path.display()))?;
+    }
+    Ok(match ending {
+        "finished" => Ending::Finished,
+        "stopped" | "held" => Ending::Stopped,
+        _ => Ending::TimedOut,
+    })
 }
 
 fn main() -> ExitCode {

@@ -55,13 +55,128 @@ struct Args {
     /// Seed of the noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Lockstep mode: step the simulation one period (1 / rate) per setpoint of the
+    /// executor (`paracord-exec --lockstep`), acknowledging every step.
+    #[arg(long)]
+    lockstep: bool,
+    /// Lockstep: the fault script (driver-side faults of this robot).
+    #[arg(long)]
+    faults: Option<std::path::PathBuf>,
     /// How long to wait for the schedule, s.
     #[arg(long, default_value_t = 10.0)]
     timeout: f64,
 }
 
+/// Lockstep: step k applies the setpoint of cycle k - 1 and acknowledges with
+/// `setpoint_seq = k`; a message with `seq = 0` acknowledges without a measurement.
+fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
+    use paracord_executor::lockstep::LockstepDriver;
+    use paracord_executor::transport::{receive_schedule, DriverPorts};
+    let stop = stop_on_signals();
+    let script = match &args.faults {
+        Some(f) => paracord_executor::faults::load(f)?,
+        None => paracord_executor::faults::FaultScript::none(),
+    };
+    let bytes = receive_schedule(
+        &args.fleet,
+        &format!("sim-{}", args.robot),
+        Duration::from_secs_f64(args.timeout),
+    )
+    .map_err(|e| e.to_string())?;
+    let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
+    schedule
+        .decode_from(&bytes)
+        .map_err(|e| format!("the fleet's schedule is invalid: {e}"))?;
+    let index = schedule
+        .names
+        .iter()
+        .position(|n| n.as_str() == args.robot)
+        .ok_or_else(|| format!("robot {:?} is not in the schedule", args.robot))?;
+    let mut ports =
+        DriverPorts::open(&args.fleet, &args.robot, index as u32).map_err(|e| e.to_string())?;
+    let mut driver = LockstepDriver::new(&schedule, index, &script, params, args.seed);
+    let period = (1e9 / args.rate).round() as u64;
+    let ack = |fb: Option<Feedback>, k: u64| {
+        let mut f = fb.unwrap_or(Feedback {
+            seq: 0,
+            time_ns: 0,
+            s: 0.0,
+            v: 0.0,
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+            setpoint_seq: 0,
+            status: 1,
+            robot: index as u32,
+        });
+        f.setpoint_seq = k;
+        f
+    };
+    let mut k = 0u64;
+    let fb = driver.step(0, period, 0.0, None);
+    ports.send_feedback(ack(fb, 0));
+    let mut last = std::time::Instant::now();
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let Some(sp) = ports.newest_setpoint() else {
+            if last.elapsed() > Duration::from_secs_f64(args.timeout) {
+                return Err(format!(
+                    "no setpoint for step {} within {} s",
+                    k + 1,
+                    args.timeout
+                ));
+            }
+            // Until the executor has taken the first acknowledgement, repeat it.
+            if k == 0 && last.elapsed() > Duration::from_millis(50) {
+                ports.send_feedback(ack(driver.delivered(), 0));
+            }
+            std::thread::sleep(Duration::from_micros(20));
+            continue;
+        };
+        last = std::time::Instant::now();
+        if sp.mode == Mode::Stop as u32 {
+            break;
+        }
+        if sp.seq != k + 1 {
+            return Err(format!(
+                "lockstep: setpoint {} where {} was due",
+                sp.seq,
+                k + 1
+            ));
+        }
+        k += 1;
+        let fb = driver.step(k, period, sp.plan_time, Some(sp));
+        ports.send_feedback(ack(fb, k));
+    }
+    Ok(driver.sim().s())
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
+    if args.lockstep {
+        let params = SimParams {
+            accel_time: args.accel_time,
+            lag: args.lag,
+            noise: args.noise,
+            speed_factor: args.speed_factor,
+            watchdog: args.watchdog,
+            stall_start: args.stall_at,
+            stall_duration: args.stall_for,
+            seed: args.seed,
+        };
+        return match lockstep(&args, params) {
+            Ok(s) => {
+                eprintln!("paracord-sim {}: lockstep done at s = {s:.4} m", args.robot);
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("paracord-sim {}: error: {e}", args.robot);
+                ExitCode::from(1)
+            }
+        };
+    }
     let stop = stop_on_signals();
     let mut driver = match Driver::connect(
         &args.fleet,
