@@ -244,19 +244,7 @@ impl Executor {
         if schedule.is_empty() {
             return Err(ConfigError("the schedule is empty"));
         }
-        let status = ExecutorStatus {
-            cycle: 0,
-            time_ns: 0,
-            plan_time: 0.0,
-            u_rep: 0.0,
-            min_clearance: 0.0,
-            overruns: 0,
-            tracking_error: [0.0; MAX_ROBOTS],
-            mode: Mode::Hold as u32,
-            robots: schedule.dim() as u32,
-            hold_robot: -1,
-            hold_cause: 0,
-        };
+        let status = ExecutorStatus::initial(schedule.dim() as u32);
         Ok(Executor {
             schedule,
             config,

@@ -156,22 +156,6 @@ fn hold_setpoint(robot: u32) -> Setpoint {
     }
 }
 
-fn empty_status(robots: u32) -> ExecutorStatus {
-    ExecutorStatus {
-        cycle: 0,
-        time_ns: 0,
-        plan_time: 0.0,
-        u_rep: 0.0,
-        min_clearance: 0.0,
-        overruns: 0,
-        tracking_error: [0.0; paracord_shared::MAX_ROBOTS],
-        mode: Mode::Hold as u32,
-        robots,
-        hold_robot: -1,
-        hold_cause: 0,
-    }
-}
-
 /// The executor's ports. (Fields drop in order: entries before their writer and service.)
 pub struct ExecutorPorts {
     setpoints: Vec<EntryMut<Setpoint>>,
@@ -198,7 +182,7 @@ impl ExecutorPorts {
         for i in 0..robots.len() {
             creator = creator.add::<Setpoint>(i as u64, hold_setpoint(i as u32));
         }
-        let board = creator.add::<ExecutorStatus>(STATUS_KEY, empty_status(robots.len() as u32)).create().map_err(|e| {
+        let board = creator.add::<ExecutorStatus>(STATUS_KEY, ExecutorStatus::initial(robots.len() as u32)).create().map_err(|e| {
             TransportError(format!(
                 "cannot create paracord/{fleet}/setpoints ({e:?}): is another executor of fleet {fleet} running, \
                  or are drivers of an earlier run still attached? Stop them and start again"

@@ -158,6 +158,25 @@ pub struct ExecutorStatus {
     pub hold_cause: u32,
 }
 
+impl ExecutorStatus {
+    /// The status before the first cycle: holding, nothing measured.
+    pub const fn initial(robots: u32) -> ExecutorStatus {
+        ExecutorStatus {
+            cycle: 0,
+            time_ns: 0,
+            plan_time: 0.0,
+            u_rep: 0.0,
+            min_clearance: 0.0,
+            overruns: 0,
+            tracking_error: [0.0; MAX_ROBOTS],
+            mode: Mode::Hold as u32,
+            robots,
+            hold_robot: -1,
+            hold_cause: 0,
+        }
+    }
+}
+
 const _: () = assert!(core::mem::size_of::<Setpoint>() == 48);
 const _: () = assert!(core::mem::size_of::<Feedback>() == 72);
 const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 8 * MAX_ROBOTS + 16);

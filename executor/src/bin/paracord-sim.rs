@@ -153,19 +153,24 @@ fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
     Ok(driver.sim().s())
 }
 
+/// The simulated robot's behaviour from the command line.
+fn sim_params(args: &Args) -> SimParams {
+    SimParams {
+        accel_time: args.accel_time,
+        lag: args.lag,
+        noise: args.noise,
+        speed_factor: args.speed_factor,
+        watchdog: args.watchdog,
+        stall_start: args.stall_at,
+        stall_duration: args.stall_for,
+        seed: args.seed,
+    }
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     if args.lockstep {
-        let params = SimParams {
-            accel_time: args.accel_time,
-            lag: args.lag,
-            noise: args.noise,
-            speed_factor: args.speed_factor,
-            watchdog: args.watchdog,
-            stall_start: args.stall_at,
-            stall_duration: args.stall_for,
-            seed: args.seed,
-        };
+        let params = sim_params(&args);
         return match lockstep(&args, params) {
             Ok(s) => {
                 eprintln!("paracord-sim {}: lockstep done at s = {s:.4} m", args.robot);
@@ -190,16 +195,7 @@ fn main() -> ExitCode {
         }
     };
     driver.set_watchdog(args.watchdog);
-    let params = SimParams {
-        accel_time: args.accel_time,
-        lag: args.lag,
-        noise: args.noise,
-        speed_factor: args.speed_factor,
-        watchdog: args.watchdog,
-        stall_start: args.stall_at,
-        stall_duration: args.stall_for,
-        seed: args.seed,
-    };
+    let params = sim_params(&args);
     let mut sim = SimRobot::new(
         driver.index(),
         driver.path().clone(),
