@@ -11,6 +11,7 @@
 
 pub mod export;
 pub mod figures;
+pub mod grid;
 pub mod roadmap;
 pub mod saved;
 pub mod scenario;
@@ -173,4 +174,59 @@ pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, No
         time_only,
         time_safety,
     })
+}
+
+/// Plans a scenario on the exact lattice reference ([`grid`]) at period `dt`, both
+/// objectives. The returned roadmap is empty; `lattice_points` says how large the lattice was.
+pub fn plan_grid(
+    sc: &Scenario,
+    dt: f64,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(Outcome, usize), grid::GridError> {
+    let space = Space::new(sc);
+    let h_max = space.max_speeds.iter().map(|v| v * dt).fold(0.0, f64::max);
+    let lattice_space = Space::from_parts(
+        space.paths.clone(),
+        space.footprints.clone(),
+        space.max_speeds.clone(),
+        space.margin,
+        space.safety,
+        h_max,
+    );
+    let points = grid::Lattice::new(&lattice_space, dt)?.points();
+    let t0 = Instant::now();
+    let solve = |mu: f64, progress: &mut dyn FnMut(&str)| -> Result<Solution, grid::GridError> {
+        let t = Instant::now();
+        let plan = grid::plan(&space, dt, mu, progress)?;
+        let search_time = t.elapsed();
+        let metrics = schedule::evaluate(&space, &plan);
+        Ok(Solution {
+            mu,
+            plan,
+            metrics,
+            search_time,
+            expanded: points,
+        })
+    };
+    let time_only = solve(0.0, progress)?;
+    let time_safety = solve(sc.params.mu, progress)?;
+    let roadmap = Roadmap {
+        dim: space.dim(),
+        states: Vec::new(),
+        potentials: Vec::new(),
+        edges: Vec::new(),
+        undirected: false,
+        stats: Default::default(),
+    };
+    let _ = t0;
+    Ok((
+        Outcome {
+            space,
+            roadmap,
+            roadmap_time: std::time::Duration::ZERO,
+            time_only,
+            time_safety,
+        },
+        points,
+    ))
 }

@@ -131,10 +131,22 @@ struct ReportArgs {
     no_roadmap: bool,
 }
 
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum Method {
+    /// Probabilistic roadmap and A* (sections 4 and 5 of the paper).
+    Prm,
+    /// Exact dynamic programming on a lattice (a reference for the optimality gap).
+    Grid,
+}
+
 #[derive(Args)]
 struct PlanArgs {
     /// The scenario file (TOML), e.g. config/paper-experiment.toml.
     scenario: PathBuf,
+    /// prm: the paper's roadmap method; grid: the exact lattice reference (dynamic
+    /// programming with steps v_max * dt; at most 4 robots and 60 M lattice points).
+    #[arg(long, value_enum, default_value = "prm")]
+    method: Method,
     /// Output directory (created if missing).
     #[arg(long, short, default_value = "out")]
     out: PathBuf,
@@ -218,7 +230,14 @@ fn row(label: &str, s: &Solution, roadmap_ms: f64, involved_safety: bool) -> Str
 
 fn print_table(sc: &Scenario, o: &Outcome) {
     let ms = o.roadmap_time.as_secs_f64() * 1e3;
-    println!(
+    if o.roadmap.is_empty() {
+        println!(
+            "scenario {}: {} robots; exact lattice reference (method grid)",
+            sc.name,
+            sc.robots.len()
+        );
+    } else {
+        println!(
         "scenario {}: {} robots; roadmap {} vertices, {} edges, built in {:.1} ms (n = {}, k = {}, step = {} m, seed = {})",
         sc.name,
         sc.robots.len(),
@@ -230,6 +249,7 @@ fn print_table(sc: &Scenario, o: &Outcome) {
         sc.params.step,
         sc.params.seed
     );
+    }
     println!(
         "{:<14} {:>12} {:>12} {:>12} {:>10} {:>14} {:>12} {:>9}",
         "plan",
@@ -269,8 +289,24 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         sc.name,
         sc.robots.len()
     ));
-    let outcome = paracord_planner::plan(&sc, &mut progress)
-        .map_err(|e| (EXIT_NO_PATH, anyhow::Error::new(e)))?;
+    let outcome = match args.method {
+        Method::Prm => paracord_planner::plan(&sc, &mut progress)
+            .map_err(|e| (EXIT_NO_PATH, anyhow::Error::new(e)))?,
+        Method::Grid => {
+            let (o, points) =
+                paracord_planner::plan_grid(&sc, sc.dt, &mut progress).map_err(|e| match e {
+                    paracord_planner::grid::GridError::NoPath => {
+                        (EXIT_NO_PATH, anyhow::Error::new(e))
+                    }
+                    _ => (EXIT_INPUT, anyhow::Error::new(e)),
+                })?;
+            println!(
+                "grid reference: lattice of {points} points at dt = {} s",
+                sc.dt
+            );
+            o
+        }
+    };
     print_table(&sc, &outcome);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create the output directory {}", args.out.display()))
@@ -419,6 +455,7 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
     let exec_bin = sibling("paracord-exec").map_err(input)?;
     let sim_bin = sibling("paracord-sim").map_err(input)?;
     let plan_args = PlanArgs {
+        method: Method::Prm,
         scenario: args.scenario.clone(),
         out: args.out.clone(),
         mu: None,
