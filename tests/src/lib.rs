@@ -36,8 +36,12 @@ fn cargo_build(args: &[&str], what: &str) {
     cmd.current_dir(workspace())
         .args(["build", "--quiet"])
         .args(args);
+    // `cargo test` builds the binaries with the test profile; building them with the same
+    // profile makes this a no-op instead of a second build of every dependency.
     if bin_dir().file_name().is_some_and(|n| n == "release") {
         cmd.arg("--release");
+    } else {
+        cmd.args(["--profile", "test"]);
     }
     let status = cmd.status().expect("run cargo build");
     assert!(status.success(), "cargo build of {what} failed");
