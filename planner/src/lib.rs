@@ -17,6 +17,7 @@ pub mod saved;
 pub mod scenario;
 pub mod schedule;
 pub mod search;
+pub mod shortcut;
 pub mod space;
 
 use std::fmt;
@@ -115,10 +116,16 @@ impl fmt::Display for NoPath {
 
 impl std::error::Error for NoPath {}
 
-fn solve(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64) -> Option<Solution> {
+fn solve(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64, seed: u64) -> Option<Solution> {
     let t0 = Instant::now();
     let found = search::astar(space, rm, adj, mu)?;
-    let states: Vec<&[f64]> = found.vertices.iter().map(|&v| rm.state(v)).collect();
+    let path: Vec<Vec<f64>> = found
+        .vertices
+        .iter()
+        .map(|&v| rm.state(v).to_vec())
+        .collect();
+    let path = shortcut::shortcut(space, path, mu, seed);
+    let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
     let plan = Plan::timed(space, &states);
     let search_time = t0.elapsed();
     let metrics = schedule::evaluate(space, &plan);
@@ -161,11 +168,21 @@ pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, No
             dropped: roadmap.stats.dropped,
         }
     };
-    let Some(time_only) = solve(&space, &roadmap, &adj, 0.0) else {
+    let Some(time_only) = solve(&space, &roadmap, &adj, 0.0, p.seed) else {
         return Err(no_path());
     };
-    let Some(time_safety) = solve(&space, &roadmap, &adj, p.mu) else {
+    let Some(time_safety) = solve(&space, &roadmap, &adj, p.mu, p.seed) else {
         return Err(no_path());
+    };
+    // Shortcutting is not exhaustive: should the time + safety plan be the faster one, it
+    // is also the better time-only plan.
+    let time_only = if time_safety.metrics.makespan < time_only.metrics.makespan {
+        Solution {
+            mu: 0.0,
+            ..time_safety.clone()
+        }
+    } else {
+        time_only
     };
     Ok(Outcome {
         space,
