@@ -29,6 +29,49 @@ pub fn bin_dir() -> PathBuf {
         .to_path_buf()
 }
 
+/// Newest modification time of any file below `dir`.
+fn newest(dir: &std::path::Path) -> Option<std::time::SystemTime> {
+    let mut best = None;
+    for e in std::fs::read_dir(dir).ok()?.flatten() {
+        let p = e.path();
+        let t = if p.is_dir() {
+            newest(&p)
+        } else {
+            e.metadata().and_then(|m| m.modified()).ok()
+        };
+        best = best.max(t);
+    }
+    best
+}
+
+/// True when every binary in `bins` exists and is newer than every source and manifest of
+/// the crates it is built from (then `cargo test --workspace` has just built it, and a
+/// `cargo build` from here would only rebuild dependencies for another feature set).
+fn fresh(bins: &[&str]) -> bool {
+    let root = workspace();
+    let mut sources = Vec::new();
+    for c in ["shared", "planner", "executor"] {
+        sources.push(newest(&root.join(c).join("src")));
+        sources.push(
+            std::fs::metadata(root.join(c).join("Cargo.toml"))
+                .and_then(|m| m.modified())
+                .ok(),
+        );
+    }
+    sources.push(
+        std::fs::metadata(root.join("Cargo.lock"))
+            .and_then(|m| m.modified())
+            .ok(),
+    );
+    let newest_source = sources.into_iter().flatten().max();
+    bins.iter().all(|b| {
+        let built = std::fs::metadata(bin_dir().join(b))
+            .and_then(|m| m.modified())
+            .ok();
+        matches!((built, newest_source), (Some(b), Some(s)) if b > s)
+    })
+}
+
 /// Runs `cargo build --quiet ARGS` from the workspace root in this build profile.
 fn cargo_build(args: &[&str], what: &str) {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -52,10 +95,12 @@ fn cargo_build(args: &[&str], what: &str) {
 pub fn paracord_bin() -> PathBuf {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
-        cargo_build(
-            &["-p", "paracord-planner", "--bin", "paracord"],
-            "the paracord binary",
-        );
+        if !fresh(&["paracord"]) {
+            cargo_build(
+                &["-p", "paracord-planner", "--bin", "paracord"],
+                "the paracord binary",
+            );
+        }
         bin_dir().join("paracord")
     })
     .clone()
@@ -66,10 +111,12 @@ pub fn paracord_bin() -> PathBuf {
 fn executor_bins() -> &'static PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        cargo_build(
-            &["-p", "paracord-executor", "--bins"],
-            "the executor binaries",
-        );
+        if !fresh(&["paracord-exec", "paracord-sim"]) {
+            cargo_build(
+                &["-p", "paracord-executor", "--bins"],
+                "the executor binaries",
+            );
+        }
         bin_dir()
     })
 }
