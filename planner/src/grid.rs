@@ -224,6 +224,20 @@ pub fn merge_legs(path: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
     out
 }
 
+/// `space` with its collision test inflated for the lattice's moves at period `dt` (the
+/// largest step `v_max * dt` of any robot).
+pub fn lattice_space(space: &Space, dt: f64) -> Space {
+    let h_max = space.max_speeds.iter().map(|v| v * dt).fold(0.0, f64::max);
+    Space::from_parts(
+        space.paths.clone(),
+        space.footprints.clone(),
+        space.max_speeds.clone(),
+        space.margin,
+        space.safety,
+        h_max,
+    )
+}
+
 /// The grid plan of `space` at period `dt` with weight `mu`.
 pub fn plan(
     space: &Space,
@@ -231,15 +245,7 @@ pub fn plan(
     mu: f64,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Plan, GridError> {
-    let h_max = space.max_speeds.iter().map(|v| v * dt).fold(0.0, f64::max);
-    let lattice_space = Space::from_parts(
-        space.paths.clone(),
-        space.footprints.clone(),
-        space.max_speeds.clone(),
-        space.margin,
-        space.safety,
-        h_max,
-    );
+    let lattice_space = lattice_space(space, dt);
     let lattice = Lattice::new(&lattice_space, dt)?;
     let path = merge_legs(lattice.solve(mu, progress)?);
     let refs: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();

@@ -201,17 +201,7 @@ pub fn plan_grid(
     progress: &mut dyn FnMut(&str),
 ) -> Result<(Outcome, usize), grid::GridError> {
     let space = Space::new(sc);
-    let h_max = space.max_speeds.iter().map(|v| v * dt).fold(0.0, f64::max);
-    let lattice_space = Space::from_parts(
-        space.paths.clone(),
-        space.footprints.clone(),
-        space.max_speeds.clone(),
-        space.margin,
-        space.safety,
-        h_max,
-    );
-    let points = grid::Lattice::new(&lattice_space, dt)?.points();
-    let t0 = Instant::now();
+    let points = grid::Lattice::new(&grid::lattice_space(&space, dt), dt)?.points();
     let solve = |mu: f64, progress: &mut dyn FnMut(&str)| -> Result<Solution, grid::GridError> {
         let t = Instant::now();
         let plan = grid::plan(&space, dt, mu, progress)?;
@@ -235,7 +225,6 @@ pub fn plan_grid(
         undirected: false,
         stats: Default::default(),
     };
-    let _ = t0;
     Ok((
         Outcome {
             space,

@@ -9,8 +9,37 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::style::{self, FONT};
+use super::workspace::WorldChart;
 use super::{FigureError, Inputs};
 use crate::saved::{Saved, SavedTrace};
+
+/// A speed-over-time chart with its axes drawn.
+fn speed_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    x_desc: &str,
+    t_max: f64,
+    v_max: f64,
+) -> Result<WorldChart<'a, DB>, FigureError>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 18))
+        .margin(10)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_max, 0.0..v_max)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("speed [m/s]")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 15))
+        .light_line_style(RGBColor(240, 240, 240))
+        .draw()?;
+    Ok(chart)
+}
 
 /// The step curve of robot `i`'s speed.
 fn steps(saved: &Saved, i: usize) -> Vec<(f64, f64)> {
@@ -35,20 +64,7 @@ fn panel<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 18))
-        .margin(10)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t_max, 0.0..v_max)?;
-    chart
-        .configure_mesh()
-        .x_desc("time [s]")
-        .y_desc("speed [m/s]")
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 15))
-        .light_line_style(RGBColor(240, 240, 240))
-        .draw()?;
+    let mut chart = speed_chart(area, title, "time [s]", t_max, v_max)?;
     for i in 0..saved.space.dim() {
         let colour = style::robot(i);
         let label = format!("{} (top {} m/s)", saved.names[i], saved.space.max_speeds[i]);
@@ -154,20 +170,7 @@ where
         "actual (executor trace): {:.2} s, {held} cycles held",
         tr.t.last().copied().unwrap_or(0.0)
     );
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 18))
-        .margin(10)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t_max, 0.0..v_max)?;
-    chart
-        .configure_mesh()
-        .x_desc("time since start [s]")
-        .y_desc("speed [m/s]")
-        .label_style((FONT, 15))
-        .axis_desc_style((FONT, 15))
-        .light_line_style(RGBColor(240, 240, 240))
-        .draw()?;
+    let mut chart = speed_chart(area, &title, "time since start [s]", t_max, v_max)?;
     for (i, v) in tr.v.iter().enumerate().take(saved.space.dim()) {
         let colour = style::robot(i);
         let pts: Vec<(f64, f64)> =
