@@ -211,15 +211,7 @@ pub struct Output {
     pub status: ExecutorStatus,
 }
 
-const ZERO_SETPOINT: Setpoint = Setpoint {
-    seq: 0,
-    plan_time: 0.0,
-    send_time_ns: 0,
-    velocity: 0.0,
-    reference_s: 0.0,
-    mode: Mode::Hold as u32,
-    robot: 0,
-};
+const ZERO_SETPOINT: Setpoint = Setpoint::hold(0);
 
 /// The executor's state between cycles.
 pub struct Executor {

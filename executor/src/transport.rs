@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use paracord_shared::msg::{ExecutorStatus, Feedback, Mode, Setpoint};
+use paracord_shared::msg::{ExecutorStatus, Feedback, Setpoint};
 
 /// A failure of the IPC layer, with what was being done.
 #[derive(Debug, Clone, PartialEq)]
@@ -144,18 +144,6 @@ type Board = iceoryx2::service::port_factory::blackboard::PortFactory<ipc::Servi
 type EntryMut<T> = iceoryx2::port::writer::EntryHandleMut<ipc::Service, u64, T>;
 type Entry<T> = iceoryx2::port::reader::EntryHandle<ipc::Service, u64, T>;
 
-fn hold_setpoint(robot: u32) -> Setpoint {
-    Setpoint {
-        seq: 0,
-        plan_time: 0.0,
-        send_time_ns: 0,
-        velocity: 0.0,
-        reference_s: 0.0,
-        mode: Mode::Hold as u32,
-        robot,
-    }
-}
-
 /// The executor's ports. (Fields drop in order: entries before their writer and service.)
 pub struct ExecutorPorts {
     setpoints: Vec<EntryMut<Setpoint>>,
@@ -180,7 +168,7 @@ impl ExecutorPorts {
             .max_readers(MAX_NODES)
             .max_nodes(MAX_NODES);
         for i in 0..robots.len() {
-            creator = creator.add::<Setpoint>(i as u64, hold_setpoint(i as u32));
+            creator = creator.add::<Setpoint>(i as u64, Setpoint::hold(i as u32));
         }
         let board = creator.add::<ExecutorStatus>(STATUS_KEY, ExecutorStatus::initial(robots.len() as u32)).create().map_err(|e| {
             TransportError(format!(

@@ -27,7 +27,7 @@ struct ScheduleFile<'a> {
     dt: f64,
     robots: Vec<RobotOut<'a>>,
     knots: Vec<KnotOut<'a>>,
-    metrics: MetricsOut,
+    metrics: Metrics,
     format: &'static str,
     version: u32,
     objective: &'a str,
@@ -44,9 +44,10 @@ struct RobotOut<'a> {
     path: Vec<SegmentOut>,
 }
 
-#[derive(Serialize)]
+/// A path segment as `schedule.json` holds it.
+#[derive(Serialize, serde::Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
-enum SegmentOut {
+pub(crate) enum SegmentOut {
     Line {
         start: [f64; 2],
         heading: f64,
@@ -64,15 +65,6 @@ enum SegmentOut {
 struct KnotOut<'a> {
     t: f64,
     s: &'a [f64],
-}
-
-#[derive(Serialize)]
-struct MetricsOut {
-    makespan: f64,
-    motion_cost: f64,
-    safety_cost: f64,
-    max_potential: f64,
-    min_clearance: f64,
 }
 
 #[derive(Serialize)]
@@ -158,13 +150,7 @@ pub fn schedule_json(
         dt: sc.dt,
         robots,
         knots,
-        metrics: MetricsOut {
-            makespan: metrics.makespan,
-            motion_cost: metrics.motion_cost,
-            safety_cost: metrics.safety_cost,
-            max_potential: metrics.max_potential,
-            min_clearance: metrics.min_clearance,
-        },
+        metrics: *metrics,
         format: FORMAT,
         version: FORMAT_VERSION,
         objective,

@@ -10,7 +10,7 @@ use paracord_shared::path::{Path, PathBuilder};
 use paracord_shared::safety::SafetyParams;
 use serde::{Deserialize, Serialize};
 
-use crate::export::{FORMAT, FORMAT_VERSION};
+use crate::export::{SegmentOut, FORMAT, FORMAT_VERSION};
 use crate::roadmap::Roadmap;
 use crate::schedule::{Metrics, Plan};
 use crate::space::Space;
@@ -38,7 +38,7 @@ struct File {
     dt: f64,
     robots: Vec<RobotIn>,
     knots: Vec<KnotIn>,
-    metrics: MetricsIn,
+    metrics: Metrics,
     format: String,
     version: u32,
     objective: String,
@@ -51,38 +51,13 @@ struct RobotIn {
     name: String,
     max_speed: f64,
     footprint: Vec<[f64; 2]>,
-    path: Vec<SegmentIn>,
-}
-
-#[derive(Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case")]
-enum SegmentIn {
-    Line {
-        start: [f64; 2],
-        heading: f64,
-        length: f64,
-    },
-    Arc {
-        center: [f64; 2],
-        radius: f64,
-        start_angle: f64,
-        turn: f64,
-    },
+    path: Vec<SegmentOut>,
 }
 
 #[derive(Deserialize)]
 struct KnotIn {
     t: f64,
     s: Vec<f64>,
-}
-
-#[derive(Deserialize)]
-struct MetricsIn {
-    makespan: f64,
-    motion_cost: f64,
-    safety_cost: f64,
-    max_potential: f64,
-    min_clearance: f64,
 }
 
 #[derive(Deserialize)]
@@ -115,10 +90,10 @@ pub struct Saved {
     pub mu: f64,
 }
 
-fn rebuild_path(segs: &[SegmentIn]) -> Result<Path, String> {
+fn rebuild_path(segs: &[SegmentOut]) -> Result<Path, String> {
     let (start, heading) = match segs.first() {
-        Some(SegmentIn::Line { start, heading, .. }) => (vec2(start[0], start[1]), *heading),
-        Some(SegmentIn::Arc {
+        Some(SegmentOut::Line { start, heading, .. }) => (vec2(start[0], start[1]), *heading),
+        Some(SegmentOut::Arc {
             center,
             radius,
             start_angle,
@@ -135,8 +110,8 @@ fn rebuild_path(segs: &[SegmentIn]) -> Result<Path, String> {
     let mut b = PathBuilder::new(start, heading);
     for seg in segs {
         b = match *seg {
-            SegmentIn::Line { length, .. } => b.line(length),
-            SegmentIn::Arc { radius, turn, .. } => b.arc(radius, turn),
+            SegmentOut::Line { length, .. } => b.line(length),
+            SegmentOut::Arc { radius, turn, .. } => b.arc(radius, turn),
         }
         .map_err(|e| e.to_string())?;
     }
@@ -191,13 +166,7 @@ pub fn read_schedule(file: &FsPath) -> Result<Saved, ReadError> {
         names: f.robots.iter().map(|r| r.name.clone()).collect(),
         space,
         plan,
-        metrics: Metrics {
-            makespan: f.metrics.makespan,
-            motion_cost: f.metrics.motion_cost,
-            safety_cost: f.metrics.safety_cost,
-            max_potential: f.metrics.max_potential,
-            min_clearance: f.metrics.min_clearance,
-        },
+        metrics: f.metrics,
         objective: f.objective,
         mu: f.mu,
     })

@@ -92,7 +92,7 @@ impl Plan {
 }
 
 /// The quality of a schedule: the columns of the paper's Table 2, plus clearance.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Metrics {
     /// Time until the last robot arrives, s.
     pub makespan: f64,

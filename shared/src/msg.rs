@@ -92,6 +92,21 @@ pub struct Setpoint {
     pub robot: u32,
 }
 
+impl Setpoint {
+    /// A hold setpoint for robot `robot`, before any cycle (sequence number 0).
+    pub const fn hold(robot: u32) -> Setpoint {
+        Setpoint {
+            seq: 0,
+            plan_time: 0.0,
+            send_time_ns: 0,
+            velocity: 0.0,
+            reference_s: 0.0,
+            mode: Mode::Hold as u32,
+            robot,
+        }
+    }
+}
+
 /// A driver's report of its robot.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 #[repr(C)]
