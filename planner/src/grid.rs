@@ -18,7 +18,7 @@ use crate::schedule::Plan;
 use crate::space::Space;
 
 /// Largest lattice the solver accepts, points.
-pub const MAX_POINTS: usize = 60_000_000;
+pub const MAX_POINTS: usize = 100_000_000;
 /// Largest number of robots the solver accepts.
 pub const MAX_ROBOTS: usize = 4;
 

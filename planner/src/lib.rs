@@ -9,9 +9,12 @@
 //! [`plan`] runs the whole pipeline twice on one roadmap: time only (mu = 0) and
 //! time + safety.
 
+pub mod bench;
 pub mod export;
 pub mod figures;
 pub mod grid;
+pub mod meter;
+pub mod pairs;
 pub mod roadmap;
 pub mod saved;
 pub mod scenario;
@@ -141,10 +144,10 @@ fn solve(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64, seed: u64) -> Op
 /// Plans a checked scenario: builds one roadmap and searches it twice. `progress`
 /// receives a line per stage.
 pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, NoPath> {
-    let space = Space::new(sc);
+    let space = Space::new(sc).with_tables();
     let p = &sc.params;
     let t0 = Instant::now();
-    let roadmap = roadmap::build(
+    let mut roadmap = roadmap::build(
         &space,
         p.samples,
         p.neighbours,
@@ -154,8 +157,9 @@ pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, No
     );
     let roadmap_time = t0.elapsed();
     let adj = Adjacency::new(&roadmap);
-    let no_path = || {
-        let comp = search::components(&roadmap);
+    let no_path = |roadmap: &mut Roadmap| {
+        roadmap.check_all(&space);
+        let comp = search::components(roadmap);
         let count = |c: usize| comp.iter().filter(|&&x| x == c).count();
         NoPath {
             robots: sc.robots.iter().map(|r| r.name.clone()).collect(),
@@ -168,21 +172,36 @@ pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, No
             dropped: roadmap.stats.dropped,
         }
     };
-    let Some(time_only) = solve(&space, &roadmap, &adj, 0.0, p.seed) else {
-        return Err(no_path());
+    // The two searches run side by side and share the edge checks; an edge's check gives
+    // the same result whichever search makes it, so the plans do not depend on the timing.
+    let (time_only, time_safety) = rayon::join(
+        || solve(&space, &roadmap, &adj, 0.0, p.seed),
+        || solve(&space, &roadmap, &adj, p.mu, p.seed),
+    );
+    let (Some(time_only), Some(time_safety)) = (time_only, time_safety) else {
+        return Err(no_path(&mut roadmap));
     };
-    let Some(time_safety) = solve(&space, &roadmap, &adj, p.mu, p.seed) else {
-        return Err(no_path());
-    };
-    // Shortcutting is not exhaustive: should the time + safety plan be the faster one, it
-    // is also the better time-only plan.
-    let time_only = if time_safety.metrics.makespan < time_only.metrics.makespan {
-        Solution {
+    roadmap.settle();
+    progress(&roadmap::checked_summary(&space, &roadmap));
+    // Shortcutting is not exhaustive, and the two searches shortcut with different effort:
+    // should the time + safety plan be the faster one, it is also the better time-only plan,
+    // and should the time-only plan cost less time + mu * safety, it is also the better
+    // time + safety plan.
+    let joint = |s: &Solution| s.metrics.makespan + p.mu * s.metrics.safety_cost;
+    let (time_only, time_safety) = if time_safety.metrics.makespan < time_only.metrics.makespan {
+        let t = Solution {
             mu: 0.0,
             ..time_safety.clone()
-        }
+        };
+        (t, time_safety)
+    } else if joint(&time_only) < joint(&time_safety) {
+        let s = Solution {
+            mu: p.mu,
+            ..time_only.clone()
+        };
+        (time_only, s)
     } else {
-        time_only
+        (time_only, time_safety)
     };
     Ok(Outcome {
         space,
@@ -217,14 +236,14 @@ pub fn plan_grid(
     };
     let time_only = solve(0.0, progress)?;
     let time_safety = solve(sc.params.mu, progress)?;
-    let roadmap = Roadmap {
-        dim: space.dim(),
-        states: Vec::new(),
-        potentials: Vec::new(),
-        edges: Vec::new(),
-        undirected: false,
-        stats: Default::default(),
-    };
+    let roadmap = Roadmap::unchecked(
+        space.dim(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        false,
+        Default::default(),
+    );
     Ok((
         Outcome {
             space,

@@ -11,6 +11,9 @@ use paracord_planner::saved::{read_schedule, SavedRoadmap, SavedTrace};
 use paracord_planner::scenario::Scenario;
 use paracord_planner::{Outcome, Solution};
 
+#[global_allocator]
+static ALLOC: paracord_planner::meter::Metered = paracord_planner::meter::Metered;
+
 /// Exit code for bad input (an unreadable or invalid scenario, an unwritable output).
 const EXIT_INPUT: u8 = 1;
 /// Exit code when no collision-free coordination was found.
@@ -64,7 +67,56 @@ enum Command {
     /// the simulated true poses, the trace hash) and every property the run broke. Exit
     /// code 0: all properties held; 4: some did not.
     Hil(HilArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(BenchCommand),
 }
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// How good and how fast the planner is: for each scenario, the exact lattice reference
+    /// at dt and dt/2, and the roadmap planner at several sample counts over several seeds.
+    ///
+    /// Prints a table per scenario (medians over the seeds: time-only makespan and its gap
+    /// to the lattice optimum at dt, the gap of the time + safety cost, planning time,
+    /// roadmap size, peak heap) and writes every run to a JSON file. The lattice at dt/2 of
+    /// a three-robot scenario takes about a minute and a gigabyte.
+    Planner(BenchPlannerArgs),
+}
+
+#[derive(Args)]
+struct BenchPlannerArgs {
+    /// Scenarios (default: the five shipped in config/).
+    scenarios: Vec<PathBuf>,
+    /// Sample counts, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "250,500,1000,2000,4000,8000"
+    )]
+    samples: Vec<usize>,
+    /// Seeds 1 to N for each sample count.
+    #[arg(long, default_value_t = 5)]
+    seeds: u64,
+    /// Skip the lattice at dt/2.
+    #[arg(long)]
+    no_half_dt: bool,
+    /// Skip the lattice reference (no gaps are reported).
+    #[arg(long)]
+    no_grid: bool,
+    /// Where the JSON goes.
+    #[arg(long, default_value = "out/bench-planner.json")]
+    json: PathBuf,
+}
+
+/// The scenarios shipped in config/ (the benchmark's default).
+const SHIPPED: [&str; 5] = [
+    "config/paper-experiment.toml",
+    "config/paper-two-robots.toml",
+    "config/paper-three-robots.toml",
+    "config/intersection-four.toml",
+    "config/warehouse-eight.toml",
+];
 
 #[derive(Args)]
 struct HilArgs {
@@ -144,7 +196,7 @@ struct PlanArgs {
     /// The scenario file (TOML), e.g. config/paper-experiment.toml.
     scenario: PathBuf,
     /// prm: the paper's roadmap method; grid: the exact lattice reference (dynamic
-    /// programming with steps v_max * dt; at most 4 robots and 60 M lattice points).
+    /// programming with steps v_max * dt; at most 4 robots and 100 M lattice points, about 13 bytes each).
     #[arg(long, value_enum, default_value = "prm")]
     method: Method,
     /// Output directory (created if missing).
@@ -238,10 +290,12 @@ fn print_table(sc: &Scenario, o: &Outcome) {
         );
     } else {
         println!(
-        "scenario {}: {} robots; roadmap {} vertices, {} edges, built in {:.1} ms (n = {}, k = {}, step = {} m, seed = {})",
+        "scenario {}: {} robots; roadmap {} vertices, {} candidate edges ({} checked, {} feasible), sampled in {:.1} ms (n = {}, k = {}, step = {} m, seed = {})",
         sc.name,
         sc.robots.len(),
         o.roadmap.len(),
+        o.roadmap.stats.candidates,
+        o.roadmap.stats.checked,
         o.roadmap.edges.len(),
         ms,
         sc.params.samples,
@@ -289,7 +343,7 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         sc.name,
         sc.robots.len()
     ));
-    let outcome = match args.method {
+    let mut outcome = match args.method {
         Method::Prm => paracord_planner::plan(&sc, &mut progress)
             .map_err(|e| (EXIT_NO_PATH, anyhow::Error::new(e)))?,
         Method::Grid => {
@@ -346,6 +400,10 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         args.out.display()
     ));
     if args.roadmap {
+        // The searches checked only the edges they needed; the figure shows them all.
+        if outcome.roadmap.stats.checked < outcome.roadmap.stats.candidates {
+            outcome.roadmap.check_all(&outcome.space);
+        }
         let path = args.out.join("roadmap.json");
         let text = serde_json::to_string(&SavedRoadmap::of(&outcome.roadmap)).unwrap_or_default();
         export::write_atomic(&path, &text)
@@ -714,6 +772,158 @@ fn hil_cross_process(
     Ok(hash)
 }
 
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".to_string(), |x| format!("{x:.digits$}"))
+}
+
+fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> {
+    use paracord_planner::bench;
+    let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    let files: Vec<PathBuf> = if args.scenarios.is_empty() {
+        SHIPPED.iter().map(PathBuf::from).collect()
+    } else {
+        args.scenarios.clone()
+    };
+    let mut scenarios = Vec::new();
+    for f in &files {
+        let sc = Scenario::load(f)
+            .with_context(|| {
+                format!(
+                    "cannot read scenario {} (run from the repository root, or name scenarios)",
+                    f.display()
+                )
+            })
+            .map_err(input)?;
+        scenarios.push(sc);
+    }
+    if args.samples.is_empty() || args.samples.contains(&0) || args.seeds == 0 {
+        return Err(input(anyhow::anyhow!(
+            "--samples needs counts >= 1 and --seeds at least 1"
+        )));
+    }
+    let grids_each = if args.no_grid {
+        0
+    } else if args.no_half_dt {
+        1
+    } else {
+        2
+    };
+    let total = scenarios.len() as u64 * (args.samples.len() as u64 * args.seeds + grids_each);
+    let bar = indicatif::ProgressBar::new(total).with_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    println!(
+        "planner benchmark: {} threads; medians over seeds 1..={}; gaps against the lattice optimum at dt{}",
+        rayon::current_num_threads(),
+        args.seeds,
+        if paracord_planner::meter::installed() {
+            ""
+        } else {
+            " (heap meter not installed)"
+        }
+    );
+    let mut all = Vec::new();
+    for sc in &scenarios {
+        let mut grid = Vec::new();
+        if !args.no_grid {
+            let mut dts = vec![sc.dt];
+            if !args.no_half_dt {
+                dts.push(sc.dt / 2.0);
+            }
+            for dt in dts {
+                bar.set_message(format!("{}: lattice at dt = {dt} s", sc.name));
+                grid.push(bench::grid_reference(sc, dt));
+                bar.inc(1);
+            }
+        }
+        let mut rows = Vec::new();
+        for &n in &args.samples {
+            let mut runs = Vec::new();
+            for seed in 1..=args.seeds {
+                bar.set_message(format!("{}: n = {n}, seed {seed}", sc.name));
+                runs.push(bench::run(sc, n, seed));
+                bar.inc(1);
+            }
+            rows.push(bench::row(n, runs, grid.first()));
+        }
+        let result = bench::ScenarioBench {
+            scenario: sc.name.clone(),
+            robots: sc.robots.len(),
+            default_samples: sc.params.samples,
+            mu: sc.params.mu,
+            grid,
+            rows,
+        };
+        bar.suspend(|| print_bench(&result));
+        all.push(result);
+    }
+    bar.finish_and_clear();
+    if let Some(dir) = args.json.parent() {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create {}", dir.display()))
+            .map_err(input)?;
+    }
+    let text = serde_json::to_string_pretty(&all).unwrap_or_default();
+    export::write_atomic(&args.json, &text)
+        .with_context(|| format!("cannot write {}", args.json.display()))
+        .map_err(input)?;
+    println!("wrote {}", args.json.display());
+    Ok(())
+}
+
+fn print_bench(b: &paracord_planner::bench::ScenarioBench) {
+    println!();
+    println!("{} ({} robots, mu = {})", b.scenario, b.robots, b.mu);
+    for g in &b.grid {
+        match &g.refused {
+            None => println!(
+                "  lattice at dt = {} s: {} points, time only {} s, time + safety cost {}, {:.1} s, {:.0} MB",
+                g.dt,
+                g.points,
+                fmt_opt(g.time_only_makespan, 3),
+                fmt_opt(g.time_safety_cost, 3),
+                g.seconds,
+                g.peak_bytes as f64 / 1e6
+            ),
+            Some(why) => println!("  lattice at dt = {} s: none ({why})", g.dt),
+        }
+    }
+    println!(
+        "  {:>7} {:>10} {:>9} {:>9} {:>10} {:>8} {:>8} {:>8} {:>9}",
+        "n",
+        "makespan",
+        "gap t[%]",
+        "gap J[%]",
+        "plan [ms]",
+        "verts",
+        "cands",
+        "checked",
+        "peak [MB]"
+    );
+    for r in &b.rows {
+        let mark = if r.samples == b.default_samples {
+            "*"
+        } else {
+            " "
+        };
+        println!(
+            " {mark}{:>7} {:>10} {:>9} {:>9} {:>10.1} {:>8.0} {:>8.0} {:>8.0} {:>9.1}",
+            r.samples,
+            fmt_opt(r.time_only_makespan, 3),
+            fmt_opt(r.time_only_gap_percent, 2),
+            fmt_opt(r.time_safety_gap_percent, 2),
+            r.plan_ms,
+            r.vertices,
+            r.candidates,
+            r.checked,
+            r.peak_bytes / 1e6
+        );
+    }
+    println!("  (* the scenario's own sample count; gap J: makespan + mu * safety cost)");
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -722,6 +932,7 @@ fn main() -> ExitCode {
         Command::Publish(args) => run_publish(args),
         Command::Demo(args) => run_demo(args),
         Command::Hil(args) => run_hil(args),
+        Command::Bench(BenchCommand::Planner(args)) => run_bench_planner(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,6 +9,16 @@
 //! it, and each vertex is joined to its `k` nearest vertices ahead of it and its `k`
 //! nearest behind it (nearest in time: each coordinate scaled by the robot's top speed).
 //! With `allow_reverse = true` edges are undirected and join the `k` nearest vertices.
+//!
+//! Edges are checked lazily, as LazyPRM and lazy A* do: building the roadmap only samples
+//! the vertices and chooses the candidate edges; an edge is checked the first time the
+//! search needs it (when one of its vertices is expanded) and the result is kept, so both
+//! searches share every check. The search therefore finds exactly the path it would find on
+//! the fully checked roadmap, having checked only the edges around the vertices it expanded.
+//! [`Roadmap::check_all`] checks the rest (for drawing the whole roadmap, or to say why there
+//! is no path).
+
+use std::sync::OnceLock;
 
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -41,8 +51,10 @@ pub struct RoadmapStats {
     pub transferred: usize,
     /// Samples that could not be transferred and were dropped.
     pub dropped: usize,
-    /// Candidate edges checked.
+    /// Candidate edges (the k-nearest connections).
     pub candidates: usize,
+    /// Candidate edges checked so far (see [`Roadmap::settle`]).
+    pub checked: usize,
 }
 
 /// A roadmap in the coordination space.
@@ -54,12 +66,17 @@ pub struct Roadmap {
     pub states: Vec<f64>,
     /// `U_rep` at each vertex.
     pub potentials: Vec<f64>,
-    /// The feasible edges.
+    /// The feasible edges among those checked, in candidate order (filled by
+    /// [`Roadmap::settle`]).
     pub edges: Vec<Edge>,
     /// Whether edges may be travelled from `b` to `a`.
     pub undirected: bool,
     /// Build statistics.
     pub stats: RoadmapStats,
+    /// Candidate edges `(a, b)`, sorted.
+    pub candidates: Vec<(u32, u32)>,
+    /// The check of each candidate, once made: its costs, or `None` when it is not feasible.
+    checks: Vec<OnceLock<Option<EdgeCost>>>,
 }
 
 impl Roadmap {
@@ -76,6 +93,63 @@ impl Roadmap {
     /// The state of vertex `v`.
     pub fn state(&self, v: usize) -> &[f64] {
         &self.states[v * self.dim..(v + 1) * self.dim]
+    }
+
+    /// A roadmap of the given vertices and candidate edges, nothing checked yet.
+    pub fn unchecked(
+        dim: usize,
+        states: Vec<f64>,
+        potentials: Vec<f64>,
+        candidates: Vec<(u32, u32)>,
+        undirected: bool,
+        stats: RoadmapStats,
+    ) -> Roadmap {
+        Roadmap {
+            dim,
+            states,
+            potentials,
+            edges: Vec::new(),
+            undirected,
+            stats: RoadmapStats {
+                candidates: candidates.len(),
+                ..stats
+            },
+            checks: (0..candidates.len()).map(|_| OnceLock::new()).collect(),
+            candidates,
+        }
+    }
+
+    /// Candidate `k` checked (on first use): its costs, or `None` when it is not feasible.
+    pub fn edge(&self, space: &Space, k: usize) -> Option<EdgeCost> {
+        *self.checks[k].get_or_init(|| {
+            let (a, b) = self.candidates[k];
+            let (a, b) = (a as usize, b as usize);
+            space.check_edge(
+                self.state(a),
+                self.potentials[a],
+                self.state(b),
+                self.potentials[b],
+            )
+        })
+    }
+
+    /// Checks every candidate edge (in parallel) and settles the edge list.
+    pub fn check_all(&mut self, space: &Space) {
+        (0..self.candidates.len()).into_par_iter().for_each(|k| {
+            self.edge(space, k);
+        });
+        self.settle();
+    }
+
+    /// Fills [`Roadmap::edges`] with the feasible edges among those checked so far.
+    pub fn settle(&mut self) {
+        self.stats.checked = self.checks.iter().filter(|c| c.get().is_some()).count();
+        self.edges = self
+            .checks
+            .iter()
+            .zip(&self.candidates)
+            .filter_map(|(c, &(a, b))| c.get().copied().flatten().map(|cost| Edge { a, b, cost }))
+            .collect();
     }
 }
 
@@ -184,48 +258,112 @@ fn sample(
     (states, potentials)
 }
 
+/// The `k` smallest `(distance², vertex)` seen, kept sorted (a bounded insertion list).
+struct Nearest {
+    k: usize,
+    items: Vec<(f64, u32)>,
+}
+
+impl Nearest {
+    fn new(k: usize) -> Nearest {
+        Nearest {
+            k,
+            items: Vec::with_capacity(k + 1),
+        }
+    }
+
+    /// The distance² a new item must beat to be kept.
+    fn bound(&self) -> f64 {
+        if self.items.len() < self.k {
+            f64::INFINITY
+        } else {
+            self.items[self.k - 1].0
+        }
+    }
+
+    fn offer(&mut self, d2: f64, w: u32) {
+        if d2 >= self.bound() {
+            return;
+        }
+        let at = self
+            .items
+            .partition_point(|&(d, v)| d < d2 || (d == d2 && v < w));
+        self.items.insert(at, (d2, w));
+        self.items.truncate(self.k);
+    }
+}
+
 /// Candidate edges: each vertex to its k nearest ahead and behind (or k nearest at all
 /// when reversing is allowed), deduplicated and sorted.
 fn candidates(space: &Space, states: &[f64], k: usize, allow_reverse: bool) -> Vec<(u32, u32)> {
     let m = space.dim();
     let n = states.len() / m;
+    // Coordinates in time (s at top speed), so that distance is comparable across robots.
     let inv_v: Vec<f64> = space.max_speeds.iter().map(|v| 1.0 / v).collect();
+    let scaled: Vec<f64> = states
+        .chunks(m)
+        .flat_map(|s| s.iter().zip(&inv_v).map(|(x, iv)| x * iv))
+        .collect();
+    // Vertices in order of the sum of their coordinates. A vertex ahead of `v` has a sum at
+    // least v's, and |sum(w) - sum(v)|² / m never exceeds the distance², so each scan walks
+    // outwards from v and stops as soon as that bound passes its k-th best.
+    let sum = |w: usize| scaled[w * m..(w + 1) * m].iter().sum::<f64>();
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_by(|&a, &b| sum(a as usize).total_cmp(&sum(b as usize)).then(a.cmp(&b)));
+    let sums: Vec<f64> = order.iter().map(|&w| sum(w as usize)).collect();
+    let mut rank = vec![0usize; n];
+    for (r, &w) in order.iter().enumerate() {
+        rank[w as usize] = r;
+    }
     let per_vertex: Vec<Vec<(u32, u32)>> = (0..n)
         .into_par_iter()
         .map(|v| {
-            let sv = &states[v * m..(v + 1) * m];
-            let mut ahead: Vec<(f64, u32)> = Vec::new();
-            let mut behind: Vec<(f64, u32)> = Vec::new();
-            for w in 0..n {
-                if w == v {
-                    continue;
-                }
-                let sw = &states[w * m..(w + 1) * m];
+            let sv = &scaled[v * m..(v + 1) * m];
+            let rv = rank[v];
+            let mut ahead = Nearest::new(k);
+            let mut behind = Nearest::new(k);
+            let visit = |w: usize, ahead: &mut Nearest, behind: &mut Nearest| {
+                let sw = &scaled[w * m..(w + 1) * m];
                 let mut d2 = 0.0;
                 let (mut ge, mut le) = (true, true);
                 for i in 0..m {
                     let d = sw[i] - sv[i];
                     ge &= d >= 0.0;
                     le &= d <= 0.0;
-                    d2 += d * d * inv_v[i] * inv_v[i];
+                    d2 += d * d;
                 }
                 if d2 == 0.0 {
-                    continue;
+                    return;
                 }
                 if allow_reverse || ge {
-                    ahead.push((d2, w as u32));
+                    ahead.offer(d2, w as u32);
                 } else if le {
-                    behind.push((d2, w as u32));
+                    behind.offer(d2, w as u32);
                 }
+            };
+            let far = |r: usize, list: &Nearest| {
+                let ds = sums[r] - sums[rv];
+                ds * ds / m as f64 >= list.bound()
+            };
+            // Upwards: vertices ahead (and, when reversing is allowed, all nearest). A vertex
+            // behind v never has a larger sum.
+            for (r, &w) in order.iter().enumerate().skip(rv + 1) {
+                if far(r, &ahead) {
+                    break;
+                }
+                visit(w as usize, &mut ahead, &mut behind);
+            }
+            // Downwards: vertices behind (or, with reversing, the nearest that way).
+            for (r, &w) in order.iter().enumerate().take(rv).rev() {
+                let list = if allow_reverse { &ahead } else { &behind };
+                if far(r, list) {
+                    break;
+                }
+                visit(w as usize, &mut ahead, &mut behind);
             }
             let mut out = Vec::with_capacity(2 * k);
-            for (list, forward) in [(&mut ahead, true), (&mut behind, false)] {
-                let cmp = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-                if list.len() > k {
-                    list.select_nth_unstable_by(k, cmp);
-                    list.truncate(k);
-                }
-                for &(_, w) in list.iter() {
+            for (list, forward) in [(&ahead, true), (&behind, false)] {
+                for &(_, w) in &list.items {
                     let e = if forward {
                         (v as u32, w)
                     } else {
@@ -248,7 +386,8 @@ fn candidates(space: &Space, states: &[f64], k: usize, allow_reverse: bool) -> V
     all
 }
 
-/// Builds the roadmap. `progress` receives a line per stage.
+/// Builds the roadmap: samples the vertices and chooses the candidate edges, which are
+/// checked later, on first use ([`Roadmap::edge`]). `progress` receives a line per stage.
 pub fn build(
     space: &Space,
     samples: usize,
@@ -260,7 +399,6 @@ pub fn build(
     let mut stats = RoadmapStats::default();
     let mut rng = Sampler::new(seed);
     let (states, potentials) = sample(space, samples, &mut rng, &mut stats);
-    let m = space.dim();
     progress(&format!(
         "sampled {} vertices ({} drawn, {} transferred, {} dropped)",
         potentials.len(),
@@ -269,33 +407,31 @@ pub fn build(
         stats.dropped
     ));
     let cands = candidates(space, &states, neighbours, allow_reverse);
-    stats.candidates = cands.len();
     progress(&format!(
-        "checking {} candidate edges every {} m",
+        "{} candidate edges, checked every {} m when the search reaches them",
         cands.len(),
-        space.step
+        space.tables.as_ref().map_or(space.step, |t| t.spacing())
     ));
-    let edges: Vec<Edge> = cands
-        .par_iter()
-        .filter_map(|&(a, b)| {
-            let (ai, bi) = (a as usize, b as usize);
-            space
-                .check_edge(
-                    &states[ai * m..(ai + 1) * m],
-                    potentials[ai],
-                    &states[bi * m..(bi + 1) * m],
-                    potentials[bi],
-                )
-                .map(|cost| Edge { a, b, cost })
-        })
-        .collect();
-    progress(&format!("kept {} collision-free edges", edges.len()));
-    Roadmap {
-        dim: m,
-        states,
-        potentials,
-        edges,
-        undirected: allow_reverse,
-        stats,
+    Roadmap::unchecked(space.dim(), states, potentials, cands, allow_reverse, stats)
+}
+
+/// A line on how many edges were checked and what the pairwise tables hold.
+pub fn checked_summary(space: &Space, rm: &Roadmap) -> String {
+    let mut line = format!(
+        "checked {} of {} candidate edges, {} feasible",
+        rm.stats.checked,
+        rm.stats.candidates,
+        rm.edges.len()
+    );
+    if let Some(t) = &space.tables {
+        let ts = t.stats();
+        line += &format!(
+            " (pair tables: {} of {} near blocks stored, {} cells computed, {:.1} MB)",
+            ts.stored_blocks,
+            ts.near_blocks,
+            ts.computed_cells,
+            ts.bytes as f64 / 1e6
+        );
     }
+    line
 }

@@ -20,19 +20,20 @@ pub struct Found {
     pub expanded: usize,
 }
 
-/// Outgoing adjacency: for each vertex, (neighbour, edge index, forward?).
+/// Outgoing adjacency over the candidate edges: for each vertex, (neighbour, candidate
+/// index, forward?).
 pub struct Adjacency {
     out: Vec<Vec<(u32, u32, bool)>>,
 }
 
 impl Adjacency {
-    /// Builds the adjacency of a roadmap.
+    /// Builds the adjacency of a roadmap's candidate edges.
     pub fn new(rm: &Roadmap) -> Adjacency {
         let mut out = vec![Vec::new(); rm.len()];
-        for (k, e) in rm.edges.iter().enumerate() {
-            out[e.a as usize].push((e.b, k as u32, true));
+        for (k, &(a, b)) in rm.candidates.iter().enumerate() {
+            out[a as usize].push((b, k as u32, true));
             if rm.undirected {
-                out[e.b as usize].push((e.a, k as u32, false));
+                out[b as usize].push((a, k as u32, false));
             }
         }
         Adjacency { out }
@@ -109,12 +110,15 @@ pub fn astar(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64) -> Option<Fo
                 expanded,
             });
         }
+        // Edges are checked here, on first use, and the result kept for other searches.
         for &(w, k, forward) in &adj.out[v] {
             let w = w as usize;
             if closed[w] {
                 continue;
             }
-            let c = rm.edges[k as usize].cost;
+            let Some(c) = rm.edge(space, k as usize) else {
+                continue;
+            };
             let safety = if forward {
                 c.safety_forward
             } else {
@@ -135,7 +139,8 @@ pub fn astar(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64) -> Option<Fo
     None
 }
 
-/// Connected components of the roadmap, ignoring edge direction: a label per vertex.
+/// Connected components of the roadmap's feasible edges (as settled), ignoring edge
+/// direction: a label per vertex.
 pub fn components(rm: &Roadmap) -> Vec<usize> {
     let n = rm.len();
     let mut parent: Vec<usize> = (0..n).collect();

@@ -7,11 +7,29 @@
 use crate::roadmap::Sampler;
 use crate::space::Space;
 
-/// Attempts per shortcutting pass.
-pub const ATTEMPTS: usize = 120;
+/// Most attempts per shortcutting pass, and the number of attempts in a row that find
+/// nothing shorter after which it ends: `(attempts, patience)`. Time-only passes compare
+/// motion costs only and can afford many more attempts than passes that must walk the
+/// potential along every leg.
+pub fn budget(mu: f64) -> (usize, usize) {
+    if mu == 0.0 {
+        (2000, 400)
+    } else {
+        (200, 100)
+    }
+}
 
+/// The cost of a leg of the path, by the same checks as the roadmap's edges (so that a
+/// shortcut is compared like with like), or by the exact walk should those reject it.
 fn leg_cost(space: &Space, a: &[f64], b: &[f64], mu: f64) -> f64 {
-    let c = space.edge_cost(a, b);
+    if mu == 0.0 {
+        // Time only: the cost is the motion, no check needed.
+        return space.motion_cost(a, b);
+    }
+    let (ua, ub) = (space.potential(a), space.potential(b));
+    let c = space
+        .check_edge(a, ua, b, ub)
+        .unwrap_or_else(|| space.edge_cost(a, b));
     c.motion + mu * c.safety_forward
 }
 
@@ -41,7 +59,13 @@ pub fn shortcut(space: &Space, mut path: Vec<Vec<f64>>, mu: f64, seed: u64) -> V
         .windows(2)
         .map(|w| leg_cost(space, &w[0], &w[1], mu))
         .collect();
-    for _ in 0..ATTEMPTS {
+    let (attempts, patience) = budget(mu);
+    let mut idle = 0;
+    for _ in 0..attempts {
+        if idle >= patience {
+            break;
+        }
+        idle += 1;
         let legs = path.len() - 1;
         if legs < 2 {
             break;
@@ -70,6 +94,7 @@ pub fn shortcut(space: &Space, mut path: Vec<Vec<f64>>, mu: f64, seed: u64) -> V
         if direct >= before - 1e-9 {
             continue;
         }
+        idle = 0;
         // path[..=k1], p1, p2, path[k2 + 1..]
         let mut next: Vec<Vec<f64>> = path[..=k1].to_vec();
         next.push(p1);

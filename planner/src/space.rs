@@ -16,6 +16,9 @@ use paracord_shared::path::Path;
 use paracord_shared::safety::SafetyParams;
 use paracord_shared::MAX_ROBOTS;
 
+use std::sync::Arc;
+
+use crate::pairs::PairTables;
 use crate::scenario::Scenario;
 
 /// Per-robot inflation that covers motion between check points `step` apart.
@@ -40,6 +43,31 @@ pub struct EdgeCost {
     pub max_potential: f64,
 }
 
+impl EdgeCost {
+    /// Adds one piece of length `de` along which the potential goes from `from` to `to`.
+    fn add_step(&mut self, from: f64, to: f64, de: f64) {
+        let trapezoid = 0.5 * (to + from) * de;
+        if to > from {
+            self.safety_forward += trapezoid;
+        } else if to < from {
+            self.safety_backward += trapezoid;
+        }
+        self.max_potential = self.max_potential.max(to);
+    }
+}
+
+/// Every how many check points the coarse pass of a table edge check looks.
+const COARSE: usize = 8;
+
+/// Euclidean distance between two states.
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (y - x) * (y - x))
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// The coordination space of a scenario.
 #[derive(Clone, Debug)]
 pub struct Space {
@@ -59,6 +87,8 @@ pub struct Space {
     pub safety: SafetyParams,
     /// Largest motion of one robot between checks, m.
     pub step: f64,
+    /// Pairwise tables that [`Space::check_edge`] uses when present (see [`Space::with_tables`]).
+    pub tables: Option<Arc<PairTables>>,
 }
 
 impl Space {
@@ -76,7 +106,17 @@ impl Space {
             margin: sc.params.margin,
             safety: sc.params.safety,
             step: sc.params.step,
+            tables: None,
         }
+    }
+
+    /// The same space with pairwise tables ([`crate::pairs`]): [`Space::check_edge`] then
+    /// checks grid points `step / 2` apart from the tables instead of evaluating every pair
+    /// at every check point. The inflation is unchanged (the module docs of
+    /// [`crate::pairs`] say why it still covers the edge).
+    pub fn with_tables(mut self) -> Space {
+        self.tables = Some(Arc::new(PairTables::new(&self)));
+        self
     }
 
     /// The space of robots given part by part (as read back from a schedule file).
@@ -98,6 +138,7 @@ impl Space {
             margin,
             safety,
             step,
+            tables: None,
         }
     }
 
@@ -181,7 +222,57 @@ impl Space {
     /// every `step` and returns its costs, or `None` when some check point collides or is
     /// forbidden.
     pub fn check_edge(&self, a: &[f64], ua: f64, b: &[f64], ub: f64) -> Option<EdgeCost> {
-        self.walk_edge(a, ua, b, ub, true)
+        match &self.tables {
+            Some(t) => self.walk_edge_on(t, a, ua, b, ub),
+            None => self.walk_edge(a, ua, b, ub, true),
+        }
+    }
+
+    /// [`Space::check_edge`] on the pairwise tables: check points at most `h` apart in
+    /// every coordinate, each rounded to its grid point.
+    fn walk_edge_on(
+        &self,
+        t: &PairTables,
+        a: &[f64],
+        ua: f64,
+        b: &[f64],
+        ub: f64,
+    ) -> Option<EdgeCost> {
+        let m = self.dim();
+        let n = self.pieces(a, b, t.spacing());
+        let de = distance(a, b) / n as f64;
+        let mut k = [0usize; MAX_ROBOTS];
+        let snap_at = |j: usize, k: &mut [usize; MAX_ROBOTS]| {
+            let f = j as f64 / n as f64;
+            for i in 0..m {
+                k[i] = t.snap(i, a[i] + (b[i] - a[i]) * f);
+            }
+        };
+        // A coarse pass first: most rejected edges are rejected at a fraction of the cost.
+        if n > 2 * COARSE {
+            for j in (COARSE..n).step_by(COARSE) {
+                snap_at(j, &mut k);
+                t.usable(&k[..m])?;
+            }
+        }
+        let mut cost = EdgeCost {
+            motion: self.motion_cost(a, b),
+            safety_forward: 0.0,
+            safety_backward: 0.0,
+            max_potential: ua.max(ub),
+        };
+        let mut prev = ua;
+        for j in 1..=n {
+            let u = if j == n {
+                ub
+            } else {
+                snap_at(j, &mut k);
+                t.usable(&k[..m])?
+            };
+            cost.add_step(prev, u, de);
+            prev = u;
+        }
+        Some(cost)
     }
 
     /// The costs of the edge from `a` to `b` at the same check points as
@@ -207,13 +298,7 @@ impl Space {
     ) -> Option<EdgeCost> {
         let m = self.dim();
         let n = self.pieces(a, b, self.step);
-        let length: f64 = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (y - x) * (y - x))
-            .sum::<f64>()
-            .sqrt();
-        let de = length / n as f64;
+        let de = distance(a, b) / n as f64;
         let mut x = [0.0f64; MAX_ROBOTS];
         let mut prev = ua;
         let mut cost = EdgeCost {
@@ -236,13 +321,7 @@ impl Space {
                     self.potential(&x[..m])
                 }
             };
-            let trapezoid = 0.5 * (u + prev) * de;
-            if u > prev {
-                cost.safety_forward += trapezoid;
-            } else if u < prev {
-                cost.safety_backward += trapezoid;
-            }
-            cost.max_potential = cost.max_potential.max(u);
+            cost.add_step(prev, u, de);
             prev = u;
         }
         Some(cost)

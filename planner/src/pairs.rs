@@ -1,0 +1,268 @@
+//! Pairwise tables of the coordination space: a state collides exactly when some pair of
+//! robots does, and `d_e` is the minimum of `d_eij` over pairs, so everything the edge checks
+//! need is held in `m (m - 1) / 2` two-dimensional tables over `(s_i, s_j)`.
+//!
+//! Each robot's path is cut at grid points `g_k = min(k h, L)` with `h = step / 2`, and the
+//! robot's placed footprint and estimated path are computed once per grid point. A table
+//! cell holds, for one pair of grid points, either "collides under the inflated test" or
+//! `d_eij`. Cells are filled on first use (every edge check touches only a thin part of the
+//! space) and kept, so the many edges that pass near one another share the work.
+//!
+//! Tables are cut into blocks of [`BLOCK`] x [`BLOCK`] cells. A block whose two path chunks
+//! are so far apart that no state in it can collide or have a potential (the bounding
+//! circles of the chunks, grown by the footprints, are more than `max(d*, margin +
+//! inflation)` apart; `d_eij` is never shorter than the straight distance) is never stored:
+//! most pairs of a large fleet meet nowhere, and so cost nothing.
+//!
+//! Safety with snapping: an edge is checked at points at most `h` apart in every coordinate,
+//! and each check point is rounded to its nearest grid point, so every state on the edge is
+//! within `h = step / 2` of a checked grid point for every robot at once, which is what the
+//! inflation of [`crate::space`] covers.
+
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
+use std::sync::OnceLock;
+
+use paracord_shared::footprint::{collides, Placed};
+use paracord_shared::geometry::Vec2;
+use paracord_shared::safety::{pair_distance, EstimatedPath, SafetyParams};
+
+use crate::space::Space;
+
+/// Cells per block side.
+pub const BLOCK: usize = 32;
+/// A cell not computed yet (a NaN that `pair_distance` never returns as stored).
+const UNSET: u32 = u32::MAX;
+/// A cell whose pair collides under the inflated test.
+const COLLIDES: u32 = u32::MAX - 1;
+
+/// One robot's path sampled at the grid points.
+struct Samples {
+    placed: Vec<Placed>,
+    estimated: Vec<EstimatedPath>,
+    positions: Vec<Vec2>,
+    /// Bounding circle (centre, radius) of the positions in each chunk of [`BLOCK`] points.
+    chunks: Vec<(Vec2, f64)>,
+}
+
+/// One pair's table.
+struct Pair {
+    i: usize,
+    j: usize,
+    /// `margin + inflation_i + inflation_j`.
+    need: f64,
+    /// Beyond this distance between the robots' positions a cell is free with no potential.
+    reach: f64,
+    chunks_j: usize,
+    /// `None` for blocks that can hold neither a collision nor a potential.
+    blocks: Vec<Option<OnceLock<Box<[AtomicU32]>>>>,
+}
+
+/// The pairwise tables of a space (see the module docs).
+pub struct PairTables {
+    h: f64,
+    inv_h: f64,
+    lengths: Vec<f64>,
+    /// Last grid index of each robot.
+    last: Vec<usize>,
+    robots: Vec<Samples>,
+    pairs: Vec<Pair>,
+    safety: SafetyParams,
+    stored_blocks: AtomicUsize,
+    computed_cells: AtomicUsize,
+}
+
+impl std::fmt::Debug for PairTables {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PairTables")
+            .field("h", &self.h)
+            .field("pairs", &self.pairs.len())
+            .field("stored_blocks", &self.stored_blocks.load(Ordering::Relaxed))
+            .finish()
+    }
+}
+
+/// What the tables hold after use.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TableStats {
+    /// Pairs that meet somewhere (have at least one block that can hold something).
+    pub near_pairs: usize,
+    /// Blocks that can hold something, over all pairs.
+    pub near_blocks: usize,
+    /// Blocks stored (touched by some check).
+    pub stored_blocks: usize,
+    /// Cells computed.
+    pub computed_cells: usize,
+    /// Bytes held by the tables and the per-robot samples.
+    pub bytes: usize,
+}
+
+fn bounding_circle(points: &[Vec2]) -> (Vec2, f64) {
+    let (mut lo, mut hi) = (points[0], points[0]);
+    for p in points {
+        lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
+        hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    let c = (lo + hi) * 0.5;
+    let r = points.iter().map(|p| (p - c).norm()).fold(0.0, f64::max);
+    (c, r)
+}
+
+impl PairTables {
+    /// Samples every path of `space` and lays out the (empty) tables.
+    pub fn new(space: &Space) -> PairTables {
+        let h = space.step / 2.0;
+        let robots: Vec<Samples> = space
+            .paths
+            .iter()
+            .zip(&space.footprints)
+            .map(|(path, fp)| {
+                let l = path.length();
+                let count = (l / h).ceil() as usize + 1;
+                let mut s = Samples {
+                    placed: Vec::with_capacity(count),
+                    estimated: Vec::with_capacity(count),
+                    positions: Vec::with_capacity(count),
+                    chunks: Vec::new(),
+                };
+                for k in 0..count {
+                    let (pose, kappa) = path.pose_and_curvature((k as f64 * h).min(l));
+                    s.placed.push(fp.place(&pose));
+                    s.estimated.push(EstimatedPath::at(&pose, kappa));
+                    s.positions.push(pose.position);
+                }
+                s.chunks = s.positions.chunks(BLOCK).map(bounding_circle).collect();
+                s
+            })
+            .collect();
+        let m = robots.len();
+        let mut pairs = Vec::with_capacity(m * m.saturating_sub(1) / 2);
+        for i in 0..m {
+            for j in i + 1..m {
+                let need = space.margin + space.inflation[i] + space.inflation[j];
+                let radii = space.footprints[i].radius() + space.footprints[j].radius();
+                let reach = space.safety.d_star.max(radii + need);
+                let (ci, cj) = (&robots[i].chunks, &robots[j].chunks);
+                let blocks = ci
+                    .iter()
+                    .flat_map(|a| cj.iter().map(move |b| (a, b)))
+                    .map(|(a, b)| ((a.0 - b.0).norm() - a.1 - b.1 <= reach).then(OnceLock::new))
+                    .collect();
+                pairs.push(Pair {
+                    i,
+                    j,
+                    need,
+                    reach,
+                    chunks_j: cj.len(),
+                    blocks,
+                });
+            }
+        }
+        PairTables {
+            h,
+            inv_h: 1.0 / h,
+            lengths: space.lengths.clone(),
+            last: robots.iter().map(|r| r.positions.len() - 1).collect(),
+            robots,
+            pairs,
+            safety: space.safety,
+            stored_blocks: AtomicUsize::new(0),
+            computed_cells: AtomicUsize::new(0),
+        }
+    }
+
+    /// The grid spacing `h`, m.
+    pub fn spacing(&self) -> f64 {
+        self.h
+    }
+
+    /// The grid index nearest to arc length `s` of robot `i`.
+    #[inline]
+    pub fn snap(&self, i: usize, s: f64) -> usize {
+        // `as` saturates (NaN and negatives give 0), so adding a half and truncating rounds.
+        ((s * self.inv_h + 0.5) as usize).min(self.last[i])
+    }
+
+    /// The arc length of grid point `k` of robot `i`.
+    pub fn at(&self, i: usize, k: usize) -> f64 {
+        (k as f64 * self.h).min(self.lengths[i])
+    }
+
+    /// The cell of `pair` at grid indices `(ki, kj)`, computed on first use.
+    #[inline]
+    fn cell(&self, pair: &Pair, ki: usize, kj: usize) -> u32 {
+        let Some(block) = &pair.blocks[(ki / BLOCK) * pair.chunks_j + kj / BLOCK] else {
+            return f32::INFINITY.to_bits();
+        };
+        let block = block.get_or_init(|| {
+            self.stored_blocks.fetch_add(1, Ordering::Relaxed);
+            (0..BLOCK * BLOCK).map(|_| AtomicU32::new(UNSET)).collect()
+        });
+        let c = &block[(ki % BLOCK) * BLOCK + kj % BLOCK];
+        let v = c.load(Ordering::Relaxed);
+        if v != UNSET {
+            return v;
+        }
+        let (a, b) = (&self.robots[pair.i], &self.robots[pair.j]);
+        let (pa, pb) = (a.positions[ki], b.positions[kj]);
+        let v = if (pa - pb).norm() > pair.reach {
+            f32::INFINITY.to_bits()
+        } else if collides(&a.placed[ki], &b.placed[kj], pair.need) {
+            COLLIDES
+        } else {
+            let d = pair_distance(&a.estimated[ki], pa, &b.estimated[kj], pb);
+            // A NaN distance counts as touching (infinite potential).
+            (if d.is_nan() { 0.0 } else { d as f32 }).to_bits()
+        };
+        self.computed_cells.fetch_add(1, Ordering::Relaxed);
+        // Every thread computes the same value for a cell, so a race only repeats work.
+        c.store(v, Ordering::Relaxed);
+        v
+    }
+
+    /// `U_rep` at the grid state `k` (one index per robot), or `None` when some pair collides
+    /// or the potential exceeds `u_max`.
+    #[inline]
+    pub fn usable(&self, k: &[usize]) -> Option<f64> {
+        let mut d = f64::INFINITY;
+        for pair in &self.pairs {
+            let v = self.cell(pair, k[pair.i], k[pair.j]);
+            if v == COLLIDES {
+                return None;
+            }
+            d = d.min(f32::from_bits(v) as f64);
+        }
+        let u = self.safety.potential(d);
+        (u <= self.safety.u_max).then_some(u)
+    }
+
+    /// What the tables hold now.
+    pub fn stats(&self) -> TableStats {
+        let samples: usize = self
+            .robots
+            .iter()
+            .map(|r| {
+                r.positions.len()
+                    * (size_of::<Placed>() + size_of::<EstimatedPath>() + size_of::<Vec2>())
+            })
+            .sum();
+        let stored = self.stored_blocks.load(Ordering::Relaxed);
+        let slots: usize = self.pairs.iter().map(|p| p.blocks.len()).sum();
+        TableStats {
+            near_pairs: self
+                .pairs
+                .iter()
+                .filter(|p| p.blocks.iter().any(Option::is_some))
+                .count(),
+            near_blocks: self
+                .pairs
+                .iter()
+                .map(|p| p.blocks.iter().filter(|b| b.is_some()).count())
+                .sum(),
+            stored_blocks: stored,
+            computed_cells: self.computed_cells.load(Ordering::Relaxed),
+            bytes: samples
+                + slots * size_of::<Option<OnceLock<Box<[AtomicU32]>>>>()
+                + stored * BLOCK * BLOCK * 4,
+        }
+    }
+}
