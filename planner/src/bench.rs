@@ -84,6 +84,8 @@ pub struct ScenarioBench {
     pub robots: usize,
     /// The scenario's own sample count (its default).
     pub default_samples: usize,
+    /// Neighbours per vertex.
+    pub neighbours: usize,
     /// Safety weight of the time + safety plans.
     pub mu: f64,
     /// The lattice references at `dt` and, when asked, `dt / 2`.

@@ -98,6 +98,9 @@ struct BenchPlannerArgs {
     /// Seeds 1 to N for each sample count.
     #[arg(long, default_value_t = 5)]
     seeds: u64,
+    /// Neighbours per vertex (default: each scenario's own planner.neighbours).
+    #[arg(long)]
+    neighbours: Option<usize>,
     /// Skip the lattice at dt/2.
     #[arg(long)]
     no_half_dt: bool,
@@ -786,7 +789,7 @@ fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> 
     };
     let mut scenarios = Vec::new();
     for f in &files {
-        let sc = Scenario::load(f)
+        let mut sc = Scenario::load(f)
             .with_context(|| {
                 format!(
                     "cannot read scenario {} (run from the repository root, or name scenarios)",
@@ -794,6 +797,9 @@ fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> 
                 )
             })
             .map_err(input)?;
+        if let Some(k) = args.neighbours {
+            sc.params.neighbours = k.max(1);
+        }
         scenarios.push(sc);
     }
     if args.samples.is_empty() || args.samples.contains(&0) || args.seeds == 0 {
@@ -852,6 +858,7 @@ fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> 
             scenario: sc.name.clone(),
             robots: sc.robots.len(),
             default_samples: sc.params.samples,
+            neighbours: sc.params.neighbours,
             mu: sc.params.mu,
             grid,
             rows,
@@ -875,7 +882,10 @@ fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> 
 
 fn print_bench(b: &paracord_planner::bench::ScenarioBench) {
     println!();
-    println!("{} ({} robots, mu = {})", b.scenario, b.robots, b.mu);
+    println!(
+        "{} ({} robots, k = {}, mu = {})",
+        b.scenario, b.robots, b.neighbours, b.mu
+    );
     for g in &b.grid {
         match &g.refused {
             None => println!(

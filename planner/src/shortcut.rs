@@ -52,8 +52,74 @@ fn point(path: &[Vec<f64>], k: usize, f: f64) -> Vec<f64> {
     }
 }
 
-/// Shortens `path` (states from start to goal) for the cost `L_m + mu * L_s`.
+/// The fastest ways from `a` to `b`. Moving from `a` to `b` takes at least
+/// `T = max_i |b_i - a_i| / v_i`, and every path on which the slowest-to-arrive robot drives
+/// at top speed the whole time takes exactly `T`: the other robots are free to go early (at
+/// top speed, then wait) or late (wait, then top speed). The straight leg is one such path;
+/// `late[i]` picks another, returned as its inner knots (a leg between each, along which
+/// every robot moves linearly). Knots closer than [`MIN_LEG`] are merged.
+fn fastest_way(space: &Space, a: &[f64], b: &[f64], late: &[bool]) -> Vec<Vec<f64>> {
+    let m = a.len();
+    let need: Vec<f64> = (0..m)
+        .map(|i| (b[i] - a[i]).abs() / space.max_speeds[i])
+        .collect();
+    let total = need.iter().copied().fold(0.0, f64::max);
+    let at = |t: f64| -> Vec<f64> {
+        (0..m)
+            .map(|i| {
+                if need[i] <= 0.0 {
+                    return a[i];
+                }
+                let moved = if late[i] {
+                    (t - (total - need[i])).clamp(0.0, need[i])
+                } else {
+                    t.min(need[i])
+                };
+                a[i] + (b[i] - a[i]) * (moved / need[i])
+            })
+            .collect()
+    };
+    let mut breaks: Vec<f64> = (0..m)
+        .map(|i| if late[i] { total - need[i] } else { need[i] })
+        .filter(|&t| t > 0.0 && t < total)
+        .collect();
+    breaks.sort_by(f64::total_cmp);
+    let mut knots: Vec<Vec<f64>> = Vec::new();
+    let mut last = a.to_vec();
+    for t in breaks {
+        let x = at(t);
+        let far = x.iter().zip(&last).any(|(p, q)| (p - q).abs() >= MIN_LEG)
+            && x.iter().zip(b).any(|(p, q)| (p - q).abs() >= MIN_LEG);
+        if far {
+            last = x.clone();
+            knots.push(x);
+        }
+    }
+    knots
+}
+
+/// The cost of the legs through `knots` (first and last included) when every leg passes
+/// the roadmap's checks, or `None`.
+fn checked_cost(space: &Space, knots: &[&[f64]], mu: f64) -> Option<f64> {
+    let mut total = 0.0;
+    let mut prev: Option<(&[f64], f64)> = None;
+    for &x in knots {
+        let u = space.usable(x)?;
+        if let Some((p, up)) = prev {
+            let c = space.check_edge(p, up, x, u)?;
+            total += c.motion + mu * c.safety_forward;
+        }
+        prev = Some((x, u));
+    }
+    Some(total)
+}
+
+/// Shortens `path` (states from start to goal) for the cost `L_m + mu * L_s`: each attempt
+/// takes two points on different legs and tries the straight leg between them, and should
+/// that be blocked, one of the other fastest ways ([`fastest_way`]) with a random choice of
+/// which robots go early and which late.
 pub fn shortcut(space: &Space, mut path: Vec<Vec<f64>>, mu: f64, seed: u64) -> Vec<Vec<f64>> {
+    let m = space.dim();
     let mut rng = Sampler::new(seed ^ 0x5eed_c0de_0000_0001);
     let mut costs: Vec<f64> = path
         .windows(2)
@@ -79,25 +145,39 @@ pub fn shortcut(space: &Space, mut path: Vec<Vec<f64>>, mu: f64, seed: u64) -> V
             std::mem::swap(&mut k1, &mut k2);
         }
         let (f1, f2) = (rng.unit(), rng.unit());
+        let late: Vec<bool> = (0..m).map(|_| rng.below(2) == 1).collect();
         let (p1, p2) = (point(&path, k1, f1), point(&path, k2, f2));
-        let (Some(u1), Some(u2)) = (space.usable(&p1), space.usable(&p2)) else {
-            continue;
-        };
-        let Some(direct) = space.check_edge(&p1, u1, &p2, u2) else {
-            continue;
-        };
-        let direct = direct.motion + mu * direct.safety_forward;
         let head = leg_cost(space, &p1, &path[k1 + 1], mu);
         let tail = leg_cost(space, &path[k2], &p2, mu);
         let middle: f64 = costs[k1 + 1..k2].iter().sum();
         let before = head + middle + tail;
-        if direct >= before - 1e-9 {
+        // The motion cost is a lower bound of any way's cost: when even that is no better,
+        // there is nothing to check.
+        if space.motion_cost(&p1, &p2) >= before - 1e-9 {
+            continue;
+        }
+        let straight = checked_cost(space, &[&p1, &p2], mu).map(|c| (c, Vec::new()));
+        let found = straight.or_else(|| {
+            let inner = fastest_way(space, &p1, &p2, &late);
+            if inner.is_empty() {
+                return None;
+            }
+            let mut knots: Vec<&[f64]> = vec![&p1];
+            knots.extend(inner.iter().map(|x| x.as_slice()));
+            knots.push(&p2);
+            checked_cost(space, &knots, mu).map(|c| (c, inner))
+        });
+        let Some((cost, inner)) = found else {
+            continue;
+        };
+        if cost >= before - 1e-9 {
             continue;
         }
         idle = 0;
-        // path[..=k1], p1, p2, path[k2 + 1..]
+        // path[..=k1], p1, inner..., p2, path[k2 + 1..]
         let mut next: Vec<Vec<f64>> = path[..=k1].to_vec();
         next.push(p1);
+        next.extend(inner);
         next.push(p2);
         next.extend_from_slice(&path[k2 + 1..]);
         // Drop zero-length legs (a point taken at a vertex).

@@ -85,3 +85,23 @@ fn grid_refuses_large_problems_with_a_clear_message() {
         "{text}"
     );
 }
+
+/// The three-robot scenario, where robots must really wait for each other: the roadmap's
+/// time-only plan comes within 1% of the lattice optimum (the lattice at dt = 0.1 s is
+/// itself coarse, so the roadmap may beat it) for three seeds.
+#[test]
+fn three_robot_roadmap_plan_is_within_one_percent_of_the_lattice() {
+    let sc = load("paper-three-robots");
+    let (grid, _) = paracord_planner::plan_grid(&sc, sc.dt, &mut |_| {}).unwrap();
+    let g = grid.time_only.metrics.makespan;
+    for seed in 1..=3 {
+        let mut sc = sc.clone();
+        sc.params.seed = seed;
+        let p = paracord_planner::plan(&sc, &mut |_| {})
+            .unwrap()
+            .time_only
+            .metrics
+            .makespan;
+        assert!(p <= g * 1.01, "seed {seed}: roadmap {p} s, lattice {g} s");
+    }
+}
