@@ -12,6 +12,7 @@
 pub mod bench;
 pub mod export;
 pub mod figures;
+pub mod generate;
 pub mod grid;
 pub mod meter;
 pub mod pairs;
@@ -20,8 +21,10 @@ pub mod saved;
 pub mod scenario;
 pub mod schedule;
 pub mod search;
+pub mod seed;
 pub mod shortcut;
 pub mod space;
+pub mod verify;
 
 use std::fmt;
 use std::time::{Duration, Instant};

@@ -70,6 +70,36 @@ enum Command {
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Write a generated scenario: a warehouse grid or a row of crossroads, 2 to 32 robots.
+    ///
+    /// warehouse: half the robots drive east along aisles 2.5 m apart, the others north
+    /// along cross aisles, every east-bound robot crossing every north-bound one.
+    /// intersection: four-way crossroads 40 m apart, up to four robots each (east, west,
+    /// north, south). Starts are staggered and speeds and footprints vary with the seed;
+    /// every start and goal lies off the other paths, so a plan always exists.
+    Gen(GenArgs),
+}
+
+#[derive(Args)]
+struct GenArgs {
+    /// The layout.
+    #[arg(value_enum)]
+    layout: GenLayout,
+    /// Number of robots (2 to 32).
+    #[arg(long, short = 'm', default_value_t = 8)]
+    robots: usize,
+    /// Seed of the staggering, speeds and footprints.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The scenario file to write (default: standard output).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum GenLayout {
+    Warehouse,
+    Intersection,
 }
 
 #[derive(Subcommand)]
@@ -775,6 +805,30 @@ fn hil_cross_process(
     Ok(hash)
 }
 
+fn run_gen(args: GenArgs) -> Result<(), (u8, anyhow::Error)> {
+    use paracord_planner::generate::{scenario, Layout};
+    let layout = match args.layout {
+        GenLayout::Warehouse => Layout::Warehouse,
+        GenLayout::Intersection => Layout::Intersection,
+    };
+    let text = scenario(layout, args.robots, args.seed).map_err(|e| (EXIT_INPUT, e.into()))?;
+    match &args.out {
+        None => print!("{text}"),
+        Some(path) => {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("cannot create {}", dir.display()))
+                    .map_err(|e| (EXIT_INPUT, e))?;
+            }
+            export::write_atomic(path, &text)
+                .with_context(|| format!("cannot write {}", path.display()))
+                .map_err(|e| (EXIT_INPUT, e))?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "-".to_string(), |x| format!("{x:.digits$}"))
 }
@@ -943,6 +997,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => run_demo(args),
         Command::Hil(args) => run_hil(args),
         Command::Bench(BenchCommand::Planner(args)) => run_bench_planner(args),
+        Command::Gen(args) => run_gen(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

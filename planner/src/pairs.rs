@@ -59,6 +59,10 @@ struct Pair {
 
 /// The pairwise tables of a space (see the module docs).
 pub struct PairTables {
+    /// Pair index of robots `(i, j)` at `i * m + j` (both orders).
+    index: Vec<usize>,
+    /// Per robot, the robots it can meet somewhere (a near block).
+    meets: Vec<Vec<usize>>,
     h: f64,
     inv_h: f64,
     lengths: Vec<f64>,
@@ -157,7 +161,19 @@ impl PairTables {
                 });
             }
         }
+        let mut index = vec![usize::MAX; m * m];
+        let mut meets = vec![Vec::new(); m];
+        for (k, p) in pairs.iter().enumerate() {
+            index[p.i * m + p.j] = k;
+            index[p.j * m + p.i] = k;
+            if p.blocks.iter().any(Option::is_some) {
+                meets[p.i].push(p.j);
+                meets[p.j].push(p.i);
+            }
+        }
         PairTables {
+            index,
+            meets,
             h,
             inv_h: 1.0 / h,
             lengths: space.lengths.clone(),
@@ -180,6 +196,17 @@ impl PairTables {
     pub fn snap(&self, i: usize, s: f64) -> usize {
         // `as` saturates (NaN and negatives give 0), so adding a half and truncating rounds.
         ((s * self.inv_h + 0.5) as usize).min(self.last[i])
+    }
+
+    /// The grid indices just below and just above arc length `s` of robot `i` (equal when
+    /// `s` is on a grid point): a point within `h / 2` of `s` snaps to one of them.
+    pub fn around(&self, i: usize, s: f64) -> (usize, usize) {
+        let x = (s * self.inv_h).max(0.0);
+        let last = self.last[i];
+        (
+            (x.floor() as usize).min(last),
+            (x.ceil() as usize).min(last),
+        )
     }
 
     /// The arc length of grid point `k` of robot `i`.
@@ -233,6 +260,23 @@ impl PairTables {
         }
         let u = self.safety.potential(d);
         (u <= self.safety.u_max).then_some(u)
+    }
+
+    /// True when robots `i` and `j` (different) at grid indices `ki` and `kj` neither
+    /// collide nor come so close that the potential passes `u_max` (the forbidden region is
+    /// a bound on each pair's `d_eij`, so this is a pairwise test too).
+    pub fn pair_ok(&self, i: usize, j: usize, ki: usize, kj: usize) -> bool {
+        let m = self.robots.len();
+        let pair = &self.pairs[self.index[i * m + j]];
+        let (a, b) = if pair.i == i { (ki, kj) } else { (kj, ki) };
+        let v = self.cell(pair, a, b);
+        v != COLLIDES && self.safety.potential(f32::from_bits(v) as f64) <= self.safety.u_max
+    }
+
+    /// The robots that robot `i` can meet somewhere on the paths (all others may be
+    /// ignored when checking it).
+    pub fn meets(&self, i: usize) -> &[usize] {
+        &self.meets[i]
     }
 
     /// What the tables hold now.

@@ -51,8 +51,10 @@ pub struct RoadmapStats {
     pub transferred: usize,
     /// Samples that could not be transferred and were dropped.
     pub dropped: usize,
-    /// Candidate edges (the k-nearest connections).
+    /// Candidate edges (the k-nearest connections and the delay plan's legs).
     pub candidates: usize,
+    /// Knots of the delay plan added as vertices (0 when there is none).
+    pub seeded: usize,
     /// Candidate edges checked so far (see [`Roadmap::settle`]).
     pub checked: usize,
 }
@@ -197,7 +199,7 @@ fn transfer(space: &Space, x: &mut [f64], rng: &mut Sampler) -> Option<f64> {
                     break;
                 }
                 x[robot] = s;
-                if let Some(u) = space.usable(x) {
+                if let Some(u) = space.usable_on_grid(x) {
                     return Some(u);
                 }
                 k += 1.0;
@@ -239,7 +241,7 @@ fn sample(
                 rng.unit() * l
             };
         }
-        let u = match space.usable(&x) {
+        let u = match space.usable_on_grid(&mut x) {
             Some(u) => u,
             None => match transfer(space, &mut x, rng) {
                 Some(u) => {
@@ -398,7 +400,7 @@ pub fn build(
 ) -> Roadmap {
     let mut stats = RoadmapStats::default();
     let mut rng = Sampler::new(seed);
-    let (states, potentials) = sample(space, samples, &mut rng, &mut stats);
+    let (mut states, mut potentials) = sample(space, samples, &mut rng, &mut stats);
     progress(&format!(
         "sampled {} vertices ({} drawn, {} transferred, {} dropped)",
         potentials.len(),
@@ -406,7 +408,50 @@ pub fn build(
         stats.transferred,
         stats.dropped
     ));
-    let cands = candidates(space, &states, neighbours, allow_reverse);
+    let t_seed = std::time::Instant::now();
+    let seed_path = if allow_reverse {
+        None
+    } else {
+        crate::seed::delay_plan(space)
+    };
+    // The delay plan's knots become vertices (its first and last are the start and the
+    // goal) and its legs candidate edges.
+    let mut seed_edges = Vec::new();
+    if let Some(path) = &seed_path {
+        let m = space.dim();
+        let mut prev = START as u32;
+        for (k, x) in path.iter().enumerate().skip(1) {
+            let v = if k + 1 == path.len() {
+                GOAL as u32
+            } else {
+                potentials.push(space.potential(x));
+                states.extend_from_slice(x);
+                (potentials.len() - 1) as u32
+            };
+            seed_edges.push((prev, v));
+            prev = v;
+        }
+        stats.seeded = path.len();
+        let plan = crate::schedule::Plan::timed(
+            space,
+            &path.iter().map(|x| x.as_slice()).collect::<Vec<_>>(),
+        );
+        debug_assert_eq!(states.len(), potentials.len() * m);
+        progress(&format!(
+            "delay plan: {} knots, makespan {:.3} s ({:.1} ms)",
+            path.len(),
+            plan.makespan(),
+            t_seed.elapsed().as_secs_f64() * 1e3
+        ));
+    } else if !allow_reverse {
+        progress("no delay plan (some robot waits on another's path); the samples alone");
+    }
+    let mut cands = candidates(space, &states, neighbours, allow_reverse);
+    if !seed_edges.is_empty() {
+        cands.extend(seed_edges);
+        cands.sort_unstable();
+        cands.dedup();
+    }
     progress(&format!(
         "{} candidate edges, checked every {} m when the search reaches them",
         cands.len(),

@@ -199,6 +199,20 @@ impl Space {
         (u <= self.safety.u_max).then_some(u)
     }
 
+    /// For sampling: with tables, moves `x` to its nearest grid state and answers from the
+    /// tables (the same answer as [`Space::usable`] there); without, [`Space::usable`].
+    pub fn usable_on_grid(&self, x: &mut [f64]) -> Option<f64> {
+        let Some(t) = &self.tables else {
+            return self.usable(x);
+        };
+        let mut k = [0usize; MAX_ROBOTS];
+        for (i, xi) in x.iter_mut().enumerate() {
+            k[i] = t.snap(i, *xi);
+            *xi = t.at(i, k[i]);
+        }
+        t.usable(&k[..x.len()])
+    }
+
     /// `L_m` of eq. 17.
     pub fn motion_cost(&self, a: &[f64], b: &[f64]) -> f64 {
         a.iter()

@@ -288,7 +288,10 @@ fn report_redraws_the_figures_from_saved_outputs_with_the_roadmap() {
     );
     let rm: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("roadmap.json")).unwrap()).unwrap();
-    assert_eq!(rm["vertices"].as_array().unwrap().len(), 202);
+    // 200 samples, the start, the goal and the delay plan's inner knots (at most two per
+    // robot: where it sets off and where it arrives).
+    let vertices = rm["vertices"].as_array().unwrap().len();
+    assert!((202..=206).contains(&vertices), "{vertices} vertices");
     let with_roadmap = std::fs::read(dir.path().join("coordination.svg")).unwrap();
     assert!(
         with_roadmap.len() > plain.len() + 10_000,

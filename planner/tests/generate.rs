@@ -1,0 +1,90 @@
+//! Generated scenarios: they load as ordinary scenario files, keep every start and goal off
+//! the other robots' paths, and plan, up to 32 robots, into plans that pass the independent
+//! check at ten times the planner's resolution. The same seed gives the same file.
+
+use std::path::Path;
+
+use paracord_planner::generate::{scenario, Layout};
+use paracord_planner::scenario::Scenario;
+use paracord_planner::space::Space;
+use paracord_planner::verify::verify;
+
+fn load(text: &str, name: &str) -> Scenario {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    Scenario::load(Path::new(&file)).unwrap()
+}
+
+/// Every robot at its start or its goal is clear of every other robot anywhere on its
+/// path, which is what makes the one-at-a-time plan, and so some plan, exist.
+fn starts_and_goals_are_clear(sc: &Scenario) {
+    let space = Space::new(sc);
+    let m = space.dim();
+    for i in 0..m {
+        for j in (0..m).filter(|&j| j != i) {
+            let pair = space.pair(i, j);
+            let fleet = pair.fleet();
+            for end in [0.0, space.lengths[i]] {
+                let mut s = 0.0;
+                while s <= space.lengths[j] {
+                    assert!(
+                        fleet
+                            .first_collision(&[end, s], space.margin, &[])
+                            .is_none(),
+                        "{}: robot {j} at s = {s} meets robot {i} at s = {end}",
+                        sc.name
+                    );
+                    s += 0.05;
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn generated_scenarios_plan_and_verify_up_to_32_robots() {
+    for layout in [Layout::Warehouse, Layout::Intersection] {
+        for m in [4, 8, 16, 32] {
+            let text = scenario(layout, m, 1).unwrap();
+            assert_eq!(
+                text,
+                scenario(layout, m, 1).unwrap(),
+                "same seed, same file"
+            );
+            assert_ne!(
+                text,
+                scenario(layout, m, 2).unwrap(),
+                "another seed, another file"
+            );
+            let sc = load(&text, layout.name());
+            assert_eq!(sc.robots.len(), m);
+            if m <= 8 {
+                starts_and_goals_are_clear(&sc);
+            }
+            let out = paracord_planner::plan(&sc, &mut |_| {})
+                .unwrap_or_else(|e| panic!("{} with {m} robots: {e}", layout.name()));
+            for sol in [&out.time_only, &out.time_safety] {
+                verify(&out.space, &sol.plan)
+                    .unwrap_or_else(|e| panic!("{} with {m} robots: {e}", layout.name()));
+            }
+            // No plan is faster than the slowest robot driving alone at top speed.
+            let lower = out
+                .space
+                .lengths
+                .iter()
+                .zip(&out.space.max_speeds)
+                .map(|(l, v)| l / v)
+                .fold(0.0, f64::max);
+            assert!(out.time_only.metrics.makespan >= lower - 1e-9);
+        }
+    }
+}
+
+#[test]
+fn robot_counts_outside_2_to_32_are_refused() {
+    for m in [0, 1, 33] {
+        let e = scenario(Layout::Warehouse, m, 1).unwrap_err();
+        assert!(e.to_string().contains("2 to 32"), "{e}");
+    }
+}
