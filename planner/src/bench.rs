@@ -7,7 +7,9 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::generate::{self, Layout};
 use crate::scenario::Scenario;
+use crate::verify::verify;
 use crate::{meter, plan, plan_grid, Solution};
 
 /// The lattice reference at one period.
@@ -48,6 +50,10 @@ pub struct Run {
     pub checked: usize,
     /// Peak heap during the plan, bytes above what was in use before it.
     pub peak_bytes: usize,
+    /// Both plans passed the independent check at `step / 10` ([`crate::verify`]).
+    pub verified: bool,
+    /// No plan can be faster than this: the slowest robot alone at top speed, s.
+    pub lower_bound: f64,
 }
 
 /// All seeds at one sample count, with medians.
@@ -73,6 +79,10 @@ pub struct Row {
     pub checked: f64,
     /// Median peak heap, bytes.
     pub peak_bytes: f64,
+    /// Runs whose plans passed the independent check, of all runs.
+    pub verified: usize,
+    /// Median time-only makespan over the lower bound, %.
+    pub over_lower_bound_percent: Option<f64>,
 }
 
 /// One scenario's results.
@@ -167,6 +177,11 @@ pub fn run(sc: &Scenario, samples: usize, seed: u64) -> Run {
     let result = plan(&sc, &mut |_| {});
     let plan_ms = t.elapsed().as_secs_f64() * 1e3;
     let peak_bytes = meter::peak().saturating_sub(base);
+    let lower_bound = sc
+        .robots
+        .iter()
+        .map(|r| r.path.length() / r.max_speed)
+        .fold(0.0, f64::max);
     match result {
         Ok(o) => Run {
             seed,
@@ -177,6 +192,9 @@ pub fn run(sc: &Scenario, samples: usize, seed: u64) -> Run {
             candidates: o.roadmap.stats.candidates,
             checked: o.roadmap.stats.checked,
             peak_bytes,
+            verified: verify(&o.space, &o.time_only.plan).is_ok()
+                && verify(&o.space, &o.time_safety.plan).is_ok(),
+            lower_bound,
         },
         Err(e) => Run {
             seed,
@@ -187,6 +205,8 @@ pub fn run(sc: &Scenario, samples: usize, seed: u64) -> Run {
             candidates: 0,
             checked: e.edges,
             peak_bytes,
+            verified: false,
+            lower_bound,
         },
     }
 }
@@ -216,6 +236,63 @@ pub fn row(samples: usize, runs: Vec<Run>, grid: Option<&GridReference>) -> Row 
         candidates: med(&|r| r.candidates as f64),
         checked: med(&|r| r.checked as f64),
         peak_bytes: med(&|r| r.peak_bytes as f64),
+        verified: runs.iter().filter(|r| r.verified).count(),
+        over_lower_bound_percent: median(
+            runs.iter()
+                .filter_map(|r| gap(r.time_only_makespan, Some(r.lower_bound))),
+        ),
         runs,
     }
+}
+
+/// One generated scenario size in the scaling benchmark.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScaleRow {
+    /// `warehouse` or `intersection`.
+    pub layout: String,
+    /// Robots.
+    pub robots: usize,
+    /// Pairs of robots whose paths meet somewhere (the others cost nothing).
+    pub meeting_pairs: usize,
+    /// The medians over the seeds at this sample count.
+    pub row: Row,
+}
+
+/// The scaling benchmark: generated `layouts` with each of `robots` robots (scenario seed
+/// 1), planned at each sample count over `seeds` planner seeds.
+pub fn scale(
+    layouts: &[Layout],
+    robots: &[usize],
+    samples: &[usize],
+    seeds: u64,
+    on_run: &mut dyn FnMut(&str),
+) -> Result<Vec<ScaleRow>, String> {
+    let mut out = Vec::new();
+    for &layout in layouts {
+        for &m in robots {
+            let text = generate::scenario(layout, m, 1).map_err(|e| e.to_string())?;
+            let name = format!("{}-{m}.toml", layout.name());
+            let sc =
+                Scenario::parse(&text, std::path::Path::new(&name)).map_err(|e| e.to_string())?;
+            let meeting_pairs = {
+                let space = crate::space::Space::new(&sc).with_tables();
+                let t = space.tables.as_ref().map(|t| t.stats()).unwrap_or_default();
+                t.near_pairs
+            };
+            for &n in samples {
+                let mut runs = Vec::new();
+                for seed in 1..=seeds {
+                    on_run(&format!("{}-{m}: n = {n}, seed {seed}", layout.name()));
+                    runs.push(run(&sc, n, seed));
+                }
+                out.push(ScaleRow {
+                    layout: layout.name().to_string(),
+                    robots: m,
+                    meeting_pairs,
+                    row: row(n, runs, None),
+                });
+            }
+        }
+    }
+    Ok(out)
 }

@@ -112,6 +112,29 @@ enum BenchCommand {
     /// roadmap size, peak heap) and writes every run to a JSON file. The lattice at dt/2 of
     /// a three-robot scenario takes about a minute and a gigabyte.
     Planner(BenchPlannerArgs),
+    /// How planning time and memory grow with the fleet: generated warehouse and
+    /// intersection scenarios (see `paracord gen`) of 4 to 32 robots at several sample
+    /// counts, every plan checked at ten times the planner's resolution.
+    ///
+    /// Prints a table (medians over the seeds), writes every run to a JSON file and draws
+    /// time and peak heap against the number of robots.
+    Scale(BenchScaleArgs),
+}
+
+#[derive(Args)]
+struct BenchScaleArgs {
+    /// Fleet sizes, comma-separated (2 to 32).
+    #[arg(long, value_delimiter = ',', default_value = "4,8,16,32")]
+    robots: Vec<usize>,
+    /// Sample counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "100,300,1000")]
+    samples: Vec<usize>,
+    /// Seeds 1 to N for each size and sample count.
+    #[arg(long, default_value_t = 3)]
+    seeds: u64,
+    /// Where the JSON goes; the figure goes beside it (.svg and .png).
+    #[arg(long, default_value = "out/bench-scale.json")]
+    json: PathBuf,
 }
 
 #[derive(Args)]
@@ -829,6 +852,118 @@ fn run_gen(args: GenArgs) -> Result<(), (u8, anyhow::Error)> {
     Ok(())
 }
 
+fn progress_bar(total: u64) -> indicatif::ProgressBar {
+    indicatif::ProgressBar::new(total).with_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    )
+}
+
+fn run_bench_scale(args: BenchScaleArgs) -> Result<(), (u8, anyhow::Error)> {
+    use paracord_planner::bench;
+    use paracord_planner::figures::scaling;
+    use paracord_planner::generate::Layout;
+    let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    if args.samples.is_empty() || args.seeds == 0 || args.robots.is_empty() {
+        return Err(input(anyhow::anyhow!(
+            "--robots, --samples and --seeds need at least one value each"
+        )));
+    }
+    let layouts = [Layout::Warehouse, Layout::Intersection];
+    let total = (layouts.len() * args.robots.len() * args.samples.len()) as u64 * args.seeds;
+    let bar = progress_bar(total);
+    let rows = bench::scale(
+        &layouts,
+        &args.robots,
+        &args.samples,
+        args.seeds,
+        &mut |msg| {
+            bar.set_message(msg.to_string());
+            bar.inc(1);
+        },
+    )
+    .map_err(|e| input(anyhow::anyhow!(e)))?;
+    bar.finish_and_clear();
+    println!(
+        "scaling: generated scenarios (seed 1), medians over planner seeds 1..={}, {} threads",
+        args.seeds,
+        rayon::current_num_threads()
+    );
+    println!(
+        "{:<13} {:>6} {:>6} {:>6} {:>10} {:>9} {:>10} {:>8} {:>8} {:>9} {:>9}",
+        "layout",
+        "robots",
+        "pairs",
+        "n",
+        "plan [ms]",
+        "peak [MB]",
+        "makespan",
+        "over LB",
+        "verts",
+        "checked",
+        "verified"
+    );
+    for r in &rows {
+        println!(
+            "{:<13} {:>6} {:>6} {:>6} {:>10.1} {:>9.1} {:>10} {:>7}% {:>8.0} {:>9.0} {:>6}/{}",
+            r.layout,
+            r.robots,
+            r.meeting_pairs,
+            r.row.samples,
+            r.row.plan_ms,
+            r.row.peak_bytes / 1e6,
+            fmt_opt(r.row.time_only_makespan, 3),
+            fmt_opt(r.row.over_lower_bound_percent, 1),
+            r.row.vertices,
+            r.row.checked,
+            r.row.verified,
+            r.row.runs.len()
+        );
+    }
+    println!("(pairs: robot pairs whose paths meet; over LB: time-only makespan over the slowest robot alone at top speed)");
+    if let Some(dir) = args.json.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create {}", dir.display()))
+            .map_err(input)?;
+    }
+    let text = serde_json::to_string_pretty(&rows).unwrap_or_default();
+    export::write_atomic(&args.json, &text)
+        .with_context(|| format!("cannot write {}", args.json.display()))
+        .map_err(input)?;
+    let mut series: Vec<scaling::Series> = Vec::new();
+    for r in &rows {
+        let label = format!("{}, n = {}", r.layout, r.row.samples);
+        let point = (r.robots as f64, r.row.plan_ms, r.row.peak_bytes / 1e6);
+        match series.iter_mut().find(|s| s.label == label) {
+            Some(s) => s.points.push(point),
+            None => series.push(scaling::Series {
+                label,
+                points: vec![point],
+            }),
+        }
+    }
+    let files =
+        scaling::write(&args.json.with_extension(""), &series).map_err(|e| input(e.into()))?;
+    println!(
+        "wrote {} and {}",
+        args.json.display(),
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let unverified: usize = rows.iter().map(|r| r.row.runs.len() - r.row.verified).sum();
+    if unverified > 0 {
+        return Err((
+            EXIT_VIOLATION,
+            anyhow::anyhow!("{unverified} runs found no plan or a plan that failed the check"),
+        ));
+    }
+    Ok(())
+}
+
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "-".to_string(), |x| format!("{x:.digits$}"))
 }
@@ -869,11 +1004,7 @@ fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> 
         2
     };
     let total = scenarios.len() as u64 * (args.samples.len() as u64 * args.seeds + grids_each);
-    let bar = indicatif::ProgressBar::new(total).with_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
+    let bar = progress_bar(total);
     println!(
         "planner benchmark: {} threads; medians over seeds 1..={}; gaps against the lattice optimum at dt{}",
         rayon::current_num_threads(),
@@ -955,7 +1086,7 @@ fn print_bench(b: &paracord_planner::bench::ScenarioBench) {
         }
     }
     println!(
-        "  {:>7} {:>10} {:>9} {:>9} {:>10} {:>8} {:>8} {:>8} {:>9}",
+        "  {:>7} {:>10} {:>9} {:>9} {:>10} {:>8} {:>8} {:>8} {:>9} {:>9}",
         "n",
         "makespan",
         "gap t[%]",
@@ -964,7 +1095,8 @@ fn print_bench(b: &paracord_planner::bench::ScenarioBench) {
         "verts",
         "cands",
         "checked",
-        "peak [MB]"
+        "peak [MB]",
+        "verified"
     );
     for r in &b.rows {
         let mark = if r.samples == b.default_samples {
@@ -973,7 +1105,7 @@ fn print_bench(b: &paracord_planner::bench::ScenarioBench) {
             " "
         };
         println!(
-            " {mark}{:>7} {:>10} {:>9} {:>9} {:>10.1} {:>8.0} {:>8.0} {:>8.0} {:>9.1}",
+            " {mark}{:>7} {:>10} {:>9} {:>9} {:>10.1} {:>8.0} {:>8.0} {:>8.0} {:>9.1} {:>7}/{}",
             r.samples,
             fmt_opt(r.time_only_makespan, 3),
             fmt_opt(r.time_only_gap_percent, 2),
@@ -982,7 +1114,9 @@ fn print_bench(b: &paracord_planner::bench::ScenarioBench) {
             r.vertices,
             r.candidates,
             r.checked,
-            r.peak_bytes / 1e6
+            r.peak_bytes / 1e6,
+            r.verified,
+            r.runs.len()
         );
     }
     println!("  (* the scenario's own sample count; gap J: makespan + mu * safety cost)");
@@ -997,6 +1131,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => run_demo(args),
         Command::Hil(args) => run_hil(args),
         Command::Bench(BenchCommand::Planner(args)) => run_bench_planner(args),
+        Command::Bench(BenchCommand::Scale(args)) => run_bench_scale(args),
         Command::Gen(args) => run_gen(args),
     };
     match result {

@@ -1,4 +1,5 @@
-//! A first plan for large fleets: the delay plan. Robots are taken one at a time, in order,
+//! A first plan for large fleets: the delay plan. Robots are taken one at a time, longest
+//! drive first,
 //! and each gets the shortest wait at its start (in steps of [`DELAY_STEP`]) after which it
 //! can drive to its goal at top speed without meeting a robot already planned. Its knots
 //! (every robot's start and arrival) join the roadmap as vertices and its legs as candidate
@@ -40,9 +41,20 @@ pub fn delays(space: &Space) -> Option<Vec<f64>> {
     // Sample times close enough that no robot moves more than half a grid step between.
     let tau = t.spacing() / (2.0 * v_max);
     let limit: f64 = travel.iter().sum::<f64>() + DELAY_STEP;
+    // The robot with the longest drive goes first (it sets the makespan, so it should not
+    // wait), then the others by decreasing drive; ties by index.
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| travel[b].total_cmp(&travel[a]).then(a.cmp(&b)));
+    let mut planned = vec![false; m];
     let mut delay = vec![0.0; m];
-    for i in 0..m {
-        let others: Vec<usize> = t.meets(i).iter().copied().filter(|&j| j < i).collect();
+    for &i in &order {
+        planned[i] = true;
+        let others: Vec<usize> = t
+            .meets(i)
+            .iter()
+            .copied()
+            .filter(|&j| planned[j] && j != i)
+            .collect();
         if others.is_empty() {
             continue;
         }
