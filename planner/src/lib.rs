@@ -10,6 +10,7 @@
 //! time + safety.
 
 pub mod bench;
+pub mod budget;
 pub mod export;
 pub mod figures;
 pub mod generate;
@@ -29,6 +30,7 @@ pub mod verify;
 use std::fmt;
 use std::time::{Duration, Instant};
 
+use budget::Budget;
 use roadmap::{Roadmap, GOAL, START};
 use scenario::Scenario;
 use schedule::{Metrics, Plan};
@@ -63,6 +65,9 @@ pub struct Outcome {
     pub time_only: Solution,
     /// The plan that minimises time + mu * safety cost.
     pub time_safety: Solution,
+    /// What a time limit cut short (empty when nothing was): the plans are then the best
+    /// found in time, not the best the roadmap holds.
+    pub cut_short: Vec<String>,
 }
 
 /// Why no plan was found.
@@ -84,10 +89,21 @@ pub struct NoPath {
     pub drawn: usize,
     /// Samples dropped.
     pub dropped: usize,
+    /// What a time limit cut short before any plan was found (empty when nothing was).
+    pub cut_short: Vec<String>,
 }
 
 impl fmt::Display for NoPath {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if !self.cut_short.is_empty() {
+            return write!(
+                f,
+                "the time limit ran out before any collision-free coordination of {} was found \
+                 ({}); allow more time, or fewer samples",
+                self.robots.join(", "),
+                self.cut_short.join("; ")
+            );
+        }
         writeln!(
             f,
             "no collision-free coordination of {} was found on the roadmap.",
@@ -122,15 +138,35 @@ impl fmt::Display for NoPath {
 
 impl std::error::Error for NoPath {}
 
-fn solve(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64, seed: u64) -> Option<Solution> {
+fn solve(
+    space: &Space,
+    rm: &Roadmap,
+    adj: &Adjacency,
+    mu: f64,
+    seed: u64,
+    budget: &Budget,
+) -> Option<Solution> {
     let t0 = Instant::now();
-    let found = search::astar(space, rm, adj, mu)?;
+    let found = match search::astar_within(space, rm, adj, mu, budget) {
+        Some(found) => found,
+        // Out of time: the delay plan, when there is one, is the best plan found so far.
+        None if budget.over() => {
+            let vertices = rm.delay_plan.clone()?;
+            budget.note(format!("the plan for mu = {mu} is the delay plan"));
+            search::Found {
+                vertices,
+                cost: f64::NAN,
+                expanded: 0,
+            }
+        }
+        None => return None,
+    };
     let path: Vec<Vec<f64>> = found
         .vertices
         .iter()
         .map(|&v| rm.state(v).to_vec())
         .collect();
-    let path = shortcut::shortcut(space, path, mu, seed);
+    let path = shortcut::shortcut(space, path, mu, seed, budget);
     let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
     let plan = Plan::timed(space, &states);
     let search_time = t0.elapsed();
@@ -147,21 +183,38 @@ fn solve(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64, seed: u64) -> Op
 /// Plans a checked scenario: builds one roadmap and searches it twice. `progress`
 /// receives a line per stage.
 pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, NoPath> {
+    plan_within(sc, &Budget::unlimited(), progress)
+}
+
+/// [`plan`] within a time budget: sampling stops at [`budget::SAMPLING_SHARE`] of it, and
+/// the searches and shortcutting when it is spent; [`Outcome::cut_short`] says what was cut.
+/// A search cut short falls back on the delay plan ([`seed`]) when there is one.
+pub fn plan_within(
+    sc: &Scenario,
+    budget: &Budget,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Outcome, NoPath> {
     let space = Space::new(sc).with_tables();
     let p = &sc.params;
     let t0 = Instant::now();
-    let mut roadmap = roadmap::build(
+    let mut roadmap = roadmap::build_within(
         &space,
         p.samples,
         p.neighbours,
         p.seed,
         p.allow_reverse,
+        budget,
         progress,
     );
     let roadmap_time = t0.elapsed();
     let adj = Adjacency::new(&roadmap);
     let no_path = |roadmap: &mut Roadmap| {
-        roadmap.check_all(&space);
+        // Out of time, the components are not worth waiting for.
+        if budget.notes().is_empty() {
+            roadmap.check_all(&space);
+        } else {
+            roadmap.settle();
+        }
         let comp = search::components(roadmap);
         let count = |c: usize| comp.iter().filter(|&&x| x == c).count();
         NoPath {
@@ -173,13 +226,15 @@ pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, No
             same_component: comp[START] == comp[GOAL],
             drawn: roadmap.stats.drawn,
             dropped: roadmap.stats.dropped,
+            cut_short: budget.notes(),
         }
     };
     // The two searches run side by side and share the edge checks; an edge's check gives
     // the same result whichever search makes it, so the plans do not depend on the timing.
+    progress("searching: time only and time + safety, side by side");
     let (time_only, time_safety) = rayon::join(
-        || solve(&space, &roadmap, &adj, 0.0, p.seed),
-        || solve(&space, &roadmap, &adj, p.mu, p.seed),
+        || solve(&space, &roadmap, &adj, 0.0, p.seed, budget),
+        || solve(&space, &roadmap, &adj, p.mu, p.seed, budget),
     );
     let (Some(time_only), Some(time_safety)) = (time_only, time_safety) else {
         return Err(no_path(&mut roadmap));
@@ -212,6 +267,7 @@ pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, No
         roadmap_time,
         time_only,
         time_safety,
+        cut_short: budget.notes(),
     })
 }
 
@@ -254,6 +310,7 @@ pub fn plan_grid(
             roadmap_time: std::time::Duration::ZERO,
             time_only,
             time_safety,
+            cut_short: Vec::new(),
         },
         points,
     ))

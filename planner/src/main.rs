@@ -282,6 +282,11 @@ struct PlanArgs {
     /// Do not draw figures (SVG, PNG and GIF); `paracord report DIR` can draw them later.
     #[arg(long)]
     no_figures: bool,
+    /// Stop planning after this many seconds and keep the best plans found so far
+    /// (sampling stops at 40% of the time; a search cut short falls back on the delay
+    /// plan). The output says what was cut short. Not with --method grid.
+    #[arg(long, value_name = "SECONDS")]
+    time_limit: Option<f64>,
 }
 
 fn positive(name: &str, v: f64) -> anyhow::Result<f64> {
@@ -388,10 +393,33 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
     let input = |e: anyhow::Error| (EXIT_INPUT, e);
     let sc = load(&args).map_err(input)?;
     let quiet = args.quiet;
+    let budget = match args.time_limit {
+        None => paracord_planner::budget::Budget::unlimited(),
+        Some(t) => {
+            let t = positive("time-limit", t).map_err(input)?;
+            paracord_planner::budget::Budget::of(std::time::Duration::from_secs_f64(t))
+        }
+    };
     let start = Instant::now();
+    // A spinner with the current stage while planning runs (hidden when stderr is not a
+    // terminal); the stage lines stay above it as a log.
+    let spinner = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let bar = indicatif::ProgressBar::new_spinner().with_style(
+            indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
+        bar.enable_steady_tick(std::time::Duration::from_millis(100));
+        bar
+    };
     let mut progress = |msg: &str| {
         if !quiet {
-            eprintln!("[{:>7.1} ms] {msg}", start.elapsed().as_secs_f64() * 1e3);
+            spinner.println(format!(
+                "[{:>7.1} ms] {msg}",
+                start.elapsed().as_secs_f64() * 1e3
+            ));
+            spinner.set_message(msg.to_string());
         }
     };
     progress(&format!(
@@ -400,8 +428,10 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         sc.robots.len()
     ));
     let mut outcome = match args.method {
-        Method::Prm => paracord_planner::plan(&sc, &mut progress)
-            .map_err(|e| (EXIT_NO_PATH, anyhow::Error::new(e)))?,
+        Method::Prm => paracord_planner::plan_within(&sc, &budget, &mut progress).map_err(|e| {
+            spinner.finish_and_clear();
+            (EXIT_NO_PATH, anyhow::Error::new(e))
+        })?,
         Method::Grid => {
             let (o, points) =
                 paracord_planner::plan_grid(&sc, sc.dt, &mut progress).map_err(|e| match e {
@@ -417,7 +447,18 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
             o
         }
     };
+    spinner.finish_and_clear();
     print_table(&sc, &outcome);
+    if !outcome.cut_short.is_empty() {
+        let line = format!(
+            "cut short by --time-limit: {}; these are the best plans found in time",
+            outcome.cut_short.join("; ")
+        );
+        println!("{line}");
+        if quiet {
+            eprintln!("warning: {line}");
+        }
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create the output directory {}", args.out.display()))
         .map_err(input)?;
@@ -580,6 +621,7 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
         quiet: true,
         roadmap: false,
         no_figures: !args.figures,
+        time_limit: None,
     };
     run_plan(plan_args)?;
     let bytes = wire_of(&args.out).map_err(input)?;

@@ -24,6 +24,7 @@ use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 
+use crate::budget::Budget;
 use crate::space::{EdgeCost, Space};
 
 /// Index of the start vertex.
@@ -79,6 +80,8 @@ pub struct Roadmap {
     pub candidates: Vec<(u32, u32)>,
     /// The check of each candidate, once made: its costs, or `None` when it is not feasible.
     checks: Vec<OnceLock<Option<EdgeCost>>>,
+    /// The delay plan's vertices from start to goal, when there is one.
+    pub delay_plan: Option<Vec<usize>>,
 }
 
 impl Roadmap {
@@ -118,6 +121,7 @@ impl Roadmap {
             },
             checks: (0..candidates.len()).map(|_| OnceLock::new()).collect(),
             candidates,
+            delay_plan: None,
         }
     }
 
@@ -216,6 +220,7 @@ fn sample(
     samples: usize,
     rng: &mut Sampler,
     stats: &mut RoadmapStats,
+    budget: &Budget,
 ) -> (Vec<f64>, Vec<f64>) {
     let m = space.dim();
     let mut states = Vec::with_capacity((samples + 2) * m);
@@ -228,8 +233,15 @@ fn sample(
     // Per coordinate, so that a share ON_FACES of samples has at least one on a face.
     let per_coordinate = 1.0 - (1.0 - ON_FACES).powf(1.0 / m as f64);
     let at_goal = per_coordinate * 2.0 / 3.0;
-    let budget = samples.saturating_mul(20).max(100);
-    while potentials.len() < samples + 2 && stats.drawn < budget {
+    let draws = samples.saturating_mul(20).max(100);
+    while potentials.len() < samples + 2 && stats.drawn < draws {
+        if stats.drawn % 64 == 0 && budget.spent(crate::budget::SAMPLING_SHARE) {
+            budget.note(format!(
+                "sampling stopped at {} of {samples} samples",
+                potentials.len() - 2
+            ));
+            break;
+        }
         stats.drawn += 1;
         for (xi, l) in x.iter_mut().zip(&space.lengths) {
             let u = rng.unit();
@@ -398,9 +410,30 @@ pub fn build(
     allow_reverse: bool,
     progress: &mut dyn FnMut(&str),
 ) -> Roadmap {
+    build_within(
+        space,
+        samples,
+        neighbours,
+        seed,
+        allow_reverse,
+        &Budget::unlimited(),
+        progress,
+    )
+}
+
+/// [`build`] within a time budget: sampling stops when its share is spent.
+pub fn build_within(
+    space: &Space,
+    samples: usize,
+    neighbours: usize,
+    seed: u64,
+    allow_reverse: bool,
+    budget: &Budget,
+    progress: &mut dyn FnMut(&str),
+) -> Roadmap {
     let mut stats = RoadmapStats::default();
     let mut rng = Sampler::new(seed);
-    let (mut states, mut potentials) = sample(space, samples, &mut rng, &mut stats);
+    let (mut states, mut potentials) = sample(space, samples, &mut rng, &mut stats, budget);
     progress(&format!(
         "sampled {} vertices ({} drawn, {} transferred, {} dropped)",
         potentials.len(),
@@ -416,7 +449,7 @@ pub fn build(
     };
     // The delay plan's knots become vertices (its first and last are the start and the
     // goal) and its legs candidate edges.
-    let mut seed_edges = Vec::new();
+    let mut seed_edges: Vec<(u32, u32)> = Vec::new();
     if let Some(path) = &seed_path {
         let m = space.dim();
         let mut prev = START as u32;
@@ -448,7 +481,7 @@ pub fn build(
     }
     let mut cands = candidates(space, &states, neighbours, allow_reverse);
     if !seed_edges.is_empty() {
-        cands.extend(seed_edges);
+        cands.extend(seed_edges.iter().copied());
         cands.sort_unstable();
         cands.dedup();
     }
@@ -457,7 +490,14 @@ pub fn build(
         cands.len(),
         space.tables.as_ref().map_or(space.step, |t| t.spacing())
     ));
-    Roadmap::unchecked(space.dim(), states, potentials, cands, allow_reverse, stats)
+    let delay_plan = (!seed_edges.is_empty()).then(|| {
+        std::iter::once(START)
+            .chain(seed_edges.iter().map(|&(_, b)| b as usize))
+            .collect()
+    });
+    let mut rm = Roadmap::unchecked(space.dim(), states, potentials, cands, allow_reverse, stats);
+    rm.delay_plan = delay_plan;
+    rm
 }
 
 /// A line on how many edges were checked and what the pairwise tables hold.

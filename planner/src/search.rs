@@ -6,6 +6,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
+use crate::budget::Budget;
 use crate::roadmap::{Roadmap, GOAL, START};
 use crate::space::Space;
 
@@ -69,6 +70,17 @@ impl PartialOrd for Open {
 
 /// A* from the start vertex to the goal vertex with safety weight `mu`.
 pub fn astar(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64) -> Option<Found> {
+    astar_within(space, rm, adj, mu, &Budget::unlimited())
+}
+
+/// [`astar`] within a time budget: gives up (`None`, with a note) once it is spent.
+pub fn astar_within(
+    space: &Space,
+    rm: &Roadmap,
+    adj: &Adjacency,
+    mu: f64,
+    budget: &Budget,
+) -> Option<Found> {
     let n = rm.len();
     let goal = rm.state(GOAL).to_vec();
     let h = |v: usize| {
@@ -96,6 +108,12 @@ pub fn astar(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64) -> Option<Fo
         }
         closed[v] = true;
         expanded += 1;
+        if expanded % 32 == 0 && budget.over() {
+            budget.note(format!(
+                "the search (mu = {mu}) stopped after {expanded} vertices"
+            ));
+            return None;
+        }
         if v == GOAL {
             let mut vertices = vec![GOAL];
             let mut c = GOAL;

@@ -4,6 +4,7 @@
 //! between them, take it. The result is never worse than the search's path and keeps every
 //! guarantee of an edge.
 
+use crate::budget::Budget;
 use crate::roadmap::Sampler;
 use crate::space::Space;
 
@@ -11,7 +12,7 @@ use crate::space::Space;
 /// nothing shorter after which it ends: `(attempts, patience)`. Time-only passes compare
 /// motion costs only and can afford many more attempts than passes that must walk the
 /// potential along every leg.
-pub fn budget(mu: f64) -> (usize, usize) {
+pub fn effort(mu: f64) -> (usize, usize) {
     if mu == 0.0 {
         (2000, 400)
     } else {
@@ -118,17 +119,29 @@ fn checked_cost(space: &Space, knots: &[&[f64]], mu: f64) -> Option<f64> {
 /// takes two points on different legs and tries the straight leg between them, and should
 /// that be blocked, one of the other fastest ways ([`fastest_way`]) with a random choice of
 /// which robots go early and which late.
-pub fn shortcut(space: &Space, mut path: Vec<Vec<f64>>, mu: f64, seed: u64) -> Vec<Vec<f64>> {
+pub fn shortcut(
+    space: &Space,
+    mut path: Vec<Vec<f64>>,
+    mu: f64,
+    seed: u64,
+    budget: &Budget,
+) -> Vec<Vec<f64>> {
     let m = space.dim();
     let mut rng = Sampler::new(seed ^ 0x5eed_c0de_0000_0001);
     let mut costs: Vec<f64> = path
         .windows(2)
         .map(|w| leg_cost(space, &w[0], &w[1], mu))
         .collect();
-    let (attempts, patience) = budget(mu);
+    let (attempts, patience) = effort(mu);
     let mut idle = 0;
-    for _ in 0..attempts {
+    for attempt in 0..attempts {
         if idle >= patience {
+            break;
+        }
+        if attempt % 16 == 0 && budget.over() {
+            budget.note(format!(
+                "shortcutting (mu = {mu}) stopped after {attempt} attempts"
+            ));
             break;
         }
         idle += 1;

@@ -88,3 +88,25 @@ fn robot_counts_outside_2_to_32_are_refused() {
         assert!(e.to_string().contains("2 to 32"), "{e}");
     }
 }
+
+/// A time limit too short for the whole pipeline still gives plans that pass the
+/// independent check, and says what it cut short; without one nothing is cut.
+#[test]
+fn time_limit_keeps_the_best_plan_found_and_says_so() {
+    use paracord_planner::budget::Budget;
+    let sc = load(&scenario(Layout::Warehouse, 16, 1).unwrap(), "warehouse-16");
+    let budget = Budget::of(std::time::Duration::from_millis(1));
+    let out = paracord_planner::plan_within(&sc, &budget, &mut |_| {}).unwrap();
+    assert!(!out.cut_short.is_empty());
+    assert!(
+        out.cut_short[0].contains("sampling stopped"),
+        "{:?}",
+        out.cut_short
+    );
+    for sol in [&out.time_only, &out.time_safety] {
+        verify(&out.space, &sol.plan).unwrap();
+    }
+    let full = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
+    assert!(full.cut_short.is_empty());
+    assert!(full.time_only.metrics.makespan <= out.time_only.metrics.makespan + 1e-9);
+}

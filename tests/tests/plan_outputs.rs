@@ -373,3 +373,48 @@ fn help_explains_the_plan_command() {
         assert!(text.contains(word), "plan --help lacks {word}:\n{text}");
     }
 }
+
+/// `paracord gen` writes a scenario that `paracord plan` takes as it is; `--time-limit`
+/// keeps the plans found in time and says what it cut; bad counts and limits exit 1.
+#[test]
+fn generated_scenario_plans_from_the_command_line_with_a_time_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("gen/warehouse-16.toml");
+    let f = file.to_str().unwrap();
+    let out = paracord(&["gen", "warehouse", "--robots", "16", "--out", f]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(text.matches("[[robots]]").count(), 16);
+    let o = dir.path().join("out");
+    let o = o.to_str().unwrap();
+    let out = paracord(&[
+        "plan",
+        f,
+        "--out",
+        o,
+        "--no-figures",
+        "-q",
+        "--time-limit",
+        "0.001",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("cut short by --time-limit"), "{stdout}");
+    assert!(dir.path().join("out/schedule.json").exists());
+    for bad in [
+        vec!["gen", "intersection", "--robots", "33"],
+        vec!["plan", f, "--out", o, "--time-limit", "0"],
+    ] {
+        let out = paracord(&bad);
+        assert_eq!(out.status.code(), Some(1), "{bad:?}");
+        assert!(!out.stderr.is_empty());
+    }
+}

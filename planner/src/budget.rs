@@ -1,0 +1,61 @@
+//! A time budget for planning (`paracord plan --time-limit`): each stage asks whether its
+//! share of the budget is spent, stops early when it is, and leaves a note saying what it
+//! cut short, so the plan that comes back is the best found in time and says so.
+
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Share of the budget the sampling may use; the rest is for the searches.
+pub const SAMPLING_SHARE: f64 = 0.4;
+
+/// A deadline, or none, and the notes of what was cut short.
+#[derive(Debug, Default)]
+pub struct Budget {
+    start: Option<Instant>,
+    limit: Option<Duration>,
+    notes: Mutex<Vec<String>>,
+}
+
+impl Budget {
+    /// No limit: nothing is ever cut short.
+    pub fn unlimited() -> Budget {
+        Budget::default()
+    }
+
+    /// A budget of `limit` from now.
+    pub fn of(limit: Duration) -> Budget {
+        Budget {
+            start: Some(Instant::now()),
+            limit: Some(limit),
+            notes: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// True once `share` (0 to 1) of the budget is spent.
+    pub fn spent(&self, share: f64) -> bool {
+        match (self.start, self.limit) {
+            (Some(s), Some(l)) => s.elapsed().as_secs_f64() >= l.as_secs_f64() * share,
+            _ => false,
+        }
+    }
+
+    /// True once the whole budget is spent.
+    pub fn over(&self) -> bool {
+        self.spent(1.0)
+    }
+
+    /// Records that a stage was cut short (each distinct note once).
+    pub fn note(&self, what: impl Into<String>) {
+        let what = what.into();
+        if let Ok(mut notes) = self.notes.lock() {
+            if !notes.contains(&what) {
+                notes.push(what);
+            }
+        }
+    }
+
+    /// What was cut short, in the order it happened (empty when nothing was).
+    pub fn notes(&self) -> Vec<String> {
+        self.notes.lock().map(|n| n.clone()).unwrap_or_default()
+    }
+}
