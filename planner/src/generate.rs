@@ -148,7 +148,13 @@ pub fn scenario(layout: Layout, m: usize, seed: u64) -> Result<String, GenerateE
     let _ = writeln!(
         out,
         "[planner]\nsamples = {}\nneighbours = 12\nstep = 0.05\neta = 10.0\nd_star = 2.0\nu_max = 10.0\nmu = 1.0\nseed = 1\nmargin = 0.05",
-        if m <= 8 { 1000 } else { 300 }
+        // Random samples help little once a dozen robots cross (the delay plan carries the
+        // search there) and cost a pass over every pair each: fewer for larger fleets.
+        match m {
+            0..=4 => 1000,
+            5..=8 => 300,
+            _ => 100,
+        }
     );
     for r in robots {
         let _ = writeln!(

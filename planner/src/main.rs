@@ -415,10 +415,13 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
     };
     let mut progress = |msg: &str| {
         if !quiet {
-            spinner.println(format!(
-                "[{:>7.1} ms] {msg}",
-                start.elapsed().as_secs_f64() * 1e3
-            ));
+            let line = format!("[{:>7.1} ms] {msg}", start.elapsed().as_secs_f64() * 1e3);
+            // A hidden spinner (stderr not a terminal) would swallow the line.
+            if spinner.is_hidden() {
+                eprintln!("{line}");
+            } else {
+                spinner.println(line);
+            }
             spinner.set_message(msg.to_string());
         }
     };

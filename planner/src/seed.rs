@@ -115,7 +115,9 @@ pub fn delay_plan(space: &Space) -> Option<Vec<Vec<f64>>> {
         .collect();
     events.push(0.0);
     events.sort_by(f64::total_cmp);
-    events.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    // Events closer than a millisecond become one knot: a leg that short would have its
+    // speeds lost in the rounding of the knot times (the merged legs are checked below).
+    events.dedup_by(|a, b| (*a - *b).abs() < 1e-3);
     let tables = space.tables.as_ref()?;
     // Knots on grid points, where the exact test and the tables agree.
     let state = |time: f64| -> Vec<f64> {

@@ -36,7 +36,7 @@ fn leg_cost(space: &Space, a: &[f64], b: &[f64], mu: f64) -> f64 {
 
 /// Legs shorter than this (largest robot motion, m) are not made: their durations would be
 /// lost in the rounding of the knot times.
-const MIN_LEG: f64 = 1e-6;
+const MIN_LEG: f64 = 1e-4;
 
 /// The point at fraction `f` of leg `k`, snapped to an end of the leg when within
 /// [`MIN_LEG`] of it.

@@ -233,3 +233,26 @@ fn reversing_allowed_still_keeps_every_property_but_direction() {
     }
     assert!(out.time_safety.metrics.min_clearance >= sc.params.margin - TOL);
 }
+
+/// Every plan of the shipped paper scenarios over several sample counts and seeds passes
+/// the independent check (this found legs so short that the rounding of their knot times
+/// put a robot a few parts in 10^9 over its top speed).
+#[test]
+fn paper_scenarios_verify_over_samples_and_seeds() {
+    for name in ["paper-experiment", "paper-two-robots", "paper-three-robots"] {
+        let file = format!("{}/../config/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let base = Scenario::load(FsPath::new(&file)).unwrap();
+        for samples in [250, 500] {
+            for seed in 1..=5 {
+                let mut sc = base.clone();
+                sc.params.samples = samples;
+                sc.params.seed = seed;
+                let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
+                for sol in [&out.time_only, &out.time_safety] {
+                    verify(&out.space, &sol.plan)
+                        .unwrap_or_else(|e| panic!("{name}, n = {samples}, seed {seed}: {e}"));
+                }
+            }
+        }
+    }
+}
