@@ -6,16 +6,19 @@
 //! fleet instead of letting robots meet.
 //!
 //! Layers, each in its own module: [`clock`] (time as an argument), [`control`] (the pure
-//! per-cycle decision), [`sim`] (a simulated robot), and the transport and loop around
-//! them.
+//! per-cycle decision), [`sim`] (a simulated robot), [`link`] (the two ends of the
+//! setpoint and feedback exchange as traits), [`transport`] (iceoryx2) and [`sockets`]
+//! (UDP and Unix sockets, for comparison), and the loop around them ([`runner`]).
 
 pub mod clock;
 pub mod control;
 pub mod driver;
 pub mod faults;
+pub mod link;
 pub mod lockstep;
 pub mod runner;
 pub mod settings;
 pub mod sim;
+pub mod sockets;
 pub mod trace;
 pub mod transport;

@@ -13,8 +13,8 @@ use paracord_shared::MAX_ROBOTS;
 
 use crate::clock::Clock;
 use crate::control::Executor;
+use crate::link::ExecutorLink;
 use crate::trace::Trace;
-use crate::transport::ExecutorPorts;
 
 /// What the process asks of the operating system for real-time work.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -150,10 +150,10 @@ impl Loop {
 
     /// One cycle: read the newest feedback, decide, write setpoints and status. Returns the
     /// time the cycle took, ns.
-    pub fn cycle<C: Clock>(
+    pub fn cycle<C: Clock, L: ExecutorLink + ?Sized>(
         &mut self,
         exec: &mut Executor,
-        ports: &mut ExecutorPorts,
+        ports: &mut L,
         clock: &C,
     ) -> u64 {
         let m = exec.schedule().dim();
@@ -172,10 +172,10 @@ impl Loop {
 
     /// Runs the fixed-rate loop until the run finishes, `stop` is set, or `max_seconds`
     /// pass. After a stop or a time-out it sends stop setpoints for a few cycles.
-    pub fn run<C: Clock>(
+    pub fn run<C: Clock, L: ExecutorLink + ?Sized>(
         mut self,
         exec: &mut Executor,
-        ports: &mut ExecutorPorts,
+        ports: &mut L,
         clock: &C,
         stop: &AtomicBool,
         max_seconds: f64,

@@ -227,6 +227,16 @@ impl ExecutorPorts {
     }
 }
 
+impl crate::link::ExecutorLink for ExecutorPorts {
+    fn read_feedback(&mut self, out: &mut [Option<Feedback>]) {
+        ExecutorPorts::read_feedback(self, out)
+    }
+
+    fn send(&mut self, setpoints: &[Setpoint], status: &ExecutorStatus, send_time_ns: u64) {
+        ExecutorPorts::send(self, setpoints, status, send_time_ns)
+    }
+}
+
 /// Opens the fleet's setpoint blackboard for reading, if the executor has created it.
 fn open_board(
     node: &Node<ipc::Service>,
@@ -320,6 +330,16 @@ impl DriverPorts {
     /// Publishes feedback; false when it could not be sent.
     pub fn send_feedback(&self, fb: Feedback) -> bool {
         send(&self.feedback, fb)
+    }
+}
+
+impl crate::link::DriverLink for DriverPorts {
+    fn newest_setpoint(&mut self) -> Option<Setpoint> {
+        DriverPorts::newest_setpoint(self)
+    }
+
+    fn send_feedback(&mut self, fb: Feedback) -> bool {
+        DriverPorts::send_feedback(self, fb)
     }
 }
 

@@ -1,7 +1,8 @@
 //! The executor's control loop does not touch the heap once it is running: a counting
-//! global allocator watches 10,000 cycles of `Loop::cycle` (read feedback over iceoryx2,
-//! decide, send setpoints and status) with 8 robots driven by simulated drivers on another
-//! thread, and must see zero allocations, reallocations and frees.
+//! global allocator watches 10,000 cycles of `Loop::cycle` (read feedback, decide, send
+//! setpoints and status) with 8 robots driven by simulated drivers on another thread, and
+//! must see zero allocations, reallocations and frees. Over iceoryx2, and over the UDP and
+//! Unix socket links the latency benchmark compares it with.
 //!
 //! Its own test binary, because a `#[global_allocator]` replaces the allocator of the whole
 //! binary. Only the thread that sets `COUNTING` is counted, so the driver thread (which
@@ -17,9 +18,14 @@ use std::time::{Duration, Instant};
 
 use paracord_executor::clock::{monotonic_ns, Clock, MonotonicClock};
 use paracord_executor::control::{Config, Executor};
+use paracord_executor::link::{DriverLink, ExecutorLink};
 use paracord_executor::runner::Loop;
 use paracord_executor::sim::{SimParams, SimRobot};
+use paracord_executor::sockets::{Endpoint, SocketDriver, SocketExecutor};
 use paracord_executor::transport::{DriverPorts, ExecutorPorts};
+
+/// The counts are global: the tests of this binary take turns.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 const ROBOTS: usize = 8;
 const COUNTED_CYCLES: usize = 10_000;
@@ -130,21 +136,18 @@ fn prove_the_counter_is_active() {
     reset_counts();
 }
 
+/// Opens every robot's driver end (on the driver thread: iceoryx2 ports are not Send).
+type OpenDrivers = Box<dyn FnOnce() -> Vec<Box<dyn DriverLink>> + Send>;
+
 /// Simulated drivers of every robot on one thread, until `stop`; publishes each robot's
 /// true s (f64 bits) to `s_bits`.
 fn drive(
-    fleet: String,
-    names: Vec<String>,
+    open: OpenDrivers,
     mut sims: Vec<SimRobot>,
     stop: Arc<AtomicBool>,
     s_bits: Arc<Vec<AtomicU64>>,
 ) {
-    // Ports are not Send: open them on this thread.
-    let mut ports: Vec<DriverPorts> = names
-        .iter()
-        .enumerate()
-        .map(|(i, r)| DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
-        .collect();
+    let mut ports = open();
     while !stop.load(Ordering::Relaxed) {
         let now = monotonic_ns();
         for (i, (p, sim)) in ports.iter_mut().zip(sims.iter_mut()).enumerate() {
@@ -161,12 +164,61 @@ fn drive(
 
 #[test]
 fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
+    let fleet = format!("noalloc-{}", std::process::id());
+    let names: Vec<String> = common::crossing_one_by_one(ROBOTS, 1.0)
+        .names
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let open: OpenDrivers = Box::new(move || {
+        names
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                Box::new(DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
+                    as Box<dyn DriverLink>
+            })
+            .collect()
+    });
+    counted_run("iceoryx2", &mut ports, open);
+}
+
+fn socket_run(label: &str, ep: Endpoint) {
+    let mut link = SocketExecutor::open(&ep, ROBOTS).expect("executor socket");
+    let open: OpenDrivers = Box::new(move || {
+        (0..ROBOTS)
+            .map(|i| {
+                Box::new(SocketDriver::open(&ep, i as u32).expect("driver socket"))
+                    as Box<dyn DriverLink>
+            })
+            .collect()
+    });
+    counted_run(label, &mut link, open);
+}
+
+#[test]
+fn the_udp_link_allocates_nothing_either() {
+    // A base port of its own per process, clear of the other tests' ports.
+    let base = 36000 + (std::process::id() % 2000) as u16 * 10;
+    socket_run("udp", Endpoint::Udp(base));
+}
+
+#[test]
+fn the_unix_socket_link_allocates_nothing_either() {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    socket_run("unix", Endpoint::Unix(dir.path().to_path_buf()));
+}
+
+/// 10,000 counted cycles of the loop over `ports`, the drivers opened by `open` on another
+/// thread.
+fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     prove_the_counter_is_active();
 
     // Start-up: everything here may allocate.
-    let fleet = format!("noalloc-{}", std::process::id());
     let sch = common::crossing_one_by_one(ROBOTS, 1.0);
-    let names: Vec<String> = sch.names.iter().map(|n| n.to_string()).collect();
     let sims: Vec<SimRobot> = (0..ROBOTS)
         .map(|i| {
             SimRobot::new(
@@ -182,17 +234,14 @@ fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
         ..Config::default()
     };
     let mut exec = Executor::new(sch, config).expect("executor");
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
     let mut lp = Loop::new();
     let clock = MonotonicClock;
 
     let stop = Arc::new(AtomicBool::new(false));
     let s_bits: Arc<Vec<AtomicU64>> = Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
     let driver = {
-        let (fleet, names, stop, s_bits) =
-            (fleet.clone(), names.clone(), stop.clone(), s_bits.clone());
-        std::thread::spawn(move || drive(fleet, names, sims, stop, s_bits))
+        let (stop, s_bits) = (stop.clone(), s_bits.clone());
+        std::thread::spawn(move || drive(open, sims, stop, s_bits))
     };
     let pause = Duration::from_micros(100);
 
@@ -200,7 +249,7 @@ fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
     // every lazily made connection exists.
     let t0 = Instant::now();
     loop {
-        lp.cycle(&mut exec, &mut ports, &clock);
+        lp.cycle(&mut exec, ports, &clock);
         if exec.hold().is_none() {
             break;
         }
@@ -216,7 +265,7 @@ fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
         std::thread::sleep(pause);
     }
     for _ in 0..WARMUP_CYCLES {
-        lp.cycle(&mut exec, &mut ports, &clock);
+        lp.cycle(&mut exec, ports, &clock);
         std::thread::sleep(pause);
     }
     let s0 = f64::from_bits(s_bits[0].load(Ordering::Relaxed));
@@ -228,7 +277,7 @@ fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
     reset_counts();
     set_counting(true);
     for _ in 0..COUNTED_CYCLES {
-        lp.cycle(&mut exec, &mut ports, &clock);
+        lp.cycle(&mut exec, ports, &clock);
         std::thread::sleep(pause);
     }
     set_counting(false);
@@ -242,10 +291,9 @@ fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
     driver.join().expect("driver thread");
     let s1 = f64::from_bits(s_bits[0].load(Ordering::Relaxed));
     println!(
-        "no_alloc: {cycles} cycles with {ROBOTS} robots: {allocs} allocations, {reallocs} \
-         reallocations, {frees} frees ({bytes} bytes); plan time {tau0:.3} -> {tau1:.3} s, \
-         robot 0 s {s0:.3} -> {s1:.3} m, holds begun {holds}, failed sends {}",
-        ports.failed_sends
+        "no_alloc over {label}: {cycles} cycles with {ROBOTS} robots: {allocs} allocations, \
+         {reallocs} reallocations, {frees} frees ({bytes} bytes); plan time {tau0:.3} -> \
+         {tau1:.3} s, robot 0 s {s0:.3} -> {s1:.3} m, holds begun {holds}"
     );
 
     assert_eq!(cycles, COUNTED_CYCLES as u64);
@@ -257,7 +305,7 @@ fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
     assert!(s1 > s0 + 0.1, "robot 0 did not move: s {s0} -> {s1}");
     assert!(
         allocs == 0 && reallocs == 0 && frees == 0,
-        "the control loop touched the heap in {COUNTED_CYCLES} cycles: {allocs} allocations, \
+        "the control loop over {label} touched the heap in {COUNTED_CYCLES} cycles: {allocs} allocations, \
          {reallocs} reallocations, {frees} frees ({bytes} bytes)"
     );
 }

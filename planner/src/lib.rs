@@ -15,6 +15,7 @@ pub mod export;
 pub mod figures;
 pub mod generate;
 pub mod grid;
+pub mod latency;
 pub mod meter;
 pub mod pairs;
 pub mod roadmap;

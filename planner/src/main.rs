@@ -119,6 +119,74 @@ enum BenchCommand {
     /// Prints a table (medians over the seeds), writes every run to a JSON file and draws
     /// time and peak heap against the number of robots.
     Scale(BenchScaleArgs),
+    /// Latency between processes: the raw iceoryx2 floor (busy-poll and WaitSet),
+    /// setpoint delivery by the executor's own loop over iceoryx2, UDP and Unix sockets at
+    /// 100 Hz and 1 kHz with 2 to 32 robots, hold reaction, and loop jitter.
+    ///
+    /// Each run measures the floor first, so ratios are taken within one run. Prints the
+    /// medians over the runs with their range, and writes every run to a JSON file. The
+    /// executor runs on CPU 0 (SCHED_FIFO 80 and mlockall where granted), the drivers'
+    /// process busy-polls on CPU 1. Takes about 6 minutes a run with the defaults.
+    Latency(BenchLatencyArgs),
+    /// The other end of `bench latency` (started by it).
+    #[command(hide = true)]
+    LatencyPeer(LatencyPeerArgs),
+}
+
+#[derive(Args)]
+struct BenchLatencyArgs {
+    /// Runs of every configuration.
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Fleet sizes, comma-separated (2 to 32).
+    #[arg(long, value_delimiter = ',', default_value = "2,8,16,32")]
+    robots: Vec<usize>,
+    /// Control rates, Hz, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "100,1000")]
+    rates: Vec<f64>,
+    /// Transports, comma-separated: iceoryx2, udp, unix.
+    #[arg(long, value_delimiter = ',', default_value = "iceoryx2,udp,unix")]
+    transports: Vec<String>,
+    /// Pings of the floor, per wake-up mode and run.
+    #[arg(long, default_value_t = 100_000)]
+    floor_samples: usize,
+    /// Setpoints to aim for per configuration (rate x robots x time) ...
+    #[arg(long, default_value_t = 100_000)]
+    samples: usize,
+    /// ... running each configuration at most this long, s (and at least 3 s).
+    #[arg(long, default_value_t = 20.0)]
+    max_seconds: f64,
+    /// Where the JSON goes.
+    #[arg(long, default_value = "out/bench-latency.json")]
+    json: PathBuf,
+}
+
+#[derive(Args)]
+struct LatencyPeerArgs {
+    /// floor or drivers.
+    role: String,
+    #[arg(long, default_value = "bench")]
+    tag: String,
+    #[arg(long, default_value = "busy-poll")]
+    wake: String,
+    #[arg(long)]
+    ready: PathBuf,
+    #[arg(long, default_value = "iceoryx2")]
+    transport: String,
+    #[arg(long, default_value = "bench")]
+    fleet: String,
+    #[arg(long, default_value_t = 0)]
+    base_port: u16,
+    #[arg(long, default_value = ".")]
+    dir: PathBuf,
+    #[arg(long)]
+    schedule: Option<PathBuf>,
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    #[arg(long, default_value_t = 1.0)]
+    seconds: f64,
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -897,6 +965,321 @@ fn run_gen(args: GenArgs) -> Result<(), (u8, anyhow::Error)> {
     Ok(())
 }
 
+fn run_latency_peer(a: LatencyPeerArgs) -> Result<(), (u8, anyhow::Error)> {
+    use paracord_planner::latency::{self, Transport, Wake};
+    let input = |e: latency::BenchError| (EXIT_INPUT, anyhow::Error::new(e));
+    match a.role.as_str() {
+        "floor" => {
+            let wake = if a.wake == "waitset" {
+                Wake::WaitSet
+            } else {
+                Wake::Busy
+            };
+            latency::floor_peer(&a.tag, wake, &a.ready).map_err(input)
+        }
+        "drivers" => {
+            let transport = Transport::parse(&a.transport).ok_or_else(|| {
+                (
+                    EXIT_INPUT,
+                    anyhow::anyhow!("unknown transport {}", a.transport),
+                )
+            })?;
+            latency::drivers_peer(&latency::DriversArgs {
+                transport,
+                fleet: a.fleet,
+                base_port: a.base_port,
+                dir: a.dir,
+                schedule: a
+                    .schedule
+                    .ok_or_else(|| (EXIT_INPUT, anyhow::anyhow!("--schedule is required")))?,
+                rate_hz: a.rate,
+                seconds: a.seconds,
+                ready: a.ready,
+                out: a
+                    .out
+                    .ok_or_else(|| (EXIT_INPUT, anyhow::anyhow!("--out is required")))?,
+            })
+            .map_err(input)
+        }
+        other => Err((EXIT_INPUT, anyhow::anyhow!("unknown peer role {other}"))),
+    }
+}
+
+/// A planned schedule of `m` generated warehouse robots, slowed so that it lasts at least
+/// `seconds`, encoded for the wire.
+fn bench_schedule(m: usize, seconds: f64) -> anyhow::Result<Vec<u8>> {
+    use paracord_planner::generate::{scenario, Layout};
+    let text = scenario(Layout::Warehouse, m, 1)?;
+    let name = format!("warehouse-{m}.toml");
+    let mut sc = Scenario::parse(&text, std::path::Path::new(&name))?;
+    let mut out = paracord_planner::plan(&sc, &mut |_| {})?;
+    let makespan = out.time_safety.metrics.makespan;
+    if makespan < seconds {
+        let f = makespan / seconds;
+        for r in &mut sc.robots {
+            r.max_speed *= f;
+        }
+        out = paracord_planner::plan(&sc, &mut |_| {})?;
+    }
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    export::schedule_wire(&names, &out.space, &out.time_safety.plan, sc.dt)
+        .map_err(anyhow::Error::msg)
+}
+
+fn range(values: &[f64]) -> String {
+    let med = paracord_planner::bench::median(values.iter().copied()).unwrap_or(f64::NAN);
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if values.len() > 1 {
+        format!("{med:.1} [{lo:.1}-{hi:.1}]")
+    } else {
+        format!("{med:.1}")
+    }
+}
+
+fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> {
+    use paracord_planner::latency::{self, DeliveryConfig, Transport, Wake};
+    let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    let transports: Vec<Transport> = args
+        .transports
+        .iter()
+        .map(|t| {
+            Transport::parse(t).ok_or_else(|| {
+                input(anyhow::anyhow!(
+                    "unknown transport {t:?}: use iceoryx2, udp or unix"
+                ))
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    if args.runs == 0
+        || args.robots.iter().any(|&m| !(2..=32).contains(&m))
+        || args.rates.iter().any(|&r| !(1.0..=1000.0).contains(&r))
+    {
+        return Err(input(anyhow::anyhow!(
+            "--runs at least 1, --robots 2 to 32, --rates 1 to 1000 Hz"
+        )));
+    }
+    let exe = std::env::current_exe()
+        .context("cannot find this program")
+        .map_err(input)?;
+    paracord_executor::transport::clean_stale_resources();
+    let seconds = |rate: f64, m: usize| {
+        (args.samples as f64 / (rate * m as f64)).clamp(3.0, args.max_seconds.max(3.0))
+    };
+    eprintln!("planning the benchmark's schedules ...");
+    let mut schedules = Vec::new();
+    for &m in &args.robots {
+        let longest = args
+            .rates
+            .iter()
+            .map(|&r| seconds(r, m))
+            .fold(0.0, f64::max);
+        schedules.push(bench_schedule(m, longest + 3.0).map_err(input)?);
+    }
+    let mut configs: Vec<DeliveryConfig> = Vec::new();
+    for &t in &transports {
+        for &r in &args.rates {
+            for &m in &args.robots {
+                configs.push(DeliveryConfig {
+                    transport: t,
+                    rate_hz: r,
+                    robots: m,
+                    seconds: seconds(r, m),
+                });
+            }
+        }
+    }
+    let total = args.runs as u64 * (2 + configs.len() as u64);
+    let bar = progress_bar(total);
+    let pid = std::process::id();
+    let mut runs_json = Vec::new();
+    let mut floors: Vec<Vec<latency::FloorResult>> = Vec::new();
+    let mut deliveries: Vec<Vec<latency::DeliveryResult>> = Vec::new();
+    for run in 0..args.runs {
+        let mut fl = Vec::new();
+        for wake in [Wake::Busy, Wake::WaitSet] {
+            bar.set_message(format!("run {}: floor, {}", run + 1, wake.name()));
+            let tag = format!("{pid}-{run}-{}", wake.name());
+            fl.push(
+                latency::floor(&exe, wake, args.floor_samples, &tag)
+                    .map_err(|e| input(e.into()))?,
+            );
+            bar.inc(1);
+        }
+        let mut dl = Vec::new();
+        for (k, c) in configs.iter().enumerate() {
+            bar.set_message(format!(
+                "run {}: {} {} Hz {} robots ({:.0} s)",
+                run + 1,
+                c.transport.name(),
+                c.rate_hz,
+                c.robots,
+                c.seconds
+            ));
+            let idx = args.robots.iter().position(|&m| m == c.robots).unwrap_or(0);
+            let tag = format!("{pid}-{run}-{k}");
+            let port = 40000 + ((pid as u16 % 200) * 100).wrapping_add(k as u16 * 40) % 20000;
+            dl.push(
+                latency::delivery(&exe, &schedules[idx], c, &tag, port)
+                    .map_err(|e| input(e.into()))?,
+            );
+            bar.inc(1);
+        }
+        runs_json.push(serde_json::json!({ "run": run + 1, "floor": &fl, "delivery": &dl }));
+        floors.push(fl);
+        deliveries.push(dl);
+    }
+    bar.finish_and_clear();
+    print_latency(&floors, &deliveries);
+    if let Some(dir) = args.json.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create {}", dir.display()))
+            .map_err(input)?;
+    }
+    let text = serde_json::to_string_pretty(&runs_json).unwrap_or_default();
+    export::write_atomic(&args.json, &text)
+        .with_context(|| format!("cannot write {}", args.json.display()))
+        .map_err(input)?;
+    println!("wrote {}", args.json.display());
+    Ok(())
+}
+
+fn print_latency(
+    floors: &[Vec<paracord_planner::latency::FloorResult>],
+    deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
+) {
+    let runs = floors.len();
+    println!("latency benchmark: {runs} runs; medians over the runs [range]; microseconds");
+    if let Some(d) = deliveries.first().and_then(|d| d.first()) {
+        println!("executor real-time settings: {}", d.rt.join("; "));
+    }
+    println!();
+    println!("floor: raw iceoryx2 publish-subscribe ping-pong, Setpoint payload, one way");
+    println!(
+        "{:<10} {:>8} {:>20} {:>20} {:>20} {:>20} {:>20}",
+        "peer", "samples", "p50", "p99", "p99.9", "max", "round trip p50"
+    );
+    for (w, name) in ["busy-poll", "waitset"].iter().enumerate() {
+        let col = |f: &dyn Fn(&paracord_planner::latency::FloorResult) -> f64| {
+            range(
+                &floors
+                    .iter()
+                    .filter_map(|r| r.get(w))
+                    .map(f)
+                    .collect::<Vec<_>>(),
+            )
+        };
+        println!(
+            "{:<10} {:>8} {:>20} {:>20} {:>20} {:>20} {:>20}",
+            name,
+            floors
+                .first()
+                .and_then(|r| r.get(w))
+                .map_or(0, |f| f.one_way.samples),
+            col(&|f| f.one_way.p50_us),
+            col(&|f| f.one_way.p99_us),
+            col(&|f| f.one_way.p999_us),
+            col(&|f| f.one_way.max_us),
+            col(&|f| f.round_trip.p50_us)
+        );
+    }
+    println!();
+    println!("setpoint delivery: executor stamp to driver receive (all robots), and p99 over the busy-poll floor's one-way p99 of the same run");
+    println!(
+        "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
+        "transport",
+        "Hz",
+        "m",
+        "samples",
+        "p50",
+        "p99",
+        "p99.9",
+        "max",
+        "p99 / floor",
+        "last - first p50"
+    );
+    let n = deliveries.first().map_or(0, |d| d.len());
+    for k in 0..n {
+        let c = &deliveries[0][k].config;
+        let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
+            deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
+        };
+        let ratio: Vec<f64> = deliveries
+            .iter()
+            .zip(floors)
+            .map(|(d, fl)| d[k].drivers.delivery.p99_us / fl[0].one_way.p99_us)
+            .collect();
+        let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
+        println!(
+            "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
+            c.transport.name(),
+            c.rate_hz,
+            c.robots,
+            deliveries[0][k].drivers.delivery.samples,
+            range(&pick(&|d| d.drivers.delivery.p50_us)),
+            range(&pick(&|d| d.drivers.delivery.p99_us)),
+            range(&pick(&|d| d.drivers.delivery.p999_us)),
+            range(&pick(&|d| d.drivers.delivery.max_us)),
+            range(&ratio),
+            range(&spread)
+        );
+    }
+    println!();
+    println!("hold reaction: robot 0's fault feedback sent to every driver holding; target: one period + transport p99");
+    println!(
+        "{:<9} {:>5} {:>3} {:>7} {:>16} {:>16} {:>16} {:>12}",
+        "transport", "Hz", "m", "trials", "p50", "p99", "max", "period"
+    );
+    for k in 0..n {
+        let c = &deliveries[0][k].config;
+        let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
+            deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
+        };
+        println!(
+            "{:<9} {:>5} {:>3} {:>7} {:>16} {:>16} {:>16} {:>12.0}",
+            c.transport.name(),
+            c.rate_hz,
+            c.robots,
+            deliveries[0][k].drivers.hold_reaction.samples,
+            range(&pick(&|d| d.drivers.hold_reaction.p50_us)),
+            range(&pick(&|d| d.drivers.hold_reaction.p99_us)),
+            range(&pick(&|d| d.drivers.hold_reaction.max_us)),
+            1e6 / c.rate_hz
+        );
+    }
+    println!();
+    println!("loop jitter: lateness of cycle starts (cyclictest: min, avg, max), and the executor's cycle time p99");
+    println!(
+        "{:<9} {:>5} {:>3} {:>7} {:>12} {:>12} {:>14} {:>10} {:>14}  histogram <5/10/20/50/100/200/500/1000/more us (run 1)",
+        "transport", "Hz", "m", "cycles", "min", "avg", "max", "overruns", "cycle p99"
+    );
+    for k in 0..n {
+        let c = &deliveries[0][k].config;
+        let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
+            deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
+        };
+        let hist: Vec<String> = deliveries[0][k]
+            .jitter
+            .histogram
+            .iter()
+            .map(|(_, c)| c.to_string())
+            .collect();
+        println!(
+            "{:<9} {:>5} {:>3} {:>7} {:>12} {:>12} {:>14} {:>10} {:>14}  {}",
+            c.transport.name(),
+            c.rate_hz,
+            c.robots,
+            deliveries[0][k].jitter.cycles,
+            range(&pick(&|d| d.jitter.min_us)),
+            range(&pick(&|d| d.jitter.avg_us)),
+            range(&pick(&|d| d.jitter.max_us)),
+            range(&pick(&|d| d.overruns as f64)),
+            range(&pick(&|d| d.cycle.p99_us)),
+            hist.join("/")
+        );
+    }
+}
+
 fn progress_bar(total: u64) -> indicatif::ProgressBar {
     indicatif::ProgressBar::new(total).with_style(
         indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
@@ -1177,6 +1560,8 @@ fn main() -> ExitCode {
         Command::Hil(args) => run_hil(args),
         Command::Bench(BenchCommand::Planner(args)) => run_bench_planner(args),
         Command::Bench(BenchCommand::Scale(args)) => run_bench_scale(args),
+        Command::Bench(BenchCommand::Latency(args)) => run_bench_latency(args),
+        Command::Bench(BenchCommand::LatencyPeer(args)) => run_latency_peer(args),
         Command::Gen(args) => run_gen(args),
     };
     match result {

@@ -72,7 +72,7 @@ impl DriverStatus {
 }
 
 /// One velocity setpoint for one robot, sent every control cycle.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 #[type_name("paracord::Setpoint")]
 pub struct Setpoint {
@@ -108,7 +108,7 @@ impl Setpoint {
 }
 
 /// A driver's report of its robot.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 #[type_name("paracord::Feedback")]
 pub struct Feedback {

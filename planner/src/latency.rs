@@ -1,0 +1,819 @@
+//! The latency benchmark behind `paracord bench latency`: between separate processes on
+//! this machine, how fast setpoints reach drivers and how fast a hold reaches every robot,
+//! against what the transport itself can do.
+//!
+//! - **floor**: raw iceoryx2 publish-subscribe ping-pong with the [`Setpoint`] type, the
+//!   peer busy-polling or woken by an event through a WaitSet; the one-way time is the
+//!   peer's receive stamp minus the send stamp (one monotonic clock for all processes).
+//! - **delivery**: the executor's own loop ([`paracord_executor::runner::Loop`]) at 100 Hz
+//!   or 1 kHz on a planned schedule of 2 to 32 robots, over iceoryx2, UDP on loopback or
+//!   Unix datagram sockets ([`paracord_executor::link`]). One process hosts every robot's
+//!   driver end and busy-polls them; the latency of a setpoint is its receive time minus
+//!   the stamp the executor put on it when it began sending the cycle's setpoints.
+//! - **hold reaction**: at intervals robot 0's driver reports a fault; the time from
+//!   sending that feedback until every driver has received a hold setpoint sent after it.
+//! - **loop jitter**: the lateness of each cycle's start against its deadline, as
+//!   cyclictest reports it, with the real-time settings the executor obtained.
+//!
+//! The executor runs on CPU 0 (SCHED_FIFO 80, mlockall, where granted) and the peer
+//! busy-polls on CPU 1: two spinners on one core would starve each other.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use hdrhistogram::Histogram;
+use paracord_executor::clock::{monotonic_ns, MonotonicClock};
+use paracord_executor::control::{Config, Executor};
+use paracord_executor::link::{DriverLink, ExecutorLink};
+use paracord_executor::runner::{apply_rt, Loop, RtSettings};
+use paracord_executor::sim::{SimParams, SimRobot};
+use paracord_executor::sockets::{Endpoint, SocketDriver, SocketExecutor};
+use paracord_executor::transport::{DriverPorts, ExecutorPorts};
+use paracord_shared::msg::{DriverStatus, Mode, Setpoint};
+use paracord_shared::wire::Schedule;
+use serde::{Deserialize, Serialize};
+
+/// A latency distribution, microseconds.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+pub struct Summary {
+    /// Samples.
+    pub samples: u64,
+    /// Smallest.
+    pub min_us: f64,
+    /// Mean.
+    pub mean_us: f64,
+    /// Median.
+    pub p50_us: f64,
+    /// 99th percentile.
+    pub p99_us: f64,
+    /// 99.9th percentile.
+    pub p999_us: f64,
+    /// Largest.
+    pub max_us: f64,
+}
+
+/// A histogram of nanoseconds from 1 ns to 100 s at 3 significant digits.
+pub fn histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("valid histogram bounds")
+}
+
+impl Summary {
+    /// The summary of a histogram of nanoseconds.
+    pub fn of(h: &Histogram<u64>) -> Summary {
+        if h.is_empty() {
+            return Summary::default();
+        }
+        let us = |ns: u64| ns as f64 / 1e3;
+        Summary {
+            samples: h.len(),
+            min_us: us(h.min()),
+            mean_us: h.mean() / 1e3,
+            p50_us: us(h.value_at_quantile(0.5)),
+            p99_us: us(h.value_at_quantile(0.99)),
+            p999_us: us(h.value_at_quantile(0.999)),
+            max_us: us(h.max()),
+        }
+    }
+}
+
+/// The transport under test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Transport {
+    /// iceoryx2 shared memory: the setpoint blackboard and feedback publish-subscribe.
+    Iceoryx2,
+    /// UDP datagrams on 127.0.0.1, postcard-encoded.
+    Udp,
+    /// Unix domain datagram sockets, postcard-encoded.
+    Unix,
+}
+
+impl Transport {
+    /// Its name on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::Iceoryx2 => "iceoryx2",
+            Transport::Udp => "udp",
+            Transport::Unix => "unix",
+        }
+    }
+
+    /// The transport of a name.
+    pub fn parse(s: &str) -> Option<Transport> {
+        [Transport::Iceoryx2, Transport::Udp, Transport::Unix]
+            .into_iter()
+            .find(|t| t.name() == s)
+    }
+}
+
+/// How the floor's peer waits for a ping.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Wake {
+    /// Spins on `receive`.
+    Busy,
+    /// Sleeps in a WaitSet until an event notification arrives.
+    WaitSet,
+}
+
+impl Wake {
+    /// Its name on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wake::Busy => "busy-poll",
+            Wake::WaitSet => "waitset",
+        }
+    }
+}
+
+/// A benchmark failure, with what was being done.
+#[derive(Debug)]
+pub struct BenchError(pub String);
+
+impl std::fmt::Display for BenchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BenchError {}
+
+fn fail<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> BenchError + '_ {
+    move |e| BenchError(format!("{what}: {e}"))
+}
+
+/// A child process that is killed and reaped when dropped (so no zombie holds iceoryx2's
+/// node lock).
+struct Peer(Child);
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Peer {
+    fn spawn(exe: &Path, args: &[String]) -> Result<Peer, BenchError> {
+        Command::new(exe)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map(Peer)
+            .map_err(fail("cannot start the benchmark's peer process"))
+    }
+
+    /// Waits for the peer to end by itself, up to `timeout`.
+    fn finish(mut self, timeout: Duration) -> Result<(), BenchError> {
+        let t0 = Instant::now();
+        loop {
+            match self.0.try_wait() {
+                Ok(Some(st)) if st.success() => return Ok(()),
+                Ok(Some(st)) => return Err(BenchError(format!("the peer process failed: {st}"))),
+                Ok(None) if t0.elapsed() > timeout => {
+                    return Err(BenchError("the peer process did not finish".into()))
+                }
+                Ok(None) => std::thread::sleep(Duration::from_millis(5)),
+                Err(e) => return Err(BenchError(format!("cannot wait for the peer: {e}"))),
+            }
+        }
+    }
+}
+
+/// Waits until `file` exists (the peer's sign that it is ready).
+fn wait_for(file: &Path, timeout: Duration) -> Result<(), BenchError> {
+    let t0 = Instant::now();
+    while !file.exists() {
+        if t0.elapsed() > timeout {
+            return Err(BenchError(format!(
+                "the peer process did not get ready ({} missing)",
+                file.display()
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// The floor: raw iceoryx2 ping-pong.
+
+mod floor {
+    use super::*;
+    use iceoryx2::port::publisher::Publisher;
+    use iceoryx2::port::subscriber::Subscriber;
+    use iceoryx2::prelude::*;
+
+    type Pub = Publisher<ipc::Service, Setpoint, ()>;
+    type Sub = Subscriber<ipc::Service, Setpoint, ()>;
+
+    pub(super) struct Ends {
+        pub(super) publisher: Pub,
+        pub(super) subscriber: Sub,
+        pub(super) notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
+        pub(super) listener: iceoryx2::port::listener::Listener<ipc::Service>,
+        pub(super) _node: Node<ipc::Service>,
+    }
+
+    fn name(tag: &str, tail: &str) -> Result<ServiceName, BenchError> {
+        ServiceName::new(&format!("paracord-bench/{tag}/{tail}"))
+            .map_err(|e| BenchError(format!("invalid service name: {e:?}")))
+    }
+
+    fn e<X: std::fmt::Debug>(what: &'static str) -> impl FnOnce(X) -> BenchError {
+        move |x| BenchError(format!("{what}: {x:?}"))
+    }
+
+    /// The ends of one side: publish on `out`, subscribe to `inp`, notify `out`'s event,
+    /// listen on `inp`'s.
+    pub(super) fn open(tag: &str, out: &str, inp: &str) -> Result<Ends, BenchError> {
+        set_log_level_from_env_or(LogLevel::Error);
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(e("node"))?;
+        let service = |tail: &str| -> Result<_, BenchError> {
+            node.service_builder(&name(tag, tail)?)
+                .publish_subscribe::<Setpoint>()
+                .subscriber_max_buffer_size(4)
+                .enable_safe_overflow(true)
+                .open_or_create()
+                .map_err(e("pub-sub service"))
+        };
+        let event = |tail: &str| -> Result<_, BenchError> {
+            node.service_builder(&name(tag, &format!("{tail}-event"))?)
+                .event()
+                .open_or_create()
+                .map_err(e("event service"))
+        };
+        let publisher = service(out)?
+            .publisher_builder()
+            .create()
+            .map_err(e("publisher"))?;
+        let subscriber = service(inp)?
+            .subscriber_builder()
+            .buffer_size(4)
+            .create()
+            .map_err(e("subscriber"))?;
+        let notifier = event(out)?
+            .notifier_builder()
+            .create()
+            .map_err(e("notifier"))?;
+        let listener = event(inp)?
+            .listener_builder()
+            .create()
+            .map_err(e("listener"))?;
+        Ok(Ends {
+            publisher,
+            subscriber,
+            notifier,
+            listener,
+            _node: node,
+        })
+    }
+
+    pub(super) fn send(ends: &Ends, sp: Setpoint, notify: bool) {
+        if let Ok(s) = ends.publisher.loan_uninit() {
+            let _ = s.write_payload(sp).send();
+        }
+        if notify {
+            let _ = ends.notifier.notify();
+        }
+    }
+
+    /// The next sample, busy-polling, up to `timeout`.
+    pub(super) fn receive(ends: &Ends, timeout: Duration) -> Option<Setpoint> {
+        let t0 = Instant::now();
+        loop {
+            if let Ok(Some(s)) = ends.subscriber.receive() {
+                return Some(*s.payload());
+            }
+            if t0.elapsed() > timeout {
+                return None;
+            }
+        }
+    }
+
+    /// The peer's loop: answers each ping as it arrives, busy-polling or asleep in a
+    /// WaitSet until the ping's event, until `answer` says to stop.
+    pub(super) fn serve(
+        ends: &Ends,
+        wake: Wake,
+        mut answer: impl FnMut(Setpoint) -> bool,
+    ) -> Result<(), BenchError> {
+        match wake {
+            Wake::Busy => loop {
+                let Some(sp) = receive(ends, Duration::from_secs(30)) else {
+                    return Err(BenchError("no ping for 30 s".into()));
+                };
+                if !answer(sp) {
+                    return Ok(());
+                }
+            },
+            Wake::WaitSet => {
+                let ws = WaitSetBuilder::new()
+                    .create::<ipc::Service>()
+                    .map_err(e("waitset"))?;
+                let guard = ws
+                    .attach_notification(&ends.listener)
+                    .map_err(e("waitset attachment"))?;
+                let mut going = true;
+                while going {
+                    ws.wait_and_process_once_with_timeout(
+                        |id| {
+                            if id.has_event_from(&guard) {
+                                let _ = ends.listener.try_wait(|_| {});
+                            }
+                            while let Ok(Some(s)) = ends.subscriber.receive() {
+                                if !answer(*s.payload()) {
+                                    going = false;
+                                }
+                            }
+                            CallbackProgression::Stop
+                        },
+                        Duration::from_secs(30),
+                    )
+                    .map_err(e("waitset wait"))?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The floor's measurements.
+#[derive(Clone, Debug, Serialize)]
+pub struct FloorResult {
+    /// How the peer waited.
+    pub wake: Wake,
+    /// One way, send stamp to the peer's receive stamp.
+    pub one_way: Summary,
+    /// Round trip.
+    pub round_trip: Summary,
+}
+
+/// Runs the floor with `samples` pings (and a warm-up), spawning `exe` as the peer.
+pub fn floor(exe: &Path, wake: Wake, samples: usize, tag: &str) -> Result<FloorResult, BenchError> {
+    let dir = tempfile::tempdir().map_err(fail("cannot make a temporary directory"))?;
+    let ready = dir.path().join("ready");
+    let peer = Peer::spawn(
+        exe,
+        &[
+            "bench".into(),
+            "latency-peer".into(),
+            "floor".into(),
+            "--tag".into(),
+            tag.into(),
+            "--wake".into(),
+            wake.name().into(),
+            "--ready".into(),
+            ready.display().to_string(),
+        ],
+    )?;
+    wait_for(&ready, Duration::from_secs(10))?;
+    let ends = floor::open(tag, "ping", "pong")?;
+    let notify = wake == Wake::WaitSet;
+    let (mut one, mut rtt) = (histogram(), histogram());
+    let warm = samples / 10 + 100;
+    for k in 1..=(warm + samples) as u64 {
+        let t0 = monotonic_ns();
+        let mut sp = Setpoint::hold(0);
+        sp.seq = k;
+        sp.send_time_ns = t0;
+        floor::send(&ends, sp, notify);
+        // A pong for this ping (older ones, should any be late, are skipped).
+        let pong = loop {
+            match floor::receive(&ends, Duration::from_secs(5)) {
+                Some(p) if p.seq == k => break p,
+                Some(_) => continue,
+                None => return Err(BenchError(format!("no pong for ping {k} within 5 s"))),
+            }
+        };
+        let t1 = monotonic_ns();
+        if k as usize > warm {
+            let _ = one.record((pong.plan_time as u64).saturating_sub(t0).max(1));
+            let _ = rtt.record(t1.saturating_sub(t0).max(1));
+        }
+    }
+    let mut bye = Setpoint::hold(0);
+    bye.seq = u64::MAX;
+    floor::send(&ends, bye, notify);
+    peer.finish(Duration::from_secs(5))?;
+    Ok(FloorResult {
+        wake,
+        one_way: Summary::of(&one),
+        round_trip: Summary::of(&rtt),
+    })
+}
+
+/// The floor's peer: answers every ping with a pong carrying its receive stamp (in
+/// `plan_time`, ns) until the ping with sequence number `u64::MAX`.
+pub fn floor_peer(tag: &str, wake: Wake, ready: &Path) -> Result<(), BenchError> {
+    let _ = apply_rt(&RtSettings {
+        cpu: Some(1),
+        ..RtSettings::default()
+    });
+    let ends = floor::open(tag, "pong", "ping")?;
+    std::fs::write(ready, b"ready").map_err(fail("cannot signal readiness"))?;
+    let notify = wake == Wake::WaitSet;
+    floor::serve(&ends, wake, |mut sp| {
+        let t = monotonic_ns();
+        if sp.seq == u64::MAX {
+            return false;
+        }
+        sp.plan_time = t as f64;
+        floor::send(&ends, sp, notify);
+        true
+    })
+}
+
+// ---------------------------------------------------------------------------------------
+// Delivery, hold reaction and jitter: the executor's own loop.
+
+/// One delivery configuration.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DeliveryConfig {
+    /// The transport.
+    pub transport: Transport,
+    /// Control rate, Hz.
+    pub rate_hz: f64,
+    /// Robots.
+    pub robots: usize,
+    /// How long the executor runs, s.
+    pub seconds: f64,
+}
+
+/// What the drivers' process measured.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct DriverSide {
+    /// Every setpoint of every robot, send stamp to receive.
+    pub delivery: Summary,
+    /// Robot 0's setpoints (written first in a cycle).
+    pub first_robot: Summary,
+    /// The last robot's setpoints (written last).
+    pub last_robot: Summary,
+    /// Fault feedback sent to every driver holding.
+    pub hold_reaction: Summary,
+}
+
+/// Loop jitter as cyclictest reports it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Jitter {
+    /// Cycles.
+    pub cycles: u64,
+    /// Smallest lateness, us.
+    pub min_us: f64,
+    /// Mean lateness, us.
+    pub avg_us: f64,
+    /// Largest lateness, us.
+    pub max_us: f64,
+    /// `(upper bound in us, cycles)` per bucket; the last bound is infinite.
+    pub histogram: Vec<(f64, u64)>,
+}
+
+impl Jitter {
+    fn of(h: &Histogram<u64>) -> Jitter {
+        let bounds = [
+            5.0,
+            10.0,
+            20.0,
+            50.0,
+            100.0,
+            200.0,
+            500.0,
+            1000.0,
+            f64::INFINITY,
+        ];
+        let mut counts = vec![0u64; bounds.len()];
+        for v in h.iter_recorded() {
+            let us = v.value_iterated_to() as f64 / 1e3;
+            let b = bounds
+                .iter()
+                .position(|&b| us < b)
+                .unwrap_or(bounds.len() - 1);
+            counts[b] += v.count_at_value();
+        }
+        Jitter {
+            cycles: h.len(),
+            min_us: h.min() as f64 / 1e3,
+            avg_us: h.mean() / 1e3,
+            max_us: h.max() as f64 / 1e3,
+            histogram: bounds.iter().copied().zip(counts).collect(),
+        }
+    }
+}
+
+/// One delivery run's results.
+#[derive(Clone, Debug, Serialize)]
+pub struct DeliveryResult {
+    /// What ran.
+    pub config: DeliveryConfig,
+    /// The drivers' measurements.
+    pub drivers: DriverSide,
+    /// The executor's cycle time (read, decide, write).
+    pub cycle: Summary,
+    /// Lateness of cycle starts.
+    pub jitter: Jitter,
+    /// Deadlines missed.
+    pub overruns: u64,
+    /// What the executor asked of the OS and what it got.
+    pub rt: Vec<String>,
+}
+
+fn endpoint(t: Transport, base_port: u16, dir: &Path) -> Option<Endpoint> {
+    match t {
+        Transport::Iceoryx2 => None,
+        Transport::Udp => Some(Endpoint::Udp(base_port)),
+        Transport::Unix => Some(Endpoint::Unix(dir.to_path_buf())),
+    }
+}
+
+/// Runs one delivery configuration: this process is the executor, `exe` the drivers.
+pub fn delivery(
+    exe: &Path,
+    schedule_bytes: &[u8],
+    cfg: &DeliveryConfig,
+    tag: &str,
+    base_port: u16,
+) -> Result<DeliveryResult, BenchError> {
+    let dir = tempfile::tempdir().map_err(fail("cannot make a temporary directory"))?;
+    let schedule_file = dir.path().join("schedule.bin");
+    std::fs::write(&schedule_file, schedule_bytes).map_err(fail("cannot write the schedule"))?;
+    let ready = dir.path().join("ready");
+    let out = dir.path().join("drivers.json");
+    let mut schedule = Box::new(Schedule::new());
+    schedule
+        .decode_from(schedule_bytes)
+        .map_err(fail("the benchmark's schedule does not decode"))?;
+    let names: Vec<String> = schedule.names.iter().map(|n| n.to_string()).collect();
+    let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let fleet = format!("bench-{tag}");
+    let peer = Peer::spawn(
+        exe,
+        &[
+            "bench".into(),
+            "latency-peer".into(),
+            "drivers".into(),
+            "--transport".into(),
+            cfg.transport.name().into(),
+            "--fleet".into(),
+            fleet.clone(),
+            "--base-port".into(),
+            base_port.to_string(),
+            "--dir".into(),
+            dir.path().display().to_string(),
+            "--schedule".into(),
+            schedule_file.display().to_string(),
+            "--rate".into(),
+            cfg.rate_hz.to_string(),
+            "--seconds".into(),
+            cfg.seconds.to_string(),
+            "--ready".into(),
+            ready.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ],
+    )?;
+    wait_for(&ready, Duration::from_secs(10))?;
+    let mut link: Box<dyn ExecutorLink> = match endpoint(cfg.transport, base_port, dir.path()) {
+        None => Box::new(
+            ExecutorPorts::open(&fleet, &refs).map_err(fail("cannot open the executor's ports"))?,
+        ),
+        Some(ep) => Box::new(
+            SocketExecutor::open(&ep, names.len())
+                .map_err(fail("cannot open the executor's socket"))?,
+        ),
+    };
+    let config = Config {
+        rate_hz: cfg.rate_hz,
+        ..Config::default()
+    };
+    let mut exec = Executor::new(schedule, config).map_err(fail("invalid executor settings"))?;
+    let rt = apply_rt(&RtSettings {
+        lock_memory: true,
+        priority: Some(80),
+        cpu: Some(0),
+    });
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let stats = Loop::new().run(
+        &mut exec,
+        link.as_mut(),
+        &MonotonicClock,
+        &stop,
+        cfg.seconds,
+    );
+    // Back to normal scheduling before waiting for the peer.
+    let _ = apply_rt(&RtSettings {
+        priority: None,
+        ..RtSettings::default()
+    });
+    // SAFETY: SCHED_OTHER with priority 0 is always valid for this process.
+    unsafe {
+        let p = libc::sched_param { sched_priority: 0 };
+        libc::sched_setscheduler(0, libc::SCHED_OTHER, &p);
+    }
+    drop(link);
+    peer.finish(Duration::from_secs(10))?;
+    let text = std::fs::read_to_string(&out).map_err(fail("the drivers wrote no results"))?;
+    let drivers: DriverSide =
+        serde_json::from_str(&text).map_err(fail("the drivers' results do not parse"))?;
+    Ok(DeliveryResult {
+        config: cfg.clone(),
+        drivers,
+        cycle: Summary::of(&stats.cycle_ns),
+        jitter: Jitter::of(&stats.late_ns),
+        overruns: stats.overruns,
+        rt,
+    })
+}
+
+/// Arguments of the drivers' process.
+pub struct DriversArgs {
+    /// Transport.
+    pub transport: Transport,
+    /// Fleet (iceoryx2 services).
+    pub fleet: String,
+    /// UDP base port.
+    pub base_port: u16,
+    /// Directory of Unix sockets.
+    pub dir: PathBuf,
+    /// The encoded schedule.
+    pub schedule: PathBuf,
+    /// The executor's rate, Hz (sets the interval between hold trials).
+    pub rate_hz: f64,
+    /// How long the executor runs, s.
+    pub seconds: f64,
+    /// Created when the driver ends are open.
+    pub ready: PathBuf,
+    /// Where the results go (JSON).
+    pub out: PathBuf,
+}
+
+enum Trial {
+    /// The next trial starts at this time, ns.
+    Idle(u64),
+    /// Robot 0 reported a fault at this time; which robots have received a hold since.
+    Waiting {
+        fault_ns: u64,
+        held: u32,
+        last_ns: u64,
+    },
+}
+
+/// The drivers' process: every robot's driver end, busy-polled on CPU 1.
+pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
+    let _ = apply_rt(&RtSettings {
+        cpu: Some(1),
+        ..RtSettings::default()
+    });
+    let bytes = std::fs::read(&a.schedule).map_err(fail("cannot read the schedule"))?;
+    let mut schedule = Box::new(Schedule::new());
+    schedule
+        .decode_from(&bytes)
+        .map_err(fail("the schedule does not decode"))?;
+    let m = schedule.dim();
+    let mut links: Vec<Box<dyn DriverLink>> = Vec::with_capacity(m);
+    for i in 0..m {
+        links.push(match endpoint(a.transport, a.base_port, &a.dir) {
+            None => Box::new(
+                DriverPorts::open(&a.fleet, schedule.names[i].as_str(), i as u32)
+                    .map_err(fail("cannot open a driver's ports"))?,
+            ),
+            Some(ep) => Box::new(
+                SocketDriver::open(&ep, i as u32).map_err(fail("cannot open a driver's socket"))?,
+            ),
+        });
+    }
+    let mut sims: Vec<SimRobot> = (0..m)
+        .map(|i| {
+            SimRobot::new(
+                i as u32,
+                schedule.paths[i].clone(),
+                schedule.max_speeds[i],
+                SimParams::default(),
+            )
+        })
+        .collect();
+    std::fs::write(&a.ready, b"ready").map_err(fail("cannot signal readiness"))?;
+    let (mut all, mut first, mut last, mut hold) =
+        (histogram(), histogram(), histogram(), histogram());
+    let t0 = monotonic_ns();
+    let end = t0 + ((a.seconds + 3.0) * 1e9) as u64;
+    // A trial every 25 periods, at least 0.1 s apart, after a second of warm-up.
+    let gap_ns = ((25.0 / a.rate_hz).max(0.1) * 1e9) as u64;
+    let mut trial = Trial::Idle(t0 + 1_000_000_000);
+    let all_held = if m >= 32 { u32::MAX } else { (1u32 << m) - 1 };
+    let mut faulted = false;
+    let mut stopped = 0usize;
+    let mut arrived: Vec<Option<(Setpoint, u64)>> = vec![None; m];
+    // The phase of each trial within the control period, from a fixed-seed generator, so
+    // that faults arrive at every point of the executor's cycle.
+    let period_ns = (1e9 / a.rate_hz) as u64;
+    let mut phase = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next_phase = || {
+        phase ^= phase << 13;
+        phase ^= phase >> 7;
+        phase ^= phase << 17;
+        phase % period_ns.max(1)
+    };
+    loop {
+        let now = monotonic_ns();
+        if now > end || stopped == m {
+            break;
+        }
+        if let Trial::Idle(at) = trial {
+            if now >= at {
+                faulted = true;
+                let mut fb = sims[0].feedback(now);
+                fb.status = DriverStatus::Fault as u32;
+                let sent = monotonic_ns();
+                links[0].send_feedback(fb);
+                trial = Trial::Waiting {
+                    fault_ns: sent,
+                    held: 0,
+                    last_ns: sent,
+                };
+            }
+        }
+        // Poll every robot until each has its setpoint of this cycle (or 100 us have
+        // passed since the first arrived), then simulate and answer. One process stands
+        // in for m independent drivers: receive times must not wait for the answers.
+        arrived.iter_mut().for_each(|a| *a = None);
+        let mut first_at: Option<u64> = None;
+        let mut count = 0;
+        loop {
+            for i in 0..m {
+                if arrived[i].is_none() {
+                    if let Some(sp) = links[i].newest_setpoint() {
+                        let t = monotonic_ns();
+                        arrived[i] = Some((sp, t));
+                        first_at.get_or_insert(t);
+                        count += 1;
+                    }
+                }
+            }
+            match first_at {
+                None => break,
+                Some(t) if count == m || monotonic_ns().saturating_sub(t) > 100_000 => break,
+                Some(_) => {}
+            }
+        }
+        for i in 0..m {
+            let Some((sp, got)) = arrived[i] else {
+                continue;
+            };
+            let lat = got.saturating_sub(sp.send_time_ns).max(1);
+            let _ = all.record(lat);
+            if i == 0 {
+                let _ = first.record(lat);
+            }
+            if i == m - 1 {
+                let _ = last.record(lat);
+            }
+            let mode = Mode::from_code(sp.mode);
+            if mode == Some(Mode::Stop) {
+                stopped += 1;
+            }
+            if let Trial::Waiting {
+                fault_ns,
+                held,
+                last_ns,
+            } = &mut trial
+            {
+                if mode == Some(Mode::Hold) && sp.send_time_ns > *fault_ns {
+                    *held |= 1 << i;
+                    *last_ns = (*last_ns).max(got);
+                }
+            }
+            sims[i].apply(got, &sp);
+            sims[i].step(got);
+            let mut fb = sims[i].feedback(got);
+            if i == 0 && faulted {
+                fb.status = DriverStatus::Fault as u32;
+            }
+            links[i].send_feedback(fb);
+        }
+        if let Trial::Waiting {
+            fault_ns,
+            held,
+            last_ns,
+        } = trial
+        {
+            if held & all_held == all_held {
+                let _ = hold.record(last_ns.saturating_sub(fault_ns).max(1));
+                faulted = false;
+                trial = Trial::Idle(last_ns + gap_ns + next_phase());
+            }
+        }
+    }
+    let side = DriverSide {
+        delivery: Summary::of(&all),
+        first_robot: Summary::of(&first),
+        last_robot: Summary::of(&last),
+        hold_reaction: Summary::of(&hold),
+    };
+    let text = serde_json::to_string(&side).unwrap_or_default();
+    std::fs::write(&a.out, text).map_err(fail("cannot write the results"))?;
+    Ok(())
+}
