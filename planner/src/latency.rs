@@ -455,6 +455,12 @@ pub struct DriverSide {
     pub last_robot: Summary,
     /// Fault feedback sent to every driver holding.
     pub hold_reaction: Summary,
+    /// Setpoints whose send stamp was not newer than the previous one of the same robot
+    /// although their sequence number was (a torn or reordered message; expected 0).
+    pub stale_stamps: u64,
+    /// Setpoints later than one control period (a driver that did not see a setpoint until
+    /// the next one was on its way).
+    pub over_one_period: u64,
 }
 
 /// Loop jitter as cyclictest reports it.
@@ -707,6 +713,8 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
     let mut faulted = false;
     let mut stopped = 0usize;
     let mut arrived: Vec<Option<(Setpoint, u64)>> = vec![None; m];
+    let mut previous: Vec<(u64, u64)> = vec![(0, 0); m];
+    let (mut stale_stamps, mut over_one_period) = (0u64, 0u64);
     // The phase of each trial within the control period, from a fixed-seed generator, so
     // that faults arrive at every point of the executor's cycle.
     let period_ns = (1e9 / a.rate_hz) as u64;
@@ -765,6 +773,14 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
             };
             let lat = got.saturating_sub(sp.send_time_ns).max(1);
             let _ = all.record(lat);
+            let (prev_seq, prev_stamp) = previous[i];
+            if sp.seq > prev_seq && prev_seq > 0 && sp.send_time_ns <= prev_stamp {
+                stale_stamps += 1;
+            }
+            previous[i] = (sp.seq, sp.send_time_ns);
+            if lat > period_ns {
+                over_one_period += 1;
+            }
             if i == 0 {
                 let _ = first.record(lat);
             }
@@ -812,6 +828,8 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
         first_robot: Summary::of(&first),
         last_robot: Summary::of(&last),
         hold_reaction: Summary::of(&hold),
+        stale_stamps,
+        over_one_period,
     };
     let text = serde_json::to_string(&side).unwrap_or_default();
     std::fs::write(&a.out, text).map_err(fail("cannot write the results"))?;

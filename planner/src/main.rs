@@ -1185,12 +1185,14 @@ fn print_latency(
     }
     println!();
     println!("setpoint delivery: executor stamp to driver receive (all robots), and p99 over the busy-poll floor's one-way p99 of the same run");
+    println!("(seen: setpoints received of those sent; a driver that polls too late sees only the newer one)");
     println!(
-        "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
+        "{:<9} {:>5} {:>3} {:>8} {:>7} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
         "transport",
         "Hz",
         "m",
         "samples",
+        "seen",
         "p50",
         "p99",
         "p99.9",
@@ -1210,12 +1212,17 @@ fn print_latency(
             .map(|(d, fl)| d[k].drivers.delivery.p99_us / fl[0].one_way.p99_us)
             .collect();
         let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
+        let seen = pick(&|d| {
+            100.0 * d.drivers.delivery.samples as f64
+                / (d.jitter.cycles as f64 * d.config.robots as f64).max(1.0)
+        });
         println!(
-            "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
+            "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
             deliveries[0][k].drivers.delivery.samples,
+            paracord_planner::bench::median(seen).unwrap_or(0.0),
             range(&pick(&|d| d.drivers.delivery.p50_us)),
             range(&pick(&|d| d.drivers.delivery.p99_us)),
             range(&pick(&|d| d.drivers.delivery.p999_us)),
