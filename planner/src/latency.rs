@@ -510,6 +510,31 @@ impl Jitter {
     }
 }
 
+/// An [`ExecutorLink`] that times its `send` (the executor's fan-out: writing every
+/// robot's setpoint and the status).
+struct TimedLink<'a> {
+    inner: &'a mut dyn ExecutorLink,
+    send_ns: Histogram<u64>,
+}
+
+impl ExecutorLink for TimedLink<'_> {
+    fn read_feedback(&mut self, out: &mut [Option<paracord_shared::msg::Feedback>]) {
+        self.inner.read_feedback(out)
+    }
+
+    fn send(
+        &mut self,
+        setpoints: &[Setpoint],
+        status: &paracord_shared::msg::ExecutorStatus,
+        send_time_ns: u64,
+    ) {
+        self.inner.send(setpoints, status, send_time_ns);
+        let _ = self
+            .send_ns
+            .record(monotonic_ns().saturating_sub(send_time_ns).max(1));
+    }
+}
+
 /// One delivery run's results.
 #[derive(Clone, Debug, Serialize)]
 pub struct DeliveryResult {
@@ -517,6 +542,8 @@ pub struct DeliveryResult {
     pub config: DeliveryConfig,
     /// The drivers' measurements.
     pub drivers: DriverSide,
+    /// How long the executor took to send a cycle's setpoints and status, from the stamp.
+    pub send: Summary,
     /// The executor's cycle time (read, decide, write).
     pub cycle: Summary,
     /// Lateness of cycle starts.
@@ -602,13 +629,12 @@ pub fn delivery(
         cpu: Some(0),
     });
     let stop = std::sync::atomic::AtomicBool::new(false);
-    let stats = Loop::new().run(
-        &mut exec,
-        link.as_mut(),
-        &MonotonicClock,
-        &stop,
-        cfg.seconds,
-    );
+    let mut timed = TimedLink {
+        inner: link.as_mut(),
+        send_ns: histogram(),
+    };
+    let stats = Loop::new().run(&mut exec, &mut timed, &MonotonicClock, &stop, cfg.seconds);
+    let send = Summary::of(&timed.send_ns);
     // Back to normal scheduling before waiting for the peer.
     let _ = apply_rt(&RtSettings {
         priority: None,
@@ -627,6 +653,7 @@ pub fn delivery(
     Ok(DeliveryResult {
         config: cfg.clone(),
         drivers,
+        send,
         cycle: Summary::of(&stats.cycle_ns),
         jitter: Jitter::of(&stats.late_ns),
         overruns: stats.overruns,

@@ -1185,9 +1185,10 @@ fn print_latency(
     }
     println!();
     println!("setpoint delivery: executor stamp to driver receive (all robots), and p99 over the busy-poll floor's one-way p99 of the same run");
-    println!("(seen: setpoints received of those sent; a driver that polls too late sees only the newer one)");
+    println!("(seen: setpoints received of those sent; a driver that polls too late sees only the newer one;");
+    println!(" send: the executor's time from the stamp until every setpoint and the status are written)");
     println!(
-        "{:<9} {:>5} {:>3} {:>8} {:>7} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
+        "{:<9} {:>5} {:>3} {:>8} {:>7} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16} {:>14}",
         "transport",
         "Hz",
         "m",
@@ -1198,7 +1199,8 @@ fn print_latency(
         "p99.9",
         "max",
         "p99 / floor",
-        "last - first p50"
+        "last - first p50",
+        "send p50/p99"
     );
     let n = deliveries.first().map_or(0, |d| d.len());
     for k in 0..n {
@@ -1217,7 +1219,7 @@ fn print_latency(
                 / (d.jitter.cycles as f64 * d.config.robots as f64).max(1.0)
         });
         println!(
-            "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>16}",
+            "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>16} {:>14}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
@@ -1228,7 +1230,12 @@ fn print_latency(
             range(&pick(&|d| d.drivers.delivery.p999_us)),
             range(&pick(&|d| d.drivers.delivery.max_us)),
             range(&ratio),
-            range(&spread)
+            range(&spread),
+            format!(
+                "{:.1}/{:.1}",
+                paracord_planner::bench::median(pick(&|d| d.send.p50_us)).unwrap_or(0.0),
+                paracord_planner::bench::median(pick(&|d| d.send.p99_us)).unwrap_or(0.0)
+            )
         );
     }
     println!();
