@@ -7,7 +7,8 @@
 //! Addresses are fixed by the fleet's base: over UDP the executor listens on port `base`
 //! and robot `i` on `base + 1 + i` (all on 127.0.0.1); over Unix sockets they are
 //! `DIR/exec.sock` and `DIR/robot-i.sock`. The status is not sent (drivers do not need it).
-//! Nothing here allocates after `open`.
+//! Nothing here allocates after `open`. Senders are not authenticated: any local process
+//! can reach these sockets (iceoryx2's shared memory has the same trust boundary).
 
 use std::io::ErrorKind;
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
@@ -162,7 +163,13 @@ impl ExecutorLink for SocketExecutor {
     fn read_feedback(&mut self, out: &mut [Option<Feedback>]) {
         out.iter_mut().for_each(|o| *o = None);
         let mut buf = [0u8; BUF];
-        while let Some(bytes) = self.socket.recv(&mut buf) {
+        // At most a few datagrams per robot per cycle: a flood cannot hold the loop here.
+        let mut budget = 4 * out.len().max(1);
+        while budget > 0 {
+            budget -= 1;
+            let Some(bytes) = self.socket.recv(&mut buf) else {
+                break;
+            };
             match postcard::from_bytes::<Feedback>(bytes) {
                 Ok(fb) if (fb.robot as usize) < out.len() => {
                     let slot = &mut out[fb.robot as usize];
@@ -230,7 +237,9 @@ impl DriverLink for SocketDriver {
             }
         }
         let sp = newest?;
-        if sp.seq == 0 || self.last_seq.is_some_and(|l| sp.seq <= l) {
+        // The same rule as over iceoryx2: a sequence number other than the last is new (an
+        // executor started again counts from 1).
+        if sp.seq == 0 || self.last_seq == Some(sp.seq) {
             return None;
         }
         self.last_seq = Some(sp.seq);

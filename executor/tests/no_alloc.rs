@@ -201,7 +201,7 @@ fn socket_run(label: &str, ep: Endpoint) {
 #[test]
 fn the_udp_link_allocates_nothing_either() {
     // A base port of its own per process, clear of the other tests' ports.
-    let base = 36000 + (std::process::id() % 2000) as u16 * 10;
+    let base = 20000 + (std::process::id() % 1000) as u16 * 10;
     socket_run("udp", Endpoint::Udp(base));
 }
 

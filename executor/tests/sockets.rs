@@ -114,7 +114,7 @@ fn exchange(ep: Endpoint, raw_to_executor: impl Fn(&[u8])) {
 
 #[test]
 fn udp_link_delivers_newest_and_rejects_bad_datagrams() {
-    let base = 38000 + (std::process::id() % 2000) as u16 * 3;
+    let base = 30000 + (std::process::id() % 800) as u16 * 3;
     let probe = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     exchange(Endpoint::Udp(base), |b| {
         probe.send_to(b, ("127.0.0.1", base)).unwrap();

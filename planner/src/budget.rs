@@ -39,6 +39,11 @@ impl Budget {
         }
     }
 
+    /// True when there is a limit at all.
+    pub fn limited(&self) -> bool {
+        self.limit.is_some()
+    }
+
     /// True once the whole budget is spent.
     pub fn over(&self) -> bool {
         self.spent(1.0)

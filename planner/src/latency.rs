@@ -372,6 +372,11 @@ pub fn floor(exe: &Path, wake: Wake, samples: usize, tag: &str) -> Result<FloorR
         ],
     )?;
     wait_for(&ready, Duration::from_secs(10))?;
+    // The same CPU every run (the delivery runs leave this thread pinned to CPU 0).
+    let _ = apply_rt(&RtSettings {
+        cpu: Some(0),
+        ..RtSettings::default()
+    });
     let ends = floor::open(tag, "ping", "pong")?;
     let notify = wake == Wake::WaitSet;
     let (mut one, mut rtt) = (histogram(), histogram());
@@ -635,11 +640,8 @@ pub fn delivery(
     };
     let stats = Loop::new().run(&mut exec, &mut timed, &MonotonicClock, &stop, cfg.seconds);
     let send = Summary::of(&timed.send_ns);
-    // Back to normal scheduling before waiting for the peer.
-    let _ = apply_rt(&RtSettings {
-        priority: None,
-        ..RtSettings::default()
-    });
+    // Back to normal scheduling before waiting for the peer (the thread stays on CPU 0,
+    // where the floor runs too).
     // SAFETY: SCHED_OTHER with priority 0 is always valid for this process.
     unsafe {
         let p = libc::sched_param { sched_priority: 0 };

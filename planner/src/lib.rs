@@ -153,6 +153,11 @@ fn solve(
         // Out of time: the delay plan, when there is one, is the best plan found so far.
         None if budget.over() => {
             let vertices = rm.delay_plan.clone()?;
+            // Its legs are candidate edges the search may not have reached: check them.
+            for w in vertices.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                space.check_edge(rm.state(a), rm.potentials[a], rm.state(b), rm.potentials[b])?;
+            }
             budget.note(format!("the plan for mu = {mu} is the delay plan"));
             search::Found {
                 vertices,
@@ -210,8 +215,8 @@ pub fn plan_within(
     let roadmap_time = t0.elapsed();
     let adj = Adjacency::new(&roadmap);
     let no_path = |roadmap: &mut Roadmap| {
-        // Out of time, the components are not worth waiting for.
-        if budget.notes().is_empty() {
+        // Under a time limit, the components are not worth waiting for.
+        if !budget.limited() {
             roadmap.check_all(&space);
         } else {
             roadmap.settle();

@@ -465,7 +465,9 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         None => paracord_planner::budget::Budget::unlimited(),
         Some(t) => {
             let t = positive("time-limit", t).map_err(input)?;
-            paracord_planner::budget::Budget::of(std::time::Duration::from_secs_f64(t))
+            let d = std::time::Duration::try_from_secs_f64(t)
+                .map_err(|_| input(anyhow::anyhow!("--time-limit {t} is too large")))?;
+            paracord_planner::budget::Budget::of(d)
         }
     };
     let start = Instant::now();
@@ -1118,7 +1120,8 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
             ));
             let idx = args.robots.iter().position(|&m| m == c.robots).unwrap_or(0);
             let tag = format!("{pid}-{run}-{k}");
-            let port = 40000 + ((pid as u16 % 200) * 100).wrapping_add(k as u16 * 40) % 20000;
+            // Below Linux's ephemeral range (32768 and up), so no outgoing socket holds it.
+            let port = 10000 + ((pid % 100) as u16 * 100 + k as u16 * 40) % 20000;
             dl.push(
                 latency::delivery(&exe, &schedules[idx], c, &tag, port)
                     .map_err(|e| input(e.into()))?,

@@ -194,8 +194,19 @@ impl PairTables {
     /// The grid index nearest to arc length `s` of robot `i`.
     #[inline]
     pub fn snap(&self, i: usize, s: f64) -> usize {
-        // `as` saturates (NaN and negatives give 0), so adding a half and truncating rounds.
-        ((s * self.inv_h + 0.5) as usize).min(self.last[i])
+        // `as` saturates (NaN and negatives give 0), so truncating gives the point below.
+        let below = ((s * self.inv_h) as usize).min(self.last[i]);
+        if below == self.last[i] {
+            return below;
+        }
+        // The last gap may be shorter than h (the goal is at L, not at last * h), so compare
+        // the distances to both neighbours instead of rounding.
+        let up = self.at(i, below + 1);
+        if up - s < s - below as f64 * self.h {
+            below + 1
+        } else {
+            below
+        }
     }
 
     /// The grid indices just below and just above arc length `s` of robot `i` (equal when

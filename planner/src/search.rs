@@ -108,12 +108,6 @@ pub fn astar_within(
         }
         closed[v] = true;
         expanded += 1;
-        if expanded % 32 == 0 && budget.over() {
-            budget.note(format!(
-                "the search (mu = {mu}) stopped after {expanded} vertices"
-            ));
-            return None;
-        }
         if v == GOAL {
             let mut vertices = vec![GOAL];
             let mut c = GOAL;
@@ -127,6 +121,13 @@ pub fn astar_within(
                 cost: gv,
                 expanded,
             });
+        }
+        // A path found at the deadline is kept (the goal is tested first).
+        if expanded % 32 == 0 && budget.over() {
+            budget.note(format!(
+                "the search (mu = {mu}) stopped after {expanded} vertices"
+            ));
+            return None;
         }
         // Edges are checked here, on first use, and the result kept for other searches.
         for &(w, k, forward) in &adj.out[v] {

@@ -200,7 +200,8 @@ impl Space {
     }
 
     /// For sampling: with tables, moves `x` to its nearest grid state and answers from the
-    /// tables (the same answer as [`Space::usable`] there); without, [`Space::usable`].
+    /// tables (the answer of [`Space::usable`] there, but for the `f32` rounding of `d_eij`
+    /// right at `u_max`); without, [`Space::usable`].
     pub fn usable_on_grid(&self, x: &mut [f64]) -> Option<f64> {
         let Some(t) = &self.tables else {
             return self.usable(x);

@@ -99,3 +99,27 @@ fn lazy_search_finds_the_path_of_the_checked_roadmap() {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Snapping picks the nearest grid point, the goal included, though the last gap of a
+    /// path is usually shorter than the others.
+    #[test]
+    fn snap_picks_the_nearest_grid_point_including_the_goal(which in 0..SHIPPED.len(), f in 0.0f64..=1.0) {
+        let space = Space::new(&scenario(SHIPPED[which])).with_tables();
+        let t = space.tables.clone().unwrap();
+        for i in 0..space.dim() {
+            let l = space.lengths[i];
+            prop_assert_eq!(t.at(i, t.snap(i, l)), l, "robot {} goal", i);
+            let s = f * l;
+            let k = t.snap(i, s);
+            let d = (t.at(i, k) - s).abs();
+            prop_assert!(d <= t.spacing() / 2.0 + 1e-12, "robot {i}: {d} from s = {s}");
+            for other in [k.saturating_sub(1), k + 1] {
+                let g = t.at(i, other);
+                prop_assert!((g - s).abs() >= d - 1e-12, "robot {i}: {g} is nearer to {s} than {}", t.at(i, k));
+            }
+        }
+    }
+}
