@@ -310,6 +310,14 @@ impl Executor {
         self.latest.get(i).copied().flatten()
     }
 
+    /// Takes over the newest feedback `other` has seen, with the times it arrived, so that
+    /// an executor started after a waiting one does not hold the fleet in its first cycle
+    /// for a driver whose next report is still on its way.
+    pub fn adopt_feedback(&mut self, other: &Executor) {
+        self.latest = other.latest;
+        self.fresh_ns = other.fresh_ns;
+    }
+
     /// Robots with no feedback, or none newer than the timeout, at `now_ns`.
     pub fn silent_robots(&self, now_ns: u64) -> heapless::Vec<usize, MAX_ROBOTS> {
         let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;

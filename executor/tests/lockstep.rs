@@ -221,3 +221,39 @@ fn same_inputs_same_outputs() {
     };
     assert_eq!(trace(), trace());
 }
+
+/// The binary waits with one executor until every driver reports, then runs a fresh one.
+/// A driver reports every 10 ms, so the fresh executor's first cycle often has nothing new
+/// from some robot: it must start from the waiting executor's feedback, not hold for it.
+#[test]
+fn an_executor_taking_over_from_the_waiting_one_starts_without_a_hold() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let fb = |robot: u32| Feedback {
+        seq: 1,
+        time_ns: 0,
+        s: 0.0,
+        v: 0.0,
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+        setpoint_seq: 0,
+        status: 1,
+        robot,
+    };
+    let mut waiting = Executor::new(sch.clone(), Config::default()).unwrap();
+    waiting.cycle(0, &[Some(fb(0)), Some(fb(1))]);
+    assert_eq!(waiting.hold(), None);
+    // Robot 1's next report has not arrived when the run starts, 10 ms later.
+    let mut fresh = Executor::new(sch.clone(), Config::default()).unwrap();
+    fresh.cycle(10_000_000, &[Some(fb(0)), None]);
+    assert_eq!(fresh.hold(), Some(HoldCause::NoFeedback(1)));
+    let mut adopted = Executor::new(sch, Config::default()).unwrap();
+    adopted.adopt_feedback(&waiting);
+    let mode = adopted.cycle(10_000_000, &[Some(fb(0)), None]).status.mode;
+    assert_eq!(adopted.hold(), None);
+    assert_eq!(mode, Mode::Run as u32);
+    // The adopted reports still age: without new ones the fleet holds after the timeout.
+    let late = (Config::default().feedback_timeout * 1e9) as u64 + 20_000_000;
+    adopted.cycle(late, &[None, None]);
+    assert!(matches!(adopted.hold(), Some(HoldCause::StaleFeedback(_))));
+}

@@ -147,6 +147,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         t0.elapsed().as_secs_f64()
     );
     let mut exec = Executor::new(schedule, config)?;
+    exec.adopt_feedback(&waiting);
     let max_seconds = args
         .max_seconds
         .unwrap_or(3.0 * exec.schedule().makespan() + 30.0);
