@@ -1,0 +1,139 @@
+//! The iceoryx2 link: the executor writes each robot's setpoint to that robot's blackboard
+//! entry and each driver takes only its own, once, and only the newest; feedback and the
+//! executor's status cross per robot. Fleet names are unique per test and process.
+
+use std::time::{Duration, Instant};
+
+use paracord_executor::transport::{DriverPorts, ExecutorPorts, StatusMonitor};
+use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
+
+fn fleet(tag: &str) -> String {
+    format!("transport-{tag}-{}", std::process::id())
+}
+
+fn names(m: usize) -> Vec<String> {
+    (0..m).map(|i| format!("R{i}")).collect()
+}
+
+fn setpoint(robot: u32, seq: u64) -> Setpoint {
+    Setpoint {
+        seq,
+        plan_time: seq as f64 * 0.01,
+        send_time_ns: 0,
+        velocity: robot as f64 + seq as f64 / 100.0,
+        reference_s: 0.0,
+        mode: Mode::Run as u32,
+        robot,
+    }
+}
+
+fn cycle(m: usize, seq: u64) -> Vec<Setpoint> {
+    (0..m as u32).map(|i| setpoint(i, seq)).collect()
+}
+
+/// Polls `f` until it gives something, up to a second.
+fn eventually<T>(mut f: impl FnMut() -> Option<T>) -> Option<T> {
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(1) {
+        if let Some(x) = f() {
+            return Some(x);
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    None
+}
+
+#[test]
+fn every_driver_gets_its_own_newest_setpoint_for_every_fleet_size() {
+    for m in [1usize, 5, 8, 17, 32] {
+        let fleet = fleet(&format!("sizes{m}"));
+        let names = names(m);
+        let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+        let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+        let mut drivers: Vec<DriverPorts> = (0..m)
+            .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
+            .collect();
+        let mut status = ExecutorStatus::initial(m as u32);
+        // Before the first cycle every slot has sequence number 0: nothing to take.
+        assert!(drivers.iter_mut().all(|d| d.newest_setpoint().is_none()));
+        for seq in 1..=3u64 {
+            status.cycle = seq;
+            exec.send(&cycle(m, seq), &status, 1000 + seq);
+        }
+        for (i, d) in drivers.iter_mut().enumerate() {
+            let sp = d.newest_setpoint().expect("a new setpoint");
+            assert_eq!(sp.robot, i as u32, "{m} robots");
+            assert_eq!(sp.seq, 3, "only the newest");
+            assert_eq!(sp.send_time_ns, 1003, "stamped by the executor");
+            assert_eq!(sp.velocity, i as f64 + 0.03);
+            assert!(d.newest_setpoint().is_none(), "taken once");
+        }
+        status.cycle = 4;
+        exec.send(&cycle(m, 4), &status, 1004);
+        for d in &mut drivers {
+            assert_eq!(d.newest_setpoint().map(|s| s.seq), Some(4));
+        }
+    }
+}
+
+#[test]
+fn a_driver_outside_the_fleet_gets_nothing() {
+    let fleet = fleet("outside");
+    let names = names(5);
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    // There is no entry 6 in a fleet of 5.
+    let mut stray = DriverPorts::open(&fleet, "stray", 6).expect("driver ports");
+    let mut status = ExecutorStatus::initial(5);
+    status.cycle = 1;
+    exec.send(&cycle(5, 1), &status, 1);
+    assert!(stray.newest_setpoint().is_none());
+}
+
+#[test]
+fn feedback_and_status_cross_per_robot() {
+    let fleet = fleet("feedback");
+    let names = names(3);
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let drivers: Vec<DriverPorts> = (0..3)
+        .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
+        .collect();
+    let mut monitor = StatusMonitor::open(&fleet, &refs).expect("monitor");
+    for (i, d) in drivers.iter().enumerate() {
+        let fb = Feedback {
+            seq: 1,
+            time_ns: 5,
+            s: i as f64,
+            v: 0.0,
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+            setpoint_seq: 0,
+            status: DriverStatus::Ok as u32,
+            robot: i as u32,
+        };
+        // The publisher connects to the executor's subscriber on its first send or two.
+        let _ = eventually(|| d.send_feedback(fb).then_some(()));
+    }
+    let mut got = [None; 3];
+    let t0 = Instant::now();
+    while got.iter().any(|g: &Option<Feedback>| g.is_none()) && t0.elapsed().as_secs() < 2 {
+        let mut buf = [None; 3];
+        exec.read_feedback(&mut buf);
+        for (g, b) in got.iter_mut().zip(buf) {
+            if b.is_some() {
+                *g = b;
+            }
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    for (i, g) in got.iter().enumerate() {
+        assert_eq!(g.map(|f| f.s), Some(i as f64), "robot {i}");
+    }
+    let mut status = ExecutorStatus::initial(3);
+    status.cycle = 9;
+    exec.send(&cycle(3, 9), &status, 9);
+    let st = eventually(|| monitor.newest_status()).expect("status");
+    assert_eq!(st.cycle, 9);
+}
