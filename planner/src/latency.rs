@@ -23,7 +23,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use hdrhistogram::Histogram;
-use paracord_executor::clock::{monotonic_ns, MonotonicClock};
+use paracord_executor::clock::{monotonic_ns, Clock, MonotonicClock};
 use paracord_executor::control::{Config, Executor};
 use paracord_executor::link::{DriverLink, ExecutorLink};
 use paracord_executor::runner::{apply_rt, Loop, RtSettings};
@@ -347,14 +347,25 @@ mod floor {
 pub struct FloorResult {
     /// How the peer waited.
     pub wake: Wake,
+    /// Pings sent at this rate, Hz (like the executor's cycles), or back to back.
+    pub paced_hz: Option<f64>,
     /// One way, send stamp to the peer's receive stamp.
     pub one_way: Summary,
     /// Round trip.
     pub round_trip: Summary,
 }
 
-/// Runs the floor with `samples` pings (and a warm-up), spawning `exe` as the peer.
-pub fn floor(exe: &Path, wake: Wake, samples: usize, tag: &str) -> Result<FloorResult, BenchError> {
+/// Runs the floor with `samples` pings (and a warm-up), spawning `exe` as the peer. With
+/// `paced_hz` the pings go at that rate, each at an absolute deadline as the executor's
+/// cycles do, so the floor meets the same background noise as a delivery run of the same
+/// length; otherwise back to back.
+pub fn floor(
+    exe: &Path,
+    wake: Wake,
+    samples: usize,
+    tag: &str,
+    paced_hz: Option<f64>,
+) -> Result<FloorResult, BenchError> {
     let dir = tempfile::tempdir().map_err(fail("cannot make a temporary directory"))?;
     let ready = dir.path().join("ready");
     let peer = Peer::spawn(
@@ -380,8 +391,17 @@ pub fn floor(exe: &Path, wake: Wake, samples: usize, tag: &str) -> Result<FloorR
     let ends = floor::open(tag, "ping", "pong")?;
     let notify = wake == Wake::WaitSet;
     let (mut one, mut rtt) = (histogram(), histogram());
-    let warm = samples / 10 + 100;
-    for k in 1..=(warm + samples) as u64 {
+    let warm = match paced_hz {
+        Some(hz) => (hz as usize).clamp(10, 1000),
+        None => samples / 10 + 100,
+    };
+    let period_ns = paced_hz.map(|hz| (1e9 / hz) as u64);
+    let mut deadline = monotonic_ns();
+    let mut seq = 0u64;
+    // One ping-pong: the send stamp, the peer's receive stamp and the pong's arrival.
+    let mut exchange = || -> Result<(u64, u64, u64), BenchError> {
+        seq += 1;
+        let k = seq;
         let t0 = monotonic_ns();
         let mut sp = Setpoint::hold(0);
         sp.seq = k;
@@ -395,9 +415,19 @@ pub fn floor(exe: &Path, wake: Wake, samples: usize, tag: &str) -> Result<FloorR
                 None => return Err(BenchError(format!("no pong for ping {k} within 5 s"))),
             }
         };
-        let t1 = monotonic_ns();
-        if k as usize > warm {
-            let _ = one.record((pong.plan_time as u64).saturating_sub(t0).max(1));
+        Ok((t0, pong.plan_time as u64, monotonic_ns()))
+    };
+    for k in 1..=warm + samples {
+        if let Some(p) = period_ns {
+            deadline += p;
+            MonotonicClock.sleep_until(deadline);
+            // The executor's caches are warm when it sends (it has just run its control
+            // step); so are ours after one unmeasured exchange.
+            exchange()?;
+        }
+        let (t0, got, t1) = exchange()?;
+        if k > warm {
+            let _ = one.record(got.saturating_sub(t0).max(1));
             let _ = rtt.record(t1.saturating_sub(t0).max(1));
         }
     }
@@ -407,6 +437,7 @@ pub fn floor(exe: &Path, wake: Wake, samples: usize, tag: &str) -> Result<FloorR
     peer.finish(Duration::from_secs(5))?;
     Ok(FloorResult {
         wake,
+        paced_hz,
         one_way: Summary::of(&one),
         round_trip: Summary::of(&rtt),
     })
@@ -449,6 +480,10 @@ pub struct DeliveryConfig {
     pub seconds: f64,
 }
 
+/// Every this many cycles the drivers' process polls one robot alone (see
+/// [`DriverSide::own_poll`]); those cycles are left out of the other delivery figures.
+pub const OWN_POLL_EVERY: u64 = 4;
+
 /// What the drivers' process measured.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct DriverSide {
@@ -458,6 +493,14 @@ pub struct DriverSide {
     pub first_robot: Summary,
     /// The last robot's setpoints (written last).
     pub last_robot: Summary,
+    /// One driver's own view: every [`OWN_POLL_EVERY`]th cycle one robot (in turn) is
+    /// polled alone until its setpoint arrives, as its own driver process would poll, so
+    /// the single drivers' process does not add the polling of the others.
+    #[serde(default)]
+    pub own_poll: Summary,
+    /// Setpoints received, counted also in the cycles left out of `delivery`.
+    #[serde(default)]
+    pub received: u64,
     /// Fault feedback sent to every driver holding.
     pub hold_reaction: Summary,
     /// Setpoints whose send stamp was not newer than the previous one of the same robot
@@ -744,6 +787,7 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
     let mut arrived: Vec<Option<(Setpoint, u64)>> = vec![None; m];
     let mut previous: Vec<(u64, u64)> = vec![(0, 0); m];
     let (mut stale_stamps, mut over_one_period) = (0u64, 0u64);
+    let (mut own, mut received, mut round) = (histogram(), 0u64, 0u64);
     // The phase of each trial within the control period, from a fixed-seed generator, so
     // that faults arrive at every point of the executor's cycle.
     let period_ns = (1e9 / a.rate_hz) as u64;
@@ -779,6 +823,34 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
         arrived.iter_mut().for_each(|a| *a = None);
         let mut first_at: Option<u64> = None;
         let mut count = 0;
+        // Every OWN_POLL_EVERY-th cycle, one robot in turn is polled alone first, as its own
+        // driver process would, unless a hold trial is due soon (its fault must come at a
+        // random phase of the cycle, not just after a setpoint arrived).
+        let focus = match trial {
+            Trial::Idle(at)
+                if m > 1
+                    && at > now + 2 * period_ns
+                    && round % OWN_POLL_EVERY == OWN_POLL_EVERY - 1 =>
+            {
+                Some(((round / OWN_POLL_EVERY) % m as u64) as usize)
+            }
+            _ => None,
+        };
+        if let Some(f) = focus {
+            let give_up = now + 2 * period_ns;
+            loop {
+                if let Some(sp) = links[f].newest_setpoint() {
+                    let t = monotonic_ns();
+                    arrived[f] = Some((sp, t));
+                    first_at = Some(t);
+                    count = 1;
+                    break;
+                }
+                if monotonic_ns() > give_up {
+                    break;
+                }
+            }
+        }
         loop {
             for i in 0..m {
                 if arrived[i].is_none() {
@@ -796,12 +868,30 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
                 Some(_) => {}
             }
         }
+        if first_at.is_some() {
+            round += 1;
+        }
         for i in 0..m {
             let Some((sp, got)) = arrived[i] else {
                 continue;
             };
             let lat = got.saturating_sub(sp.send_time_ns).max(1);
-            let _ = all.record(lat);
+            received += 1;
+            match focus {
+                None => {
+                    let _ = all.record(lat);
+                    if i == 0 {
+                        let _ = first.record(lat);
+                    }
+                    if i == m - 1 {
+                        let _ = last.record(lat);
+                    }
+                }
+                Some(f) if f == i => {
+                    let _ = own.record(lat);
+                }
+                Some(_) => {}
+            }
             let (prev_seq, prev_stamp) = previous[i];
             if sp.seq > prev_seq && prev_seq > 0 && sp.send_time_ns <= prev_stamp {
                 stale_stamps += 1;
@@ -809,12 +899,6 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
             previous[i] = (sp.seq, sp.send_time_ns);
             if lat > period_ns {
                 over_one_period += 1;
-            }
-            if i == 0 {
-                let _ = first.record(lat);
-            }
-            if i == m - 1 {
-                let _ = last.record(lat);
             }
             let mode = Mode::from_code(sp.mode);
             if mode == Some(Mode::Stop) {
@@ -856,6 +940,8 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
         delivery: Summary::of(&all),
         first_robot: Summary::of(&first),
         last_robot: Summary::of(&last),
+        own_poll: Summary::of(&own),
+        received,
         hold_reaction: Summary::of(&hold),
         stale_stamps,
         over_one_period,

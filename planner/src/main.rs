@@ -150,6 +150,10 @@ struct BenchLatencyArgs {
     /// Pings of the floor, per wake-up mode and run.
     #[arg(long, default_value_t = 100_000)]
     floor_samples: usize,
+    /// Pings of the paced floor (busy-poll, one ping per period at the highest of
+    /// --rates, like the executor's cycles), per run.
+    #[arg(long, default_value_t = 20_000)]
+    paced_floor_samples: usize,
     /// Setpoints to aim for per configuration (rate x robots x time) ...
     #[arg(long, default_value_t = 100_000)]
     samples: usize,
@@ -1065,8 +1069,11 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
         .context("cannot find this program")
         .map_err(input)?;
     paracord_executor::transport::clean_stale_resources();
+    // One cycle in OWN_POLL_EVERY is measured for one robot alone and left out of the
+    // all-robots figures, so those need proportionally longer runs.
+    let recorded = 1.0 - 1.0 / paracord_planner::latency::OWN_POLL_EVERY as f64;
     let seconds = |rate: f64, m: usize| {
-        (args.samples as f64 / (rate * m as f64)).clamp(3.0, args.max_seconds.max(3.0))
+        (args.samples as f64 / (rate * m as f64 * recorded)).clamp(3.0, args.max_seconds.max(3.0))
     };
     eprintln!("planning the benchmark's schedules ...");
     let mut schedules = Vec::new();
@@ -1091,7 +1098,7 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
             }
         }
     }
-    let total = args.runs as u64 * (2 + configs.len() as u64);
+    let total = args.runs as u64 * (3 + configs.len() as u64);
     let bar = progress_bar(total);
     let pid = std::process::id();
     let mut runs_json = Vec::new();
@@ -1103,11 +1110,23 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
             bar.set_message(format!("run {}: floor, {}", run + 1, wake.name()));
             let tag = format!("{pid}-{run}-{}", wake.name());
             fl.push(
-                latency::floor(&exe, wake, args.floor_samples, &tag)
+                latency::floor(&exe, wake, args.floor_samples, &tag, None)
                     .map_err(|e| input(e.into()))?,
             );
             bar.inc(1);
         }
+        let pace = args.rates.iter().copied().fold(0.0, f64::max);
+        bar.set_message(format!(
+            "run {}: floor, busy-poll paced at {pace} Hz ({:.0} s)",
+            run + 1,
+            args.paced_floor_samples as f64 / pace
+        ));
+        let tag = format!("{pid}-{run}-paced");
+        fl.push(
+            latency::floor(&exe, Wake::Busy, args.paced_floor_samples, &tag, Some(pace))
+                .map_err(|e| input(e.into()))?,
+        );
+        bar.inc(1);
         let mut dl = Vec::new();
         for (k, c) in configs.iter().enumerate() {
             bar.set_message(format!(
@@ -1162,7 +1181,12 @@ fn print_latency(
         "{:<10} {:>8} {:>20} {:>20} {:>20} {:>20} {:>20}",
         "peer", "samples", "p50", "p99", "p99.9", "max", "round trip p50"
     );
-    for (w, name) in ["busy-poll", "waitset"].iter().enumerate() {
+    let paced = floors
+        .first()
+        .and_then(|r| r.get(2))
+        .and_then(|f| f.paced_hz)
+        .map_or("paced".to_string(), |hz| format!("paced {hz} Hz"));
+    for (w, name) in ["busy-poll", "waitset", paced.as_str()].iter().enumerate() {
         let col = |f: &dyn Fn(&paracord_planner::latency::FloorResult) -> f64| {
             range(
                 &floors
@@ -1187,11 +1211,14 @@ fn print_latency(
         );
     }
     println!();
-    println!("setpoint delivery: executor stamp to driver receive (all robots), and p99 over the busy-poll floor's one-way p99 of the same run");
+    println!("(paced: busy-poll, one ping per period at the highest rate, as long as a delivery run: the same background noise)");
+    println!();
+    println!("setpoint delivery: executor stamp to driver receive (all robots), and p99 over the busy-poll floor's one-way p99");
+    println!("of the same run, back to back and paced");
     println!("(seen: setpoints received of those sent; a driver that polls too late sees only the newer one;");
     println!(" send: the executor's time from the stamp until every setpoint and the status are written)");
     println!(
-        "{:<9} {:>5} {:>3} {:>8} {:>7} {:>16} {:>16} {:>16} {:>16} {:>14} {:>16} {:>14}",
+        "{:<9} {:>5} {:>3} {:>8} {:>7} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>16} {:>14}",
         "transport",
         "Hz",
         "m",
@@ -1202,6 +1229,7 @@ fn print_latency(
         "p99.9",
         "max",
         "p99 / floor",
+        "p99 / paced",
         "last - first p50",
         "send p50/p99"
     );
@@ -1216,13 +1244,18 @@ fn print_latency(
             .zip(floors)
             .map(|(d, fl)| d[k].drivers.delivery.p99_us / fl[0].one_way.p99_us)
             .collect();
+        let ratio_paced: Vec<f64> = deliveries
+            .iter()
+            .zip(floors)
+            .filter_map(|(d, fl)| Some(d[k].drivers.delivery.p99_us / fl.get(2)?.one_way.p99_us))
+            .collect();
         let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
         let seen = pick(&|d| {
-            100.0 * d.drivers.delivery.samples as f64
+            100.0 * d.drivers.received as f64
                 / (d.jitter.cycles as f64 * d.config.robots as f64).max(1.0)
         });
         println!(
-            "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>16} {:>14}",
+            "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>16} {:>14}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
@@ -1233,12 +1266,60 @@ fn print_latency(
             range(&pick(&|d| d.drivers.delivery.p999_us)),
             range(&pick(&|d| d.drivers.delivery.max_us)),
             range(&ratio),
+            range(&ratio_paced),
             range(&spread),
             format!(
                 "{:.1}/{:.1}",
                 paracord_planner::bench::median(pick(&|d| d.send.p50_us)).unwrap_or(0.0),
                 paracord_planner::bench::median(pick(&|d| d.send.p99_us)).unwrap_or(0.0)
             )
+        );
+    }
+    println!();
+    println!("one driver's view: every {}th cycle one robot in turn is polled alone, as its own driver process would;", paracord_planner::latency::OWN_POLL_EVERY);
+    println!(
+        "(the table above includes the single drivers' process polling the other robots first)"
+    );
+    println!(
+        "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14}",
+        "transport",
+        "Hz",
+        "m",
+        "samples",
+        "p50",
+        "p99",
+        "p99.9",
+        "max",
+        "p99 / floor",
+        "p99 / paced"
+    );
+    for k in 0..n {
+        let c = &deliveries[0][k].config;
+        let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
+            deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
+        };
+        let ratio: Vec<f64> = deliveries
+            .iter()
+            .zip(floors)
+            .map(|(d, fl)| d[k].drivers.own_poll.p99_us / fl[0].one_way.p99_us)
+            .collect();
+        let ratio_paced: Vec<f64> = deliveries
+            .iter()
+            .zip(floors)
+            .filter_map(|(d, fl)| Some(d[k].drivers.own_poll.p99_us / fl.get(2)?.one_way.p99_us))
+            .collect();
+        println!(
+            "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14}",
+            c.transport.name(),
+            c.rate_hz,
+            c.robots,
+            deliveries[0][k].drivers.own_poll.samples,
+            range(&pick(&|d| d.drivers.own_poll.p50_us)),
+            range(&pick(&|d| d.drivers.own_poll.p99_us)),
+            range(&pick(&|d| d.drivers.own_poll.p999_us)),
+            range(&pick(&|d| d.drivers.own_poll.max_us)),
+            range(&ratio),
+            range(&ratio_paced),
         );
     }
     println!();

@@ -23,6 +23,8 @@ fn a_short_latency_run_measures_every_configuration() {
         "iceoryx2,udp",
         "--floor-samples",
         "2000",
+        "--paced-floor-samples",
+        "500",
         "--samples",
         "100",
         "--max-seconds",
@@ -39,6 +41,7 @@ fn a_short_latency_run_measures_every_configuration() {
     for heading in [
         "floor:",
         "setpoint delivery:",
+        "one driver's view:",
         "hold reaction:",
         "loop jitter:",
     ] {
@@ -63,7 +66,9 @@ fn a_short_latency_run_measures_every_configuration() {
         );
     };
     let floors = run["floor"].as_array().unwrap();
-    assert_eq!(floors.len(), 2, "busy-poll and waitset");
+    assert_eq!(floors.len(), 3, "busy-poll, waitset and paced busy-poll");
+    assert_eq!(floors[2]["paced_hz"].as_f64(), Some(1000.0));
+    assert_eq!(floors[2]["one_way"]["samples"].as_f64(), Some(500.0));
     for f in floors {
         ordered(&f["one_way"], "floor one way");
         ordered(&f["round_trip"], "floor round trip");
@@ -82,6 +87,13 @@ fn a_short_latency_run_measures_every_configuration() {
         assert!(
             samples >= robots * 1000.0,
             "{what}: only {samples} setpoints"
+        );
+        // One robot alone every 4th cycle: a quarter of the cycles, less the hold trials.
+        ordered(&d["drivers"]["own_poll"], &format!("{what}: own poll"));
+        let own = d["drivers"]["own_poll"]["samples"].as_f64().unwrap();
+        assert!(
+            own >= 0.1 * samples / robots,
+            "{what}: only {own} own-poll samples of {samples}"
         );
         ordered(
             &d["drivers"]["hold_reaction"],
