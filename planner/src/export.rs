@@ -305,5 +305,7 @@ pub fn schedule_wire(
         };
         out.extend(postcard::to_allocvec(&knot).map_err(enc)?);
     }
+    let crc = paracord_shared::wire::checksum(&out);
+    out.extend(crc.to_le_bytes());
     Ok(out)
 }

@@ -119,14 +119,15 @@ enum BenchCommand {
     /// Prints a table (medians over the seeds), writes every run to a JSON file and draws
     /// time and peak heap against the number of robots.
     Scale(BenchScaleArgs),
-    /// Latency between processes: the raw iceoryx2 floor (busy-poll and WaitSet),
-    /// setpoint delivery by the executor's own loop over iceoryx2, UDP and Unix sockets at
-    /// 100 Hz and 1 kHz with 2 to 32 robots, hold reaction, and loop jitter.
+    /// Latency between processes: the raw iceoryx2 floor (busy-poll and WaitSet, back to
+    /// back, and busy-poll paced at the control rate), setpoint delivery by the executor's
+    /// own loop over iceoryx2, UDP and Unix sockets at 100 Hz and 1 kHz with 2 to 32 robots
+    /// (all robots, and one driver's own view), hold reaction, and loop jitter.
     ///
-    /// Each run measures the floor first, so ratios are taken within one run. Prints the
+    /// Each run measures the floors first, so ratios are taken within one run. Prints the
     /// medians over the runs with their range, and writes every run to a JSON file. The
     /// executor runs on CPU 0 (SCHED_FIFO 80 and mlockall where granted), the drivers'
-    /// process busy-polls on CPU 1. Takes about 6 minutes a run with the defaults.
+    /// process busy-polls on CPU 1. Takes about 7 minutes a run with the defaults.
     Latency(BenchLatencyArgs),
     /// The other end of `bench latency` (started by it).
     #[command(hide = true)]

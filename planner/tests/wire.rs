@@ -14,9 +14,9 @@ use paracord_planner::schedule::Plan;
 use paracord_planner::space::Space;
 use paracord_shared::geometry::wrap_angle;
 use paracord_shared::wire::{
-    Schedule, WireError, WireHeader, WireKnot, WireRobot, MAX_KNOTS, VERSION,
+    checksum, Schedule, WireError, WireHeader, WireKnot, WireRobot, CHECKSUM_LEN, MAX_KNOTS,
+    VERSION,
 };
-use paracord_shared::MAX_ROBOTS;
 use proptest::prelude::*;
 
 const TOL: f64 = 1e-9;
@@ -111,7 +111,13 @@ impl Parts {
             knots.push(k);
             rest = next;
         }
-        assert!(rest.is_empty());
+        assert_eq!(
+            rest.len(),
+            CHECKSUM_LEN,
+            "the checksum trailer follows the knots"
+        );
+        let body = bytes.len() - CHECKSUM_LEN;
+        assert_eq!(rest, checksum(&bytes[..body]).to_le_bytes());
         Parts {
             header,
             robots,
@@ -127,6 +133,8 @@ impl Parts {
         for k in &self.knots {
             out.extend(postcard::to_allocvec(k).unwrap());
         }
+        let crc = checksum(&out);
+        out.extend(crc.to_le_bytes());
         out
     }
 }
@@ -246,50 +254,57 @@ fn corruption_target() -> &'static Planned {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
+    /// The checksum makes this strict: every changed byte, wherever it is and whatever
+    /// its new value, is rejected, and the schedule that was there is gone.
     #[test]
-    fn a_corrupted_byte_never_panics_and_never_yields_an_invalid_schedule(
+    fn a_corrupted_byte_is_always_rejected_and_leaves_the_schedule_empty(
         at in any::<prop::sample::Index>(),
         value in any::<u8>(),
     ) {
         let p = corruption_target();
         let mut bytes = p.bytes.clone();
         let at = at.index(bytes.len());
+        prop_assume!(bytes[at] != value);
         bytes[at] = value;
         let mut s = decoded(&p.bytes);
-        match s.decode_from(&bytes) {
-            Err(e) => {
-                prop_assert_eq!(s.dim(), 0, "byte {} = {}: {:?}", at, value, e);
-                prop_assert!(s.is_empty(), "byte {} = {}: {:?}", at, value, e);
-            }
-            Ok(()) => {
-                let m = s.dim();
-                prop_assert!((2..=MAX_ROBOTS).contains(&m));
-                prop_assert!(s.knots.len() >= 2 && s.knots.len() <= MAX_KNOTS);
-                prop_assert_eq!(s.knots[0].t, 0.0);
-                for k in 0..s.knots.len() {
-                    let knot = &s.knots[k];
-                    prop_assert!(knot.t.is_finite(), "byte {} = {}: knot {} t", at, value, k);
-                    if k > 0 {
-                        prop_assert!(knot.t > s.knots[k - 1].t, "byte {} = {}: knot {} t", at, value, k);
-                    }
-                    for i in 0..m {
-                        let (x, l) = (knot.s[i], s.paths[i].length());
-                        // The decoder allows 1e-9 of rounding beyond either end.
-                        prop_assert!(
-                            x.is_finite() && x >= -TOL && x <= l + TOL,
-                            "byte {} = {}: knot {} robot {} at {} of {}", at, value, k, i, x, l
-                        );
-                    }
-                    prop_assert!(knot.s[m..].iter().all(|&x| x == 0.0));
-                }
-                for i in 0..m {
-                    prop_assert!(s.max_speeds[i].is_finite() && s.max_speeds[i] > 0.0);
-                    prop_assert!(!s.names[i].is_empty());
-                }
-                prop_assert!(s.dt.is_finite() && s.dt > 0.0);
-            }
-        }
+        let r = s.decode_from(&bytes);
+        prop_assert!(r.is_err(), "byte {} = {}: accepted", at, value);
+        prop_assert_eq!(s.dim(), 0, "byte {} = {}: {:?}", at, value, r);
+        prop_assert!(s.is_empty(), "byte {} = {}: {:?}", at, value, r);
     }
+}
+
+#[test]
+fn the_checksum_is_the_standard_crc32() {
+    // The check value of CRC-32/ISO-HDLC (zlib's crc32) for the ASCII digits 1 to 9.
+    assert_eq!(checksum(b"123456789"), 0xcbf4_3926);
+}
+
+/// A flipped low bit of a position is still a valid number on its path: only the checksum
+/// can tell, and it does.
+#[test]
+fn a_changed_number_that_still_makes_sense_fails_the_checksum() {
+    let good = &corruption_target().bytes;
+    let body = good.len() - CHECKSUM_LEN;
+    // The last 8 bytes of the body are the last knot's last position (postcard writes an
+    // f64 as 8 little-endian bytes); its lowest byte changes it by about 1e-15 m.
+    let mut bad = good.clone();
+    bad[body - 8] ^= 1;
+    let found = u32::from_le_bytes(good[body..].try_into().unwrap());
+    let want = WireError::Checksum {
+        found,
+        computed: checksum(&bad[..body]),
+    };
+    expect_error(good, &bad, want, "lowest bit of the last position");
+    // The same bytes with their checksum recomputed decode: the structure was fine.
+    let crc = checksum(&bad[..body]).to_le_bytes();
+    bad[body..].copy_from_slice(&crc);
+    let mut s = decoded(good);
+    s.decode_from(&bad).unwrap();
+    assert_ne!(
+        s.knots[s.knots.len() - 1].s[s.dim() - 1],
+        decoded(good).knots[s.knots.len() - 1].s[s.dim() - 1]
+    );
 }
 
 #[test]
@@ -308,10 +323,14 @@ fn another_version_is_rejected_with_its_number() {
     let good = &corruption_target().bytes;
     let (mut header, rest): (WireHeader, _) = postcard::take_from_bytes(good).unwrap();
     assert_eq!(header.version, VERSION);
-    header.version = 2;
-    let mut bad = postcard::to_allocvec(&header).unwrap();
-    bad.extend_from_slice(rest);
-    expect_error(good, &bad, WireError::Version { found: 2 }, "version 2");
+    // Version 1 (before the checksum) and a version from the future.
+    for version in [1, VERSION + 1] {
+        header.version = version;
+        let mut bad = postcard::to_allocvec(&header).unwrap();
+        bad.extend_from_slice(rest);
+        let want = WireError::Version { found: version };
+        expect_error(good, &bad, want, &format!("version {version}"));
+    }
 }
 
 #[test]

@@ -2,9 +2,12 @@
 //! version, decoded in place into fixed-capacity storage ([`Schedule`]).
 //!
 //! The bytes are a [`WireHeader`], then one [`WireRobot`] per robot, then one [`WireKnot`]
-//! per knot, each postcard-encoded. Decoding reads them one at a time, so no large value is
-//! ever built on the stack, and checks everything: a truncated, corrupted, wrong-version or
-//! over-capacity schedule is rejected with a [`WireError`] and leaves the destination empty.
+//! per knot, each postcard-encoded, then the CRC-32 (IEEE, little-endian) of everything
+//! before it. Decoding reads them one at a time, so no large value is ever built on the
+//! stack, and checks everything: a truncated, corrupted, wrong-version or over-capacity
+//! schedule is rejected with a [`WireError`] and leaves the destination empty. The checksum
+//! catches what the structure cannot: a flipped bit in a number that is still a valid
+//! number would otherwise decode as a different, valid-looking schedule.
 
 use core::fmt;
 
@@ -19,8 +22,11 @@ use crate::{MAX_FOOTPRINT_VERTICES, MAX_ROBOTS, MAX_SEGMENTS};
 
 /// First bytes of every encoded schedule.
 pub const MAGIC: [u8; 4] = *b"PCSC";
-/// Version of the encoding; a decoder takes only its own version.
-pub const VERSION: u16 = 1;
+/// Version of the encoding; a decoder takes only its own version. Version 2 added the
+/// checksum trailer.
+pub const VERSION: u16 = 2;
+/// Bytes of the checksum trailer.
+pub const CHECKSUM_LEN: usize = 4;
 /// Largest number of knots in a schedule.
 pub const MAX_KNOTS: usize = 1024;
 /// Longest robot name, bytes.
@@ -28,7 +34,16 @@ pub const MAX_NAME: usize = 32;
 /// Largest encoded schedule, bytes (a bound for shared-memory slices).
 pub const MAX_ENCODED: usize = 64
     + MAX_ROBOTS * (MAX_NAME + 48 + MAX_SEGMENTS * 18 + MAX_FOOTPRINT_VERTICES * 16)
-    + MAX_KNOTS * (10 + 8 * (MAX_ROBOTS + 1));
+    + MAX_KNOTS * (10 + 8 * (MAX_ROBOTS + 1))
+    + CHECKSUM_LEN;
+
+const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// The CRC-32 (IEEE 802.3, as zlib computes it) of `bytes`: the trailer of an encoded
+/// schedule is this over every byte before it.
+pub fn checksum(bytes: &[u8]) -> u32 {
+    CRC32.checksum(bytes)
+}
 
 /// The header of an encoded schedule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -128,7 +143,14 @@ pub enum WireError {
         /// Index of the knot.
         index: usize,
     },
-    /// Bytes are left after the last knot.
+    /// The checksum trailer does not match the bytes before it.
+    Checksum {
+        /// The trailer found.
+        found: u32,
+        /// The checksum of the bytes.
+        computed: u32,
+    },
+    /// Bytes are left after the checksum.
     TrailingBytes {
         /// How many.
         count: usize,
@@ -149,6 +171,10 @@ impl fmt::Display for WireError {
             WireError::BadKnot { index } => write!(
                 f,
                 "knot {index} of the schedule is invalid (wrong length, not finite, time not increasing, or off a path)"
+            ),
+            WireError::Checksum { found, computed } => write!(
+                f,
+                "the schedule's checksum is {found:08x} but its bytes give {computed:08x}: it was corrupted on the way"
             ),
             WireError::TrailingBytes { count } => write!(f, "{count} unexpected bytes after the schedule"),
         }
@@ -333,8 +359,19 @@ impl Schedule {
             }
             let _ = self.knots.push(Knot { t: k.t, s });
         }
-        if !rest.is_empty() {
-            return Err(WireError::TrailingBytes { count: rest.len() });
+        if rest.len() < CHECKSUM_LEN {
+            return Err(WireError::Truncated);
+        }
+        if rest.len() > CHECKSUM_LEN {
+            return Err(WireError::TrailingBytes {
+                count: rest.len() - CHECKSUM_LEN,
+            });
+        }
+        let body = bytes.len() - CHECKSUM_LEN;
+        let found = u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]);
+        let computed = checksum(&bytes[..body]);
+        if found != computed {
+            return Err(WireError::Checksum { found, computed });
         }
         Ok(())
     }
@@ -404,8 +441,8 @@ impl Schedule {
     }
 }
 
-/// Encodes a schedule into `buf` and returns the number of bytes written. `robots` and
-/// `knots` must hold as many items as the header says.
+/// Encodes a schedule into `buf`, with its checksum trailer, and returns the number of
+/// bytes written. `robots` and `knots` must hold as many items as the header says.
 pub fn encode(
     buf: &mut [u8],
     header: &WireHeader,
@@ -435,7 +472,11 @@ pub fn encode(
     for k in knots {
         put(k, buf, &mut used)?;
     }
-    Ok(used)
+    let crc = checksum(&buf[..used]).to_le_bytes();
+    buf.get_mut(used..used + CHECKSUM_LEN)
+        .ok_or(WireError::Truncated)?
+        .copy_from_slice(&crc);
+    Ok(used + CHECKSUM_LEN)
 }
 
 impl core::error::Error for WireError {}
