@@ -3,8 +3,9 @@
 //! anything that is not a well-formed message of a known robot is counted and dropped,
 //! never trusted.
 
-use std::time::{Duration, Instant};
+mod common;
 
+use common::eventually;
 use paracord_executor::link::{DriverLink, ExecutorLink};
 use paracord_executor::sockets::{Endpoint, SocketDriver, SocketExecutor};
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
@@ -34,18 +35,6 @@ fn feedback(robot: u32, seq: u64, s: f64) -> Feedback {
         status: DriverStatus::Ok as u32,
         robot,
     }
-}
-
-/// Polls `f` until it gives something, up to a second (datagrams take microseconds).
-fn eventually<T>(mut f: impl FnMut() -> Option<T>) -> Option<T> {
-    let t0 = Instant::now();
-    while t0.elapsed() < Duration::from_secs(1) {
-        if let Some(x) = f() {
-            return Some(x);
-        }
-        std::thread::sleep(Duration::from_micros(200));
-    }
-    None
 }
 
 fn exchange(ep: Endpoint, raw_to_executor: impl Fn(&[u8])) {

@@ -4,6 +4,9 @@
 
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::eventually;
 use paracord_executor::transport::{DriverPorts, ExecutorPorts, StatusMonitor};
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
 
@@ -29,18 +32,6 @@ fn setpoint(robot: u32, seq: u64) -> Setpoint {
 
 fn cycle(m: usize, seq: u64) -> Vec<Setpoint> {
     (0..m as u32).map(|i| setpoint(i, seq)).collect()
-}
-
-/// Polls `f` until it gives something, up to a second.
-fn eventually<T>(mut f: impl FnMut() -> Option<T>) -> Option<T> {
-    let t0 = Instant::now();
-    while t0.elapsed() < Duration::from_secs(1) {
-        if let Some(x) = f() {
-            return Some(x);
-        }
-        std::thread::sleep(Duration::from_micros(200));
-    }
-    None
 }
 
 #[test]

@@ -1167,6 +1167,22 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
     Ok(())
 }
 
+/// Per run, the p99 of configuration `k` (the summary `of` picks) over the one-way p99 of
+/// that run's floor number `floor` (0 back to back, 2 paced); runs without it are skipped.
+fn p99_over_floor(
+    floors: &[Vec<paracord_planner::latency::FloorResult>],
+    deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
+    k: usize,
+    floor: usize,
+    of: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> &paracord_planner::latency::Summary,
+) -> Vec<f64> {
+    deliveries
+        .iter()
+        .zip(floors)
+        .filter_map(|(d, fl)| Some(of(&d[k]).p99_us / fl.get(floor)?.one_way.p99_us))
+        .collect()
+}
+
 fn print_latency(
     floors: &[Vec<paracord_planner::latency::FloorResult>],
     deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
@@ -1240,16 +1256,8 @@ fn print_latency(
         let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
             deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
         };
-        let ratio: Vec<f64> = deliveries
-            .iter()
-            .zip(floors)
-            .map(|(d, fl)| d[k].drivers.delivery.p99_us / fl[0].one_way.p99_us)
-            .collect();
-        let ratio_paced: Vec<f64> = deliveries
-            .iter()
-            .zip(floors)
-            .filter_map(|(d, fl)| Some(d[k].drivers.delivery.p99_us / fl.get(2)?.one_way.p99_us))
-            .collect();
+        let ratio = p99_over_floor(floors, deliveries, k, 0, &|d| &d.drivers.delivery);
+        let ratio_paced = p99_over_floor(floors, deliveries, k, 2, &|d| &d.drivers.delivery);
         let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
         let seen = pick(&|d| {
             100.0 * d.drivers.received as f64
@@ -1299,16 +1307,8 @@ fn print_latency(
         let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
             deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
         };
-        let ratio: Vec<f64> = deliveries
-            .iter()
-            .zip(floors)
-            .map(|(d, fl)| d[k].drivers.own_poll.p99_us / fl[0].one_way.p99_us)
-            .collect();
-        let ratio_paced: Vec<f64> = deliveries
-            .iter()
-            .zip(floors)
-            .filter_map(|(d, fl)| Some(d[k].drivers.own_poll.p99_us / fl.get(2)?.one_way.p99_us))
-            .collect();
+        let ratio = p99_over_floor(floors, deliveries, k, 0, &|d| &d.drivers.own_poll);
+        let ratio_paced = p99_over_floor(floors, deliveries, k, 2, &|d| &d.drivers.own_poll);
         println!(
             "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14}",
             c.transport.name(),

@@ -1,4 +1,4 @@
-//! Schedules built by hand for the executor's tests.
+//! Schedules built by hand for the executor's tests, and small helpers they share.
 
 #![allow(dead_code)]
 
@@ -60,4 +60,16 @@ pub fn crossing_one_by_one(m: usize, speed: f64) -> Box<Schedule> {
     let mut sch = Box::new(Schedule::new());
     sch.decode_from(&buf[..n]).unwrap();
     sch
+}
+
+/// Polls `f` until it gives something, up to a second (messages take microseconds).
+pub fn eventually<T>(mut f: impl FnMut() -> Option<T>) -> Option<T> {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < std::time::Duration::from_secs(1) {
+        if let Some(x) = f() {
+            return Some(x);
+        }
+        std::thread::sleep(std::time::Duration::from_micros(200));
+    }
+    None
 }
