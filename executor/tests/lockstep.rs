@@ -159,17 +159,9 @@ fn stale_feedback_holds_the_fleet_naming_the_robot_and_resumes() {
     );
 }
 
-#[test]
-fn malformed_and_missing_feedback_hold_and_never_move_robots() {
-    let sch = common::crossing_one_by_one(2, 1.0);
-    let mut exec = Executor::new(sch, Config::default()).unwrap();
-    // Nothing received yet.
-    let out = exec.cycle(0, &[None, None]);
-    assert!(out.setpoints[..2]
-        .iter()
-        .all(|s| s.velocity == 0.0 && s.mode == Mode::Hold as u32));
-    assert_eq!(exec.hold(), Some(HoldCause::NoFeedback(0)));
-    let good = |robot: u32, seq: u64| Feedback {
+/// A well-formed report of robot `robot` at rest at the start of its path.
+fn good(robot: u32, seq: u64) -> Feedback {
+    Feedback {
         seq,
         time_ns: 0,
         s: 0.0,
@@ -180,7 +172,19 @@ fn malformed_and_missing_feedback_hold_and_never_move_robots() {
         setpoint_seq: 0,
         status: 1,
         robot,
-    };
+    }
+}
+
+#[test]
+fn malformed_and_missing_feedback_hold_and_never_move_robots() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = Executor::new(sch, Config::default()).unwrap();
+    // Nothing received yet.
+    let out = exec.cycle(0, &[None, None]);
+    assert!(out.setpoints[..2]
+        .iter()
+        .all(|s| s.velocity == 0.0 && s.mode == Mode::Hold as u32));
+    assert_eq!(exec.hold(), Some(HoldCause::NoFeedback(0)));
     let mut bad = good(1, 1);
     bad.s = f64::NAN;
     let out = exec.cycle(10_000_000, &[Some(good(0, 1)), Some(bad)]);
@@ -228,18 +232,7 @@ fn same_inputs_same_outputs() {
 #[test]
 fn an_executor_taking_over_from_the_waiting_one_starts_without_a_hold() {
     let sch = common::crossing_one_by_one(2, 1.0);
-    let fb = |robot: u32| Feedback {
-        seq: 1,
-        time_ns: 0,
-        s: 0.0,
-        v: 0.0,
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-        setpoint_seq: 0,
-        status: 1,
-        robot,
-    };
+    let fb = |robot: u32| good(robot, 1);
     let mut waiting = Executor::new(sch.clone(), Config::default()).unwrap();
     waiting.cycle(0, &[Some(fb(0)), Some(fb(1))]);
     assert_eq!(waiting.hold(), None);
