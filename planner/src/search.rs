@@ -122,8 +122,10 @@ pub fn astar_within(
                 expanded,
             });
         }
-        // A path found at the deadline is kept (the goal is tested first).
-        if expanded % 32 == 0 && budget.over() {
+        // A path found at the deadline is kept (the goal is tested first). Checked at every
+        // vertex: one expansion can check a dozen edges, each costly with many robots, and
+        // reading the clock costs tens of nanoseconds.
+        if budget.over() {
             budget.note(format!(
                 "the search (mu = {mu}) stopped after {expanded} vertices"
             ));
