@@ -2,7 +2,7 @@
 //! overruns counted and skipped (never caught up in a burst), cycle times recorded in a
 //! preallocated histogram, and the real-time settings of the process.
 //!
-//! Nothing in [`run`]'s loop allocates: the feedback buffer, the histogram and every port
+//! Nothing in [`Loop::run`]'s loop allocates: the feedback buffer, the histogram and every port
 //! are set up before the first cycle.
 
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -117,8 +117,8 @@ fn checked_cost(space: &Space, knots: &[&[f64]], mu: f64) -> Option<f64> {
 
 /// Shortens `path` (states from start to goal) for the cost `L_m + mu * L_s`: each attempt
 /// takes two points on different legs and tries the straight leg between them, and should
-/// that be blocked, one of the other fastest ways ([`fastest_way`]) with a random choice of
-/// which robots go early and which late.
+/// that be blocked, another fastest way between them, with a random choice of which robots
+/// go early and which late.
 pub fn shortcut(
     space: &Space,
     mut path: Vec<Vec<f64>>,
