@@ -1167,19 +1167,28 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
     Ok(())
 }
 
+/// The busy-poll floor of one run: back to back, or paced at the control rate.
+fn busy_floor(
+    run: &[paracord_planner::latency::FloorResult],
+    paced: bool,
+) -> Option<&paracord_planner::latency::FloorResult> {
+    run.iter()
+        .find(|f| f.wake == paracord_planner::latency::Wake::Busy && f.paced_hz.is_some() == paced)
+}
+
 /// Per run, the p99 of configuration `k` (the summary `of` picks) over the one-way p99 of
-/// that run's floor number `floor` (0 back to back, 2 paced); runs without it are skipped.
+/// that run's busy-poll floor, back to back or `paced`; runs without it are skipped.
 fn p99_over_floor(
     floors: &[Vec<paracord_planner::latency::FloorResult>],
     deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
     k: usize,
-    floor: usize,
+    paced: bool,
     of: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> &paracord_planner::latency::Summary,
 ) -> Vec<f64> {
     deliveries
         .iter()
         .zip(floors)
-        .filter_map(|(d, fl)| Some(of(&d[k]).p99_us / fl.get(floor)?.one_way.p99_us))
+        .filter_map(|(d, fl)| Some(of(&d[k]).p99_us / busy_floor(fl, paced)?.one_way.p99_us))
         .collect()
 }
 
@@ -1200,7 +1209,7 @@ fn print_latency(
     );
     let paced = floors
         .first()
-        .and_then(|r| r.get(2))
+        .and_then(|r| busy_floor(r, true))
         .and_then(|f| f.paced_hz)
         .map_or("paced".to_string(), |hz| format!("paced {hz} Hz"));
     for (w, name) in ["busy-poll", "waitset", paced.as_str()].iter().enumerate() {
@@ -1256,8 +1265,8 @@ fn print_latency(
         let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
             deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
         };
-        let ratio = p99_over_floor(floors, deliveries, k, 0, &|d| &d.drivers.delivery);
-        let ratio_paced = p99_over_floor(floors, deliveries, k, 2, &|d| &d.drivers.delivery);
+        let ratio = p99_over_floor(floors, deliveries, k, false, &|d| &d.drivers.delivery);
+        let ratio_paced = p99_over_floor(floors, deliveries, k, true, &|d| &d.drivers.delivery);
         let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
         let seen = pick(&|d| {
             100.0 * d.drivers.received as f64
@@ -1307,8 +1316,8 @@ fn print_latency(
         let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
             deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
         };
-        let ratio = p99_over_floor(floors, deliveries, k, 0, &|d| &d.drivers.own_poll);
-        let ratio_paced = p99_over_floor(floors, deliveries, k, 2, &|d| &d.drivers.own_poll);
+        let ratio = p99_over_floor(floors, deliveries, k, false, &|d| &d.drivers.own_poll);
+        let ratio_paced = p99_over_floor(floors, deliveries, k, true, &|d| &d.drivers.own_poll);
         println!(
             "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14}",
             c.transport.name(),
