@@ -4,6 +4,13 @@
 //! loopback or Unix domain sockets with postcard encoding, for comparison).
 //!
 //! Implementations must not allocate in these methods: they run inside the real-time loop.
+//!
+//! A link may also carry **alarms**: a driver whose reports turn to a fault wakes the
+//! executor at once, so the hold goes out before the next cycle would have started. Over
+//! iceoryx2 that is an event service; over sockets there is none, and a fault is seen at
+//! the next cycle.
+
+use std::os::fd::RawFd;
 
 use paracord_shared::msg::{ExecutorStatus, Feedback, Setpoint};
 
@@ -13,12 +20,22 @@ pub trait ExecutorLink {
     fn read_feedback(&mut self, out: &mut [Option<Feedback>]);
     /// Sends one setpoint per robot, stamped `send_time_ns`, and the executor's status.
     fn send(&mut self, setpoints: &[Setpoint], status: &ExecutorStatus, send_time_ns: u64);
+    /// A file descriptor that becomes readable when a driver raises an alarm, for the loop
+    /// to wait on along with its deadline; `None` (the default) when the link has no alarms.
+    fn alarm_fd(&self) -> Option<RawFd> {
+        None
+    }
+    /// Consumes every pending alarm; true when there was at least one.
+    fn take_alarms(&mut self) -> bool {
+        false
+    }
 }
 
 /// A driver's end.
 pub trait DriverLink {
     /// The newest setpoint, if the executor sent a new one since the last call.
     fn newest_setpoint(&mut self) -> Option<Setpoint>;
-    /// Sends feedback; false when it could not be sent.
+    /// Sends feedback; false when it could not be sent. A link with alarms raises one when
+    /// this robot's reports turn to [`DriverStatus::Fault`](paracord_shared::msg::DriverStatus::Fault).
     fn send_feedback(&mut self, fb: Feedback) -> bool;
 }

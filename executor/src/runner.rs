@@ -2,6 +2,13 @@
 //! overruns counted and skipped (never caught up in a burst), cycle times recorded in a
 //! preallocated histogram, and the real-time settings of the process.
 //!
+//! Between deadlines the loop also waits on the link's alarm (see
+//! [`ExecutorLink::alarm_fd`]): when a driver reports a fault, it runs one extra cycle at
+//! once, so the hold goes out within a wake-up and a cycle instead of up to a period later.
+//! At most one such cycle runs between two deadlines, so a driver raising alarms without
+//! end cannot take more than half the loop's time; further alarms in that period wait for
+//! the deadline's cycle, which reads the same feedback.
+//!
 //! Nothing in [`Loop::run`]'s loop allocates: the feedback buffer, the histogram and every port
 //! are set up before the first cycle.
 
@@ -110,6 +117,8 @@ pub struct LoopStats {
     pub trace: Option<Trace>,
     /// Deadlines missed.
     pub overruns: u64,
+    /// Extra cycles run on a driver's alarm, between deadlines.
+    pub alarm_cycles: u64,
 }
 
 /// The loop's preallocated state.
@@ -184,8 +193,20 @@ impl Loop {
         let t0 = clock.now_ns();
         let mut deadline = t0 + period;
         let mut overruns = 0u64;
+        let mut alarm_cycles = 0u64;
+        // Whether this period has had its alarm cycle (or a wake-up that found no alarm).
+        let mut alarm_spent = false;
         let ending = loop {
-            clock.sleep_until(deadline);
+            let alarm = if alarm_spent { None } else { ports.alarm_fd() };
+            if clock.wait_until_or(deadline, alarm) {
+                alarm_spent = true;
+                if ports.take_alarms() && !exec.finished() {
+                    alarm_cycles += 1;
+                    self.cycle(exec, ports, clock);
+                }
+                continue;
+            }
+            alarm_spent = false;
             let now = clock.now_ns();
             let _ = self.late_ns.record(now.saturating_sub(deadline).max(1));
             if now >= deadline + period {
@@ -209,6 +230,8 @@ impl Loop {
                     Ending::Stopped
                 };
             }
+            // Alarms raised since the last cycle: this one reads their feedback.
+            let _ = ports.take_alarms();
             self.cycle(exec, ports, clock);
             if exec.finished() {
                 // Tell the drivers the run is over.
@@ -223,6 +246,7 @@ impl Loop {
             late_ns: self.late_ns,
             elapsed: (clock.now_ns() - t0) as f64 * 1e-9,
             overruns,
+            alarm_cycles,
             trace: self.trace,
         }
     }
@@ -268,6 +292,13 @@ pub fn summary(exec: &Executor, stats: &LoopStats) -> String {
             h.plan_time,
             h.cycles,
             h.cause.describe(&sch.names)
+        );
+    }
+    if stats.alarm_cycles > 0 {
+        let _ = writeln!(
+            s,
+            "  alarm cycles {} (run at once on a driver's fault report)",
+            stats.alarm_cycles
         );
     }
     let _ = writeln!(

@@ -5,7 +5,11 @@
 //!   executor or driver started later still receives it;
 //! - `paracord/F/setpoints`: a blackboard created by the executor, key `i` holding robot
 //!   i's newest [`Setpoint`] and key [`STATUS_KEY`] the executor's [`ExecutorStatus`];
-//! - `paracord/F/R/feedback`: driver to executor, [`Feedback`] (publish-subscribe).
+//! - `paracord/F/R/feedback`: driver to executor, [`Feedback`] (publish-subscribe);
+//! - `paracord/F/alarm`: an event service. A driver notifies it (event id: its robot
+//!   index) when its reports turn to a fault, right after publishing that feedback, and the
+//!   executor's loop, waiting on the listener's file descriptor as well as its deadline,
+//!   reads the feedback and holds the fleet at once instead of at its next cycle.
 //!
 //! Setpoints and status go through a blackboard because iceoryx2 0.10's publisher
 //! allocates a small reference count for every loaned sample, while a blackboard update
@@ -130,6 +134,23 @@ fn newest<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(sub: &Sub<T>) -> O
     last
 }
 
+/// The fleet's alarm event service (the same settings on every side, so any side may
+/// create it).
+fn alarm_service(
+    node: &Node<ipc::Service>,
+    fleet: &str,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, TransportError> {
+    let name = service_name(fleet, "alarm")?;
+    node.service_builder(&name)
+        .event()
+        .max_notifiers(MAX_NODES)
+        .max_listeners(MAX_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
+        .event_id_max_value(paracord_shared::MAX_ROBOTS)
+        .open_or_create()
+        .map_err(err(&format!("cannot open the service {}", name.as_str())))
+}
+
 fn send<T: std::fmt::Debug + ZeroCopySend + 'static>(publisher: &Pub<T>, value: T) -> bool {
     match publisher.loan_uninit() {
         Ok(sample) => sample.write_payload(value).send().is_ok(),
@@ -151,6 +172,8 @@ pub struct ExecutorPorts {
     _writer: iceoryx2::port::writer::Writer<ipc::Service, u64>,
     _board: Board,
     feedback: Vec<Sub<Feedback>>,
+    alarm: iceoryx2::port::listener::Listener<ipc::Service>,
+    _alarm_service: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
     _node: Node<ipc::Service>,
     /// Sends that failed, counted, never waited for (always 0 with a blackboard).
     pub failed_sends: u64,
@@ -198,15 +221,34 @@ impl ExecutorPorts {
                 &service_name(fleet, &format!("{r}/feedback"))?,
             )?);
         }
+        let alarm_service = alarm_service(&node, fleet)?;
+        let alarm = alarm_service
+            .listener_builder()
+            .create()
+            .map_err(err("cannot listen for the fleet's alarms"))?;
         Ok(ExecutorPorts {
             setpoints,
             status,
             _writer: writer,
             _board: board,
             feedback,
+            alarm,
+            _alarm_service: alarm_service,
             _node: node,
             failed_sends: 0,
         })
+    }
+
+    /// The alarm listener's file descriptor: readable while an alarm is pending.
+    pub fn alarm_fd(&self) -> std::os::fd::RawFd {
+        // SAFETY: the descriptor stays open as long as the listener, which `self` owns; it
+        // is only waited on, never closed or read through this copy.
+        unsafe { self.alarm.file_descriptor().native_handle() }
+    }
+
+    /// Consumes every pending alarm; true when there was at least one.
+    pub fn take_alarms(&mut self) -> bool {
+        matches!(self.alarm.try_wait(|_| {}), Ok(n) if n > 0)
     }
 
     /// The newest feedback of each robot since the last call (`None`: nothing new).
@@ -234,6 +276,14 @@ impl crate::link::ExecutorLink for ExecutorPorts {
 
     fn send(&mut self, setpoints: &[Setpoint], status: &ExecutorStatus, send_time_ns: u64) {
         ExecutorPorts::send(self, setpoints, status, send_time_ns)
+    }
+
+    fn alarm_fd(&self) -> Option<std::os::fd::RawFd> {
+        Some(ExecutorPorts::alarm_fd(self))
+    }
+
+    fn take_alarms(&mut self) -> bool {
+        ExecutorPorts::take_alarms(self)
     }
 }
 
@@ -297,6 +347,9 @@ pub struct DriverPorts {
     setpoint: BoardEntry<Setpoint>,
     last_seq: Option<u64>,
     feedback: Pub<Feedback>,
+    alarm: iceoryx2::port::notifier::Notifier<ipc::Service>,
+    _alarm_service: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    faulted: std::cell::Cell<bool>,
     fleet: String,
     node: Node<ipc::Service>,
 }
@@ -308,10 +361,19 @@ impl DriverPorts {
         let node = node(&format!("paracord-driver-{fleet}-{robot}"))?;
         let feedback =
             publisher::<Feedback>(&node, &service_name(fleet, &format!("{robot}/feedback"))?)?;
+        let alarm_service = alarm_service(&node, fleet)?;
+        let alarm = alarm_service
+            .notifier_builder()
+            .default_event_id(EventId::new(index as usize))
+            .create()
+            .map_err(err("cannot raise the fleet's alarms"))?;
         Ok(DriverPorts {
             setpoint: BoardEntry::new(index as u64),
             last_seq: None,
             feedback,
+            alarm,
+            _alarm_service: alarm_service,
+            faulted: std::cell::Cell::new(false),
             fleet: fleet.to_string(),
             node,
         })
@@ -327,9 +389,17 @@ impl DriverPorts {
         Some(sp)
     }
 
-    /// Publishes feedback; false when it could not be sent.
+    /// Publishes feedback; false when it could not be sent. When this robot's reports turn
+    /// to a fault, it then raises the fleet's alarm, so the executor holds at once.
     pub fn send_feedback(&self, fb: Feedback) -> bool {
-        send(&self.feedback, fb)
+        let sent = send(&self.feedback, fb);
+        let fault = fb.status == paracord_shared::msg::DriverStatus::Fault as u32;
+        if sent && fault && !self.faulted.get() {
+            let _ = self.alarm.notify();
+        }
+        // Until a fault report has gone out, the next one still raises the alarm.
+        self.faulted.set(fault && (sent || self.faulted.get()));
+        sent
     }
 }
 

@@ -140,12 +140,14 @@ fn prove_the_counter_is_active() {
 type OpenDrivers = Box<dyn FnOnce() -> Vec<Box<dyn DriverLink>> + Send>;
 
 /// Simulated drivers of every robot on one thread, until `stop`; publishes each robot's
-/// true s (f64 bits) to `s_bits`.
+/// true s (f64 bits) to `s_bits`. With `faults`, robot 0 reports a fault for the first 5 ms
+/// of every 50 ms, raising an alarm each time.
 fn drive(
     open: OpenDrivers,
     mut sims: Vec<SimRobot>,
     stop: Arc<AtomicBool>,
     s_bits: Arc<Vec<AtomicU64>>,
+    faults: bool,
 ) {
     let mut ports = open();
     while !stop.load(Ordering::Relaxed) {
@@ -155,7 +157,11 @@ fn drive(
                 sim.apply(now, &sp);
             }
             sim.step(now);
-            p.send_feedback(sim.feedback(now));
+            let mut fb = sim.feedback(now);
+            if faults && i == 0 && now % 50_000_000 < 5_000_000 {
+                fb.status = paracord_shared::msg::DriverStatus::Fault as u32;
+            }
+            p.send_feedback(fb);
             s_bits[i].store(sim.s().to_bits(), Ordering::Relaxed);
         }
         std::thread::sleep(Duration::from_micros(200));
@@ -241,7 +247,7 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     let s_bits: Arc<Vec<AtomicU64>> = Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
     let driver = {
         let (stop, s_bits) = (stop.clone(), s_bits.clone());
-        std::thread::spawn(move || drive(open, sims, stop, s_bits))
+        std::thread::spawn(move || drive(open, sims, stop, s_bits, false))
     };
     let pause = Duration::from_micros(100);
 
@@ -307,5 +313,96 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
         allocs == 0 && reallocs == 0 && frees == 0,
         "the control loop over {label} touched the heap in {COUNTED_CYCLES} cycles: {allocs} allocations, \
          {reallocs} reallocations, {frees} frees ({bytes} bytes)"
+    );
+}
+
+/// The whole running loop, `Loop::run`, over iceoryx2 while robot 0's driver raises an
+/// alarm every 50 ms: waiting on the deadline and the alarm, the extra cycles on alarms, and
+/// the stop at the end allocate nothing either.
+#[test]
+fn the_running_loop_and_its_alarm_cycles_allocate_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    prove_the_counter_is_active();
+    let fleet = format!("noalloc-alarm-{}", std::process::id());
+    let sch = common::crossing_one_by_one(ROBOTS, 1.0);
+    let names: Vec<String> = sch.names.iter().map(|n| n.to_string()).collect();
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let sims: Vec<SimRobot> = (0..ROBOTS)
+        .map(|i| {
+            SimRobot::new(
+                i as u32,
+                sch.paths[i].clone(),
+                sch.max_speeds[i],
+                SimParams::default(),
+            )
+        })
+        .collect();
+    let open: OpenDrivers = Box::new(move || {
+        names
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                Box::new(DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
+                    as Box<dyn DriverLink>
+            })
+            .collect()
+    });
+    let config = Config {
+        rate_hz: 1000.0,
+        ..Config::default()
+    };
+    let mut exec = Executor::new(sch, config).expect("executor");
+    let mut lp = Loop::new();
+    let clock = MonotonicClock;
+    let stop = Arc::new(AtomicBool::new(false));
+    let s_bits: Arc<Vec<AtomicU64>> = Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
+    let driver = {
+        let (stop, s_bits) = (stop.clone(), s_bits.clone());
+        std::thread::spawn(move || drive(open, sims, stop, s_bits, true))
+    };
+
+    // Warm-up (not counted), waiting as the loop does, so every connection and the alarm
+    // path exist: until an alarm has come and every driver has reported, and some more.
+    let t0 = Instant::now();
+    let (mut alarms, mut cycles) = (0u64, 0u64);
+    while alarms < 3 || exec.hold().is_some() || cycles < WARMUP_CYCLES as u64 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "warm-up: {alarms} alarms, hold {:?} after 10 s",
+            exec.hold()
+        );
+        if clock.wait_until_or(clock.now_ns() + 200_000, Some(ports.alarm_fd()))
+            && ports.take_alarms()
+        {
+            alarms += 1;
+        }
+        lp.cycle(&mut exec, &mut ports, &clock);
+        cycles += 1;
+    }
+    let holds0 = exec.stats().hold_count;
+
+    // Counted: the real-time loop itself, for 1.5 s at 1 kHz.
+    let never = AtomicBool::new(false);
+    reset_counts();
+    set_counting(true);
+    let stats = lp.run(&mut exec, &mut ports, &clock, &never, 1.5);
+    set_counting(false);
+    let (allocs, reallocs, frees, bytes) = counts();
+    stop.store(true, Ordering::Relaxed);
+    driver.join().expect("driver thread");
+    let holds = exec.stats().hold_count - holds0;
+    println!(
+        "no_alloc of Loop::run with alarms: {} alarm cycles, {} holds begun, ending {:?}: \
+         {allocs} allocations, {reallocs} reallocations, {frees} frees ({bytes} bytes)",
+        stats.alarm_cycles, holds, stats.ending
+    );
+    assert_eq!(stats.ending, paracord_executor::runner::Ending::TimedOut);
+    assert!(stats.alarm_cycles > 0, "no alarm cycle ran");
+    assert!(holds > 0, "the faults held nothing");
+    assert!(
+        allocs == 0 && reallocs == 0 && frees == 0,
+        "Loop::run with alarms touched the heap: {allocs} allocations, {reallocs} \
+         reallocations, {frees} frees ({bytes} bytes)"
     );
 }

@@ -128,3 +128,69 @@ fn feedback_and_status_cross_per_robot() {
     let st = eventually(|| monitor.newest_status()).expect("status");
     assert_eq!(st.cycle, 9);
 }
+
+fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
+    Feedback {
+        seq,
+        time_ns: seq,
+        s: 0.0,
+        v: 0.0,
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+        setpoint_seq: 0,
+        status: status as u32,
+        robot,
+    }
+}
+
+/// Whether the executor's alarm becomes readable within `ms` milliseconds.
+fn alarm_within(exec: &ExecutorPorts, ms: u64) -> bool {
+    use paracord_executor::clock::{monotonic_ns, Clock, MonotonicClock};
+    MonotonicClock.wait_until_or(monotonic_ns() + ms * 1_000_000, Some(exec.alarm_fd()))
+}
+
+#[test]
+fn a_driver_whose_reports_turn_to_a_fault_raises_one_alarm() {
+    let fleet = fleet("alarm");
+    let names = names(3);
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let drivers: Vec<DriverPorts> = (0..3)
+        .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
+        .collect();
+    assert!(!exec.take_alarms(), "an alarm before any report");
+
+    // Reports without a fault raise nothing.
+    for (i, d) in drivers.iter().enumerate() {
+        assert!(d.send_feedback(report(i as u32, 1, DriverStatus::Ok)));
+        assert!(d.send_feedback(report(i as u32, 2, DriverStatus::Watchdog)));
+    }
+    assert!(!alarm_within(&exec, 50), "an alarm without a fault");
+    assert!(!exec.take_alarms());
+
+    // Robot 1 turns to a fault: one alarm, and its feedback is there to read.
+    assert!(drivers[1].send_feedback(report(1, 3, DriverStatus::Fault)));
+    assert!(alarm_within(&exec, 5_000), "no alarm on a fault");
+    assert!(exec.take_alarms());
+    assert!(!exec.take_alarms(), "an alarm is taken once");
+    let mut fb = [None; 3];
+    exec.read_feedback(&mut fb);
+    assert_eq!(fb[1].map(|f| f.status), Some(DriverStatus::Fault as u32));
+
+    // Still faulted: no new alarm for every report.
+    assert!(drivers[1].send_feedback(report(1, 4, DriverStatus::Fault)));
+    assert!(
+        !alarm_within(&exec, 50),
+        "a second alarm for the same fault"
+    );
+    assert!(!exec.take_alarms());
+
+    // Cleared, then faulted again: a new alarm, from another robot too.
+    assert!(drivers[1].send_feedback(report(1, 5, DriverStatus::Ok)));
+    assert!(drivers[1].send_feedback(report(1, 6, DriverStatus::Fault)));
+    assert!(drivers[2].send_feedback(report(2, 3, DriverStatus::Fault)));
+    assert!(alarm_within(&exec, 5_000), "no alarm on a new fault");
+    assert!(exec.take_alarms());
+    assert!(!alarm_within(&exec, 50));
+}

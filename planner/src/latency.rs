@@ -581,6 +581,14 @@ impl ExecutorLink for TimedLink<'_> {
             .send_ns
             .record(monotonic_ns().saturating_sub(send_time_ns).max(1));
     }
+
+    fn alarm_fd(&self) -> Option<std::os::fd::RawFd> {
+        self.inner.alarm_fd()
+    }
+
+    fn take_alarms(&mut self) -> bool {
+        self.inner.take_alarms()
+    }
 }
 
 /// One delivery run's results.

@@ -1,0 +1,123 @@
+//! A driver's fault report wakes the executor's loop between deadlines: the hold goes out
+//! at once, in an extra cycle, not at the next deadline. The loop runs at 2 Hz on the real
+//! clock, so the next deadline is far (500 ms) from the fault and the extra cycle cannot be
+//! mistaken for a periodic one.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use paracord_executor::clock::{monotonic_ns, MonotonicClock};
+use paracord_executor::control::{Config, Executor, HoldCause};
+use paracord_executor::runner::Loop;
+use paracord_executor::transport::{DriverPorts, ExecutorPorts};
+use paracord_shared::msg::{DriverStatus, Feedback, Mode, Setpoint};
+
+const RATE_HZ: f64 = 2.0;
+const PERIOD_NS: u64 = 500_000_000;
+
+fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
+    Feedback {
+        seq,
+        time_ns: monotonic_ns(),
+        s: 0.0,
+        v: 0.0,
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+        setpoint_seq: 0,
+        status: status as u32,
+        robot,
+    }
+}
+
+/// Both drivers report `status` every 10 ms until robot 0 gets a setpoint that `wanted`
+/// accepts (up to 10 s).
+fn drive(
+    drivers: &mut [DriverPorts],
+    seq: &mut u64,
+    status: [DriverStatus; 2],
+    wanted: impl Fn(&Setpoint) -> bool,
+) -> Option<Setpoint> {
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(10) {
+        *seq += 1;
+        for (i, d) in drivers.iter().enumerate() {
+            d.send_feedback(report(i as u32, *seq, status[i]));
+        }
+        for _ in 0..10 {
+            if let Some(sp) = drivers[0].newest_setpoint().filter(|sp| wanted(sp)) {
+                return Some(sp);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+    None
+}
+
+#[test]
+fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
+    let fleet = format!("alarm-loop-{}", std::process::id());
+    let names: Vec<String> = (0..2).map(|i| format!("R{i}")).collect();
+    // The executor on its own thread (iceoryx2 ports are not Send: opened there).
+    let executor = {
+        let (fleet, names) = (fleet.clone(), names.clone());
+        std::thread::spawn(move || {
+            let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+            let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+            let config = Config {
+                rate_hz: RATE_HZ,
+                feedback_timeout: 5.0,
+                ..Config::default()
+            };
+            let mut exec =
+                Executor::new(common::crossing_one_by_one(2, 1.0), config).expect("executor");
+            let stop = AtomicBool::new(false);
+            let stats = Loop::new().run(&mut exec, &mut ports, &MonotonicClock, &stop, 3.0);
+            (
+                stats.alarm_cycles,
+                exec.stats()
+                    .holds
+                    .iter()
+                    .map(|h| h.cause)
+                    .collect::<Vec<_>>(),
+            )
+        })
+    };
+    let mut drivers: Vec<DriverPorts> = (0..2)
+        .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
+        .collect();
+    let mut seq = 0;
+    let ok = [DriverStatus::Ok; 2];
+    let running = drive(&mut drivers, &mut seq, ok, |sp| sp.mode == Mode::Run as u32)
+        .expect("the executor never ran the fleet");
+    // Well inside the period, robot 0 reports a fault.
+    std::thread::sleep(Duration::from_millis(20));
+    let faulted = [DriverStatus::Fault, DriverStatus::Ok];
+    let fault_ns = monotonic_ns();
+    let held = drive(&mut drivers, &mut seq, faulted, |sp| {
+        sp.mode == Mode::Hold as u32
+    })
+    .expect("the executor never held the fleet");
+    let (alarm_cycles, holds) = executor.join().expect("executor thread");
+
+    assert!(
+        held.send_time_ns > fault_ns,
+        "the hold was sent before the fault"
+    );
+    assert_eq!(
+        held.seq,
+        running.seq + 1,
+        "the hold is not the cycle right after the running one"
+    );
+    // The next periodic cycle is a period after the running one (less its start lateness);
+    // the hold came long before it.
+    assert!(
+        held.send_time_ns < running.send_time_ns + PERIOD_NS / 2,
+        "the hold waited for the deadline: sent {} ms after the last running setpoint",
+        (held.send_time_ns - running.send_time_ns) / 1_000_000
+    );
+    assert_eq!(alarm_cycles, 1, "one alarm, one extra cycle");
+    assert!(holds.contains(&HoldCause::DriverFault(0)), "{holds:?}");
+}
