@@ -7,8 +7,8 @@
 //!
 //! A link may also carry **alarms**: a driver whose reports turn to a fault wakes the
 //! executor at once, so the hold goes out before the next cycle would have started. Over
-//! iceoryx2 that is an event service; over sockets there is none, and a fault is seen at
-//! the next cycle.
+//! iceoryx2 that is an event service; over sockets, a datagram to a second socket of the
+//! executor.
 
 use std::os::fd::RawFd;
 

@@ -7,6 +7,12 @@
 //! Addresses are fixed by the fleet's base: over UDP the executor listens on port `base`
 //! and robot `i` on `base + 1 + i` (all on 127.0.0.1); over Unix sockets they are
 //! `DIR/exec.sock` and `DIR/robot-i.sock`. The status is not sent (drivers do not need it).
+//!
+//! Alarms, as over iceoryx2: a driver whose reports turn to a fault also sends that report
+//! to the executor's alarm socket (UDP port `base + 1 + MAX_ROBOTS`, or `DIR/alarm.sock`),
+//! which the executor's loop waits on along with its deadline. The alarm carries the report
+//! itself, so it holds the fleet even when the feedback socket's queue is full (a Unix
+//! datagram socket queues only `net.unix.max_dgram_qlen`, 10 by default, datagrams).
 //! Nothing here allocates after `open`. Senders are not authenticated: any local process
 //! can reach these sockets (iceoryx2's shared memory has the same trust boundary).
 
@@ -15,7 +21,10 @@ use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
 use std::os::unix::net::{SocketAddr as UnixAddr, UnixDatagram};
 use std::path::{Path, PathBuf};
 
-use paracord_shared::msg::{ExecutorStatus, Feedback, Setpoint};
+use std::os::fd::{AsRawFd, RawFd};
+
+use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Setpoint};
+use paracord_shared::MAX_ROBOTS;
 
 use crate::link::{DriverLink, ExecutorLink};
 use crate::transport::TransportError;
@@ -50,9 +59,13 @@ fn udp_addr(port: u16) -> SocketAddr {
     SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port))
 }
 
+/// The `who` of the executor's alarm socket (one past the last robot's).
+const ALARM: Option<usize> = Some(MAX_ROBOTS);
+
 fn unix_path(dir: &Path, who: Option<usize>) -> PathBuf {
     match who {
         None => dir.join("exec.sock"),
+        ALARM => dir.join("alarm.sock"),
         Some(i) => dir.join(format!("robot-{i}.sock")),
     }
 }
@@ -116,6 +129,13 @@ impl Socket {
         }
     }
 
+    fn raw_fd(&self) -> RawFd {
+        match self {
+            Socket::Udp(s) => s.as_raw_fd(),
+            Socket::Unix(s) => s.as_raw_fd(),
+        }
+    }
+
     /// One datagram into `buf`, or `None` when none is waiting.
     fn recv<'b>(&self, buf: &'b mut [u8; BUF]) -> Option<&'b [u8]> {
         let r = match self {
@@ -134,6 +154,9 @@ impl Socket {
 /// The executor's end over sockets.
 pub struct SocketExecutor {
     socket: Socket,
+    alarm: Socket,
+    /// Fault reports that came with alarms, for the next `read_feedback`.
+    alarmed: [Option<Feedback>; MAX_ROBOTS],
     robots: Vec<Addr>,
     buf: [u8; BUF],
     /// Sends that failed (a driver not listening yet, a full buffer).
@@ -146,11 +169,14 @@ impl SocketExecutor {
     /// Binds the executor's socket at `ep` for `robots` robots.
     pub fn open(ep: &Endpoint, robots: usize) -> Result<SocketExecutor, TransportError> {
         let socket = Socket::bind(ep, None)?;
+        let alarm = Socket::bind(ep, ALARM)?;
         let robots = (0..robots)
             .map(|i| Socket::addr(ep, Some(i)))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(SocketExecutor {
             socket,
+            alarm,
+            alarmed: [None; MAX_ROBOTS],
             robots,
             buf: [0; BUF],
             failed_sends: 0,
@@ -159,9 +185,18 @@ impl SocketExecutor {
     }
 }
 
+/// Keeps `fb` in `out` if it is newer than what is there.
+fn keep_newest(out: &mut Option<Feedback>, fb: Feedback) {
+    if out.is_none_or(|old| old.seq < fb.seq) {
+        *out = Some(fb);
+    }
+}
+
 impl ExecutorLink for SocketExecutor {
     fn read_feedback(&mut self, out: &mut [Option<Feedback>]) {
-        out.iter_mut().for_each(|o| *o = None);
+        for (o, a) in out.iter_mut().zip(self.alarmed.iter_mut()) {
+            *o = a.take();
+        }
         let mut buf = [0u8; BUF];
         // At most a few datagrams per robot per cycle: a flood cannot hold the loop here.
         let mut budget = 4 * out.len().max(1);
@@ -172,10 +207,7 @@ impl ExecutorLink for SocketExecutor {
             };
             match postcard::from_bytes::<Feedback>(bytes) {
                 Ok(fb) if (fb.robot as usize) < out.len() => {
-                    let slot = &mut out[fb.robot as usize];
-                    if slot.is_none_or(|old| old.seq < fb.seq) {
-                        *slot = Some(fb);
-                    }
+                    keep_newest(&mut out[fb.robot as usize], fb)
                 }
                 _ => self.rejected += 1,
             }
@@ -195,12 +227,37 @@ impl ExecutorLink for SocketExecutor {
             }
         }
     }
+
+    fn alarm_fd(&self) -> Option<RawFd> {
+        Some(self.alarm.raw_fd())
+    }
+
+    fn take_alarms(&mut self) -> bool {
+        let mut buf = [0u8; BUF];
+        let mut any = false;
+        // Bounded like the feedback: a flood cannot hold the loop here.
+        for _ in 0..4 * MAX_ROBOTS {
+            let Some(bytes) = self.alarm.recv(&mut buf) else {
+                break;
+            };
+            match postcard::from_bytes::<Feedback>(bytes) {
+                Ok(fb) if (fb.robot as usize) < self.robots.len() => {
+                    keep_newest(&mut self.alarmed[fb.robot as usize], fb);
+                    any = true;
+                }
+                _ => self.rejected += 1,
+            }
+        }
+        any
+    }
 }
 
 /// A driver's end over sockets.
 pub struct SocketDriver {
     socket: Socket,
     executor: Addr,
+    alarm: Addr,
+    faulted: bool,
     index: u32,
     last_seq: Option<u64>,
     buf: [u8; BUF],
@@ -214,6 +271,8 @@ impl SocketDriver {
         Ok(SocketDriver {
             socket: Socket::bind(ep, Some(index as usize))?,
             executor: Socket::addr(ep, None)?,
+            alarm: Socket::addr(ep, ALARM)?,
+            faulted: false,
             index,
             last_seq: None,
             buf: [0; BUF],
@@ -247,16 +306,23 @@ impl DriverLink for SocketDriver {
     }
 
     fn send_feedback(&mut self, fb: Feedback) -> bool {
-        match postcard::to_slice(&fb, &mut self.buf) {
-            Ok(bytes) => self.socket.send_to(bytes, &self.executor),
-            Err(_) => false,
-        }
+        let Ok(bytes) = postcard::to_slice(&fb, &mut self.buf) else {
+            return false;
+        };
+        let sent = self.socket.send_to(bytes, &self.executor);
+        let fault = fb.status == DriverStatus::Fault as u32;
+        // The alarm carries the report, so it does not depend on the feedback getting
+        // through; until one has gone out, the next fault report raises it again.
+        let alarmed = fault && !self.faulted && self.socket.send_to(bytes, &self.alarm);
+        self.faulted = fault && (alarmed || self.faulted);
+        sent
     }
 }
 
 /// Removes the socket files of a Unix endpoint for `robots` robots.
 pub fn remove_unix_sockets(dir: &Path, robots: usize) {
     let _ = std::fs::remove_file(unix_path(dir, None));
+    let _ = std::fs::remove_file(unix_path(dir, ALARM));
     for i in 0..robots {
         let _ = std::fs::remove_file(unix_path(dir, Some(i)));
     }

@@ -191,6 +191,13 @@ fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
     counted_run("iceoryx2", &mut ports, open);
 }
 
+/// A UDP base port of this process's own: the two UDP tests use `base` and `base + 40`, and
+/// each up to 34 ports from it (robots, and the alarm at `base + 33`), all below Linux's
+/// ephemeral ports (32768 and up).
+fn udp_base() -> u16 {
+    20000 + (std::process::id() % 120) as u16 * 100
+}
+
 fn socket_run(label: &str, ep: Endpoint) {
     let mut link = SocketExecutor::open(&ep, ROBOTS).expect("executor socket");
     let open: OpenDrivers = Box::new(move || {
@@ -206,9 +213,7 @@ fn socket_run(label: &str, ep: Endpoint) {
 
 #[test]
 fn the_udp_link_allocates_nothing_either() {
-    // A base port of its own per process, clear of the other tests' ports.
-    let base = 20000 + (std::process::id() % 1000) as u16 * 10;
-    socket_run("udp", Endpoint::Udp(base));
+    socket_run("udp", Endpoint::Udp(udp_base()));
 }
 
 #[test]
@@ -316,28 +321,15 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     );
 }
 
-/// The whole running loop, `Loop::run`, over iceoryx2 while robot 0's driver raises an
-/// alarm every 50 ms: waiting on the deadline and the alarm, the extra cycles on alarms, and
-/// the stop at the end allocate nothing either.
+/// The whole running loop, `Loop::run`, while robot 0's driver raises an alarm every 50 ms:
+/// waiting on the deadline and the alarm, the extra cycles on alarms, and the stop at the
+/// end allocate nothing either. Over iceoryx2 and both socket links.
 #[test]
 fn the_running_loop_and_its_alarm_cycles_allocate_nothing() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    prove_the_counter_is_active();
     let fleet = format!("noalloc-alarm-{}", std::process::id());
-    let sch = common::crossing_one_by_one(ROBOTS, 1.0);
-    let names: Vec<String> = sch.names.iter().map(|n| n.to_string()).collect();
+    let names: Vec<String> = (0..ROBOTS).map(|i| format!("R{i}")).collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
     let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
-    let sims: Vec<SimRobot> = (0..ROBOTS)
-        .map(|i| {
-            SimRobot::new(
-                i as u32,
-                sch.paths[i].clone(),
-                sch.max_speeds[i],
-                SimParams::default(),
-            )
-        })
-        .collect();
     let open: OpenDrivers = Box::new(move || {
         names
             .iter()
@@ -348,6 +340,44 @@ fn the_running_loop_and_its_alarm_cycles_allocate_nothing() {
             })
             .collect()
     });
+    alarm_run("iceoryx2", &mut ports, open);
+}
+
+#[test]
+fn the_running_loop_with_alarms_over_sockets_allocates_nothing() {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    for (label, ep) in [
+        ("udp", Endpoint::Udp(udp_base() + 40)),
+        ("unix", Endpoint::Unix(dir.path().to_path_buf())),
+    ] {
+        let mut link = SocketExecutor::open(&ep, ROBOTS).expect("executor socket");
+        let open: OpenDrivers = Box::new(move || {
+            (0..ROBOTS)
+                .map(|i| {
+                    Box::new(SocketDriver::open(&ep, i as u32).expect("driver socket"))
+                        as Box<dyn DriverLink>
+                })
+                .collect()
+        });
+        alarm_run(label, &mut link, open);
+    }
+}
+
+/// `Loop::run` for 1.5 s at 1 kHz over `ports`, counted, with alarming drivers.
+fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    prove_the_counter_is_active();
+    let sch = common::crossing_one_by_one(ROBOTS, 1.0);
+    let sims: Vec<SimRobot> = (0..ROBOTS)
+        .map(|i| {
+            SimRobot::new(
+                i as u32,
+                sch.paths[i].clone(),
+                sch.max_speeds[i],
+                SimParams::default(),
+            )
+        })
+        .collect();
     let config = Config {
         rate_hz: 1000.0,
         ..Config::default()
@@ -369,40 +399,38 @@ fn the_running_loop_and_its_alarm_cycles_allocate_nothing() {
     while alarms < 3 || exec.hold().is_some() || cycles < WARMUP_CYCLES as u64 {
         assert!(
             t0.elapsed() < Duration::from_secs(10),
-            "warm-up: {alarms} alarms, hold {:?} after 10 s",
+            "warm-up over {label}: {alarms} alarms, hold {:?} after 10 s",
             exec.hold()
         );
-        if clock.wait_until_or(clock.now_ns() + 200_000, Some(ports.alarm_fd()))
-            && ports.take_alarms()
-        {
+        if clock.wait_until_or(clock.now_ns() + 200_000, ports.alarm_fd()) && ports.take_alarms() {
             alarms += 1;
         }
-        lp.cycle(&mut exec, &mut ports, &clock);
+        lp.cycle(&mut exec, ports, &clock);
         cycles += 1;
     }
     let holds0 = exec.stats().hold_count;
 
-    // Counted: the real-time loop itself, for 1.5 s at 1 kHz.
+    // Counted: the real-time loop itself.
     let never = AtomicBool::new(false);
     reset_counts();
     set_counting(true);
-    let stats = lp.run(&mut exec, &mut ports, &clock, &never, 1.5);
+    let stats = lp.run(&mut exec, ports, &clock, &never, 1.5);
     set_counting(false);
     let (allocs, reallocs, frees, bytes) = counts();
     stop.store(true, Ordering::Relaxed);
     driver.join().expect("driver thread");
     let holds = exec.stats().hold_count - holds0;
     println!(
-        "no_alloc of Loop::run with alarms: {} alarm cycles, {} holds begun, ending {:?}: \
-         {allocs} allocations, {reallocs} reallocations, {frees} frees ({bytes} bytes)",
+        "no_alloc of Loop::run with alarms over {label}: {} alarm cycles, {} holds begun, \
+         ending {:?}: {allocs} allocations, {reallocs} reallocations, {frees} frees ({bytes} bytes)",
         stats.alarm_cycles, holds, stats.ending
     );
     assert_eq!(stats.ending, paracord_executor::runner::Ending::TimedOut);
-    assert!(stats.alarm_cycles > 0, "no alarm cycle ran");
-    assert!(holds > 0, "the faults held nothing");
+    assert!(stats.alarm_cycles > 0, "no alarm cycle ran over {label}");
+    assert!(holds > 0, "the faults held nothing over {label}");
     assert!(
         allocs == 0 && reallocs == 0 && frees == 0,
-        "Loop::run with alarms touched the heap: {allocs} allocations, {reallocs} \
-         reallocations, {frees} frees ({bytes} bytes)"
+        "Loop::run with alarms over {label} touched the heap: {allocs} allocations, \
+         {reallocs} reallocations, {frees} frees ({bytes} bytes)"
     );
 }

@@ -99,6 +99,41 @@ fn exchange(ep: Endpoint, raw_to_executor: impl Fn(&[u8])) {
         (exec.rejected >= before + 3).then_some(())
     })
     .expect("three bad datagrams counted as rejected");
+
+    alarms_once_per_fault(&mut exec, &mut d1);
+}
+
+/// Whether the executor's alarm socket becomes readable within `ms` milliseconds.
+fn alarm_within(exec: &SocketExecutor, ms: u64) -> bool {
+    use paracord_executor::clock::{monotonic_ns, Clock, MonotonicClock};
+    MonotonicClock.wait_until_or(monotonic_ns() + ms * 1_000_000, exec.alarm_fd())
+}
+
+/// A driver whose reports turn to a fault raises one alarm; a cleared and new fault another.
+fn alarms_once_per_fault(exec: &mut SocketExecutor, d1: &mut SocketDriver) {
+    assert!(exec.alarm_fd().is_some());
+    assert!(!exec.take_alarms(), "an alarm without a fault");
+    let report = |seq, status: DriverStatus| Feedback {
+        status: status as u32,
+        ..feedback(1, seq, 1.0)
+    };
+    assert!(d1.send_feedback(report(10, DriverStatus::Fault)));
+    assert!(alarm_within(exec, 5_000), "no alarm on a fault");
+    assert!(exec.take_alarms());
+    assert!(!exec.take_alarms(), "an alarm is taken once");
+    // The alarm brought the fault report with it.
+    let mut out = [None; 2];
+    exec.read_feedback(&mut out);
+    assert_eq!(
+        out[1].map(|f| (f.seq, f.status)),
+        Some((10, DriverStatus::Fault as u32))
+    );
+    assert!(d1.send_feedback(report(11, DriverStatus::Fault)));
+    assert!(!alarm_within(exec, 50), "a second alarm for the same fault");
+    assert!(d1.send_feedback(report(12, DriverStatus::Ok)));
+    assert!(d1.send_feedback(report(13, DriverStatus::Fault)));
+    assert!(alarm_within(exec, 5_000), "no alarm on a new fault");
+    assert!(exec.take_alarms());
 }
 
 #[test]
@@ -108,6 +143,31 @@ fn udp_link_delivers_newest_and_rejects_bad_datagrams() {
     exchange(Endpoint::Udp(base), |b| {
         probe.send_to(b, ("127.0.0.1", base)).unwrap();
     });
+}
+
+#[test]
+fn a_fault_report_gets_through_with_its_alarm_when_the_feedback_queue_is_full() {
+    // A Unix datagram socket queues few datagrams (net.unix.max_dgram_qlen, 10 by default):
+    // robot 0 fills the executor's queue, and robot 1's fault report still arrives.
+    let dir = tempfile::tempdir().unwrap();
+    let ep = Endpoint::Unix(dir.path().to_path_buf());
+    let mut exec = SocketExecutor::open(&ep, 2).expect("executor socket");
+    let mut d0 = SocketDriver::open(&ep, 0).expect("driver 0");
+    let mut d1 = SocketDriver::open(&ep, 1).expect("driver 1");
+    let mut seq = 0;
+    while d0.send_feedback(feedback(0, seq, 0.0)) {
+        seq += 1;
+        assert!(seq < 100_000, "the feedback queue never filled");
+    }
+    let fault = Feedback {
+        status: DriverStatus::Fault as u32,
+        ..feedback(1, 1, 3.0)
+    };
+    assert!(!d1.send_feedback(fault), "the feedback queue is full");
+    assert!(exec.take_alarms(), "no alarm");
+    let mut out = [None; 2];
+    exec.read_feedback(&mut out);
+    assert_eq!(out[1].map(|f| f.status), Some(DriverStatus::Fault as u32));
 }
 
 #[test]
