@@ -12,6 +12,8 @@
 //!   the stamp the executor put on it when it began sending the cycle's setpoints.
 //! - **hold reaction**: at intervals robot 0's driver reports a fault; the time from
 //!   sending that feedback until every driver has received a hold setpoint sent after it.
+//!   The fault raises the link's alarm, so the executor runs an extra cycle at once
+//!   ([`paracord_executor::runner`]) rather than at its next deadline.
 //! - **loop jitter**: the lateness of each cycle's start against its deadline, as
 //!   cyclictest reports it, with the real-time settings the executor obtained.
 //!
@@ -606,6 +608,9 @@ pub struct DeliveryResult {
     pub jitter: Jitter,
     /// Deadlines missed.
     pub overruns: u64,
+    /// Extra cycles the executor ran on a driver's alarm (one per hold trial, when the
+    /// alarm gets there before the next deadline).
+    pub alarm_cycles: u64,
     /// What the executor asked of the OS and what it got.
     pub rt: Vec<String>,
 }
@@ -710,6 +715,7 @@ pub fn delivery(
         cycle: Summary::of(&stats.cycle_ns),
         jitter: Jitter::of(&stats.late_ns),
         overruns: stats.overruns,
+        alarm_cycles: stats.alarm_cycles,
         rt,
     })
 }

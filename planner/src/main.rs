@@ -1335,16 +1335,22 @@ fn print_latency(
     println!();
     println!("hold reaction: robot 0's fault feedback sent to every driver holding; target: one period + transport p99");
     println!(
-        "{:<9} {:>5} {:>3} {:>7} {:>16} {:>16} {:>16} {:>12}",
-        "transport", "Hz", "m", "trials", "p50", "p99", "max", "period"
+        "(the fault raises the link's alarm and the executor holds at once, in an extra cycle;"
+    );
+    println!(" alarm cycles: those the executor ran, of the trials, run 1)");
+    println!(
+        "{:<9} {:>5} {:>3} {:>7} {:>16} {:>16} {:>16} {:>12} {:>12}",
+        "transport", "Hz", "m", "trials", "p50", "p99", "max", "target", "alarm cycles"
     );
     for k in 0..n {
         let c = &deliveries[0][k].config;
         let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
             deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
         };
+        let mut p99 = pick(&|d| d.drivers.delivery.p99_us);
+        p99.sort_by(f64::total_cmp);
         println!(
-            "{:<9} {:>5} {:>3} {:>7} {:>16} {:>16} {:>16} {:>12.0}",
+            "{:<9} {:>5} {:>3} {:>7} {:>16} {:>16} {:>16} {:>12.0} {:>12}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
@@ -1352,7 +1358,8 @@ fn print_latency(
             range(&pick(&|d| d.drivers.hold_reaction.p50_us)),
             range(&pick(&|d| d.drivers.hold_reaction.p99_us)),
             range(&pick(&|d| d.drivers.hold_reaction.max_us)),
-            1e6 / c.rate_hz
+            1e6 / c.rate_hz + p99[p99.len() / 2],
+            deliveries[0][k].alarm_cycles
         );
     }
     println!();

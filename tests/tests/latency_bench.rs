@@ -1,6 +1,7 @@
 //! `paracord bench latency` runs as a user runs it: a short run over iceoryx2 and UDP ends
 //! with exit 0, prints its tables and writes JSON whose every figure is a measurement
-//! (samples taken, hold trials completed, ordered percentiles). No time is asserted.
+//! (samples taken, hold trials completed and raising alarms, ordered percentiles). No time
+//! is asserted.
 //! Its own test binary, so that its busy-polling peer never runs beside the real-time
 //! tests.
 
@@ -98,6 +99,12 @@ fn a_short_latency_run_measures_every_configuration() {
         ordered(
             &d["drivers"]["hold_reaction"],
             &format!("{what}: hold reaction"),
+        );
+        // The faults of the hold trials reached the executor as alarms, between deadlines.
+        assert!(
+            d["alarm_cycles"].as_f64().unwrap() >= 1.0,
+            "{what}: no alarm cycle in {} hold trials",
+            d["drivers"]["hold_reaction"]["samples"]
         );
         assert!(
             d["jitter"]["cycles"].as_f64().unwrap() >= 2000.0,
