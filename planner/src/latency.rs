@@ -10,6 +10,10 @@
 //!   Unix datagram sockets ([`paracord_executor::link`]). One process hosts every robot's
 //!   driver end and busy-polls them; the latency of a setpoint is its receive time minus
 //!   the stamp the executor put on it when it began sending the cycle's setpoints.
+//! - **in-run floor**: during each delivery run, a thread of the executor's process sends a
+//!   raw iceoryx2 ping once per period, half a period after the cycles, which the drivers'
+//!   process busy-polls along with the setpoints: the transport's floor in the same minutes
+//!   as the delivery it is compared with.
 //! - **hold reaction**: at intervals robot 0's driver reports a fault; the time from
 //!   sending that feedback until every driver has received a hold setpoint sent after it.
 //!   The fault raises the link's alarm, so the executor runs an extra cycle at once
@@ -503,6 +507,13 @@ pub struct DriverSide {
     /// Setpoints received, counted also in the cycles left out of `delivery`.
     #[serde(default)]
     pub received: u64,
+    /// The in-run floor: raw iceoryx2 pings (a [`Setpoint`], published and busy-polled
+    /// like the floor's) that a thread of the executor's process sends once per period,
+    /// half a period after the cycles, during this delivery run; one way. The same minutes
+    /// of the same machine as the delivery figures, which the floors measured before the
+    /// runs are not.
+    #[serde(default)]
+    pub in_run_floor: Summary,
     /// Fault feedback sent to every driver holding.
     pub hold_reaction: Summary,
     /// Setpoints whose send stamp was not newer than the previous one of the same robot
@@ -694,7 +705,10 @@ pub fn delivery(
         inner: link.as_mut(),
         send_ns: histogram(),
     };
+    let period_ns = (1e9 / cfg.rate_hz) as u64;
+    let pinger = InRunPinger::start(&fleet, monotonic_ns() + period_ns / 2, period_ns)?;
     let stats = Loop::new().run(&mut exec, &mut timed, &MonotonicClock, &stop, cfg.seconds);
+    pinger.stop()?;
     let send = Summary::of(&timed.send_ns);
     // Back to normal scheduling before waiting for the peer (the thread stays on CPU 0,
     // where the floor runs too).
@@ -718,6 +732,67 @@ pub fn delivery(
         alarm_cycles: stats.alarm_cycles,
         rt,
     })
+}
+
+/// The thread of the executor's process that sends the in-run floor's pings: one per
+/// period at `first_ns + k * period_ns`, on CPU 0 with the executor's priority.
+struct InRunPinger {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<Result<(), BenchError>>,
+}
+
+impl InRunPinger {
+    fn start(fleet: &str, first_ns: u64, period_ns: u64) -> Result<InRunPinger, BenchError> {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let thread = {
+            let (stop, fleet) = (stop.clone(), fleet.to_string());
+            std::thread::spawn(move || {
+                // iceoryx2 ports are not Send: opened on this thread.
+                let ends = match floor::open(&fleet, "in-run-ping", "in-run-pong") {
+                    Ok(e) => e,
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(BenchError(e.0.clone())));
+                        return Err(e);
+                    }
+                };
+                let _ = apply_rt(&RtSettings {
+                    lock_memory: false,
+                    priority: Some(80),
+                    cpu: Some(0),
+                });
+                let _ = ready_tx.send(Ok(()));
+                let mut deadline = first_ns;
+                let mut seq = 0;
+                while !stop.load(Ordering::Relaxed) {
+                    MonotonicClock.sleep_until(deadline);
+                    deadline += period_ns;
+                    // An unmeasured ping first (stamp 0): the executor's caches are warm
+                    // when it stamps, after its control step; so are the pinger's then.
+                    for stamp in [None, Some(())] {
+                        seq += 1;
+                        let mut sp = Setpoint::hold(0);
+                        sp.seq = seq;
+                        sp.send_time_ns = stamp.map_or(0, |()| monotonic_ns());
+                        floor::send(&ends, sp, false);
+                    }
+                }
+                Ok(())
+            })
+        };
+        ready_rx
+            .recv()
+            .map_err(|_| BenchError("the in-run pinger did not start".into()))??;
+        Ok(InRunPinger { stop, thread })
+    }
+
+    fn stop(self) -> Result<(), BenchError> {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.thread
+            .join()
+            .map_err(|_| BenchError("the in-run pinger panicked".into()))?
+    }
 }
 
 /// Arguments of the drivers' process.
@@ -787,6 +862,19 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
             )
         })
         .collect();
+    let in_run = floor::open(&a.fleet, "in-run-pong", "in-run-ping")?;
+    let mut in_run_floor = histogram();
+    // Called in every spin loop below, so a ping waits for no setpoint.
+    let mut poll_ping = || {
+        while let Ok(Some(s)) = in_run.subscriber.receive() {
+            let t = monotonic_ns();
+            let stamp = s.payload().send_time_ns;
+            // Stamp 0: the pinger's unmeasured warm-up ping.
+            if stamp > 0 {
+                let _ = in_run_floor.record(t.saturating_sub(stamp).max(1));
+            }
+        }
+    };
     std::fs::write(&a.ready, b"ready").map_err(fail("cannot signal readiness"))?;
     let (mut all, mut first, mut last, mut hold) =
         (histogram(), histogram(), histogram(), histogram());
@@ -813,6 +901,7 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
         phase % period_ns.max(1)
     };
     loop {
+        poll_ping();
         let now = monotonic_ns();
         if now > end || stopped == m {
             break;
@@ -863,6 +952,7 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
                 if monotonic_ns() > give_up {
                     break;
                 }
+                poll_ping();
             }
         }
         loop {
@@ -876,6 +966,7 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
                     }
                 }
             }
+            poll_ping();
             match first_at {
                 None => break,
                 Some(t) if count == m || monotonic_ns().saturating_sub(t) > 100_000 => break,
@@ -956,6 +1047,7 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
         last_robot: Summary::of(&last),
         own_poll: Summary::of(&own),
         received,
+        in_run_floor: Summary::of(&in_run_floor),
         hold_reaction: Summary::of(&hold),
         stale_stamps,
         over_one_period,

@@ -1192,6 +1192,20 @@ fn p99_over_floor(
         .collect()
 }
 
+/// Per run, the p99 of configuration `k` (the summary `of` picks) over the one-way p99 of
+/// the in-run floor measured during that same delivery run; runs without it are skipped.
+fn p99_over_in_run(
+    deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
+    k: usize,
+    of: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> &paracord_planner::latency::Summary,
+) -> Vec<f64> {
+    deliveries
+        .iter()
+        .filter(|d| d[k].drivers.in_run_floor.samples > 0)
+        .map(|d| of(&d[k]).p99_us / d[k].drivers.in_run_floor.p99_us)
+        .collect()
+}
+
 fn print_latency(
     floors: &[Vec<paracord_planner::latency::FloorResult>],
     deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
@@ -1240,11 +1254,11 @@ fn print_latency(
     println!("(paced: busy-poll, one ping per period at the highest rate, as long as a delivery run: the same background noise)");
     println!();
     println!("setpoint delivery: executor stamp to driver receive (all robots), and p99 over the busy-poll floor's one-way p99");
-    println!("of the same run, back to back and paced");
+    println!("of the same run, back to back and paced, and over the in-run floor's (raw pings during this very delivery run)");
     println!("(seen: setpoints received of those sent; a driver that polls too late sees only the newer one;");
     println!(" send: the executor's time from the stamp until every setpoint and the status are written)");
     println!(
-        "{:<9} {:>5} {:>3} {:>8} {:>7} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>16} {:>14}",
+        "{:<9} {:>5} {:>3} {:>8} {:>7} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>14} {:>16} {:>14}",
         "transport",
         "Hz",
         "m",
@@ -1256,6 +1270,7 @@ fn print_latency(
         "max",
         "p99 / floor",
         "p99 / paced",
+        "p99 / in-run",
         "last - first p50",
         "send p50/p99"
     );
@@ -1267,13 +1282,14 @@ fn print_latency(
         };
         let ratio = p99_over_floor(floors, deliveries, k, false, &|d| &d.drivers.delivery);
         let ratio_paced = p99_over_floor(floors, deliveries, k, true, &|d| &d.drivers.delivery);
+        let ratio_in_run = p99_over_in_run(deliveries, k, &|d| &d.drivers.delivery);
         let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
         let seen = pick(&|d| {
             100.0 * d.drivers.received as f64
                 / (d.jitter.cycles as f64 * d.config.robots as f64).max(1.0)
         });
         println!(
-            "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>16} {:>14}",
+            "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>14} {:>16} {:>14}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
@@ -1285,6 +1301,7 @@ fn print_latency(
             range(&pick(&|d| d.drivers.delivery.max_us)),
             range(&ratio),
             range(&ratio_paced),
+            range(&ratio_in_run),
             range(&spread),
             format!(
                 "{:.1}/{:.1}",
@@ -1299,7 +1316,7 @@ fn print_latency(
         "(the table above includes the single drivers' process polling the other robots first)"
     );
     println!(
-        "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14}",
+        "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>14}",
         "transport",
         "Hz",
         "m",
@@ -1309,7 +1326,8 @@ fn print_latency(
         "p99.9",
         "max",
         "p99 / floor",
-        "p99 / paced"
+        "p99 / paced",
+        "p99 / in-run"
     );
     for k in 0..n {
         let c = &deliveries[0][k].config;
@@ -1318,8 +1336,9 @@ fn print_latency(
         };
         let ratio = p99_over_floor(floors, deliveries, k, false, &|d| &d.drivers.own_poll);
         let ratio_paced = p99_over_floor(floors, deliveries, k, true, &|d| &d.drivers.own_poll);
+        let ratio_in_run = p99_over_in_run(deliveries, k, &|d| &d.drivers.own_poll);
         println!(
-            "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14}",
+            "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>14}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
@@ -1330,6 +1349,33 @@ fn print_latency(
             range(&pick(&|d| d.drivers.own_poll.max_us)),
             range(&ratio),
             range(&ratio_paced),
+            range(&ratio_in_run),
+        );
+    }
+    println!();
+    println!("in-run floor: raw iceoryx2 pings from a thread of the executor's process, one per period, half a period");
+    println!(
+        "after the cycles, busy-polled by the drivers' process during each delivery run; one way"
+    );
+    println!(
+        "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16}",
+        "transport", "Hz", "m", "samples", "p50", "p99", "p99.9", "max"
+    );
+    for k in 0..n {
+        let c = &deliveries[0][k].config;
+        let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
+            deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
+        };
+        println!(
+            "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16}",
+            c.transport.name(),
+            c.rate_hz,
+            c.robots,
+            deliveries[0][k].drivers.in_run_floor.samples,
+            range(&pick(&|d| d.drivers.in_run_floor.p50_us)),
+            range(&pick(&|d| d.drivers.in_run_floor.p99_us)),
+            range(&pick(&|d| d.drivers.in_run_floor.p999_us)),
+            range(&pick(&|d| d.drivers.in_run_floor.max_us)),
         );
     }
     println!();

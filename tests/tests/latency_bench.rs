@@ -100,6 +100,17 @@ fn a_short_latency_run_measures_every_configuration() {
             &d["drivers"]["hold_reaction"],
             &format!("{what}: hold reaction"),
         );
+        // The in-run floor: a ping per period during the run itself, less the first ones.
+        ordered(
+            &d["drivers"]["in_run_floor"],
+            &format!("{what}: in-run floor"),
+        );
+        let pings = d["drivers"]["in_run_floor"]["samples"].as_f64().unwrap();
+        let cycles = d["jitter"]["cycles"].as_f64().unwrap();
+        assert!(
+            pings >= 0.5 * cycles,
+            "{what}: {pings} in-run pings in {cycles} cycles"
+        );
         // The faults of the hold trials reached the executor as alarms, between deadlines.
         assert!(
             d["alarm_cycles"].as_f64().unwrap() >= 1.0,
