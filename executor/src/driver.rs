@@ -162,6 +162,8 @@ impl Driver {
     }
 
     /// Reports the robot at `s` along its path moving at `v`; `fault` when it cannot move.
+    /// The first fault report also raises the fleet's alarm, so the executor holds every
+    /// robot at once rather than at its next cycle.
     pub fn report(&mut self, now_ns: u64, s: f64, v: f64, fault: bool) -> bool {
         self.seq += 1;
         let pose = self.path.pose(s);

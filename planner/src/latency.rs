@@ -734,6 +734,10 @@ pub fn delivery(
     })
 }
 
+/// How long the in-run pinger runs after waking before it stamps a ping: about the
+/// executor's control step at 1 kHz (its cycle time p50 is 10 to 60 us here).
+const AWAKE_BEFORE_STAMP_NS: u64 = 20_000;
+
 /// The thread of the executor's process that sends the in-run floor's pings: one per
 /// period at `first_ns + k * period_ns`, on CPU 0 with the executor's priority.
 struct InRunPinger {
@@ -768,8 +772,13 @@ impl InRunPinger {
                 while !stop.load(Ordering::Relaxed) {
                     MonotonicClock.sleep_until(deadline);
                     deadline += period_ns;
-                    // An unmeasured ping first (stamp 0): the executor's caches are warm
-                    // when it stamps, after its control step; so are the pinger's then.
+                    // The executor stamps after its control step, tens of microseconds
+                    // after waking; the pinger runs as long before it stamps, then sends an
+                    // unmeasured ping (stamp 0), so that its caches are as warm.
+                    let awake = monotonic_ns();
+                    while monotonic_ns() < awake + AWAKE_BEFORE_STAMP_NS {
+                        std::hint::spin_loop();
+                    }
                     for stamp in [None, Some(())] {
                         seq += 1;
                         let mut sp = Setpoint::hold(0);

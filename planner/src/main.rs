@@ -1286,7 +1286,7 @@ fn print_latency(
         let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
         let seen = pick(&|d| {
             100.0 * d.drivers.received as f64
-                / (d.jitter.cycles as f64 * d.config.robots as f64).max(1.0)
+                / ((d.jitter.cycles + d.alarm_cycles) as f64 * d.config.robots as f64).max(1.0)
         });
         println!(
             "{:<9} {:>5} {:>3} {:>8} {:>6.1}% {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>14} {:>16} {:>14}",

@@ -13,7 +13,9 @@ use paracord_shared::wire::Schedule;
 
 /// Follows the fleet's schedule in real time: streams setpoints to every robot's driver,
 /// reads their feedback, and slows or holds the fleet when a robot lags, feedback fails
-/// or risk grows. Exit codes: 0 finished, 1 error, 2 stopped by a signal, 3 timed out.
+/// or risk grows. A driver reporting a fault wakes it between cycles (the fleet's alarm),
+/// so that hold goes out at once. Exit codes: 0 finished, 1 error, 2 stopped by a signal,
+/// 3 timed out.
 #[derive(Parser)]
 #[command(name = "paracord-exec", version)]
 struct Args {
