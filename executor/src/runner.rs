@@ -76,6 +76,10 @@ pub fn apply_rt(rt: &RtSettings) -> Vec<String> {
     out
 }
 
+/// Wake-ups on the alarm that find nothing, per period, before the loop stops watching it
+/// until the deadline (a descriptor that stays readable must not make the loop spin).
+const MAX_EMPTY_WAKES: u32 = 4;
+
 static STOP: AtomicBool = AtomicBool::new(false);
 
 extern "C" fn on_signal(_: libc::c_int) {
@@ -119,6 +123,11 @@ pub struct LoopStats {
     pub overruns: u64,
     /// Extra cycles run on a driver's alarm, between deadlines.
     pub alarm_cycles: u64,
+    /// Alarms found pending at a deadline (raised while the loop was not waiting on them,
+    /// or after this period's alarm cycle): that deadline's cycle read their feedback.
+    pub alarms_at_deadline: u64,
+    /// Wake-ups on the alarm's descriptor that found no alarm to take.
+    pub empty_wakes: u64,
 }
 
 /// The loop's preallocated state.
@@ -193,20 +202,27 @@ impl Loop {
         let t0 = clock.now_ns();
         let mut deadline = t0 + period;
         let mut overruns = 0u64;
-        let mut alarm_cycles = 0u64;
-        // Whether this period has had its alarm cycle (or a wake-up that found no alarm).
-        let mut alarm_spent = false;
+        let (mut alarm_cycles, mut alarms_at_deadline, mut empty_wakes) = (0u64, 0u64, 0u64);
+        // Whether this period has had its alarm cycle, and its wake-ups that found none.
+        let (mut alarm_spent, mut empty_in_period) = (false, 0u32);
         let ending = loop {
-            let alarm = if alarm_spent { None } else { ports.alarm_fd() };
+            let watch = !alarm_spent && empty_in_period < MAX_EMPTY_WAKES;
+            let alarm = if watch { ports.alarm_fd() } else { None };
             if clock.wait_until_or(deadline, alarm) {
-                alarm_spent = true;
-                if ports.take_alarms() && !exec.finished() {
+                if !ports.take_alarms() {
+                    // A wake-up whose notification was already taken at the deadline
+                    // (iceoryx2 marks the event before it sends the wake-up): keep
+                    // watching, within bounds.
+                    empty_wakes += 1;
+                    empty_in_period += 1;
+                } else if !exec.finished() {
+                    alarm_spent = true;
                     alarm_cycles += 1;
                     self.cycle(exec, ports, clock);
                 }
                 continue;
             }
-            alarm_spent = false;
+            (alarm_spent, empty_in_period) = (false, 0);
             let now = clock.now_ns();
             let _ = self.late_ns.record(now.saturating_sub(deadline).max(1));
             if now >= deadline + period {
@@ -231,7 +247,9 @@ impl Loop {
                 };
             }
             // Alarms raised since the last cycle: this one reads their feedback.
-            let _ = ports.take_alarms();
+            if ports.take_alarms() {
+                alarms_at_deadline += 1;
+            }
             self.cycle(exec, ports, clock);
             if exec.finished() {
                 // Tell the drivers the run is over.
@@ -247,6 +265,8 @@ impl Loop {
             elapsed: (clock.now_ns() - t0) as f64 * 1e-9,
             overruns,
             alarm_cycles,
+            alarms_at_deadline,
+            empty_wakes,
             trace: self.trace,
         }
     }
@@ -294,11 +314,11 @@ pub fn summary(exec: &Executor, stats: &LoopStats) -> String {
             h.cause.describe(&sch.names)
         );
     }
-    if stats.alarm_cycles > 0 {
+    if stats.alarm_cycles + stats.alarms_at_deadline > 0 {
         let _ = writeln!(
             s,
-            "  alarm cycles {} (run at once on a driver's fault report)",
-            stats.alarm_cycles
+            "  alarm cycles {} (run at once on a driver's fault report), alarms found at a deadline {}",
+            stats.alarm_cycles, stats.alarms_at_deadline
         );
     }
     let _ = writeln!(

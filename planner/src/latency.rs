@@ -622,6 +622,11 @@ pub struct DeliveryResult {
     /// Extra cycles the executor ran on a driver's alarm (one per hold trial, when the
     /// alarm gets there before the next deadline).
     pub alarm_cycles: u64,
+    /// Alarms the executor found pending at a deadline instead (see
+    /// [`paracord_executor::runner::LoopStats::alarms_at_deadline`]).
+    pub alarms_at_deadline: u64,
+    /// Wake-ups on the alarm that found none to take.
+    pub empty_wakes: u64,
     /// What the executor asked of the OS and what it got.
     pub rt: Vec<String>,
 }
@@ -730,6 +735,8 @@ pub fn delivery(
         jitter: Jitter::of(&stats.late_ns),
         overruns: stats.overruns,
         alarm_cycles: stats.alarm_cycles,
+        alarms_at_deadline: stats.alarms_at_deadline,
+        empty_wakes: stats.empty_wakes,
         rt,
     })
 }
