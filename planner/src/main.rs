@@ -127,7 +127,7 @@ enum BenchCommand {
     /// Each run measures the floors first, so ratios are taken within one run. Prints the
     /// medians over the runs with their range, and writes every run to a JSON file. The
     /// executor runs on CPU 0 (SCHED_FIFO 80 and mlockall where granted), the drivers'
-    /// process busy-polls on CPU 1. Takes about 7 minutes a run with the defaults.
+    /// process busy-polls on CPU 1. Takes about 8 minutes a run with the defaults.
     Latency(BenchLatencyArgs),
     /// The other end of `bench latency` (started by it).
     #[command(hide = true)]
