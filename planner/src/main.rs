@@ -122,10 +122,12 @@ enum BenchCommand {
     /// Latency between processes: the raw iceoryx2 floor (busy-poll and WaitSet, back to
     /// back, and busy-poll paced at the control rate), setpoint delivery by the executor's
     /// own loop over iceoryx2, UDP and Unix sockets at 100 Hz and 1 kHz with 2 to 32 robots
-    /// (all robots, and one driver's own view), hold reaction, and loop jitter.
+    /// (all robots, and one driver's own view), hold reaction (a driver's fault raises the
+    /// link's alarm), and loop jitter.
     ///
-    /// Each run measures the floors first, so ratios are taken within one run. Prints the
-    /// medians over the runs with their range, and writes every run to a JSON file. The
+    /// Each run measures the floors first, and an in-run floor (raw iceoryx2 pings) during
+    /// every delivery run, so ratios are taken within one run and the same minutes. Prints
+    /// the medians over the runs with their range, and writes every run to a JSON file. The
     /// executor runs on CPU 0 (SCHED_FIFO 80 and mlockall where granted), the drivers'
     /// process busy-polls on CPU 1. Takes about 8 minutes a run with the defaults.
     Latency(BenchLatencyArgs),
