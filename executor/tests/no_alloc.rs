@@ -168,6 +168,62 @@ fn drive(
     }
 }
 
+/// The test fleet: an executor of `ROBOTS` robots at 1 kHz, and their simulated drivers on
+/// another thread (see [`drive`]).
+struct Fleet {
+    exec: Executor,
+    stop: Arc<AtomicBool>,
+    s_bits: Arc<Vec<AtomicU64>>,
+    driver: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Fleet {
+    fn start(open: OpenDrivers, faults: bool) -> Fleet {
+        let sch = common::crossing_one_by_one(ROBOTS, 1.0);
+        let sims: Vec<SimRobot> = (0..ROBOTS)
+            .map(|i| {
+                SimRobot::new(
+                    i as u32,
+                    sch.paths[i].clone(),
+                    sch.max_speeds[i],
+                    SimParams::default(),
+                )
+            })
+            .collect();
+        let config = Config {
+            rate_hz: 1000.0,
+            ..Config::default()
+        };
+        let exec = Executor::new(sch, config).expect("executor");
+        let stop = Arc::new(AtomicBool::new(false));
+        let s_bits: Arc<Vec<AtomicU64>> =
+            Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
+        let driver = {
+            let (stop, s_bits) = (stop.clone(), s_bits.clone());
+            std::thread::spawn(move || drive(open, sims, stop, s_bits, faults))
+        };
+        Fleet {
+            exec,
+            stop,
+            s_bits,
+            driver: Some(driver),
+        }
+    }
+
+    /// Robot 0's true position along its path, m.
+    fn s0(&self) -> f64 {
+        f64::from_bits(self.s_bits[0].load(Ordering::Relaxed))
+    }
+
+    /// Stops the drivers and waits for their thread.
+    fn stop_drivers(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(d) = self.driver.take() {
+            d.join().expect("driver thread");
+        }
+    }
+}
+
 #[test]
 fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
     let fleet = format!("noalloc-{}", std::process::id());
@@ -229,78 +285,53 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     prove_the_counter_is_active();
 
     // Start-up: everything here may allocate.
-    let sch = common::crossing_one_by_one(ROBOTS, 1.0);
-    let sims: Vec<SimRobot> = (0..ROBOTS)
-        .map(|i| {
-            SimRobot::new(
-                i as u32,
-                sch.paths[i].clone(),
-                sch.max_speeds[i],
-                SimParams::default(),
-            )
-        })
-        .collect();
-    let config = Config {
-        rate_hz: 1000.0,
-        ..Config::default()
-    };
-    let mut exec = Executor::new(sch, config).expect("executor");
+    let mut fleet = Fleet::start(open, false);
     let mut lp = Loop::new();
     let clock = MonotonicClock;
-
-    let stop = Arc::new(AtomicBool::new(false));
-    let s_bits: Arc<Vec<AtomicU64>> = Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
-    let driver = {
-        let (stop, s_bits) = (stop.clone(), s_bits.clone());
-        std::thread::spawn(move || drive(open, sims, stop, s_bits, false))
-    };
     let pause = Duration::from_micros(100);
 
     // Warm-up (not counted): until every driver reports, then a few hundred cycles more so
     // every lazily made connection exists.
     let t0 = Instant::now();
     loop {
-        lp.cycle(&mut exec, ports, &clock);
-        if exec.hold().is_none() {
+        lp.cycle(&mut fleet.exec, ports, &clock);
+        if fleet.exec.hold().is_none() {
             break;
         }
         if t0.elapsed() > Duration::from_secs(10) {
-            stop.store(true, Ordering::Relaxed);
-            let _ = driver.join();
+            let (hold, silent) = (fleet.exec.hold(), fleet.exec.silent_robots(clock.now_ns()));
+            fleet.stop_drivers();
             panic!(
-                "no feedback from every driver after 10 s: still holding ({:?}), silent robots {:?}",
-                exec.hold(),
-                exec.silent_robots(clock.now_ns())
+                "no feedback from every driver after 10 s: still holding ({hold:?}), silent robots {silent:?}"
             );
         }
         std::thread::sleep(pause);
     }
     for _ in 0..WARMUP_CYCLES {
-        lp.cycle(&mut exec, ports, &clock);
+        lp.cycle(&mut fleet.exec, ports, &clock);
         std::thread::sleep(pause);
     }
-    let s0 = f64::from_bits(s_bits[0].load(Ordering::Relaxed));
-    let tau0 = exec.plan_time();
-    let holds0 = exec.stats().hold_count;
-    let cycles0 = exec.stats().cycles;
+    let s0 = fleet.s0();
+    let tau0 = fleet.exec.plan_time();
+    let holds0 = fleet.exec.stats().hold_count;
+    let cycles0 = fleet.exec.stats().cycles;
 
     // Counted: the real-time loop.
     reset_counts();
     set_counting(true);
     for _ in 0..COUNTED_CYCLES {
-        lp.cycle(&mut exec, ports, &clock);
+        lp.cycle(&mut fleet.exec, ports, &clock);
         std::thread::sleep(pause);
     }
     set_counting(false);
     let (allocs, reallocs, frees, bytes) = counts();
 
-    let hold = exec.hold();
-    let tau1 = exec.plan_time();
-    let holds = exec.stats().hold_count - holds0;
-    let cycles = exec.stats().cycles - cycles0;
-    stop.store(true, Ordering::Relaxed);
-    driver.join().expect("driver thread");
-    let s1 = f64::from_bits(s_bits[0].load(Ordering::Relaxed));
+    let hold = fleet.exec.hold();
+    let tau1 = fleet.exec.plan_time();
+    let holds = fleet.exec.stats().hold_count - holds0;
+    let cycles = fleet.exec.stats().cycles - cycles0;
+    fleet.stop_drivers();
+    let s1 = fleet.s0();
     println!(
         "no_alloc over {label}: {cycles} cycles with {ROBOTS} robots: {allocs} allocations, \
          {reallocs} reallocations, {frees} frees ({bytes} bytes); plan time {tau0:.3} -> \
@@ -367,59 +398,37 @@ fn the_running_loop_with_alarms_over_sockets_allocates_nothing() {
 fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     prove_the_counter_is_active();
-    let sch = common::crossing_one_by_one(ROBOTS, 1.0);
-    let sims: Vec<SimRobot> = (0..ROBOTS)
-        .map(|i| {
-            SimRobot::new(
-                i as u32,
-                sch.paths[i].clone(),
-                sch.max_speeds[i],
-                SimParams::default(),
-            )
-        })
-        .collect();
-    let config = Config {
-        rate_hz: 1000.0,
-        ..Config::default()
-    };
-    let mut exec = Executor::new(sch, config).expect("executor");
+    let mut fleet = Fleet::start(open, true);
     let mut lp = Loop::new();
     let clock = MonotonicClock;
-    let stop = Arc::new(AtomicBool::new(false));
-    let s_bits: Arc<Vec<AtomicU64>> = Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
-    let driver = {
-        let (stop, s_bits) = (stop.clone(), s_bits.clone());
-        std::thread::spawn(move || drive(open, sims, stop, s_bits, true))
-    };
 
     // Warm-up (not counted), waiting as the loop does, so every connection and the alarm
     // path exist: until an alarm has come and every driver has reported, and some more.
     let t0 = Instant::now();
     let (mut alarms, mut cycles) = (0u64, 0u64);
-    while alarms < 3 || exec.hold().is_some() || cycles < WARMUP_CYCLES as u64 {
+    while alarms < 3 || fleet.exec.hold().is_some() || cycles < WARMUP_CYCLES as u64 {
         assert!(
             t0.elapsed() < Duration::from_secs(10),
             "warm-up over {label}: {alarms} alarms, hold {:?} after 10 s",
-            exec.hold()
+            fleet.exec.hold()
         );
         if clock.wait_until_or(clock.now_ns() + 200_000, ports.alarm_fd()) && ports.take_alarms() {
             alarms += 1;
         }
-        lp.cycle(&mut exec, ports, &clock);
+        lp.cycle(&mut fleet.exec, ports, &clock);
         cycles += 1;
     }
-    let holds0 = exec.stats().hold_count;
+    let holds0 = fleet.exec.stats().hold_count;
 
     // Counted: the real-time loop itself.
     let never = AtomicBool::new(false);
     reset_counts();
     set_counting(true);
-    let stats = lp.run(&mut exec, ports, &clock, &never, 1.5);
+    let stats = lp.run(&mut fleet.exec, ports, &clock, &never, 1.5);
     set_counting(false);
     let (allocs, reallocs, frees, bytes) = counts();
-    stop.store(true, Ordering::Relaxed);
-    driver.join().expect("driver thread");
-    let holds = exec.stats().hold_count - holds0;
+    let holds = fleet.exec.stats().hold_count - holds0;
+    fleet.stop_drivers();
     println!(
         "no_alloc of Loop::run with alarms over {label}: {} alarm cycles, {} holds begun, \
          ending {:?}: {allocs} allocations, {reallocs} reallocations, {frees} frees ({bytes} bytes)",
