@@ -8,29 +8,15 @@ mod common;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
+use common::report;
 use paracord_executor::clock::{monotonic_ns, MonotonicClock};
 use paracord_executor::control::{Config, Executor, HoldCause};
 use paracord_executor::runner::Loop;
 use paracord_executor::transport::{DriverPorts, ExecutorPorts};
-use paracord_shared::msg::{DriverStatus, Feedback, Mode, Setpoint};
+use paracord_shared::msg::{DriverStatus, Mode, Setpoint};
 
 const RATE_HZ: f64 = 2.0;
 const PERIOD_NS: u64 = 500_000_000;
-
-fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
-    Feedback {
-        seq,
-        time_ns: monotonic_ns(),
-        s: 0.0,
-        v: 0.0,
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-        setpoint_seq: 0,
-        status: status as u32,
-        robot,
-    }
-}
 
 /// Both drivers report `status` every 10 ms until robot 0 gets a setpoint that `wanted`
 /// accepts (up to 10 s).

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 mod common;
 
-use common::eventually;
+use common::{eventually, report};
 use paracord_executor::transport::{DriverPorts, ExecutorPorts, StatusMonitor};
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
 
@@ -93,16 +93,8 @@ fn feedback_and_status_cross_per_robot() {
     let mut monitor = StatusMonitor::open(&fleet, &refs).expect("monitor");
     for (i, d) in drivers.iter().enumerate() {
         let fb = Feedback {
-            seq: 1,
-            time_ns: 5,
             s: i as f64,
-            v: 0.0,
-            x: 0.0,
-            y: 0.0,
-            theta: 0.0,
-            setpoint_seq: 0,
-            status: DriverStatus::Ok as u32,
-            robot: i as u32,
+            ..report(i as u32, 1, DriverStatus::Ok)
         };
         // The publisher connects to the executor's subscriber on its first send or two.
         let _ = eventually(|| d.send_feedback(fb).then_some(()));
@@ -127,21 +119,6 @@ fn feedback_and_status_cross_per_robot() {
     exec.send(&cycle(3, 9), &status, 9);
     let st = eventually(|| monitor.newest_status()).expect("status");
     assert_eq!(st.cycle, 9);
-}
-
-fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
-    Feedback {
-        seq,
-        time_ns: seq,
-        s: 0.0,
-        v: 0.0,
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-        setpoint_seq: 0,
-        status: status as u32,
-        robot,
-    }
 }
 
 /// Whether the executor's alarm becomes readable within `ms` milliseconds.

@@ -2,6 +2,7 @@
 
 #![allow(dead_code)]
 
+use paracord_shared::msg::{DriverStatus, Feedback};
 use paracord_shared::wire::{
     encode, Schedule, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION,
 };
@@ -72,4 +73,20 @@ pub fn eventually<T>(mut f: impl FnMut() -> Option<T>) -> Option<T> {
         std::thread::sleep(std::time::Duration::from_micros(200));
     }
     None
+}
+
+/// A report of robot `robot` at the start of its path, numbered `seq` (also its time, ns).
+pub fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
+    Feedback {
+        seq,
+        time_ns: seq,
+        s: 0.0,
+        v: 0.0,
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+        setpoint_seq: 0,
+        status: status as u32,
+        robot,
+    }
 }
