@@ -1208,6 +1208,24 @@ fn p99_over_in_run(
         .collect()
 }
 
+/// The p50, p99, p99.9 and max of configuration `k` (the summary `of` picks), each as the
+/// median and range over the runs.
+fn percentiles(
+    deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
+    k: usize,
+    of: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> &paracord_planner::latency::Summary,
+) -> [String; 4] {
+    let col = |f: fn(&paracord_planner::latency::Summary) -> f64| {
+        range(&deliveries.iter().map(|d| f(of(&d[k]))).collect::<Vec<_>>())
+    };
+    [
+        col(|s| s.p50_us),
+        col(|s| s.p99_us),
+        col(|s| s.p999_us),
+        col(|s| s.max_us),
+    ]
+}
+
 fn print_latency(
     floors: &[Vec<paracord_planner::latency::FloorResult>],
     deliveries: &[Vec<paracord_planner::latency::DeliveryResult>],
@@ -1285,6 +1303,7 @@ fn print_latency(
         let ratio = p99_over_floor(floors, deliveries, k, false, &|d| &d.drivers.delivery);
         let ratio_paced = p99_over_floor(floors, deliveries, k, true, &|d| &d.drivers.delivery);
         let ratio_in_run = p99_over_in_run(deliveries, k, &|d| &d.drivers.delivery);
+        let [p50, p99, p999, max] = percentiles(deliveries, k, &|d| &d.drivers.delivery);
         let spread = pick(&|d| d.drivers.last_robot.p50_us - d.drivers.first_robot.p50_us);
         let seen = pick(&|d| {
             100.0 * d.drivers.received as f64
@@ -1297,10 +1316,10 @@ fn print_latency(
             c.robots,
             deliveries[0][k].drivers.delivery.samples,
             paracord_planner::bench::median(seen).unwrap_or(0.0),
-            range(&pick(&|d| d.drivers.delivery.p50_us)),
-            range(&pick(&|d| d.drivers.delivery.p99_us)),
-            range(&pick(&|d| d.drivers.delivery.p999_us)),
-            range(&pick(&|d| d.drivers.delivery.max_us)),
+            p50,
+            p99,
+            p999,
+            max,
             range(&ratio),
             range(&ratio_paced),
             range(&ratio_in_run),
@@ -1333,22 +1352,20 @@ fn print_latency(
     );
     for k in 0..n {
         let c = &deliveries[0][k].config;
-        let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
-            deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
-        };
         let ratio = p99_over_floor(floors, deliveries, k, false, &|d| &d.drivers.own_poll);
         let ratio_paced = p99_over_floor(floors, deliveries, k, true, &|d| &d.drivers.own_poll);
         let ratio_in_run = p99_over_in_run(deliveries, k, &|d| &d.drivers.own_poll);
+        let [p50, p99, p999, max] = percentiles(deliveries, k, &|d| &d.drivers.own_poll);
         println!(
             "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16} {:>14} {:>14} {:>14}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
             deliveries[0][k].drivers.own_poll.samples,
-            range(&pick(&|d| d.drivers.own_poll.p50_us)),
-            range(&pick(&|d| d.drivers.own_poll.p99_us)),
-            range(&pick(&|d| d.drivers.own_poll.p999_us)),
-            range(&pick(&|d| d.drivers.own_poll.max_us)),
+            p50,
+            p99,
+            p999,
+            max,
             range(&ratio),
             range(&ratio_paced),
             range(&ratio_in_run),
@@ -1365,19 +1382,17 @@ fn print_latency(
     );
     for k in 0..n {
         let c = &deliveries[0][k].config;
-        let pick = |f: &dyn Fn(&paracord_planner::latency::DeliveryResult) -> f64| {
-            deliveries.iter().map(|d| f(&d[k])).collect::<Vec<_>>()
-        };
+        let [p50, p99, p999, max] = percentiles(deliveries, k, &|d| &d.drivers.in_run_floor);
         println!(
             "{:<9} {:>5} {:>3} {:>8} {:>16} {:>16} {:>16} {:>16}",
             c.transport.name(),
             c.rate_hz,
             c.robots,
             deliveries[0][k].drivers.in_run_floor.samples,
-            range(&pick(&|d| d.drivers.in_run_floor.p50_us)),
-            range(&pick(&|d| d.drivers.in_run_floor.p99_us)),
-            range(&pick(&|d| d.drivers.in_run_floor.p999_us)),
-            range(&pick(&|d| d.drivers.in_run_floor.max_us)),
+            p50,
+            p99,
+            p999,
+            max,
         );
     }
     println!();
