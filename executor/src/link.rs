@@ -12,7 +12,7 @@
 
 use std::os::fd::RawFd;
 
-use paracord_shared::msg::{ExecutorStatus, Feedback, Setpoint};
+use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Setpoint};
 
 /// The executor's end.
 pub trait ExecutorLink {
@@ -38,4 +38,21 @@ pub trait DriverLink {
     /// Sends feedback; false when it could not be sent. A link with alarms raises one when
     /// this robot's reports turn to [`DriverStatus::Fault`](paracord_shared::msg::DriverStatus::Fault).
     fn send_feedback(&mut self, fb: Feedback) -> bool;
+}
+
+/// A driver end's alarm rule, the same on every link: raise the alarm when this robot's
+/// reports turn to a fault, once per fault, and again on the next fault report if raising it
+/// failed.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FaultEdge {
+    raised: bool,
+}
+
+impl FaultEdge {
+    /// For the report `fb` about to go out: calls `raise` (true when the alarm went out) if
+    /// `fb` is a fault whose alarm has not been raised yet.
+    pub fn report(&mut self, fb: &Feedback, raise: impl FnOnce() -> bool) {
+        let fault = fb.status == DriverStatus::Fault as u32;
+        self.raised = fault && (self.raised || raise());
+    }
 }

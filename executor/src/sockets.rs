@@ -23,10 +23,10 @@ use std::path::{Path, PathBuf};
 
 use std::os::fd::{AsRawFd, RawFd};
 
-use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Setpoint};
+use paracord_shared::msg::{ExecutorStatus, Feedback, Setpoint};
 use paracord_shared::MAX_ROBOTS;
 
-use crate::link::{DriverLink, ExecutorLink};
+use crate::link::{DriverLink, ExecutorLink, FaultEdge};
 use crate::transport::TransportError;
 
 /// Largest encoded message, bytes (postcard of a Feedback is under 80).
@@ -257,7 +257,7 @@ pub struct SocketDriver {
     socket: Socket,
     executor: Addr,
     alarm: Addr,
-    faulted: bool,
+    faulted: FaultEdge,
     index: u32,
     last_seq: Option<u64>,
     buf: [u8; BUF],
@@ -272,7 +272,7 @@ impl SocketDriver {
             socket: Socket::bind(ep, Some(index as usize))?,
             executor: Socket::addr(ep, None)?,
             alarm: Socket::addr(ep, ALARM)?,
-            faulted: false,
+            faulted: FaultEdge::default(),
             index,
             last_seq: None,
             buf: [0; BUF],
@@ -310,11 +310,10 @@ impl DriverLink for SocketDriver {
             return false;
         };
         let sent = self.socket.send_to(bytes, &self.executor);
-        let fault = fb.status == DriverStatus::Fault as u32;
         // The alarm carries the report, so it does not depend on the feedback getting
-        // through; until one has gone out, the next fault report raises it again.
-        let alarmed = fault && !self.faulted && self.socket.send_to(bytes, &self.alarm);
-        self.faulted = fault && (alarmed || self.faulted);
+        // through.
+        let (socket, alarm) = (&self.socket, &self.alarm);
+        self.faulted.report(&fb, || socket.send_to(bytes, alarm));
         sent
     }
 }

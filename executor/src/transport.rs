@@ -349,7 +349,7 @@ pub struct DriverPorts {
     feedback: Pub<Feedback>,
     alarm: iceoryx2::port::notifier::Notifier<ipc::Service>,
     _alarm_service: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
-    faulted: std::cell::Cell<bool>,
+    faulted: std::cell::Cell<crate::link::FaultEdge>,
     fleet: String,
     node: Node<ipc::Service>,
 }
@@ -373,7 +373,7 @@ impl DriverPorts {
             feedback,
             alarm,
             _alarm_service: alarm_service,
-            faulted: std::cell::Cell::new(false),
+            faulted: std::cell::Cell::default(),
             fleet: fleet.to_string(),
             node,
         })
@@ -393,12 +393,15 @@ impl DriverPorts {
     /// to a fault, it then raises the fleet's alarm, so the executor holds at once.
     pub fn send_feedback(&self, fb: Feedback) -> bool {
         let sent = send(&self.feedback, fb);
-        let fault = fb.status == paracord_shared::msg::DriverStatus::Fault as u32;
-        if sent && fault && !self.faulted.get() {
-            let _ = self.alarm.notify();
-        }
-        // Until a fault report has gone out, the next one still raises the alarm.
-        self.faulted.set(fault && (sent || self.faulted.get()));
+        // The alarm points at the feedback, so it goes out only after the feedback did.
+        let mut edge = self.faulted.get();
+        edge.report(&fb, || {
+            if sent {
+                let _ = self.alarm.notify();
+            }
+            sent
+        });
+        self.faulted.set(edge);
         sent
     }
 }
