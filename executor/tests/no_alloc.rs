@@ -168,6 +168,40 @@ fn drive(
     }
 }
 
+/// The executor's iceoryx2 ports of a fleet of `ROBOTS` robots (named `tag-PID`), and how to
+/// open its drivers' ports.
+fn iceoryx2_fleet(tag: &str) -> (ExecutorPorts, OpenDrivers) {
+    let fleet = format!("{tag}-{}", std::process::id());
+    let names: Vec<String> = (0..ROBOTS).map(|i| format!("R{i}")).collect();
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let open: OpenDrivers = Box::new(move || {
+        names
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                Box::new(DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
+                    as Box<dyn DriverLink>
+            })
+            .collect()
+    });
+    (ports, open)
+}
+
+/// The executor's socket at `ep` for `ROBOTS` robots, and how to open its drivers' sockets.
+fn socket_fleet(ep: Endpoint) -> (SocketExecutor, OpenDrivers) {
+    let link = SocketExecutor::open(&ep, ROBOTS).expect("executor socket");
+    let open: OpenDrivers = Box::new(move || {
+        (0..ROBOTS)
+            .map(|i| {
+                Box::new(SocketDriver::open(&ep, i as u32).expect("driver socket"))
+                    as Box<dyn DriverLink>
+            })
+            .collect()
+    });
+    (link, open)
+}
+
 /// The test fleet: an executor of `ROBOTS` robots at 1 kHz, and their simulated drivers on
 /// another thread (see [`drive`]).
 struct Fleet {
@@ -226,24 +260,7 @@ impl Fleet {
 
 #[test]
 fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
-    let fleet = format!("noalloc-{}", std::process::id());
-    let names: Vec<String> = common::crossing_one_by_one(ROBOTS, 1.0)
-        .names
-        .iter()
-        .map(|n| n.to_string())
-        .collect();
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
-    let open: OpenDrivers = Box::new(move || {
-        names
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                Box::new(DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
-                    as Box<dyn DriverLink>
-            })
-            .collect()
-    });
+    let (mut ports, open) = iceoryx2_fleet("noalloc");
     counted_run("iceoryx2", &mut ports, open);
 }
 
@@ -255,15 +272,7 @@ fn udp_base() -> u16 {
 }
 
 fn socket_run(label: &str, ep: Endpoint) {
-    let mut link = SocketExecutor::open(&ep, ROBOTS).expect("executor socket");
-    let open: OpenDrivers = Box::new(move || {
-        (0..ROBOTS)
-            .map(|i| {
-                Box::new(SocketDriver::open(&ep, i as u32).expect("driver socket"))
-                    as Box<dyn DriverLink>
-            })
-            .collect()
-    });
+    let (mut link, open) = socket_fleet(ep);
     counted_run(label, &mut link, open);
 }
 
@@ -357,20 +366,7 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
 /// end allocate nothing either. Over iceoryx2 and both socket links.
 #[test]
 fn the_running_loop_and_its_alarm_cycles_allocate_nothing() {
-    let fleet = format!("noalloc-alarm-{}", std::process::id());
-    let names: Vec<String> = (0..ROBOTS).map(|i| format!("R{i}")).collect();
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
-    let open: OpenDrivers = Box::new(move || {
-        names
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                Box::new(DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
-                    as Box<dyn DriverLink>
-            })
-            .collect()
-    });
+    let (mut ports, open) = iceoryx2_fleet("noalloc-alarm");
     alarm_run("iceoryx2", &mut ports, open);
 }
 
@@ -381,15 +377,7 @@ fn the_running_loop_with_alarms_over_sockets_allocates_nothing() {
         ("udp", Endpoint::Udp(udp_base() + 40)),
         ("unix", Endpoint::Unix(dir.path().to_path_buf())),
     ] {
-        let mut link = SocketExecutor::open(&ep, ROBOTS).expect("executor socket");
-        let open: OpenDrivers = Box::new(move || {
-            (0..ROBOTS)
-                .map(|i| {
-                    Box::new(SocketDriver::open(&ep, i as u32).expect("driver socket"))
-                        as Box<dyn DriverLink>
-                })
-                .collect()
-        });
+        let (mut link, open) = socket_fleet(ep);
         alarm_run(label, &mut link, open);
     }
 }

@@ -18,6 +18,17 @@ fn names(m: usize) -> Vec<String> {
     (0..m).map(|i| format!("R{i}")).collect()
 }
 
+/// The executor's ports of `fleet` with `m` robots, and every robot's driver ports.
+fn open_fleet(fleet: &str, m: usize) -> (ExecutorPorts, Vec<DriverPorts>) {
+    let names = names(m);
+    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let exec = ExecutorPorts::open(fleet, &refs).expect("executor ports");
+    let drivers = (0..m)
+        .map(|i| DriverPorts::open(fleet, &names[i], i as u32).expect("driver ports"))
+        .collect();
+    (exec, drivers)
+}
+
 fn setpoint(robot: u32, seq: u64) -> Setpoint {
     Setpoint {
         seq,
@@ -38,12 +49,7 @@ fn cycle(m: usize, seq: u64) -> Vec<Setpoint> {
 fn every_driver_gets_its_own_newest_setpoint_for_every_fleet_size() {
     for m in [1usize, 5, 8, 17, 32] {
         let fleet = fleet(&format!("sizes{m}"));
-        let names = names(m);
-        let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-        let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
-        let mut drivers: Vec<DriverPorts> = (0..m)
-            .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
-            .collect();
+        let (mut exec, mut drivers) = open_fleet(&fleet, m);
         let mut status = ExecutorStatus::initial(m as u32);
         // Before the first cycle every slot has sequence number 0: nothing to take.
         assert!(drivers.iter_mut().all(|d| d.newest_setpoint().is_none()));
@@ -84,12 +90,9 @@ fn a_driver_outside_the_fleet_gets_nothing() {
 #[test]
 fn feedback_and_status_cross_per_robot() {
     let fleet = fleet("feedback");
-    let names = names(3);
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
-    let drivers: Vec<DriverPorts> = (0..3)
-        .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
-        .collect();
+    let (mut exec, drivers) = open_fleet(&fleet, 3);
+    let monitored = names(3);
+    let refs: Vec<&str> = monitored.iter().map(|s| s.as_str()).collect();
     let mut monitor = StatusMonitor::open(&fleet, &refs).expect("monitor");
     for (i, d) in drivers.iter().enumerate() {
         let fb = Feedback {
@@ -130,12 +133,7 @@ fn alarm_within(exec: &ExecutorPorts, ms: u64) -> bool {
 #[test]
 fn a_driver_whose_reports_turn_to_a_fault_raises_one_alarm() {
     let fleet = fleet("alarm");
-    let names = names(3);
-    let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
-    let drivers: Vec<DriverPorts> = (0..3)
-        .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
-        .collect();
+    let (mut exec, drivers) = open_fleet(&fleet, 3);
     assert!(!exec.take_alarms(), "an alarm before any report");
 
     // Reports without a fault raise nothing.
