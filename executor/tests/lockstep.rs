@@ -4,7 +4,7 @@ mod common;
 
 use paracord_executor::control::{Config, Executor, HoldCause};
 use paracord_executor::sim::{SimParams, SimRobot};
-use paracord_shared::msg::{Feedback, Mode};
+use paracord_shared::msg::{DriverStatus, Feedback, Mode};
 use paracord_shared::MAX_ROBOTS;
 
 struct Run {
@@ -163,15 +163,7 @@ fn stale_feedback_holds_the_fleet_naming_the_robot_and_resumes() {
 fn good(robot: u32, seq: u64) -> Feedback {
     Feedback {
         seq,
-        time_ns: 0,
-        s: 0.0,
-        v: 0.0,
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-        setpoint_seq: 0,
-        status: 1,
-        robot,
+        ..Feedback::at_start(robot, DriverStatus::Ok)
     }
 }
 

@@ -135,6 +135,23 @@ pub struct Feedback {
 }
 
 impl Feedback {
+    /// A report numbered 0 of robot `robot` at rest at the start of its path (world pose
+    /// unknown, at the origin), with `status`.
+    pub const fn at_start(robot: u32, status: DriverStatus) -> Feedback {
+        Feedback {
+            seq: 0,
+            time_ns: 0,
+            s: 0.0,
+            v: 0.0,
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+            setpoint_seq: 0,
+            status: status as u32,
+            robot,
+        }
+    }
+
     /// True when every number is finite and the status code is known.
     pub fn is_well_formed(&self) -> bool {
         [self.s, self.v, self.x, self.y, self.theta]

@@ -10,7 +10,7 @@ use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::driver::Driver;
 use paracord_executor::runner::stop_on_signals;
 use paracord_executor::sim::{SimParams, SimRobot};
-use paracord_shared::msg::{Feedback, Mode};
+use paracord_shared::msg::{DriverStatus, Feedback, Mode};
 
 /// Simulates one robot of a fleet: follows the executor's setpoints with an acceleration
 /// limit and a first-order lag (optionally noisy, slow, delayed or stalling), publishes
@@ -97,18 +97,7 @@ fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
     let mut driver = LockstepDriver::new(&schedule, index, &script, params, args.seed);
     let period = (1e9 / args.rate).round() as u64;
     let ack = |fb: Option<Feedback>, k: u64| {
-        let mut f = fb.unwrap_or(Feedback {
-            seq: 0,
-            time_ns: 0,
-            s: 0.0,
-            v: 0.0,
-            x: 0.0,
-            y: 0.0,
-            theta: 0.0,
-            setpoint_seq: 0,
-            status: 1,
-            robot: index as u32,
-        });
+        let mut f = fb.unwrap_or(Feedback::at_start(index as u32, DriverStatus::Ok));
         f.setpoint_seq = k;
         f
     };

@@ -80,13 +80,6 @@ pub fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
     Feedback {
         seq,
         time_ns: seq,
-        s: 0.0,
-        v: 0.0,
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-        setpoint_seq: 0,
-        status: status as u32,
-        robot,
+        ..Feedback::at_start(robot, status)
     }
 }
