@@ -77,7 +77,12 @@ pub struct Driver {
     watchdog: f64,
     last: Option<(Setpoint, u64)>,
     seq: u64,
+    previous: Option<(f64, u64)>,
 }
+
+/// Arc length around the previous projection searched for the next one, beyond what the
+/// robot can have driven at twice its top speed, m.
+pub const PROJECTION_WINDOW: f64 = 0.5;
 
 impl Driver {
     /// Waits up to `timeout` for the fleet's schedule, finds `robot` in it and connects.
@@ -102,6 +107,7 @@ impl Driver {
             watchdog: DEFAULT_WATCHDOG,
             last: None,
             seq: 0,
+            previous: None,
         })
     }
 
@@ -161,12 +167,48 @@ impl Driver {
         }
     }
 
-    /// Reports the robot at `s` along its path moving at `v`; `fault` when it cannot move.
-    /// The first fault report also raises the fleet's alarm, so the executor holds every
-    /// robot at once rather than at its next cycle.
+    /// Reports a robot that knows only its position along the path: at `s`, moving at
+    /// `v` along it (its pose is taken to be the path's at `s`); `fault` when it cannot
+    /// move. The first fault report also raises the fleet's alarm, so the executor holds
+    /// every robot at once rather than at its next cycle.
     pub fn report(&mut self, now_ns: u64, s: f64, v: f64, fault: bool) -> bool {
+        let mut fb = self.next_feedback(now_ns, v, fault);
+        fb.set_path_position(&self.path, s);
+        self.remember(fb);
+        self.send(fb)
+    }
+
+    /// Reports the measured pose (`x`, `y` in the scenario's world frame, m; heading
+    /// `theta`, rad) and speed `v` (m/s, forward positive); `fault` when the robot cannot
+    /// move. The pose is projected onto the robot's path here (near the previous report,
+    /// within how far the robot can have driven since), so the executor gets s, the signed
+    /// lateral error and the heading error along with the pose itself.
+    pub fn report_pose(
+        &mut self,
+        now_ns: u64,
+        x: f64,
+        y: f64,
+        theta: f64,
+        v: f64,
+        fault: bool,
+    ) -> bool {
+        let mut fb = self.next_feedback(now_ns, v, fault);
+        let near = self.previous.map(|(s, t)| {
+            let elapsed = now_ns.saturating_sub(t) as f64 * 1e-9;
+            (
+                s,
+                PROJECTION_WINDOW + 2.0 * self.max_speed * elapsed.min(10.0),
+            )
+        });
+        let pose =
+            paracord_shared::geometry::Pose::new(paracord_shared::geometry::vec2(x, y), theta);
+        fb.set_pose(&self.path, &pose, near);
+        self.remember(fb);
+        self.send(fb)
+    }
+
+    fn next_feedback(&mut self, now_ns: u64, v: f64, fault: bool) -> Feedback {
         self.seq += 1;
-        let pose = self.path.pose(s);
         let status = if fault {
             DriverStatus::Fault
         } else if self.watchdog_expired(now_ns) {
@@ -174,18 +216,18 @@ impl Driver {
         } else {
             DriverStatus::Ok
         };
-        self.send(Feedback {
-            seq: self.seq,
-            time_ns: now_ns,
-            s,
-            v,
-            x: pose.position.x,
-            y: pose.position.y,
-            theta: pose.heading,
-            setpoint_seq: self.last.map(|(sp, _)| sp.seq).unwrap_or(0),
-            status: status as u32,
-            robot: self.index,
-        })
+        let mut fb = Feedback::at_start(self.index, status);
+        fb.seq = self.seq;
+        fb.time_ns = now_ns;
+        fb.v = v;
+        fb.setpoint_seq = self.last.map(|(sp, _)| sp.seq).unwrap_or(0);
+        fb
+    }
+
+    fn remember(&mut self, fb: Feedback) {
+        if fb.s.is_finite() {
+            self.previous = Some((fb.s, fb.time_ns));
+        }
     }
 
     /// Sends a complete feedback message as it is.

@@ -189,22 +189,19 @@ impl SimRobot {
             0.0
         };
         let s = (self.s + noise).clamp(0.0, self.path.length());
-        let pose = self.path.pose(s);
+        let mut fb = Feedback::at_start(self.index, DriverStatus::Ok);
+        fb.set_path_position(&self.path, s);
         Feedback {
             seq: self.seq,
             time_ns: now_ns,
-            s,
             v: self.v,
-            x: pose.position.x,
-            y: pose.position.y,
-            theta: pose.heading,
             setpoint_seq: self.last_setpoint_seq,
             status: if self.watchdog_tripped {
                 DriverStatus::Watchdog
             } else {
                 DriverStatus::Ok
             } as u32,
-            robot: self.index,
+            ..fb
         }
     }
 }

@@ -28,12 +28,7 @@ fn feedback(robot: u32, seq: u64, s: f64) -> Feedback {
         time_ns: seq,
         s,
         v: 0.1,
-        x: 0.0,
-        y: 0.0,
-        theta: 0.0,
-        setpoint_seq: 0,
-        status: DriverStatus::Ok as u32,
-        robot,
+        ..Feedback::at_start(robot, DriverStatus::Ok)
     }
 }
 

@@ -97,16 +97,22 @@ impl<'a> Fleet<'a> {
 
     /// The smallest footprint clearance over all pairs.
     pub fn closest(&self, s: &[f64]) -> Closest {
-        let poses = self.poses(s);
+        self.closest_at(&self.poses(s))
+    }
+
+    /// The smallest footprint clearance over all pairs with the robots at `poses` (which
+    /// need not lie on their paths).
+    pub fn closest_at(&self, poses: &[Pose]) -> Closest {
+        let n = poses.len().min(self.len());
         let mut best = Closest {
             clearance: f64::INFINITY,
             pair: None,
         };
-        for i in 0..poses.len() {
-            for j in i + 1..poses.len() {
+        for i in 0..n {
+            for j in i + 1..n {
                 // Pairs whose bounding circles are farther apart than the best so far
                 // cannot be closer.
-                if self.bound(&poses, i, j) >= best.clearance {
+                if self.bound(poses, i, j) >= best.clearance {
                     continue;
                 }
                 let c = clearance(&self.place(i, &poses[i]), &self.place(j, &poses[j]));
@@ -123,20 +129,33 @@ impl<'a> Fleet<'a> {
 
     /// `d_e` and `U_rep` at a state (eqs. 8 and 9).
     pub fn risk(&self, s: &[f64], params: &SafetyParams) -> Risk {
-        let mut est: heapless::Vec<(EstimatedPath, crate::geometry::Vec2), MAX_ROBOTS> =
-            heapless::Vec::new();
-        for (path, &si) in self.paths.iter().zip(s).take(self.len()) {
+        let mut poses: heapless::Vec<Pose, MAX_ROBOTS> = heapless::Vec::new();
+        let mut curvatures = [0.0; MAX_ROBOTS];
+        for (i, (path, &si)) in self.paths.iter().zip(s).take(self.len()).enumerate() {
             let (pose, k) = path.pose_and_curvature(si);
-            let _ = est.push((EstimatedPath::at(&pose, k), pose.position));
+            let _ = poses.push(pose);
+            curvatures[i] = k;
+        }
+        self.risk_at(&poses, &curvatures, params)
+    }
+
+    /// `d_e` and `U_rep` with the robots at `poses`, each estimated path being the circle
+    /// (or line) through the pose, tangent to its heading, of curvature `curvatures[i]`
+    /// (the path's curvature at the robot's projection onto it).
+    pub fn risk_at(&self, poses: &[Pose], curvatures: &[f64], params: &SafetyParams) -> Risk {
+        let n = poses.len().min(curvatures.len()).min(self.len());
+        let mut est: heapless::Vec<EstimatedPath, MAX_ROBOTS> = heapless::Vec::new();
+        for (pose, &k) in poses.iter().zip(curvatures).take(n) {
+            let _ = est.push(EstimatedPath::at(pose, k));
         }
         let mut best = Risk {
             potential: 0.0,
             distance: f64::INFINITY,
             pair: None,
         };
-        for i in 0..est.len() {
-            for j in i + 1..est.len() {
-                let d = pair_distance(&est[i].0, est[i].1, &est[j].0, est[j].1);
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = pair_distance(&est[i], poses[i].position, &est[j], poses[j].position);
                 if d < best.distance {
                     best.distance = d;
                     best.pair = Some((i, j));

@@ -14,6 +14,7 @@ pub mod footprint;
 pub mod geometry;
 pub mod msg;
 pub mod path;
+pub mod projection;
 pub mod safety;
 pub mod wire;
 

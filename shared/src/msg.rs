@@ -8,6 +8,8 @@
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
+use crate::geometry::Pose;
+use crate::path::Path;
 use crate::MAX_ROBOTS;
 
 /// What the executor asks of a robot.
@@ -126,6 +128,11 @@ pub struct Feedback {
     pub y: f64,
     /// Heading, rad.
     pub theta: f64,
+    /// Signed distance of (x, y) from the path at `s`, m, positive to the left of the
+    /// direction of travel (0 for a robot that knows only s).
+    pub lateral: f64,
+    /// `theta` minus the path's heading at `s`, rad.
+    pub heading_error: f64,
     /// Sequence number of the last setpoint the driver applied.
     pub setpoint_seq: u64,
     /// [`DriverStatus`] code.
@@ -146,17 +153,56 @@ impl Feedback {
             x: 0.0,
             y: 0.0,
             theta: 0.0,
+            lateral: 0.0,
+            heading_error: 0.0,
             setpoint_seq: 0,
             status: status as u32,
             robot,
         }
     }
 
+    /// Sets the measured `pose` and its projection onto `path` (`near` as in
+    /// [`Path::project`]: the previous s and how far the robot can have driven since).
+    pub fn set_pose(&mut self, path: &Path, pose: &Pose, near: Option<(f64, f64)>) {
+        let p = path.project(pose, near);
+        self.s = p.s;
+        self.x = pose.position.x;
+        self.y = pose.position.y;
+        self.theta = pose.heading;
+        self.lateral = p.lateral;
+        self.heading_error = p.heading_error;
+    }
+
+    /// Sets a position known only along the path: the pose is the path's at `s`, the
+    /// lateral and heading errors are 0.
+    pub fn set_path_position(&mut self, path: &Path, s: f64) {
+        let pose = path.pose(s);
+        self.s = s;
+        self.x = pose.position.x;
+        self.y = pose.position.y;
+        self.theta = pose.heading;
+        self.lateral = 0.0;
+        self.heading_error = 0.0;
+    }
+
+    /// The reported pose (x, y, theta).
+    pub fn pose(&self) -> Pose {
+        Pose::new(crate::geometry::vec2(self.x, self.y), self.theta)
+    }
+
     /// True when every number is finite and the status code is known.
     pub fn is_well_formed(&self) -> bool {
-        [self.s, self.v, self.x, self.y, self.theta]
-            .iter()
-            .all(|x| x.is_finite())
+        [
+            self.s,
+            self.v,
+            self.x,
+            self.y,
+            self.theta,
+            self.lateral,
+            self.heading_error,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
             && DriverStatus::from_code(self.status).is_some()
     }
 }
@@ -210,5 +256,5 @@ impl ExecutorStatus {
 }
 
 const _: () = assert!(core::mem::size_of::<Setpoint>() == 48);
-const _: () = assert!(core::mem::size_of::<Feedback>() == 72);
+const _: () = assert!(core::mem::size_of::<Feedback>() == 88);
 const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 8 * MAX_ROBOTS + 16);
