@@ -406,6 +406,11 @@ pub fn run(
             note(format!(
                 "footprints touch at t = {t:.2} s (true positions {truth:?})"
             ));
+        } else if c < schedule.margin {
+            note(format!(
+                "clearance below the margin {} m at t = {t:.2} s (true positions)",
+                schedule.margin
+            ));
         }
         if u > schedule.safety.u_max {
             note(format!(

@@ -21,6 +21,14 @@ struct File {
     u_warn_fraction: Option<f64>,
     slow_factor: Option<f64>,
     goal_tolerance: Option<f64>,
+    stop_time: Option<f64>,
+    reaction_time: Option<f64>,
+    slack_horizon: Option<f64>,
+    lateral_tolerance: Option<f64>,
+    heading_tolerance: Option<f64>,
+    ahead_tolerance: Option<f64>,
+    jump_tolerance: Option<f64>,
+    disobey_tolerance: Option<f64>,
     #[serde(default)]
     realtime: Realtime,
 }
@@ -61,6 +69,14 @@ pub fn load(path: &Path) -> Result<(Config, RtSettings), String> {
         u_warn_fraction: f.u_warn_fraction.unwrap_or(d.u_warn_fraction),
         slow_factor: f.slow_factor.unwrap_or(d.slow_factor),
         goal_tolerance: f.goal_tolerance.unwrap_or(d.goal_tolerance),
+        stop_time: f.stop_time.unwrap_or(d.stop_time),
+        reaction_time: f.reaction_time.unwrap_or(d.reaction_time),
+        slack_horizon: f.slack_horizon.unwrap_or(d.slack_horizon),
+        lateral_tolerance: f.lateral_tolerance.unwrap_or(d.lateral_tolerance),
+        heading_tolerance: f.heading_tolerance.unwrap_or(d.heading_tolerance),
+        ahead_tolerance: f.ahead_tolerance.unwrap_or(d.ahead_tolerance),
+        jump_tolerance: f.jump_tolerance.unwrap_or(d.jump_tolerance),
+        disobey_tolerance: f.disobey_tolerance.unwrap_or(d.disobey_tolerance),
     };
     config
         .validate()

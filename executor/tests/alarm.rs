@@ -8,7 +8,7 @@ mod common;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use common::report;
+use common::report_on;
 use paracord_executor::clock::{monotonic_ns, MonotonicClock};
 use paracord_executor::control::{Config, Executor, HoldCause};
 use paracord_executor::runner::Loop;
@@ -26,11 +26,12 @@ fn drive(
     status: [DriverStatus; 2],
     wanted: impl Fn(&Setpoint) -> bool,
 ) -> Option<Setpoint> {
+    let sch = common::crossing_one_by_one(2, 1.0);
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_secs(10) {
         *seq += 1;
         for (i, d) in drivers.iter().enumerate() {
-            d.send_feedback(report(i as u32, *seq, status[i]));
+            d.send_feedback(report_on(&sch, i as u32, *seq, status[i]));
         }
         for _ in 0..10 {
             if let Some(sp) = drivers[0].newest_setpoint().filter(|sp| wanted(sp)) {

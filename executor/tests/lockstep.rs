@@ -159,12 +159,15 @@ fn stale_feedback_holds_the_fleet_naming_the_robot_and_resumes() {
     );
 }
 
-/// A well-formed report of robot `robot` at rest at the start of its path.
+/// A well-formed report of robot `robot` (of two crossing one by one) at rest at the
+/// start of its path.
 fn good(robot: u32, seq: u64) -> Feedback {
-    Feedback {
+    common::report_on(
+        &common::crossing_one_by_one(2, 1.0),
+        robot,
         seq,
-        ..Feedback::at_start(robot, DriverStatus::Ok)
-    }
+        DriverStatus::Ok,
+    )
 }
 
 #[test]

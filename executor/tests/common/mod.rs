@@ -75,7 +75,16 @@ pub fn eventually<T>(mut f: impl FnMut() -> Option<T>) -> Option<T> {
     None
 }
 
-/// A report of robot `robot` at the start of its path, numbered `seq` (also its time, ns).
+/// A report of robot `robot` of `sch` at the start of its path (with its pose there),
+/// numbered `seq` (also its time, ns).
+pub fn report_on(sch: &Schedule, robot: u32, seq: u64, status: DriverStatus) -> Feedback {
+    let mut fb = report(robot, seq, status);
+    fb.set_path_position(&sch.paths[robot as usize], 0.0);
+    fb
+}
+
+/// A report of robot `robot` at the start of its path, numbered `seq` (also its time, ns),
+/// its pose unknown (at the origin).
 pub fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
     Feedback {
         seq,

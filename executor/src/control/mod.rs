@@ -1,0 +1,665 @@
+//! The executor's decision, one control cycle at a time: a pure function of the time, the
+//! schedule and the newest feedback (read, update, write with time as an argument, as in
+//! ros2_control). Nothing here allocates after [`Executor::new`], reads a clock or does I/O.
+//!
+//! Each cycle it reads the newest feedback per robot, the planned state at plan time tau,
+//! each tracking error, and `U_rep` and footprint clearance at the *actual* coordination
+//! state, computed by the same `paracord_shared` functions the planner used. Then:
+//!
+//! - nominal: tau advances with real time; setpoint = planned velocity plus a bounded
+//!   correction toward the planned position;
+//! - a robot lags by more than `lag_tolerance`: tau slows, and stops at twice the tolerance,
+//!   so the whole fleet stays on the planned coordination path (which is collision-free at
+//!   any pace) and every crossing keeps its planned order;
+//! - `U_rep` at the actual state above `u_warn`: slow; above `U_max`, or a clearance below
+//!   the margin: hold (every setpoint zero);
+//! - feedback missing, older than `feedback_timeout`, malformed or reporting a fault: hold,
+//!   naming the robot;
+//! - done when tau has reached the makespan and every robot is at its goal.
+
+mod config;
+mod hold;
+pub mod monitor;
+
+pub use config::{Config, ConfigError};
+pub use hold::{HoldCause, HoldRecord, MAX_HOLD_RECORDS};
+
+use paracord_shared::geometry::Pose;
+use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
+use paracord_shared::wire::Schedule;
+use paracord_shared::MAX_ROBOTS;
+
+use monitor::{stopping_distance, Limits, SlackTable};
+
+/// What the executor saw over a run.
+#[derive(Clone, Debug)]
+pub struct Stats {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Largest |tracking error| per robot, m.
+    pub max_error: [f64; MAX_ROBOTS],
+    /// Largest |lateral error| per robot, m.
+    pub max_lateral: [f64; MAX_ROBOTS],
+    /// Largest `U_rep` at the actual state.
+    pub max_u: f64,
+    /// Smallest clearance at the reported poses, m.
+    pub min_clearance: f64,
+    /// Smallest clearance the fleet would have had if it stopped, m.
+    pub min_stop_clearance: f64,
+    /// Cycles spent slowed.
+    pub slow_cycles: u64,
+    /// Cycles spent holding.
+    pub hold_cycles: u64,
+    /// Cycles in which plan time was slowed or stopped because robots lagged.
+    pub lag_cycles: u64,
+    /// Robot-cycles in which a robot ahead of its plan was told to wait.
+    pub ahead_cycles: u64,
+    /// Cycles in which a robot was moved to recover from a hold.
+    pub recovery_cycles: u64,
+    /// Holds in order (the first [`MAX_HOLD_RECORDS`]).
+    pub holds: heapless::Vec<HoldRecord, MAX_HOLD_RECORDS>,
+    /// Holds that began, including those not recorded.
+    pub hold_count: u64,
+}
+
+/// The output of a cycle.
+#[derive(Clone, Debug)]
+pub struct Output {
+    /// One setpoint per robot (the first `dim` are used).
+    pub setpoints: [Setpoint; MAX_ROBOTS],
+    /// The executor's status.
+    pub status: ExecutorStatus,
+}
+
+const ZERO_SETPOINT: Setpoint = Setpoint::hold(0);
+
+/// A robot's speed below this fraction of its top speed counts as standing.
+const AT_REST: f64 = 0.02;
+/// A hold on clearance, risk or off path lasts this long with every robot at rest before
+/// a robot is moved to recover, s.
+const RECOVER_AFTER: f64 = 0.3;
+/// How far a robot is tried forward to see whether moving it helps, m.
+const RECOVERY_PROBE: f64 = 0.02;
+
+/// What one cycle sees at the robots' reported states.
+struct Seen {
+    /// Arc length per robot (0 without feedback).
+    s: [f64; MAX_ROBOTS],
+    /// Signed lateral error per robot, m.
+    lateral: [f64; MAX_ROBOTS],
+    /// Heading error per robot, rad.
+    heading: [f64; MAX_ROBOTS],
+    /// Reported speed per robot, m/s.
+    v: [f64; MAX_ROBOTS],
+    /// Reported poses.
+    poses: heapless::Vec<Pose, MAX_ROBOTS>,
+    /// Poses after each robot's stopping distance.
+    stops: heapless::Vec<Pose, MAX_ROBOTS>,
+    /// Path curvature at each robot's s.
+    curvature: [f64; MAX_ROBOTS],
+}
+
+/// A robot told to stand: where it was, how fast it went, since when.
+#[derive(Clone, Copy, Debug)]
+struct StandOrder {
+    s: f64,
+    speed: f64,
+}
+
+/// The executor's state between cycles.
+pub struct Executor {
+    schedule: Box<Schedule>,
+    config: Config,
+    limits: Limits,
+    slack: SlackTable,
+    tau: f64,
+    last_now: Option<u64>,
+    seq: u64,
+    latest: [Option<Feedback>; MAX_ROBOTS],
+    fresh_ns: [u64; MAX_ROBOTS],
+    implausible: [bool; MAX_ROBOTS],
+    disobeying: [bool; MAX_ROBOTS],
+    stand: [Option<StandOrder>; MAX_ROBOTS],
+    last_cmd: [f64; MAX_ROBOTS],
+    held_since_ns: Option<u64>,
+    mover: Option<usize>,
+    hold: Option<HoldCause>,
+    finished: bool,
+    stopped: bool,
+    output: Output,
+    stats: Stats,
+}
+
+impl Executor {
+    /// An executor for a decoded, non-empty schedule (samples the plan's clearance slack
+    /// here, before any cycle).
+    pub fn new(schedule: Box<Schedule>, config: Config) -> Result<Executor, ConfigError> {
+        config.validate()?;
+        if schedule.is_empty() {
+            return Err(ConfigError("the schedule is empty"));
+        }
+        let status = ExecutorStatus::initial(schedule.dim() as u32);
+        let limits = Limits::new(&schedule, &config);
+        let slack = SlackTable::new(&schedule, config.slack_horizon);
+        Ok(Executor {
+            schedule,
+            config,
+            limits,
+            slack,
+            tau: 0.0,
+            last_now: None,
+            seq: 0,
+            latest: [None; MAX_ROBOTS],
+            fresh_ns: [0; MAX_ROBOTS],
+            implausible: [false; MAX_ROBOTS],
+            disobeying: [false; MAX_ROBOTS],
+            stand: [None; MAX_ROBOTS],
+            last_cmd: [0.0; MAX_ROBOTS],
+            held_since_ns: None,
+            mover: None,
+            hold: None,
+            finished: false,
+            stopped: false,
+            output: Output {
+                setpoints: [ZERO_SETPOINT; MAX_ROBOTS],
+                status,
+            },
+            stats: Stats {
+                cycles: 0,
+                max_error: [0.0; MAX_ROBOTS],
+                max_lateral: [0.0; MAX_ROBOTS],
+                max_u: 0.0,
+                min_clearance: f64::INFINITY,
+                min_stop_clearance: f64::INFINITY,
+                slow_cycles: 0,
+                hold_cycles: 0,
+                lag_cycles: 0,
+                ahead_cycles: 0,
+                recovery_cycles: 0,
+                holds: heapless::Vec::new(),
+                hold_count: 0,
+            },
+        })
+    }
+
+    /// The schedule being followed.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Plan time tau, s.
+    pub fn plan_time(&self) -> f64 {
+        self.tau
+    }
+
+    /// True once every robot has reached its goal at the end of the plan.
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+
+    /// The current hold, if any.
+    pub fn hold(&self) -> Option<HoldCause> {
+        self.hold
+    }
+
+    /// The robot being moved to recover from the current hold, if any.
+    pub fn recovering(&self) -> Option<usize> {
+        self.mover
+    }
+
+    /// What the run has seen so far.
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
+    /// The last cycle's output.
+    pub fn output(&self) -> &Output {
+        &self.output
+    }
+
+    /// From now on every setpoint is zero with mode stop (on SIGINT or SIGTERM).
+    pub fn stop(&mut self) {
+        self.stopped = true;
+    }
+
+    /// The newest feedback of robot `i`.
+    pub fn latest_feedback(&self, i: usize) -> Option<Feedback> {
+        self.latest.get(i).copied().flatten()
+    }
+
+    /// The plan's smallest clearance over the slack horizon from plan time `tau`, m.
+    pub fn plan_slack(&self, tau: f64) -> f64 {
+        self.slack.at(tau)
+    }
+
+    /// Takes over the newest feedback `other` has seen, with the times it arrived, so that
+    /// an executor started after a waiting one does not hold the fleet in its first cycle
+    /// for a driver whose next report is still on its way.
+    pub fn adopt_feedback(&mut self, other: &Executor) {
+        self.latest = other.latest;
+        self.fresh_ns = other.fresh_ns;
+        self.implausible = other.implausible;
+    }
+
+    /// Robots with no feedback, or none newer than the timeout, at `now_ns`.
+    pub fn silent_robots(&self, now_ns: u64) -> heapless::Vec<usize, MAX_ROBOTS> {
+        let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
+        let mut out = heapless::Vec::new();
+        for i in 0..self.schedule.dim() {
+            if self.latest[i].is_none() || now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
+                let _ = out.push(i);
+            }
+        }
+        out
+    }
+
+    /// Counts a missed deadline in the status.
+    pub fn count_overrun(&mut self, missed: u64) {
+        self.output.status.overruns += missed;
+    }
+
+    fn feedback_fault(&self, now_ns: u64) -> Option<HoldCause> {
+        let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
+        for i in 0..self.schedule.dim() {
+            let Some(fb) = self.latest[i] else {
+                return Some(HoldCause::NoFeedback(i));
+            };
+            if !fb.is_well_formed() || fb.robot as usize != i {
+                return Some(HoldCause::Malformed(i));
+            }
+            if now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
+                return Some(HoldCause::StaleFeedback(i));
+            }
+            if DriverStatus::from_code(fb.status) == Some(DriverStatus::Fault) {
+                return Some(HoldCause::DriverFault(i));
+            }
+            if self.implausible[i] {
+                return Some(HoldCause::Implausible(i));
+            }
+            if self.disobeying[i] {
+                return Some(HoldCause::Disobeying(i));
+            }
+        }
+        None
+    }
+
+    /// A new report `new` of robot `i` after `old`: implausible when s or the pose moved
+    /// further than 1.5 times the top speed allows in the time between them.
+    fn check_motion(&mut self, i: usize, old: &Feedback, new: &Feedback, now_ns: u64) {
+        if !(old.is_well_formed() && new.is_well_formed())
+            || old.robot as usize != i
+            || new.robot as usize != i
+        {
+            return;
+        }
+        let dt = if new.time_ns > old.time_ns {
+            (new.time_ns - old.time_ns) as f64 * 1e-9
+        } else {
+            now_ns.saturating_sub(self.fresh_ns[i]) as f64 * 1e-9
+        };
+        let allowed = 1.5 * self.schedule.max_speeds[i] * dt.min(10.0) + self.config.jump_tolerance;
+        let moved = ((new.x - old.x).powi(2) + (new.y - old.y).powi(2)).sqrt();
+        if (new.s - old.s).abs() > allowed || moved > allowed {
+            self.implausible[i] = true;
+        }
+    }
+
+    /// Disobedience: a robot told to stand that has gone further than it can take to stop
+    /// (plus the tolerance). It is forgiven once it stands still.
+    fn check_stand(&mut self, i: usize, seen: &Seen) {
+        let Some(order) = self.stand[i] else {
+            return;
+        };
+        let vmax = self.schedule.max_speeds[i];
+        if self.disobeying[i] {
+            if seen.v[i].abs() < AT_REST * vmax {
+                self.disobeying[i] = false;
+                self.stand[i] = Some(StandOrder {
+                    s: seen.s[i],
+                    speed: 0.0,
+                });
+            }
+            return;
+        }
+        let allowed = stopping_distance(
+            order.speed,
+            order.speed,
+            self.limits.decel[i],
+            self.config.reaction(),
+        )
+        .abs()
+            + self.config.disobey_tolerance;
+        if (seen.s[i] - order.s).abs() > allowed {
+            self.disobeying[i] = true;
+        }
+    }
+
+    /// The robots' reported states, and where each would stand if told to stop now.
+    fn see(&self, now_ns: u64) -> Seen {
+        let m = self.schedule.dim();
+        let mut seen = Seen {
+            s: [0.0; MAX_ROBOTS],
+            lateral: [0.0; MAX_ROBOTS],
+            heading: [0.0; MAX_ROBOTS],
+            v: [0.0; MAX_ROBOTS],
+            poses: heapless::Vec::new(),
+            stops: heapless::Vec::new(),
+            curvature: [0.0; MAX_ROBOTS],
+        };
+        let reaction = self.config.reaction();
+        for i in 0..m {
+            let path = &self.schedule.paths[i];
+            let fb = self.latest[i].filter(|f| f.is_well_formed());
+            let (pose, age) = match fb {
+                Some(f) => {
+                    seen.s[i] = f.s.clamp(0.0, path.length());
+                    seen.lateral[i] = f.lateral;
+                    seen.heading[i] = f.heading_error;
+                    seen.v[i] = f.v;
+                    // How old the measurement is: since it arrived, or since it was taken
+                    // when the driver's clock is the executor's (one machine).
+                    let arrived = now_ns.saturating_sub(self.fresh_ns[i]);
+                    let taken = now_ns.saturating_sub(f.time_ns);
+                    (f.pose(), (arrived.max(taken) as f64 * 1e-9).min(1.0))
+                }
+                None => (path.pose(0.0), 0.0),
+            };
+            seen.curvature[i] = path.curvature(seen.s[i]);
+            let d = stopping_distance(seen.v[i], self.last_cmd[i], self.limits.decel[i], reaction)
+                + seen.v[i] * age;
+            let stop = path.offset_pose(seen.s[i] + d, seen.lateral[i], seen.heading[i]);
+            let _ = seen.poses.push(pose);
+            let _ = seen.stops.push(stop);
+        }
+        seen
+    }
+
+    /// The robot of the pair `(i, j)` whose forward motion most increases the fleet's
+    /// clearance (for a risk hold: the distance `d_e`), if moving either helps; for an
+    /// off-path robot `i == j`, that robot if moving it keeps the margin.
+    fn choose_mover(&self, cause: HoldCause, seen: &Seen) -> Option<usize> {
+        let fleet = self.schedule.fleet();
+        let m = self.schedule.dim();
+        let score = |poses: &[Pose]| match cause {
+            HoldCause::Risk(..) => {
+                fleet
+                    .risk_at(poses, &seen.curvature[..m], &self.schedule.safety)
+                    .distance
+            }
+            _ => fleet.closest_at(poses).clearance,
+        };
+        let moved = |k: usize| {
+            let mut poses = seen.stops.clone();
+            poses[k] = self.schedule.paths[k].offset_pose(
+                seen.s[k] + RECOVERY_PROBE,
+                seen.lateral[k],
+                seen.heading[k],
+            );
+            poses
+        };
+        let (i, j) = match cause {
+            HoldCause::Clearance(i, j) | HoldCause::Risk(i, j) => (i, j),
+            HoldCause::OffPath(i) => {
+                let c = fleet.closest_at(&moved(i)).clearance;
+                return (c >= self.schedule.margin && c > 0.0).then_some(i);
+            }
+            _ => return None,
+        };
+        let now = score(&seen.stops);
+        let mut best: Option<(usize, f64)> = None;
+        for k in [i, j] {
+            if seen.s[k] >= self.schedule.paths[k].length() - 1e-9 {
+                continue;
+            }
+            let gain = score(&moved(k)) - now;
+            if gain > 1e-6 && best.is_none_or(|(_, g)| gain > g) {
+                best = Some((k, gain));
+            }
+        }
+        best.map(|(k, _)| k)
+    }
+
+    /// One control cycle at time `now_ns` with the newest feedback received per robot
+    /// since the last cycle (`None`: nothing new). Returns the setpoints to send.
+    pub fn cycle(&mut self, now_ns: u64, feedback: &[Option<Feedback>]) -> &Output {
+        let m = self.schedule.dim();
+        let dt = match self.last_now {
+            Some(last) => (now_ns.saturating_sub(last) as f64 * 1e-9).min(0.1),
+            None => 0.0,
+        };
+        self.last_now = Some(now_ns);
+        for (i, fb) in feedback.iter().enumerate().take(m) {
+            if let Some(fb) = fb {
+                if self.latest[i].is_none_or(|old| old.seq != fb.seq) {
+                    if let Some(old) = self.latest[i] {
+                        self.check_motion(i, &old, fb, now_ns);
+                    }
+                    self.fresh_ns[i] = now_ns;
+                }
+                self.latest[i] = Some(*fb);
+            }
+        }
+        // The reported state, every cycle, held or not.
+        let seen = self.see(now_ns);
+        for i in 0..m {
+            if self.latest[i].is_some() {
+                self.check_stand(i, &seen);
+            }
+        }
+        let fleet = self.schedule.fleet();
+        let margin = self.schedule.margin;
+        let closest = fleet.closest_at(&seen.poses);
+        let at_stop = fleet.closest_at(&seen.stops);
+        let risk = fleet.risk_at(&seen.poses, &seen.curvature[..m], &self.schedule.safety);
+        let u = risk.potential;
+        let clearance = closest.clearance;
+        self.stats.max_u = self.stats.max_u.max(u);
+        self.stats.min_clearance = self.stats.min_clearance.min(clearance);
+        self.stats.min_stop_clearance = self.stats.min_stop_clearance.min(at_stop.clearance);
+        let (lat_tol, head_tol) = (self.config.lateral_tolerance, self.config.heading_tolerance);
+        let mut off_path = false;
+        let mut cause = self.feedback_fault(now_ns);
+        for i in 0..m {
+            self.stats.max_lateral[i] = self.stats.max_lateral[i].max(seen.lateral[i].abs());
+            let (lat, head) = (seen.lateral[i].abs(), seen.heading[i].abs());
+            if lat > lat_tol || head > head_tol {
+                off_path = true;
+                if cause.is_none() && (lat > 2.0 * lat_tol || head > 2.0 * head_tol) {
+                    cause = Some(HoldCause::OffPath(i));
+                }
+            }
+        }
+        if cause.is_none() {
+            if clearance <= 0.0 {
+                let (i, j) = closest.pair.unwrap_or((0, 1));
+                cause = Some(HoldCause::Clearance(i, j));
+            } else if at_stop.clearance < margin || at_stop.clearance <= 0.0 {
+                let (i, j) = at_stop.pair.unwrap_or((0, 1));
+                cause = Some(HoldCause::Clearance(i, j));
+            } else if u > self.schedule.safety.u_max {
+                let (i, j) = risk.pair.unwrap_or((0, 1));
+                cause = Some(HoldCause::Risk(i, j));
+            }
+        }
+        if self.stopped {
+            cause = Some(HoldCause::Stopped);
+        }
+        // Hold bookkeeping.
+        if cause != self.hold {
+            self.mover = None;
+            self.held_since_ns = cause.map(|_| now_ns);
+            if let Some(c) = cause {
+                self.stats.hold_count += 1;
+                let _ = self.stats.holds.push(HoldRecord {
+                    cause: c,
+                    plan_time: self.tau,
+                    cycles: 0,
+                    recovered_by: None,
+                });
+            }
+            self.hold = cause;
+        }
+        if cause.is_some() {
+            self.stats.hold_cycles += 1;
+            if let Some(last) = self.stats.holds.last_mut() {
+                if Some(last.cause) == cause {
+                    last.cycles += 1;
+                }
+            }
+        }
+        // Recovery: a hold that every robot at rest would keep for ever.
+        if let (Some(c), Some(since)) = (cause, self.held_since_ns) {
+            let at_rest = (0..m).all(|i| seen.v[i].abs() < AT_REST * self.schedule.max_speeds[i]);
+            let long = now_ns.saturating_sub(since) as f64 * 1e-9 >= RECOVER_AFTER;
+            self.mover = if at_rest && long || self.mover.is_some() {
+                self.choose_mover(c, &seen)
+            } else {
+                None
+            };
+            if let Some(k) = self.mover {
+                self.stats.recovery_cycles += 1;
+                if let Some(last) = self.stats.holds.last_mut() {
+                    last.recovered_by = Some(k);
+                }
+            }
+        }
+        let mut planned = [0.0f64; MAX_ROBOTS];
+        self.schedule.state_at(self.tau, &mut planned[..m]);
+        let mut error = [0.0f64; MAX_ROBOTS];
+        let mut worst_lag = 0.0f64;
+        // How far each robot is from where the plan has it, in metres of footprint motion.
+        let (mut dev1, mut dev2) = (0.0f64, 0.0f64);
+        for i in 0..m {
+            if self.latest[i].is_none() {
+                continue;
+            }
+            error[i] = planned[i] - seen.s[i];
+            self.stats.max_error[i] = self.stats.max_error[i].max(error[i].abs());
+            worst_lag = worst_lag.max(error[i]);
+            let dev = self.limits.lipschitz[i] * error[i].max(0.0)
+                + seen.lateral[i].abs()
+                + self.limits.radius[i] * seen.heading[i].abs();
+            if dev > dev1 {
+                dev2 = dev1;
+                dev1 = dev;
+            } else if dev > dev2 {
+                dev2 = dev;
+            }
+        }
+        let slow = cause.is_none()
+            && (off_path || u > self.config.u_warn_fraction * self.schedule.safety.u_max);
+        if slow {
+            self.stats.slow_cycles += 1;
+        }
+        // Plan time slows as the two largest deviations use up the plan's clearance slack
+        // ahead (full pace up to half of it, stopped at all of it), and in any case past
+        // lag_tolerance (stopped at twice it).
+        let tol = self.config.lag_tolerance;
+        let budget = (self.slack.at(self.tau) - margin).max(0.0);
+        let used = dev1 + dev2;
+        let slack_rate = if budget > 0.0 {
+            (2.0 * (budget - used) / budget).clamp(0.0, 1.0)
+        } else if used <= 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        let mut rate = (1.0 - (worst_lag - tol) / tol).clamp(0.0, 1.0).min(slack_rate);
+        if rate < 1.0 && cause.is_none() {
+            self.stats.lag_cycles += 1;
+        }
+        if slow {
+            rate = rate.min(self.config.slow_factor);
+        }
+        if cause.is_some() {
+            rate = 0.0;
+        }
+        let makespan = self.schedule.makespan();
+        self.tau = (self.tau + rate * dt).min(makespan);
+        // Arrival.
+        if cause.is_none() && self.tau >= makespan {
+            let arrived = (0..m).all(|i| {
+                (self.schedule.paths[i].length() - seen.s[i]).abs() <= self.config.goal_tolerance
+            });
+            if arrived {
+                self.finished = true;
+            }
+        }
+        self.schedule.state_at(self.tau, &mut planned[..m]);
+        let mut v_plan = [0.0f64; MAX_ROBOTS];
+        self.schedule.velocity_at(self.tau, &mut v_plan[..m]);
+        let mode = if self.finished || self.stopped {
+            Mode::Stop
+        } else if cause.is_some() {
+            Mode::Hold
+        } else if slow {
+            Mode::Slow
+        } else {
+            Mode::Run
+        };
+        self.seq += 1;
+        for i in 0..m {
+            let vmax = self.schedule.max_speeds[i];
+            let mut robot_mode = mode;
+            let v = if matches!(mode, Mode::Run | Mode::Slow) {
+                let e = planned[i] - seen.s[i];
+                if e < -self.config.ahead_tolerance {
+                    // Ahead of the plan: wait for it.
+                    self.stats.ahead_cycles += 1;
+                    0.0
+                } else {
+                    let c = self.config.max_correction * vmax;
+                    let mut v = rate * v_plan[i] + (self.config.gain * e).clamp(-c, c);
+                    // Never reverse unless the plan itself does.
+                    if v_plan[i] >= 0.0 {
+                        v = v.max(0.0);
+                    }
+                    v.clamp(-vmax, vmax)
+                }
+            } else if mode == Mode::Hold && self.mover == Some(i) {
+                robot_mode = Mode::Slow;
+                self.config.max_correction * vmax
+            } else {
+                0.0
+            };
+            // Remember standing orders, to see whether they are obeyed.
+            if v == 0.0 {
+                if self.stand[i].is_none() {
+                    self.stand[i] = Some(StandOrder {
+                        s: seen.s[i],
+                        speed: seen.v[i].abs().max(self.last_cmd[i].abs()),
+                    });
+                }
+            } else {
+                self.stand[i] = None;
+            }
+            self.last_cmd[i] = v;
+            self.output.setpoints[i] = Setpoint {
+                seq: self.seq,
+                plan_time: self.tau,
+                send_time_ns: 0,
+                velocity: v,
+                reference_s: planned[i],
+                mode: robot_mode as u32,
+                robot: i as u32,
+            };
+        }
+        self.stats.cycles += 1;
+        let st = &mut self.output.status;
+        st.cycle = self.stats.cycles;
+        st.time_ns = now_ns;
+        st.plan_time = self.tau;
+        st.u_rep = u;
+        st.min_clearance = clearance;
+        st.tracking_error = error;
+        st.mode = mode as u32;
+        st.hold_robot = cause.map(|c| c.robot()).unwrap_or(-1);
+        st.hold_cause = cause.map(|c| c.code()).unwrap_or(0);
+        &self.output
+    }
+}
