@@ -110,7 +110,9 @@ impl Config {
             ));
         }
         if !within(self.stop_time, 0.0, 60.0) || !within(self.slack_horizon, 0.0, 60.0) {
-            return Err(ConfigError("stop_time and slack_horizon must be in (0, 60] s"));
+            return Err(ConfigError(
+                "stop_time and slack_horizon must be in (0, 60] s",
+            ));
         }
         if !(non_negative(self.reaction_time) && self.reaction_time <= 10.0) {
             return Err(ConfigError("reaction_time must be in [0, 10] s"));

@@ -66,7 +66,10 @@ impl HoldCause {
 
     /// The name of a wire code, or `None` for 0 and unknown codes.
     pub fn name_of_code(code: u32) -> Option<&'static str> {
-        (code as usize).checked_sub(1).and_then(|i| Self::NAMES.get(i)).copied()
+        (code as usize)
+            .checked_sub(1)
+            .and_then(|i| Self::NAMES.get(i))
+            .copied()
     }
 
     /// The robot it names (the first of a pair), or -1.

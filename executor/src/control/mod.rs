@@ -569,7 +569,9 @@ impl Executor {
         } else {
             0.0
         };
-        let mut rate = (1.0 - (worst_lag - tol) / tol).clamp(0.0, 1.0).min(slack_rate);
+        let mut rate = (1.0 - (worst_lag - tol) / tol)
+            .clamp(0.0, 1.0)
+            .min(slack_rate);
         if rate < 1.0 && cause.is_none() {
             self.stats.lag_cycles += 1;
         }

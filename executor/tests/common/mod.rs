@@ -12,6 +12,12 @@ use paracord_shared::wire::{
 /// The plan sends them one after another (robot i starts when robot i-1 has finished), so
 /// it is collision-free by construction.
 pub fn crossing_one_by_one(m: usize, speed: f64) -> Box<Schedule> {
+    crossing_with(m, speed, 0.02, 1e6, 1.0)
+}
+
+/// [`crossing_one_by_one`] with the clearance margin, `U_max` and `d_star` given (eta is
+/// 0.01).
+pub fn crossing_with(m: usize, speed: f64, margin: f64, u_max: f64, d_star: f64) -> Box<Schedule> {
     let mut robots = Vec::new();
     for i in 0..m {
         let a = i as f64 * std::f64::consts::PI / m as f64;
@@ -51,9 +57,9 @@ pub fn crossing_one_by_one(m: usize, speed: f64) -> Box<Schedule> {
         knots: knots.len() as u32,
         dt: 0.1,
         eta: 0.01,
-        d_star: 1.0,
-        u_max: 1e6,
-        margin: 0.02,
+        d_star,
+        u_max,
+        margin,
         step: 0.05,
     };
     let mut buf = vec![0u8; MAX_ENCODED];

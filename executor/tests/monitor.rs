@@ -1,0 +1,515 @@
+//! The monitor on the pure control step: every hold cause and every mode reached by name,
+//! with reports placed where the answer is known. Two robots cross at the origin: R0 along
+//! +x from (-5, 0), R1 along +y from (0, -5), footprints 0.4 x 0.3 m; the plan drives R0
+//! first (0 to 10 s) while R1 waits, then R1.
+
+mod common;
+
+use std::collections::BTreeSet;
+
+use paracord_executor::control::{Config, Executor, HoldCause};
+use paracord_shared::geometry::{vec2, Pose};
+use paracord_shared::msg::{DriverStatus, Feedback, Mode};
+use paracord_shared::wire::Schedule;
+
+const PERIOD: u64 = 10_000_000;
+
+/// A report of robot `robot` at `s` moving at `v`, measured at `t_ns`.
+fn at(sch: &Schedule, robot: u32, seq: u64, t_ns: u64, s: f64, v: f64) -> Feedback {
+    let mut fb = Feedback::at_start(robot, DriverStatus::Ok);
+    fb.seq = seq;
+    fb.time_ns = t_ns;
+    fb.v = v;
+    fb.set_path_position(&sch.paths[robot as usize], s);
+    fb
+}
+
+/// A report of robot `robot` at the measured pose `pose`.
+fn posed(sch: &Schedule, robot: u32, seq: u64, t_ns: u64, pose: Pose) -> Feedback {
+    let mut fb = at(sch, robot, seq, t_ns, 0.0, 0.0);
+    fb.set_pose(&sch.paths[robot as usize], &pose, None);
+    fb
+}
+
+/// Runs cycles every period from `t0` with both robots reported by `f(k, t)`; returns the
+/// executor's hold and mode after the last.
+fn run(
+    exec: &mut Executor,
+    cycles: u64,
+    mut f: impl FnMut(u64, u64) -> [Option<Feedback>; 2],
+) -> (Option<HoldCause>, Mode) {
+    for k in 0..cycles {
+        let t = 1_000_000_000 + k * PERIOD;
+        let fb = f(k, t);
+        exec.cycle(t, &fb);
+    }
+    (
+        exec.hold(),
+        Mode::from_code(exec.output().status.mode).unwrap(),
+    )
+}
+
+fn executor(sch: &Schedule) -> Executor {
+    Executor::new(Box::new(sch.clone()), Config::default()).unwrap()
+}
+
+#[test]
+fn overlap_holds_even_with_a_margin_of_zero() {
+    let sch = common::crossing_with(2, 1.0, 0.0, 1e6, 1.0);
+    let mut exec = executor(&sch);
+    let (hold, mode) = run(&mut exec, 3, |k, t| {
+        [
+            Some(at(&sch, 0, k + 1, t, 5.0, 0.0)),
+            Some(at(&sch, 1, k + 1, t, 5.0, 0.0)),
+        ]
+    });
+    assert_eq!(hold, Some(HoldCause::Clearance(0, 1)));
+    assert_eq!(hold.unwrap().name(), "clearance");
+    assert_eq!(mode, Mode::Hold);
+    assert_eq!(exec.output().status.min_clearance, 0.0);
+    assert!(exec.output().setpoints[..2]
+        .iter()
+        .all(|s| s.velocity == 0.0));
+}
+
+#[test]
+fn a_robot_that_could_not_stop_before_contact_holds_the_fleet_before_it_gets_close() {
+    // R1 stands at the crossing; R0 drives at 1 m/s toward it. Its stopping distance is
+    // 1 m/s * (2 periods + 0.03 s) + 1 / (2 * 1 / 0.7) = 0.4 m. At x = -0.6 the clearance is
+    // 0.25 m, but after stopping it would be negative: hold. At x = -1.0 (0.65 m, 0.25 m
+    // after stopping) it goes on.
+    let sch = common::crossing_one_by_one(2, 1.0);
+    for (x, held) in [(-1.0, false), (-0.6, true)] {
+        let mut exec = executor(&sch);
+        let (hold, _) = run(&mut exec, 2, |k, t| {
+            [
+                Some(at(&sch, 0, k + 1, t, 5.0 + x, 1.0)),
+                Some(at(&sch, 1, k + 1, t, 5.0, 0.0)),
+            ]
+        });
+        let c = exec.output().status.min_clearance;
+        assert!(c > 0.2, "x = {x}: the clearance now is {c}");
+        assert_eq!(hold.is_some(), held, "x = {x}: {hold:?}");
+        if held {
+            assert_eq!(hold, Some(HoldCause::Clearance(0, 1)));
+        }
+    }
+    // The same state at rest is no reason to hold.
+    let mut exec = executor(&sch);
+    let (hold, _) = run(&mut exec, 2, |k, t| {
+        [
+            Some(at(&sch, 0, k + 1, t, 4.4, 0.0)),
+            Some(at(&sch, 1, k + 1, t, 5.0, 0.0)),
+        ]
+    });
+    assert_eq!(hold, None);
+}
+
+#[test]
+fn risk_above_u_max_holds_and_above_the_warning_level_slows() {
+    // R0 0.4 m before the crossing, R1 0.9 m before it: d_e = 1.3 m, inside d_star = 3 m,
+    // footprints 0.55 m apart.
+    let probe = common::crossing_with(2, 1.0, 0.02, 1e6, 3.0);
+    let fb = |sch: &Schedule, k: u64, t: u64| {
+        [
+            Some(at(sch, 0, k + 1, t, 4.6, 0.0)),
+            Some(at(sch, 1, k + 1, t, 4.1, 0.0)),
+        ]
+    };
+    let mut exec = executor(&probe);
+    run(&mut exec, 2, |k, t| fb(&probe, k, t));
+    let u = exec.output().status.u_rep;
+    let expected = 0.5 * 0.01 * (1.0 / 1.3 - 1.0 / 3.0f64).powi(2);
+    assert!(
+        (u - expected).abs() < 1e-9,
+        "U_rep {u}, expected {expected}"
+    );
+    let risky = common::crossing_with(2, 1.0, 0.02, 0.9 * u, 3.0);
+    let mut exec = executor(&risky);
+    let (hold, mode) = run(&mut exec, 2, |k, t| fb(&risky, k, t));
+    assert_eq!(hold, Some(HoldCause::Risk(0, 1)));
+    assert_eq!(hold.unwrap().name(), "risk");
+    assert_eq!(mode, Mode::Hold);
+    let warned = common::crossing_with(2, 1.0, 0.02, u / 0.85, 3.0);
+    let mut exec = executor(&warned);
+    let (hold, mode) = run(&mut exec, 2, |k, t| fb(&warned, k, t));
+    assert_eq!((hold, mode), (None, Mode::Slow));
+}
+
+#[test]
+fn lateral_or_heading_error_slows_and_twice_the_tolerance_holds() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let r1 = |k: u64, t: u64| Some(at(&sch, 1, k + 1, t, 0.0, 0.0));
+    let cases = [
+        (vec2(-5.0, 0.15), 0.0, None, Mode::Slow),
+        (
+            vec2(-5.0, -0.25),
+            0.0,
+            Some(HoldCause::OffPath(0)),
+            Mode::Hold,
+        ),
+        (vec2(-5.0, 0.0), 0.6, None, Mode::Slow),
+        (
+            vec2(-5.0, 0.0),
+            -1.1,
+            Some(HoldCause::OffPath(0)),
+            Mode::Hold,
+        ),
+        (vec2(-5.0, 0.05), 0.2, None, Mode::Run),
+    ];
+    for (p, heading, hold, mode) in cases {
+        let mut exec = executor(&sch);
+        let got = run(&mut exec, 2, |k, t| {
+            [
+                Some(posed(&sch, 0, k + 1, t, Pose::new(p, heading))),
+                r1(k, t),
+            ]
+        });
+        assert_eq!(got, (hold, mode), "pose {p:?} heading {heading}");
+        let lateral = exec.latest_feedback(0).unwrap().lateral;
+        assert!((lateral - p.y).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn a_jump_further_than_top_speed_allows_holds_for_the_rest_of_the_run() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = executor(&sch);
+    // 1 m/s for 10 ms allows 0.015 m + 0.05 m: 0.3 m is a jump.
+    let (hold, _) = run(&mut exec, 3, |k, t| {
+        let s = if k == 2 { 0.3 } else { 0.0 };
+        [
+            Some(at(&sch, 0, k + 1, t, s, 0.0)),
+            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+        ]
+    });
+    assert_eq!(hold, Some(HoldCause::Implausible(0)));
+    assert_eq!(hold.unwrap().name(), "implausible");
+    // Consistent reports after the jump do not clear it.
+    let (hold, _) = run(&mut exec, 50, |k, t| {
+        [
+            Some(at(&sch, 0, k + 10, t + 100 * PERIOD, 0.3, 0.0)),
+            Some(at(&sch, 1, k + 10, t + 100 * PERIOD, 0.0, 0.0)),
+        ]
+    });
+    assert_eq!(hold, Some(HoldCause::Implausible(0)));
+    // A robot driving fast but within its speed is no jump.
+    let mut exec = executor(&sch);
+    let (hold, _) = run(&mut exec, 100, |k, t| {
+        let s = k as f64 * 0.01;
+        [
+            Some(at(&sch, 0, k + 1, t, s, 1.0)),
+            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+        ]
+    });
+    assert_ne!(hold, Some(HoldCause::Implausible(0)));
+}
+
+#[test]
+fn a_robot_moving_while_told_to_stand_holds_every_other_robot_and_is_named() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = executor(&sch);
+    // R1 waits in the plan (commanded 0 from the first cycle, when it stood) but then
+    // drives at 0.5 m/s.
+    let mut s1 = 0.0;
+    let mut named_at = None;
+    for k in 0..100u64 {
+        let t = 1_000_000_000 + k * PERIOD;
+        let s0 = (k as f64 * 0.01).min(0.5);
+        exec.cycle(
+            t,
+            &[
+                Some(at(&sch, 0, k + 1, t, s0, 1.0)),
+                Some(at(&sch, 1, k + 1, t, s1, if k == 0 { 0.0 } else { 0.5 })),
+            ],
+        );
+        assert_eq!(exec.output().setpoints[1].velocity, 0.0);
+        if exec.hold() == Some(HoldCause::Disobeying(1)) {
+            named_at.get_or_insert(s1);
+            assert!(exec.output().setpoints[..2]
+                .iter()
+                .all(|s| s.velocity == 0.0));
+            assert_eq!(exec.output().status.hold_robot, 1);
+        }
+        s1 += 0.005;
+    }
+    // Told to stand at rest (no stopping distance): disobeying once past the 0.05 m
+    // tolerance.
+    let at_s = named_at.expect("the disobedient robot was never named");
+    assert!((0.05..0.07).contains(&at_s), "named at s = {at_s}");
+    assert_eq!(HoldCause::Disobeying(1).name(), "disobeying");
+    // Once it stands still it is forgiven.
+    let (hold, _) = run(&mut exec, 3, |k, t| {
+        [
+            Some(at(&sch, 0, k + 200, t + 200 * PERIOD, 0.5, 0.0)),
+            Some(at(&sch, 1, k + 200, t + 200 * PERIOD, s1, 0.0)),
+        ]
+    });
+    assert_ne!(hold, Some(HoldCause::Disobeying(1)));
+}
+
+#[test]
+fn a_robot_ahead_of_its_plan_is_told_to_wait() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = executor(&sch);
+    let (hold, mode) = run(&mut exec, 2, |k, t| {
+        [
+            Some(at(&sch, 0, k + 1, t, 1.0, 1.0)),
+            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+        ]
+    });
+    assert_eq!((hold, mode), (None, Mode::Run));
+    assert_eq!(exec.output().setpoints[0].velocity, 0.0);
+    assert!(exec.stats().ahead_cycles >= 1);
+    // Within the tolerance it is driven at the plan's speed.
+    let mut exec = executor(&sch);
+    run(&mut exec, 2, |k, t| {
+        [
+            Some(at(&sch, 0, k + 1, t, 0.03, 1.0)),
+            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+        ]
+    });
+    assert!(exec.output().setpoints[0].velocity > 0.5);
+}
+
+#[test]
+fn lag_slows_plan_time_where_the_plan_is_tight_and_not_where_it_is_loose() {
+    // The plan's slack is large at the start (robots 5 m from the crossing): a lag of
+    // 0.04 m does not slow plan time. Near R1's turn (R0 has just cleared the crossing and
+    // R1 starts 5 m away, so take a schedule whose robots pass close) it does.
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = executor(&sch);
+    let mut tau = 0.0;
+    for k in 0..50u64 {
+        let t = 1_000_000_000 + k * PERIOD;
+        let s0 = (exec.plan_time() - 0.04).max(0.0);
+        exec.cycle(
+            t,
+            &[
+                Some(at(&sch, 0, k + 1, t, s0, 1.0)),
+                Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+            ],
+        );
+        tau = exec.plan_time();
+    }
+    assert!(
+        (tau - 0.49).abs() < 1e-9,
+        "plan time {tau} slowed where the plan is loose"
+    );
+    assert!(exec.plan_slack(0.0) > 4.0);
+    // Two robots on parallel lines 0.34 m apart (clearance 0.04 m with a margin 0.02 m)
+    // leave together: a lag of 0.04 m of one is more than the slack.
+    let tight = parallel(0.34);
+    let mut exec = executor(&tight);
+    for k in 0..50u64 {
+        let t = 1_000_000_000 + k * PERIOD;
+        let s0 = (exec.plan_time() - 0.04).max(0.0);
+        let s1 = exec.plan_time();
+        exec.cycle(
+            t,
+            &[
+                Some(at(&tight, 0, k + 1, t, s0, 1.0)),
+                Some(at(&tight, 1, k + 1, t, s1, 1.0)),
+            ],
+        );
+    }
+    assert!((exec.plan_slack(0.0) - 0.04).abs() < 1e-9);
+    assert!(
+        exec.plan_time() < 0.2,
+        "plan time {} ran on with a lag beyond the slack",
+        exec.plan_time()
+    );
+    assert!(exec.stats().lag_cycles > 0);
+}
+
+/// Two robots side by side, `gap` m apart centre to centre, both driving 10 m along +x at
+/// 1 m/s from t = 0.
+fn parallel(gap: f64) -> Box<Schedule> {
+    use paracord_shared::wire::{
+        encode, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION,
+    };
+    let robots: Vec<WireRobot> = (0..2)
+        .map(|i| {
+            let mut footprint = heapless::Vec::new();
+            for (x, y) in [(-0.2, -0.15), (0.2, -0.15), (0.2, 0.15), (-0.2, 0.15)] {
+                footprint.push([x, y]).unwrap();
+            }
+            let mut segments = heapless::Vec::new();
+            segments.push(WireSegment::Line(10.0)).unwrap();
+            WireRobot {
+                name: heapless::String::try_from(format!("P{i}").as_str()).unwrap(),
+                max_speed: 1.0,
+                start: [0.0, i as f64 * gap],
+                heading: 0.0,
+                segments,
+                footprint,
+            }
+        })
+        .collect();
+    let knots = [0.0, 10.0].map(|x: f64| WireKnot {
+        t: x,
+        s: heapless::Vec::from_slice(&[x, x]).unwrap(),
+    });
+    let header = WireHeader {
+        magic: MAGIC,
+        version: VERSION,
+        robots: 2,
+        knots: 2,
+        dt: 0.1,
+        eta: 0.01,
+        d_star: 1.0,
+        u_max: 1e6,
+        margin: 0.02,
+        step: 0.05,
+    };
+    let mut buf = vec![0u8; MAX_ENCODED];
+    let n = encode(&mut buf, &header, &robots, &knots).unwrap();
+    let mut sch = Box::new(Schedule::new());
+    sch.decode_from(&buf[..n]).unwrap();
+    sch
+}
+
+#[test]
+fn a_clearance_hold_with_every_robot_at_rest_recovers_by_moving_the_robot_that_opens_the_gap() {
+    // R0 (x in [0.16, 0.56]) has just crossed in front of R1 (y in [-0.56, -0.16]): their
+    // corners are 0.014 m apart, below the 0.02 m margin, and both stand. Moving R0 on
+    // opens the gap; moving R1 on would close it.
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = executor(&sch);
+    let s0 = 5.0 + 0.36;
+    let s1 = 5.0 - 0.36;
+    let mut s = [s0, s1];
+    let mut recovered = false;
+    for k in 0..200u64 {
+        let t = 1_000_000_000 + k * PERIOD;
+        exec.cycle(
+            t,
+            &[
+                Some(at(&sch, 0, k + 1, t, s[0], 0.0)),
+                Some(at(&sch, 1, k + 1, t, s[1], 0.0)),
+            ],
+        );
+        let out = exec.output();
+        if exec.hold().is_some() {
+            assert_eq!(exec.hold(), Some(HoldCause::Clearance(0, 1)));
+            assert_eq!(out.setpoints[1].velocity, 0.0, "R1 must not move toward R0");
+            if out.setpoints[0].velocity > 0.0 {
+                assert_eq!(exec.recovering(), Some(0));
+                assert_eq!(out.setpoints[0].mode, Mode::Slow as u32);
+                recovered = true;
+            }
+        }
+        // The robots do what they are told (at rest between cycles).
+        for i in 0..2 {
+            s[i] += out.setpoints[i].velocity * 0.01;
+        }
+    }
+    assert!(recovered, "no robot was moved to recover");
+    assert_eq!(exec.hold(), None, "the hold never ended");
+    let rec = exec
+        .stats()
+        .holds
+        .iter()
+        .find(|h| h.recovered_by.is_some())
+        .unwrap();
+    assert_eq!(rec.recovered_by, Some(0));
+}
+
+#[test]
+fn every_hold_cause_and_every_mode_is_reached_by_name() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut causes = BTreeSet::new();
+    let mut modes = BTreeSet::new();
+    let mut note = |exec: &Executor| {
+        if let Some(c) = exec.hold() {
+            causes.insert(c.name());
+        }
+        modes.insert(Mode::from_code(exec.output().status.mode).unwrap().name());
+    };
+    let t = |k: u64| 1_000_000_000 + k * PERIOD;
+    let ok = |robot: u32, k: u64| at(&sch, robot, k + 1, t(k), 0.0, 0.0);
+    // no-feedback, then run.
+    let mut exec = executor(&sch);
+    exec.cycle(t(0), &[Some(ok(0, 0)), None]);
+    note(&exec);
+    exec.cycle(t(1), &[Some(ok(0, 1)), Some(ok(1, 1))]);
+    note(&exec);
+    // stale-feedback.
+    exec.cycle(t(30), &[Some(ok(0, 30)), None]);
+    note(&exec);
+    // malformed, driver-fault.
+    let mut bad = ok(1, 31);
+    bad.v = f64::INFINITY;
+    exec.cycle(t(31), &[Some(ok(0, 31)), Some(bad)]);
+    note(&exec);
+    let mut fault = ok(1, 32);
+    fault.status = DriverStatus::Fault as u32;
+    exec.cycle(t(32), &[Some(ok(0, 32)), Some(fault)]);
+    note(&exec);
+    // off-path, implausible.
+    let mut exec = executor(&sch);
+    exec.cycle(
+        t(0),
+        &[
+            Some(posed(&sch, 0, 1, t(0), Pose::new(vec2(-5.0, 0.5), 0.0))),
+            Some(ok(1, 0)),
+        ],
+    );
+    note(&exec);
+    exec.cycle(
+        t(1),
+        &[Some(at(&sch, 0, 2, t(1), 2.0, 0.0)), Some(ok(1, 1))],
+    );
+    note(&exec);
+    // disobeying.
+    let mut exec = executor(&sch);
+    for k in 0..20 {
+        let v = if k == 0 { 0.0 } else { 0.5 };
+        exec.cycle(
+            t(k),
+            &[
+                Some(ok(0, k)),
+                Some(at(&sch, 1, k + 1, t(k), k as f64 * 0.005, v)),
+            ],
+        );
+        note(&exec);
+    }
+    // clearance, risk and slow.
+    let mut exec = executor(&sch);
+    exec.cycle(
+        t(0),
+        &[
+            Some(at(&sch, 0, 1, t(0), 5.0, 0.0)),
+            Some(at(&sch, 1, 1, t(0), 5.0, 0.0)),
+        ],
+    );
+    note(&exec);
+    let probe = common::crossing_with(2, 1.0, 0.02, 1e6, 3.0);
+    let mut exec = executor(&probe);
+    let near = |sch: &Schedule| {
+        [
+            Some(at(sch, 0, 1, t(0), 4.6, 0.0)),
+            Some(at(sch, 1, 1, t(0), 4.1, 0.0)),
+        ]
+    };
+    exec.cycle(t(0), &near(&probe));
+    let u = exec.output().status.u_rep;
+    for u_max in [0.9 * u, u / 0.85] {
+        let sch = common::crossing_with(2, 1.0, 0.02, u_max, 3.0);
+        let mut exec = executor(&sch);
+        exec.cycle(t(0), &near(&sch));
+        note(&exec);
+    }
+    // stopped.
+    let mut exec = executor(&sch);
+    exec.stop();
+    exec.cycle(t(0), &[Some(ok(0, 0)), Some(ok(1, 0))]);
+    note(&exec);
+    let all: BTreeSet<&str> = HoldCause::NAMES.into_iter().collect();
+    assert_eq!(causes, all);
+    let all_modes: BTreeSet<&str> = [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop]
+        .map(|m| m.name())
+        .into_iter()
+        .collect();
+    assert_eq!(modes, all_modes);
+}
