@@ -59,6 +59,19 @@ pub struct Outcome {
     pub truth: String,
     /// FNV-1a hash of the trace.
     pub hash: u64,
+    /// When each hold began (s since the start), in order.
+    pub hold_starts: Vec<HoldStart>,
+}
+
+/// The beginning of a hold in a lockstep run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HoldStart {
+    /// Time since the start of the run, s.
+    pub t: f64,
+    /// The cause's name (see `HoldCause::name`).
+    pub cause: &'static str,
+    /// The robot it names, or -1.
+    pub robot: i32,
 }
 
 /// FNV-1a, 64 bits: a stable hash of trace bytes.
@@ -332,6 +345,7 @@ pub fn run(
         trace: String::new(),
         truth: String::new(),
         hash: 0,
+        hold_starts: Vec::new(),
     };
     let mut exec = match Executor::new(Box::new(schedule.clone()), config) {
         Ok(e) => e,
@@ -356,6 +370,7 @@ pub fn run(
     let timeout = config.feedback_timeout;
     let mut died_at: Option<f64> = None;
     let mut held_since: Option<f64> = None;
+    let mut last_hold = None;
     let mut k: u64 = 0;
     let ending = loop {
         let t = k as f64 * dt;
@@ -388,6 +403,16 @@ pub fn run(
                 }
             }
             trace_line(k, &exec, &mut outcome.trace);
+            if exec.hold() != last_hold {
+                last_hold = exec.hold();
+                if let Some(c) = last_hold {
+                    outcome.hold_starts.push(HoldStart {
+                        t,
+                        cause: c.name(),
+                        robot: c.robot(),
+                    });
+                }
+            }
             held_since = if mode == Mode::Hold {
                 held_since.or(Some(t))
             } else {
@@ -465,7 +490,7 @@ pub fn run(
     outcome.holds = st
         .holds
         .iter()
-        .map(|h| (h.cause.describe(&schedule.names), h.plan_time, h.cycles))
+        .map(|h| (h.describe(&schedule.names), h.plan_time, h.cycles))
         .collect();
     outcome.ending = ending;
     outcome.elapsed = k as f64 * dt;

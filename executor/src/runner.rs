@@ -290,20 +290,21 @@ pub fn summary(exec: &Executor, stats: &LoopStats) -> String {
     for i in 0..sch.dim() {
         let _ = writeln!(
             s,
-            "  {:<12} max tracking error {:.4} m",
+            "  {:<12} max tracking error {:.4} m, max lateral error {:.4} m",
             sch.names[i].as_str(),
-            st.max_error[i]
+            st.max_error[i],
+            st.max_lateral[i]
         );
     }
     let _ = writeln!(
         s,
-        "  max U_rep at actual state {:.4} (U_max {}), min clearance {:.4} m (margin {})",
-        st.max_u, sch.safety.u_max, st.min_clearance, sch.margin
+        "  max U_rep at reported poses {:.4} (U_max {}), min clearance {:.4} m (margin {}), after stopping {:.4} m",
+        st.max_u, sch.safety.u_max, st.min_clearance, sch.margin, st.min_stop_clearance
     );
     let _ = writeln!(
         s,
-        "  holds {} ({} cycles), slowed {} cycles",
-        st.hold_count, st.hold_cycles, st.slow_cycles
+        "  holds {} ({} cycles), slowed {} cycles, plan time slowed for lag {} cycles, ahead of plan told to wait {} robot-cycles, recovery moves {} cycles",
+        st.hold_count, st.hold_cycles, st.slow_cycles, st.lag_cycles, st.ahead_cycles, st.recovery_cycles
     );
     for h in &st.holds {
         let _ = writeln!(
@@ -311,7 +312,7 @@ pub fn summary(exec: &Executor, stats: &LoopStats) -> String {
             "    at plan time {:.2} s for {} cycles: {}",
             h.plan_time,
             h.cycles,
-            h.cause.describe(&sch.names)
+            h.describe(&sch.names)
         );
     }
     if stats.alarm_cycles + stats.alarms_at_deadline > 0 {

@@ -175,7 +175,7 @@ fn lateral_or_heading_error_slows_and_twice_the_tolerance_holds() {
 fn a_jump_further_than_top_speed_allows_holds_for_the_rest_of_the_run() {
     let sch = common::crossing_one_by_one(2, 1.0);
     let mut exec = executor(&sch);
-    // 1 m/s for 10 ms allows 0.015 m + 0.05 m: 0.3 m is a jump.
+    // 1 m/s for 10 ms allows 0.015 m + 0.1 m: 0.3 m is a jump.
     let (hold, _) = run(&mut exec, 3, |k, t| {
         let s = if k == 2 { 0.3 } else { 0.0 };
         [
@@ -400,8 +400,8 @@ fn a_clearance_hold_with_every_robot_at_rest_recovers_by_moving_the_robot_that_o
             }
         }
         // The robots do what they are told (at rest between cycles).
-        for i in 0..2 {
-            s[i] += out.setpoints[i].velocity * 0.01;
+        for (si, sp) in s.iter_mut().zip(&out.setpoints) {
+            *si += sp.velocity * 0.01;
         }
     }
     assert!(recovered, "no robot was moved to recover");

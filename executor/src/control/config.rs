@@ -66,7 +66,7 @@ impl Default for Config {
             lateral_tolerance: 0.1,
             heading_tolerance: 0.5,
             ahead_tolerance: 0.05,
-            jump_tolerance: 0.05,
+            jump_tolerance: 0.1,
             disobey_tolerance: 0.05,
         }
     }

@@ -131,5 +131,19 @@ pub struct HoldRecord {
     pub recovered_by: Option<usize>,
 }
 
+impl HoldRecord {
+    /// The cause, described with the robots' names, and how the hold was recovered from.
+    pub fn describe(&self, names: &[heapless::String<32>]) -> String {
+        let cause = self.cause.describe(names);
+        match self.recovered_by {
+            Some(k) => format!(
+                "{cause}; recovered by moving {} on alone",
+                names.get(k).map(|s| s.as_str()).unwrap_or("?")
+            ),
+            None => cause,
+        }
+    }
+}
+
 /// Largest number of distinct holds recorded for the summary (later ones are counted).
 pub const MAX_HOLD_RECORDS: usize = 64;

@@ -265,6 +265,11 @@ impl Executor {
 
     fn feedback_fault(&self, now_ns: u64) -> Option<HoldCause> {
         let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
+        // A robot that drives while told to stand is named first: it is the one whose
+        // motion the others' hold must be about, whatever else is wrong.
+        if let Some(i) = (0..self.schedule.dim()).find(|&i| self.disobeying[i]) {
+            return Some(HoldCause::Disobeying(i));
+        }
         for i in 0..self.schedule.dim() {
             let Some(fb) = self.latest[i] else {
                 return Some(HoldCause::NoFeedback(i));
@@ -280,9 +285,6 @@ impl Executor {
             }
             if self.implausible[i] {
                 return Some(HoldCause::Implausible(i));
-            }
-            if self.disobeying[i] {
-                return Some(HoldCause::Disobeying(i));
             }
         }
         None
