@@ -905,7 +905,7 @@ fn hil_cross_process(
         children.push(
             Proc::new(&sim_bin)
                 .args(&common)
-                .args(["--robot", name])
+                .args(["--robot", name, "--model", "path"])
                 .stdin(Stdio::null())
                 .spawn()?,
         );

@@ -9,16 +9,24 @@ use clap::Parser;
 use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::driver::Driver;
 use paracord_executor::runner::stop_on_signals;
-use paracord_executor::sim::{SimParams, SimRobot};
+use paracord_executor::sim::{Model, SimParams, SimRobot};
 use paracord_shared::msg::{DriverStatus, Feedback, Mode};
 
 /// Simulates one robot of a fleet: follows the executor's setpoints with an acceleration
 /// limit and a first-order lag (optionally noisy, slow, delayed or stalling), publishes
 /// feedback at its own rate, and ramps to a stop when setpoints grow older than the
 /// watchdog timeout. Exits when the run is over or on SIGINT/SIGTERM.
+///
+/// The unicycle model (the default) is a differential-drive base with a true pose in the
+/// plane that follows its path with the Stanley law plus curvature feedforward; its report
+/// is its measured pose projected onto the path. The path model is a point on the path.
 #[derive(Parser)]
 #[command(name = "paracord-sim", version)]
 struct Args {
+    /// Robot model: unicycle (a differential-drive base following its path) or path (a
+    /// point always exactly on its path).
+    #[arg(long, default_value_t = Model::Unicycle)]
+    model: Model,
     /// The fleet: services are named paracord/FLEET/...
     #[arg(long, default_value = "paracord")]
     fleet: String,
@@ -28,16 +36,48 @@ struct Args {
     /// Feedback rate, Hz.
     #[arg(long, default_value_t = 100.0)]
     rate: f64,
-    /// Time to reach top speed at the acceleration limit, s.
+    /// Time to reach top speed at the acceleration limit, s (used without --accel).
     #[arg(long, default_value_t = SimParams::default().accel_time)]
     accel_time: f64,
+    /// Linear acceleration limit, m/s² (default: top speed / --accel-time).
+    #[arg(long)]
+    accel: Option<f64>,
+    /// Unicycle: top angular rate, rad/s.
+    #[arg(long, default_value_t = SimParams::default().max_turn_rate)]
+    max_turn_rate: f64,
+    /// Unicycle: angular acceleration limit, rad/s².
+    #[arg(long, default_value_t = SimParams::default().turn_accel)]
+    turn_accel: f64,
+    /// Unicycle: initial lateral offset from the start of the path, m (left positive).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    initial_lateral: f64,
+    /// Unicycle: initial heading error, rad (counter-clockwise positive).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    initial_heading: f64,
+    /// Unicycle: sideways drift while driving, m/s to the left of the path (a disturbance
+    /// the follower fights).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    drift: f64,
+    /// Unicycle: standard deviation of noise on the reported heading, rad.
+    #[arg(long, default_value_t = 0.0)]
+    heading_noise: f64,
+    /// Odometry bias: the reported pose drifts from the true one by this fraction of the
+    /// distance driven (0.02: 2 cm per metre).
+    #[arg(long, default_value_t = 0.0)]
+    odometry_bias: f64,
+    /// Direction of the odometry bias relative to the direction of travel, rad (0: along
+    /// it, 1.5708: to the left).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    odometry_bias_angle: f64,
     /// First-order velocity lag, s.
     #[arg(long, default_value_t = SimParams::default().lag)]
     lag: f64,
-    /// Standard deviation of noise on the reported position, m.
+    /// Standard deviation of noise on the reported position, m (on s for the path model,
+    /// on each of x and y for the unicycle).
     #[arg(long, default_value_t = 0.0)]
     noise: f64,
-    /// Fraction of the commanded speed actually reached (0.8 = 20% slow).
+    /// Fraction of the commanded speed actually reached (0.8 = 20% slow, 1.3 = 30%
+    /// overspeed).
     #[arg(long, default_value_t = 1.0)]
     speed_factor: f64,
     /// Stall from this many seconds after start ...
@@ -145,13 +185,24 @@ fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
 /// The simulated robot's behaviour from the command line.
 fn sim_params(args: &Args) -> SimParams {
     SimParams {
+        model: args.model,
         accel_time: args.accel_time,
+        accel: args.accel,
         lag: args.lag,
         noise: args.noise,
+        heading_noise: args.heading_noise,
         speed_factor: args.speed_factor,
         watchdog: args.watchdog,
         stall_start: args.stall_at,
         stall_duration: args.stall_for,
+        max_turn_rate: args.max_turn_rate,
+        turn_accel: args.turn_accel,
+        initial_lateral: args.initial_lateral,
+        initial_heading: args.initial_heading,
+        drift: args.drift,
+        follow_offset: 0.0,
+        odometry_bias: args.odometry_bias,
+        odometry_bias_angle: args.odometry_bias_angle,
         seed: args.seed,
     }
 }

@@ -1,0 +1,136 @@
+//! A differential-drive (unicycle) base in the plane: true pose (x, y, θ), forward speed v
+//! and angular rate ω, driven by the follower's demand through a first-order lag and
+//! limits on speed, acceleration, turn rate and turn acceleration, with an optional
+//! sideways drift. It stops at the end of its path.
+
+use paracord_shared::geometry::{vec2, Pose, Vec2};
+use paracord_shared::path::Path;
+use paracord_shared::projection::Projection;
+
+use super::follower::{self, GATE_SPEED};
+
+/// Arc length searched around the previous projection of the true pose beyond the distance
+/// driven since, m.
+pub const TRACK_WINDOW: f64 = 0.5;
+
+/// The base's limits for one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Top forward speed, m/s (both directions).
+    pub max_speed: f64,
+    /// Largest change of forward speed, m/s².
+    pub accel: f64,
+    /// Top angular rate, rad/s.
+    pub max_turn_rate: f64,
+    /// Largest change of angular rate, rad/s².
+    pub turn_accel: f64,
+    /// Time constant of the first-order lag of v and ω, s.
+    pub lag: f64,
+}
+
+/// What pushes the base or shifts what it aims at.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Disturbance {
+    /// Sideways velocity to the left of the path while the wheels turn, m/s (faded out
+    /// below the follower's gate speed: a base at rest does not slide).
+    pub drift: f64,
+    /// Lateral offset the follower aims at, m (left positive).
+    pub offset: f64,
+    /// Achieved fraction of the demanded speed (wheel slip below 1, overspeed above).
+    pub speed_factor: f64,
+    /// Wheels blocked: v = ω = 0.
+    pub blocked: bool,
+}
+
+/// The base's state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unicycle {
+    position: Vec2,
+    theta: f64,
+    v: f64,
+    omega: f64,
+    at: Projection,
+}
+
+impl Unicycle {
+    /// A base at rest at the start of `path`, `lateral` m to its left and turned by
+    /// `heading` rad from it.
+    pub fn at_start(path: &Path, lateral: f64, heading: f64) -> Unicycle {
+        let pose = path.offset_pose(0.0, lateral, heading);
+        Unicycle {
+            position: pose.position,
+            theta: pose.heading,
+            v: 0.0,
+            omega: 0.0,
+            at: path.project(&pose, Some((0.0, TRACK_WINDOW))),
+        }
+    }
+
+    /// The true pose.
+    pub fn pose(&self) -> Pose {
+        Pose::new(self.position, self.theta)
+    }
+
+    /// Forward speed, m/s.
+    pub fn v(&self) -> f64 {
+        self.v
+    }
+
+    /// Angular rate, rad/s.
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// The true pose seen from the path (tracked near the previous projection).
+    pub fn projection(&self) -> Projection {
+        self.at
+    }
+
+    /// Advances by `dt` s towards commanded speed `v_path` along the path.
+    pub fn step(&mut self, path: &Path, v_path: f64, dt: f64, lim: &Limits, d: &Disturbance) {
+        if dt <= 0.0 {
+            return;
+        }
+        let demand = follower::follow(path, &self.at, self.v, v_path, d.offset);
+        let v_target = demand.v.clamp(-lim.max_speed, lim.max_speed) * d.speed_factor;
+        let w_target = demand.omega.clamp(-lim.max_turn_rate, lim.max_turn_rate);
+        if d.blocked {
+            self.v = 0.0;
+            self.omega = 0.0;
+        } else {
+            let lag = 1.0 - (-dt / lim.lag.max(1e-6)).exp();
+            let dv = ((v_target - self.v) * lag).clamp(-lim.accel * dt, lim.accel * dt);
+            let dw =
+                ((w_target - self.omega) * lag).clamp(-lim.turn_accel * dt, lim.turn_accel * dt);
+            self.v += dv;
+            self.omega = (self.omega + dw).clamp(-lim.max_turn_rate, lim.max_turn_rate);
+        }
+        // Midpoint rule on the heading: exact for straight motion, second order on arcs.
+        let mid = self.theta + 0.5 * self.omega * dt;
+        let mut p = self.position + vec2(mid.cos(), mid.sin()) * (self.v * dt);
+        if d.drift != 0.0 && !d.blocked {
+            let t = path.pose(self.at.s).tangent;
+            let fade = (self.v.abs() / GATE_SPEED).min(1.0);
+            p += vec2(-t.y, t.x) * (d.drift * fade * dt);
+        }
+        self.theta = paracord_shared::geometry::wrap_angle(self.theta + self.omega * dt);
+        // The ends of the path: a base that crosses the line through an end, square to
+        // the path, stops on it (the goal is reached; it never drives off its path).
+        let (end, start) = (path.pose(path.length()), path.pose(0.0));
+        let past_end = (p - end.position).dot(&end.tangent);
+        let before_start = (p - start.position).dot(&start.tangent);
+        let near = TRACK_WINDOW + self.v.abs() * dt;
+        if past_end >= 0.0 && self.v > 0.0 && self.at.s >= path.length() - near {
+            p -= end.tangent * past_end;
+            self.v = 0.0;
+            self.omega = 0.0;
+        } else if before_start <= 0.0 && self.v < 0.0 && self.at.s <= near {
+            p -= start.tangent * before_start;
+            self.v = 0.0;
+            self.omega = 0.0;
+        }
+        let moved = (p - self.position).norm();
+        self.position = p;
+        self.at = path.project(&self.pose(), Some((self.at.s, moved + TRACK_WINDOW)));
+    }
+}
