@@ -6,6 +6,8 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::sim::Model;
+
 /// When a fault begins.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Trigger {
@@ -54,12 +56,83 @@ pub enum Kind {
         /// s.
         seconds: f64,
     },
+    /// The robot drives `factor` of the commanded speed (like `Slow`, but faster); a hold
+    /// (commanded 0) still stops it.
+    Overspeed {
+        /// Above 1, up to 2.
+        factor: f64,
+    },
+    /// For `duration` s the robot ignores setpoints slower than its current command (it
+    /// keeps its speed through slow-downs, holds and stops): a robot that disobeys.
+    IgnoreHold {
+        /// s.
+        duration: f64,
+    },
+    /// A sideways disturbance of the unicycle: it aims at a constant lateral `offset`
+    /// (m, left positive), or is pushed sideways at `rate` (m/s) while it drives, which
+    /// its follower fights. Exactly one of the two is non-zero. The path model's robot is
+    /// on its path by definition: there the fault does nothing (see [`Kind::applies_to`]).
+    Drift {
+        /// m.
+        offset: f64,
+        /// m/s.
+        rate: f64,
+    },
+    /// The reported position jumps by (`dx`, `dy`) (world frame) once and stays offset:
+    /// a relocalisation error. The true pose is unchanged.
+    PoseJump {
+        /// m.
+        dx: f64,
+        /// m.
+        dy: f64,
+    },
+    /// The reported pose drifts from the true one by `fraction` of the distance driven
+    /// since the trigger, along the direction of travel (a mis-calibrated wheel radius).
+    OdometryBias {
+        /// 0 to 0.1.
+        fraction: f64,
+    },
 }
 
 impl Kind {
     /// True for faults after which the run cannot finish.
     pub fn is_permanent(&self) -> bool {
         matches!(self, Kind::KillDriver | Kind::KillExecutor)
+    }
+
+    /// The kind's name in a script.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Kind::Stall { .. } => "stall",
+            Kind::Delay { .. } => "delay",
+            Kind::Dropout { .. } => "dropout",
+            Kind::Noise { .. } => "noise",
+            Kind::Slow { .. } => "slow",
+            Kind::KillDriver => "kill-driver",
+            Kind::KillExecutor => "kill-executor",
+            Kind::Jitter { .. } => "jitter",
+            Kind::Overspeed { .. } => "overspeed",
+            Kind::IgnoreHold { .. } => "ignore-hold",
+            Kind::Drift { .. } => "drift",
+            Kind::PoseJump { .. } => "pose-jump",
+            Kind::OdometryBias { .. } => "odometry-bias",
+        }
+    }
+
+    /// False for faults the simulated `model` cannot show (a drift of the path model,
+    /// whose robot is always on its path): they do nothing there.
+    pub fn applies_to(&self, model: Model) -> bool {
+        !(matches!(self, Kind::Drift { .. }) && model == Model::Path)
+    }
+
+    /// How long the fault lasts from its trigger, s (`None`: to the end of the run).
+    pub fn duration(&self) -> Option<f64> {
+        match *self {
+            Kind::Stall { duration }
+            | Kind::Dropout { duration }
+            | Kind::IgnoreHold { duration } => Some(duration),
+            _ => None,
+        }
     }
 }
 
@@ -119,6 +192,14 @@ impl FaultScript {
     pub fn is_permanent(&self) -> bool {
         self.faults.iter().any(|f| f.kind.is_permanent())
     }
+
+    /// The faults that do nothing with the simulated `model` (see [`Kind::applies_to`]).
+    pub fn inapplicable(&self, model: Model) -> Vec<&Fault> {
+        self.faults
+            .iter()
+            .filter(|f| !f.kind.applies_to(model))
+            .collect()
+    }
 }
 
 #[derive(Deserialize)]
@@ -142,6 +223,11 @@ struct RawFault {
     seconds: Option<f64>,
     sigma: Option<f64>,
     factor: Option<f64>,
+    offset: Option<f64>,
+    rate: Option<f64>,
+    dx: Option<f64>,
+    dy: Option<f64>,
+    fraction: Option<f64>,
 }
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -175,17 +261,64 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
             "stall" => Kind::Stall { duration: need(f.duration, "duration", 0.0, 1e6)? },
             "delay" => Kind::Delay { seconds: need(f.seconds, "seconds", 0.0, 10.0)? },
             "dropout" => Kind::Dropout { duration: need(f.duration, "duration", 0.0, 1e6)? },
-            "noise" => Kind::Noise { sigma: need(f.sigma, "sigma", 0.0, 1.0)? },
+            "noise" => Kind::Noise { sigma: need(f.sigma, "sigma", 0.0, 0.1)? },
             "slow" => Kind::Slow { factor: need(f.factor, "factor", 0.0, 1.0)? },
             "kill-driver" => Kind::KillDriver,
             "kill-executor" => Kind::KillExecutor,
             "jitter" => Kind::Jitter { seconds: need(f.seconds, "seconds", 0.0, 1.0)? },
+            "overspeed" => {
+                let factor = need(f.factor, "factor", 1.0, 2.0)?;
+                if factor <= 1.0 {
+                    return Err(at(format!(
+                        "factor = {factor} is out of range (1, 2]: an overspeed is faster than commanded (use kind = \"slow\" below 1)"
+                    )));
+                }
+                Kind::Overspeed { factor }
+            }
+            "ignore-hold" => Kind::IgnoreHold { duration: need(f.duration, "duration", 0.0, 60.0)? },
+            "drift" => match (f.offset, f.rate) {
+                (Some(_), None) => Kind::Drift { offset: need(f.offset, "offset", -0.5, 0.5)?, rate: 0.0 },
+                (None, Some(_)) => Kind::Drift { offset: 0.0, rate: need(f.rate, "rate", -0.2, 0.2)? },
+                _ => return Err(at("kind = \"drift\" needs exactly one of offset (m) and rate (m/s)".into())),
+            },
+            "pose-jump" => Kind::PoseJump {
+                dx: need(f.dx, "dx", -2.0, 2.0)?,
+                dy: need(f.dy, "dy", -2.0, 2.0)?,
+            },
+            "odometry-bias" => Kind::OdometryBias { fraction: need(f.fraction, "fraction", 0.0, 0.1)? },
             other => {
                 return Err(at(format!(
-                    "unknown kind {other:?}: one of stall, delay, dropout, noise, slow, kill-driver, kill-executor, jitter"
+                    "unknown kind {other:?}: one of stall, delay, dropout, noise, slow, kill-driver, kill-executor, jitter, overspeed, ignore-hold, drift, pose-jump, odometry-bias"
                 )))
             }
         };
+        let given = [
+            ("duration", f.duration),
+            ("seconds", f.seconds),
+            ("sigma", f.sigma),
+            ("factor", f.factor),
+            ("offset", f.offset),
+            ("rate", f.rate),
+            ("dx", f.dx),
+            ("dy", f.dy),
+            ("fraction", f.fraction),
+        ];
+        let takes: &[&str] = match kind {
+            Kind::Stall { .. } | Kind::Dropout { .. } | Kind::IgnoreHold { .. } => &["duration"],
+            Kind::Delay { .. } | Kind::Jitter { .. } => &["seconds"],
+            Kind::Noise { .. } => &["sigma"],
+            Kind::Slow { .. } | Kind::Overspeed { .. } => &["factor"],
+            Kind::Drift { .. } => &["offset", "rate"],
+            Kind::PoseJump { .. } => &["dx", "dy"],
+            Kind::OdometryBias { .. } => &["fraction"],
+            Kind::KillDriver | Kind::KillExecutor => &[],
+        };
+        if let Some((key, _)) = given
+            .iter()
+            .find(|(key, v)| v.is_some() && !takes.contains(key))
+        {
+            return Err(at(format!("kind = {:?} takes no {key}", f.kind)));
+        }
         let triggers = [
             f.at_time.map(Trigger::Time),
             f.at_plan_time.map(Trigger::PlanTime),
@@ -208,7 +341,12 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
         if f.robot.is_none()
             && matches!(
                 kind,
-                Kind::Stall { .. } | Kind::KillDriver | Kind::Dropout { .. } | Kind::Slow { .. }
+                Kind::Stall { .. }
+                    | Kind::KillDriver
+                    | Kind::Dropout { .. }
+                    | Kind::Slow { .. }
+                    | Kind::Overspeed { .. }
+                    | Kind::IgnoreHold { .. }
             )
         {
             return Err(at(format!("kind = {:?} needs robot = NAME", f.kind)));
@@ -236,4 +374,120 @@ pub fn load(file: &Path) -> Result<FaultScript, String> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| format!("{}: cannot read: {e}", file.display()))?;
     parse(&text, file)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one(body: &str) -> Result<Kind, String> {
+        let text = format!("[[fault]]\n{body}\n");
+        parse(&text, Path::new("f.toml")).map(|s| s.faults[0].kind)
+    }
+
+    #[test]
+    fn the_new_kinds_parse() {
+        assert_eq!(
+            one("kind = \"overspeed\"\nrobot = 1\nfactor = 1.3"),
+            Ok(Kind::Overspeed { factor: 1.3 })
+        );
+        assert_eq!(
+            one("kind = \"ignore-hold\"\nrobot = 1\nduration = 3"),
+            Ok(Kind::IgnoreHold { duration: 3.0 })
+        );
+        assert_eq!(
+            one("kind = \"drift\"\nrate = -0.02"),
+            Ok(Kind::Drift {
+                offset: 0.0,
+                rate: -0.02
+            })
+        );
+        assert_eq!(
+            one("kind = \"drift\"\noffset = 0.1"),
+            Ok(Kind::Drift {
+                offset: 0.1,
+                rate: 0.0
+            })
+        );
+        assert_eq!(
+            one("kind = \"pose-jump\"\ndx = 0.3\ndy = -0.1"),
+            Ok(Kind::PoseJump { dx: 0.3, dy: -0.1 })
+        );
+        assert_eq!(
+            one("kind = \"odometry-bias\"\nfraction = 0.02"),
+            Ok(Kind::OdometryBias { fraction: 0.02 })
+        );
+    }
+
+    #[test]
+    fn out_of_range_and_misplaced_parameters_name_the_file_and_line() {
+        let cases = [
+            (
+                "kind = \"overspeed\"\nrobot = 1\nfactor = 1.0",
+                "out of range (1, 2]",
+            ),
+            (
+                "kind = \"overspeed\"\nrobot = 1\nfactor = 2.5",
+                "out of range [1, 2]",
+            ),
+            ("kind = \"overspeed\"\nfactor = 1.2", "needs robot"),
+            (
+                "kind = \"ignore-hold\"\nrobot = 1\nduration = 61",
+                "out of range [0, 60]",
+            ),
+            ("kind = \"drift\"\nrate = 0.3", "out of range [-0.2, 0.2]"),
+            (
+                "kind = \"drift\"\noffset = -0.6",
+                "out of range [-0.5, 0.5]",
+            ),
+            (
+                "kind = \"drift\"\noffset = 0.1\nrate = 0.01",
+                "exactly one of offset",
+            ),
+            ("kind = \"drift\"", "exactly one of offset"),
+            (
+                "kind = \"pose-jump\"\ndx = 2.5\ndy = 0",
+                "out of range [-2, 2]",
+            ),
+            ("kind = \"pose-jump\"\ndx = 0.1", "needs dy"),
+            (
+                "kind = \"odometry-bias\"\nfraction = 0.2",
+                "out of range [0, 0.1]",
+            ),
+            ("kind = \"noise\"\nsigma = 0.2", "out of range [0, 0.1]"),
+            (
+                "kind = \"noise\"\nsigma = 0.01\nfactor = 2",
+                "takes no factor",
+            ),
+        ];
+        for (body, expected) in cases {
+            let e = one(body).expect_err(body);
+            assert!(e.starts_with("f.toml:1: fault[0]: "), "{body}: {e}");
+            assert!(e.contains(expected), "{body}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_drift_does_nothing_to_the_path_model() {
+        let drift = Kind::Drift {
+            offset: 0.0,
+            rate: 0.02,
+        };
+        assert!(!drift.applies_to(Model::Path) && drift.applies_to(Model::Unicycle));
+        assert!(Kind::PoseJump { dx: 0.3, dy: 0.0 }.applies_to(Model::Path));
+    }
+
+    #[test]
+    fn the_shipped_scripts_load() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/faults");
+        let mut n = 0;
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                load(&p).unwrap();
+                n += 1;
+            }
+        }
+        assert!(n >= 13, "{n} scripts");
+    }
 }

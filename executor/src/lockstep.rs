@@ -68,13 +68,6 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-fn window(kind: &Kind) -> Option<f64> {
-    match *kind {
-        Kind::Stall { duration } | Kind::Dropout { duration } => Some(duration),
-        _ => None,
-    }
-}
-
 /// The seed of robot `i`'s simulation.
 pub fn robot_seed(seed: u64, i: usize) -> u64 {
     seed.wrapping_add(i as u64 * 7919)
@@ -151,8 +144,10 @@ impl LockstepDriver {
         self.delivered
     }
 
-    /// Step k: apply the setpoint of the last cycle (plan time `plan_time`), step the robot
-    /// to `k * period` and report. Returns the feedback that reaches the executor now.
+    /// Step k: set the robot's faults active at `k * period` (a position trigger looks at
+    /// the robot's true s), apply the setpoint of the last cycle (plan time `plan_time`),
+    /// step the robot to `k * period` and report. Returns the feedback that reaches the
+    /// executor now.
     pub fn step(
         &mut self,
         k: u64,
@@ -179,23 +174,38 @@ impl LockstepDriver {
             }
         }
         let on = |kind: &Kind, since: &Option<f64>| {
-            since.is_some_and(|s| window(kind).is_none_or(|d| t < s + d))
+            since.is_some_and(|s| kind.duration().is_none_or(|d| t < s + d))
         };
+        let b = &self.base;
         let (mut blocked, mut factor, mut noise, mut delay, mut dropped) =
-            (false, self.base.speed_factor, self.base.noise, 0.0, false);
+            (false, b.speed_factor, b.noise, 0.0, false);
+        let (mut disobey, mut drift, mut offset, mut jump, mut bias) =
+            (false, b.drift, b.follow_offset, (0.0, 0.0), b.odometry_bias);
         for (kind, _, since) in &self.faults {
             if !on(kind, since) {
                 continue;
             }
             match *kind {
                 Kind::Stall { .. } => blocked = true,
-                Kind::Slow { factor: x } => factor = x,
+                Kind::Slow { factor: x } | Kind::Overspeed { factor: x } => factor = x,
                 Kind::Noise { sigma } => noise = sigma,
                 Kind::Delay { seconds } => delay = seconds,
                 Kind::Dropout { .. } => dropped = true,
-                _ => {}
+                Kind::IgnoreHold { .. } => disobey = true,
+                Kind::Drift { offset: o, rate } => (offset, drift) = (o, rate),
+                Kind::PoseJump { dx, dy } => jump = (jump.0 + dx, jump.1 + dy),
+                Kind::OdometryBias { fraction } => bias = fraction,
+                Kind::KillDriver | Kind::KillExecutor | Kind::Jitter { .. } => {}
             }
         }
+        self.sim.set_blocked(blocked);
+        self.sim.set_speed_factor(factor);
+        self.sim.set_noise(noise);
+        self.sim.set_ignore_slowdown(disobey);
+        self.sim.set_drift(drift);
+        self.sim.set_follow_offset(offset);
+        self.sim.set_pose_offset(jump.0, jump.1);
+        self.sim.set_odometry_bias(bias);
         if self.alive {
             if let Some(sp) = setpoint {
                 if self.last_seq != 0 && sp.seq != self.last_seq + 1 && self.out_of_order.is_none()
@@ -209,9 +219,6 @@ impl LockstepDriver {
                 self.sim.apply(now, &sp);
             }
         }
-        self.sim.set_blocked(blocked);
-        self.sim.set_speed_factor(factor);
-        self.sim.set_noise(noise);
         self.sim.step(now);
         if !self.alive {
             return None;

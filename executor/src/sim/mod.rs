@@ -117,7 +117,7 @@ pub struct SimParams {
     /// `odometry_bias_angle`.
     pub odometry_bias: f64,
     /// Direction of the odometry bias relative to the direction of travel, rad (0: along
-    /// it, as a wheel radius calibrated too small; pi/2: to the left).
+    /// it, as a wheel radius calibrated too large; pi/2: to the left).
     pub odometry_bias_angle: f64,
     /// Seed of the noise.
     pub seed: u64,
