@@ -83,7 +83,17 @@ struct RawScenario {
     dt: Option<Spanned<f64>>,
     #[serde(default)]
     planner: RawPlanner,
+    #[serde(default)]
+    sim: RawSim,
     robots: Option<Spanned<Vec<Spanned<RawRobot>>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawSim {
+    accel: Option<Spanned<f64>>,
+    max_turn_rate: Option<Spanned<f64>>,
+    turn_accel: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -192,6 +202,18 @@ pub struct PlannerParams {
     pub allow_reverse: bool,
 }
 
+/// The limits of the simulated robots of hardware-in-the-loop runs (`[sim]`): `None`
+/// leaves the simulator's default.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimLimits {
+    /// Linear acceleration and deceleration limit, m/s² (default: top speed in 0.5 s).
+    pub accel: Option<f64>,
+    /// Top angular rate of a unicycle, rad/s (default 1.5).
+    pub max_turn_rate: Option<f64>,
+    /// Angular acceleration limit of a unicycle, rad/s² (default 3).
+    pub turn_accel: Option<f64>,
+}
+
 /// A checked scenario.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -203,6 +225,8 @@ pub struct Scenario {
     pub robots: Vec<Robot>,
     /// Planner parameters.
     pub params: PlannerParams,
+    /// The simulated robots' limits.
+    pub sim: SimLimits,
 }
 
 impl Scenario {
@@ -352,6 +376,14 @@ impl Ctx<'_> {
             Some(v) => self.count(v, "planner.seed", 0)? as u64,
             None => defaults::SEED,
         };
+        let opt = |v: &Option<Spanned<f64>>, key: &str| {
+            v.as_ref().map(|v| self.positive(v, key)).transpose()
+        };
+        let sim = SimLimits {
+            accel: opt(&raw.sim.accel, "sim.accel")?,
+            max_turn_rate: opt(&raw.sim.max_turn_rate, "sim.max_turn_rate")?,
+            turn_accel: opt(&raw.sim.turn_accel, "sim.turn_accel")?,
+        };
         let safety = SafetyParams { eta, d_star, u_max };
         let params = PlannerParams {
             samples,
@@ -410,6 +442,7 @@ impl Ctx<'_> {
             dt,
             robots,
             params,
+            sim,
         };
         self.check_ends(&scenario, &robots_raw)?;
         Ok(scenario)

@@ -214,6 +214,22 @@ fn infinite_planner_step() {
 }
 
 #[test]
+fn bad_simulator_limits() {
+    let case = Case::new(&format!(
+        "[sim]\naccel = 0.3\nmax_turn_rate = -1.0\n\n{}",
+        two_robots()
+    ));
+    let stderr = case.expect_input_error();
+    assert_has(&stderr, &case.at(case.line_of("max_turn_rate = -1.0", 0)));
+    assert_has(&stderr, "sim.max_turn_rate");
+    assert_has(&stderr, "must be a finite number > 0, got -1");
+    let case = Case::new(&format!("[sim]\nturn_acel = 1.0\n\n{}", two_robots()));
+    let stderr = case.expect_input_error();
+    assert_has(&stderr, &case.at(case.line_of("turn_acel", 0)));
+    assert_has(&stderr, "unknown field `turn_acel`");
+}
+
+#[test]
 fn nan_waypoint_coordinate() {
     let text = robot("A", DISC, "{ waypoints = [[0.0, 0.0], [5.0, nan]] }")
         + &robot("B", DISC, "{ waypoints = [[0.0, 5.0], [5.0, 5.0]] }");
