@@ -6,9 +6,10 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
+use paracord_executor::sim::{Model, SimParams};
 use paracord_planner::export::{self, RoadmapSize};
 use paracord_planner::saved::{read_schedule, SavedRoadmap, SavedTrace};
-use paracord_planner::scenario::Scenario;
+use paracord_planner::scenario::{Scenario, SimLimits};
 use paracord_planner::{Outcome, Solution};
 
 #[global_allocator]
@@ -269,6 +270,10 @@ struct HilArgs {
     /// --lockstep per robot over iceoryx2) and check that its trace hash is the same.
     #[arg(long)]
     cross_process: bool,
+    /// The simulated robots: unicycle (differential-drive bases following their paths)
+    /// or path (points always exactly on their paths).
+    #[arg(long, default_value_t = Model::Unicycle)]
+    model: Model,
 }
 
 #[derive(Args)]
@@ -297,9 +302,15 @@ struct DemoArgs {
     /// Fleet name (default: demo-PID, unique per run).
     #[arg(long)]
     fleet: Option<String>,
-    /// Extra arguments for every simulated driver (e.g. "--noise 0.005").
+    /// Extra arguments for every simulated driver (e.g. "--noise 0.005"; see
+    /// paracord-sim --help). The model (--model) and the scenario's [sim] limits are
+    /// passed already.
     #[arg(long, allow_hyphen_values = true, default_value = "")]
     sim_args: String,
+    /// The simulated robots: unicycle (differential-drive bases following their paths)
+    /// or path (points always exactly on their paths).
+    #[arg(long, default_value_t = Model::Unicycle)]
+    model: Model,
     /// Also draw the figures of the plan.
     #[arg(long)]
     figures: bool,
@@ -704,6 +715,9 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
         time_limit: None,
     };
     run_plan(plan_args)?;
+    let limits = Scenario::load(&args.scenario)
+        .map_err(|e| input(e.into()))?
+        .sim;
     let bytes = wire_of(&args.out).map_err(input)?;
     let saved = read_schedule(&args.out.join("schedule.json")).map_err(|e| input(e.into()))?;
     let fleet = args
@@ -721,6 +735,7 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
     for name in &saved.names {
         let mut cmd = Proc::new(&sim_bin);
         cmd.args(["--fleet", &fleet, "--robot", name])
+            .args(sim_flags(args.model, &limits))
             .args(args.sim_args.split_whitespace())
             .stdin(Stdio::null());
         sims.push(
@@ -806,13 +821,21 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
     schedule
         .decode_from(&bytes)
         .map_err(|e| input(anyhow::anyhow!("the encoded schedule is invalid: {e}")))?;
-    let sim = paracord_executor::sim::SimParams::default();
+    let sim = sim_params(args.model, &sc.sim);
+    for f in script.inapplicable(args.model) {
+        println!(
+            "  note: {} faults do nothing to the {} model (its robots are always on their paths): ignored",
+            f.kind.name(),
+            args.model
+        );
+    }
     let t0 = Instant::now();
     let out = paracord_executor::lockstep::run(&schedule, &script, config, sim, args.seed);
     println!(
-        "hil {} x {}: {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
+        "hil {} x {} ({} model): {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
         sc.name,
         script.name,
+        args.model,
         out.ending,
         out.elapsed,
         out.makespan,
@@ -845,7 +868,7 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
     if args.cross_process && kills_executor {
         println!("  cross-process: skipped (kill-executor runs in one process or in real time)");
     } else if args.cross_process {
-        let hash = hil_cross_process(&args, &names, &bytes, sc.dt).map_err(input)?;
+        let hash = hil_cross_process(&args, &names, &bytes, &sc.sim).map_err(input)?;
         let same = hash == out.hash;
         println!(
             "  cross-process trace hash {hash:016x}: {}",
@@ -872,12 +895,41 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
     }
 }
 
+/// The simulated robots of a hil run or a demo: `model` with the scenario's `[sim]`
+/// limits over the simulator's defaults.
+fn sim_params(model: Model, limits: &SimLimits) -> SimParams {
+    let d = SimParams::with_model(model);
+    SimParams {
+        accel: limits.accel.or(d.accel),
+        max_turn_rate: limits.max_turn_rate.unwrap_or(d.max_turn_rate),
+        turn_accel: limits.turn_accel.unwrap_or(d.turn_accel),
+        ..d
+    }
+}
+
+/// The paracord-sim arguments that give [`sim_params`] (numbers print exactly: the
+/// cross-process run simulates the very same robots).
+fn sim_flags(model: Model, limits: &SimLimits) -> Vec<String> {
+    let mut v = vec!["--model".to_string(), model.name().to_string()];
+    for (flag, value) in [
+        ("--accel", limits.accel),
+        ("--max-turn-rate", limits.max_turn_rate),
+        ("--turn-accel", limits.turn_accel),
+    ] {
+        if let Some(x) = value {
+            v.push(flag.into());
+            v.push(x.to_string());
+        }
+    }
+    v
+}
+
 /// Runs a hil case across processes and returns the executor's trace hash.
 fn hil_cross_process(
     args: &HilArgs,
     names: &[String],
     bytes: &[u8],
-    _dt: f64,
+    limits: &SimLimits,
 ) -> anyhow::Result<u64> {
     use std::process::{Command as Proc, Stdio};
     let exec_bin = sibling("paracord-exec")?;
@@ -905,7 +957,8 @@ fn hil_cross_process(
         children.push(
             Proc::new(&sim_bin)
                 .args(&common)
-                .args(["--robot", name, "--model", "path"])
+                .args(["--robot", name])
+                .args(sim_flags(args.model, limits))
                 .stdin(Stdio::null())
                 .spawn()?,
         );
