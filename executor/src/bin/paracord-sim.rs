@@ -209,6 +209,10 @@ fn sim_params(args: &Args) -> SimParams {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    if let Err(e) = sim_params(&args).validate() {
+        eprintln!("paracord-sim {}: error: {e}", args.robot);
+        return ExitCode::from(1);
+    }
     if args.lockstep {
         let params = sim_params(&args);
         return match lockstep(&args, params) {

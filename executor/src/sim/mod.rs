@@ -168,6 +168,55 @@ impl SimParams {
             ..SimParams::default()
         }
     }
+
+    /// Checks every number: limits and time constants finite and > 0, noise, bias and
+    /// stall >= 0, the speed factor in (0, 2]; the error names the parameter.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("accel_time", self.accel_time),
+            ("accel", self.accel.unwrap_or(1.0)),
+            ("lag", self.lag),
+            ("watchdog", self.watchdog),
+            ("max_turn_rate", self.max_turn_rate),
+            ("turn_accel", self.turn_accel),
+        ];
+        let non_negative = [
+            ("noise", self.noise),
+            ("heading_noise", self.heading_noise),
+            ("stall_start", self.stall_start),
+            ("stall_duration", self.stall_duration),
+            ("odometry_bias", self.odometry_bias),
+        ];
+        let finite = [
+            ("initial_lateral", self.initial_lateral),
+            ("initial_heading", self.initial_heading),
+            ("drift", self.drift),
+            ("follow_offset", self.follow_offset),
+            ("odometry_bias_angle", self.odometry_bias_angle),
+        ];
+        for (key, x) in positive {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(format!("{key} = {x} must be a finite number > 0"));
+            }
+        }
+        for (key, x) in non_negative {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!("{key} = {x} must be a finite number >= 0"));
+            }
+        }
+        for (key, x) in finite {
+            if !x.is_finite() {
+                return Err(format!("{key} = {x} must be a finite number"));
+            }
+        }
+        if !(self.speed_factor > 0.0 && self.speed_factor <= 2.0) {
+            return Err(format!(
+                "speed_factor = {} must be in (0, 2]",
+                self.speed_factor
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The robot's body in its model.

@@ -353,3 +353,23 @@ fn the_path_model_is_on_its_path_and_reports_its_s() {
     assert_eq!(d.robot.true_pose(), d.robot.path.pose(d.robot.s()));
     assert_eq!(fb.lateral, 0.0);
 }
+
+#[test]
+fn validate_names_the_bad_parameter() {
+    assert_eq!(SimParams::unicycle().validate(), Ok(()));
+    let bad = SimParams {
+        turn_accel: 0.0,
+        ..uni()
+    };
+    assert!(bad.validate().unwrap_err().starts_with("turn_accel = 0"));
+    let bad = SimParams {
+        speed_factor: 2.5,
+        ..uni()
+    };
+    assert!(bad.validate().unwrap_err().contains("speed_factor"));
+    let bad = SimParams {
+        accel: Some(f64::NAN),
+        ..uni()
+    };
+    assert!(bad.validate().unwrap_err().starts_with("accel = NaN"));
+}
