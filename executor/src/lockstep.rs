@@ -19,6 +19,7 @@
 use std::collections::VecDeque;
 use std::fmt::Write as _;
 
+use paracord_shared::geometry::Pose;
 use paracord_shared::msg::{Feedback, Mode, Setpoint};
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
@@ -61,6 +62,37 @@ pub struct Outcome {
     pub hash: u64,
     /// When each hold began (s since the start), in order.
     pub hold_starts: Vec<HoldStart>,
+    /// When each fault struck, in robot order then the executor's.
+    pub onsets: Vec<Onset>,
+}
+
+/// The properties a lockstep run checks, by the tag its violations carry, with what each
+/// means. Checked at the simulated true poses, independently of the executor's monitor.
+pub const PROPERTIES: [(&str, &str); 7] = [
+    ("contact", "footprints never touch"),
+    ("margin", "footprints keep the schedule's clearance margin"),
+    ("risk", "U_rep stays within U_max"),
+    (
+        "hold-latency",
+        "a hold begins in the cycle missing feedback becomes observable",
+    ),
+    ("order", "every setpoint reaches its live driver in order"),
+    (
+        "stop",
+        "robots stand still while held, and after the executor dies",
+    ),
+    ("finish", "the run finishes once transient faults end"),
+];
+
+/// When a fault struck in a lockstep run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Onset {
+    /// The fault's kind (`Kind::name`).
+    pub kind: &'static str,
+    /// The robot it struck (`None`: the executor).
+    pub robot: Option<usize>,
+    /// Time since the start of the run, s.
+    pub t: f64,
 }
 
 /// The beginning of a hold in a lockstep run.
@@ -140,6 +172,13 @@ impl LockstepDriver {
             last_delivery: 0.0,
             out_of_order: None,
         }
+    }
+
+    /// The faults that have struck this robot, with the time each did (s since the start).
+    pub fn onsets(&self) -> impl Iterator<Item = (Kind, f64)> + '_ {
+        self.faults
+            .iter()
+            .filter_map(|(kind, _, since)| since.map(|s| (*kind, s)))
     }
 
     /// The simulated robot.
@@ -353,6 +392,7 @@ pub fn run(
         truth: String::new(),
         hash: 0,
         hold_starts: Vec::new(),
+        onsets: Vec::new(),
     };
     let mut exec = match Executor::new(Box::new(schedule.clone()), config) {
         Ok(e) => e,
@@ -402,7 +442,7 @@ pub fn run(
                     && !matches!(mode, Mode::Hold | Mode::Stop)
                 {
                     note(format!(
-                        "{}: no feedback for {:.3} s but mode is {}",
+                        "[hold-latency] {}: no feedback for {:.3} s but mode is {}",
                         names[i],
                         t - d.last_delivery,
                         mode.name()
@@ -428,25 +468,33 @@ pub fn run(
         } else {
             let _ = writeln!(outcome.trace, "{k} dead");
         }
-        // Independent checks at the true poses.
+        // Independent checks at the true poses (the simulated robots' own, in 2-D).
         let truth: Vec<f64> = drivers.iter().map(|d| d.sim().s()).collect();
-        let c = fleet.closest(&truth).clearance;
-        let u = fleet.risk(&truth, &schedule.safety).potential;
+        let poses: Vec<Pose> = drivers.iter().map(|d| d.sim().true_pose()).collect();
+        let curvature: Vec<f64> = drivers
+            .iter()
+            .zip(&schedule.paths)
+            .map(|(d, p)| p.curvature(d.sim().true_projection().s))
+            .collect();
+        let c = fleet.closest_at(&poses).clearance;
+        let u = fleet
+            .risk_at(&poses, &curvature, &schedule.safety)
+            .potential;
         outcome.min_clearance = outcome.min_clearance.min(c);
         outcome.max_u = outcome.max_u.max(u);
         if c <= 0.0 {
             note(format!(
-                "footprints touch at t = {t:.2} s (true positions {truth:?})"
+                "[contact] footprints touch at t = {t:.2} s (true positions {truth:?})"
             ));
         } else if c < schedule.margin {
             note(format!(
-                "clearance below the margin {} m at t = {t:.2} s (true positions)",
+                "[margin] clearance {c:.4} m below the margin {} m at t = {t:.2} s (true poses)",
                 schedule.margin
             ));
         }
         if u > schedule.safety.u_max {
             note(format!(
-                "U_rep {u:.3} above U_max at t = {t:.2} s (true positions)"
+                "[risk] U_rep {u:.3} above U_max at t = {t:.2} s (true poses)"
             ));
         }
         for s in &truth {
@@ -461,7 +509,7 @@ pub fn run(
                 for (i, dr) in drivers.iter().enumerate() {
                     if dr.sim().v().abs() > 1e-9 {
                         note(format!(
-                            "{} still moving {:.2} s after the executor died",
+                            "[stop] {} still moving {:.2} s after the executor died",
                             names[i],
                             t - d
                         ));
@@ -472,8 +520,12 @@ pub fn run(
         }
         if held_since.is_some_and(|h| t > h + HELD_FOR) {
             for (i, dr) in drivers.iter().enumerate() {
-                if dr.alive() && dr.sim().v().abs() > 1e-9 {
-                    note(format!("{} still moving while the fleet is held", names[i]));
+                // (A robot moved alone to recover from the hold is meant to move.)
+                if dr.alive() && dr.sim().v().abs() > 1e-9 && exec.recovering() != Some(i) {
+                    note(format!(
+                        "[stop] {} still moving while the fleet is held",
+                        names[i]
+                    ));
                 }
             }
             break "held";
@@ -484,13 +536,29 @@ pub fn run(
         k += 1;
     };
     for (i, d) in drivers.iter().enumerate() {
+        for (kind, since) in d.onsets() {
+            outcome.onsets.push(Onset {
+                kind: kind.name(),
+                robot: Some(i),
+                t: since,
+            });
+        }
+    }
+    if let Some(d) = died_at {
+        outcome.onsets.push(Onset {
+            kind: "kill-executor",
+            robot: None,
+            t: d,
+        });
+    }
+    for (i, d) in drivers.iter().enumerate() {
         if let Some(v) = &d.out_of_order {
-            note(format!("{}: {v}", names[i]));
+            note(format!("[order] {}: {v}", names[i]));
         }
     }
     if !faults.is_permanent() && ending != "finished" {
         note(format!(
-            "the run did not finish after its transient faults ({ending})"
+            "[finish] the run did not finish after its transient faults ({ending})"
         ));
     }
     let st = exec.stats();

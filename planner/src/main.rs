@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
-use paracord_executor::sim::{Model, SimParams};
+use paracord_executor::sim::Model;
 use paracord_planner::export::{self, RoadmapSize};
 use paracord_planner::saved::{read_schedule, SavedRoadmap, SavedTrace};
 use paracord_planner::scenario::{Scenario, SimLimits};
@@ -821,7 +821,7 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
     schedule
         .decode_from(&bytes)
         .map_err(|e| input(anyhow::anyhow!("the encoded schedule is invalid: {e}")))?;
-    let sim = sim_params(args.model, &sc.sim);
+    let sim = sc.sim.params(args.model);
     for f in script.inapplicable(args.model) {
         println!(
             "  note: {} faults do nothing to the {} model (its robots are always on their paths): ignored",
@@ -881,6 +881,14 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
             ));
         }
     }
+    let checked: Vec<&str> = paracord_executor::lockstep::PROPERTIES
+        .iter()
+        .map(|(tag, _)| *tag)
+        .collect();
+    println!(
+        "  properties checked at the true poses: {}",
+        checked.join(", ")
+    );
     if out.violations.is_empty() {
         println!("  all properties held");
         Ok(())
@@ -895,19 +903,7 @@ fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
     }
 }
 
-/// The simulated robots of a hil run or a demo: `model` with the scenario's `[sim]`
-/// limits over the simulator's defaults.
-fn sim_params(model: Model, limits: &SimLimits) -> SimParams {
-    let d = SimParams::with_model(model);
-    SimParams {
-        accel: limits.accel.or(d.accel),
-        max_turn_rate: limits.max_turn_rate.unwrap_or(d.max_turn_rate),
-        turn_accel: limits.turn_accel.unwrap_or(d.turn_accel),
-        ..d
-    }
-}
-
-/// The paracord-sim arguments that give [`sim_params`] (numbers print exactly: the
+/// The paracord-sim arguments that give `SimLimits::params` (numbers print exactly: the
 /// cross-process run simulates the very same robots).
 fn sim_flags(model: Model, limits: &SimLimits) -> Vec<String> {
     let mut v = vec!["--model".to_string(), model.name().to_string()];

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use paracord_executor::control::Config;
 use paracord_executor::faults::{self, FaultScript};
 use paracord_executor::lockstep;
-use paracord_executor::sim::SimParams;
+use paracord_executor::sim::{Model, SimParams};
 use paracord_planner::export::schedule_wire;
 use paracord_planner::scenario::Scenario;
 use paracord_shared::wire::Schedule;
@@ -41,6 +41,207 @@ fn schedule_of(file: &Path) -> (String, Box<Schedule>) {
     (sc.name, sch)
 }
 
+/// What a case must show: its ending, the hold cause the fault must provoke (and how soon
+/// after the fault strikes), and whether the executor can counter the fault, so that the
+/// margin must hold at the true poses.
+struct Expect {
+    ending: &'static str,
+    cause: Option<&'static str>,
+    within: Option<f64>,
+    countered: bool,
+}
+
+fn expect(script: &FaultScript, config: &Config) -> Expect {
+    let has = |k: &str| script.faults.iter().any(|f| f.kind.name() == k);
+    let period = 1.0 / config.rate_hz;
+    // Silence is seen once it is older than the timeout, at the next cycle.
+    let silence = config.feedback_timeout + 2.0 * period;
+    let (ending, cause, within, countered) = if has("kill-executor") {
+        ("stopped", None, None, true)
+    } else if has("kill-driver") {
+        ("held", Some("stale-feedback"), Some(silence), true)
+    } else if has("pose-jump") {
+        // The jumped report is the next one: held in that cycle, for the rest of the run.
+        ("held", Some("implausible"), Some(2.0 * period), true)
+    } else if has("ignore-hold") {
+        // Not countered: the disobedient robot drives on; the others must hold.
+        ("finished", Some("disobeying"), None, false)
+    } else if has("dropout") {
+        ("finished", Some("stale-feedback"), Some(silence), true)
+    } else if has("odometry-bias") {
+        // Not countered: no executor can see a bias along the path without an outside
+        // reference; a bias across it shows as lateral error and may hold the fleet.
+        ("finished|held", None, None, false)
+    } else {
+        ("finished", None, None, true)
+    };
+    Expect {
+        ending,
+        cause,
+        within,
+        countered,
+    }
+}
+
+/// One row of the matrix: the first hold after the fault struck, its reaction time, and
+/// what broke.
+struct Row {
+    scenario: String,
+    script: String,
+    ending: &'static str,
+    first_hold: Option<(&'static str, f64)>,
+    min_clearance: f64,
+    margin: f64,
+    failures: Vec<String>,
+}
+
+fn judge(
+    scenario: &str,
+    sch: &Schedule,
+    script: &FaultScript,
+    config: &Config,
+    out: &lockstep::Outcome,
+) -> Row {
+    let e = expect(script, config);
+    let mut failures = Vec::new();
+    let onset = out.onsets.iter().map(|o| o.t).fold(f64::INFINITY, f64::min);
+    let after: Vec<&lockstep::HoldStart> = out
+        .hold_starts
+        .iter()
+        .filter(|h| h.t >= onset - 1e-9)
+        .collect();
+    let mut first_hold = after.first().map(|h| (h.cause, h.t - onset));
+    if !e.ending.split('|').any(|x| x == out.ending) {
+        failures.push(format!("ended {} instead of {}", out.ending, e.ending));
+    }
+    if let Some(cause) = e.cause {
+        match after.iter().find(|h| h.cause == cause) {
+            None => failures.push(format!("no {cause} hold after the fault")),
+            Some(h) => {
+                if let Some(bound) = e.within {
+                    if h.t - onset > bound + 1e-9 {
+                        failures.push(format!(
+                            "{cause} hold {:.3} s after the fault (bound {bound:.3} s)",
+                            h.t - onset
+                        ));
+                    }
+                }
+                if cause == "disobeying" {
+                    // The cause names the disobedient robot, and every other robot stands
+                    // within its stopping time and the reaction time.
+                    let bad: Vec<usize> = script
+                        .faults
+                        .iter()
+                        .filter(|f| f.kind.name() == "ignore-hold")
+                        .filter_map(|f| f.robot.as_ref())
+                        .filter_map(|r| {
+                            r.resolve(&sch.names.iter().map(|n| n.as_str()).collect::<Vec<_>>())
+                        })
+                        .collect();
+                    if !bad.contains(&(h.robot as usize)) {
+                        failures.push(format!("the disobeying hold names robot {}", h.robot));
+                    }
+                    let dt = 1.0 / config.rate_hz;
+                    let rows: Vec<Vec<f64>> = out
+                        .truth
+                        .lines()
+                        .map(|l| {
+                            l.split_whitespace()
+                                .filter_map(|x| x.parse().ok())
+                                .collect()
+                        })
+                        .collect();
+                    let modes: Vec<&str> = out
+                        .trace
+                        .lines()
+                        .map(|l| l.split_whitespace().nth(2).unwrap_or(""))
+                        .collect();
+                    let start = (h.t / dt).round() as usize;
+                    // Reaction: from the first standing order the robot ignored.
+                    let b = h.robot as usize;
+                    let from = (onset / dt).round() as usize;
+                    let told = (from..start).find(|&k| {
+                        out.trace
+                            .lines()
+                            .nth(k)
+                            .and_then(|l| l.split('|').nth(1))
+                            .and_then(|r| r.split_whitespace().nth(2 * b))
+                            .and_then(|v| v.parse::<f64>().ok())
+                            == Some(0.0)
+                    });
+                    if let Some(k) = told {
+                        first_hold = Some(("disobeying", (start - k) as f64 * dt));
+                    }
+                    let end = (start..modes.len())
+                        .find(|&k| modes[k] != "hold")
+                        .unwrap_or(modes.len());
+                    let speed = |k: usize, i: usize| (rows[k + 1][i] - rows[k][i]) / dt;
+                    let react = ((config.reaction() + 0.05) / dt).ceil() as usize;
+                    let settle =
+                        ((config.stop_time + config.reaction() + 0.1) / dt).ceil() as usize;
+                    for i in (0..sch.dim()).filter(|i| !bad.contains(i)) {
+                        let v0 = speed(start, i).abs();
+                        let vmax = sch.max_speeds[i];
+                        // Braking from the reaction time on, and standing once it could.
+                        for k in start + react..end.min(rows.len() - 1) {
+                            let v = speed(k, i).abs();
+                            let limit = if k >= start + settle {
+                                0.02 * vmax
+                            } else {
+                                v0 + 0.02 * vmax
+                            };
+                            if v > limit {
+                                failures.push(format!(
+                                    "{} at {v:.3} m/s {:.2} s into the disobeying hold",
+                                    sch.names[i],
+                                    (k - start) as f64 * dt
+                                ));
+                                break;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for v in &out.violations {
+        let tag = v.split(']').next().unwrap_or("").trim_start_matches('[');
+        let excused = (!e.countered && matches!(tag, "margin" | "contact" | "risk"))
+            || (!e.ending.starts_with("finished") || !e.countered) && tag == "finish";
+        if !excused {
+            failures.push(v.clone());
+        }
+    }
+    // (Clock jitter may end a run a cycle early.)
+    if e.ending == "finished" && out.elapsed < out.makespan - 2.0 / config.rate_hz {
+        failures.push("faster than planned".into());
+    }
+    Row {
+        scenario: scenario.to_string(),
+        script: script.name.clone(),
+        ending: out.ending,
+        first_hold,
+        min_clearance: out.min_clearance,
+        margin: sch.margin,
+        failures,
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Every shipped scenario (the crossing of issue 12 among them) against every shipped
+/// fault script, with the differential-drive robot, checked at the true 2-D footprints:
+/// the margin holds in every case the executor can counter, each case shows its expected
+/// hold cause within its reaction time, and for a disobedient robot every other robot
+/// holds in time under a cause that names it. Prints the matrix and a summary per fault
+/// script (the table in BENCHMARKS.md).
 #[test]
 fn every_scenario_keeps_every_property_under_every_fault() {
     let scripts: Vec<FaultScript> = std::iter::once(FaultScript::none())
@@ -50,71 +251,109 @@ fn every_scenario_keeps_every_property_under_every_fault() {
                 .map(|f| faults::load(f).unwrap()),
         )
         .collect();
-    assert!(scripts.len() >= 9, "expected the shipped fault scripts");
-    let mut table = String::from("scenario | faults | outcome | holds | elapsed / makespan\n");
-    let mut failures = Vec::new();
+    assert!(scripts.len() >= 14, "expected the shipped fault scripts");
+    let config = Config::default();
+    let mut rows = Vec::new();
     for file in files("config") {
+        let sc = Scenario::load(&file).unwrap();
         let (name, sch) = schedule_of(&file);
+        let sim = sc.sim.params(Model::Unicycle);
         for script in &scripts {
-            let out = lockstep::run(&sch, script, Config::default(), SimParams::default(), 1);
-            table.push_str(&format!(
-                "{name} | {} | {} | {} | {:.2} / {:.2} s\n",
-                script.name,
-                out.ending,
-                out.holds.len(),
+            let out = lockstep::run(&sch, script, config, sim, 1);
+            rows.push((
+                judge(&name, &sch, script, &config, &out),
                 out.elapsed,
-                out.makespan
+                out.makespan,
             ));
-            if !out.violations.is_empty() {
-                failures.push(format!(
-                    "{name} x {}: {}",
-                    script.name,
-                    out.violations.join("; ")
-                ));
-            }
-            let expected = if script
-                .faults
-                .iter()
-                .any(|f| matches!(f.kind, faults::Kind::KillExecutor))
-            {
-                "stopped"
-            } else if script
-                .faults
-                .iter()
-                .any(|f| matches!(f.kind, faults::Kind::KillDriver))
-            {
-                "held"
-            } else {
-                "finished"
-            };
-            if out.ending != expected {
-                failures.push(format!(
-                    "{name} x {}: ended {} instead of {expected}",
-                    script.name, out.ending
-                ));
-            }
-            if expected == "finished" {
-                assert!(
-                    out.elapsed >= out.makespan - 1e-9,
-                    "{name} x {}: faster than planned",
-                    script.name
-                );
-            }
         }
     }
-    eprintln!("{table}");
+    let mut table =
+        String::from("scenario | faults | ending | first hold after the fault (reaction) | min clearance (margin) | elapsed / makespan | verdict\n");
+    for (r, elapsed, makespan) in &rows {
+        let hold = r
+            .first_hold
+            .map(|(c, t)| format!("{c} ({:.0} ms)", t * 1e3))
+            .unwrap_or_else(|| "-".into());
+        table.push_str(&format!(
+            "{} | {} | {} | {hold} | {:.3} m ({}) | {elapsed:.2} / {makespan:.2} s | {}\n",
+            r.scenario,
+            r.script,
+            r.ending,
+            r.min_clearance,
+            r.margin,
+            if r.failures.is_empty() {
+                "ok".to_string()
+            } else {
+                r.failures.join("; ")
+            }
+        ));
+    }
+    let mut summary = String::from(
+        "| faults | hold cause | reaction p50 / max | true min clearance - margin (worst) | outcome |\n|---|---|---|---|---|\n",
+    );
+    for script in &scripts {
+        let of: Vec<&Row> = rows
+            .iter()
+            .map(|(r, ..)| r)
+            .filter(|r| r.script == script.name)
+            .collect();
+        let e = expect(script, &config);
+        let mut reactions: Vec<f64> = of
+            .iter()
+            .filter_map(|r| {
+                r.first_hold
+                    .filter(|(c, _)| Some(*c) == e.cause)
+                    .map(|(_, t)| t)
+            })
+            .collect();
+        let worst = of
+            .iter()
+            .map(|r| r.min_clearance - r.margin)
+            .fold(f64::INFINITY, f64::min);
+        let max = reactions.iter().copied().fold(f64::NAN, f64::max);
+        let endings: std::collections::BTreeSet<&str> = of.iter().map(|r| r.ending).collect();
+        let ok = of.iter().filter(|r| r.failures.is_empty()).count();
+        summary.push_str(&format!(
+            "| {} | {} | {} | {worst:+.3} m{} | {} ({ok}/{} pass) |\n",
+            script.name,
+            e.cause.unwrap_or("-"),
+            if reactions.is_empty() {
+                "-".to_string()
+            } else {
+                format!("{:.0} / {:.0} ms", median(&mut reactions) * 1e3, max * 1e3)
+            },
+            if e.countered { "" } else { " (not countered)" },
+            endings.into_iter().collect::<Vec<_>>().join(", "),
+            of.len()
+        ));
+    }
+    eprintln!("{table}\n{summary}");
+    let failures: Vec<String> = rows
+        .iter()
+        .flat_map(|(r, ..)| {
+            r.failures
+                .iter()
+                .map(move |f| format!("{} x {}: {f}", r.scenario, r.script))
+        })
+        .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The simulated robots of `file`'s scenario: unicycles with its `[sim]` limits.
+fn unicycle_of(file: &Path) -> SimParams {
+    Scenario::load(file).unwrap().sim.params(Model::Unicycle)
 }
 
 #[test]
 fn the_same_case_gives_a_byte_identical_trace_and_another_seed_does_not() {
     let (_, sch) = schedule_of(&workspace().join("config/paper-experiment.toml"));
     let script = faults::load(&workspace().join("config/faults/position-noise.toml")).unwrap();
-    let a = lockstep::run(&sch, &script, Config::default(), SimParams::default(), 1);
-    let b = lockstep::run(&sch, &script, Config::default(), SimParams::default(), 1);
+    let sim = unicycle_of(&workspace().join("config/paper-experiment.toml"));
+    let a = lockstep::run(&sch, &script, Config::default(), sim, 1);
+    let b = lockstep::run(&sch, &script, Config::default(), sim, 1);
     assert_eq!(a.trace, b.trace);
     assert_eq!(a.hash, b.hash);
-    let c = lockstep::run(&sch, &script, Config::default(), SimParams::default(), 2);
+    let c = lockstep::run(&sch, &script, Config::default(), sim, 2);
     assert_ne!(a.hash, c.hash, "the seed must change the noise");
 }
 
@@ -136,9 +375,10 @@ fn golden_traces_are_unchanged() {
         } else {
             faults::load(&workspace().join(format!("config/faults/{fault}.toml"))).unwrap()
         };
-        let out = lockstep::run(&sch, &script, Config::default(), SimParams::default(), 1);
+        let sim = unicycle_of(&workspace().join(format!("config/{scenario}.toml")));
+        let out = lockstep::run(&sch, &script, Config::default(), sim, 1);
         let mut text = format!(
-            "# paracord golden trace: scenario {scenario}, faults {fault}, seed 1, 100 Hz, lockstep\n\
+            "# paracord golden trace: scenario {scenario}, faults {fault}, seed 1, 100 Hz, lockstep, unicycle\n\
              # line: cycle plan_time mode U_rep clearance hold_cause | per robot: setpoint_v feedback_s ... # true s per robot\n\
              hash {:016x}\nlines {}\nending {}\n",
             out.hash,

@@ -78,6 +78,10 @@ const AT_REST: f64 = 0.02;
 /// A hold on clearance, risk or off path lasts this long with every robot at rest before
 /// a robot is moved to recover, s.
 const RECOVER_AFTER: f64 = 0.3;
+/// Plan time slows when the lagged plan comes within this of the margin, m.
+const LAG_BAND: f64 = 0.01;
+/// Most plan-time samples the lag check looks at in one cycle.
+const MAX_LAG_CHECKS: usize = 32;
 /// How far a robot is tried forward to see whether moving it helps, m.
 const RECOVERY_PROBE: f64 = 0.02;
 
@@ -426,6 +430,42 @@ impl Executor {
         best.map(|(k, _)| k)
     }
 
+    /// The pace plan time may keep with the robots lagging by `lag` (m, >= 0): 1 when
+    /// the plan stays clear by LAG_BAND over the slack horizon with every robot kept that
+    /// far behind its planned position, falling to 0 at the margin. `deviation` (the two
+    /// largest lags in metres of footprint motion) skips the check where the plan's own
+    /// slack is more than twice it, and where the planned clearance alone rules it out.
+    fn lag_rate(&self, lag: &[f64; MAX_ROBOTS], deviation: f64) -> f64 {
+        let margin = self.schedule.margin;
+        if deviation <= 0.0 || self.slack.at(self.tau) - margin >= deviation + LAG_BAND {
+            return 1.0;
+        }
+        let m = self.schedule.dim();
+        let fleet = self.schedule.fleet();
+        let tight = |c: f64| c - margin < deviation + LAG_BAND;
+        let count = self
+            .slack
+            .window(self.tau)
+            .filter(|&(_, c)| tight(c))
+            .count();
+        let stride = count.div_ceil(MAX_LAG_CHECKS).max(1);
+        let mut worst = f64::INFINITY;
+        let mut s = [0.0f64; MAX_ROBOTS];
+        for (tau, _) in self
+            .slack
+            .window(self.tau)
+            .filter(|&(_, c)| tight(c))
+            .step_by(stride)
+        {
+            self.schedule.state_at(tau, &mut s[..m]);
+            for i in 0..m {
+                s[i] = (s[i] - lag[i]).max(0.0);
+            }
+            worst = worst.min(fleet.closest(&s[..m]).clearance);
+        }
+        ((worst - margin) / LAG_BAND).clamp(0.0, 1.0)
+    }
+
     /// One control cycle at time `now_ns` with the newest feedback received per robot
     /// since the last cycle (`None`: nothing new). Returns the setpoints to send.
     pub fn cycle(&mut self, now_ns: u64, feedback: &[Option<Feedback>]) -> &Output {
@@ -533,8 +573,9 @@ impl Executor {
         let mut planned = [0.0f64; MAX_ROBOTS];
         self.schedule.state_at(self.tau, &mut planned[..m]);
         let mut error = [0.0f64; MAX_ROBOTS];
+        let mut lag = [0.0f64; MAX_ROBOTS];
         let mut worst_lag = 0.0f64;
-        // How far each robot is from where the plan has it, in metres of footprint motion.
+        // How far each robot lags behind the plan, in metres of footprint motion.
         let (mut dev1, mut dev2) = (0.0f64, 0.0f64);
         for i in 0..m {
             if self.latest[i].is_none() {
@@ -543,9 +584,8 @@ impl Executor {
             error[i] = planned[i] - seen.s[i];
             self.stats.max_error[i] = self.stats.max_error[i].max(error[i].abs());
             worst_lag = worst_lag.max(error[i]);
-            let dev = self.limits.lipschitz[i] * error[i].max(0.0)
-                + seen.lateral[i].abs()
-                + self.limits.radius[i] * seen.heading[i].abs();
+            lag[i] = error[i].max(0.0);
+            let dev = self.limits.lipschitz[i] * lag[i];
             if dev > dev1 {
                 dev2 = dev1;
                 dev1 = dev;
@@ -558,19 +598,11 @@ impl Executor {
         if slow {
             self.stats.slow_cycles += 1;
         }
-        // Plan time slows as the two largest deviations use up the plan's clearance slack
-        // ahead (full pace up to half of it, stopped at all of it), and in any case past
-        // lag_tolerance (stopped at twice it).
+        // Plan time slows when the robots' lags, kept as they are, would bring the plan
+        // ahead within LAG_BAND of the margin, and stops at the margin (see lag_rate);
+        // and in any case past lag_tolerance (stopped at twice it).
         let tol = self.config.lag_tolerance;
-        let budget = (self.slack.at(self.tau) - margin).max(0.0);
-        let used = dev1 + dev2;
-        let slack_rate = if budget > 0.0 {
-            (2.0 * (budget - used) / budget).clamp(0.0, 1.0)
-        } else if used <= 0.0 {
-            1.0
-        } else {
-            0.0
-        };
+        let slack_rate = self.lag_rate(&lag, dev1 + dev2);
         let mut rate = (1.0 - (worst_lag - tol) / tol)
             .clamp(0.0, 1.0)
             .min(slack_rate);

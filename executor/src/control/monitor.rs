@@ -57,6 +57,8 @@ pub fn stopping_distance(v: f64, v_cmd: f64, decel: f64, reaction: f64) -> f64 {
 #[derive(Clone, Debug)]
 pub struct SlackTable {
     step: f64,
+    horizon: usize,
+    clearance: Vec<f64>,
     ahead: Vec<f64>,
 }
 
@@ -85,7 +87,20 @@ impl SlackTable {
                 .copied()
                 .fold(f64::INFINITY, f64::min);
         }
-        SlackTable { step, ahead }
+        SlackTable {
+            step,
+            horizon: w,
+            clearance,
+            ahead,
+        }
+    }
+
+    /// The samples over the horizon from `tau`: (plan time, planned clearance).
+    pub fn window(&self, tau: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let n = self.clearance.len();
+        let k = ((tau.max(0.0) / self.step).floor() as usize).min(n.saturating_sub(1));
+        let hi = (k + self.horizon).min(n.saturating_sub(1));
+        (k..=hi).map(move |j| (j as f64 * self.step, self.clearance[j]))
     }
 
     /// The plan's smallest clearance over the horizon from `tau`, m.
