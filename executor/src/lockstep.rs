@@ -30,8 +30,8 @@ use crate::sim::{SimParams, SimRobot};
 
 /// Simulated time of step 0, ns.
 pub const START_NS: u64 = 1_000_000_000;
-/// A hold that lasts this long ends the run as `held` (a driver died, or a fault that
-/// does not clear), s.
+/// A hold that lasts this long, with no robot being moved to recover from it, ends the run
+/// as `held` (a driver died, or a fault that does not clear), s.
 pub const HELD_FOR: f64 = 3.0;
 
 /// One run's result.
@@ -460,7 +460,8 @@ pub fn run(
                     });
                 }
             }
-            held_since = if mode == Mode::Hold {
+            // A hold being recovered from (a robot moved on alone) is no dead end.
+            held_since = if mode == Mode::Hold && exec.recovering().is_none() {
                 held_since.or(Some(t))
             } else {
                 None
@@ -644,7 +645,7 @@ pub fn exec_loop(
             write(exec);
             return Ok((trace, "finished"));
         }
-        let held = exec.output().status.mode == Mode::Hold as u32;
+        let held = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
         held_since = if held { held_since.or(Some(t)) } else { None };
         if held_since.is_some_and(|h| t > h + HELD_FOR) {
             return Ok((trace, "held"));

@@ -273,58 +273,65 @@ fn a_robot_ahead_of_its_plan_is_told_to_wait() {
 }
 
 #[test]
-fn lag_slows_plan_time_where_the_plan_is_tight_and_not_where_it_is_loose() {
-    // The plan's slack is large at the start (robots 5 m from the crossing): a lag of
-    // 0.04 m does not slow plan time. Near R1's turn (R0 has just cleared the crossing and
-    // R1 starts 5 m away, so take a schedule whose robots pass close) it does.
-    let sch = common::crossing_one_by_one(2, 1.0);
-    let mut exec = executor(&sch);
-    let mut tau = 0.0;
-    for k in 0..50u64 {
-        let t = 1_000_000_000 + k * PERIOD;
-        let s0 = (exec.plan_time() - 0.04).max(0.0);
-        exec.cycle(
-            t,
-            &[
-                Some(at(&sch, 0, k + 1, t, s0, 1.0)),
-                Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
-            ],
-        );
-        tau = exec.plan_time();
-    }
-    assert!(
-        (tau - 0.49).abs() < 1e-9,
-        "plan time {tau} slowed where the plan is loose"
+fn lag_slows_plan_time_only_when_it_would_bring_the_plan_within_the_margin() {
+    // R0 drives through the crossing first, R1 follows 0.75 s behind at the same speed: the
+    // plan passes close (slack of a few cm). R0 lagging 0.08 m would bring R1 onto it: plan
+    // time must slow. R1 lagging as much only opens the gap: plan time keeps real time.
+    let sch = two_lines(
+        [[-5.0, 0.0], [0.0, -5.0]],
+        [0.0, std::f64::consts::FRAC_PI_2],
+        &[
+            (0.0, [0.0, 0.0]),
+            (0.75, [0.75, 0.0]),
+            (10.0, [10.0, 9.25]),
+            (10.75, [10.0, 10.0]),
+        ],
     );
-    assert!(exec.plan_slack(0.0) > 4.0);
-    // Two robots on parallel lines 0.34 m apart (clearance 0.04 m with a margin 0.02 m)
-    // leave together: a lag of 0.04 m of one is more than the slack.
-    let tight = parallel(0.34);
-    let mut exec = executor(&tight);
-    for k in 0..50u64 {
-        let t = 1_000_000_000 + k * PERIOD;
-        let s0 = (exec.plan_time() - 0.04).max(0.0);
-        let s1 = exec.plan_time();
-        exec.cycle(
-            t,
-            &[
-                Some(at(&tight, 0, k + 1, t, s0, 1.0)),
-                Some(at(&tight, 1, k + 1, t, s1, 1.0)),
-            ],
-        );
-    }
-    assert!((exec.plan_slack(0.0) - 0.04).abs() < 1e-9);
+    let slack = (0..1075)
+        .map(|k| executor(&sch).plan_slack(k as f64 * 0.01))
+        .fold(f64::INFINITY, f64::min)
+        - sch.margin;
+    assert!((0.0..0.1).contains(&slack), "the plan's slack is {slack}");
+    let tau_after = |lagging: usize| {
+        let mut exec = executor(&sch);
+        let mut p = [0.0; 2];
+        for k in 0..500u64 {
+            let t = 1_000_000_000 + k * PERIOD;
+            sch.state_at(exec.plan_time(), &mut p);
+            // Both on the plan until 3.5 s of plan time, then one lags 0.08 m.
+            let lag = if exec.plan_time() >= 3.5 { 0.08 } else { 0.0 };
+            let s = |i: usize| (p[i] - if i == lagging { lag } else { 0.0 }).max(0.0);
+            exec.cycle(
+                t,
+                &[
+                    Some(at(&sch, 0, k + 1, t, s(0), 1.0)),
+                    Some(at(&sch, 1, k + 1, t, s(1), 1.0)),
+                ],
+            );
+        }
+        (exec.plan_time(), exec.stats().lag_cycles)
+    };
+    let (tau0, slowed0) = tau_after(0);
+    let (tau1, slowed1) = tau_after(1);
     assert!(
-        exec.plan_time() < 0.2,
-        "plan time {} ran on with a lag beyond the slack",
-        exec.plan_time()
+        tau0 < 4.5,
+        "plan time ran on to {tau0} with the first robot lagging"
     );
-    assert!(exec.stats().lag_cycles > 0);
+    assert!(slowed0 > 0);
+    assert!(
+        (tau1 - 4.99).abs() < 1e-6,
+        "plan time {tau1}: slowed for a harmless lag"
+    );
+    assert_eq!(slowed1, 0);
 }
 
-/// Two robots side by side, `gap` m apart centre to centre, both driving 10 m along +x at
-/// 1 m/s from t = 0.
-fn parallel(gap: f64) -> Box<Schedule> {
+/// Two robots driving 10 m straight from `starts` along `headings` (footprints 0.4 x 0.3 m,
+/// 1 m/s), following `knots` (t, [s0, s1]).
+fn two_lines(
+    starts: [[f64; 2]; 2],
+    headings: [f64; 2],
+    knots: &[(f64, [f64; 2])],
+) -> Box<Schedule> {
     use paracord_shared::wire::{
         encode, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION,
     };
@@ -339,22 +346,25 @@ fn parallel(gap: f64) -> Box<Schedule> {
             WireRobot {
                 name: heapless::String::try_from(format!("P{i}").as_str()).unwrap(),
                 max_speed: 1.0,
-                start: [0.0, i as f64 * gap],
-                heading: 0.0,
+                start: starts[i],
+                heading: headings[i],
                 segments,
                 footprint,
             }
         })
         .collect();
-    let knots = [0.0, 10.0].map(|x: f64| WireKnot {
-        t: x,
-        s: heapless::Vec::from_slice(&[x, x]).unwrap(),
-    });
+    let knots: Vec<WireKnot> = knots
+        .iter()
+        .map(|(t, s)| WireKnot {
+            t: *t,
+            s: heapless::Vec::from_slice(s).unwrap(),
+        })
+        .collect();
     let header = WireHeader {
         magic: MAGIC,
         version: VERSION,
         robots: 2,
-        knots: 2,
+        knots: knots.len() as u32,
         dt: 0.1,
         eta: 0.01,
         d_star: 1.0,

@@ -78,12 +78,19 @@ const AT_REST: f64 = 0.02;
 /// A hold on clearance, risk or off path lasts this long with every robot at rest before
 /// a robot is moved to recover, s.
 const RECOVER_AFTER: f64 = 0.3;
+/// A clearance hold lasts until the clearance after stopping is this far above the
+/// margin, m.
+const CLEARANCE_HYSTERESIS: f64 = 0.01;
 /// Plan time slows when the lagged plan comes within this of the margin, m.
 const LAG_BAND: f64 = 0.01;
 /// Most plan-time samples the lag check looks at in one cycle.
 const MAX_LAG_CHECKS: usize = 32;
-/// How far a robot is tried forward to see whether moving it helps, m.
+/// Step of the walk that finds whether moving a robot on opens the gap, m.
 const RECOVERY_PROBE: f64 = 0.02;
+/// How far that walk looks, m.
+const RECOVERY_REACH: f64 = 1.0;
+/// How much the gap must grow on the walk for the move to count, m.
+const RECOVERY_GAIN: f64 = 0.01;
 
 /// What one cycle sees at the robots' reported states.
 struct Seen {
@@ -318,7 +325,8 @@ impl Executor {
     /// Disobedience: a robot told to stand that has gone further than it can take to stop
     /// (plus the tolerance). It is forgiven once it stands still.
     fn check_stand(&mut self, i: usize, seen: &Seen) {
-        let Some(order) = self.stand[i] else {
+        // A jump of the report is not a drive (and is held for already).
+        let Some(order) = self.stand[i].filter(|_| !self.implausible[i]) else {
             return;
         };
         let vmax = self.schedule.max_speeds[i];
@@ -385,9 +393,10 @@ impl Executor {
         seen
     }
 
-    /// The robot of the pair `(i, j)` whose forward motion most increases the fleet's
-    /// clearance (for a risk hold: the distance `d_e`), if moving either helps; for an
-    /// off-path robot `i == j`, that robot if moving it keeps the margin.
+    /// The robot of the pair `(i, j)` whose forward motion opens the gap soonest: walked
+    /// on alone in RECOVERY_PROBE steps, up to RECOVERY_REACH, the fleet's clearance (for a
+    /// risk hold: the distance `d_e`) never shrinks and grows by RECOVERY_GAIN. For an
+    /// off-path robot `i`, that robot if its first step keeps the margin.
     fn choose_mover(&self, cause: HoldCause, seen: &Seen) -> Option<usize> {
         let fleet = self.schedule.fleet();
         let m = self.schedule.dim();
@@ -399,35 +408,42 @@ impl Executor {
             }
             _ => fleet.closest_at(poses).clearance,
         };
-        let moved = |k: usize| {
+        let moved = |k: usize, d: f64| {
             let mut poses = seen.stops.clone();
-            poses[k] = self.schedule.paths[k].offset_pose(
-                seen.s[k] + RECOVERY_PROBE,
-                seen.lateral[k],
-                seen.heading[k],
-            );
+            poses[k] =
+                self.schedule.paths[k].offset_pose(seen.s[k] + d, seen.lateral[k], seen.heading[k]);
             poses
         };
         let (i, j) = match cause {
             HoldCause::Clearance(i, j) | HoldCause::Risk(i, j) => (i, j),
             HoldCause::OffPath(i) => {
-                let c = fleet.closest_at(&moved(i)).clearance;
+                let c = fleet.closest_at(&moved(i, RECOVERY_PROBE)).clearance;
                 return (c >= self.schedule.margin && c > 0.0).then_some(i);
             }
             _ => return None,
         };
         let now = score(&seen.stops);
-        let mut best: Option<(usize, f64)> = None;
-        for k in [i, j] {
-            if seen.s[k] >= self.schedule.paths[k].length() - 1e-9 {
-                continue;
+        let opens = |k: usize| -> Option<f64> {
+            let room = self.schedule.paths[k].length() - seen.s[k];
+            let steps = (RECOVERY_REACH.min(room) / RECOVERY_PROBE).floor() as usize;
+            for n in 1..=steps {
+                let d = n as f64 * RECOVERY_PROBE;
+                let c = score(&moved(k, d));
+                if c < now - 1e-9 {
+                    return None;
+                }
+                if c >= now + RECOVERY_GAIN {
+                    return Some(d);
+                }
             }
-            let gain = score(&moved(k)) - now;
-            if gain > 1e-6 && best.is_none_or(|(_, g)| gain > g) {
-                best = Some((k, gain));
-            }
+            None
+        };
+        match (opens(i), opens(j)) {
+            (Some(a), Some(b)) => Some(if a <= b { i } else { j }),
+            (Some(_), None) => Some(i),
+            (None, Some(_)) => Some(j),
+            (None, None) => None,
         }
-        best.map(|(k, _)| k)
     }
 
     /// The pace plan time may keep with the robots lagging by `lag` (m, >= 0): 1 when
@@ -516,16 +532,35 @@ impl Executor {
                 }
             }
         }
+        // A clearance hold ends only once the gap after stopping is CLEARANCE_HYSTERESIS
+        // above the margin, so that a robot released at the edge does not creep closer in
+        // one-cycle steps.
+        let hysteresis = if matches!(self.hold, Some(HoldCause::Clearance(..))) {
+            CLEARANCE_HYSTERESIS
+        } else {
+            0.0
+        };
         if cause.is_none() {
             if clearance <= 0.0 {
                 let (i, j) = closest.pair.unwrap_or((0, 1));
                 cause = Some(HoldCause::Clearance(i, j));
-            } else if at_stop.clearance < margin || at_stop.clearance <= 0.0 {
+            } else if at_stop.clearance < margin + hysteresis || at_stop.clearance <= 0.0 {
                 let (i, j) = at_stop.pair.unwrap_or((0, 1));
                 cause = Some(HoldCause::Clearance(i, j));
             } else if u > self.schedule.safety.u_max {
                 let (i, j) = risk.pair.unwrap_or((0, 1));
                 cause = Some(HoldCause::Risk(i, j));
+            }
+        }
+        // A clearance hold is a protective stop: it ends only once the pair has come to
+        // rest (but for a robot moved to recover), so that a robot braking harder than
+        // assumed is not released and held again cycle after cycle.
+        if let (None, Some(HoldCause::Clearance(i, j))) = (cause, self.hold) {
+            let moving = |k: usize| {
+                self.mover != Some(k) && seen.v[k].abs() >= AT_REST * self.schedule.max_speeds[k]
+            };
+            if moving(i) || moving(j) {
+                cause = self.hold;
             }
         }
         if self.stopped {
@@ -606,7 +641,7 @@ impl Executor {
         let mut rate = (1.0 - (worst_lag - tol) / tol)
             .clamp(0.0, 1.0)
             .min(slack_rate);
-        if rate < 1.0 && cause.is_none() {
+        if rate < 1.0 - 1e-9 && cause.is_none() {
             self.stats.lag_cycles += 1;
         }
         if slow {
