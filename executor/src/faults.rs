@@ -95,9 +95,14 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// True for faults after which the run cannot finish.
+    /// True for faults after which the run cannot finish: a dead process, or a jump of a
+    /// robot's reported pose (the executor no longer trusts its localisation and holds
+    /// the fleet for the rest of the run).
     pub fn is_permanent(&self) -> bool {
-        matches!(self, Kind::KillDriver | Kind::KillExecutor)
+        matches!(
+            self,
+            Kind::KillDriver | Kind::KillExecutor | Kind::PoseJump { .. }
+        )
     }
 
     /// The kind's name in a script.

@@ -431,3 +431,76 @@ fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
          {reallocs} reallocations, {frees} frees ({bytes} bytes)"
     );
 }
+
+/// The monitor's own paths allocate nothing either: a lockstep case in which plan time is
+/// slowed by the direction-aware lag check, a clearance hold fires on the stopping
+/// distance, a recovery walk chooses a robot and moves it, and a robot disobeys and is
+/// held for; only the executor's cycles are counted (the simulated robots allocate
+/// nothing either, but are not under test).
+#[test]
+fn the_monitor_paths_allocate_nothing() {
+    use paracord_executor::control::HoldCause;
+    use paracord_shared::msg::{Feedback, Setpoint};
+    use paracord_shared::MAX_ROBOTS;
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    prove_the_counter_is_active();
+    let sch = common::crossing_one_by_one(2, 1.0);
+    // The lag rule off, so that the stopping-distance hold and recovery are reached.
+    let config = Config {
+        lag_tolerance: 10.0,
+        slack_horizon: 0.01,
+        ..Config::default()
+    };
+    let mut exec = Executor::new(sch.clone(), config).unwrap();
+    let period = exec.config().period_ns();
+    let mut robots: Vec<SimRobot> = (0..2)
+        .map(|i| SimRobot::new(i as u32, sch.paths[i].clone(), 1.0, SimParams::unicycle()))
+        .collect();
+    let mut sp: [Option<Setpoint>; MAX_ROBOTS] = [None; MAX_ROBOTS];
+    let (mut counted, mut causes, mut recovering) = (0u64, Vec::new(), false);
+    for k in 0..3000u64 {
+        let now = 1_000_000_000 + k * period;
+        let mut fb: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
+        for (i, r) in robots.iter_mut().enumerate() {
+            if let Some(s) = sp[i].take() {
+                r.apply(now, &s);
+            }
+            // R0 stands still in the crossing from s = 4.9 m to t = 20 s.
+            r.set_blocked(i == 0 && r.s() >= 4.9 && k < 2000);
+            // R0 drives 30% fast and ignores standing orders from 0.5 to 2.5 s.
+            let unruly = i == 0 && (50..250).contains(&k);
+            r.set_speed_factor(if unruly { 1.3 } else { 1.0 });
+            r.set_ignore_slowdown(unruly);
+            r.step(now);
+            fb[i] = Some(r.feedback(now));
+        }
+        reset_counts();
+        set_counting(true);
+        exec.cycle(now, &fb[..2]);
+        set_counting(false);
+        let (a, r, f, _) = counts();
+        counted += a + r + f;
+        for (i, slot) in sp.iter_mut().enumerate().take(2) {
+            *slot = Some(exec.output().setpoints[i]);
+        }
+        if let Some(c) = exec.hold() {
+            if !causes.contains(&c.name()) {
+                causes.push(c.name());
+            }
+        }
+        recovering |= exec.recovering().is_some();
+        if exec.finished() {
+            break;
+        }
+    }
+    assert_eq!(counted, 0, "the monitor's cycles touched the heap");
+    assert!(
+        causes.contains(&HoldCause::Clearance(0, 1).name()),
+        "{causes:?}"
+    );
+    assert!(
+        causes.contains(&HoldCause::Disobeying(0).name()),
+        "{causes:?}"
+    );
+    assert!(recovering, "no recovery was tried");
+}
