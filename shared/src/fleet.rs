@@ -127,6 +127,54 @@ impl<'a> Fleet<'a> {
         best
     }
 
+    /// The smallest footprint clearance between robot `k` at `poses[k]` and every other
+    /// robot at its pose: what moving robot `k` alone can change.
+    pub fn closest_to(&self, poses: &[Pose], k: usize) -> Closest {
+        let n = poses.len().min(self.len());
+        let mut best = Closest {
+            clearance: f64::INFINITY,
+            pair: None,
+        };
+        if k >= n {
+            return best;
+        }
+        let placed = self.place(k, &poses[k]);
+        for j in (0..n).filter(|&j| j != k) {
+            if self.bound(poses, k, j) >= best.clearance {
+                continue;
+            }
+            let c = clearance(&placed, &self.place(j, &poses[j]));
+            if c < best.clearance {
+                best = Closest {
+                    clearance: c,
+                    pair: Some((k.min(j), k.max(j))),
+                };
+            }
+        }
+        best
+    }
+
+    /// The smallest `d_eij` between robot `k` and every other robot, with estimated paths
+    /// as in [`Fleet::risk_at`], metres (infinite when none can meet).
+    pub fn distance_to(&self, poses: &[Pose], curvatures: &[f64], k: usize) -> f64 {
+        let n = poses.len().min(curvatures.len()).min(self.len());
+        if k >= n {
+            return f64::INFINITY;
+        }
+        let ek = EstimatedPath::at(&poses[k], curvatures[k]);
+        (0..n)
+            .filter(|&j| j != k)
+            .map(|j| {
+                pair_distance(
+                    &ek,
+                    poses[k].position,
+                    &EstimatedPath::at(&poses[j], curvatures[j]),
+                    poses[j].position,
+                )
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// `d_e` and `U_rep` at a state (eqs. 8 and 9).
     pub fn risk(&self, s: &[f64], params: &SafetyParams) -> Risk {
         let mut poses: heapless::Vec<Pose, MAX_ROBOTS> = heapless::Vec::new();
@@ -194,6 +242,9 @@ mod tests {
             fleet.first_collision(&[3.4, 5.0], 0.5, &[0.06, 0.06]),
             Some((0, 1))
         );
+        let poses = [paths[0].pose(3.4), paths[1].pose(5.0)];
+        assert_eq!(fleet.closest_to(&poses, 1), fleet.closest_at(&poses));
+        assert_eq!(fleet.closest_to(&poses, 0).clearance, c.clearance);
         let params = SafetyParams::new(1.0, 4.0, 10.0).unwrap();
         let r = fleet.risk(&[3.0, 4.0], &params);
         assert!((r.distance - 3.0).abs() < 1e-12);

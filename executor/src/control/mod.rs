@@ -83,8 +83,12 @@ const RECOVER_AFTER: f64 = 0.3;
 const CLEARANCE_HYSTERESIS: f64 = 0.01;
 /// Plan time slows when the lagged plan comes within this of the margin, m.
 const LAG_BAND: f64 = 0.01;
+/// Lags below this (noise) are not looked at by the lag check, m.
+const LAG_FLOOR: f64 = 1e-3;
 /// Most plan-time samples the lag check looks at in one cycle.
 const MAX_LAG_CHECKS: usize = 32;
+/// A search for a robot to move that found none is repeated after this, s.
+const RECOVER_RETRY: f64 = 0.1;
 /// Step of the walk that finds whether moving a robot on opens the gap, m.
 const RECOVERY_PROBE: f64 = 0.02;
 /// How far that walk looks, m.
@@ -134,6 +138,7 @@ pub struct Executor {
     last_cmd: [f64; MAX_ROBOTS],
     held_since_ns: Option<u64>,
     mover: Option<usize>,
+    retry_ns: u64,
     hold: Option<HoldCause>,
     finished: bool,
     stopped: bool,
@@ -168,6 +173,7 @@ impl Executor {
             last_cmd: [0.0; MAX_ROBOTS],
             held_since_ns: None,
             mover: None,
+            retry_ns: 0,
             hold: None,
             finished: false,
             stopped: false,
@@ -400,13 +406,10 @@ impl Executor {
     fn choose_mover(&self, cause: HoldCause, seen: &Seen) -> Option<usize> {
         let fleet = self.schedule.fleet();
         let m = self.schedule.dim();
-        let score = |poses: &[Pose]| match cause {
-            HoldCause::Risk(..) => {
-                fleet
-                    .risk_at(poses, &seen.curvature[..m], &self.schedule.safety)
-                    .distance
-            }
-            _ => fleet.closest_at(poses).clearance,
+        // Moving robot k alone changes only k's pairs: score those.
+        let score = |poses: &[Pose], k: usize| match cause {
+            HoldCause::Risk(..) => fleet.distance_to(poses, &seen.curvature[..m], k),
+            _ => fleet.closest_to(poses, k).clearance,
         };
         let moved = |k: usize, d: f64| {
             let mut poses = seen.stops.clone();
@@ -422,13 +425,13 @@ impl Executor {
             }
             _ => return None,
         };
-        let now = score(&seen.stops);
         let opens = |k: usize| -> Option<f64> {
+            let now = score(&seen.stops, k);
             let room = self.schedule.paths[k].length() - seen.s[k];
             let steps = (RECOVERY_REACH.min(room) / RECOVERY_PROBE).floor() as usize;
             for n in 1..=steps {
                 let d = n as f64 * RECOVERY_PROBE;
-                let c = score(&moved(k, d));
+                let c = score(&moved(k, d), k);
                 if c < now - 1e-9 {
                     return None;
                 }
@@ -438,6 +441,12 @@ impl Executor {
             }
             None
         };
+        // A robot already being moved is kept while its walk still opens the gap.
+        if let Some(k) = self.mover.filter(|&k| k == i || k == j) {
+            if opens(k).is_some() {
+                return Some(k);
+            }
+        }
         match (opens(i), opens(j)) {
             (Some(a), Some(b)) => Some(if a <= b { i } else { j }),
             (Some(_), None) => Some(i),
@@ -467,6 +476,7 @@ impl Executor {
         let stride = count.div_ceil(MAX_LAG_CHECKS).max(1);
         let mut worst = f64::INFINITY;
         let mut s = [0.0f64; MAX_ROBOTS];
+        let mut poses: heapless::Vec<Pose, MAX_ROBOTS> = heapless::Vec::new();
         for (tau, _) in self
             .slack
             .window(self.tau)
@@ -474,10 +484,14 @@ impl Executor {
             .step_by(stride)
         {
             self.schedule.state_at(tau, &mut s[..m]);
+            poses.clear();
             for i in 0..m {
-                s[i] = (s[i] - lag[i]).max(0.0);
+                let _ = poses.push(self.schedule.paths[i].pose((s[i] - lag[i]).max(0.0)));
             }
-            worst = worst.min(fleet.closest(&s[..m]).clearance);
+            // Only the pairs of a lagging robot leave the plan.
+            for k in (0..m).filter(|&k| lag[k] > LAG_FLOOR) {
+                worst = worst.min(fleet.closest_to(&poses, k).clearance);
+            }
         }
         ((worst - margin) / LAG_BAND).clamp(0.0, 1.0)
     }
@@ -593,8 +607,15 @@ impl Executor {
         if let (Some(c), Some(since)) = (cause, self.held_since_ns) {
             let at_rest = (0..m).all(|i| seen.v[i].abs() < AT_REST * self.schedule.max_speeds[i]);
             let long = now_ns.saturating_sub(since) as f64 * 1e-9 >= RECOVER_AFTER;
-            self.mover = if at_rest && long || self.mover.is_some() {
-                self.choose_mover(c, &seen)
+            // A search that found no robot to move is tried again only after RECOVER_RETRY:
+            // a failed walk is the most expensive thing a cycle can do.
+            let due = self.mover.is_some() || now_ns >= self.retry_ns;
+            self.mover = if (at_rest && long || self.mover.is_some()) && due {
+                let k = self.choose_mover(c, &seen);
+                if k.is_none() {
+                    self.retry_ns = now_ns + (RECOVER_RETRY * 1e9) as u64;
+                }
+                k
             } else {
                 None
             };
