@@ -138,6 +138,7 @@ pub struct Executor {
     last_cmd: [f64; MAX_ROBOTS],
     held_since_ns: Option<u64>,
     mover: Option<usize>,
+    recovery_from: Option<(usize, f64)>,
     retry_ns: u64,
     hold: Option<HoldCause>,
     finished: bool,
@@ -173,6 +174,7 @@ impl Executor {
             last_cmd: [0.0; MAX_ROBOTS],
             held_since_ns: None,
             mover: None,
+            recovery_from: None,
             retry_ns: 0,
             hold: None,
             finished: false,
@@ -420,8 +422,16 @@ impl Executor {
         let (i, j) = match cause {
             HoldCause::Clearance(i, j) | HoldCause::Risk(i, j) => (i, j),
             HoldCause::OffPath(i) => {
-                let c = fleet.closest_at(&moved(i, RECOVERY_PROBE)).clearance;
-                return (c >= self.schedule.margin && c > 0.0).then_some(i);
+                // At most RECOVERY_REACH of creeping: a robot its follower does not bring
+                // back by then stays held.
+                let crept = self
+                    .recovery_from
+                    .filter(|&(k, _)| k == i)
+                    .map(|(_, s)| seen.s[i] - s)
+                    .unwrap_or(0.0);
+                let c = fleet.closest_to(&moved(i, RECOVERY_PROBE), i).clearance;
+                let ok = crept < RECOVERY_REACH && c >= self.schedule.margin && c > 0.0;
+                return ok.then_some(i);
             }
             _ => return None,
         };
@@ -583,6 +593,7 @@ impl Executor {
         // Hold bookkeeping.
         if cause != self.hold {
             self.mover = None;
+            self.recovery_from = None;
             self.held_since_ns = cause.map(|_| now_ns);
             if let Some(c) = cause {
                 self.stats.hold_count += 1;
@@ -620,6 +631,9 @@ impl Executor {
                 None
             };
             if let Some(k) = self.mover {
+                if self.recovery_from.is_none_or(|(r, _)| r != k) {
+                    self.recovery_from = Some((k, seen.s[k]));
+                }
                 self.stats.recovery_cycles += 1;
                 if let Some(last) = self.stats.holds.last_mut() {
                     last.recovered_by = Some(k);
