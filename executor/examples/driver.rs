@@ -1,4 +1,4 @@
-//! A minimal robot driver: connect, follow setpoints, report odometry.
+//! A minimal robot driver: connect, follow setpoints, report the measured pose.
 //!
 //! Replace `Robot` with your hardware. Run with a schedule on offer:
 //! `cargo run -p paracord-executor --example driver -- FLEET ROBOT`.
@@ -8,16 +8,17 @@ use std::time::Duration;
 use paracord_executor::clock::monotonic_ns;
 use paracord_executor::driver::Driver;
 
-/// Stands in for a real robot: integrates the commanded speed.
+/// Stands in for a real robot: drives exactly along its path at the commanded speed and
+/// localises itself perfectly (a real one reads its localisation here).
 struct Robot {
     s: f64,
     v: f64,
 }
 
 impl Robot {
-    fn drive(&mut self, speed: f64, dt: f64) {
+    fn drive(&mut self, speed: f64, dt: f64, length: f64) {
         self.v = speed;
-        self.s += speed * dt;
+        self.s = (self.s + speed * dt).clamp(0.0, length);
     }
 }
 
@@ -33,9 +34,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         driver.poll(now);
         // 0 when no fresh setpoint arrived within the watchdog time (0.5 s).
         let speed = driver.command(now);
-        robot.drive(speed, period.as_secs_f64());
-        robot.s = robot.s.clamp(0.0, driver.path().length());
-        driver.report(now, robot.s, robot.v, false);
+        robot.drive(speed, period.as_secs_f64(), driver.path().length());
+        // The measured pose in the scenario's world frame; the driver API projects it onto
+        // the path (s, lateral and heading error). A robot that knows only s would call
+        // `driver.report(now, s, v, false)` instead.
+        let pose = driver.path().pose(robot.s);
+        let (x, y) = (pose.position.x, pose.position.y);
+        driver.report_pose(now, x, y, pose.heading, robot.v, false);
         std::thread::sleep(period);
     }
 }

@@ -3,15 +3,15 @@
 //!
 //! ```no_run
 //! use paracord_executor::driver::Driver;
-//! # fn read_odometry() -> (f64, f64) { (0.0, 0.0) }
+//! # fn read_localisation() -> (f64, f64, f64, f64) { (0.0, 0.0, 0.0, 0.0) }
 //! # fn set_wheel_speed(_: f64) {}
 //! let mut driver = Driver::connect("demo", "A1", std::time::Duration::from_secs(10)).unwrap();
 //! loop {
 //!     let now = paracord_executor::clock::monotonic_ns();
 //!     driver.poll(now);
 //!     set_wheel_speed(driver.command(now)); // 0 when setpoints are too old
-//!     let (s, v) = read_odometry();
-//!     driver.report(now, s, v, false);
+//!     let (x, y, theta, v) = read_localisation(); // world frame, m and rad; m/s
+//!     driver.report_pose(now, x, y, theta, v, false);
 //!     std::thread::sleep(std::time::Duration::from_millis(10));
 //! }
 //! ```

@@ -36,7 +36,7 @@ pub trait DriverLink {
     /// The newest setpoint, if the executor sent a new one since the last call.
     fn newest_setpoint(&mut self) -> Option<Setpoint>;
     /// Sends feedback; false when it could not be sent. A link with alarms raises one when
-    /// this robot's reports turn to [`DriverStatus::Fault`](paracord_shared::msg::DriverStatus::Fault).
+    /// this robot's reports turn to [`DriverStatus::Fault`].
     fn send_feedback(&mut self, fb: Feedback) -> bool;
 }
 

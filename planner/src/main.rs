@@ -303,7 +303,7 @@ struct DemoArgs {
     #[arg(long)]
     fleet: Option<String>,
     /// Extra arguments for every simulated driver (e.g. "--noise 0.005"; see
-    /// paracord-sim --help). The model (--model) and the scenario's [sim] limits are
+    /// paracord-sim --help). The model (--model) and the scenario's `[sim]` limits are
     /// passed already.
     #[arg(long, allow_hyphen_values = true, default_value = "")]
     sim_args: String,
