@@ -277,16 +277,22 @@ fn lag_slows_plan_time_only_when_it_would_bring_the_plan_within_the_margin() {
     // R0 drives through the crossing first, R1 follows 0.75 s behind at the same speed: the
     // plan passes close (slack of a few cm). R0 lagging 0.08 m would bring R1 onto it: plan
     // time must slow. R1 lagging as much only opens the gap: plan time keeps real time.
-    let sch = two_lines(
-        [[-5.0, 0.0], [0.0, -5.0]],
-        [0.0, std::f64::consts::FRAC_PI_2],
-        &[
-            (0.0, [0.0, 0.0]),
-            (0.75, [0.75, 0.0]),
-            (10.0, [10.0, 9.25]),
-            (10.75, [10.0, 10.0]),
-        ],
-    );
+    let knots = [
+        (0.0, vec![0.0, 0.0]),
+        (0.75, vec![0.75, 0.0]),
+        (10.0, vec![10.0, 9.25]),
+        (10.75, vec![10.0, 10.0]),
+    ];
+    let limits = common::Limits {
+        margin: 0.02,
+        u_max: 1e6,
+        d_star: 1.0,
+    };
+    let starts = [
+        ([-5.0, 0.0], 0.0),
+        ([0.0, -5.0], std::f64::consts::FRAC_PI_2),
+    ];
+    let sch = common::lines(&starts, 1.0, &knots, limits);
     let slack = (0..1075)
         .map(|k| executor(&sch).plan_slack(k as f64 * 0.01))
         .fold(f64::INFINITY, f64::min)
@@ -323,60 +329,6 @@ fn lag_slows_plan_time_only_when_it_would_bring_the_plan_within_the_margin() {
         "plan time {tau1}: slowed for a harmless lag"
     );
     assert_eq!(slowed1, 0);
-}
-
-/// Two robots driving 10 m straight from `starts` along `headings` (footprints 0.4 x 0.3 m,
-/// 1 m/s), following `knots` (t, [s0, s1]).
-fn two_lines(
-    starts: [[f64; 2]; 2],
-    headings: [f64; 2],
-    knots: &[(f64, [f64; 2])],
-) -> Box<Schedule> {
-    use paracord_shared::wire::{
-        encode, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION,
-    };
-    let robots: Vec<WireRobot> = (0..2)
-        .map(|i| {
-            let mut footprint = heapless::Vec::new();
-            for (x, y) in [(-0.2, -0.15), (0.2, -0.15), (0.2, 0.15), (-0.2, 0.15)] {
-                footprint.push([x, y]).unwrap();
-            }
-            let mut segments = heapless::Vec::new();
-            segments.push(WireSegment::Line(10.0)).unwrap();
-            WireRobot {
-                name: heapless::String::try_from(format!("P{i}").as_str()).unwrap(),
-                max_speed: 1.0,
-                start: starts[i],
-                heading: headings[i],
-                segments,
-                footprint,
-            }
-        })
-        .collect();
-    let knots: Vec<WireKnot> = knots
-        .iter()
-        .map(|(t, s)| WireKnot {
-            t: *t,
-            s: heapless::Vec::from_slice(s).unwrap(),
-        })
-        .collect();
-    let header = WireHeader {
-        magic: MAGIC,
-        version: VERSION,
-        robots: 2,
-        knots: knots.len() as u32,
-        dt: 0.1,
-        eta: 0.01,
-        d_star: 1.0,
-        u_max: 1e6,
-        margin: 0.02,
-        step: 0.05,
-    };
-    let mut buf = vec![0u8; MAX_ENCODED];
-    let n = encode(&mut buf, &header, &robots, &knots).unwrap();
-    let mut sch = Box::new(Schedule::new());
-    sch.decode_from(&buf[..n]).unwrap();
-    sch
 }
 
 #[test]

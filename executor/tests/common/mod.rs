@@ -18,48 +18,87 @@ pub fn crossing_one_by_one(m: usize, speed: f64) -> Box<Schedule> {
 /// [`crossing_one_by_one`] with the clearance margin, `U_max` and `d_star` given (eta is
 /// 0.01).
 pub fn crossing_with(m: usize, speed: f64, margin: f64, u_max: f64, d_star: f64) -> Box<Schedule> {
-    let mut robots = Vec::new();
-    for i in 0..m {
-        let a = i as f64 * std::f64::consts::PI / m as f64;
-        let mut footprint = heapless::Vec::new();
-        for (x, y) in [(-0.2, -0.15), (0.2, -0.15), (0.2, 0.15), (-0.2, 0.15)] {
-            footprint.push([x, y]).unwrap();
-        }
-        let mut segments = heapless::Vec::new();
-        segments.push(WireSegment::Line(10.0)).unwrap();
-        robots.push(WireRobot {
-            name: heapless::String::try_from(format!("R{i}").as_str()).unwrap(),
-            max_speed: speed,
-            start: [-5.0 * a.cos(), -5.0 * a.sin()],
-            heading: a,
-            segments,
-            footprint,
-        });
-    }
+    let starts: Vec<([f64; 2], f64)> = (0..m)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::PI / m as f64;
+            ([-5.0 * a.cos(), -5.0 * a.sin()], a)
+        })
+        .collect();
     let mut knots = Vec::new();
     let mut s = vec![0.0; m];
     let leg = 10.0 / speed;
-    knots.push(WireKnot {
-        t: 0.0,
-        s: heapless::Vec::from_slice(&s).unwrap(),
-    });
+    knots.push((0.0, s.clone()));
     for i in 0..m {
         s[i] = 10.0;
-        knots.push(WireKnot {
-            t: (i + 1) as f64 * leg,
-            s: heapless::Vec::from_slice(&s).unwrap(),
-        });
+        knots.push(((i + 1) as f64 * leg, s.clone()));
     }
+    lines(
+        &starts,
+        speed,
+        &knots,
+        Limits {
+            margin,
+            u_max,
+            d_star,
+        },
+    )
+}
+
+/// The safety parameters of a hand-built schedule.
+pub struct Limits {
+    /// Clearance margin, m.
+    pub margin: f64,
+    /// `U_max`.
+    pub u_max: f64,
+    /// `d_star`, m.
+    pub d_star: f64,
+}
+
+/// Robots (0.4 m x 0.3 m, top speed `speed`) driving 10 m straight from each of `starts`
+/// (position, heading), named R0, R1, ..., following `knots` (t, s per robot).
+pub fn lines(
+    starts: &[([f64; 2], f64)],
+    speed: f64,
+    knots: &[(f64, Vec<f64>)],
+    limits: Limits,
+) -> Box<Schedule> {
+    let robots: Vec<WireRobot> = starts
+        .iter()
+        .enumerate()
+        .map(|(i, &(start, heading))| {
+            let mut footprint = heapless::Vec::new();
+            for (x, y) in [(-0.2, -0.15), (0.2, -0.15), (0.2, 0.15), (-0.2, 0.15)] {
+                footprint.push([x, y]).unwrap();
+            }
+            let mut segments = heapless::Vec::new();
+            segments.push(WireSegment::Line(10.0)).unwrap();
+            WireRobot {
+                name: heapless::String::try_from(format!("R{i}").as_str()).unwrap(),
+                max_speed: speed,
+                start,
+                heading,
+                segments,
+                footprint,
+            }
+        })
+        .collect();
+    let knots: Vec<WireKnot> = knots
+        .iter()
+        .map(|(t, s)| WireKnot {
+            t: *t,
+            s: heapless::Vec::from_slice(s).unwrap(),
+        })
+        .collect();
     let header = WireHeader {
         magic: MAGIC,
         version: VERSION,
-        robots: m as u16,
+        robots: robots.len() as u16,
         knots: knots.len() as u32,
         dt: 0.1,
         eta: 0.01,
-        d_star,
-        u_max,
-        margin,
+        d_star: limits.d_star,
+        u_max: limits.u_max,
+        margin: limits.margin,
         step: 0.05,
     };
     let mut buf = vec![0u8; MAX_ENCODED];
