@@ -23,6 +23,9 @@ fn bad_runtime_files_name_file_line_and_key() {
         ("rate_hz = 5000\n", "rate_hz must be in (0, 1000]"),
         ("[realtime]\nlock_memory = 3\n", ":2:"),
         ("rate_hz = \n", ":1:"),
+        ("stop_time = 0\n", "stop_time"),
+        ("lateral_tolerance = -1\n", "lateral_tolerance"),
+        ("jump_tolerance = inf\n", "jump_tolerance"),
     ] {
         let path = dir.path().join("exec.toml");
         std::fs::write(&path, text).unwrap();
