@@ -290,10 +290,11 @@ pub fn summary(exec: &Executor, stats: &LoopStats) -> String {
     for i in 0..sch.dim() {
         let _ = writeln!(
             s,
-            "  {:<12} max tracking error {:.4} m, max lateral error {:.4} m",
+            "  {:<12} max tracking error {:.4} m, max lateral error {:.4} m, achieves {:.0}% of its commands",
             sch.names[i].as_str(),
             st.max_error[i],
-            st.max_lateral[i]
+            st.max_lateral[i],
+            exec.achieved(i) * 100.0
         );
     }
     let _ = writeln!(

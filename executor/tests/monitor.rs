@@ -475,3 +475,59 @@ fn every_hold_cause_and_every_mode_is_reached_by_name() {
         .collect();
     assert_eq!(modes, all_modes);
 }
+
+#[test]
+fn the_fraction_of_its_commands_a_robot_achieves_is_learnt_and_a_stalled_robot_teaches_nothing() {
+    // Two robots on parallel lines far apart, planned together at 0.5 m/s (top 1 m/s).
+    let knots = [(0.0, vec![0.0, 0.0]), (20.0, vec![10.0, 10.0])];
+    let limits = common::Limits {
+        margin: 0.02,
+        u_max: 1e6,
+        d_star: 1.0,
+    };
+    let starts = [([0.0, 0.0], 0.0), ([0.0, 5.0], 0.0)];
+    let sch = common::lines(&starts, 1.0, &knots, limits);
+    // R0 makes 80% of each command at once; R1 does exactly what it is told (first run)
+    // or stands still, stalled (second run).
+    let drive = |stalled: bool| {
+        let mut exec = executor(&sch);
+        let (mut s, mut v) = ([0.0f64; 2], [0.0f64; 2]);
+        for k in 0..600u64 {
+            let t = 1_000_000_000 + k * PERIOD;
+            exec.cycle(
+                t,
+                &[
+                    Some(at(&sch, 0, k + 1, t, s[0], v[0])),
+                    Some(at(&sch, 1, k + 1, t, s[1], v[1])),
+                ],
+            );
+            v[0] = 0.8 * exec.output().setpoints[0].velocity;
+            v[1] = if stalled {
+                0.0
+            } else {
+                exec.output().setpoints[1].velocity
+            };
+            for i in 0..2 {
+                s[i] += v[i] * 0.01;
+            }
+        }
+        exec
+    };
+    let exec = drive(false);
+    assert!(
+        (exec.achieved(0) - 0.8).abs() < 0.02,
+        "learnt {}",
+        exec.achieved(0)
+    );
+    assert!((exec.achieved(1) - 1.0).abs() < 1e-9);
+    // Asked for 125% of the plan's 0.5 m/s, it tracks without a standing lag.
+    assert!(exec.output().setpoints[0].velocity > 0.6);
+    let lag = exec.output().status.tracking_error[0];
+    assert!(lag.abs() < 0.02, "standing lag {lag}");
+    let stalled = drive(true);
+    assert_eq!(
+        stalled.achieved(1),
+        1.0,
+        "a stalled robot is not a slow one"
+    );
+}

@@ -87,6 +87,14 @@ const LAG_BAND: f64 = 0.01;
 const LAG_FLOOR: f64 = 1e-3;
 /// Most plan-time samples the lag check looks at in one cycle.
 const MAX_LAG_CHECKS: usize = 32;
+/// A command that changes by more than this fraction of top speed is not steady.
+const STEADY_BAND: f64 = 0.02;
+/// Only commands above this fraction of top speed teach the achieved fraction.
+const ACHIEVED_MIN_COMMAND: f64 = 0.2;
+/// Time constant of the achieved-fraction filter, s.
+const ACHIEVED_TAU: f64 = 1.0;
+/// The achieved fraction is kept within this range.
+const ACHIEVED_RANGE: (f64, f64) = (0.5, 1.5);
 /// A search for a robot to move that found none is repeated after this, s.
 const RECOVER_RETRY: f64 = 0.1;
 /// Step of the walk that finds whether moving a robot on opens the gap, m.
@@ -136,6 +144,8 @@ pub struct Executor {
     disobeying: [bool; MAX_ROBOTS],
     stand: [Option<StandOrder>; MAX_ROBOTS],
     last_cmd: [f64; MAX_ROBOTS],
+    steady_since_ns: [u64; MAX_ROBOTS],
+    achieved: [f64; MAX_ROBOTS],
     held_since_ns: Option<u64>,
     mover: Option<usize>,
     recovery_from: Option<(usize, f64)>,
@@ -172,6 +182,8 @@ impl Executor {
             disobeying: [false; MAX_ROBOTS],
             stand: [None; MAX_ROBOTS],
             last_cmd: [0.0; MAX_ROBOTS],
+            steady_since_ns: [0; MAX_ROBOTS],
+            achieved: [1.0; MAX_ROBOTS],
             held_since_ns: None,
             mover: None,
             recovery_from: None,
@@ -465,6 +477,36 @@ impl Executor {
         }
     }
 
+    /// Learns what fraction of its commanded speed each robot achieves (a slow or an
+    /// overspeeding drive), from reports taken while its command has been steady for
+    /// longer than it takes to reach it: a first-order filter with a time constant of
+    /// ACHIEVED_TAU, kept within ACHIEVED_RANGE. The feed-forward is divided by it, so a
+    /// robot that makes 80% of its commands is asked for 125% (up to its top speed) and
+    /// tracks without a standing lag.
+    fn learn_achieved(&mut self, now_ns: u64, dt: f64, seen: &Seen) {
+        for i in 0..self.schedule.dim() {
+            let vmax = self.schedule.max_speeds[i];
+            let cmd = self.last_cmd[i];
+            let steady = now_ns.saturating_sub(self.steady_since_ns[i]) as f64 * 1e-9
+                > self.config.stop_time + self.config.reaction();
+            // A robot that stands (stalled, blocked) teaches nothing: it is not slow.
+            let moving = seen.v[i] > 0.5 * ACHIEVED_MIN_COMMAND * vmax;
+            if !(steady && moving && cmd > ACHIEVED_MIN_COMMAND * vmax && self.latest[i].is_some())
+            {
+                continue;
+            }
+            let ratio = (seen.v[i] / cmd).clamp(ACHIEVED_RANGE.0, ACHIEVED_RANGE.1);
+            let k = (dt / ACHIEVED_TAU).min(1.0);
+            self.achieved[i] += k * (ratio - self.achieved[i]);
+        }
+    }
+
+    /// The fraction of its commanded speed robot `i` has been seen to achieve (1 until
+    /// learnt).
+    pub fn achieved(&self, i: usize) -> f64 {
+        self.achieved.get(i).copied().unwrap_or(1.0)
+    }
+
     /// The pace plan time may keep with the robots lagging by `lag` (m, >= 0): 1 when
     /// the plan stays clear by LAG_BAND over the slack horizon with every robot kept that
     /// far behind its planned position, falling to 0 at the margin. `deviation` (the two
@@ -640,6 +682,7 @@ impl Executor {
                 }
             }
         }
+        self.learn_achieved(now_ns, dt, &seen);
         let mut planned = [0.0f64; MAX_ROBOTS];
         self.schedule.state_at(self.tau, &mut planned[..m]);
         let mut error = [0.0f64; MAX_ROBOTS];
@@ -720,7 +763,9 @@ impl Executor {
                     0.0
                 } else {
                     let c = self.config.max_correction * vmax;
-                    let mut v = rate * v_plan[i] + (self.config.gain * e).clamp(-c, c);
+                    // Feed-forward divided by what the robot makes of its commands.
+                    let ff = rate * v_plan[i] / self.achieved[i];
+                    let mut v = ff + (self.config.gain * e).clamp(-c, c);
                     // Never reverse unless the plan itself does.
                     if v_plan[i] >= 0.0 {
                         v = v.max(0.0);
@@ -743,6 +788,9 @@ impl Executor {
                 }
             } else {
                 self.stand[i] = None;
+            }
+            if (v - self.last_cmd[i]).abs() > STEADY_BAND * vmax {
+                self.steady_since_ns[i] = now_ns;
             }
             self.last_cmd[i] = v;
             self.output.setpoints[i] = Setpoint {
