@@ -87,6 +87,8 @@ const LAG_BAND: f64 = 0.01;
 const LAG_FLOOR: f64 = 1e-3;
 /// Most plan-time samples the lag check looks at in one cycle.
 const MAX_LAG_CHECKS: usize = 32;
+/// Reports in a row past its stopping point that make a robot told to stand disobedient.
+const DISOBEY_CYCLES: u8 = 3;
 /// A command that changes by more than this fraction of top speed is not steady.
 const STEADY_BAND: f64 = 0.02;
 /// Only commands above this fraction of top speed teach the achieved fraction.
@@ -143,6 +145,7 @@ pub struct Executor {
     implausible: [bool; MAX_ROBOTS],
     disobeying: [bool; MAX_ROBOTS],
     stand: [Option<StandOrder>; MAX_ROBOTS],
+    beyond: [u8; MAX_ROBOTS],
     last_cmd: [f64; MAX_ROBOTS],
     steady_since_ns: [u64; MAX_ROBOTS],
     achieved: [f64; MAX_ROBOTS],
@@ -181,6 +184,7 @@ impl Executor {
             implausible: [false; MAX_ROBOTS],
             disobeying: [false; MAX_ROBOTS],
             stand: [None; MAX_ROBOTS],
+            beyond: [0; MAX_ROBOTS],
             last_cmd: [0.0; MAX_ROBOTS],
             steady_since_ns: [0; MAX_ROBOTS],
             achieved: [1.0; MAX_ROBOTS],
@@ -368,7 +372,13 @@ impl Executor {
         )
         .abs()
             + self.config.disobey_tolerance;
+        // Past it in DISOBEY_CYCLES reports in a row: one noisy report is no drive.
         if (seen.s[i] - order.s).abs() > allowed {
+            self.beyond[i] = self.beyond[i].saturating_add(1);
+        } else {
+            self.beyond[i] = 0;
+        }
+        if self.beyond[i] >= DISOBEY_CYCLES {
             self.disobeying[i] = true;
         }
     }
@@ -788,6 +798,7 @@ impl Executor {
                 }
             } else {
                 self.stand[i] = None;
+                self.beyond[i] = 0;
             }
             if (v - self.last_cmd[i]).abs() > STEADY_BAND * vmax {
                 self.steady_since_ns[i] = now_ns;
