@@ -28,7 +28,7 @@ pub struct Config {
     /// Time a robot needs to stop from its top speed, s: its deceleration limit is
     /// `max_speed / stop_time` (until schedules carry deceleration limits).
     pub stop_time: f64,
-    /// Latency from a measurement to the robot's brakes beyond one control period
+    /// Latency from a measurement to the robot's brakes beyond two control periods
     /// (transport both ways, the driver's own cycle), s.
     pub reaction_time: f64,
     /// How far ahead in plan time the clearance slack of the plan is looked at, s: a
@@ -100,8 +100,10 @@ impl Config {
             ));
         }
         let non_negative = |x: f64| x.is_finite() && x >= 0.0;
-        if !(non_negative(self.gain) && non_negative(self.max_correction)) {
-            return Err(ConfigError("gain and max_correction must be >= 0"));
+        if !non_negative(self.gain) || !within(self.max_correction, 0.0, 1.0) {
+            return Err(ConfigError(
+                "gain must be >= 0 and max_correction in (0, 1] (it is also the creep speed of a recovery)",
+            ));
         }
         let fraction = |x: f64| x > 0.0 && x <= 1.0;
         if !(fraction(self.u_warn_fraction) && fraction(self.slow_factor)) {
@@ -135,9 +137,9 @@ impl Config {
         (1e9 / self.rate_hz).round() as u64
     }
 
-    /// Time from a measurement until a robot starts braking: one control period plus
-    /// [`Config::reaction_time`], s.
+    /// Time from a measurement until a robot starts braking: two control periods (the
+    /// measurement's age within a period, the cycle) plus [`Config::reaction_time`], s.
     pub fn reaction(&self) -> f64 {
-        1.0 / self.rate_hz + self.reaction_time
+        2.0 / self.rate_hz + self.reaction_time
     }
 }

@@ -89,6 +89,8 @@ const LAG_FLOOR: f64 = 1e-3;
 const MAX_LAG_CHECKS: usize = 32;
 /// Reports in a row past its stopping point that make a robot told to stand disobedient.
 const DISOBEY_CYCLES: u8 = 3;
+/// A position that moves less than this between two reports stands, m.
+const STILL: f64 = 0.002;
 /// A command that changes by more than this fraction of top speed is not steady.
 const STEADY_BAND: f64 = 0.02;
 /// Only commands above this fraction of top speed teach the achieved fraction.
@@ -120,15 +122,49 @@ struct Seen {
     poses: heapless::Vec<Pose, MAX_ROBOTS>,
     /// Poses after each robot's stopping distance.
     stops: heapless::Vec<Pose, MAX_ROBOTS>,
+    /// Poses half way there (two robots that pass corner to corner come closest on the
+    /// way, not at its ends).
+    mids: heapless::Vec<Pose, MAX_ROBOTS>,
     /// Path curvature at each robot's s.
     curvature: [f64; MAX_ROBOTS],
+}
+
+/// `pose` moved on by the displacement of `path` from `s` to `s + d` (beyond the ends:
+/// along the end tangents), and turned as the path turns.
+fn displaced(path: &paracord_shared::path::Path, pose: &Pose, s: f64, d: f64) -> Pose {
+    let len = path.length();
+    let at = |x: f64| {
+        let c = x.clamp(0.0, len);
+        let p = path.pose(c);
+        (p.position + p.tangent * (x - c), p.heading)
+    };
+    let (a, ha) = at(s);
+    let (b, hb) = at(s + d);
+    Pose::new(pose.position + (b - a), pose.heading + (hb - ha))
 }
 
 /// A robot told to stand: where it was, how fast it went, since when.
 #[derive(Clone, Copy, Debug)]
 struct StandOrder {
     s: f64,
+    x: f64,
+    y: f64,
     speed: f64,
+    last_x: f64,
+    last_y: f64,
+}
+
+impl StandOrder {
+    fn at(s: f64, p: paracord_shared::geometry::Vec2, speed: f64) -> StandOrder {
+        StandOrder {
+            s,
+            x: p.x,
+            y: p.y,
+            speed,
+            last_x: p.x,
+            last_y: p.y,
+        }
+    }
 }
 
 /// The executor's state between cycles.
@@ -146,6 +182,10 @@ pub struct Executor {
     disobeying: [bool; MAX_ROBOTS],
     stand: [Option<StandOrder>; MAX_ROBOTS],
     beyond: [u8; MAX_ROBOTS],
+    beyond_report: [u32; MAX_ROBOTS],
+    reports: [u32; MAX_ROBOTS],
+    last_good: [Option<(Feedback, u64)>; MAX_ROBOTS],
+    protective: Option<(usize, usize)>,
     last_cmd: [f64; MAX_ROBOTS],
     steady_since_ns: [u64; MAX_ROBOTS],
     achieved: [f64; MAX_ROBOTS],
@@ -185,6 +225,10 @@ impl Executor {
             disobeying: [false; MAX_ROBOTS],
             stand: [None; MAX_ROBOTS],
             beyond: [0; MAX_ROBOTS],
+            beyond_report: [0; MAX_ROBOTS],
+            reports: [0; MAX_ROBOTS],
+            last_good: [None; MAX_ROBOTS],
+            protective: None,
             last_cmd: [0.0; MAX_ROBOTS],
             steady_since_ns: [0; MAX_ROBOTS],
             achieved: [1.0; MAX_ROBOTS],
@@ -327,17 +371,20 @@ impl Executor {
 
     /// A new report `new` of robot `i` after `old`: implausible when s or the pose moved
     /// further than 1.5 times the top speed allows in the time between them.
-    fn check_motion(&mut self, i: usize, old: &Feedback, new: &Feedback, now_ns: u64) {
+    fn check_motion(&mut self, i: usize, old: &Feedback, old_at: u64, new: &Feedback, now_ns: u64) {
         if !(old.is_well_formed() && new.is_well_formed())
             || old.robot as usize != i
             || new.robot as usize != i
         {
             return;
         }
+        // The driver's own time between the two, but never more than they arrived apart
+        // (plus a second): a driver's clock that jumps cannot excuse a jump.
+        let arrived = now_ns.saturating_sub(old_at) as f64 * 1e-9;
         let dt = if new.time_ns > old.time_ns {
-            (new.time_ns - old.time_ns) as f64 * 1e-9
+            ((new.time_ns - old.time_ns) as f64 * 1e-9).min(arrived + 1.0)
         } else {
-            now_ns.saturating_sub(self.fresh_ns[i]) as f64 * 1e-9
+            arrived
         };
         let allowed = 1.5 * self.schedule.max_speeds[i] * dt.min(10.0) + self.config.jump_tolerance;
         let moved = ((new.x - old.x).powi(2) + (new.y - old.y).powi(2)).sqrt();
@@ -353,14 +400,27 @@ impl Executor {
         let Some(order) = self.stand[i].filter(|_| !self.implausible[i]) else {
             return;
         };
+        // One look per report, not per cycle.
+        if self.beyond_report[i] == self.reports[i] {
+            return;
+        }
+        self.beyond_report[i] = self.reports[i];
         let vmax = self.schedule.max_speeds[i];
+        // How far it went: along the path, or straight (past an end of the path s stops).
+        let p = seen.poses[i].position;
+        let went = (seen.s[i] - order.s)
+            .abs()
+            .max(((p.x - order.x).powi(2) + (p.y - order.y).powi(2)).sqrt());
         if self.disobeying[i] {
-            if seen.v[i].abs() < AT_REST * vmax {
+            // Forgiven once it reports standing and its position stands too.
+            let still = (p.x - order.last_x).hypot(p.y - order.last_y) < STILL;
+            if seen.v[i].abs() < AT_REST * vmax && still {
                 self.disobeying[i] = false;
-                self.stand[i] = Some(StandOrder {
-                    s: seen.s[i],
-                    speed: 0.0,
-                });
+                self.beyond[i] = 0;
+                self.stand[i] = Some(StandOrder::at(seen.s[i], p, 0.0));
+            } else if let Some(o) = self.stand[i].as_mut() {
+                o.last_x = p.x;
+                o.last_y = p.y;
             }
             return;
         }
@@ -373,13 +433,17 @@ impl Executor {
         .abs()
             + self.config.disobey_tolerance;
         // Past it in DISOBEY_CYCLES reports in a row: one noisy report is no drive.
-        if (seen.s[i] - order.s).abs() > allowed {
+        if went > allowed {
             self.beyond[i] = self.beyond[i].saturating_add(1);
         } else {
             self.beyond[i] = 0;
         }
         if self.beyond[i] >= DISOBEY_CYCLES {
             self.disobeying[i] = true;
+        }
+        if let Some(o) = self.stand[i].as_mut() {
+            o.last_x = p.x;
+            o.last_y = p.y;
         }
     }
 
@@ -393,6 +457,7 @@ impl Executor {
             v: [0.0; MAX_ROBOTS],
             poses: heapless::Vec::new(),
             stops: heapless::Vec::new(),
+            mids: heapless::Vec::new(),
             curvature: [0.0; MAX_ROBOTS],
         };
         let reaction = self.config.reaction();
@@ -414,9 +479,17 @@ impl Executor {
                 None => (path.pose(0.0), 0.0),
             };
             seen.curvature[i] = path.curvature(seen.s[i]);
-            let d = stopping_distance(seen.v[i], self.last_cmd[i], self.limits.decel[i], reaction)
-                + seen.v[i] * age;
-            let stop = path.offset_pose(seen.s[i] + d, seen.lateral[i], seen.heading[i]);
+            let d = stopping_distance(
+                seen.v[i],
+                self.last_cmd[i],
+                self.limits.decel[i],
+                reaction + age,
+            );
+            // Moved on from the reported pose by the path's own displacement, extended
+            // along the end tangents, so that a robot at or past an end of its path still
+            // moves on in the prediction.
+            let stop = displaced(path, &pose, seen.s[i], d);
+            let _ = seen.mids.push(displaced(path, &pose, seen.s[i], d / 2.0));
             let _ = seen.poses.push(pose);
             let _ = seen.stops.push(stop);
         }
@@ -452,13 +525,19 @@ impl Executor {
                     .map(|(_, s)| seen.s[i] - s)
                     .unwrap_or(0.0);
                 let c = fleet.closest_to(&moved(i, RECOVERY_PROBE), i).clearance;
-                let ok = crept < RECOVERY_REACH && c >= self.schedule.margin && c > 0.0;
+                let room = self.schedule.paths[i].length() - seen.s[i];
+                let ok = crept < RECOVERY_REACH
+                    && room > RECOVERY_PROBE
+                    && c >= self.schedule.margin
+                    && c > 0.0;
                 return ok.then_some(i);
             }
             _ => return None,
         };
         let opens = |k: usize| -> Option<f64> {
-            let now = score(&seen.stops, k);
+            // From where it is (its own stopping distance would make the first step look
+            // like a step back once it creeps).
+            let now = score(&moved(k, 0.0), k);
             let room = self.schedule.paths[k].length() - seen.s[k];
             let steps = (RECOVERY_REACH.min(room) / RECOVERY_PROBE).floor() as usize;
             for n in 1..=steps {
@@ -562,6 +641,8 @@ impl Executor {
     /// since the last cycle (`None`: nothing new). Returns the setpoints to send.
     pub fn cycle(&mut self, now_ns: u64, feedback: &[Option<Feedback>]) -> &Output {
         let m = self.schedule.dim();
+        // A clock that steps back must not make old reports look fresh.
+        let now_ns = now_ns.max(self.last_now.unwrap_or(0));
         let dt = match self.last_now {
             Some(last) => (now_ns.saturating_sub(last) as f64 * 1e-9).min(0.1),
             None => 0.0,
@@ -570,10 +651,16 @@ impl Executor {
         for (i, fb) in feedback.iter().enumerate().take(m) {
             if let Some(fb) = fb {
                 if self.latest[i].is_none_or(|old| old.seq != fb.seq) {
-                    if let Some(old) = self.latest[i] {
-                        self.check_motion(i, &old, fb, now_ns);
+                    // Against the last well-formed report of this robot, so that a
+                    // malformed one in between cannot hide a jump.
+                    if let Some((old, at)) = self.last_good[i] {
+                        self.check_motion(i, &old, at, fb, now_ns);
+                    }
+                    if fb.is_well_formed() && fb.robot as usize == i {
+                        self.last_good[i] = Some((*fb, now_ns));
                     }
                     self.fresh_ns[i] = now_ns;
+                    self.reports[i] = self.reports[i].wrapping_add(1);
                 }
                 self.latest[i] = Some(*fb);
             }
@@ -588,7 +675,15 @@ impl Executor {
         let fleet = self.schedule.fleet();
         let margin = self.schedule.margin;
         let closest = fleet.closest_at(&seen.poses);
-        let at_stop = fleet.closest_at(&seen.stops);
+        // The clearance the fleet will have while it stops: now, half way and stopped.
+        let at_stop = [
+            fleet.closest_at(&seen.stops),
+            fleet.closest_at(&seen.mids),
+            closest,
+        ]
+        .into_iter()
+        .min_by(|a, b| a.clearance.total_cmp(&b.clearance))
+        .unwrap_or(closest);
         let risk = fleet.risk_at(&seen.poses, &seen.curvature[..m], &self.schedule.safety);
         let u = risk.potential;
         let clearance = closest.clearance;
@@ -608,36 +703,43 @@ impl Executor {
                 }
             }
         }
-        // A clearance hold ends only once the gap after stopping is CLEARANCE_HYSTERESIS
-        // above the margin, so that a robot released at the edge does not creep closer in
-        // one-cycle steps.
-        let hysteresis = if matches!(self.hold, Some(HoldCause::Clearance(..))) {
+        // A clearance hold is a protective stop, remembered across other causes: it ends
+        // only once the gap after stopping is CLEARANCE_HYSTERESIS above the margin and the
+        // pair has come to rest (but for a robot moved to recover), so that a robot
+        // released at the edge or braking harder than assumed is not released and held
+        // again cycle after cycle.
+        let hysteresis = if self.protective.is_some() {
             CLEARANCE_HYSTERESIS
         } else {
             0.0
         };
-        if cause.is_none() {
-            if clearance <= 0.0 {
-                let (i, j) = closest.pair.unwrap_or((0, 1));
-                cause = Some(HoldCause::Clearance(i, j));
-            } else if at_stop.clearance < margin + hysteresis || at_stop.clearance <= 0.0 {
-                let (i, j) = at_stop.pair.unwrap_or((0, 1));
-                cause = Some(HoldCause::Clearance(i, j));
-            } else if u > self.schedule.safety.u_max {
-                let (i, j) = risk.pair.unwrap_or((0, 1));
-                cause = Some(HoldCause::Risk(i, j));
-            }
-        }
-        // A clearance hold is a protective stop: it ends only once the pair has come to
-        // rest (but for a robot moved to recover), so that a robot braking harder than
-        // assumed is not released and held again cycle after cycle.
-        if let (None, Some(HoldCause::Clearance(i, j))) = (cause, self.hold) {
+        // Clearance and risk are judged whatever else holds the fleet, and outrank an
+        // off-path hold (whose robot may be creeping back).
+        let geometric = if clearance <= 0.0 {
+            closest.pair.map(|(i, j)| HoldCause::Clearance(i, j))
+        } else if at_stop.clearance < margin + hysteresis || at_stop.clearance <= 0.0 {
+            at_stop.pair.map(|(i, j)| HoldCause::Clearance(i, j))
+        } else if u > self.schedule.safety.u_max {
+            risk.pair.map(|(i, j)| HoldCause::Risk(i, j))
+        } else {
+            None
+        };
+        if let Some(HoldCause::Clearance(i, j)) = geometric {
+            self.protective = Some((i, j));
+        } else if let Some((i, j)) = self.protective {
             let moving = |k: usize| {
                 self.mover != Some(k) && seen.v[k].abs() >= AT_REST * self.schedule.max_speeds[k]
             };
-            if moving(i) || moving(j) {
-                cause = self.hold;
+            if !(moving(i) || moving(j)) {
+                self.protective = None;
             }
+        }
+        if geometric.is_some() && (cause.is_none() || matches!(cause, Some(HoldCause::OffPath(_))))
+        {
+            cause = geometric;
+        }
+        if cause.is_none() {
+            cause = self.protective.map(|(i, j)| HoldCause::Clearance(i, j));
         }
         if self.stopped {
             cause = Some(HoldCause::Stopped);
@@ -791,10 +893,8 @@ impl Executor {
             // Remember standing orders, to see whether they are obeyed.
             if v == 0.0 {
                 if self.stand[i].is_none() {
-                    self.stand[i] = Some(StandOrder {
-                        s: seen.s[i],
-                        speed: seen.v[i].abs().max(self.last_cmd[i].abs()),
-                    });
+                    let speed = seen.v[i].abs().max(self.last_cmd[i].abs());
+                    self.stand[i] = Some(StandOrder::at(seen.s[i], seen.poses[i].position, speed));
                 }
             } else {
                 self.stand[i] = None;
