@@ -2,19 +2,23 @@
 //! schedule and the newest feedback (read, update, write with time as an argument, as in
 //! ros2_control). Nothing here allocates after [`Executor::new`], reads a clock or does I/O.
 //!
-//! Each cycle it reads the newest feedback per robot, the planned state at plan time tau,
-//! each tracking error, and `U_rep` and footprint clearance at the *actual* coordination
-//! state, computed by the same `paracord_shared` functions the planner used. Then:
+//! Each cycle, held or not, it reads the newest report per robot (its pose, speed and the
+//! pose's projection onto its path), the planned state at plan time tau, and computes
+//! clearance and `U_rep` at the reported poses with the same `paracord_shared` functions
+//! the planner used (the README's "How the monitor keeps robots apart" explains it all):
 //!
-//! - nominal: tau advances with real time; setpoint = planned velocity plus a bounded
-//!   correction toward the planned position;
-//! - a robot lags by more than `lag_tolerance`: tau slows, and stops at twice the tolerance,
-//!   so the whole fleet stays on the planned coordination path (which is collision-free at
-//!   any pace) and every crossing keeps its planned order;
-//! - `U_rep` at the actual state above `u_warn`: slow; above `U_max`, or a clearance below
-//!   the margin: hold (every setpoint zero);
-//! - feedback missing, older than `feedback_timeout`, malformed or reporting a fault: hold,
-//!   naming the robot;
+//! - nominal: tau advances with real time; setpoint = planned velocity (divided by the
+//!   fraction of its commands the robot is seen to achieve) plus a bounded correction;
+//! - tau slows where a robot's lag, kept as it is, would bring the plan within
+//!   `LAG_BAND` of the margin over the slack horizon, and in any case past `lag_tolerance`;
+//!   a robot ahead of its plan is told to wait;
+//! - feedback missing, stale, malformed, faulty, implausible (a jump), or a robot moving
+//!   while told to stand: hold, naming the robot;
+//! - lateral or heading error past its tolerance: slow; past twice it: hold;
+//! - contact, or a clearance below the margin now, half way through stopping or stopped:
+//!   a protective hold; `U_rep` above `U_max`: hold, above `u_warn`: slow;
+//! - a clearance, risk or off-path hold with every robot at rest: one robot is moved on
+//!   alone if that opens the gap;
 //! - done when tau has reached the makespan and every robot is at its goal.
 
 mod config;
@@ -600,7 +604,8 @@ impl Executor {
     /// the plan stays clear by LAG_BAND over the slack horizon with every robot kept that
     /// far behind its planned position, falling to 0 at the margin. `deviation` (the two
     /// largest lags in metres of footprint motion) skips the check where the plan's own
-    /// slack is more than twice it, and where the planned clearance alone rules it out.
+    /// slack exceeds it by LAG_BAND, and at samples where the planned clearance alone
+    /// rules it out.
     fn lag_rate(&self, lag: &[f64; MAX_ROBOTS], deviation: f64) -> f64 {
         let margin = self.schedule.margin;
         if deviation <= 0.0 || self.slack.at(self.tau) - margin >= deviation + LAG_BAND {

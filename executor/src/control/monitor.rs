@@ -16,8 +16,6 @@ pub struct Limits {
     /// Largest distance any point of the footprint moves per metre along the path:
     /// `1 + max |curvature| * footprint radius`.
     pub lipschitz: [f64; MAX_ROBOTS],
-    /// Footprint radius about the reference point, m.
-    pub radius: [f64; MAX_ROBOTS],
 }
 
 impl Limits {
@@ -26,12 +24,11 @@ impl Limits {
         let mut l = Limits {
             decel: [1.0; MAX_ROBOTS],
             lipschitz: [1.0; MAX_ROBOTS],
-            radius: [0.0; MAX_ROBOTS],
         };
         for i in 0..schedule.dim() {
             l.decel[i] = (schedule.max_speeds[i] / config.stop_time).max(1e-6);
-            l.radius[i] = schedule.footprints[i].radius();
-            l.lipschitz[i] = 1.0 + schedule.paths[i].max_abs_curvature() * l.radius[i];
+            let radius = schedule.footprints[i].radius();
+            l.lipschitz[i] = 1.0 + schedule.paths[i].max_abs_curvature() * radius;
         }
         l
     }
