@@ -531,3 +531,53 @@ fn the_fraction_of_its_commands_a_robot_achieves_is_learnt_and_a_stalled_robot_t
         "a stalled robot is not a slow one"
     );
 }
+
+#[test]
+fn a_malformed_report_between_two_good_ones_does_not_hide_a_jump() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = executor(&sch);
+    let t = |k: u64| 1_000_000_000 + k * PERIOD;
+    let r1 = |k: u64| Some(at(&sch, 1, k + 1, t(k), 0.0, 0.0));
+    exec.cycle(t(0), &[Some(at(&sch, 0, 1, t(0), 1.0, 0.0)), r1(0)]);
+    let mut bad = at(&sch, 0, 2, t(1), 1.0, 0.0);
+    bad.x = f64::NAN;
+    exec.cycle(t(1), &[Some(bad), r1(1)]);
+    assert_eq!(exec.hold(), Some(HoldCause::Malformed(0)));
+    // 3 m further 20 ms later: a jump, judged against the last good report.
+    exec.cycle(t(2), &[Some(at(&sch, 0, 3, t(2), 4.0, 0.0)), r1(2)]);
+    assert_eq!(exec.hold(), Some(HoldCause::Implausible(0)));
+}
+
+#[test]
+fn a_robot_at_the_end_of_its_path_still_moves_on_in_the_stopping_prediction() {
+    // R0 ends its path at (5, 0) (front at x = 5.2); R1 stands at the start of its own,
+    // at (5.6, 0) (rear at x = 5.4). R0 reports its end pose but still 1 m/s: its
+    // stopping distance (0.4 m) runs past the end of its path, into R1.
+    let knots = [
+        (0.0, vec![0.0, 0.0]),
+        (10.0, vec![10.0, 0.0]),
+        (20.0, vec![10.0, 10.0]),
+    ];
+    let limits = common::Limits {
+        margin: 0.02,
+        u_max: 1e6,
+        d_star: 1.0,
+    };
+    let starts = [([-5.0, 0.0], 0.0), ([5.6, 0.0], 0.0)];
+    let sch = common::lines(&starts, 1.0, &knots, limits);
+    for (v, held) in [(1.0, true), (0.0, false)] {
+        let mut exec = executor(&sch);
+        let (hold, _) = run(&mut exec, 2, |k, t| {
+            [
+                Some(at(&sch, 0, k + 1, t, 10.0, v)),
+                Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+            ]
+        });
+        assert!(exec.output().status.min_clearance > 0.15);
+        assert_eq!(
+            hold == Some(HoldCause::Clearance(0, 1)),
+            held,
+            "v = {v}: {hold:?}"
+        );
+    }
+}
