@@ -12,6 +12,7 @@
 pub mod fleet;
 pub mod footprint;
 pub mod geometry;
+pub mod limits;
 pub mod msg;
 pub mod path;
 pub mod projection;
