@@ -98,7 +98,12 @@ impl Driver {
                 known: schedule.names.iter().map(|n| n.to_string()).collect(),
             });
         };
-        let ports = DriverPorts::open(fleet, robot, index as u32)?;
+        let ports = DriverPorts::open(
+            fleet,
+            robot,
+            index as u32,
+            paracord_shared::wire::digest(&bytes),
+        )?;
         Ok(Driver {
             ports,
             index: index as u32,

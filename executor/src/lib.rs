@@ -14,6 +14,7 @@ pub mod clock;
 pub mod control;
 pub mod driver;
 pub mod faults;
+pub mod isolation;
 pub mod link;
 pub mod lockstep;
 pub mod runner;

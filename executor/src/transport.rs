@@ -3,13 +3,37 @@
 //! Services of fleet `F` (robot names `R`):
 //! - `paracord/F/schedule`: the encoded schedule (`[u8]` slice) with history 1, so an
 //!   executor or driver started later still receives it;
-//! - `paracord/F/setpoints`: a blackboard created by the executor, key `i` holding robot
-//!   i's newest [`Setpoint`] and key [`STATUS_KEY`] the executor's [`ExecutorStatus`];
+//! - `paracord/F/executor`: held by the running executor (one publisher, never sending):
+//!   the fleet's executor role;
+//! - `paracord/F/setpoints/RUN`: a blackboard created by the executor for its run `RUN`
+//!   (16 hex digits), key `i` holding robot i's newest [`Setpoint`] and key
+//!   [`STATUS_KEY`] the executor's [`ExecutorStatus`]. Readers find it by listing the
+//!   fleet's services;
 //! - `paracord/F/R/feedback`: driver to executor, [`Feedback`] (publish-subscribe);
 //! - `paracord/F/alarm`: an event service. A driver notifies it (event id: its robot
 //!   index) when its reports turn to a fault, right after publishing that feedback, and the
 //!   executor's loop, waiting on the listener's file descriptor as well as its deadline,
 //!   reads the feedback and holds the fleet at once instead of at its next cycle.
+//!
+//! **One writer per role.** Each robot's feedback service admits one publisher, the
+//! schedule service one publisher, and the blackboard has one writer by construction: a
+//! second driver of a robot, a second `paracord publish` or a second executor of the fleet
+//! is refused, and the error names the process holding the role. A service created by
+//! someone else with room for more publishers is refused too. Every executor run has a
+//! random run identifier; its setpoints carry it and the schedule's
+//! [`paracord_shared::wire::digest`]. A driver obeys only setpoints of the schedule it
+//! connected to, and reports the run it follows; the executor counts only reports of its
+//! own run, and marks a robot's report [`DriverStatus::Replaced`] when it comes from
+//! another publisher than the run started with (the fleet then holds).
+//!
+//! **After an executor crash** the drivers' watchdogs stop the robots. The next executor
+//! removes the dead one's resources and creates the blackboard of its own run; each driver
+//! that has had no new setpoint for [`REJOIN_QUIET`] looks for it (every [`SCAN_PERIOD`])
+//! and joins the new run, letting the dead run's blackboard go, so no driver has to be
+//! restarted.
+//!
+//! Every node is built from [`crate::isolation::config`]: the fleet's own directory and
+//! prefix, never a configuration file.
 //!
 //! Setpoints and status go through a blackboard because iceoryx2 0.10's publisher
 //! allocates a small reference count for every loaned sample, while a blackboard update
@@ -21,10 +45,14 @@
 use std::fmt;
 use std::time::{Duration, Instant};
 
+use iceoryx2::identifiers::UniquePublisherId;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use paracord_shared::msg::{ExecutorStatus, Feedback, Setpoint};
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Setpoint};
+
+use crate::isolation;
 
 /// A failure of the IPC layer, with what was being done.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,23 +80,44 @@ fn service_name(fleet: &str, tail: &str) -> Result<ServiceName, TransportError> 
     ServiceName::new(&name).map_err(err(&format!("invalid service name {name:?}")))
 }
 
-/// Creates a node named `name` that leaves signal handling to the process.
-pub fn node(name: &str) -> Result<Node<ipc::Service>, TransportError> {
-    // iceoryx2 warns on stderr that no config file exists; the defaults are what we want.
-    set_log_level_from_env_or(LogLevel::Error);
-    let node_name = NodeName::new(name).map_err(err("invalid node name"))?;
-    NodeBuilder::new()
-        .name(&node_name)
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(err("cannot create an iceoryx2 node"))
+fn fleet_config(fleet: &str) -> Result<Config, TransportError> {
+    isolation::config(fleet).map_err(|e| TransportError(e.to_string()))
 }
 
-/// Removes what crashed processes left in shared memory; returns how many dead nodes.
-pub fn clean_stale_resources() -> usize {
+/// Creates a node of `fleet` named `name` that leaves signal handling to the process,
+/// with the fleet's own directory and prefix ([`crate::isolation`]).
+pub fn node(fleet: &str, name: &str) -> Result<Node<ipc::Service>, TransportError> {
     set_log_level_from_env_or(LogLevel::Error);
+    let config = fleet_config(fleet)?;
+    let node_name = NodeName::new(name).map_err(err("invalid node name"))?;
+    let node = NodeBuilder::new()
+        .name(&node_name)
+        .config(&config)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(err("cannot create an iceoryx2 node"))?;
+    // The node created the global management file if it was the first: close it.
+    isolation::guard_shared_memory(fleet).map_err(|e| TransportError(e.to_string()))?;
+    Ok(node)
+}
+
+/// The process that created the node `id`, for error messages.
+fn holder(id: &iceoryx2::identifiers::UniqueNodeId) -> String {
+    match id.pid::<ipc::Service>() {
+        Ok(pid) => format!("process {}", pid.value()),
+        Err(_) => "another process".to_string(),
+    }
+}
+
+/// Removes what crashed processes of `fleet` left in shared memory; returns how many dead
+/// nodes.
+pub fn clean_stale_resources(fleet: &str) -> usize {
+    set_log_level_from_env_or(LogLevel::Error);
+    let Ok(config) = fleet_config(fleet) else {
+        return 0;
+    };
     let mut dead = Vec::new();
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+    let _ = Node::<ipc::Service>::list(&config, |state| {
         if let NodeState::Dead(view) = state {
             dead.push(view);
         }
@@ -81,37 +130,104 @@ pub fn clean_stale_resources() -> usize {
     n
 }
 
+/// [`clean_stale_resources`] for every fleet of this user (every directory under
+/// [`isolation::base_dir`]); returns how many dead nodes.
+pub fn clean_all_stale_resources() -> usize {
+    isolation::fleets()
+        .iter()
+        .map(|fleet| clean_stale_resources(fleet))
+        .sum()
+}
+
+/// Removes everything `fleet` has in shared memory and its directory, once no process of
+/// it runs (dead ones' resources first); true when removed, false when a process of the
+/// fleet is still alive (nothing is removed then). For runs that made up a fleet of their
+/// own (`paracord demo`, `paracord hil`, tests).
+pub fn remove_fleet(fleet: &str) -> Result<bool, TransportError> {
+    clean_stale_resources(fleet);
+    let config = fleet_config(fleet)?;
+    let mut alive = false;
+    let _ = Node::<ipc::Service>::list(&config, |state| {
+        if !matches!(state, NodeState::Dead(_)) {
+            alive = true;
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    if alive {
+        return Ok(false);
+    }
+    isolation::remove_fleet_files(fleet).map_err(|e| TransportError(e.to_string()))?;
+    Ok(true)
+}
+
 type Pub<T> = Publisher<ipc::Service, T, ()>;
 type Sub<T> = Subscriber<ipc::Service, T, ()>;
 
 fn open_pubsub<T: std::fmt::Debug + ZeroCopySend + 'static>(
     node: &Node<ipc::Service>,
     name: &ServiceName,
-) -> Result<
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
-    TransportError,
-> {
-    node.service_builder(name)
+) -> Result<PubSubFactory<ipc::Service, T, ()>, TransportError> {
+    let factory = node
+        .service_builder(name)
         .publish_subscribe::<T>()
-        .max_publishers(2)
+        .max_publishers(1)
         .max_subscribers(MAX_SUBSCRIBERS)
         .max_nodes(MAX_NODES)
         .subscriber_max_buffer_size(4)
         .history_size(1)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(err(&format!("cannot open the service {}", name.as_str())))
+        .map_err(err(&format!("cannot open the service {}", name.as_str())))?;
+    one_publisher(&factory, name)?;
+    Ok(factory)
+}
+
+/// Refuses a service that admits more than one publisher (created by something that is
+/// not paracord).
+fn one_publisher<T: std::fmt::Debug + IceoryxSend + ?Sized + 'static>(
+    factory: &PubSubFactory<ipc::Service, T, ()>,
+    name: &ServiceName,
+) -> Result<(), TransportError> {
+    let n = factory.static_config().max_publishers();
+    if n != 1 {
+        return Err(TransportError(format!(
+            "{} was created by another program with room for {n} publishers; paracord admits one: stop that program",
+            name.as_str()
+        )));
+    }
+    Ok(())
+}
+
+/// Who publishes on `factory` now, for error messages.
+fn publisher_holder<T: std::fmt::Debug + IceoryxSend + ?Sized + 'static>(
+    factory: &PubSubFactory<ipc::Service, T, ()>,
+) -> String {
+    let mut who = "another process".to_string();
+    factory.dynamic_config().list_publishers(|p| {
+        who = holder(&p.node_id);
+        CallbackProgression::Stop
+    });
+    who
 }
 
 fn publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
     node: &Node<ipc::Service>,
     name: &ServiceName,
+    role: &str,
 ) -> Result<Pub<T>, TransportError> {
-    open_pubsub::<T>(node, name)?
+    let factory = open_pubsub::<T>(node, name)?;
+    factory
         .publisher_builder()
         .max_loaned_samples(2)
         .create()
-        .map_err(err(&format!("cannot publish on {}", name.as_str())))
+        .map_err(|e| {
+            TransportError(format!(
+                "cannot publish on {} ({e:?}): {role} is already held by {}; stop it first",
+                name.as_str(),
+                publisher_holder(&factory)
+            ))
+        })
 }
 
 fn subscriber<T: std::fmt::Debug + ZeroCopySend + 'static>(
@@ -127,11 +243,36 @@ fn subscriber<T: std::fmt::Debug + ZeroCopySend + 'static>(
 
 /// Drains `sub` and returns the newest sample.
 fn newest<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(sub: &Sub<T>) -> Option<T> {
+    newest_from(sub).map(|(value, _)| value)
+}
+
+/// Drains `sub` and returns the newest sample and the publisher that sent it.
+fn newest_from<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
+    sub: &Sub<T>,
+) -> Option<(T, UniquePublisherId)> {
     let mut last = None;
     while let Ok(Some(sample)) = sub.receive() {
-        last = Some(*sample.payload());
+        last = Some((*sample.payload(), sample.header().publisher_id()));
     }
     last
+}
+
+/// How long a driver must have had no new setpoint before it joins another executor's
+/// run (a new executor after a crash), s: its watchdog has stopped the robot by then.
+pub const REJOIN_QUIET: f64 = 0.5;
+
+/// A run identifier: random, never 0.
+fn new_run_id() -> u64 {
+    use std::hash::{BuildHasher, Hasher};
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u128(
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0),
+    );
+    h.write_u32(std::process::id());
+    h.finish().max(1)
 }
 
 /// The fleet's alarm event service (the same settings on every side, so any side may
@@ -171,49 +312,85 @@ pub struct ExecutorPorts {
     status: EntryMut<ExecutorStatus>,
     _writer: iceoryx2::port::writer::Writer<ipc::Service, u64>,
     _board: Board,
+    _lock: Pub<u64>,
     feedback: Vec<Sub<Feedback>>,
+    /// The publisher each robot's reports of this run came from first.
+    sources: Vec<Option<UniquePublisherId>>,
+    /// Robots whose reports came from a second publisher during this run.
+    replaced: Vec<bool>,
     alarm: iceoryx2::port::listener::Listener<ipc::Service>,
     _alarm_service: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
     _node: Node<ipc::Service>,
+    run_id: u64,
+    schedule_id: u64,
     /// Sends that failed, counted, never waited for (always 0 with a blackboard).
     pub failed_sends: u64,
 }
 
+/// The setpoint blackboard of `fleet`'s run `run_id` for `robots` robots, and its writer.
+fn setpoint_board(
+    node: &Node<ipc::Service>,
+    fleet: &str,
+    robots: usize,
+    run_id: u64,
+) -> Result<(Board, iceoryx2::port::writer::Writer<ipc::Service, u64>), TransportError> {
+    let name = board_name(fleet, run_id)?;
+    let mut creator = node
+        .service_builder(&name)
+        .blackboard_creator::<u64>()
+        .max_readers(MAX_NODES)
+        .max_nodes(MAX_NODES);
+    for i in 0..robots {
+        creator = creator.add::<Setpoint>(i as u64, Setpoint::hold(i as u32));
+    }
+    let board = creator
+        .add::<ExecutorStatus>(STATUS_KEY, ExecutorStatus::initial(robots as u32))
+        .create()
+        .map_err(err(&format!("cannot create {}", name.as_str())))?;
+    let writer = board
+        .writer_builder()
+        .create()
+        .map_err(err("cannot write the setpoint blackboard"))?;
+    Ok((board, writer))
+}
+
 impl ExecutorPorts {
-    /// Creates the setpoint blackboard and opens the feedback services of `fleet` for
-    /// `robots`. Fails when another executor of the fleet is running.
-    pub fn open(fleet: &str, robots: &[&str]) -> Result<ExecutorPorts, TransportError> {
-        let node = node(&format!("paracord-exec-{fleet}"))?;
-        let name = service_name(fleet, "setpoints")?;
-        let mut creator = node
-            .service_builder(&name)
-            .blackboard_creator::<u64>()
-            .max_readers(MAX_NODES)
-            .max_nodes(MAX_NODES);
-        for i in 0..robots.len() {
-            creator = creator.add::<Setpoint>(i as u64, Setpoint::hold(i as u32));
-        }
-        let board = creator.add::<ExecutorStatus>(STATUS_KEY, ExecutorStatus::initial(robots.len() as u32)).create().map_err(|e| {
-            TransportError(format!(
-                "cannot create paracord/{fleet}/setpoints ({e:?}): is another executor of fleet {fleet} running, \
-                 or are drivers of an earlier run still attached? Stop them and start again"
-            ))
-        })?;
-        let writer = board
-            .writer_builder()
-            .create()
-            .map_err(err("cannot write the setpoint blackboard"))?;
+    /// Opens the setpoint blackboard (creating it, or taking it over from a dead executor)
+    /// and the feedback services of `fleet` for `robots`, for a run of the schedule whose
+    /// [`paracord_shared::wire::digest`] is `schedule_id`, with a new random run
+    /// identifier. Fails when another executor of the fleet is running.
+    pub fn open(
+        fleet: &str,
+        robots: &[&str],
+        schedule_id: u64,
+    ) -> Result<ExecutorPorts, TransportError> {
+        let node = node(fleet, &format!("paracord-exec-{fleet}"))?;
+        // The fleet's executor role: one publisher, never sending, held while this lives.
+        let lock = publisher::<u64>(
+            &node,
+            &service_name(fleet, "executor")?,
+            &format!("the executor of fleet {fleet}"),
+        )?;
+        let run_id = new_run_id();
+        let (board, writer) = setpoint_board(&node, fleet, robots.len(), run_id)?;
         let mut setpoints = Vec::with_capacity(robots.len());
         for i in 0..robots.len() {
-            setpoints.push(
-                writer
-                    .entry::<Setpoint>(&(i as u64))
-                    .map_err(err("cannot write a setpoint entry"))?,
-            );
+            let entry = writer
+                .entry::<Setpoint>(&(i as u64))
+                .map_err(err("cannot write a setpoint entry"))?;
+            // Before the first cycle: hold, but tell the drivers whose run this is.
+            let mut hold = Setpoint::hold(i as u32);
+            hold.run_id = run_id;
+            hold.schedule_id = schedule_id;
+            entry.update_with_copy(hold);
+            setpoints.push(entry);
         }
         let status = writer
             .entry::<ExecutorStatus>(&STATUS_KEY)
             .map_err(err("cannot write the status entry"))?;
+        let mut initial = ExecutorStatus::initial(robots.len() as u32);
+        initial.run_id = run_id;
+        status.update_with_copy(initial);
         let mut feedback = Vec::with_capacity(robots.len());
         for r in robots {
             feedback.push(subscriber::<Feedback>(
@@ -231,12 +408,22 @@ impl ExecutorPorts {
             status,
             _writer: writer,
             _board: board,
+            _lock: lock,
+            sources: vec![None; robots.len()],
+            replaced: vec![false; robots.len()],
             feedback,
             alarm,
             _alarm_service: alarm_service,
             _node: node,
+            run_id,
+            schedule_id,
             failed_sends: 0,
         })
+    }
+
+    /// This run's identifier.
+    pub fn run_id(&self) -> u64 {
+        self.run_id
     }
 
     /// The alarm listener's file descriptor: readable while an alarm is pending.
@@ -251,21 +438,42 @@ impl ExecutorPorts {
         matches!(self.alarm.try_wait(|_| {}), Ok(n) if n > 0)
     }
 
-    /// The newest feedback of each robot since the last call (`None`: nothing new).
-    pub fn read_feedback(&self, out: &mut [Option<Feedback>]) {
-        for (o, sub) in out.iter_mut().zip(&self.feedback) {
-            *o = newest(sub);
+    /// The newest feedback of each robot about this run since the last call (`None`:
+    /// nothing new). Reports of another run (a driver that has not joined yet) do not
+    /// count; a report from another publisher than this run's first is marked
+    /// [`DriverStatus::Replaced`], and so is every later report of that robot.
+    pub fn read_feedback(&mut self, out: &mut [Option<Feedback>]) {
+        for (i, (o, sub)) in out.iter_mut().zip(&self.feedback).enumerate() {
+            *o = match newest_from(sub) {
+                Some((mut fb, source)) if fb.run_id == self.run_id => {
+                    match self.sources[i] {
+                        None => self.sources[i] = Some(source),
+                        Some(first) if first != source => self.replaced[i] = true,
+                        Some(_) => {}
+                    }
+                    if self.replaced[i] {
+                        fb.status = DriverStatus::Replaced as u32;
+                    }
+                    Some(fb)
+                }
+                _ => None,
+            };
         }
     }
 
-    /// Writes one setpoint per robot, stamped `send_time_ns`, and the status.
+    /// Writes one setpoint per robot, stamped `send_time_ns` and with this run's and the
+    /// schedule's identifiers, and the status.
     pub fn send(&mut self, setpoints: &[Setpoint], status: &ExecutorStatus, send_time_ns: u64) {
         for (entry, sp) in self.setpoints.iter().zip(setpoints) {
             let mut sp = *sp;
             sp.send_time_ns = send_time_ns;
+            sp.run_id = self.run_id;
+            sp.schedule_id = self.schedule_id;
             entry.update_with_copy(sp);
         }
-        self.status.update_with_copy(*status);
+        let mut status = *status;
+        status.run_id = self.run_id;
+        self.status.update_with_copy(status);
     }
 }
 
@@ -287,12 +495,35 @@ impl crate::link::ExecutorLink for ExecutorPorts {
     }
 }
 
-/// Opens the fleet's setpoint blackboard for reading, if the executor has created it.
+/// The name of the setpoint blackboard of `fleet`'s run `run_id` (one per run, so that a
+/// new executor never needs the blackboard of a dead one).
+fn board_name(fleet: &str, run_id: u64) -> Result<ServiceName, TransportError> {
+    service_name(fleet, &format!("setpoints/{run_id:016x}"))
+}
+
+/// The names of `fleet`'s setpoint blackboards still in shared memory.
+fn boards(fleet: &str) -> Vec<String> {
+    let Ok(config) = fleet_config(fleet) else {
+        return Vec::new();
+    };
+    let prefix = format!("paracord/{fleet}/setpoints/");
+    let mut out = Vec::new();
+    let _ = ipc::Service::list(&config, |details| {
+        let name = details.static_details.name().as_str();
+        if name.starts_with(&prefix) {
+            out.push(name.to_string());
+        }
+        CallbackProgression::Continue
+    });
+    out
+}
+
+/// Opens the setpoint blackboard `name` for reading.
 fn open_board(
     node: &Node<ipc::Service>,
-    fleet: &str,
+    name: &str,
 ) -> Option<(Board, iceoryx2::port::reader::Reader<ipc::Service, u64>)> {
-    let name = service_name(fleet, "setpoints").ok()?;
+    let name = ServiceName::new(name).ok()?;
     let board = node
         .service_builder(&name)
         .blackboard_opener::<u64>()
@@ -304,12 +535,19 @@ fn open_board(
     Some((board, reader))
 }
 
-/// Reads one entry of the setpoint blackboard, opening it when the executor appears.
+/// How often a reader that has lost its executor looks for another, s.
+pub const SCAN_PERIOD: f64 = 0.1;
+
+/// Reads one entry of the fleet's setpoint blackboard: the one of the running executor,
+/// found when it appears, and another one's when that executor is gone.
 struct BoardEntry<T: Copy + ZeroCopySend + 'static> {
     entry: Option<Entry<T>>,
     reader: Option<iceoryx2::port::reader::Reader<ipc::Service, u64>>,
     board: Option<Board>,
+    /// The blackboard read.
+    name: Option<String>,
     key: u64,
+    last_scan: Option<Instant>,
 }
 
 impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
@@ -318,24 +556,74 @@ impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
             entry: None,
             reader: None,
             board: None,
+            name: None,
             key,
+            last_scan: None,
         }
     }
 
+    /// The entry's value, looking for a blackboard when none is read.
     fn get(&mut self, node: &Node<ipc::Service>, fleet: &str) -> Option<T> {
         if self.entry.is_none() {
-            let (board, reader) = open_board(node, fleet)?;
-            self.entry = Some(reader.entry::<T>(&self.key).ok()?);
-            self.reader = Some(reader);
-            self.board = Some(board);
+            self.look_for_another(node, fleet);
         }
         self.entry.as_ref().map(|e| *e.get())
+    }
+
+    fn release(&mut self) {
+        // The entry before its reader, the reader before the service.
+        self.entry = None;
+        self.reader = None;
+        self.board = None;
+        self.name = None;
+    }
+
+    /// Switches to a blackboard with a live writer other than the one read (looking at
+    /// most every [`SCAN_PERIOD`]); lets the one read go when its writer is gone, so that
+    /// it can be removed. True when it switched.
+    fn look_for_another(&mut self, node: &Node<ipc::Service>, fleet: &str) -> bool {
+        if self
+            .last_scan
+            .is_some_and(|t| t.elapsed().as_secs_f64() < SCAN_PERIOD)
+        {
+            return false;
+        }
+        self.last_scan = Some(Instant::now());
+        // A dead executor's writer counts until its resources are removed.
+        clean_stale_resources(fleet);
+        if self
+            .board
+            .as_ref()
+            .is_some_and(|b| b.dynamic_config().number_of_writers() == 0)
+        {
+            self.release();
+        }
+        for name in boards(fleet) {
+            if self.name.as_deref() == Some(name.as_str()) {
+                continue;
+            }
+            let Some((board, reader)) = open_board(node, &name) else {
+                continue;
+            };
+            if board.dynamic_config().number_of_writers() == 0 {
+                continue;
+            }
+            let Ok(entry) = reader.entry::<T>(&self.key) else {
+                continue;
+            };
+            self.release();
+            self.entry = Some(entry);
+            self.reader = Some(reader);
+            self.board = Some(board);
+            self.name = Some(name);
+            return true;
+        }
+        false
     }
 }
 
 impl<T: Copy + ZeroCopySend + 'static> Drop for BoardEntry<T> {
     fn drop(&mut self) {
-        // The entry before its reader, the reader before the service.
         self.entry = None;
         self.reader = None;
         self.board = None;
@@ -346,6 +634,11 @@ impl<T: Copy + ZeroCopySend + 'static> Drop for BoardEntry<T> {
 pub struct DriverPorts {
     setpoint: BoardEntry<Setpoint>,
     last_seq: Option<u64>,
+    /// The run whose setpoints this driver follows.
+    run: Option<u64>,
+    /// When the last new setpoint of that run arrived.
+    last_new: Option<Instant>,
+    schedule_id: u64,
     feedback: Pub<Feedback>,
     alarm: iceoryx2::port::notifier::Notifier<ipc::Service>,
     _alarm_service: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
@@ -355,12 +648,23 @@ pub struct DriverPorts {
 }
 
 impl DriverPorts {
-    /// Opens the feedback service of robot `index` (`robot`) in `fleet`; the setpoints are
-    /// read once the executor has created them.
-    pub fn open(fleet: &str, robot: &str, index: u32) -> Result<DriverPorts, TransportError> {
-        let node = node(&format!("paracord-driver-{fleet}-{robot}"))?;
-        let feedback =
-            publisher::<Feedback>(&node, &service_name(fleet, &format!("{robot}/feedback"))?)?;
+    /// Opens the feedback service of robot `index` (`robot`) in `fleet`, for the schedule
+    /// whose [`paracord_shared::wire::digest`] is `schedule_id`; the setpoints are read
+    /// once an executor has created them. Fails when another driver of the robot runs.
+    pub fn open(
+        fleet: &str,
+        robot: &str,
+        index: u32,
+        schedule_id: u64,
+    ) -> Result<DriverPorts, TransportError> {
+        // A driver of this robot that crashed still holds the publisher: remove it.
+        clean_stale_resources(fleet);
+        let node = node(fleet, &format!("paracord-driver-{fleet}-{robot}"))?;
+        let feedback = publisher::<Feedback>(
+            &node,
+            &service_name(fleet, &format!("{robot}/feedback"))?,
+            &format!("the driver of robot {robot} in fleet {fleet}"),
+        )?;
         let alarm_service = alarm_service(&node, fleet)?;
         let alarm = alarm_service
             .notifier_builder()
@@ -370,6 +674,9 @@ impl DriverPorts {
         Ok(DriverPorts {
             setpoint: BoardEntry::new(index as u64),
             last_seq: None,
+            run: None,
+            last_new: None,
+            schedule_id,
             feedback,
             alarm,
             _alarm_service: alarm_service,
@@ -379,19 +686,46 @@ impl DriverPorts {
         })
     }
 
-    /// The newest setpoint, if the executor wrote a new one since the last call.
+    /// The run this driver follows (`None` before it has seen an executor).
+    pub fn run_id(&self) -> Option<u64> {
+        self.run
+    }
+
+    /// The newest setpoint, if the executor wrote a new one since the last call. Only
+    /// setpoints of this driver's schedule count. A run other than the one followed is
+    /// joined (a new executor after a crash) once no new setpoint has come for
+    /// [`REJOIN_QUIET`].
     pub fn newest_setpoint(&mut self) -> Option<Setpoint> {
+        let quiet = self
+            .last_new
+            .is_none_or(|t| t.elapsed().as_secs_f64() >= REJOIN_QUIET);
+        if quiet {
+            self.setpoint.look_for_another(&self.node, &self.fleet);
+        }
         let sp = self.setpoint.get(&self.node, &self.fleet)?;
+        if sp.schedule_id != self.schedule_id || sp.run_id == 0 {
+            return None;
+        }
+        if self.run != Some(sp.run_id) {
+            if !quiet {
+                return None;
+            }
+            self.run = Some(sp.run_id);
+            self.last_seq = None;
+        }
         if sp.seq == 0 || Some(sp.seq) == self.last_seq {
             return None;
         }
         self.last_seq = Some(sp.seq);
+        self.last_new = Some(Instant::now());
         Some(sp)
     }
 
-    /// Publishes feedback; false when it could not be sent. When this robot's reports turn
-    /// to a fault, it then raises the fleet's alarm, so the executor holds at once.
-    pub fn send_feedback(&self, fb: Feedback) -> bool {
+    /// Publishes feedback, stamped with the run this driver follows; false when it could
+    /// not be sent. When this robot's reports turn to a fault, it then raises the fleet's
+    /// alarm, so the executor holds at once.
+    pub fn send_feedback(&self, mut fb: Feedback) -> bool {
+        fb.run_id = self.run.unwrap_or(0);
         let sent = send(&self.feedback, fb);
         // The alarm points at the feedback, so it goes out only after the feedback did.
         let mut edge = self.faulted.get();
@@ -420,6 +754,7 @@ impl crate::link::DriverLink for DriverPorts {
 pub struct StatusMonitor {
     status: BoardEntry<ExecutorStatus>,
     last_cycle: Option<u64>,
+    last_new: Option<Instant>,
     feedback: Vec<Sub<Feedback>>,
     fleet: String,
     node: Node<ipc::Service>,
@@ -428,7 +763,10 @@ pub struct StatusMonitor {
 impl StatusMonitor {
     /// Watches the status of `fleet` and the feedback of `robots`.
     pub fn open(fleet: &str, robots: &[&str]) -> Result<StatusMonitor, TransportError> {
-        let node = node(&format!("paracord-monitor-{fleet}-{}", std::process::id()))?;
+        let node = node(
+            fleet,
+            &format!("paracord-monitor-{fleet}-{}", std::process::id()),
+        )?;
         let mut feedback = Vec::new();
         for r in robots {
             feedback.push(subscriber::<Feedback>(
@@ -439,6 +777,7 @@ impl StatusMonitor {
         Ok(StatusMonitor {
             status: BoardEntry::new(STATUS_KEY),
             last_cycle: None,
+            last_new: None,
             feedback,
             fleet: fleet.to_string(),
             node,
@@ -446,12 +785,21 @@ impl StatusMonitor {
     }
 
     /// The newest status, if the executor wrote a new one since the last call.
+    /// (After [`REJOIN_QUIET`] without one, it looks for the status of another executor
+    /// of the fleet: the next one after a crash.)
     pub fn newest_status(&mut self) -> Option<ExecutorStatus> {
+        let quiet = self
+            .last_new
+            .is_none_or(|t| t.elapsed().as_secs_f64() >= REJOIN_QUIET);
+        if quiet && self.status.look_for_another(&self.node, &self.fleet) {
+            self.last_cycle = None;
+        }
         let st = self.status.get(&self.node, &self.fleet)?;
         if st.cycle == 0 || Some(st.cycle) == self.last_cycle {
             return None;
         }
         self.last_cycle = Some(st.cycle);
+        self.last_new = Some(Instant::now());
         Some(st)
     }
 
@@ -464,21 +812,21 @@ impl StatusMonitor {
 fn schedule_service(
     node: &Node<ipc::Service>,
     fleet: &str,
-) -> Result<
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [u8], ()>,
-    TransportError,
-> {
+) -> Result<PubSubFactory<ipc::Service, [u8], ()>, TransportError> {
     let name = service_name(fleet, "schedule")?;
-    node.service_builder(&name)
+    let factory = node
+        .service_builder(&name)
         .publish_subscribe::<[u8]>()
-        .max_publishers(2)
+        .max_publishers(1)
         .max_subscribers(MAX_NODES)
         .max_nodes(MAX_NODES)
         .subscriber_max_buffer_size(1)
         .history_size(1)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(err(&format!("cannot open the service {}", name.as_str())))
+        .map_err(err(&format!("cannot open the service {}", name.as_str())))?;
+    one_publisher(&factory, &name)?;
+    Ok(factory)
 }
 
 /// Keeps a schedule on offer: while this lives, every subscriber that joins gets it.
@@ -488,15 +836,25 @@ pub struct SchedulePublisher {
 }
 
 impl SchedulePublisher {
-    /// Offers `bytes` (an encoded schedule) to the fleet.
+    /// Offers `bytes` (an encoded schedule) to the fleet. Fails when another schedule is
+    /// on offer for the fleet (one publisher per fleet), naming the process offering it.
     pub fn offer(fleet: &str, bytes: &[u8]) -> Result<SchedulePublisher, TransportError> {
-        let node = node(&format!("paracord-publish-{fleet}-{}", std::process::id()))?;
-        let publisher = schedule_service(&node, fleet)?
+        let node = node(
+            fleet,
+            &format!("paracord-publish-{fleet}-{}", std::process::id()),
+        )?;
+        let service = schedule_service(&node, fleet)?;
+        let publisher = service
             .publisher_builder()
             .initial_max_slice_len(bytes.len().max(1))
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(err("cannot publish the schedule"))?;
+            .map_err(|e| {
+                TransportError(format!(
+                    "cannot offer the schedule ({e:?}): another schedule is on offer for fleet {fleet} ({}); stop it first",
+                    publisher_holder(&service)
+                ))
+            })?;
         let p = SchedulePublisher {
             _node: node,
             publisher,
@@ -532,7 +890,10 @@ pub fn receive_schedule(
     who: &str,
     timeout: Duration,
 ) -> Result<Vec<u8>, TransportError> {
-    let node = node(&format!("paracord-{who}-{fleet}-{}", std::process::id()))?;
+    let node = node(
+        fleet,
+        &format!("paracord-{who}-{fleet}-{}", std::process::id()),
+    )?;
     let sub = schedule_service(&node, fleet)?
         .subscriber_builder()
         .buffer_size(1)

@@ -15,6 +15,9 @@ use paracord_executor::runner::Loop;
 use paracord_executor::transport::{DriverPorts, ExecutorPorts};
 use paracord_shared::msg::{DriverStatus, Mode, Setpoint};
 
+/// The identity of the (pretend) schedule both ends follow.
+const SCHEDULE_ID: u64 = 0x5eed;
+
 const RATE_HZ: f64 = 2.0;
 const PERIOD_NS: u64 = 500_000_000;
 
@@ -34,6 +37,10 @@ fn drive(
             d.send_feedback(report_on(&sch, i as u32, *seq, status[i]));
         }
         for _ in 0..10 {
+            // Every driver takes its setpoints (so it follows the executor's run).
+            for d in drivers[1..].iter_mut() {
+                let _ = d.newest_setpoint();
+            }
             if let Some(sp) = drivers[0].newest_setpoint().filter(|sp| wanted(sp)) {
                 return Some(sp);
             }
@@ -52,7 +59,8 @@ fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
         let (fleet, names) = (fleet.clone(), names.clone());
         std::thread::spawn(move || {
             let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-            let mut ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+            let mut ports =
+                ExecutorPorts::open(&fleet, &refs, SCHEDULE_ID).expect("executor ports");
             let config = Config {
                 rate_hz: RATE_HZ,
                 feedback_timeout: 5.0,
@@ -73,7 +81,7 @@ fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
         })
     };
     let mut drivers: Vec<DriverPorts> = (0..2)
-        .map(|i| DriverPorts::open(&fleet, &names[i], i as u32).expect("driver ports"))
+        .map(|i| DriverPorts::open(&fleet, &names[i], i as u32, SCHEDULE_ID).expect("driver ports"))
         .collect();
     let mut seq = 0;
     let ok = [DriverStatus::Ok; 2];

@@ -24,6 +24,9 @@ use paracord_executor::sim::{SimParams, SimRobot};
 use paracord_executor::sockets::{Endpoint, SocketDriver, SocketExecutor};
 use paracord_executor::transport::{DriverPorts, ExecutorPorts};
 
+/// The identity of the (pretend) schedule both ends follow.
+const SCHEDULE_ID: u64 = 0x5eed;
+
 /// The counts are global: the tests of this binary take turns.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
@@ -174,13 +177,13 @@ fn iceoryx2_fleet(tag: &str) -> (ExecutorPorts, OpenDrivers) {
     let fleet = format!("{tag}-{}", std::process::id());
     let names: Vec<String> = (0..ROBOTS).map(|i| format!("R{i}")).collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let ports = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let ports = ExecutorPorts::open(&fleet, &refs, SCHEDULE_ID).expect("executor ports");
     let open: OpenDrivers = Box::new(move || {
         names
             .iter()
             .enumerate()
             .map(|(i, r)| {
-                Box::new(DriverPorts::open(&fleet, r, i as u32).expect("driver ports"))
+                Box::new(DriverPorts::open(&fleet, r, i as u32, SCHEDULE_ID).expect("driver ports"))
                     as Box<dyn DriverLink>
             })
             .collect()

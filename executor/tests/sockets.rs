@@ -19,6 +19,8 @@ fn setpoint(robot: u32, seq: u64, v: f64) -> Setpoint {
         reference_s: 0.0,
         mode: Mode::Run as u32,
         robot,
+        run_id: 0,
+        schedule_id: 0,
     }
 }
 

@@ -10,22 +10,60 @@ use common::{eventually, report};
 use paracord_executor::transport::{DriverPorts, ExecutorPorts, StatusMonitor};
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
 
-fn fleet(tag: &str) -> String {
-    format!("transport-{tag}-{}", std::process::id())
+/// The identity of the (pretend) schedule both ends follow.
+const SCHEDULE_ID: u64 = 0x5eed;
+
+/// A fleet name unique to the test and process; its files are removed when it goes (it
+/// is declared before the ports, so it goes after them).
+struct FleetName(String);
+
+impl std::ops::Deref for FleetName {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for FleetName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl Drop for FleetName {
+    fn drop(&mut self) {
+        let _ = paracord_executor::transport::remove_fleet(&self.0);
+    }
+}
+
+fn fleet(tag: &str) -> FleetName {
+    FleetName(format!("transport-{tag}-{}", std::process::id()))
 }
 
 fn names(m: usize) -> Vec<String> {
     (0..m).map(|i| format!("R{i}")).collect()
 }
 
-/// The executor's ports of `fleet` with `m` robots, and every robot's driver ports.
+/// The executor's ports of `fleet` with `m` robots, and every robot's driver ports, each
+/// following the executor's run (a driver joins it on its first look at the setpoints).
 fn open_fleet(fleet: &str, m: usize) -> (ExecutorPorts, Vec<DriverPorts>) {
     let names = names(m);
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let exec = ExecutorPorts::open(fleet, &refs).expect("executor ports");
-    let drivers = (0..m)
-        .map(|i| DriverPorts::open(fleet, &names[i], i as u32).expect("driver ports"))
+    let exec = ExecutorPorts::open(fleet, &refs, SCHEDULE_ID).expect("executor ports");
+    let mut drivers: Vec<DriverPorts> = (0..m)
+        .map(|i| DriverPorts::open(fleet, &names[i], i as u32, SCHEDULE_ID).expect("driver ports"))
         .collect();
+    for d in &mut drivers {
+        assert!(
+            d.newest_setpoint().is_none(),
+            "a setpoint before the first cycle"
+        );
+        assert_eq!(
+            d.run_id(),
+            Some(exec.run_id()),
+            "the driver did not join the run"
+        );
+    }
     (exec, drivers)
 }
 
@@ -38,6 +76,8 @@ fn setpoint(robot: u32, seq: u64) -> Setpoint {
         reference_s: 0.0,
         mode: Mode::Run as u32,
         robot,
+        run_id: 0,
+        schedule_id: 0,
     }
 }
 
@@ -78,9 +118,9 @@ fn a_driver_outside_the_fleet_gets_nothing() {
     let fleet = fleet("outside");
     let names = names(5);
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let mut exec = ExecutorPorts::open(&fleet, &refs).expect("executor ports");
+    let mut exec = ExecutorPorts::open(&fleet, &refs, SCHEDULE_ID).expect("executor ports");
     // There is no entry 6 in a fleet of 5.
-    let mut stray = DriverPorts::open(&fleet, "stray", 6).expect("driver ports");
+    let mut stray = DriverPorts::open(&fleet, "stray", 6, SCHEDULE_ID).expect("driver ports");
     let mut status = ExecutorStatus::initial(5);
     status.cycle = 1;
     exec.send(&cycle(5, 1), &status, 1);

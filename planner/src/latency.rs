@@ -688,7 +688,8 @@ pub fn delivery(
     wait_for(&ready, Duration::from_secs(10))?;
     let mut link: Box<dyn ExecutorLink> = match endpoint(cfg.transport, base_port, dir.path()) {
         None => Box::new(
-            ExecutorPorts::open(&fleet, &refs).map_err(fail("cannot open the executor's ports"))?,
+            ExecutorPorts::open(&fleet, &refs, paracord_shared::wire::digest(schedule_bytes))
+                .map_err(fail("cannot open the executor's ports"))?,
         ),
         Some(ep) => Box::new(
             SocketExecutor::open(&ep, names.len())
@@ -860,8 +861,13 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
     for i in 0..m {
         links.push(match endpoint(a.transport, a.base_port, &a.dir) {
             None => Box::new(
-                DriverPorts::open(&a.fleet, schedule.names[i].as_str(), i as u32)
-                    .map_err(fail("cannot open a driver's ports"))?,
+                DriverPorts::open(
+                    &a.fleet,
+                    schedule.names[i].as_str(),
+                    i as u32,
+                    paracord_shared::wire::digest(&bytes),
+                )
+                .map_err(fail("cannot open a driver's ports"))?,
             ),
             Some(ep) => Box::new(
                 SocketDriver::open(&ep, i as u32).map_err(fail("cannot open a driver's socket"))?,

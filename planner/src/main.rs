@@ -663,7 +663,7 @@ fn run_publish(args: PublishArgs) -> Result<(), (u8, anyhow::Error)> {
     let input = |e: anyhow::Error| (EXIT_INPUT, e);
     let bytes = wire_of(&args.dir).map_err(input)?;
     let stop = paracord_executor::runner::stop_on_signals();
-    paracord_executor::transport::clean_stale_resources();
+    paracord_executor::transport::clean_stale_resources(&args.fleet);
     let offer = paracord_executor::transport::SchedulePublisher::offer(&args.fleet, &bytes)
         .map_err(|e| input(e.into()))?;
     eprintln!(
@@ -724,7 +724,7 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
         .fleet
         .clone()
         .unwrap_or_else(|| format!("demo-{}", std::process::id()));
-    let stale = paracord_executor::transport::clean_stale_resources();
+    let stale = paracord_executor::transport::clean_stale_resources(&fleet);
     if stale > 0 {
         eprintln!("demo: removed resources of {stale} crashed processes from shared memory");
     }
@@ -781,6 +781,9 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
         }
         let _ = sim.wait();
     }
+    // Nothing of the fleet runs any more: leave nothing of it in shared memory.
+    drop(offer);
+    let _ = paracord_executor::transport::remove_fleet(&fleet);
     if args.figures && trace_path.exists() {
         let files = figures(&args.out, false).map_err(input)?;
         eprintln!(
@@ -931,7 +934,7 @@ fn hil_cross_process(
     let exec_bin = sibling("paracord-exec")?;
     let sim_bin = sibling("paracord-sim")?;
     let fleet = format!("hil-{}", std::process::id());
-    paracord_executor::transport::clean_stale_resources();
+    paracord_executor::transport::clean_stale_resources(&fleet);
     let offer = paracord_executor::transport::SchedulePublisher::offer(&fleet, bytes)?;
     let rate = args.rate.to_string();
     let seed = args.seed.to_string();
@@ -986,6 +989,8 @@ fn hil_cross_process(
         }
         let _ = c.wait();
     }
+    drop(offer);
+    let _ = paracord_executor::transport::remove_fleet(&fleet);
     anyhow::ensure!(
         status.success() || status.code() == Some(2),
         "the lockstep executor ended with {status}: {stdout}"
@@ -1120,7 +1125,7 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
     let exe = std::env::current_exe()
         .context("cannot find this program")
         .map_err(input)?;
-    paracord_executor::transport::clean_stale_resources();
+    paracord_executor::transport::clean_all_stale_resources();
     // One cycle in OWN_POLL_EVERY is measured for one robot alone and left out of the
     // all-robots figures, so those need proportionally longer runs.
     let recorded = 1.0 - 1.0 / paracord_planner::latency::OWN_POLL_EVERY as f64;

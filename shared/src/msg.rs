@@ -59,6 +59,11 @@ pub enum DriverStatus {
     Watchdog = 2,
     /// A fault on the robot (motor, e-stop): it cannot move.
     Fault = 3,
+    /// Never sent by a driver: the executor's link marks a report with it when the
+    /// robot's reports come from another process than the one the run started with (a
+    /// second driver, or a driver restarted mid-run). The fleet holds for the rest of the
+    /// run.
+    Replaced = 4,
 }
 
 impl DriverStatus {
@@ -68,6 +73,7 @@ impl DriverStatus {
             1 => Some(DriverStatus::Ok),
             2 => Some(DriverStatus::Watchdog),
             3 => Some(DriverStatus::Fault),
+            4 => Some(DriverStatus::Replaced),
             _ => None,
         }
     }
@@ -92,6 +98,12 @@ pub struct Setpoint {
     pub mode: u32,
     /// Index of the robot in the schedule.
     pub robot: u32,
+    /// The run: a random number the executor chose when it started. Drivers report it
+    /// back, so the executor counts only reports about its own run.
+    pub run_id: u64,
+    /// [`crate::wire::digest`] of the schedule the executor follows. A driver obeys only
+    /// setpoints of the schedule it connected to.
+    pub schedule_id: u64,
 }
 
 impl Setpoint {
@@ -105,6 +117,8 @@ impl Setpoint {
             reference_s: 0.0,
             mode: Mode::Hold as u32,
             robot,
+            run_id: 0,
+            schedule_id: 0,
         }
     }
 }
@@ -139,6 +153,8 @@ pub struct Feedback {
     pub status: u32,
     /// Index of the robot in the schedule.
     pub robot: u32,
+    /// The executor's run whose setpoints the driver follows (0 before it has seen one).
+    pub run_id: u64,
 }
 
 impl Feedback {
@@ -158,6 +174,7 @@ impl Feedback {
             setpoint_seq: 0,
             status: status as u32,
             robot,
+            run_id: 0,
         }
     }
 
@@ -234,6 +251,8 @@ pub struct ExecutorStatus {
     pub hold_robot: i32,
     /// Code of the hold's cause (see the executor's `HoldCause`), 0 when not holding.
     pub hold_cause: u32,
+    /// The executor's run identifier (as in [`Setpoint::run_id`]).
+    pub run_id: u64,
 }
 
 impl ExecutorStatus {
@@ -251,10 +270,11 @@ impl ExecutorStatus {
             robots,
             hold_robot: -1,
             hold_cause: 0,
+            run_id: 0,
         }
     }
 }
 
-const _: () = assert!(core::mem::size_of::<Setpoint>() == 48);
-const _: () = assert!(core::mem::size_of::<Feedback>() == 88);
-const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 8 * MAX_ROBOTS + 16);
+const _: () = assert!(core::mem::size_of::<Setpoint>() == 64);
+const _: () = assert!(core::mem::size_of::<Feedback>() == 96);
+const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 8 * MAX_ROBOTS + 24);

@@ -45,6 +45,17 @@ pub fn checksum(bytes: &[u8]) -> u32 {
     CRC32.checksum(bytes)
 }
 
+/// The identity of an encoded schedule: the 64-bit FNV-1a hash of its bytes. Setpoints
+/// carry it, so a driver obeys only setpoints of the schedule it connected to.
+pub fn digest(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
 /// The header of an encoded schedule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WireHeader {
@@ -404,6 +415,25 @@ impl Schedule {
         let n = self.knots.len();
         let k = self.knots.partition_point(|knot| knot.t <= t);
         k.clamp(1, n - 1) - 1
+    }
+
+    /// The earliest time at which the plan has robot `i` at `s` or beyond (0 for `s` at or
+    /// before the start; the makespan when the plan never gets there).
+    pub fn time_reaching(&self, i: usize, s: f64) -> f64 {
+        let Some(first) = self.knots.first() else {
+            return 0.0;
+        };
+        if i >= self.dim() || first.s[i] >= s {
+            return 0.0;
+        }
+        for w in self.knots.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            if b.s[i] >= s {
+                let f = ((s - a.s[i]) / (b.s[i] - a.s[i])).clamp(0.0, 1.0);
+                return a.t + (b.t - a.t) * f;
+            }
+        }
+        self.makespan()
     }
 
     /// The planned state at time `t` (clamped to the plan) into `out[..dim]`.

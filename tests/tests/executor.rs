@@ -262,8 +262,10 @@ impl Fleet {
 /// Ends every process of `fleet`, then removes what the killed ones left in shared
 /// memory.
 fn shut_down(fleet: Fleet) {
+    let name = fleet.name.clone();
     drop(fleet);
-    clean_stale_resources();
+    clean_stale_resources(&name);
+    let _ = paracord_executor::transport::remove_fleet(&name);
 }
 
 #[test]
@@ -347,6 +349,107 @@ fn killing_the_executor_makes_drivers_stop_within_the_watchdog() {
             "{r}: status after stopping"
         );
     }
+    shut_down(f);
+}
+
+/// The number after `label` in `text` (`min clearance 0.1234 m` -> 0.1234).
+fn figure_after(text: &str, label: &str) -> Option<f64> {
+    let rest = &text[text.find(label)? + label.len()..];
+    rest.split_whitespace()
+        .next()?
+        .trim_end_matches(',')
+        .parse()
+        .ok()
+}
+
+#[test]
+fn after_an_executor_crash_the_drivers_stop_and_join_the_next_executor() {
+    let _serial = serial();
+    let mut f = Fleet::start("rejoin", "config/crossing-short.toml");
+    // Well into the run, before the crossing is done: SIGKILL the executor.
+    let t0 = Instant::now();
+    loop {
+        if f.monitor
+            .newest_status()
+            .is_some_and(|st| st.plan_time > 3.0)
+        {
+            break;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "the run never reached plan time 3 s\n{}",
+            f.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    f.exec.kill();
+    // The drivers' watchdogs stop the robots, part way along their paths.
+    let t1 = Instant::now();
+    loop {
+        f.poll();
+        let at_rest = f.latest.iter().all(|fb| {
+            fb.is_some_and(|fb| fb.v.abs() < AT_REST && fb.status == DriverStatus::Watchdog as u32)
+        });
+        if at_rest {
+            break;
+        }
+        assert!(
+            t1.elapsed() < Duration::from_secs(5),
+            "the robots did not stop after the executor died: {:?}",
+            f.latest
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let stood: Vec<f64> = f
+        .latest
+        .iter()
+        .map(|fb| fb.map_or(0.0, |fb| fb.s))
+        .collect();
+    assert!(
+        stood.iter().all(|&s| s > 0.2),
+        "the robots had hardly moved before the kill: {stood:?}"
+    );
+    for (i, sim) in f.sims.iter_mut().enumerate() {
+        assert!(
+            sim.try_wait().is_none(),
+            "the driver of {} exited when the executor died",
+            f.robots[i]
+        );
+    }
+    // A new executor for the fleet, with the same drivers, which were not restarted.
+    f.exec = Proc::exec("paracord-exec (second)", &["--fleet", &f.name]);
+    let status = f.exec.expect_exit(Duration::from_secs(120));
+    f.exec.drain();
+    let (out, err) = (f.exec.stdout(), f.exec.stderr());
+    assert!(
+        status.success(),
+        "the second executor: {status}\n{out}\n{err}\n{}",
+        f.stderr()
+    );
+    assert!(
+        err.contains("resuming at plan time"),
+        "the second executor did not resume part way: {err}"
+    );
+    assert!(out.starts_with("run Finished"), "{out}");
+    let clearance = figure_after(&out, "min clearance ").expect("min clearance in the summary");
+    assert!(clearance > 0.0, "the robots touched: {out}");
+    // Every driver followed the second run to the end of its path and then stopped.
+    let sch = read_schedule(&f._dir.path().join("schedule.json"));
+    for (i, sim) in f.sims.iter_mut().enumerate() {
+        let st = sim.expect_exit(Duration::from_secs(10));
+        sim.drain();
+        let said = sim.stderr();
+        let s = figure_after(&said, "stopped at s = ").expect("the driver's last position");
+        let length = sch.robots[i].rebuild_path().length();
+        assert!(
+            st.success() && (s - length).abs() < 0.05,
+            "{} ended {st} at s = {s} of {length} m after joining the second run:\n{said}",
+            f.robots[i]
+        );
+    }
+    eprintln!(
+        "executor killed at plan time > 3 s with the robots at {stood:?}; the next executor resumed and finished, min clearance {clearance} m"
+    );
     shut_down(f);
 }
 
@@ -557,7 +660,7 @@ fn a_malformed_schedule_is_rejected_and_no_robot_moves() {
     reject("magic-then-noise", &noise);
     reject("truncated", half);
     reject("noise", &garbage(300, 11));
-    clean_stale_resources();
+    paracord_executor::transport::clean_all_stale_resources();
 }
 
 #[test]

@@ -80,7 +80,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     rt.priority = args.priority.or(rt.priority);
     rt.cpu = args.cpu.or(rt.cpu);
     config.validate()?;
-    let stale = clean_stale_resources();
+    let stale = clean_stale_resources(&args.fleet);
     if stale > 0 {
         eprintln!("paracord-exec: removed resources of {stale} dead processes from shared memory");
     }
@@ -107,7 +107,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     for line in apply_rt(&rt) {
         eprintln!("paracord-exec: {line}");
     }
-    let mut ports = ExecutorPorts::open(&args.fleet, &refs)?;
+    let mut ports = ExecutorPorts::open(&args.fleet, &refs, paracord_shared::wire::digest(&bytes))?;
     if args.lockstep {
         return lockstep(&args, schedule, config, &mut ports, &refs);
     }
@@ -150,6 +150,14 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     );
     let mut exec = Executor::new(schedule, config)?;
     exec.adopt_feedback(&waiting);
+    // After a crash of an earlier executor the robots stand part way: resume there.
+    exec.start_where_robots_are();
+    if exec.plan_time() > 0.0 {
+        eprintln!(
+            "paracord-exec: robots stand part way through the plan: resuming at plan time {:.2} s",
+            exec.plan_time()
+        );
+    }
     let max_seconds = args
         .max_seconds
         .unwrap_or(3.0 * exec.schedule().makespan() + 30.0);
@@ -196,7 +204,7 @@ fn lockstep(
         &script,
         args.seed,
         |buf| {
-            ports_cell.borrow().read_feedback(buf);
+            ports_cell.borrow_mut().read_feedback(buf);
         },
         |e| {
             let out = e.output();

@@ -132,8 +132,13 @@ fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
         .iter()
         .position(|n| n.as_str() == args.robot)
         .ok_or_else(|| format!("robot {:?} is not in the schedule", args.robot))?;
-    let mut ports =
-        DriverPorts::open(&args.fleet, &args.robot, index as u32).map_err(|e| e.to_string())?;
+    let mut ports = DriverPorts::open(
+        &args.fleet,
+        &args.robot,
+        index as u32,
+        paracord_shared::wire::digest(&bytes),
+    )
+    .map_err(|e| e.to_string())?;
     let mut driver = LockstepDriver::new(&schedule, index, &script, params, args.seed);
     let period = (1e9 / args.rate).round() as u64;
     let ack = |fb: Option<Feedback>, k: u64| {

@@ -26,11 +26,14 @@ pub enum HoldCause {
     /// The robot is further from its path (laterally or in heading) than twice the
     /// tolerance.
     OffPath(usize),
+    /// The robot's reports come from another driver process than the one the run started
+    /// with (a second driver, or one restarted mid-run). Lasts for the rest of the run.
+    Replaced(usize),
 }
 
 impl HoldCause {
     /// Every cause's name, in code order (code 1 first).
-    pub const NAMES: [&'static str; 10] = [
+    pub const NAMES: [&'static str; 11] = [
         "no-feedback",
         "stale-feedback",
         "malformed",
@@ -41,6 +44,7 @@ impl HoldCause {
         "implausible",
         "disobeying",
         "off-path",
+        "replaced",
     ];
 
     /// Wire code for `ExecutorStatus::hold_cause`.
@@ -56,6 +60,7 @@ impl HoldCause {
             HoldCause::Implausible(_) => 8,
             HoldCause::Disobeying(_) => 9,
             HoldCause::OffPath(_) => 10,
+            HoldCause::Replaced(_) => 11,
         }
     }
 
@@ -82,6 +87,7 @@ impl HoldCause {
             | HoldCause::Implausible(i)
             | HoldCause::Disobeying(i)
             | HoldCause::OffPath(i)
+            | HoldCause::Replaced(i)
             | HoldCause::Risk(i, _)
             | HoldCause::Clearance(i, _) => i as i32,
             HoldCause::Stopped => -1,
@@ -113,6 +119,10 @@ impl HoldCause {
                 format!("{} keeps moving while commanded to stand", n(i))
             }
             HoldCause::OffPath(i) => format!("{} is off its path", n(i)),
+            HoldCause::Replaced(i) => format!(
+                "the reports of {} come from another driver process than at the start of the run",
+                n(i)
+            ),
         }
     }
 }

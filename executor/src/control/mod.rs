@@ -183,6 +183,8 @@ pub struct Executor {
     latest: [Option<Feedback>; MAX_ROBOTS],
     fresh_ns: [u64; MAX_ROBOTS],
     implausible: [bool; MAX_ROBOTS],
+    /// Robots whose reports came from another driver process during the run.
+    replaced: [bool; MAX_ROBOTS],
     disobeying: [bool; MAX_ROBOTS],
     stand: [Option<StandOrder>; MAX_ROBOTS],
     beyond: [u8; MAX_ROBOTS],
@@ -226,6 +228,7 @@ impl Executor {
             latest: [None; MAX_ROBOTS],
             fresh_ns: [0; MAX_ROBOTS],
             implausible: [false; MAX_ROBOTS],
+            replaced: [false; MAX_ROBOTS],
             disobeying: [false; MAX_ROBOTS],
             stand: [None; MAX_ROBOTS],
             beyond: [0; MAX_ROBOTS],
@@ -327,6 +330,27 @@ impl Executor {
         self.latest = other.latest;
         self.fresh_ns = other.fresh_ns;
         self.implausible = other.implausible;
+        self.replaced = other.replaced;
+    }
+
+    /// Starts plan time where the robots are: at the earliest time at which the plan has
+    /// some robot at its reported position, so that no robot is behind the plan and those
+    /// ahead of it wait for it. That is 0 for robots at their starts; an executor started
+    /// after a crash, with robots stopped part way, resumes the plan there. Call it before
+    /// the first cycle, after [`Executor::adopt_feedback`].
+    pub fn start_where_robots_are(&mut self) {
+        let mut tau = self.schedule.makespan();
+        for i in 0..self.schedule.dim() {
+            let s = self.latest[i]
+                .filter(|fb| fb.is_well_formed())
+                .map(|fb| fb.s)
+                .unwrap_or(0.0);
+            tau = tau.min(
+                self.schedule
+                    .time_reaching(i, s - self.config.goal_tolerance),
+            );
+        }
+        self.tau = tau.max(0.0);
     }
 
     /// Robots with no feedback, or none newer than the timeout, at `now_ns`.
@@ -368,6 +392,9 @@ impl Executor {
             }
             if self.implausible[i] {
                 return Some(HoldCause::Implausible(i));
+            }
+            if self.replaced[i] {
+                return Some(HoldCause::Replaced(i));
             }
         }
         None
@@ -667,6 +694,9 @@ impl Executor {
                     self.fresh_ns[i] = now_ns;
                     self.reports[i] = self.reports[i].wrapping_add(1);
                 }
+                if fb.status == DriverStatus::Replaced as u32 {
+                    self.replaced[i] = true;
+                }
                 self.latest[i] = Some(*fb);
             }
         }
@@ -917,6 +947,9 @@ impl Executor {
                 reference_s: planned[i],
                 mode: robot_mode as u32,
                 robot: i as u32,
+                // The link stamps the run's and the schedule's identifiers.
+                run_id: 0,
+                schedule_id: 0,
             };
         }
         self.stats.cycles += 1;

@@ -18,6 +18,8 @@ fn setpoint(seq: u64, velocity: f64, mode: Mode) -> Setpoint {
         reference_s: 0.0,
         mode: mode as u32,
         robot: 0,
+        run_id: 1,
+        schedule_id: 1,
     }
 }
 
