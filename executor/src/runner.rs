@@ -58,7 +58,12 @@ pub fn apply_rt(rt: &RtSettings) -> Vec<String> {
         });
     }
     if let Some(cpu) = rt.cpu {
-        // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes within it.
+        if let Err(e) = check_cpu(cpu) {
+            out.push(format!("pinning to CPU {cpu}: {e}, going on"));
+            return out;
+        }
+        // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET writes within it (cpu is
+        // below CPU_SETSIZE: check_cpu found it in the process's affinity set).
         let r = unsafe {
             let mut set: libc::cpu_set_t = std::mem::zeroed();
             libc::CPU_SET(cpu, &mut set);
@@ -74,6 +79,41 @@ pub fn apply_rt(rt: &RtSettings) -> Vec<String> {
         });
     }
     out
+}
+
+/// The CPUs this process may run on (its affinity set), ascending.
+pub fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; sched_getaffinity writes at most its
+    // size into it, and CPU_ISSET reads indices below CPU_SETSIZE only.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Vec::new();
+        }
+        let size = 8 * std::mem::size_of::<libc::cpu_set_t>();
+        (0..size).filter(|&c| libc::CPU_ISSET(c, &set)).collect()
+    }
+}
+
+/// Ok when `cpu` is one of the CPUs this process may run on ([`allowed_cpus`]); the error
+/// says which those are.
+pub fn check_cpu(cpu: usize) -> Result<(), String> {
+    let allowed = allowed_cpus();
+    if allowed.contains(&cpu) {
+        return Ok(());
+    }
+    let list = match (allowed.first(), allowed.last()) {
+        (Some(a), Some(b)) if b - a + 1 == allowed.len() => format!("{a}-{b}"),
+        _ => allowed
+            .iter()
+            .map(|c| c.to_string())
+            .collect::<Vec<_>>()
+            .join(","),
+    };
+    Err(format!(
+        "not a CPU this process may run on (it may run on {} CPUs: {list})",
+        allowed.len()
+    ))
 }
 
 /// Wake-ups on the alarm that find nothing, per period, before the loop stops watching it

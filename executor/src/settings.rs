@@ -1,34 +1,46 @@
 //! The executor's runtime file (`config/runtime/executor.toml`): the control policy and the
 //! real-time settings, every key optional with the defaults of [`Config::default`] and
-//! [`RtSettings::default`]. Unknown keys are errors; every error names file, line and
-//! column.
+//! [`RtSettings::default`]. Every number has a range ([`crate::control::RANGES`],
+//! [`PRIORITY`], [`crate::runner::check_cpu`]); unknown keys are errors; every error names
+//! the file, the line and column, and the key.
+//!
+//! Also the checks of command-line flags against the same ranges ([`flag_in`]), so that a
+//! flag's error names the flag.
 
 use std::path::Path;
 
+use paracord_shared::limits::Range;
 use serde::Deserialize;
+use toml::Spanned;
 
 use crate::control::Config;
+use crate::control::{out_of_range, range_of, short};
 use crate::runner::RtSettings;
+
+/// The SCHED_FIFO priorities `realtime.priority` and `--priority` may take.
+pub const PRIORITY: std::ops::RangeInclusive<i64> = 1..=99;
+
+type Num = Option<Spanned<f64>>;
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct File {
-    rate_hz: Option<f64>,
-    lag_tolerance: Option<f64>,
-    gain: Option<f64>,
-    max_correction: Option<f64>,
-    feedback_timeout: Option<f64>,
-    u_warn_fraction: Option<f64>,
-    slow_factor: Option<f64>,
-    goal_tolerance: Option<f64>,
-    stop_time: Option<f64>,
-    reaction_time: Option<f64>,
-    slack_horizon: Option<f64>,
-    lateral_tolerance: Option<f64>,
-    heading_tolerance: Option<f64>,
-    ahead_tolerance: Option<f64>,
-    jump_tolerance: Option<f64>,
-    disobey_tolerance: Option<f64>,
+    rate_hz: Num,
+    lag_tolerance: Num,
+    gain: Num,
+    max_correction: Num,
+    feedback_timeout: Num,
+    u_warn_fraction: Num,
+    slow_factor: Num,
+    goal_tolerance: Num,
+    stop_time: Num,
+    reaction_time: Num,
+    slack_horizon: Num,
+    lateral_tolerance: Num,
+    heading_tolerance: Num,
+    ahead_tolerance: Num,
+    jump_tolerance: Num,
+    disobey_tolerance: Num,
     #[serde(default)]
     realtime: Realtime,
 }
@@ -37,54 +49,184 @@ struct File {
 #[serde(deny_unknown_fields)]
 struct Realtime {
     lock_memory: Option<bool>,
-    priority: Option<i32>,
-    cpu: Option<usize>,
+    priority: Option<Spanned<i64>>,
+    cpu: Option<Spanned<i64>>,
+}
+
+/// 1-based line and column of byte `offset` in `text`.
+pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = text.get(..offset).unwrap_or(text);
+    let start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    (
+        before.matches('\n').count() + 1,
+        before[start..].chars().count() + 1,
+    )
+}
+
+/// The dotted key (`realtime.cpu`, `fault.duration`) whose `key = value` line holds byte
+/// `offset` of `text`, if that line has one.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let line_start = text[..offset].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim();
+    let bare = |k: &str| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+    };
+    if !bare(key) {
+        return None;
+    }
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) if bare(&t) => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
+}
+
+/// `FILE:LINE:COL: KEY: message` for a TOML error in `text` (the key where the error is on
+/// a `key = value` line and the message does not name it already).
+pub(crate) fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim();
+    let Some(span) = e.span() else {
+        return format!("{}: {message}", file.display());
+    };
+    let (line, col) = line_col(text, span.start);
+    match key_at(text, span.start) {
+        Some(key)
+            if !message.contains(&format!("`{key}`"))
+                && !message.contains(key.rsplit('.').next().unwrap_or(&key)) =>
+        {
+            format!("{}:{line}:{col}: {key}: {message}", file.display())
+        }
+        _ => format!("{}:{line}:{col}: {message}", file.display()),
+    }
 }
 
 /// Reads a runtime file into a control configuration and real-time settings.
 pub fn load(path: &Path) -> Result<(Config, RtSettings), String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    let f: File = toml::from_str(&text).map_err(|e| {
-        let (line, col) = e
-            .span()
-            .map(|s| {
-                let before = text.get(..s.start).unwrap_or("");
-                let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-                (
-                    before.matches('\n').count() + 1,
-                    before[line_start..].chars().count() + 1,
-                )
-            })
-            .unwrap_or((0, 0));
-        format!("{}:{line}:{col}: {}", path.display(), e.message().trim())
-    })?;
+    parse(&text, path)
+}
+
+/// Parses runtime-file text; `path` names it in errors (`FILE:LINE:COL: message`).
+pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), String> {
+    let f: File = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
+    let at = |span: std::ops::Range<usize>, msg: String| {
+        let (line, col) = line_col(text, span.start);
+        format!("{}:{line}:{col}: {msg}", path.display())
+    };
     let d = Config::default();
+    let get = |v: &Num, key: &str, default: f64| -> Result<f64, String> {
+        let Some(v) = v else { return Ok(default) };
+        let (range, unit) = range_of(key).ok_or_else(|| format!("no range for {key}"))?;
+        match out_of_range(key, *v.get_ref(), range, unit) {
+            Some(e) => Err(at(v.span(), e)),
+            None => Ok(*v.get_ref()),
+        }
+    };
     let config = Config {
-        rate_hz: f.rate_hz.unwrap_or(d.rate_hz),
-        lag_tolerance: f.lag_tolerance.unwrap_or(d.lag_tolerance),
-        gain: f.gain.unwrap_or(d.gain),
-        max_correction: f.max_correction.unwrap_or(d.max_correction),
-        feedback_timeout: f.feedback_timeout.unwrap_or(d.feedback_timeout),
-        u_warn_fraction: f.u_warn_fraction.unwrap_or(d.u_warn_fraction),
-        slow_factor: f.slow_factor.unwrap_or(d.slow_factor),
-        goal_tolerance: f.goal_tolerance.unwrap_or(d.goal_tolerance),
-        stop_time: f.stop_time.unwrap_or(d.stop_time),
-        reaction_time: f.reaction_time.unwrap_or(d.reaction_time),
-        slack_horizon: f.slack_horizon.unwrap_or(d.slack_horizon),
-        lateral_tolerance: f.lateral_tolerance.unwrap_or(d.lateral_tolerance),
-        heading_tolerance: f.heading_tolerance.unwrap_or(d.heading_tolerance),
-        ahead_tolerance: f.ahead_tolerance.unwrap_or(d.ahead_tolerance),
-        jump_tolerance: f.jump_tolerance.unwrap_or(d.jump_tolerance),
-        disobey_tolerance: f.disobey_tolerance.unwrap_or(d.disobey_tolerance),
+        rate_hz: get(&f.rate_hz, "rate_hz", d.rate_hz)?,
+        lag_tolerance: get(&f.lag_tolerance, "lag_tolerance", d.lag_tolerance)?,
+        gain: get(&f.gain, "gain", d.gain)?,
+        max_correction: get(&f.max_correction, "max_correction", d.max_correction)?,
+        feedback_timeout: get(&f.feedback_timeout, "feedback_timeout", d.feedback_timeout)?,
+        u_warn_fraction: get(&f.u_warn_fraction, "u_warn_fraction", d.u_warn_fraction)?,
+        slow_factor: get(&f.slow_factor, "slow_factor", d.slow_factor)?,
+        goal_tolerance: get(&f.goal_tolerance, "goal_tolerance", d.goal_tolerance)?,
+        stop_time: get(&f.stop_time, "stop_time", d.stop_time)?,
+        reaction_time: get(&f.reaction_time, "reaction_time", d.reaction_time)?,
+        slack_horizon: get(&f.slack_horizon, "slack_horizon", d.slack_horizon)?,
+        lateral_tolerance: get(
+            &f.lateral_tolerance,
+            "lateral_tolerance",
+            d.lateral_tolerance,
+        )?,
+        heading_tolerance: get(
+            &f.heading_tolerance,
+            "heading_tolerance",
+            d.heading_tolerance,
+        )?,
+        ahead_tolerance: get(&f.ahead_tolerance, "ahead_tolerance", d.ahead_tolerance)?,
+        jump_tolerance: get(&f.jump_tolerance, "jump_tolerance", d.jump_tolerance)?,
+        disobey_tolerance: get(
+            &f.disobey_tolerance,
+            "disobey_tolerance",
+            d.disobey_tolerance,
+        )?,
     };
     config
         .validate()
         .map_err(|e| format!("{}: {e}", path.display()))?;
+    let priority = match &f.realtime.priority {
+        Some(p) if PRIORITY.contains(p.get_ref()) => Some(*p.get_ref() as i32),
+        Some(p) => {
+            return Err(at(
+                p.span(),
+                format!(
+                    "realtime.priority = {} is out of range [{}, {}] (SCHED_FIFO)",
+                    p.get_ref(),
+                    PRIORITY.start(),
+                    PRIORITY.end()
+                ),
+            ))
+        }
+        None => None,
+    };
+    let cpu = match &f.realtime.cpu {
+        Some(c) => {
+            let n = *c.get_ref();
+            let checked = usize::try_from(n)
+                .map_err(|_| format!("{n} is not a CPU number"))
+                .and_then(|cpu| crate::runner::check_cpu(cpu).map(|()| cpu));
+            Some(checked.map_err(|e| at(c.span(), format!("realtime.cpu = {n}: {e}")))?)
+        }
+        None => None,
+    };
     let rt = RtSettings {
         lock_memory: f.realtime.lock_memory.unwrap_or(false),
-        priority: f.realtime.priority,
-        cpu: f.realtime.cpu,
+        priority,
+        cpu,
     };
     Ok((config, rt))
+}
+
+/// A parser of a numeric command-line flag that must lie in `range` (`unit` follows the
+/// range in the error), for `#[arg(value_parser = flag_in(...))]`: clap's error then names
+/// the flag, its value and the range.
+pub fn flag_in(
+    range: Range,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        let x: f64 = s
+            .trim()
+            .parse()
+            .map_err(|e| format!("{s:?} is not a number ({e})"))?;
+        if range.contains(x) {
+            Ok(x)
+        } else if unit.is_empty() {
+            Err(format!("{} is out of range {range}", short(x)))
+        } else {
+            Err(format!("{} is out of range {range} {unit}", short(x)))
+        }
+    }
+}
+
+/// A parser of `--cpu`: a CPU this process may run on ([`crate::runner::check_cpu`]).
+pub fn cpu_flag(s: &str) -> Result<usize, String> {
+    let cpu: usize = s
+        .trim()
+        .parse()
+        .map_err(|e| format!("{s:?} is not a CPU number ({e})"))?;
+    crate::runner::check_cpu(cpu)?;
+    Ok(cpu)
 }

@@ -20,7 +20,10 @@ fn bad_runtime_files_name_file_line_and_key() {
     let dir = tempfile::tempdir().unwrap();
     for (text, want) in [
         ("rate_hz = 100\nbogus = 1\n", ":2:1: unknown field `bogus`"),
-        ("rate_hz = 5000\n", "rate_hz must be in (0, 1000]"),
+        (
+            "rate_hz = 5000\n",
+            ":1:11: rate_hz = 5000 is out of range [1, 1000] Hz",
+        ),
         ("[realtime]\nlock_memory = 3\n", ":2:"),
         ("rate_hz = \n", ":1:"),
         ("stop_time = 0\n", "stop_time"),
@@ -35,4 +38,89 @@ fn bad_runtime_files_name_file_line_and_key() {
             "{text:?} gave {e}"
         );
     }
+}
+
+/// Issue 13: `rate_hz = 0.01` (which slept through SIGINT) and tolerances of 1e308 were
+/// accepted; every key out of its range must be an error naming file, line and key.
+#[test]
+fn every_key_out_of_range_names_file_line_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exec.toml");
+    let mut cases: Vec<(String, String)> = vec![
+        ("rate_hz = 0.01\n".into(), ":1:11: rate_hz = 0.01".into()),
+        (
+            "rate_hz = 1e-300\n".into(),
+            ":1:11: rate_hz = 1e-300".into(),
+        ),
+        (
+            "gain = 1.0\nlag_tolerance = 1e308\n".into(),
+            ":2:17: lag_tolerance = 1e308 is out of range (0, 10] m".into(),
+        ),
+        (
+            "feedback_timeout = 1e308\n".into(),
+            ":1:20: feedback_timeout".into(),
+        ),
+        (
+            "[realtime]\npriority = 0\n".into(),
+            ":2:12: realtime.priority".into(),
+        ),
+        (
+            "[realtime]\npriority = 100\n".into(),
+            ":2:12: realtime.priority".into(),
+        ),
+        (
+            "[realtime]\ncpu = 1024\n".into(),
+            ":2:7: realtime.cpu = 1024".into(),
+        ),
+        (
+            "[realtime]\ncpu = -1\n".into(),
+            ":2:7: realtime.cpu = -1".into(),
+        ),
+        (
+            "[realtime]\ncpu = 1e308\n".into(),
+            ":2:7: realtime.cpu".into(),
+        ),
+        ("gain = \"nan\"\n".into(), ":1:8: gain".into()),
+    ];
+    for &(key, _, _) in paracord_executor::control::RANGES.iter() {
+        for bad in ["1e308", "-1e308", "nan", "inf", "-inf"] {
+            cases.push((
+                format!("# comment\n{key} = {bad}\n"),
+                format!(":2:{}: {key} = ", key.len() + 4),
+            ));
+        }
+    }
+    for (text, want) in cases {
+        std::fs::write(&path, &text).unwrap();
+        let e = load(&path).unwrap_err();
+        assert!(
+            e.starts_with(&path.display().to_string()) && e.contains(&want),
+            "{text:?} gave {e}, wanted {want:?}"
+        );
+    }
+}
+
+#[test]
+fn the_edges_of_every_range_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exec.toml");
+    for &(key, range, _) in paracord_executor::control::RANGES.iter() {
+        let lo = if range.min_inclusive {
+            range.min
+        } else {
+            range.min + 1e-9
+        };
+        for x in [lo, range.max] {
+            std::fs::write(&path, format!("{key} = {x:?}\n")).unwrap();
+            load(&path).unwrap_or_else(|e| panic!("{key} = {x}: {e}"));
+        }
+    }
+    let cpu = paracord_executor::runner::allowed_cpus()[0];
+    std::fs::write(
+        &path,
+        format!("[realtime]\npriority = 1\ncpu = {cpu}\nlock_memory = true\n"),
+    )
+    .unwrap();
+    let (_, rt) = load(&path).unwrap();
+    assert_eq!((rt.priority, rt.cpu), (Some(1), Some(cpu)));
 }

@@ -102,6 +102,16 @@ pub const WAIT: Range = Range::above(0.0, 86_400.0);
 pub const WATCHDOG: Range = Range::above(0.0, 5.0);
 /// A distance tolerance of the monitor, m.
 pub const TOLERANCE: Range = Range::above(0.0, 10.0);
+/// The age of a robot's newest feedback at which the executor holds the fleet, s.
+pub const FEEDBACK_TIMEOUT: Range = Range::above(0.0, 10.0);
+
+/// A simulated robot's linear acceleration limit (`[sim] accel`, `paracord-sim --accel`),
+/// m/s².
+pub const ACCEL: Range = Range::above(0.0, 100.0);
+/// A simulated unicycle's top angular rate (`[sim] max_turn_rate`), rad/s.
+pub const TURN_RATE: Range = Range::above(0.0, 100.0);
+/// A simulated unicycle's angular acceleration limit (`[sim] turn_accel`), rad/s².
+pub const TURN_ACCEL: Range = Range::above(0.0, 1_000.0);
 
 #[cfg(test)]
 mod tests {

@@ -3,6 +3,8 @@
 
 use std::fmt;
 
+use paracord_shared::limits::{self, Range};
+
 /// Tuning of the control policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
@@ -72,9 +74,10 @@ impl Default for Config {
     }
 }
 
-/// A configuration value out of range.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ConfigError(pub &'static str);
+/// A configuration value out of range (the message names the key, its value and its
+/// range), or a schedule the executor cannot run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConfigError(pub String);
 
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -84,50 +87,91 @@ impl fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
+/// Every key of [`Config`] with its range and unit, in the order of the runtime file
+/// (`config/runtime/executor.toml` documents them).
+pub const RANGES: [(&str, Range, &str); 16] = [
+    ("rate_hz", limits::RATE_HZ, "Hz"),
+    ("lag_tolerance", limits::TOLERANCE, "m"),
+    ("gain", Range::within(0.0, 100.0), "1/s"),
+    ("max_correction", Range::above(0.0, 1.0), ""),
+    ("feedback_timeout", limits::FEEDBACK_TIMEOUT, "s"),
+    ("u_warn_fraction", Range::above(0.0, 1.0), ""),
+    ("slow_factor", Range::above(0.0, 1.0), ""),
+    ("goal_tolerance", limits::TOLERANCE, "m"),
+    ("stop_time", Range::above(0.0, 60.0), "s"),
+    ("reaction_time", Range::within(0.0, 10.0), "s"),
+    ("slack_horizon", Range::above(0.0, 60.0), "s"),
+    ("lateral_tolerance", limits::TOLERANCE, "m"),
+    ("heading_tolerance", Range::above(0.0, 3.0), "rad"),
+    ("ahead_tolerance", limits::TOLERANCE, "m"),
+    ("jump_tolerance", limits::TOLERANCE, "m"),
+    ("disobey_tolerance", limits::TOLERANCE, "m"),
+];
+
+/// The range and unit of the key `key` of [`Config`], if it is one.
+pub fn range_of(key: &str) -> Option<(Range, &'static str)> {
+    RANGES
+        .iter()
+        .find(|(k, _, _)| *k == key)
+        .map(|&(_, r, unit)| (r, unit))
+}
+
+/// `KEY = VALUE is out of range RANGE UNIT`, or `None` when `value` is within.
+pub fn out_of_range(key: &str, value: f64, range: Range, unit: &str) -> Option<String> {
+    if range.contains(value) {
+        return None;
+    }
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    Some(format!(
+        "{key} = {} is out of range {range}{unit}",
+        short(value)
+    ))
+}
+
+/// `x` as written in a file or on a command line: 1e308 and 1e-300, not all their digits.
+pub fn short(x: f64) -> String {
+    let a = x.abs();
+    if x.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 impl Config {
-    /// Checks every value.
+    /// Every key's value, in the order of [`RANGES`].
+    pub fn values(&self) -> [f64; 16] {
+        [
+            self.rate_hz,
+            self.lag_tolerance,
+            self.gain,
+            self.max_correction,
+            self.feedback_timeout,
+            self.u_warn_fraction,
+            self.slow_factor,
+            self.goal_tolerance,
+            self.stop_time,
+            self.reaction_time,
+            self.slack_horizon,
+            self.lateral_tolerance,
+            self.heading_tolerance,
+            self.ahead_tolerance,
+            self.jump_tolerance,
+            self.disobey_tolerance,
+        ]
+    }
+
+    /// Checks every value against its range ([`RANGES`]); the error names the first key
+    /// out of range, its value and the range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let within = |x: f64, lo: f64, hi: f64| x.is_finite() && x > lo && x <= hi;
-        if !within(self.rate_hz, 0.0, 1000.0) {
-            return Err(ConfigError("rate_hz must be in (0, 1000]"));
-        }
-        if !within(self.lag_tolerance, 0.0, 10.0)
-            || !within(self.feedback_timeout, 0.0, 10.0)
-            || !within(self.goal_tolerance, 0.0, 10.0)
-        {
-            return Err(ConfigError(
-                "lag_tolerance, feedback_timeout and goal_tolerance must be in (0, 10]",
-            ));
-        }
-        let non_negative = |x: f64| x.is_finite() && x >= 0.0;
-        if !non_negative(self.gain) || !within(self.max_correction, 0.0, 1.0) {
-            return Err(ConfigError(
-                "gain must be >= 0 and max_correction in (0, 1] (it is also the creep speed of a recovery)",
-            ));
-        }
-        let fraction = |x: f64| x > 0.0 && x <= 1.0;
-        if !(fraction(self.u_warn_fraction) && fraction(self.slow_factor)) {
-            return Err(ConfigError(
-                "u_warn_fraction and slow_factor must be in (0, 1]",
-            ));
-        }
-        if !within(self.stop_time, 0.0, 60.0) || !within(self.slack_horizon, 0.0, 60.0) {
-            return Err(ConfigError(
-                "stop_time and slack_horizon must be in (0, 60] s",
-            ));
-        }
-        if !(non_negative(self.reaction_time) && self.reaction_time <= 10.0) {
-            return Err(ConfigError("reaction_time must be in [0, 10] s"));
-        }
-        if !within(self.lateral_tolerance, 0.0, 10.0)
-            || !within(self.heading_tolerance, 0.0, 3.0)
-            || !within(self.ahead_tolerance, 0.0, 10.0)
-            || !within(self.jump_tolerance, 0.0, 10.0)
-            || !within(self.disobey_tolerance, 0.0, 10.0)
-        {
-            return Err(ConfigError(
-                "lateral_tolerance, ahead_tolerance, jump_tolerance and disobey_tolerance must be in (0, 10] m, heading_tolerance in (0, 3] rad",
-            ));
+        for (&(key, range, unit), value) in RANGES.iter().zip(self.values()) {
+            if let Some(e) = out_of_range(key, value, range, unit) {
+                return Err(ConfigError(e));
+            }
         }
         Ok(())
     }

@@ -25,7 +25,7 @@ mod config;
 mod hold;
 pub mod monitor;
 
-pub use config::{Config, ConfigError};
+pub use config::{out_of_range, range_of, short, Config, ConfigError, RANGES};
 pub use hold::{HoldCause, HoldRecord, MAX_HOLD_RECORDS};
 
 use paracord_shared::geometry::Pose;
@@ -210,7 +210,7 @@ impl Executor {
     pub fn new(schedule: Box<Schedule>, config: Config) -> Result<Executor, ConfigError> {
         config.validate()?;
         if schedule.is_empty() {
-            return Err(ConfigError("the schedule is empty"));
+            return Err(ConfigError("the schedule is empty".into()));
         }
         let status = ExecutorStatus::initial(schedule.dim() as u32);
         let limits = Limits::new(&schedule, &config);
