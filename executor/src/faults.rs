@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use paracord_shared::limits::Range;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -216,81 +217,138 @@ struct RawScript {
     fault: Vec<Spanned<RawFault>>,
 }
 
+type Num = Option<Spanned<f64>>;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawFault {
     kind: String,
-    robot: Option<RobotRef>,
-    at_time: Option<f64>,
-    at_plan_time: Option<f64>,
-    at_position: Option<f64>,
-    duration: Option<f64>,
-    seconds: Option<f64>,
-    sigma: Option<f64>,
-    factor: Option<f64>,
-    offset: Option<f64>,
-    rate: Option<f64>,
-    dx: Option<f64>,
-    dy: Option<f64>,
-    fraction: Option<f64>,
+    robot: Option<Spanned<toml::Value>>,
+    at_time: Num,
+    at_plan_time: Num,
+    at_position: Num,
+    duration: Num,
+    seconds: Num,
+    sigma: Num,
+    factor: Num,
+    offset: Num,
+    rate: Num,
+    dx: Num,
+    dy: Num,
+    fraction: Num,
+}
+
+/// The range of every number of a fault script, with its unit (`config/faults/README.md`
+/// documents them). A parameter's range depends on the kind; see [`parse`].
+pub mod ranges {
+    use paracord_shared::limits::{self, Range};
+
+    /// `at_time`: time since the start of the run, s (a run lasts at most a day).
+    pub const AT_TIME: Range = Range::within(0.0, limits::WAIT.max);
+    /// `at_plan_time`: plan time, s (at most a schedule's longest makespan).
+    pub const AT_PLAN_TIME: Range = Range::within(0.0, limits::MAKESPAN.max);
+    /// `at_position`: distance along the robot's path, m (at most the longest path).
+    pub const AT_POSITION: Range = Range::within(0.0, limits::PATH_LENGTH.max);
+    /// `duration` of a `stall` or a `dropout`, s.
+    pub const DURATION: Range = Range::within(0.0, limits::WAIT.max);
+    /// `duration` of an `ignore-hold`, s.
+    pub const IGNORE_HOLD: Range = Range::within(0.0, 60.0);
+    /// `seconds` of a `delay`.
+    pub const DELAY: Range = Range::within(0.0, 10.0);
+    /// `seconds` of a `jitter`.
+    pub const JITTER: Range = Range::within(0.0, 1.0);
+    /// `sigma` of a `noise`, m.
+    pub const SIGMA: Range = Range::within(0.0, 0.1);
+    /// `factor` of a `slow`.
+    pub const SLOW: Range = Range::within(0.0, 1.0);
+    /// `factor` of an `overspeed`.
+    pub const OVERSPEED: Range = Range::above(1.0, 2.0);
+    /// `offset` of a `drift`, m.
+    pub const DRIFT_OFFSET: Range = Range::within(-0.5, 0.5);
+    /// `rate` of a `drift`, m/s.
+    pub const DRIFT_RATE: Range = Range::within(-0.2, 0.2);
+    /// `dx` and `dy` of a `pose-jump`, m.
+    pub const JUMP: Range = Range::within(-2.0, 2.0);
+    /// `fraction` of an `odometry-bias`.
+    pub const ODOMETRY_BIAS: Range = Range::within(0.0, 0.1);
 }
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = text.get(..offset).unwrap_or(text);
-    let start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-    (
-        before.matches('\n').count() + 1,
-        before[start..].chars().count() + 1,
-    )
+    crate::settings::line_col(text, offset)
 }
 
-/// Parses fault-script text; `file` names it in errors (`FILE:LINE:COL: message`).
+/// The robot a fault names: an index below [`paracord_shared::MAX_ROBOTS`], or a name of
+/// printable characters of at most [`paracord_shared::wire::MAX_NAME`] bytes.
+fn robot_ref(v: &toml::Value) -> Result<RobotRef, String> {
+    let max = paracord_shared::MAX_ROBOTS;
+    let name_max = paracord_shared::wire::MAX_NAME;
+    match v {
+        toml::Value::Integer(i) if (0..max as i64).contains(i) => Ok(RobotRef::Index(*i as usize)),
+        toml::Value::String(n)
+            if !n.is_empty() && n.len() <= name_max && !n.chars().any(char::is_control) =>
+        {
+            Ok(RobotRef::Name(n.clone()))
+        }
+        other => Err(format!(
+            "robot = {} must be an index 0 to {} or a robot's name (1 to {name_max} bytes, no control characters)",
+            match other {
+                toml::Value::Float(x) => crate::control::short(*x),
+                _ => other.to_string(),
+            },
+            max - 1
+        )),
+    }
+}
+
+/// Parses fault-script text; `file` names it in errors (`FILE:LINE:COL: message`, the
+/// line of the key at fault).
 pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
-    let raw: RawScript = toml::from_str(text).map_err(|e| {
-        let (l, c) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-        format!("{}:{l}:{c}: {}", file.display(), e.message().trim())
-    })?;
+    let raw: RawScript =
+        toml::from_str(text).map_err(|e| crate::settings::toml_error(file, text, &e))?;
     let mut faults = Vec::new();
     for (i, f) in raw.fault.iter().enumerate() {
         let (l, _) = line_col(text, f.span().start);
         let at = |msg: String| format!("{}:{l}: fault[{i}]: {msg}", file.display());
+        let at_key = |span: std::ops::Range<usize>, msg: String| {
+            let (l, c) = line_col(text, span.start);
+            format!("{}:{l}:{c}: fault[{i}]: {msg}", file.display())
+        };
         let f = f.get_ref();
-        let need = |v: Option<f64>, key: &str, lo: f64, hi: f64| -> Result<f64, String> {
+        let need = |v: &Num, key: &str, range: Range, unit: &str| -> Result<f64, String> {
             match v {
-                Some(x) if x.is_finite() && x >= lo && x <= hi => Ok(x),
-                Some(x) => Err(at(format!("{key} = {x} is out of range [{lo}, {hi}]"))),
+                Some(x) => match crate::control::out_of_range(key, *x.get_ref(), range, unit) {
+                    Some(e) => Err(at_key(x.span(), e)),
+                    None => Ok(*x.get_ref()),
+                },
                 None => Err(at(format!("kind = {:?} needs {key}", f.kind))),
             }
         };
+        use ranges::*;
         let kind = match f.kind.as_str() {
-            "stall" => Kind::Stall { duration: need(f.duration, "duration", 0.0, 1e6)? },
-            "delay" => Kind::Delay { seconds: need(f.seconds, "seconds", 0.0, 10.0)? },
-            "dropout" => Kind::Dropout { duration: need(f.duration, "duration", 0.0, 1e6)? },
-            "noise" => Kind::Noise { sigma: need(f.sigma, "sigma", 0.0, 0.1)? },
-            "slow" => Kind::Slow { factor: need(f.factor, "factor", 0.0, 1.0)? },
+            "stall" => Kind::Stall { duration: need(&f.duration, "duration", DURATION, "s")? },
+            "delay" => Kind::Delay { seconds: need(&f.seconds, "seconds", DELAY, "s")? },
+            "dropout" => Kind::Dropout { duration: need(&f.duration, "duration", DURATION, "s")? },
+            "noise" => Kind::Noise { sigma: need(&f.sigma, "sigma", SIGMA, "m")? },
+            "slow" => Kind::Slow { factor: need(&f.factor, "factor", SLOW, "")? },
             "kill-driver" => Kind::KillDriver,
             "kill-executor" => Kind::KillExecutor,
-            "jitter" => Kind::Jitter { seconds: need(f.seconds, "seconds", 0.0, 1.0)? },
+            "jitter" => Kind::Jitter { seconds: need(&f.seconds, "seconds", JITTER, "s")? },
             "overspeed" => {
-                let factor = need(f.factor, "factor", 1.0, 2.0)?;
-                if factor <= 1.0 {
-                    return Err(at(format!(
-                        "factor = {factor} is out of range (1, 2]: an overspeed is faster than commanded (use kind = \"slow\" below 1)"
-                    )));
-                }
+                let factor = need(&f.factor, "factor", OVERSPEED, "")
+                    .map_err(|e| format!("{e}: an overspeed is faster than commanded (use kind = \"slow\" below 1)"))?;
                 Kind::Overspeed { factor }
             }
-            "ignore-hold" => Kind::IgnoreHold { duration: need(f.duration, "duration", 0.0, 60.0)? },
-            "drift" => match (f.offset, f.rate) {
-                (Some(_), None) => Kind::Drift { offset: need(f.offset, "offset", -0.5, 0.5)?, rate: 0.0 },
-                (None, Some(_)) => Kind::Drift { offset: 0.0, rate: need(f.rate, "rate", -0.2, 0.2)? },
+            "ignore-hold" => Kind::IgnoreHold { duration: need(&f.duration, "duration", IGNORE_HOLD, "s")? },
+            "drift" => match (&f.offset, &f.rate) {
+                (Some(_), None) => Kind::Drift { offset: need(&f.offset, "offset", DRIFT_OFFSET, "m")?, rate: 0.0 },
+                (None, Some(_)) => Kind::Drift { offset: 0.0, rate: need(&f.rate, "rate", DRIFT_RATE, "m/s")? },
                 _ => return Err(at("kind = \"drift\" needs exactly one of offset (m) and rate (m/s)".into())),
             },
             "pose-jump" => Kind::PoseJump {
-                dx: need(f.dx, "dx", -2.0, 2.0)?,
-                dy: need(f.dy, "dy", -2.0, 2.0)?,
+                dx: need(&f.dx, "dx", JUMP, "m")?,
+                dy: need(&f.dy, "dy", JUMP, "m")?,
             },
-            "odometry-bias" => Kind::OdometryBias { fraction: need(f.fraction, "fraction", 0.0, 0.1)? },
+            "odometry-bias" => Kind::OdometryBias { fraction: need(&f.fraction, "fraction", ODOMETRY_BIAS, "")? },
             other => {
                 return Err(at(format!(
                     "unknown kind {other:?}: one of stall, delay, dropout, noise, slow, kill-driver, kill-executor, jitter, overspeed, ignore-hold, drift, pose-jump, odometry-bias"
@@ -298,15 +356,15 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
             }
         };
         let given = [
-            ("duration", f.duration),
-            ("seconds", f.seconds),
-            ("sigma", f.sigma),
-            ("factor", f.factor),
-            ("offset", f.offset),
-            ("rate", f.rate),
-            ("dx", f.dx),
-            ("dy", f.dy),
-            ("fraction", f.fraction),
+            ("duration", &f.duration),
+            ("seconds", &f.seconds),
+            ("sigma", &f.sigma),
+            ("factor", &f.factor),
+            ("offset", &f.offset),
+            ("rate", &f.rate),
+            ("dx", &f.dx),
+            ("dy", &f.dy),
+            ("fraction", &f.fraction),
         ];
         let takes: &[&str] = match kind {
             Kind::Stall { .. } | Kind::Dropout { .. } | Kind::IgnoreHold { .. } => &["duration"],
@@ -318,18 +376,40 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
             Kind::OdometryBias { .. } => &["fraction"],
             Kind::KillDriver | Kind::KillExecutor => &[],
         };
-        if let Some((key, _)) = given
+        if let Some((key, v)) = given
             .iter()
             .find(|(key, v)| v.is_some() && !takes.contains(key))
         {
-            return Err(at(format!("kind = {:?} takes no {key}", f.kind)));
+            let span = v.as_ref().map(|v| v.span()).unwrap_or_default();
+            return Err(at_key(span, format!("kind = {:?} takes no {key}", f.kind)));
         }
         let triggers = [
-            f.at_time.map(Trigger::Time),
-            f.at_plan_time.map(Trigger::PlanTime),
-            f.at_position.map(Trigger::Position),
+            (
+                "at_time",
+                &f.at_time,
+                AT_TIME,
+                Trigger::Time as fn(f64) -> Trigger,
+            ),
+            (
+                "at_plan_time",
+                &f.at_plan_time,
+                AT_PLAN_TIME,
+                Trigger::PlanTime,
+            ),
+            (
+                "at_position",
+                &f.at_position,
+                AT_POSITION,
+                Trigger::Position,
+            ),
         ];
-        let given: Vec<Trigger> = triggers.into_iter().flatten().collect();
+        let mut given = Vec::new();
+        for (key, v, range, make) in triggers {
+            if v.is_some() {
+                let unit = if key == "at_position" { "m" } else { "s" };
+                given.push(make(need(v, key, range, unit)?));
+            }
+        }
         let trigger = match given.as_slice() {
             [] => Trigger::Time(0.0),
             [t] => *t,
@@ -339,11 +419,11 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
                 ))
             }
         };
-        if matches!(trigger, Trigger::Time(x) | Trigger::PlanTime(x) | Trigger::Position(x) if !x.is_finite() || x < 0.0)
-        {
-            return Err(at("the trigger must be a finite number >= 0".into()));
-        }
-        if f.robot.is_none()
+        let robot = match &f.robot {
+            Some(r) => Some(robot_ref(r.get_ref()).map_err(|e| at_key(r.span(), e))?),
+            None => None,
+        };
+        if robot.is_none()
             && matches!(
                 kind,
                 Kind::Stall { .. }
@@ -358,7 +438,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
         }
         faults.push(Fault {
             kind,
-            robot: f.robot.clone(),
+            robot,
             trigger,
         });
     }
@@ -433,7 +513,7 @@ mod tests {
             ),
             (
                 "kind = \"overspeed\"\nrobot = 1\nfactor = 2.5",
-                "out of range [1, 2]",
+                "out of range (1, 2]",
             ),
             ("kind = \"overspeed\"\nfactor = 1.2", "needs robot"),
             (
@@ -467,9 +547,84 @@ mod tests {
         ];
         for (body, expected) in cases {
             let e = one(body).expect_err(body);
-            assert!(e.starts_with("f.toml:1: fault[0]: "), "{body}: {e}");
+            assert!(
+                e.starts_with("f.toml:") && e.contains(": fault[0]: "),
+                "{body}: {e}"
+            );
             assert!(e.contains(expected), "{body}: {e}");
         }
+    }
+
+    /// Issue 13: triggers, durations and robot indices had no upper bound (at_time =
+    /// 1e308 ran); every number out of range names the line and column of its key.
+    #[test]
+    fn out_of_range_triggers_durations_and_robots_name_the_key_and_its_line() {
+        let cases = [
+            (
+                "kind = \"noise\"\nsigma = 0.01\nat_time = 1e308",
+                "f.toml:4:11: fault[0]: at_time = 1e308 is out of range [0, 86400] s",
+            ),
+            (
+                "kind = \"noise\"\nsigma = 0.01\nat_plan_time = 1e6",
+                "f.toml:4:16: fault[0]: at_plan_time = 1000000 is out of range [0, 100000] s",
+            ),
+            (
+                "kind = \"noise\"\nsigma = 0.01\nat_position = 1001",
+                "f.toml:4:15: fault[0]: at_position = 1001 is out of range [0, 1000] m",
+            ),
+            (
+                "kind = \"noise\"\nsigma = 0.01\nat_time = -0.0001",
+                "at_time = -0.0001 is out of range",
+            ),
+            (
+                "kind = \"noise\"\nsigma = nan",
+                "f.toml:3:9: fault[0]: sigma = NaN is out of range [0, 0.1] m",
+            ),
+            (
+                "kind = \"stall\"\nrobot = 1\nduration = 1e6",
+                "f.toml:4:12: fault[0]: duration = 1000000 is out of range [0, 86400] s",
+            ),
+            (
+                "kind = \"stall\"\nrobot = 32\nduration = 1",
+                "f.toml:3:9: fault[0]: robot = 32 must be an index 0 to 31",
+            ),
+            (
+                "kind = \"stall\"\nrobot = -1\nduration = 1",
+                "robot = -1 must be",
+            ),
+            (
+                "kind = \"stall\"\nrobot = 1e308\nduration = 1",
+                "robot = 1e308 must be",
+            ),
+            (
+                "kind = \"stall\"\nrobot = \"\"\nduration = 1",
+                "robot = \"\" must be",
+            ),
+            (
+                "kind = \"stall\"\nrobot = \"A\\nB\"\nduration = 1",
+                "must be an index",
+            ),
+            (
+                "kind = \"stall\"\nrobot = 1\nduration = \"nan\"",
+                "f.toml:4:12: fault.duration: invalid type",
+            ),
+            (
+                "kind = \"stall\"\nrobot = 1\nduration = 99999999999999999999999",
+                "fault.duration: ",
+            ),
+            (
+                "kind = \"noise\"\nsigma = 0.01\nfactor = 2",
+                "f.toml:4:10: fault[0]: kind = \"noise\" takes no factor",
+            ),
+        ];
+        for (body, expected) in cases {
+            let e = one(body).expect_err(body);
+            assert!(e.contains(expected), "{body}: {e}\nwanted {expected}");
+        }
+        assert_eq!(
+            one("kind = \"stall\"\nrobot = 31\nduration = 86400\nat_position = 1000"),
+            Ok(Kind::Stall { duration: 86400.0 })
+        );
     }
 
     #[test]
