@@ -127,6 +127,11 @@ extern "C" fn on_signal(_: libc::c_int) {
 }
 
 /// Installs SIGINT and SIGTERM handlers that ask the loop to stop; returns the flag.
+///
+/// Every wait of paracord's processes looks at the flag at least every [`STOP_SLICE_NS`]:
+/// the loop between deadlines ([`Loop::run`], [`sleep_until_or_stop`]), the wait for a
+/// schedule ([`crate::transport::receive_schedule`], which gives up with an error once
+/// the flag is set: see [`stop_requested`]).
 pub fn stop_on_signals() -> &'static AtomicBool {
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
     unsafe {
@@ -134,6 +139,30 @@ pub fn stop_on_signals() -> &'static AtomicBool {
         libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
     }
     &STOP
+}
+
+/// True once SIGINT or SIGTERM arrived after [`stop_on_signals`] (never without it).
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::Relaxed)
+}
+
+/// The longest a wait sleeps before it looks at the stop flag again, ns: a signal is
+/// honoured within this (plus a cycle), whatever the control rate.
+pub const STOP_SLICE_NS: u64 = 10_000_000;
+
+/// Sleeps until `deadline_ns` in slices of at most [`STOP_SLICE_NS`]; returns early, with
+/// true, once `stop` is set.
+pub fn sleep_until_or_stop<C: Clock>(clock: &C, deadline_ns: u64, stop: &AtomicBool) -> bool {
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return true;
+        }
+        let now = clock.now_ns();
+        if now >= deadline_ns {
+            return false;
+        }
+        clock.sleep_until(deadline_ns.min(now.saturating_add(STOP_SLICE_NS)));
+    }
 }
 
 /// How a run ended.
@@ -248,7 +277,9 @@ impl Loop {
         let ending = loop {
             let watch = !alarm_spent && empty_in_period < MAX_EMPTY_WAKES;
             let alarm = if watch { ports.alarm_fd() } else { None };
-            if clock.wait_until_or(deadline, alarm) {
+            // Waits in slices, so that a stop is seen within STOP_SLICE_NS at any rate.
+            let slice_end = deadline.min(clock.now_ns().saturating_add(STOP_SLICE_NS));
+            if clock.wait_until_or(slice_end, alarm) {
                 if !ports.take_alarms() {
                     // A wake-up whose notification was already taken at the deadline
                     // (iceoryx2 marks the event before it sends the wake-up): keep
@@ -262,6 +293,14 @@ impl Loop {
                 }
                 continue;
             }
+            let stopping = stop.load(Ordering::Relaxed);
+            if clock.now_ns() < deadline {
+                if !stopping {
+                    continue;
+                }
+                // Stopped between deadlines: this is the last deadline.
+                deadline = clock.now_ns();
+            }
             (alarm_spent, empty_in_period) = (false, 0);
             let now = clock.now_ns();
             let _ = self.late_ns.record(now.saturating_sub(deadline).max(1));
@@ -273,11 +312,14 @@ impl Loop {
                 deadline += missed * period;
             }
             let timed_out = (now - t0) as f64 * 1e-9 > max_seconds;
-            if stop.load(Ordering::Relaxed) || timed_out {
+            if stopping || timed_out {
                 exec.stop();
+                // Three stop cycles, at most STOP_SLICE_NS apart: at a low rate the process
+                // still ends promptly (the drivers read the newest setpoint, which stays).
+                let gap = period.min(STOP_SLICE_NS);
                 for _ in 0..3 {
                     self.cycle(exec, ports, clock);
-                    deadline += period;
+                    deadline += gap;
                     clock.sleep_until(deadline);
                 }
                 break if timed_out {

@@ -526,7 +526,10 @@ impl SchedulePublisher {
     }
 }
 
-/// Waits up to `timeout` for the schedule of `fleet` and returns its bytes.
+/// Waits up to `timeout` for the schedule of `fleet` and returns its bytes. Gives up at
+/// once, with an error saying so, when SIGINT or SIGTERM arrives while it waits (after
+/// [`crate::runner::stop_on_signals`]; callers tell it from a time-out by
+/// [`crate::runner::stop_requested`]).
 pub fn receive_schedule(
     fleet: &str,
     who: &str,
@@ -543,6 +546,11 @@ pub fn receive_schedule(
     loop {
         if let Ok(Some(sample)) = sub.receive() {
             return Ok(sample.payload().to_vec());
+        }
+        if crate::runner::stop_requested() {
+            return Err(TransportError(format!(
+                "stopped by a signal while waiting for a schedule on paracord/{fleet}/schedule"
+            )));
         }
         if t0.elapsed() > timeout {
             return Err(TransportError(format!(
