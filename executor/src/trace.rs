@@ -20,11 +20,18 @@ pub struct Trace {
 }
 
 impl Trace {
-    /// Room for `capacity_rows` cycles of `m` robots, allocated now.
+    /// The most memory a trace takes, bytes: a run longer than fits keeps its first
+    /// cycles and counts the others in [`Trace::dropped`].
+    pub const MAX_BYTES: usize = 64 << 20;
+
+    /// Room for `capacity_rows` cycles of `m` robots (at most [`Trace::MAX_BYTES`]),
+    /// allocated now.
     pub fn new(m: usize, capacity_rows: usize) -> Trace {
+        let width = 3 + 2 * m;
+        let capacity_rows = capacity_rows.min(Self::MAX_BYTES / (8 * width));
         Trace {
             m,
-            values: Vec::with_capacity(capacity_rows * (3 + 2 * m)),
+            values: Vec::with_capacity(capacity_rows * width),
             capacity_rows,
             dropped: 0,
         }

@@ -7,15 +7,28 @@ use anyhow::{bail, Context};
 use clap::Parser;
 use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::control::{Config, Executor, HoldCause};
-use paracord_executor::runner::{apply_rt, stop_on_signals, summary, Ending, Loop, RtSettings};
+use paracord_executor::runner::{
+    apply_rt, sleep_until_or_stop, stop_on_signals, stop_requested, summary, Ending, Loop,
+    RtSettings,
+};
+use paracord_executor::settings::{cpu_flag, flag_in};
 use paracord_executor::transport::{clean_stale_resources, receive_schedule, ExecutorPorts};
+use paracord_shared::limits;
 use paracord_shared::wire::Schedule;
 
 /// Follows the fleet's schedule in real time: streams setpoints to every robot's driver,
 /// reads their feedback, and slows or holds the fleet when a robot lags, feedback fails
 /// or risk grows. A driver reporting a fault wakes it between cycles (the fleet's alarm),
-/// so that hold goes out at once. Exit codes: 0 finished, 1 error, 2 stopped by a signal,
-/// 3 timed out.
+/// so that hold goes out at once.
+///
+/// Every number has a range (below, and in config/runtime/executor.toml for the settings
+/// file); a value outside it is refused with exit code 1, naming the flag or the file,
+/// line and key. SIGINT and SIGTERM are honoured at any point, also while waiting for the
+/// schedule or the drivers, within about 10 ms at any rate: the robots are commanded to
+/// stop and the process exits with code 2.
+///
+/// Exit codes: 0 finished, 1 error (also a bad flag or settings file), 2 stopped by a
+/// signal, 3 timed out.
 #[derive(Parser)]
 #[command(name = "paracord-exec", version)]
 struct Args {
@@ -25,23 +38,25 @@ struct Args {
     /// Runtime settings file (see config/runtime/executor.toml for every key and its default).
     #[arg(long)]
     config: Option<std::path::PathBuf>,
-    /// Control rate, Hz (up to 1000) [default 100].
-    #[arg(long)]
+    /// Control rate, Hz, in [1, 1000] [default 100].
+    #[arg(long, value_parser = flag_in(limits::RATE_HZ, "Hz"))]
     rate: Option<f64>,
-    /// How long to wait for a schedule, s.
-    #[arg(long, default_value_t = 10.0)]
+    /// How long to wait for a schedule, s, in (0, 86400].
+    #[arg(long, default_value_t = 10.0, value_parser = flag_in(limits::WAIT, "s"))]
     schedule_timeout: f64,
-    /// How long to wait for every driver's first feedback, s.
-    #[arg(long, default_value_t = 10.0)]
+    /// How long to wait for every driver's first feedback, s, in (0, 86400].
+    #[arg(long, default_value_t = 10.0, value_parser = flag_in(limits::WAIT, "s"))]
     driver_timeout: f64,
-    /// Tracking error beyond which plan time slows, m (it stops at twice this) [default 0.1].
-    #[arg(long)]
+    /// Tracking error beyond which plan time slows, m, in (0, 10] (it stops at twice this)
+    /// [default 0.1].
+    #[arg(long, value_parser = flag_in(limits::TOLERANCE, "m"))]
     lag_tolerance: Option<f64>,
-    /// Feedback older than this holds the fleet, s [default 0.1].
-    #[arg(long)]
+    /// Feedback older than this holds the fleet, s, in (0, 10] [default 0.1].
+    #[arg(long, value_parser = flag_in(limits::FEEDBACK_TIMEOUT, "s"))]
     feedback_timeout: Option<f64>,
-    /// Give up (and hold) after this many seconds; default: 3 x makespan + 30 s.
-    #[arg(long)]
+    /// Give up (and hold) after this many seconds, in (0, 86400]; default: 3 x makespan +
+    /// 30 s.
+    #[arg(long, value_parser = flag_in(limits::WAIT, "s"))]
     max_seconds: Option<f64>,
     /// Write a trace of the run (one row per robot and cycle) to this CSV file.
     #[arg(long)]
@@ -59,11 +74,12 @@ struct Args {
     /// Lock memory with mlockall.
     #[arg(long)]
     mlock: bool,
-    /// Run with SCHED_FIFO at this priority (1-99).
-    #[arg(long)]
+    /// Run with SCHED_FIFO at this priority, 1 to 99.
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     priority: Option<i32>,
-    /// Pin to this CPU.
-    #[arg(long)]
+    /// Pin to this CPU: one this process may run on (0 to the number of CPUs - 1 unless
+    /// its affinity is restricted).
+    #[arg(long, value_parser = cpu_flag)]
     cpu: Option<usize>,
 }
 
@@ -84,11 +100,18 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     if stale > 0 {
         eprintln!("paracord-exec: removed resources of {stale} dead processes from shared memory");
     }
-    let bytes = receive_schedule(
+    let bytes = match receive_schedule(
         &args.fleet,
         "exec",
         Duration::from_secs_f64(args.schedule_timeout),
-    )?;
+    ) {
+        Ok(bytes) => bytes,
+        Err(e) if stop_requested() => {
+            eprintln!("paracord-exec: {e}; no robot was moved");
+            return Ok(Ending::Stopped);
+        }
+        Err(e) => return Err(e.into()),
+    };
     let mut schedule = Box::new(Schedule::new());
     schedule
         .decode_from(&bytes)
@@ -125,6 +148,10 @@ fn run(args: Args) -> anyhow::Result<Ending> {
             _ => break,
         }
         if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            // Tell the drivers that reported so far that the run is over.
+            waiting.stop();
+            lp.cycle(&mut waiting, &mut ports, &clock);
+            eprintln!("paracord-exec: stopped by a signal while waiting for the drivers");
             return Ok(Ending::Stopped);
         }
         if t0.elapsed().as_secs_f64() > args.driver_timeout {
@@ -141,7 +168,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
             );
         }
         deadline += period;
-        clock.sleep_until(deadline);
+        sleep_until_or_stop(&clock, deadline, stop);
     }
     eprintln!(
         "paracord-exec: all {} drivers reporting after {:.2} s; running",
@@ -169,6 +196,14 @@ fn run(args: Args) -> anyhow::Result<Ending> {
             trace.rows(),
             path.display()
         );
+        if trace.dropped > 0 {
+            eprintln!(
+                "paracord-exec: the trace kept the first {} cycles ({} MiB); {} later cycles were not recorded",
+                trace.rows(),
+                paracord_executor::trace::Trace::MAX_BYTES >> 20,
+                trace.dropped
+            );
+        }
     }
     Ok(stats.ending)
 }
@@ -231,7 +266,19 @@ fn lockstep(
 }
 
 fn main() -> ExitCode {
-    match run(Args::parse()) {
+    // A bad flag exits with 1 like every other bad input (clap's own 2 means a signal here).
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    match run(args) {
         Ok(Ending::Finished) => ExitCode::SUCCESS,
         Ok(Ending::Stopped) => ExitCode::from(2),
         Ok(Ending::TimedOut) => ExitCode::from(3),

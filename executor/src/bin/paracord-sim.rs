@@ -8,14 +8,25 @@ use std::time::Duration;
 use clap::Parser;
 use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::driver::Driver;
-use paracord_executor::runner::stop_on_signals;
-use paracord_executor::sim::{Model, SimParams, SimRobot};
-use paracord_shared::msg::{DriverStatus, Feedback, Mode};
+use paracord_executor::runner::{sleep_until_or_stop, stop_on_signals, stop_requested};
+use paracord_executor::settings::flag_in;
+use paracord_executor::sim::{ranges, Model, SimParams, SimRobot};
+use paracord_shared::limits;
+use paracord_shared::msg::{DriverStatus, Feedback, Mode, Setpoint};
 
 /// Simulates one robot of a fleet: follows the executor's setpoints with an acceleration
 /// limit and a first-order lag (optionally noisy, slow, delayed or stalling), publishes
 /// feedback at its own rate, and ramps to a stop when setpoints grow older than the
-/// watchdog timeout. Exits when the run is over or on SIGINT/SIGTERM.
+/// watchdog timeout.
+///
+/// Every number has a range (below); a value outside it is refused with exit code 1,
+/// naming the flag. SIGINT and SIGTERM are honoured at any point (within about 10 ms),
+/// also while waiting for the schedule or the executor: the simulated robot is commanded
+/// to zero speed and ramped to rest at its acceleration limit (for at most 2 s; at once in
+/// lockstep), then the process exits.
+///
+/// Exit codes: 0 the run is over (the executor stopped the robot), 1 error (also a bad
+/// flag), 2 stopped by a signal (as paracord-exec).
 ///
 /// The unicycle model (the default) is a differential-drive base with a true pose in the
 /// plane that follows its path with the Stanley law plus curvature feedforward; its report
@@ -33,64 +44,66 @@ struct Args {
     /// The robot to simulate (a name in the schedule).
     #[arg(long)]
     robot: String,
-    /// Feedback rate, Hz.
-    #[arg(long, default_value_t = 100.0)]
+    /// Feedback rate, Hz, in [1, 1000] (in lockstep: 1 / the step).
+    #[arg(long, default_value_t = 100.0, value_parser = flag_in(limits::RATE_HZ, "Hz"))]
     rate: f64,
-    /// Time to reach top speed at the acceleration limit, s (used without --accel).
-    #[arg(long, default_value_t = SimParams::default().accel_time)]
+    /// Time to reach top speed at the acceleration limit, s, in (0, 60] (used without
+    /// --accel).
+    #[arg(long, default_value_t = SimParams::default().accel_time, value_parser = flag_in(ranges::ACCEL_TIME, "s"))]
     accel_time: f64,
-    /// Linear acceleration limit, m/s² (default: top speed / --accel-time).
-    #[arg(long)]
+    /// Linear acceleration limit, m/s², in (0, 100] (default: top speed / --accel-time).
+    #[arg(long, value_parser = flag_in(ranges::ACCEL, "m/s²"))]
     accel: Option<f64>,
-    /// Unicycle: top angular rate, rad/s.
-    #[arg(long, default_value_t = SimParams::default().max_turn_rate)]
+    /// Unicycle: top angular rate, rad/s, in (0, 100].
+    #[arg(long, default_value_t = SimParams::default().max_turn_rate, value_parser = flag_in(ranges::TURN_RATE, "rad/s"))]
     max_turn_rate: f64,
-    /// Unicycle: angular acceleration limit, rad/s².
-    #[arg(long, default_value_t = SimParams::default().turn_accel)]
+    /// Unicycle: angular acceleration limit, rad/s², in (0, 1000].
+    #[arg(long, default_value_t = SimParams::default().turn_accel, value_parser = flag_in(ranges::TURN_ACCEL, "rad/s²"))]
     turn_accel: f64,
-    /// Unicycle: initial lateral offset from the start of the path, m (left positive).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    /// Unicycle: initial lateral offset from the start of the path, m (left positive), in
+    /// [-10, 10].
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = flag_in(ranges::INITIAL_LATERAL, "m"))]
     initial_lateral: f64,
-    /// Unicycle: initial heading error, rad (counter-clockwise positive).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    /// Unicycle: initial heading error, rad (counter-clockwise positive), in [-pi, pi].
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = flag_in(ranges::INITIAL_HEADING, "rad"))]
     initial_heading: f64,
     /// Unicycle: sideways drift while driving, m/s to the left of the path (a disturbance
-    /// the follower fights).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    /// the follower fights), in [-0.2, 0.2].
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = flag_in(ranges::DRIFT, "m/s"))]
     drift: f64,
-    /// Unicycle: standard deviation of noise on the reported heading, rad.
-    #[arg(long, default_value_t = 0.0)]
+    /// Unicycle: standard deviation of noise on the reported heading, rad, in [0, pi].
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::HEADING_NOISE, "rad"))]
     heading_noise: f64,
     /// Odometry bias: the reported pose drifts from the true one by this fraction of the
-    /// distance driven (0.02: 2 cm per metre).
-    #[arg(long, default_value_t = 0.0)]
+    /// distance driven (0.02: 2 cm per metre), in [0, 0.1].
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::ODOMETRY_BIAS, ""))]
     odometry_bias: f64,
     /// Direction of the odometry bias relative to the direction of travel, rad (0: along
-    /// it, 1.5708: to the left).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    /// it, 1.5708: to the left), in [-2 pi, 2 pi].
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = flag_in(ranges::BIAS_ANGLE, "rad"))]
     odometry_bias_angle: f64,
-    /// First-order velocity lag, s.
-    #[arg(long, default_value_t = SimParams::default().lag)]
+    /// First-order velocity lag, s, in (0, 10].
+    #[arg(long, default_value_t = SimParams::default().lag, value_parser = flag_in(ranges::LAG, "s"))]
     lag: f64,
     /// Standard deviation of noise on the reported position, m (on s for the path model,
-    /// on each of x and y for the unicycle).
-    #[arg(long, default_value_t = 0.0)]
+    /// on each of x and y for the unicycle), in [0, 0.1].
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::NOISE, "m"))]
     noise: f64,
     /// Fraction of the commanded speed actually reached (0.8 = 20% slow, 1.3 = 30%
-    /// overspeed).
-    #[arg(long, default_value_t = 1.0)]
+    /// overspeed), in (0, 2].
+    #[arg(long, default_value_t = 1.0, value_parser = flag_in(ranges::SPEED_FACTOR, ""))]
     speed_factor: f64,
-    /// Stall from this many seconds after start ...
-    #[arg(long, default_value_t = 0.0)]
+    /// Stall from this many seconds after start, in [0, 86400] ...
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::STALL, "s"))]
     stall_at: f64,
-    /// ... for this many seconds.
-    #[arg(long, default_value_t = 0.0)]
+    /// ... for this many seconds, in [0, 86400].
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::STALL, "s"))]
     stall_for: f64,
-    /// Delay feedback by this many seconds.
-    #[arg(long, default_value_t = 0.0)]
+    /// Delay feedback by this many seconds, in [0, 10].
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::DELAY, "s"))]
     delay: f64,
-    /// Stop the robot when setpoints are older than this, s.
-    #[arg(long, default_value_t = SimParams::default().watchdog)]
+    /// Stop the robot when setpoints are older than this, s, in (0, 5].
+    #[arg(long, default_value_t = SimParams::default().watchdog, value_parser = flag_in(ranges::WATCHDOG, "s"))]
     watchdog: f64,
     /// Seed of the noise.
     #[arg(long, default_value_t = 1)]
@@ -102,8 +115,9 @@ struct Args {
     /// Lockstep: the fault script (driver-side faults of this robot).
     #[arg(long)]
     faults: Option<std::path::PathBuf>,
-    /// How long to wait for the schedule, s.
-    #[arg(long, default_value_t = 10.0)]
+    /// How long to wait for the schedule (in lockstep also for each setpoint), s, in (0,
+    /// 86400].
+    #[arg(long, default_value_t = 10.0, value_parser = flag_in(limits::WAIT, "s"))]
     timeout: f64,
 }
 
@@ -207,8 +221,24 @@ fn sim_params(args: &Args) -> SimParams {
     }
 }
 
+/// Exit code of a run stopped by SIGINT or SIGTERM (as paracord-exec's).
+const EXIT_SIGNAL: u8 = 2;
+/// The longest a signalled robot is ramped toward rest before the process exits, ns.
+const STOP_RAMP_NS: u64 = 2_000_000_000;
+
 fn main() -> ExitCode {
-    let args = Args::parse();
+    // A bad flag exits with 1 like every other bad input (clap's own 2 means a signal here).
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
     if let Err(e) = sim_params(&args).validate() {
         eprintln!("paracord-sim {}: error: {e}", args.robot);
         return ExitCode::from(1);
@@ -216,9 +246,20 @@ fn main() -> ExitCode {
     if args.lockstep {
         let params = sim_params(&args);
         return match lockstep(&args, params) {
+            Ok(s) if stop_requested() => {
+                eprintln!(
+                    "paracord-sim {}: lockstep stopped by a signal at s = {s:.4} m",
+                    args.robot
+                );
+                ExitCode::from(EXIT_SIGNAL)
+            }
             Ok(s) => {
                 eprintln!("paracord-sim {}: lockstep done at s = {s:.4} m", args.robot);
                 ExitCode::SUCCESS
+            }
+            Err(e) if stop_requested() => {
+                eprintln!("paracord-sim {}: {e}", args.robot);
+                ExitCode::from(EXIT_SIGNAL)
             }
             Err(e) => {
                 eprintln!("paracord-sim {}: error: {e}", args.robot);
@@ -233,6 +274,10 @@ fn main() -> ExitCode {
         Duration::from_secs_f64(args.timeout),
     ) {
         Ok(d) => d,
+        Err(e) if stop_requested() => {
+            eprintln!("paracord-sim {}: {e}", args.robot);
+            return ExitCode::from(EXIT_SIGNAL);
+        }
         Err(e) => {
             eprintln!("paracord-sim {}: error: {e}", args.robot);
             return ExitCode::from(1);
@@ -247,19 +292,34 @@ fn main() -> ExitCode {
         params,
     );
     let clock = MonotonicClock;
-    let period = (1e9 / args.rate.clamp(1.0, 10_000.0)) as u64;
-    let delay_ns = (args.delay.max(0.0) * 1e9) as u64;
+    let period = (1e9 / args.rate).round() as u64;
+    let delay_ns = (args.delay * 1e9) as u64;
     let mut queue: VecDeque<Feedback> = VecDeque::with_capacity(1024);
     let mut deadline = clock.now_ns();
     let mut stopped_since: Option<u64> = None;
-    while !stop.load(Ordering::Relaxed) {
+    // Since when a signal has the robot ramp to rest.
+    let mut signalled_at: Option<u64> = None;
+    loop {
         let now = clock.now_ns();
-        if let Some(sp) = driver.poll(now) {
-            sim.apply(now, &sp);
-            if sp.mode == Mode::Stop as u32 {
-                stopped_since.get_or_insert(now);
-            } else {
-                stopped_since = None;
+        if signalled_at.is_none() && stop.load(Ordering::Relaxed) {
+            // Zero speed from now on, whatever the executor says.
+            signalled_at = Some(now);
+            let halt = Setpoint {
+                seq: u64::MAX,
+                mode: Mode::Stop as u32,
+                ..Setpoint::hold(driver.index())
+            };
+            sim.apply(now, &halt);
+            deadline = now;
+        }
+        if signalled_at.is_none() {
+            if let Some(sp) = driver.poll(now) {
+                sim.apply(now, &sp);
+                if sp.mode == Mode::Stop as u32 {
+                    stopped_since.get_or_insert(now);
+                } else {
+                    stopped_since = None;
+                }
             }
         }
         sim.step(now);
@@ -272,12 +332,31 @@ fn main() -> ExitCode {
                 driver.send(fb);
             }
         }
+        let at_rest = sim.v().abs() < 1e-6;
+        if let Some(t) = signalled_at {
+            if at_rest || now.saturating_sub(t) > STOP_RAMP_NS {
+                break;
+            }
+            // Ramp down at no less than 100 Hz, whatever the feedback rate.
+            deadline += period.min(paracord_executor::runner::STOP_SLICE_NS);
+            clock.sleep_until(deadline);
+            continue;
+        }
         // The run is over: stop setpoints for half a second and the robot at rest.
-        if stopped_since.is_some_and(|t| now - t > 500_000_000) && sim.v().abs() < 1e-6 {
+        if stopped_since.is_some_and(|t| now - t > 500_000_000) && at_rest {
             break;
         }
         deadline += period;
-        clock.sleep_until(deadline);
+        sleep_until_or_stop(&clock, deadline, stop);
+    }
+    if signalled_at.is_some() {
+        eprintln!(
+            "paracord-sim {}: stopped by a signal at s = {:.4} m, v = {:.4} m/s",
+            args.robot,
+            sim.s(),
+            sim.v()
+        );
+        return ExitCode::from(EXIT_SIGNAL);
     }
     eprintln!(
         "paracord-sim {}: stopped at s = {:.4} m",

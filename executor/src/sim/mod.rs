@@ -169,54 +169,85 @@ impl SimParams {
         }
     }
 
-    /// Checks every number: limits and time constants finite and > 0, noise, bias and
-    /// stall >= 0, the speed factor in (0, 2]; the error names the parameter.
+    /// Checks every number against its range ([`ranges`]); the error names the
+    /// parameter, its value and the range.
     pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("accel_time", self.accel_time),
-            ("accel", self.accel.unwrap_or(1.0)),
-            ("lag", self.lag),
-            ("watchdog", self.watchdog),
-            ("max_turn_rate", self.max_turn_rate),
-            ("turn_accel", self.turn_accel),
+        use ranges::*;
+        let checks = [
+            ("accel_time", self.accel_time, ACCEL_TIME, "s"),
+            ("accel", self.accel.unwrap_or(1.0), ACCEL, "m/s²"),
+            ("lag", self.lag, LAG, "s"),
+            ("watchdog", self.watchdog, WATCHDOG, "s"),
+            ("max_turn_rate", self.max_turn_rate, TURN_RATE, "rad/s"),
+            ("turn_accel", self.turn_accel, TURN_ACCEL, "rad/s²"),
+            ("noise", self.noise, NOISE, "m"),
+            ("heading_noise", self.heading_noise, HEADING_NOISE, "rad"),
+            ("stall_start", self.stall_start, STALL, "s"),
+            ("stall_duration", self.stall_duration, STALL, "s"),
+            ("odometry_bias", self.odometry_bias, ODOMETRY_BIAS, ""),
+            (
+                "initial_lateral",
+                self.initial_lateral,
+                INITIAL_LATERAL,
+                "m",
+            ),
+            (
+                "initial_heading",
+                self.initial_heading,
+                INITIAL_HEADING,
+                "rad",
+            ),
+            ("drift", self.drift, DRIFT, "m/s"),
+            ("follow_offset", self.follow_offset, FOLLOW_OFFSET, "m"),
+            (
+                "odometry_bias_angle",
+                self.odometry_bias_angle,
+                BIAS_ANGLE,
+                "rad",
+            ),
+            ("speed_factor", self.speed_factor, SPEED_FACTOR, ""),
         ];
-        let non_negative = [
-            ("noise", self.noise),
-            ("heading_noise", self.heading_noise),
-            ("stall_start", self.stall_start),
-            ("stall_duration", self.stall_duration),
-            ("odometry_bias", self.odometry_bias),
-        ];
-        let finite = [
-            ("initial_lateral", self.initial_lateral),
-            ("initial_heading", self.initial_heading),
-            ("drift", self.drift),
-            ("follow_offset", self.follow_offset),
-            ("odometry_bias_angle", self.odometry_bias_angle),
-        ];
-        for (key, x) in positive {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(format!("{key} = {x} must be a finite number > 0"));
+        for (key, x, range, unit) in checks {
+            if let Some(e) = crate::control::out_of_range(key, x, range, unit) {
+                return Err(e);
             }
-        }
-        for (key, x) in non_negative {
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(format!("{key} = {x} must be a finite number >= 0"));
-            }
-        }
-        for (key, x) in finite {
-            if !x.is_finite() {
-                return Err(format!("{key} = {x} must be a finite number"));
-            }
-        }
-        if !(self.speed_factor > 0.0 && self.speed_factor <= 2.0) {
-            return Err(format!(
-                "speed_factor = {} must be in (0, 2]",
-                self.speed_factor
-            ));
         }
         Ok(())
     }
+}
+
+/// The range of every number of [`SimParams`], and so of `paracord-sim`'s flags.
+pub mod ranges {
+    use core::f64::consts::PI;
+
+    pub use paracord_shared::limits::{Range, ACCEL, TURN_ACCEL, TURN_RATE, WATCHDOG};
+
+    /// Time from standstill to top speed at the acceleration limit, s.
+    pub const ACCEL_TIME: Range = Range::above(0.0, 60.0);
+    /// Time constant of the velocity lag, s.
+    pub const LAG: Range = Range::above(0.0, 10.0);
+    /// Standard deviation of the position noise, m (as a `noise` fault).
+    pub const NOISE: Range = Range::within(0.0, 0.1);
+    /// Standard deviation of the heading noise, rad.
+    pub const HEADING_NOISE: Range = Range::within(0.0, PI);
+    /// Start and length of a stall, s.
+    pub const STALL: Range = Range::within(0.0, 86_400.0);
+    /// Odometry bias, a fraction of the distance driven (as an `odometry-bias` fault).
+    pub const ODOMETRY_BIAS: Range = Range::within(0.0, 0.1);
+    /// Direction of the odometry bias against the direction of travel, rad.
+    pub const BIAS_ANGLE: Range = Range::within(-2.0 * PI, 2.0 * PI);
+    /// Initial lateral offset from the path's start, m.
+    pub const INITIAL_LATERAL: Range = Range::within(-10.0, 10.0);
+    /// Initial heading error, rad.
+    pub const INITIAL_HEADING: Range = Range::within(-PI, PI);
+    /// Sideways drift, m/s (as a `drift` fault's rate).
+    pub const DRIFT: Range = Range::within(-0.2, 0.2);
+    /// Lateral offset the follower aims at, m (as a `drift` fault's offset).
+    pub const FOLLOW_OFFSET: Range = Range::within(-0.5, 0.5);
+    /// Fraction of the commanded speed reached.
+    pub const SPEED_FACTOR: Range = Range::above(0.0, 2.0);
+    /// Delay of the feedback, s (as a `delay` fault).
+    pub const DELAY: Range = Range::within(0.0, 10.0);
 }
 
 /// The robot's body in its model.
