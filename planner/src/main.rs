@@ -56,7 +56,8 @@ enum Command {
     ///
     /// Reads DIR/schedule.json (the time + safety plan) and offers it, with history, on
     /// paracord/FLEET/schedule, so that an executor or driver started later still receives
-    /// it. Runs until SIGINT/SIGTERM or --for seconds.
+    /// it. Runs until SIGINT/SIGTERM (seen within 5 ms) or --for seconds. Exit code 0 when
+    /// the offer ended (by a signal or after --for); 1: bad input.
     Publish(PublishArgs),
     /// Plan a scenario and run it: the executor and one simulated driver per robot as
     /// separate processes over iceoryx2, to the end, then print the executor's summary.
@@ -260,8 +261,8 @@ struct HilArgs {
     /// Seed of the simulated noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Control rate, Hz.
-    #[arg(long, default_value_t = 100.0)]
+    /// Control rate, Hz, in [1, 1000] (also the simulated drivers' step).
+    #[arg(long, default_value_t = 100.0, value_parser = paracord_executor::settings::flag_in(paracord_shared::limits::RATE_HZ, "Hz"))]
     rate: f64,
     /// Write the trace (a line per cycle) to this file.
     #[arg(long)]
@@ -296,8 +297,8 @@ struct DemoArgs {
     /// Where the plan's files go.
     #[arg(long, short, default_value = "out/demo")]
     out: PathBuf,
-    /// Control rate of the executor, Hz.
-    #[arg(long, default_value_t = 100.0)]
+    /// Control rate of the executor, Hz, in [1, 1000].
+    #[arg(long, default_value_t = 100.0, value_parser = paracord_executor::settings::flag_in(paracord_shared::limits::RATE_HZ, "Hz"))]
     rate: f64,
     /// Fleet name (default: demo-PID, unique per run).
     #[arg(long)]
