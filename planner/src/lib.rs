@@ -17,6 +17,7 @@ pub mod generate;
 pub mod grid;
 pub mod latency;
 pub mod meter;
+pub mod need;
 pub mod pairs;
 pub mod roadmap;
 pub mod saved;

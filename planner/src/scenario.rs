@@ -11,11 +11,88 @@ use std::path::{Path as FsPath, PathBuf};
 use paracord_shared::fleet::Fleet;
 use paracord_shared::footprint::Footprint;
 use paracord_shared::geometry::vec2;
+use paracord_shared::limits::{self, Range as Bounds};
 use paracord_shared::path::{Path, PathBuilder};
 use paracord_shared::safety::SafetyParams;
 use paracord_shared::MAX_ROBOTS;
 use serde::Deserialize;
 use toml::Spanned;
+
+use crate::need::Need;
+
+/// Ranges of the scenario keys that only the planner reads (the others are in
+/// [`paracord_shared::limits`]); `config/README.md` documents them all.
+pub mod ranges {
+    use paracord_shared::limits::Range;
+
+    /// Largest scenario file, bytes.
+    pub const MAX_FILE_BYTES: u64 = 1 << 20;
+    /// Longest scenario name, bytes.
+    pub const MAX_SCENARIO_NAME: usize = 128;
+    /// The initial heading of a segment path, degrees.
+    pub const HEADING_DEGREES: Range = Range::within(-360.0, 360.0);
+    /// The absolute turn of an arc segment, degrees (the range of
+    /// [`paracord_shared::limits::ARC_TURN`] in degrees).
+    pub const TURN_DEGREES: Range = Range::above(0.0, 360.0);
+    /// A corner radius (0: no rounding, for collinear waypoints), m.
+    pub const CORNER_RADIUS: Range =
+        Range::within(0.0, paracord_shared::limits::ARC_RADIUS.max);
+    /// A polygon vertex coordinate in the body frame, m.
+    pub const VERTEX: Range = Range::within(
+        -paracord_shared::limits::FOOTPRINT_EXTENT.max,
+        paracord_shared::limits::FOOTPRINT_EXTENT.max,
+    );
+    /// `planner.samples`.
+    pub const SAMPLES: (i64, i64) = (0, paracord_shared::limits::MAX_SAMPLES as i64);
+    /// `planner.neighbours`.
+    pub const NEIGHBOURS: (i64, i64) = (1, paracord_shared::limits::MAX_NEIGHBOURS as i64);
+    /// `planner.seed` (every integer TOML can write that is not negative).
+    pub const SEED: (i64, i64) = (0, i64::MAX);
+}
+
+/// The first character of `text` that is not printable (a control character, a line or
+/// paragraph separator, or an invisible formatting character such as a bidirectional
+/// override or a zero-width space), with its byte offset.
+pub fn unprintable(text: &str) -> Option<(usize, char)> {
+    text.char_indices().find(|&(_, c)| {
+        c.is_control()
+            || matches!(
+                c,
+                '\u{00AD}'
+                    | '\u{061C}'
+                    | '\u{180E}'
+                    | '\u{200B}'..='\u{200F}'
+                    | '\u{2028}'..='\u{202E}'
+                    | '\u{2060}'..='\u{206F}'
+                    | '\u{FEFF}'
+                    | '\u{FFF9}'..='\u{FFFB}'
+            )
+    })
+}
+
+/// Why a robot name cannot be used, or `None` when it can: non-empty, at most
+/// [`paracord_shared::wire::MAX_NAME`] bytes, printable, no commas or quotes (it is a
+/// field of `trajectory.csv` and a key of the fleet's services).
+pub fn bad_robot_name(name: &str) -> Option<String> {
+    use paracord_shared::wire::MAX_NAME;
+    if name.is_empty() || name.contains(',') || name.contains('"') {
+        return Some("a robot name must be non-empty and contain no commas or quotes".into());
+    }
+    if name.len() > MAX_NAME {
+        return Some(format!(
+            "a robot name has at most {MAX_NAME} bytes (UTF-8), this one has {}",
+            name.len()
+        ));
+    }
+    if let Some((at, c)) = unprintable(name) {
+        return Some(format!(
+            "a robot name must be printable: U+{:04X} at byte {at} is a control or invisible \
+             character",
+            c as u32
+        ));
+    }
+    None
+}
 
 /// Defaults of the planner parameters (also documented in `config/README.md`).
 pub mod defaults {
@@ -79,7 +156,7 @@ impl std::error::Error for ScenarioError {}
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
-    name: Option<String>,
+    name: Option<Spanned<String>>,
     dt: Option<Spanned<f64>>,
     #[serde(default)]
     planner: RawPlanner,
@@ -126,15 +203,15 @@ struct RawFootprint {
     length: Option<Spanned<f64>>,
     width: Option<Spanned<f64>>,
     radius: Option<Spanned<f64>>,
-    polygon: Option<Spanned<Vec<[f64; 2]>>>,
+    polygon: Option<Spanned<Vec<Spanned<Vec<f64>>>>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawPath {
-    waypoints: Option<Spanned<Vec<[f64; 2]>>>,
+    waypoints: Option<Spanned<Vec<Spanned<Vec<f64>>>>>,
     corner_radius: Option<Spanned<f64>>,
-    start: Option<Spanned<[f64; 2]>>,
+    start: Option<Spanned<Vec<f64>>>,
     heading: Option<Spanned<f64>>,
     segments: Option<Spanned<Vec<Spanned<RawSegment>>>>,
 }
@@ -142,9 +219,9 @@ struct RawPath {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSegment {
-    line: Option<f64>,
-    radius: Option<f64>,
-    turn: Option<f64>,
+    line: Option<Spanned<f64>>,
+    radius: Option<Spanned<f64>>,
+    turn: Option<Spanned<f64>>,
 }
 
 /// What the user wrote for a footprint, kept for output.
@@ -249,19 +326,37 @@ pub struct Scenario {
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(file: &FsPath) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(file).map_err(|e| ScenarioError {
+        use std::io::Read as _;
+        let whole = |message: String| ScenarioError {
             file: file.to_path_buf(),
             line: 0,
             column: 0,
             key: String::new(),
-            message: format!("cannot read the file: {e}"),
-        })?;
+            message,
+        };
+        let mut text = String::new();
+        // Never more than the limit (and one byte to tell) is read into memory.
+        std::fs::File::open(file)
+            .and_then(|f| f.take(ranges::MAX_FILE_BYTES + 1).read_to_string(&mut text))
+            .map_err(|e| whole(format!("cannot read the file: {e}")))?;
         Scenario::parse(&text, file)
     }
 
     /// Parses and checks scenario text; `file` is used in error messages and for the
     /// default name.
     pub fn parse(text: &str, file: &FsPath) -> Result<Scenario, ScenarioError> {
+        if text.len() as u64 > ranges::MAX_FILE_BYTES {
+            return Err(ScenarioError {
+                file: file.to_path_buf(),
+                line: 0,
+                column: 0,
+                key: String::new(),
+                message: format!(
+                    "a scenario file has at most {} bytes (1 MiB); this one is larger",
+                    ranges::MAX_FILE_BYTES
+                ),
+            });
+        }
         let ctx = Ctx { text, file };
         let raw: RawScenario = toml::from_str(text).map_err(|e| {
             let (line, column) = e.span().map(|s| ctx.line_col(s.start)).unwrap_or((0, 0));
@@ -285,11 +380,52 @@ impl Scenario {
     pub fn lengths(&self) -> Vec<f64> {
         self.robots.iter().map(|r| r.path.length()).collect()
     }
+
+    /// The longest drive of a robot at top speed, s: no plan is shorter.
+    pub fn longest_drive(&self) -> f64 {
+        self.robots
+            .iter()
+            .map(|r| r.path.length() / r.max_speed)
+            .fold(0.0, f64::max)
+    }
+
+    /// The memory planning this scenario with its parameters and `dt` needs, estimated
+    /// before anything is allocated ([`crate::need`]).
+    pub fn need(&self) -> Need {
+        Need::of(
+            &self.lengths(),
+            self.params.step,
+            self.params.samples,
+            self.params.neighbours,
+            self.dt,
+            self.longest_drive(),
+        )
+    }
 }
 
 struct Ctx<'a> {
     text: &'a str,
     file: &'a FsPath,
+}
+
+/// A number as an error message shows it: exponential when it is very large or very small
+/// (`1e-308`, not three hundred zeros), as written otherwise.
+pub fn number(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && !(1e-4..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// "must be a finite number in RANGE UNIT, got X".
+fn out_of_range(x: f64, range: Bounds, unit: &str) -> String {
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    format!("must be a finite number in {range}{unit}, got {}", number(x))
 }
 
 impl Ctx<'_> {
@@ -317,89 +453,172 @@ impl Ctx<'_> {
         }
     }
 
-    fn positive(&self, v: &Spanned<f64>, key: &str) -> Result<f64, ScenarioError> {
+    /// `v` when it is finite and inside `range` (`unit` follows the range in the message).
+    fn ranged(
+        &self,
+        v: &Spanned<f64>,
+        key: &str,
+        range: Bounds,
+        unit: &str,
+    ) -> Result<f64, ScenarioError> {
         let x = *v.get_ref();
-        if !x.is_finite() || x <= 0.0 {
-            return Err(self.err(
-                Some(v.span()),
-                key,
-                format!("must be a finite number > 0, got {x}"),
-            ));
+        if !range.contains(x) {
+            return Err(self.err(Some(v.span()), key, out_of_range(x, range, unit)));
         }
         Ok(x)
     }
 
-    fn non_negative(&self, v: &Spanned<f64>, key: &str) -> Result<f64, ScenarioError> {
+    fn count(
+        &self,
+        v: &Spanned<i64>,
+        key: &str,
+        (min, max): (i64, i64),
+    ) -> Result<usize, ScenarioError> {
         let x = *v.get_ref();
-        if !x.is_finite() || x < 0.0 {
+        if x < min || x > max {
             return Err(self.err(
                 Some(v.span()),
                 key,
-                format!("must be a finite number >= 0, got {x}"),
-            ));
-        }
-        Ok(x)
-    }
-
-    fn count(&self, v: &Spanned<i64>, key: &str, min: i64) -> Result<usize, ScenarioError> {
-        let x = *v.get_ref();
-        if x < min {
-            return Err(self.err(
-                Some(v.span()),
-                key,
-                format!("must be an integer >= {min}, got {x}"),
+                format!("must be an integer in [{min}, {max}], got {x}"),
             ));
         }
         Ok(x as usize)
     }
 
+    /// A point `[x, y]`: exactly two numbers, each inside `range`.
+    fn point(
+        &self,
+        p: &Spanned<Vec<f64>>,
+        key: &str,
+        range: Bounds,
+    ) -> Result<[f64; 2], ScenarioError> {
+        let xy = p.get_ref();
+        if xy.len() != 2 {
+            return Err(self.err(
+                Some(p.span()),
+                key,
+                format!(
+                    "a point is [x, y], exactly two numbers; {} given",
+                    xy.len()
+                ),
+            ));
+        }
+        for (c, &x) in ["x", "y"].iter().zip(xy) {
+            if !range.contains(x) {
+                return Err(self.err(
+                    Some(p.span()),
+                    format!("{key}.{c}"),
+                    out_of_range(x, range, "m"),
+                ));
+            }
+        }
+        Ok([xy[0], xy[1]])
+    }
+
+    fn points(
+        &self,
+        pts: &Spanned<Vec<Spanned<Vec<f64>>>>,
+        key: &str,
+        range: Bounds,
+    ) -> Result<Vec<paracord_shared::geometry::Vec2>, ScenarioError> {
+        pts.get_ref()
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                self.point(p, &format!("{key}[{k}]"), range)
+                    .map(|[x, y]| vec2(x, y))
+            })
+            .collect()
+    }
+
     fn check(&self, raw: RawScenario) -> Result<Scenario, ScenarioError> {
-        let name = raw.name.unwrap_or_else(|| {
-            self.file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scenario".into())
-        });
+        let name = match &raw.name {
+            Some(n) => {
+                let name = n.get_ref().clone();
+                let bad = if name.len() > ranges::MAX_SCENARIO_NAME {
+                    Some(format!(
+                        "a scenario name has at most {} bytes, this one has {}",
+                        ranges::MAX_SCENARIO_NAME,
+                        name.len()
+                    ))
+                } else {
+                    unprintable(&name).map(|(at, c)| {
+                        format!(
+                            "a scenario name must be printable: U+{:04X} at byte {at} is a \
+                             control or invisible character",
+                            c as u32
+                        )
+                    })
+                };
+                if let Some(message) = bad {
+                    return Err(self.err(Some(n.span()), "name", message));
+                }
+                name
+            }
+            // The file name, made printable and short enough.
+            None => {
+                let stem: String = self
+                    .file
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "scenario".into())
+                    .chars()
+                    .map(|c| if unprintable(c.encode_utf8(&mut [0; 4])).is_some() { '_' } else { c })
+                    .collect();
+                let mut end = stem.len().min(ranges::MAX_SCENARIO_NAME);
+                while !stem.is_char_boundary(end) {
+                    end -= 1;
+                }
+                stem[..end].to_string()
+            }
+        };
         let dt = match &raw.dt {
-            Some(v) => self.positive(v, "dt")?,
+            Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
             None => defaults::DT,
         };
         let p = &raw.planner;
-        let opt_pos = |v: &Option<Spanned<f64>>, key: &str, d: f64| match v {
-            Some(v) => self.positive(v, key),
+        let opt = |v: &Option<Spanned<f64>>, key: &str, range: Bounds, unit: &str, d: f64| match v
+        {
+            Some(v) => self.ranged(v, key, range, unit),
             None => Ok(d),
         };
-        let step = opt_pos(&p.step, "planner.step", defaults::STEP)?;
-        let eta = opt_pos(&p.eta, "planner.eta", defaults::ETA)?;
-        let d_star = opt_pos(&p.d_star, "planner.d_star", defaults::D_STAR)?;
-        let u_max = opt_pos(&p.u_max, "planner.u_max", defaults::U_MAX)?;
-        let mu = match &p.mu {
-            Some(v) => self.non_negative(v, "planner.mu")?,
-            None => defaults::MU,
-        };
-        let margin = match &p.margin {
-            Some(v) => self.non_negative(v, "planner.margin")?,
-            None => defaults::MARGIN,
-        };
+        let step = opt(&p.step, "planner.step", limits::STEP, "m", defaults::STEP)?;
+        let eta = opt(&p.eta, "planner.eta", limits::ETA, "", defaults::ETA)?;
+        let d_star = opt(&p.d_star, "planner.d_star", limits::D_STAR, "m", defaults::D_STAR)?;
+        let u_max = opt(&p.u_max, "planner.u_max", limits::U_MAX, "", defaults::U_MAX)?;
+        let mu = opt(&p.mu, "planner.mu", limits::MU, "", defaults::MU)?;
+        let margin = opt(&p.margin, "planner.margin", limits::MARGIN, "m", defaults::MARGIN)?;
         let samples = match &p.samples {
-            Some(v) => self.count(v, "planner.samples", 0)?,
+            Some(v) => self.count(v, "planner.samples", ranges::SAMPLES)?,
             None => defaults::SAMPLES,
         };
         let neighbours = match &p.neighbours {
-            Some(v) => self.count(v, "planner.neighbours", 1)?,
+            Some(v) => self.count(v, "planner.neighbours", ranges::NEIGHBOURS)?,
             None => defaults::NEIGHBOURS,
         };
         let seed = match &p.seed {
-            Some(v) => self.count(v, "planner.seed", 0)? as u64,
+            Some(v) => self.count(v, "planner.seed", ranges::SEED)? as u64,
             None => defaults::SEED,
         };
-        let opt = |v: &Option<Spanned<f64>>, key: &str| {
-            v.as_ref().map(|v| self.positive(v, key)).transpose()
+        let sim_opt = |v: &Option<Spanned<f64>>, key: &str, range: Bounds, unit: &str| {
+            v.as_ref()
+                .map(|v| self.ranged(v, key, range, unit))
+                .transpose()
         };
         let sim = SimLimits {
-            accel: opt(&raw.sim.accel, "sim.accel")?,
-            max_turn_rate: opt(&raw.sim.max_turn_rate, "sim.max_turn_rate")?,
-            turn_accel: opt(&raw.sim.turn_accel, "sim.turn_accel")?,
+            accel: sim_opt(&raw.sim.accel, "sim.accel", limits::SIM_ACCEL, "m/s²")?,
+            max_turn_rate: sim_opt(
+                &raw.sim.max_turn_rate,
+                "sim.max_turn_rate",
+                limits::SIM_TURN_RATE,
+                "rad/s",
+            )?,
+            turn_accel: sim_opt(
+                &raw.sim.turn_accel,
+                "sim.turn_accel",
+                limits::SIM_TURN_ACCEL,
+                "rad/s²",
+            )?,
         };
         let safety = SafetyParams { eta, d_star, u_max };
         let params = PlannerParams {
@@ -461,24 +680,56 @@ impl Ctx<'_> {
             params,
             sim,
         };
+        // Memory before anything large is allocated; blamed on the key that sets the
+        // largest part.
+        if let Err(e) = scenario.need().check() {
+            let (span, key) = match e.0.largest() {
+                crate::need::Largest::Tables => (raw.planner.step.as_ref().map(|v| v.span()), "planner.step"),
+                crate::need::Largest::Roadmap => {
+                    (raw.planner.samples.as_ref().map(|v| v.span()), "planner.samples")
+                }
+                crate::need::Largest::Trajectory => (raw.dt.as_ref().map(|v| v.span()), "dt"),
+            };
+            return Err(self.err(span, key, e.to_string()));
+        }
         self.check_ends(&scenario, &robots_raw)?;
         Ok(scenario)
     }
 
     fn robot(&self, i: usize, r: &RawRobot, step: f64) -> Result<Robot, ScenarioError> {
         let name = r.name.get_ref().trim().to_string();
-        if name.is_empty() || name.contains(',') || name.contains('"') {
-            return Err(self.err(
-                Some(r.name.span()),
-                format!("robots[{i}].name"),
-                "a robot name must be non-empty and contain no commas or quotes",
-            ));
+        if let Some(message) = bad_robot_name(&name) {
+            return Err(self.err(Some(r.name.span()), format!("robots[{i}].name"), message));
         }
         let key = |k: &str| format!("robots[{i}].{k} ({name})");
-        let max_speed = self.positive(&r.max_speed, &key("max_speed"))?;
+        let max_speed = self.ranged(&r.max_speed, &key("max_speed"), limits::MAX_SPEED, "m/s")?;
         let (footprint, footprint_spec) =
             self.footprint(r.footprint.get_ref(), r.footprint.span(), &key("footprint"))?;
         let path = self.path(r.path.get_ref(), r.path.span(), &key("path"))?;
+        if !limits::PATH_LENGTH.contains(path.length()) {
+            return Err(self.err(
+                Some(r.path.span()),
+                key("path"),
+                format!(
+                    "the path is {:.4} m long; a path is at most {} m long",
+                    path.length(),
+                    limits::PATH_LENGTH.max
+                ),
+            ));
+        }
+        let drive = path.length() / max_speed;
+        if !(drive <= limits::MAKESPAN.max) {
+            return Err(self.err(
+                Some(r.max_speed.span()),
+                key("max_speed"),
+                format!(
+                    "at {max_speed} m/s the {:.4} m path takes {drive:.4e} s; a schedule lasts at \
+                     most {} s: raise max_speed or shorten the path",
+                    path.length(),
+                    limits::MAKESPAN.max
+                ),
+            ));
+        }
         if path.length() < step {
             return Err(self.err(
                 Some(r.path.span()),
@@ -521,21 +772,24 @@ impl Ctx<'_> {
         let shape_err = |span: Range<usize>, e: paracord_shared::footprint::FootprintError| {
             self.err(Some(span), key, e.to_string())
         };
+        let extent = |v: &Spanned<f64>, k: &str| {
+            self.ranged(v, &format!("{key}.{k}"), limits::FOOTPRINT_EXTENT, "m")
+        };
         if let Some(r) = &f.radius {
-            let radius = self.positive(r, &format!("{key}.radius"))?;
+            let radius = extent(r, "radius")?;
             let fp = Footprint::circle(radius).map_err(|e| shape_err(r.span(), e))?;
             return Ok((fp, FootprintSpec::Circle { radius }));
         }
         if let Some(poly) = &f.polygon {
-            let pts: Vec<_> = poly.get_ref().iter().map(|p| vec2(p[0], p[1])).collect();
+            let pts = self.points(poly, &format!("{key}.polygon"), ranges::VERTEX)?;
             let fp = Footprint::polygon(&pts).map_err(|e| shape_err(poly.span(), e))?;
             return Ok((fp, FootprintSpec::Polygon));
         }
         let (Some(l), Some(w)) = (&f.length, &f.width) else {
             return Err(self.err(Some(span), key, "a rectangle needs both length and width"));
         };
-        let length = self.positive(l, &format!("{key}.length"))?;
-        let width = self.positive(w, &format!("{key}.width"))?;
+        let length = extent(l, "length")?;
+        let width = extent(w, "width")?;
         let fp = Footprint::rectangle(length, width).map_err(|e| shape_err(span.clone(), e))?;
         Ok((fp, FootprintSpec::Rectangle { length, width }))
     }
@@ -547,10 +801,10 @@ impl Ctx<'_> {
                     return Err(self.err(Some(span), key, "start and heading belong to segments, not to waypoints"));
                 }
                 let radius = match &p.corner_radius {
-                    Some(r) => self.non_negative(r, &format!("{key}.corner_radius"))?,
+                    Some(r) => self.ranged(r, &format!("{key}.corner_radius"), ranges::CORNER_RADIUS, "m")?,
                     None => 0.0,
                 };
-                let pts: Vec<_> = w.get_ref().iter().map(|p| vec2(p[0], p[1])).collect();
+                let pts = self.points(w, &format!("{key}.waypoints"), limits::COORDINATE)?;
                 Path::from_waypoints(&pts, radius).map_err(|e| self.err(Some(w.span()), format!("{key}.waypoints"), e.to_string()))
             }
             (None, Some(segs)) => {
@@ -563,14 +817,40 @@ impl Ctx<'_> {
                 if segs.get_ref().is_empty() {
                     return Err(self.err(Some(segs.span()), format!("{key}.segments"), "give at least one segment"));
                 }
-                let st = start.get_ref();
-                let mut b = PathBuilder::new(vec2(st[0], st[1]), heading.get_ref().to_radians());
+                let st = self.point(start, &format!("{key}.start"), limits::COORDINATE)?;
+                let heading = self.ranged(heading, &format!("{key}.heading"), ranges::HEADING_DEGREES, "degrees")?;
+                if segs.get_ref().len() > paracord_shared::MAX_SEGMENTS {
+                    return Err(self.err(
+                        Some(segs.span()),
+                        format!("{key}.segments"),
+                        format!("a path may have at most {} segments", paracord_shared::MAX_SEGMENTS),
+                    ));
+                }
+                let mut b = PathBuilder::new(vec2(st[0], st[1]), heading.to_radians());
                 for (j, s) in segs.get_ref().iter().enumerate() {
                     let sk = format!("{key}.segments[{j}]");
                     let seg = s.get_ref();
-                    let built = match (seg.line, seg.radius, seg.turn) {
-                        (Some(len), None, None) => b.line(len),
-                        (None, Some(r), Some(t)) => b.arc(r, t.to_radians()),
+                    let built = match (&seg.line, &seg.radius, &seg.turn) {
+                        (Some(len), None, None) => {
+                            b.line(self.ranged(len, &format!("{sk}.line"), limits::LINE_LENGTH, "m")?)
+                        }
+                        (None, Some(r), Some(t)) => {
+                            let r = self.ranged(r, &format!("{sk}.radius"), limits::ARC_RADIUS, "m")?;
+                            let turn = *t.get_ref();
+                            if !ranges::TURN_DEGREES.contains(turn.abs()) {
+                                return Err(self.err(
+                                    Some(t.span()),
+                                    format!("{sk}.turn"),
+                                    format!(
+                                        "must be a finite number of degrees with absolute value in {} \
+                                         (positive turns left), got {}",
+                                        ranges::TURN_DEGREES,
+                                        number(turn)
+                                    ),
+                                ));
+                            }
+                            b.arc(r, turn.to_radians())
+                        }
                         _ => {
                             return Err(self.err(
                                 Some(s.span()),

@@ -94,6 +94,13 @@ pub const MAX_SAMPLES: u64 = 1_000_000;
 /// Number of roadmap neighbours.
 pub const MAX_NEIGHBOURS: u64 = 1_000;
 
+/// A simulated robot's linear acceleration limit (`[sim] accel`), m/s².
+pub const SIM_ACCEL: Range = Range::above(0.0, 100.0);
+/// A simulated unicycle's top angular rate (`[sim] max_turn_rate`), rad/s.
+pub const SIM_TURN_RATE: Range = Range::above(0.0, 100.0);
+/// A simulated unicycle's angular acceleration limit (`[sim] turn_accel`), rad/s².
+pub const SIM_TURN_ACCEL: Range = Range::above(0.0, 1000.0);
+
 /// The executor's control rate, Hz.
 pub const RATE_HZ: Range = Range::within(1.0, 1000.0);
 /// A timeout or waiting time of a process (schedule, drivers, run length), s.

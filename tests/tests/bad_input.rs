@@ -174,7 +174,7 @@ fn zero_max_speed() {
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("max_speed = 0.0", 0)));
     assert_has(&stderr, "robots[0].max_speed (A)");
-    assert_has(&stderr, "must be a finite number > 0, got 0");
+    assert_has(&stderr, "must be a finite number in (0, 10] m/s, got 0");
 }
 
 #[test]
@@ -190,7 +190,7 @@ fn negative_max_speed() {
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("max_speed = -2.5", 0)));
     assert_has(&stderr, "robots[1].max_speed (B)");
-    assert_has(&stderr, "must be a finite number > 0, got -2.5");
+    assert_has(&stderr, "must be a finite number in (0, 10] m/s, got -2.5");
 }
 
 #[test]
@@ -201,7 +201,7 @@ fn nan_max_speed() {
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("max_speed = nan", 0)));
     assert_has(&stderr, "robots[0].max_speed (A)");
-    assert_has(&stderr, "must be a finite number > 0, got NaN");
+    assert_has(&stderr, "must be a finite number in (0, 10] m/s, got NaN");
 }
 
 #[test]
@@ -210,7 +210,7 @@ fn infinite_planner_step() {
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("step = inf", 0)));
     assert_has(&stderr, "planner.step");
-    assert_has(&stderr, "must be a finite number > 0, got inf");
+    assert_has(&stderr, "must be a finite number in [0.001, 1] m, got inf");
 }
 
 #[test]
@@ -222,7 +222,7 @@ fn bad_simulator_limits() {
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("max_turn_rate = -1.0", 0)));
     assert_has(&stderr, "sim.max_turn_rate");
-    assert_has(&stderr, "must be a finite number > 0, got -1");
+    assert_has(&stderr, "must be a finite number in (0, 100] rad/s, got -1");
     let case = Case::new(&format!("[sim]\nturn_acel = 1.0\n\n{}", two_robots()));
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("turn_acel", 0)));
@@ -237,7 +237,8 @@ fn nan_waypoint_coordinate() {
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("nan", 0)));
     assert_has(&stderr, "robots[0].path (A).waypoints");
-    assert_has(&stderr, "not a finite number");
+    assert_has(&stderr, "robots[0].path (A).waypoints[1].y");
+    assert_has(&stderr, "must be a finite number in [-10000, 10000] m, got NaN");
 }
 
 #[test]
