@@ -5,8 +5,13 @@
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-/// Share of the budget the sampling may use; the rest is for the searches.
+/// Share of the budget the sampling may use; the rest is for the later stages.
 pub const SAMPLING_SHARE: f64 = 0.4;
+/// Share of the budget by which the delay plan ([`crate::seed`]) must be found.
+pub const SEEDING_SHARE: f64 = 0.5;
+/// Share of the budget by which the candidate edges must be chosen; the rest is for the
+/// searches.
+pub const CANDIDATES_SHARE: f64 = 0.6;
 
 /// A deadline, or none, and the notes of what was cut short.
 #[derive(Debug, Default)]

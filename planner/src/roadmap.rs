@@ -188,7 +188,7 @@ pub const ON_FACES: f64 = 0.2;
 
 /// Algorithm 1's transfer: move one randomly chosen robot along its path, one `step` at a
 /// time, until the state is usable. Tries the other direction, then the other robots.
-fn transfer(space: &Space, x: &mut [f64], rng: &mut Sampler) -> Option<f64> {
+fn transfer(space: &Space, x: &mut [f64], rng: &mut Sampler, budget: &Budget) -> Option<f64> {
     let m = space.dim();
     let first = rng.below(m);
     let dir0 = if rng.below(2) == 0 { 1.0 } else { -1.0 };
@@ -205,6 +205,11 @@ fn transfer(space: &Space, x: &mut [f64], rng: &mut Sampler) -> Option<f64> {
                 x[robot] = s;
                 if let Some(u) = space.usable_on_grid(x) {
                     return Some(u);
+                }
+                // A long path at a small step has many positions to try.
+                if k % 1024.0 == 0.0 && budget.spent(crate::budget::SAMPLING_SHARE) {
+                    x[robot] = orig;
+                    return None;
                 }
                 k += 1.0;
             }
@@ -235,7 +240,7 @@ fn sample(
     let at_goal = per_coordinate * 2.0 / 3.0;
     let draws = samples.saturating_mul(20).max(100);
     while potentials.len() < samples + 2 && stats.drawn < draws {
-        if stats.drawn % 64 == 0 && budget.spent(crate::budget::SAMPLING_SHARE) {
+        if budget.spent(crate::budget::SAMPLING_SHARE) {
             budget.note(format!(
                 "sampling stopped at {} of {samples} samples",
                 potentials.len() - 2
@@ -255,7 +260,7 @@ fn sample(
         }
         let u = match space.usable_on_grid(&mut x) {
             Some(u) => u,
-            None => match transfer(space, &mut x, rng) {
+            None => match transfer(space, &mut x, rng, budget) {
                 Some(u) => {
                     stats.transferred += 1;
                     u
@@ -309,7 +314,13 @@ impl Nearest {
 
 /// Candidate edges: each vertex to its k nearest ahead and behind (or k nearest at all
 /// when reversing is allowed), deduplicated and sorted.
-fn candidates(space: &Space, states: &[f64], k: usize, allow_reverse: bool) -> Vec<(u32, u32)> {
+fn candidates(
+    space: &Space,
+    states: &[f64],
+    k: usize,
+    allow_reverse: bool,
+    budget: &Budget,
+) -> Vec<(u32, u32)> {
     let m = space.dim();
     let n = states.len() / m;
     // Coordinates in time (s at top speed), so that distance is comparable across robots.
@@ -332,6 +343,12 @@ fn candidates(space: &Space, states: &[f64], k: usize, allow_reverse: bool) -> V
     let per_vertex: Vec<Vec<(u32, u32)>> = (0..n)
         .into_par_iter()
         .map(|v| {
+            // Out of time: the vertices left get no edges of their own (they may still be
+            // joined from vertices done before).
+            if budget.spent(crate::budget::CANDIDATES_SHARE) {
+                budget.note("not every vertex was joined to its nearest neighbours");
+                return Vec::new();
+            }
             let sv = &scaled[v * m..(v + 1) * m];
             let rv = rank[v];
             let mut ahead = Nearest::new(k);
@@ -445,7 +462,7 @@ pub fn build_within(
     let seed_path = if allow_reverse {
         None
     } else {
-        crate::seed::delay_plan(space)
+        crate::seed::delay_plan(space, budget)
     };
     // The delay plan's knots become vertices (its first and last are the start and the
     // goal) and its legs candidate edges.
@@ -476,10 +493,12 @@ pub fn build_within(
             plan.makespan(),
             t_seed.elapsed().as_secs_f64() * 1e3
         ));
+    } else if !allow_reverse && budget.spent(crate::budget::SEEDING_SHARE) {
+        progress("no delay plan (out of time); the samples alone");
     } else if !allow_reverse {
         progress("no delay plan (some robot waits on another's path); the samples alone");
     }
-    let mut cands = candidates(space, &states, neighbours, allow_reverse);
+    let mut cands = candidates(space, &states, neighbours, allow_reverse, budget);
     if !seed_edges.is_empty() {
         cands.extend(seed_edges.iter().copied());
         cands.sort_unstable();

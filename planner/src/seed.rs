@@ -11,6 +11,7 @@
 //! When some robot finds no wait that works (a robot waits on another's path, say), there is
 //! no delay plan and the roadmap is the samples alone.
 
+use crate::budget::{Budget, SEEDING_SHARE};
 use crate::pairs::PairTables;
 use crate::space::Space;
 
@@ -30,8 +31,9 @@ fn span(space: &Space, t: &PairTables, i: usize, delay: f64, t0: f64, t1: f64) -
     (a, b)
 }
 
-/// The delay of each robot, or `None` when some robot has no wait that works.
-pub fn delays(space: &Space) -> Option<Vec<f64>> {
+/// The delay of each robot, or `None` when some robot has no wait that works, or when the
+/// budget's [`SEEDING_SHARE`] is spent first (with a note).
+pub fn delays(space: &Space, budget: &Budget) -> Option<Vec<f64>> {
     let t = space.tables.as_ref()?;
     let m = space.dim();
     let travel: Vec<f64> = (0..m)
@@ -47,6 +49,17 @@ pub fn delays(space: &Space) -> Option<Vec<f64>> {
     order.sort_by(|&a, &b| travel[b].total_cmp(&travel[a]).then(a.cmp(&b)));
     let mut planned = vec![false; m];
     let mut delay = vec![0.0; m];
+    // Sample intervals looked at, to ask the clock only every so often.
+    let mut looked = 0u64;
+    let out_of_time = |looked: &mut u64| {
+        *looked += 1;
+        if *looked % 4096 == 0 && budget.spent(SEEDING_SHARE) {
+            budget.note("the delay plan was not finished in time");
+            true
+        } else {
+            false
+        }
+    };
     for &i in &order {
         planned[i] = true;
         let others: Vec<usize> = t
@@ -84,10 +97,18 @@ pub fn delays(space: &Space) -> Option<Vec<f64>> {
                 })
             };
             let hot_start = hot.min(samples - 1);
-            match (hot_start..samples)
-                .chain(0..hot_start)
-                .find(|&n| conflict(n))
-            {
+            let mut stopped = false;
+            let found = (hot_start..samples).chain(0..hot_start).find(|&n| {
+                if out_of_time(&mut looked) {
+                    stopped = true;
+                    return true;
+                }
+                conflict(n)
+            });
+            if stopped {
+                return None;
+            }
+            match found {
                 Some(n) => {
                     hot = n;
                     d += DELAY_STEP;
@@ -102,8 +123,8 @@ pub fn delays(space: &Space) -> Option<Vec<f64>> {
 
 /// The delay plan as coordination states from start to goal: a knot wherever some robot
 /// sets off or arrives, every robot moving linearly in between.
-pub fn delay_plan(space: &Space) -> Option<Vec<Vec<f64>>> {
-    let delay = delays(space)?;
+pub fn delay_plan(space: &Space, budget: &Budget) -> Option<Vec<Vec<f64>>> {
+    let delay = delays(space, budget)?;
     let m = space.dim();
     let travel: Vec<f64> = (0..m)
         .map(|i| space.lengths[i] / space.max_speeds[i])
