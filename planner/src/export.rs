@@ -46,7 +46,7 @@ struct RobotOut<'a> {
 
 /// A path segment as `schedule.json` holds it.
 #[derive(Serialize, serde::Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case")]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub(crate) enum SegmentOut {
     Line {
         start: [f64; 2],

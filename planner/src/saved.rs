@@ -6,6 +6,7 @@ use std::path::{Path as FsPath, PathBuf};
 
 use paracord_shared::footprint::Footprint;
 use paracord_shared::geometry::vec2;
+use paracord_shared::limits::{self, Range};
 use paracord_shared::path::{Path, PathBuilder};
 use paracord_shared::safety::SafetyParams;
 use serde::{Deserialize, Serialize};
@@ -32,7 +33,16 @@ impl fmt::Display for ReadError {
 
 impl std::error::Error for ReadError {}
 
+/// Largest `schedule.json` read, bytes (64 MiB).
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// A heading or an arc's start angle in `schedule.json`, rad (a path of at most
+/// [`paracord_shared::MAX_SEGMENTS`] arcs of at most a full turn each, from any start).
+const ANGLE: Range = Range::within(-1000.0, 1000.0);
+
+// Unknown keys are errors: a misspelt or injected key is never silently ignored.
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct File {
     scenario: String,
     dt: f64,
@@ -47,26 +57,190 @@ struct File {
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RobotIn {
     name: String,
     max_speed: f64,
+    path_length: f64,
     footprint: Vec<[f64; 2]>,
     path: Vec<SegmentOut>,
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct KnotIn {
     t: f64,
     s: Vec<f64>,
 }
 
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct PlannerIn {
+    samples: u64,
+    neighbours: u64,
     step: f64,
     eta: f64,
     d_star: f64,
     u_max: f64,
+    // Known keys the reader has no use for (they record how the plan was made).
+    #[allow(dead_code)]
+    seed: u64,
     margin: f64,
+    #[allow(dead_code)]
+    allow_reverse: bool,
+    #[allow(dead_code)]
+    vertices: u64,
+    #[allow(dead_code)]
+    edges: u64,
+}
+
+/// "`key`: must be a finite number in RANGE, got X" unless `x` is in `range`.
+fn within(key: &str, x: f64, range: Range) -> Result<(), String> {
+    if range.contains(x) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{key}: must be a finite number in {range}, got {}",
+            crate::scenario::number(x)
+        ))
+    }
+}
+
+/// Every value of the file within its documented range (see `config/README.md`), before
+/// anything is rebuilt from it.
+fn check_bounds(f: &File) -> Result<(), String> {
+    use crate::scenario::{bad_robot_name, ranges, unprintable};
+    if f.scenario.len() > ranges::MAX_SCENARIO_NAME || unprintable(&f.scenario).is_some() {
+        return Err(format!(
+            "scenario: a scenario name is printable and at most {} bytes",
+            ranges::MAX_SCENARIO_NAME
+        ));
+    }
+    within("dt", f.dt, limits::DT)?;
+    within("mu", f.mu, limits::MU)?;
+    if f.objective != "time+safety" && f.objective != "time-only" {
+        return Err(format!(
+            "objective: must be \"time+safety\" or \"time-only\", got {:?}",
+            f.objective
+        ));
+    }
+    let p = &f.planner;
+    within("planner.step", p.step, limits::STEP)?;
+    within("planner.eta", p.eta, limits::ETA)?;
+    within("planner.d_star", p.d_star, limits::D_STAR)?;
+    within("planner.u_max", p.u_max, limits::U_MAX)?;
+    within("planner.margin", p.margin, limits::MARGIN)?;
+    if p.samples > limits::MAX_SAMPLES || !(1..=limits::MAX_NEIGHBOURS).contains(&p.neighbours)
+    {
+        return Err(format!(
+            "planner: samples is at most {} and neighbours 1 to {}, got {} and {}",
+            limits::MAX_SAMPLES,
+            limits::MAX_NEIGHBOURS,
+            p.samples,
+            p.neighbours
+        ));
+    }
+    let m = &f.metrics;
+    within("metrics.makespan", m.makespan, limits::MAKESPAN)?;
+    for (key, x) in [
+        ("metrics.motion_cost", m.motion_cost),
+        ("metrics.safety_cost", m.safety_cost),
+        ("metrics.max_potential", m.max_potential),
+        ("metrics.min_clearance", m.min_clearance),
+    ] {
+        if !x.is_finite() {
+            return Err(format!("{key}: must be a finite number, got {x}"));
+        }
+    }
+    let n = f.robots.len();
+    if !(2..=paracord_shared::MAX_ROBOTS).contains(&n) {
+        return Err(format!(
+            "robots: a schedule has 2 to {} robots, got {n}",
+            paracord_shared::MAX_ROBOTS
+        ));
+    }
+    // A path starts within COORDINATE and is at most PATH_LENGTH long, so no point of it
+    // is further out than this; arc centres are at most ARC_RADIUS further.
+    let reach = limits::COORDINATE.max + limits::PATH_LENGTH.max;
+    let points = Range::within(-reach, reach);
+    let centres = Range::within(-reach - limits::ARC_RADIUS.max, reach + limits::ARC_RADIUS.max);
+    let vertex = crate::scenario::ranges::VERTEX;
+    for (i, r) in f.robots.iter().enumerate() {
+        if let Some(why) = bad_robot_name(&r.name) {
+            return Err(format!("robots[{i}].name: {why}"));
+        }
+        if f.robots[..i].iter().any(|o| o.name == r.name) {
+            return Err(format!("robots[{i}].name: {:?} is used twice", r.name));
+        }
+        let key = |k: &str| format!("robots[{i}].{k} ({})", r.name);
+        within(&key("max_speed"), r.max_speed, limits::MAX_SPEED)?;
+        within(&key("path_length"), r.path_length, limits::PATH_LENGTH)?;
+        if r.footprint.len() > paracord_shared::MAX_FOOTPRINT_VERTICES {
+            return Err(format!(
+                "{}: at most {} vertices",
+                key("footprint"),
+                paracord_shared::MAX_FOOTPRINT_VERTICES
+            ));
+        }
+        for (k, v) in r.footprint.iter().enumerate() {
+            within(&format!("{}[{k}].x", key("footprint")), v[0], vertex)?;
+            within(&format!("{}[{k}].y", key("footprint")), v[1], vertex)?;
+        }
+        if r.path.len() > paracord_shared::MAX_SEGMENTS {
+            return Err(format!(
+                "{}: at most {} segments",
+                key("path"),
+                paracord_shared::MAX_SEGMENTS
+            ));
+        }
+        for (k, seg) in r.path.iter().enumerate() {
+            let sk = format!("{}[{k}]", key("path"));
+            match *seg {
+                SegmentOut::Line {
+                    start,
+                    heading,
+                    length,
+                } => {
+                    within(&format!("{sk}.start.x"), start[0], points)?;
+                    within(&format!("{sk}.start.y"), start[1], points)?;
+                    within(&format!("{sk}.heading"), heading, ANGLE)?;
+                    within(&format!("{sk}.length"), length, limits::LINE_LENGTH)?;
+                }
+                SegmentOut::Arc {
+                    center,
+                    radius,
+                    start_angle,
+                    turn,
+                } => {
+                    within(&format!("{sk}.center.x"), center[0], centres)?;
+                    within(&format!("{sk}.center.y"), center[1], centres)?;
+                    within(&format!("{sk}.radius"), radius, limits::ARC_RADIUS)?;
+                    within(&format!("{sk}.start_angle"), start_angle, ANGLE)?;
+                    within(&format!("{sk}.turn"), turn.abs(), limits::ARC_TURN)?;
+                }
+            }
+        }
+    }
+    if f.knots.is_empty() {
+        return Err("knots: a schedule has at least one knot".into());
+    }
+    for (k, knot) in f.knots.iter().enumerate() {
+        within(&format!("knots[{k}].t"), knot.t, limits::MAKESPAN)?;
+        if knot.s.len() != n {
+            return Err(format!("knots[{k}].s: every knot must have {n} positions"));
+        }
+        for (i, (&s, r)) in knot.s.iter().zip(&f.robots).enumerate() {
+            // On the path, give or take a rounding.
+            let tolerance = 1e-6 * r.path_length.max(1.0);
+            if !(s.is_finite() && s >= -tolerance && s <= r.path_length + tolerance) {
+                return Err(format!(
+                    "knots[{k}].s[{i}]: must be a position on robot {}'s path, in [0, {}] m, got {s}",
+                    r.name, r.path_length
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A schedule read back from `schedule.json`.
@@ -118,13 +292,27 @@ fn rebuild_path(segs: &[SegmentOut]) -> Result<Path, String> {
     b.build().map_err(|e| e.to_string())
 }
 
-/// Reads a `schedule.json` written by `paracord plan`.
+/// The text of `file`, refused when it is larger than `max` bytes (never reading more).
+fn read_bounded(file: &FsPath, max: u64) -> Result<String, String> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::fs::File::open(file)
+        .and_then(|f| f.take(max + 1).read_to_string(&mut text))
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if text.len() as u64 > max {
+        return Err(format!("larger than {max} bytes: not a paracord output"));
+    }
+    Ok(text)
+}
+
+/// Reads a `schedule.json` written by `paracord plan`: every key known, every value within
+/// its documented range.
 pub fn read_schedule(file: &FsPath) -> Result<Saved, ReadError> {
     let err = |message: String| ReadError {
         file: file.to_path_buf(),
         message,
     };
-    let text = std::fs::read_to_string(file).map_err(|e| err(format!("cannot read: {e}")))?;
+    let text = read_bounded(file, MAX_FILE_BYTES).map_err(err)?;
     let f: File =
         serde_json::from_str(&text).map_err(|e| err(format!("not a paracord schedule: {e}")))?;
     if f.format != FORMAT || f.version != FORMAT_VERSION {
@@ -133,11 +321,21 @@ pub fn read_schedule(file: &FsPath) -> Result<Saved, ReadError> {
             f.format, f.version
         )));
     }
+    check_bounds(&f).map_err(err)?;
     let m = f.robots.len();
     let mut paths = Vec::with_capacity(m);
     let mut footprints = Vec::with_capacity(m);
     for r in &f.robots {
-        paths.push(rebuild_path(&r.path).map_err(|e| err(format!("robot {}: {e}", r.name)))?);
+        let path = rebuild_path(&r.path).map_err(|e| err(format!("robot {}: {e}", r.name)))?;
+        if (path.length() - r.path_length).abs() > 1e-6 * r.path_length.max(1.0) {
+            return Err(err(format!(
+                "robot {}: path_length is {} m but its segments are {} m long",
+                r.name,
+                r.path_length,
+                path.length()
+            )));
+        }
+        paths.push(path);
         let pts: Vec<_> = r.footprint.iter().map(|p| vec2(p[0], p[1])).collect();
         footprints
             .push(Footprint::polygon(&pts).map_err(|e| err(format!("robot {}: {e}", r.name)))?);
@@ -174,6 +372,7 @@ pub fn read_schedule(file: &FsPath) -> Result<Saved, ReadError> {
 
 /// The roadmap as saved in `roadmap.json`: vertex states and edges (vertex pairs).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct SavedRoadmap {
     /// Number of robots.
     pub dim: usize,

@@ -93,6 +93,7 @@ impl Plan {
 
 /// The quality of a schedule: the columns of the paper's Table 2, plus clearance.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Metrics {
     /// Time until the last robot arrives, s.
     pub makespan: f64,
