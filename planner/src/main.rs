@@ -11,6 +11,7 @@ use paracord_planner::export::{self, RoadmapSize};
 use paracord_planner::saved::{read_schedule, SavedRoadmap, SavedTrace};
 use paracord_planner::scenario::{Scenario, SimLimits};
 use paracord_planner::{Outcome, Solution};
+use paracord_shared::limits::{self, Range};
 
 #[global_allocator]
 static ALLOC: paracord_planner::meter::Metered = paracord_planner::meter::Metered;
@@ -86,10 +87,10 @@ struct GenArgs {
     /// The layout.
     #[arg(value_enum)]
     layout: GenLayout,
-    /// Number of robots (2 to 32).
+    /// Number of robots, 2 to 32.
     #[arg(long, short = 'm', default_value_t = 8)]
     robots: usize,
-    /// Seed of the staggering, speeds and footprints.
+    /// Seed of the staggering, speeds and footprints: any integer from 0 to 2^64 - 1.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// The scenario file to write (default: standard output).
@@ -139,29 +140,29 @@ enum BenchCommand {
 
 #[derive(Args)]
 struct BenchLatencyArgs {
-    /// Runs of every configuration.
+    /// Runs of every configuration, 1 to 100.
     #[arg(long, default_value_t = 3)]
     runs: usize,
-    /// Fleet sizes, comma-separated (2 to 32).
+    /// Fleet sizes, comma-separated, each 2 to 32.
     #[arg(long, value_delimiter = ',', default_value = "2,8,16,32")]
     robots: Vec<usize>,
-    /// Control rates, Hz, comma-separated.
+    /// Control rates, Hz, comma-separated, each 1 to 1000.
     #[arg(long, value_delimiter = ',', default_value = "100,1000")]
     rates: Vec<f64>,
     /// Transports, comma-separated: iceoryx2, udp, unix.
     #[arg(long, value_delimiter = ',', default_value = "iceoryx2,udp,unix")]
     transports: Vec<String>,
-    /// Pings of the floor, per wake-up mode and run.
+    /// Pings of the floor, per wake-up mode and run, 1 to 10000000.
     #[arg(long, default_value_t = 100_000)]
     floor_samples: usize,
     /// Pings of the paced floor (busy-poll, one ping per period at the highest of
-    /// --rates, like the executor's cycles), per run.
+    /// --rates, like the executor's cycles), per run, 1 to 10000000.
     #[arg(long, default_value_t = 20_000)]
     paced_floor_samples: usize,
-    /// Setpoints to aim for per configuration (rate x robots x time) ...
+    /// Setpoints to aim for per configuration (rate x robots x time), 1 to 1000000000 ...
     #[arg(long, default_value_t = 100_000)]
     samples: usize,
-    /// ... running each configuration at most this long, s (and at least 3 s).
+    /// ... running each configuration at most this long, s, in (0, 3600] (and at least 3 s).
     #[arg(long, default_value_t = 20.0)]
     max_seconds: f64,
     /// Where the JSON goes.
@@ -199,13 +200,13 @@ struct LatencyPeerArgs {
 
 #[derive(Args)]
 struct BenchScaleArgs {
-    /// Fleet sizes, comma-separated (2 to 32).
+    /// Fleet sizes, comma-separated, each 2 to 32.
     #[arg(long, value_delimiter = ',', default_value = "4,8,16,32")]
     robots: Vec<usize>,
-    /// Sample counts, comma-separated.
+    /// Sample counts, comma-separated, each 1 to 1000000.
     #[arg(long, value_delimiter = ',', default_value = "100,300,1000")]
     samples: Vec<usize>,
-    /// Seeds 1 to N for each size and sample count.
+    /// Seeds 1 to N for each size and sample count; N is 1 to 1000.
     #[arg(long, default_value_t = 3)]
     seeds: u64,
     /// Where the JSON goes; the figure goes beside it (.svg and .png).
@@ -217,17 +218,17 @@ struct BenchScaleArgs {
 struct BenchPlannerArgs {
     /// Scenarios (default: the five shipped in config/).
     scenarios: Vec<PathBuf>,
-    /// Sample counts, comma-separated.
+    /// Sample counts, comma-separated, each 1 to 1000000.
     #[arg(
         long,
         value_delimiter = ',',
         default_value = "250,500,1000,2000,4000,8000"
     )]
     samples: Vec<usize>,
-    /// Seeds 1 to N for each sample count.
+    /// Seeds 1 to N for each sample count; N is 1 to 1000.
     #[arg(long, default_value_t = 5)]
     seeds: u64,
-    /// Neighbours per vertex (default: each scenario's own planner.neighbours).
+    /// Neighbours per vertex, 1 to 1000 (default: each scenario's own planner.neighbours).
     #[arg(long)]
     neighbours: Option<usize>,
     /// Skip the lattice at dt/2.
@@ -257,10 +258,10 @@ struct HilArgs {
     /// The fault script (see config/faults/README.md); default: no fault.
     #[arg(long)]
     faults: Option<PathBuf>,
-    /// Seed of the simulated noise.
+    /// Seed of the simulated noise: any integer from 0 to 2^64 - 1.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Control rate, Hz.
+    /// Control rate, Hz, in [1, 1000].
     #[arg(long, default_value_t = 100.0)]
     rate: f64,
     /// Write the trace (a line per cycle) to this file.
@@ -296,7 +297,7 @@ struct DemoArgs {
     /// Where the plan's files go.
     #[arg(long, short, default_value = "out/demo")]
     out: PathBuf,
-    /// Control rate of the executor, Hz.
+    /// Control rate of the executor, Hz, in [1, 1000].
     #[arg(long, default_value_t = 100.0)]
     rate: f64,
     /// Fleet name (default: demo-PID, unique per run).
@@ -344,19 +345,22 @@ struct PlanArgs {
     /// Output directory (created if missing).
     #[arg(long, short, default_value = "out")]
     out: PathBuf,
-    /// Weight of the safety cost in the time + safety plan [scenario: planner.mu, default 1].
+    /// Weight of the safety cost in the time + safety plan, in [0, 1000000] [scenario:
+    /// planner.mu, default 1].
     #[arg(long)]
     mu: Option<f64>,
-    /// Number of random samples n [scenario: planner.samples, default 1000].
+    /// Number of random samples n, 0 to 1000000 [scenario: planner.samples, default 1000].
     #[arg(long)]
     samples: Option<usize>,
-    /// Neighbours k per vertex and direction [scenario: planner.neighbours, default 10].
+    /// Neighbours k per vertex and direction, 1 to 1000 [scenario: planner.neighbours,
+    /// default 10].
     #[arg(long)]
     neighbours: Option<usize>,
-    /// Seed of the sampler [scenario: planner.seed, default 1].
+    /// Seed of the sampler, any integer from 0 to 2^64 - 1 [scenario: planner.seed,
+    /// default 1].
     #[arg(long)]
     seed: Option<u64>,
-    /// Period of the trajectory.csv rows, s [scenario: dt, default 0.1].
+    /// Period of the trajectory.csv rows, s, in [0.001, 10] [scenario: dt, default 0.1].
     #[arg(long)]
     dt: Option<f64>,
     /// Print only the table, no progress.
@@ -368,43 +372,91 @@ struct PlanArgs {
     /// Do not draw figures (SVG, PNG and GIF); `paracord report DIR` can draw them later.
     #[arg(long)]
     no_figures: bool,
-    /// Stop planning after this many seconds and keep the best plans found so far
-    /// (sampling stops at 40% of the time; a search cut short falls back on the delay
-    /// plan). The output says what was cut short. Not with --method grid.
+    /// Stop planning after this many seconds, in (0, 86400], and keep the best plans found
+    /// so far (sampling stops at 40% of the time, the delay plan at 50%, choosing the
+    /// candidate edges at 60%; a search cut short falls back on the delay plan). The output
+    /// says what was cut short. Not with --method grid.
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
 }
 
-fn positive(name: &str, v: f64) -> anyhow::Result<f64> {
+/// `x` when it is finite and inside `range`: the range of flag `--name`.
+fn in_range(name: &str, x: f64, range: Range, unit: &str) -> anyhow::Result<f64> {
     anyhow::ensure!(
-        v.is_finite() && v > 0.0,
-        "--{name} must be a finite number > 0, got {v}"
+        range.contains(x),
+        "--{name} must be a finite number in {range}{unit}, got {}",
+        paracord_planner::scenario::number(x)
     );
-    Ok(v)
+    Ok(x)
+}
+
+/// `x` when it is in `min..=max`: the range of flag `--name`.
+fn count_in<T: Copy + PartialOrd + std::fmt::Display>(
+    name: &str,
+    x: T,
+    min: T,
+    max: T,
+) -> anyhow::Result<T> {
+    anyhow::ensure!(
+        min <= x && x <= max,
+        "--{name} must be an integer from {min} to {max}, got {x}"
+    );
+    Ok(x)
+}
+
+/// Every count in a comma-separated list flag, and at least one.
+fn counts_in(name: &str, xs: &[usize], min: usize, max: usize) -> anyhow::Result<()> {
+    anyhow::ensure!(!xs.is_empty(), "--{name} needs at least one value");
+    for &x in xs {
+        count_in(name, x, min, max)?;
+    }
+    Ok(())
 }
 
 fn load(args: &PlanArgs) -> anyhow::Result<Scenario> {
+    // The flags first: a bad flag is reported whatever the scenario holds.
+    if let Some(mu) = args.mu {
+        in_range("mu", mu, limits::MU, "")?;
+    }
+    if let Some(n) = args.samples {
+        count_in("samples", n, 0, limits::MAX_SAMPLES as usize)?;
+    }
+    if let Some(k) = args.neighbours {
+        count_in("neighbours", k, 1, limits::MAX_NEIGHBOURS as usize)?;
+    }
+    if let Some(dt) = args.dt {
+        in_range("dt", dt, limits::DT, " s")?;
+    }
+    if let Some(t) = args.time_limit {
+        in_range("time-limit", t, limits::WAIT, " s")?;
+        anyhow::ensure!(
+            matches!(args.method, Method::Prm),
+            "--time-limit is for --method prm; the lattice of --method grid is bounded by its size"
+        );
+    }
     let mut sc = Scenario::load(&args.scenario)?;
     if let Some(mu) = args.mu {
-        anyhow::ensure!(
-            mu.is_finite() && mu >= 0.0,
-            "--mu must be a finite number >= 0, got {mu}"
-        );
         sc.params.mu = mu;
     }
     if let Some(n) = args.samples {
         sc.params.samples = n;
     }
     if let Some(k) = args.neighbours {
-        anyhow::ensure!(k >= 1, "--neighbours must be at least 1");
         sc.params.neighbours = k;
     }
     if let Some(seed) = args.seed {
         sc.params.seed = seed;
     }
     if let Some(dt) = args.dt {
-        sc.dt = positive("dt", dt)?;
+        sc.dt = dt;
     }
+    // The scenario was within bounds with its own parameters; the flags may change that.
+    sc.need().check().map_err(|e| {
+        anyhow::anyhow!(
+            "{}: with the command-line overrides: {e} (or lower --samples / --neighbours, raise --dt)",
+            args.scenario.display()
+        )
+    })?;
     Ok(sc)
 }
 
@@ -481,12 +533,8 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
     let quiet = args.quiet;
     let budget = match args.time_limit {
         None => paracord_planner::budget::Budget::unlimited(),
-        Some(t) => {
-            let t = positive("time-limit", t).map_err(input)?;
-            let d = std::time::Duration::try_from_secs_f64(t)
-                .map_err(|_| input(anyhow::anyhow!("--time-limit {t} is too large")))?;
-            paracord_planner::budget::Budget::of(d)
-        }
+        // In range (checked by `load`), so a valid duration.
+        Some(t) => paracord_planner::budget::Budget::of(std::time::Duration::from_secs_f64(t)),
     };
     let start = Instant::now();
     // A spinner with the current stage while planning runs (hidden when stderr is not a
@@ -548,6 +596,30 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         println!("{line}");
         if quiet {
             eprintln!("warning: {line}");
+        }
+    }
+    // The plans are known now: their rows must fit as well, and they must be schedules an
+    // executor accepts.
+    for sol in [&outcome.time_only, &outcome.time_safety] {
+        let makespan = sol.metrics.makespan;
+        if !limits::MAKESPAN.contains(makespan) {
+            return Err(input(anyhow::anyhow!(
+                "{}: the plan lasts {makespan:.4e} s; a schedule lasts at most {} s",
+                args.scenario.display(),
+                limits::MAKESPAN.max
+            )));
+        }
+        let rows = paracord_planner::need::rows(sc.robots.len(), sc.dt, makespan);
+        let bytes = paracord_planner::need::row_bytes(rows);
+        if !(bytes <= paracord_planner::need::MAX_BYTES) {
+            return Err(input(anyhow::anyhow!(
+                "{}: trajectory.csv would have {rows:.3e} rows ({:.3} GB) for a plan of {makespan:.3} s \
+                 at dt = {} s; paracord writes at most {:.3} GB: use a larger dt (--dt)",
+                args.scenario.display(),
+                bytes / 1e9,
+                sc.dt,
+                paracord_planner::need::MAX_BYTES / 1e9
+            )));
         }
     }
     std::fs::create_dir_all(&args.out)
@@ -698,6 +770,7 @@ fn sibling(name: &str) -> anyhow::Result<PathBuf> {
 fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
     use std::process::{Command as Proc, Stdio};
     let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
     let exec_bin = sibling("paracord-exec").map_err(input)?;
     let sim_bin = sibling("paracord-sim").map_err(input)?;
     let plan_args = PlanArgs {
@@ -802,6 +875,7 @@ fn run_demo(args: DemoArgs) -> Result<(), (u8, anyhow::Error)> {
 fn run_hil(args: HilArgs) -> Result<(), (u8, anyhow::Error)> {
     use paracord_executor::faults::{self, FaultScript};
     let input = |e: anyhow::Error| (EXIT_INPUT, e);
+    in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
     let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
     let script = match &args.faults {
         Some(f) => faults::load(f).map_err(|e| input(anyhow::Error::msg(e)))?,
@@ -1005,7 +1079,8 @@ fn run_gen(args: GenArgs) -> Result<(), (u8, anyhow::Error)> {
         GenLayout::Warehouse => Layout::Warehouse,
         GenLayout::Intersection => Layout::Intersection,
     };
-    let text = scenario(layout, args.robots, args.seed).map_err(|e| (EXIT_INPUT, e.into()))?;
+    let text = scenario(layout, args.robots, args.seed)
+        .map_err(|e| (EXIT_INPUT, anyhow::anyhow!("--robots: {e}")))?;
     match &args.out {
         None => print!("{text}"),
         Some(path) => {
@@ -1109,14 +1184,18 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
             })
         })
         .collect::<Result<_, _>>()?;
-    if args.runs == 0
-        || args.robots.iter().any(|&m| !(2..=32).contains(&m))
-        || args.rates.iter().any(|&r| !(1.0..=1000.0).contains(&r))
-    {
-        return Err(input(anyhow::anyhow!(
-            "--runs at least 1, --robots 2 to 32, --rates 1 to 1000 Hz"
-        )));
+    count_in("runs", args.runs, 1, 100).map_err(input)?;
+    counts_in("robots", &args.robots, 2, paracord_shared::MAX_ROBOTS).map_err(input)?;
+    if args.rates.is_empty() {
+        return Err(input(anyhow::anyhow!("--rates needs at least one value")));
     }
+    for &r in &args.rates {
+        in_range("rates", r, limits::RATE_HZ, " Hz").map_err(input)?;
+    }
+    count_in("floor-samples", args.floor_samples, 1, 10_000_000).map_err(input)?;
+    count_in("paced-floor-samples", args.paced_floor_samples, 1, 10_000_000).map_err(input)?;
+    count_in("samples", args.samples, 1, 1_000_000_000).map_err(input)?;
+    in_range("max-seconds", args.max_seconds, Range::above(0.0, 3600.0), " s").map_err(input)?;
     let exe = std::env::current_exe()
         .context("cannot find this program")
         .map_err(input)?;
@@ -1520,11 +1599,9 @@ fn run_bench_scale(args: BenchScaleArgs) -> Result<(), (u8, anyhow::Error)> {
     use paracord_planner::figures::scaling;
     use paracord_planner::generate::Layout;
     let input = |e: anyhow::Error| (EXIT_INPUT, e);
-    if args.samples.is_empty() || args.seeds == 0 || args.robots.is_empty() {
-        return Err(input(anyhow::anyhow!(
-            "--robots, --samples and --seeds need at least one value each"
-        )));
-    }
+    counts_in("robots", &args.robots, 2, paracord_shared::MAX_ROBOTS).map_err(input)?;
+    counts_in("samples", &args.samples, 1, limits::MAX_SAMPLES as usize).map_err(input)?;
+    count_in("seeds", args.seeds, 1, 1000).map_err(input)?;
     let layouts = [Layout::Warehouse, Layout::Intersection];
     let total = (layouts.len() * args.robots.len() * args.samples.len()) as u64 * args.seeds;
     let bar = progress_bar(total);
@@ -1631,6 +1708,11 @@ fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> 
     } else {
         args.scenarios.clone()
     };
+    counts_in("samples", &args.samples, 1, limits::MAX_SAMPLES as usize).map_err(input)?;
+    count_in("seeds", args.seeds, 1, 1000).map_err(input)?;
+    if let Some(k) = args.neighbours {
+        count_in("neighbours", k, 1, limits::MAX_NEIGHBOURS as usize).map_err(input)?;
+    }
     let mut scenarios = Vec::new();
     for f in &files {
         let mut sc = Scenario::load(f)
@@ -1642,14 +1724,18 @@ fn run_bench_planner(args: BenchPlannerArgs) -> Result<(), (u8, anyhow::Error)> 
             })
             .map_err(input)?;
         if let Some(k) = args.neighbours {
-            sc.params.neighbours = k.max(1);
+            sc.params.neighbours = k;
+        }
+        // Every sample count must fit, as `plan` would check it.
+        for &n in &args.samples {
+            let mut with_n = sc.clone();
+            with_n.params.samples = n;
+            with_n
+                .need()
+                .check()
+                .map_err(|e| input(anyhow::anyhow!("{}: at --samples {n}: {e}", f.display())))?;
         }
         scenarios.push(sc);
-    }
-    if args.samples.is_empty() || args.samples.contains(&0) || args.seeds == 0 {
-        return Err(input(anyhow::anyhow!(
-            "--samples needs counts >= 1 and --seeds at least 1"
-        )));
     }
     let grids_each = if args.no_grid {
         0
