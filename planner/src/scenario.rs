@@ -35,8 +35,7 @@ pub mod ranges {
     /// [`paracord_shared::limits::ARC_TURN`] in degrees).
     pub const TURN_DEGREES: Range = Range::above(0.0, 360.0);
     /// A corner radius (0: no rounding, for collinear waypoints), m.
-    pub const CORNER_RADIUS: Range =
-        Range::within(0.0, paracord_shared::limits::ARC_RADIUS.max);
+    pub const CORNER_RADIUS: Range = Range::within(0.0, paracord_shared::limits::ARC_RADIUS.max);
     /// A polygon vertex coordinate in the body frame, m.
     pub const VERTEX: Range = Range::within(
         -paracord_shared::limits::FOOTPRINT_EXTENT.max,
@@ -364,7 +363,10 @@ impl Scenario {
                 file: file.to_path_buf(),
                 line,
                 column,
-                key: String::new(),
+                key: e
+                    .span()
+                    .map(|s| ctx.key_before(s.start))
+                    .unwrap_or_default(),
                 message: e.message().trim().to_string(),
             }
         })?;
@@ -425,7 +427,10 @@ fn out_of_range(x: f64, range: Bounds, unit: &str) -> String {
     } else {
         format!(" {unit}")
     };
-    format!("must be a finite number in {range}{unit}, got {}", number(x))
+    format!(
+        "must be a finite number in {range}{unit}, got {}",
+        number(x)
+    )
 }
 
 impl Ctx<'_> {
@@ -435,6 +440,24 @@ impl Ctx<'_> {
         let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
         let column = before[line_start..].chars().count() + 1;
         (line, column)
+    }
+
+    /// The key whose value starts at (or contains) `offset`, as written on its line
+    /// (`radius` in `footprint = { radius = 1e400 }`), or empty: names the key of a value of
+    /// the wrong type.
+    fn key_before(&self, offset: usize) -> String {
+        let Some(before) = self.text.get(..offset) else {
+            return String::new();
+        };
+        let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
+        let Some(eq) = line.rfind('=') else {
+            return String::new();
+        };
+        let key = line[..eq].trim_end();
+        let start = key
+            .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+            .map_or(0, |i| i + 1);
+        key[start..].to_string()
     }
 
     fn err(
@@ -497,10 +520,7 @@ impl Ctx<'_> {
             return Err(self.err(
                 Some(p.span()),
                 key,
-                format!(
-                    "a point is [x, y], exactly two numbers; {} given",
-                    xy.len()
-                ),
+                format!("a point is [x, y], exactly two numbers; {} given", xy.len()),
             ));
         }
         for (c, &x) in ["x", "y"].iter().zip(xy) {
@@ -563,7 +583,13 @@ impl Ctx<'_> {
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_else(|| "scenario".into())
                     .chars()
-                    .map(|c| if unprintable(c.encode_utf8(&mut [0; 4])).is_some() { '_' } else { c })
+                    .map(|c| {
+                        if unprintable(c.encode_utf8(&mut [0; 4])).is_some() {
+                            '_'
+                        } else {
+                            c
+                        }
+                    })
                     .collect();
                 let mut end = stem.len().min(ranges::MAX_SCENARIO_NAME);
                 while !stem.is_char_boundary(end) {
@@ -577,17 +603,34 @@ impl Ctx<'_> {
             None => defaults::DT,
         };
         let p = &raw.planner;
-        let opt = |v: &Option<Spanned<f64>>, key: &str, range: Bounds, unit: &str, d: f64| match v
-        {
+        let opt = |v: &Option<Spanned<f64>>, key: &str, range: Bounds, unit: &str, d: f64| match v {
             Some(v) => self.ranged(v, key, range, unit),
             None => Ok(d),
         };
         let step = opt(&p.step, "planner.step", limits::STEP, "m", defaults::STEP)?;
         let eta = opt(&p.eta, "planner.eta", limits::ETA, "", defaults::ETA)?;
-        let d_star = opt(&p.d_star, "planner.d_star", limits::D_STAR, "m", defaults::D_STAR)?;
-        let u_max = opt(&p.u_max, "planner.u_max", limits::U_MAX, "", defaults::U_MAX)?;
+        let d_star = opt(
+            &p.d_star,
+            "planner.d_star",
+            limits::D_STAR,
+            "m",
+            defaults::D_STAR,
+        )?;
+        let u_max = opt(
+            &p.u_max,
+            "planner.u_max",
+            limits::U_MAX,
+            "",
+            defaults::U_MAX,
+        )?;
         let mu = opt(&p.mu, "planner.mu", limits::MU, "", defaults::MU)?;
-        let margin = opt(&p.margin, "planner.margin", limits::MARGIN, "m", defaults::MARGIN)?;
+        let margin = opt(
+            &p.margin,
+            "planner.margin",
+            limits::MARGIN,
+            "m",
+            defaults::MARGIN,
+        )?;
         let samples = match &p.samples {
             Some(v) => self.count(v, "planner.samples", ranges::SAMPLES)?,
             None => defaults::SAMPLES,
@@ -684,10 +727,13 @@ impl Ctx<'_> {
         // largest part.
         if let Err(e) = scenario.need().check() {
             let (span, key) = match e.0.largest() {
-                crate::need::Largest::Tables => (raw.planner.step.as_ref().map(|v| v.span()), "planner.step"),
-                crate::need::Largest::Roadmap => {
-                    (raw.planner.samples.as_ref().map(|v| v.span()), "planner.samples")
+                crate::need::Largest::Tables => {
+                    (raw.planner.step.as_ref().map(|v| v.span()), "planner.step")
                 }
+                crate::need::Largest::Roadmap => (
+                    raw.planner.samples.as_ref().map(|v| v.span()),
+                    "planner.samples",
+                ),
                 crate::need::Largest::Trajectory => (raw.dt.as_ref().map(|v| v.span()), "dt"),
             };
             return Err(self.err(span, key, e.to_string()));

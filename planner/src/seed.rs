@@ -53,7 +53,8 @@ pub fn delays(space: &Space, budget: &Budget) -> Option<Vec<f64>> {
     let mut looked = 0u64;
     let out_of_time = |looked: &mut u64| {
         *looked += 1;
-        if *looked % 4096 == 0 && budget.spent(SEEDING_SHARE) {
+        // The first look asks too, so that even a small fleet stops on a spent budget.
+        if *looked % 4096 == 1 && budget.spent(SEEDING_SHARE) {
             budget.note("the delay plan was not finished in time");
             true
         } else {
