@@ -1193,9 +1193,21 @@ fn run_bench_latency(args: BenchLatencyArgs) -> Result<(), (u8, anyhow::Error)> 
         in_range("rates", r, limits::RATE_HZ, " Hz").map_err(input)?;
     }
     count_in("floor-samples", args.floor_samples, 1, 10_000_000).map_err(input)?;
-    count_in("paced-floor-samples", args.paced_floor_samples, 1, 10_000_000).map_err(input)?;
+    count_in(
+        "paced-floor-samples",
+        args.paced_floor_samples,
+        1,
+        10_000_000,
+    )
+    .map_err(input)?;
     count_in("samples", args.samples, 1, 1_000_000_000).map_err(input)?;
-    in_range("max-seconds", args.max_seconds, Range::above(0.0, 3600.0), " s").map_err(input)?;
+    in_range(
+        "max-seconds",
+        args.max_seconds,
+        Range::above(0.0, 3600.0),
+        " s",
+    )
+    .map_err(input)?;
     let exe = std::env::current_exe()
         .context("cannot find this program")
         .map_err(input)?;

@@ -79,8 +79,8 @@ impl Need {
     ) -> Need {
         let m = lengths.len() as f64;
         let h = step / 2.0;
-        let per_point = (size_of::<Placed>() + size_of::<EstimatedPath>() + size_of::<Vec2>())
-            as f64;
+        let per_point =
+            (size_of::<Placed>() + size_of::<EstimatedPath>() + size_of::<Vec2>()) as f64;
         let points: Vec<f64> = lengths.iter().map(|l| (l / h).ceil() + 1.0).collect();
         let chunks: Vec<f64> = points.iter().map(|p| (p / BLOCK as f64).ceil()).collect();
         let slot = size_of::<Option<std::sync::OnceLock<Box<[u32]>>>>() as f64;
@@ -203,6 +203,8 @@ mod tests {
         assert_eq!(rows.largest(), Largest::Trajectory);
         assert!(rows.check().is_err());
         // NaN is never within the limit.
-        assert!(Need::of(&[5.0, 5.0], f64::NAN, 1, 1, 0.1, 5.0).check().is_err());
+        assert!(Need::of(&[5.0, 5.0], f64::NAN, 1, 1, 0.1, 5.0)
+            .check()
+            .is_err());
     }
 }

@@ -130,8 +130,7 @@ fn check_bounds(f: &File) -> Result<(), String> {
     within("planner.d_star", p.d_star, limits::D_STAR)?;
     within("planner.u_max", p.u_max, limits::U_MAX)?;
     within("planner.margin", p.margin, limits::MARGIN)?;
-    if p.samples > limits::MAX_SAMPLES || !(1..=limits::MAX_NEIGHBOURS).contains(&p.neighbours)
-    {
+    if p.samples > limits::MAX_SAMPLES || !(1..=limits::MAX_NEIGHBOURS).contains(&p.neighbours) {
         return Err(format!(
             "planner: samples is at most {} and neighbours 1 to {}, got {} and {}",
             limits::MAX_SAMPLES,
@@ -163,7 +162,10 @@ fn check_bounds(f: &File) -> Result<(), String> {
     // is further out than this; arc centres are at most ARC_RADIUS further.
     let reach = limits::COORDINATE.max + limits::PATH_LENGTH.max;
     let points = Range::within(-reach, reach);
-    let centres = Range::within(-reach - limits::ARC_RADIUS.max, reach + limits::ARC_RADIUS.max);
+    let centres = Range::within(
+        -reach - limits::ARC_RADIUS.max,
+        reach + limits::ARC_RADIUS.max,
+    );
     let vertex = crate::scenario::ranges::VERTEX;
     for (i, r) in f.robots.iter().enumerate() {
         if let Some(why) = bad_robot_name(&r.name) {
