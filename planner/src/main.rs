@@ -611,7 +611,7 @@ fn run_plan(args: PlanArgs) -> Result<(), (u8, anyhow::Error)> {
         }
         let rows = paracord_planner::need::rows(sc.robots.len(), sc.dt, makespan);
         let bytes = paracord_planner::need::row_bytes(rows);
-        if !(bytes <= paracord_planner::need::MAX_BYTES) {
+        if !bytes.is_finite() || bytes > paracord_planner::need::MAX_BYTES {
             return Err(input(anyhow::anyhow!(
                 "{}: trajectory.csv would have {rows:.3e} rows ({:.3} GB) for a plan of {makespan:.3} s \
                  at dt = {} s; paracord writes at most {:.3} GB: use a larger dt (--dt)",

@@ -764,7 +764,7 @@ impl Ctx<'_> {
             ));
         }
         let drive = path.length() / max_speed;
-        if !(drive <= limits::MAKESPAN.max) {
+        if !limits::MAKESPAN.contains(drive) {
             return Err(self.err(
                 Some(r.max_speed.span()),
                 key("max_speed"),

@@ -520,7 +520,7 @@ fn million_metre_path_is_refused() {
         "must be a finite number in (0, 1000] m, got 1000000",
     );
     // Many lines that add up to more than a path may be long.
-    let lines = vec!["{ line = 600.0 }"; 2].join(", ");
+    let lines = ["{ line = 600.0 }"; 2].join(", ");
     let text = robot(
         "A",
         DISC,
