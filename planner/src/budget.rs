@@ -7,8 +7,9 @@ use std::time::{Duration, Instant};
 
 /// Share of the budget the sampling may use; the rest is for the later stages.
 pub const SAMPLING_SHARE: f64 = 0.4;
-/// Share of the budget by which the delay plan ([`crate::seed`]) must be found.
-pub const SEEDING_SHARE: f64 = 0.5;
+/// The delay plan ([`crate::seed`]) is the fallback of every search cut short, so it may
+/// run until the whole budget is spent, and at least this long.
+pub const SEEDING_FLOOR: Duration = Duration::from_secs(1);
 /// Share of the budget by which the candidate edges must be chosen; the rest is for the
 /// searches.
 pub const CANDIDATES_SHARE: f64 = 0.6;
@@ -33,6 +34,23 @@ impl Budget {
             start: Some(Instant::now()),
             limit: Some(limit),
             notes: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// A budget of `limit` counted from `start` (which may be in the past).
+    pub fn since(start: Instant, limit: Duration) -> Budget {
+        Budget {
+            start: Some(start),
+            limit: Some(limit),
+            notes: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// True once the delay plan must stop: the whole budget and [`SEEDING_FLOOR`] are spent.
+    pub fn seeding_over(&self) -> bool {
+        match (self.start, self.limit) {
+            (Some(s), Some(l)) => s.elapsed() >= l.max(SEEDING_FLOOR),
+            _ => false,
         }
     }
 

@@ -373,9 +373,9 @@ struct PlanArgs {
     #[arg(long)]
     no_figures: bool,
     /// Stop planning after this many seconds, in (0, 86400], and keep the best plans found
-    /// so far (sampling stops at 40% of the time, the delay plan at 50%, choosing the
-    /// candidate edges at 60%; a search cut short falls back on the delay plan). The output
-    /// says what was cut short. Not with --method grid.
+    /// so far (sampling stops at 40% of the time, choosing the candidate edges at 60%; the
+    /// delay plan, which a search cut short falls back on, stops when the time is up but
+    /// not before 1 s). The output says what was cut short. Not with --method grid.
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
 }

@@ -493,7 +493,7 @@ pub fn build_within(
             plan.makespan(),
             t_seed.elapsed().as_secs_f64() * 1e3
         ));
-    } else if !allow_reverse && budget.spent(crate::budget::SEEDING_SHARE) {
+    } else if !allow_reverse && budget.seeding_over() {
         progress("no delay plan (out of time); the samples alone");
     } else if !allow_reverse {
         progress("no delay plan (some robot waits on another's path); the samples alone");

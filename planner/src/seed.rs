@@ -11,7 +11,7 @@
 //! When some robot finds no wait that works (a robot waits on another's path, say), there is
 //! no delay plan and the roadmap is the samples alone.
 
-use crate::budget::{Budget, SEEDING_SHARE};
+use crate::budget::Budget;
 use crate::pairs::PairTables;
 use crate::space::Space;
 
@@ -32,7 +32,7 @@ fn span(space: &Space, t: &PairTables, i: usize, delay: f64, t0: f64, t1: f64) -
 }
 
 /// The delay of each robot, or `None` when some robot has no wait that works, or when the
-/// budget's [`SEEDING_SHARE`] is spent first (with a note).
+/// budget runs out first ([`Budget::seeding_over`], with a note).
 pub fn delays(space: &Space, budget: &Budget) -> Option<Vec<f64>> {
     let t = space.tables.as_ref()?;
     let m = space.dim();
@@ -54,7 +54,7 @@ pub fn delays(space: &Space, budget: &Budget) -> Option<Vec<f64>> {
     let out_of_time = |looked: &mut u64| {
         *looked += 1;
         // The first look asks too, so that even a small fleet stops on a spent budget.
-        if *looked % 4096 == 1 && budget.spent(SEEDING_SHARE) {
+        if *looked % 4096 == 1 && budget.seeding_over() {
             budget.note("the delay plan was not finished in time");
             true
         } else {

@@ -37,7 +37,11 @@ fn delay_plan_stops_on_a_spent_budget() {
     let space = Space::new(&sc).with_tables();
     // Unlimited, it exists (the generated layouts always have one).
     assert!(paracord_planner::seed::delays(&space, &Budget::unlimited()).is_some());
-    let spent = Budget::of(Duration::ZERO);
+    // Started long enough ago that the delay plan's floor is spent too.
+    let start = std::time::Instant::now()
+        .checked_sub(paracord_planner::budget::SEEDING_FLOOR * 2)
+        .unwrap();
+    let spent = Budget::since(start, Duration::ZERO);
     assert!(paracord_planner::seed::delays(&space, &spent).is_none());
     assert!(
         spent.notes().iter().any(|n| n.contains("delay plan")),
@@ -49,7 +53,10 @@ fn delay_plan_stops_on_a_spent_budget() {
 #[test]
 fn planning_on_a_spent_budget_ends_and_says_what_it_cut() {
     let sc = Scenario::load(&config().join("warehouse-eight.toml")).unwrap();
-    let budget = Budget::of(Duration::ZERO);
+    let start = std::time::Instant::now()
+        .checked_sub(paracord_planner::budget::SEEDING_FLOOR * 2)
+        .unwrap();
+    let budget = Budget::since(start, Duration::ZERO);
     let cut = match paracord_planner::plan_within(&sc, &budget, &mut |_| {}) {
         Ok(o) => o.cut_short,
         Err(e) => e.cut_short,
