@@ -195,5 +195,6 @@ fn signals_end_the_wait_for_drivers_and_for_the_executor_and_publish_exits_0() {
     );
     let stderr = signal_and_expect(&mut publish, libc::SIGTERM, 0);
     assert!(!stderr.contains("error"), "{stderr}");
-    clean_stale_resources();
+    clean_stale_resources(&f);
+    let _ = paracord_executor::transport::remove_fleet(&f);
 }
