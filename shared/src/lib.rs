@@ -9,6 +9,7 @@
 #![no_std]
 #![deny(missing_docs)]
 
+pub mod check;
 pub mod fleet;
 pub mod footprint;
 pub mod geometry;
