@@ -210,6 +210,21 @@ pub enum CheckError {
     },
 }
 
+/// A number as the messages print it: plainly, or in exponent form when very large or
+/// very small (`1e308`, not 309 digits).
+struct Num(f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x.is_finite() && x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
+    }
+}
+
 impl fmt::Display for TimeProblem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -241,7 +256,7 @@ impl fmt::Display for CheckError {
                 write!(f, "{found} knots: a schedule has 2 to {MAX_KNOTS}")
             }
             CheckError::Parameter { what, value, range } => {
-                write!(f, "{what} = {value} is outside {range}")
+                write!(f, "{what} = {} is outside {range}", Num(*value))
             }
             CheckError::BadName { robot, name } => write!(
                 f,
@@ -268,10 +283,10 @@ impl fmt::Display for CheckError {
                 if let Some(i) = index {
                     write!(f, " {i}")?;
                 }
-                write!(f, " = {value} is outside {range}")
+                write!(f, " = {} is outside {range}", Num(*value))
             }
             CheckError::Time { knot, t, problem } => {
-                write!(f, "knot {knot}: the time {t} s {problem}")
+                write!(f, "knot {knot}: the time {} s {problem}", Num(*t))
             }
             CheckError::OffPath {
                 knot,
@@ -281,15 +296,21 @@ impl fmt::Display for CheckError {
                 length,
             } => write!(
                 f,
-                "knot {knot} (t = {t} s): robot {robot} is at s = {s} m, off its path of {length} m"
+                "knot {knot} (t = {} s): robot {robot} is at s = {} m, off its path of {} m",
+                Num(*t),
+                Num(*s),
+                Num(*length)
             ),
             CheckError::Start { robot, s } => write!(
                 f,
-                "robot {robot} starts at s = {s} m, not at the start of its path"
+                "robot {robot} starts at s = {} m, not at the start of its path",
+                Num(*s)
             ),
             CheckError::End { robot, s, length } => write!(
                 f,
-                "robot {robot} ends at s = {s} m, not at the end of its path ({length} m)"
+                "robot {robot} ends at s = {} m, not at the end of its path ({} m)",
+                Num(*s),
+                Num(*length)
             ),
             CheckError::Speed {
                 knot,
@@ -299,8 +320,11 @@ impl fmt::Display for CheckError {
                 max_speed,
             } => write!(
                 f,
-                "robot {robot} drives at {speed} m/s from knot {knot} (t = {t} s), faster than \
-                 its top speed {max_speed} m/s"
+                "robot {robot} drives at {} m/s from knot {knot} (t = {} s), faster than its top \
+                 speed {} m/s",
+                Num(*speed),
+                Num(*t),
+                Num(*max_speed)
             ),
             CheckError::Collision {
                 knot,
@@ -312,15 +336,21 @@ impl fmt::Display for CheckError {
                 if *clearance <= 0.0 {
                     write!(
                         f,
-                        "robots {} and {} collide at t = {t} s (on the leg from knot {knot})",
-                        robots.0, robots.1
+                        "robots {} and {} collide at t = {} s (on the leg from knot {knot})",
+                        robots.0,
+                        robots.1,
+                        Num(*t)
                     )
                 } else {
                     write!(
                         f,
-                        "robots {} and {} come {clearance} m close at t = {t} s (on the leg \
-                         from knot {knot}), less than the margin {margin} m",
-                        robots.0, robots.1
+                        "robots {} and {} come {} m close at t = {} s (on the leg from knot \
+                         {knot}), less than the margin {} m",
+                        robots.0,
+                        robots.1,
+                        Num(*clearance),
+                        Num(*t),
+                        Num(*margin)
                     )
                 }
             }
