@@ -659,9 +659,21 @@ fn wire_of(dir: &std::path::Path) -> anyhow::Result<Vec<u8>> {
         .map_err(anyhow::Error::msg)
 }
 
+/// The wire bytes of DIR/schedule.json, decoded again and checked by the shared schedule
+/// checker (what `paracord-exec` will check): a schedule that fails is refused.
+fn checked_wire_of(dir: &std::path::Path) -> anyhow::Result<Vec<u8>> {
+    let file = dir.join("schedule.json");
+    let bytes = wire_of(dir)?;
+    let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
+    let refused = || format!("{}: refusing to publish the schedule", file.display());
+    schedule.decode_from(&bytes).with_context(refused)?;
+    paracord_shared::check::check(&schedule).with_context(refused)?;
+    Ok(bytes)
+}
+
 fn run_publish(args: PublishArgs) -> Result<(), (u8, anyhow::Error)> {
     let input = |e: anyhow::Error| (EXIT_INPUT, e);
-    let bytes = wire_of(&args.dir).map_err(input)?;
+    let bytes = checked_wire_of(&args.dir).map_err(input)?;
     let stop = paracord_executor::runner::stop_on_signals();
     paracord_executor::transport::clean_stale_resources();
     let offer = paracord_executor::transport::SchedulePublisher::offer(&args.fleet, &bytes)

@@ -90,9 +90,14 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         Duration::from_secs_f64(args.schedule_timeout),
     )?;
     let mut schedule = Box::new(Schedule::new());
-    schedule
+    // Decode and check before opening any port: a refused schedule moves nothing.
+    let verdict = schedule
         .decode_from(&bytes)
-        .context("rejected the schedule; no robot was moved")?;
+        .map_err(|e| e.to_string())
+        .and_then(|()| paracord_shared::check::check(&schedule).map_err(|e| e.to_string()));
+    if let Err(reason) = verdict {
+        bail!("rejected the schedule: {reason}; no robot was moved");
+    }
     let names: Vec<String> = schedule.names.iter().map(|n| n.to_string()).collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
     eprintln!(
