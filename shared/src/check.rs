@@ -25,8 +25,8 @@
 //! curvature is at most `K` moves at most `(1 + R K)` metres per metre of path, so a state
 //! with clearance `c > margin` keeps the margin for every state whose motions `δ_i` satisfy
 //! `(1 + R_i K_i) δ_i + (1 + R_j K_j) δ_j <= c - margin` for every pair. The work is
-//! bounded: at most [`MAX_CHECKS`] states are checked, and a schedule that would need more
-//! is refused ([`CheckError::TooMuchWork`]).
+//! bounded: at most [`MAX_CHECKS`] pair checks (states times pairs of robots), and a
+//! schedule that would need more is refused ([`CheckError::TooMuchWork`]).
 //!
 //! The planner keeps the margin along the whole continuous schedule (its check points keep
 //! `margin` plus an inflation that covers the motion between them), so every plan it
@@ -42,8 +42,11 @@ use crate::limits::{self, Range};
 use crate::wire::{Schedule, MAX_KNOTS, MAX_NAME};
 use crate::MAX_ROBOTS;
 
-/// Largest number of coordination states the collision walk checks.
-pub const MAX_CHECKS: usize = 1_000_000;
+/// Largest number of pair checks of the collision walk: states checked times pairs of
+/// robots (a state of a 32-robot fleet counts 496). The shipped and generated plans need a
+/// few hundred states; a walk that needs more than this is refused, and the budget bounds
+/// the time of a refusal to about a second.
+pub const MAX_CHECKS: usize = 2_000_000;
 /// Tolerance on positions at the start and the end of the paths, m (the decoded paths are
 /// rebuilt from their segments and may differ from the planner's in the last bits).
 pub const POSITION_TOLERANCE: f64 = 1e-6;
@@ -203,7 +206,7 @@ pub enum CheckError {
         /// The schedule's margin, m.
         margin: f64,
     },
-    /// Checking the collisions would take more than [`MAX_CHECKS`] states.
+    /// Checking the collisions would take more than [`MAX_CHECKS`] pair checks.
     TooMuchWork {
         /// The knot whose leg the budget ran out on.
         knot: usize,
@@ -356,8 +359,8 @@ impl fmt::Display for CheckError {
             }
             CheckError::TooMuchWork { knot } => write!(
                 f,
-                "checking the collisions needs more than {MAX_CHECKS} states (ran out on the \
-                 leg from knot {knot})"
+                "checking the collisions needs more than {MAX_CHECKS} pair checks (states \
+                 times pairs of robots; ran out on the leg from knot {knot})"
             ),
         }
     }
@@ -370,7 +373,8 @@ impl core::error::Error for CheckError {}
 pub struct Checked {
     /// Coordination states the collision walk checked.
     pub checks: usize,
-    /// The smallest clearance at those states, m.
+    /// The smallest clearance at those states, m (the strides between them are proven to
+    /// keep the margin or are at most `step / 10` long).
     pub min_clearance: f64,
 }
 
@@ -590,8 +594,9 @@ fn check_collisions(s: &Schedule) -> Result<Checked, CheckError> {
     };
     let mut x = [0.0f64; MAX_ROBOTS];
     // Checks the state `x` at time `t` of the leg from knot `k`; returns its clearance.
+    let pairs = m * (m - 1) / 2;
     let at = |x: &[f64], k: usize, t: f64, out: &mut Checked| -> Result<f64, CheckError> {
-        if out.checks >= MAX_CHECKS {
+        if (out.checks + 1).saturating_mul(pairs) > MAX_CHECKS {
             return Err(CheckError::TooMuchWork { knot: k });
         }
         out.checks += 1;
@@ -782,7 +787,8 @@ mod tests {
     #[test]
     fn a_walk_that_needs_too_many_checks_is_refused() {
         // A and B drive 1000 m side by side 1e-7 m beyond the margin with the finest step:
-        // no stride is proven, so the walk needs 10^7 strides of step / 10 = 0.1 mm.
+        // no stride is proven, so the walk needs 10^7 strides of step / 10 = 0.1 mm, more
+        // than the budget allows.
         let robots = [
             robot("A", [0.0, 0.0], 0.0, 1000.0),
             robot("B", [0.0, 0.7 + 1e-7], 0.0, 1000.0),
@@ -791,9 +797,67 @@ mod tests {
         let s = schedule(&robots, &knots, 0.001, 0.5);
         let e = check(&s).unwrap_err();
         assert_eq!(e, CheckError::TooMuchWork { knot: 0 });
-        assert!(e.to_string().contains("more than 1000000 states"), "{e}");
+        assert!(
+            e.to_string().contains("more than 2000000 pair checks"),
+            "{e}"
+        );
         // With the margin 0.4 m below the clearance the strides are proven and long.
         let ok = check(&schedule(&robots, &knots, 0.001, 0.1)).unwrap();
         assert!(ok.checks < 10_000, "{ok:?}");
+    }
+
+    /// The smallest clearance along the schedule at points `h` apart for the fastest robot.
+    fn dense_min(s: &Schedule, h: f64) -> f64 {
+        let fleet = s.fleet();
+        let mut best = f64::INFINITY;
+        for w in s.knots.windows(2) {
+            let (a, b) = (&w[0].s, &w[1].s);
+            let longest = (b[0] - a[0]).abs().max((b[1] - a[1]).abs());
+            let n = ((longest / h).ceil() as usize).max(1);
+            for j in 0..=n {
+                let f = j as f64 / n as f64;
+                let x = [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f];
+                best = best.min(fleet.closest(&x).clearance);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn proven_strides_never_skip_what_dense_sampling_finds() {
+        // B crosses A's line while A drives through, at many offsets in time: some pass,
+        // some do not. Whatever the checker accepts keeps the margin at points 2 mm apart,
+        // but for what the fine strides (step / 10 = 5 mm) may miss between two of them.
+        let (step, margin) = (0.05, 0.1);
+        let (mut passed, mut refused) = (0, 0);
+        for k in 0..60 {
+            let wait = 40.0 + 0.25 * k as f64;
+            let knots = [
+                (0.0, [0.0, 0.0]),
+                (wait, [wait, 0.0]),
+                (wait + 10.0, [wait + 10.0, 10.0]),
+                (110.0, [100.0, 10.0]),
+            ];
+            let s = schedule(&crossing(), &knots, step, margin);
+            let dense = dense_min(&s, 0.002);
+            match check(&s) {
+                Ok(c) => {
+                    passed += 1;
+                    assert!(
+                        dense >= margin - step / 10.0,
+                        "wait {wait}: {c:?}, dense {dense}"
+                    );
+                }
+                Err(CheckError::Collision { clearance, .. }) => {
+                    refused += 1;
+                    assert!(dense <= clearance + 1e-12, "wait {wait}: dense {dense}");
+                }
+                Err(e) => panic!("wait {wait}: {e}"),
+            }
+        }
+        assert!(
+            passed > 5 && refused > 5,
+            "{passed} passed, {refused} refused"
+        );
     }
 }
