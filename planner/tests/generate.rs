@@ -1,13 +1,17 @@
 //! Generated scenarios: they load as ordinary scenario files, keep every start and goal off
 //! the other robots' paths, and plan, up to 32 robots, into plans that pass the independent
-//! check at ten times the planner's resolution. The same seed gives the same file.
+//! check at ten times the planner's resolution and the schedule checker of `paracord publish`
+//! and `paracord-exec`. The same seed gives the same file.
 
 use std::path::Path;
 
+use paracord_planner::export::schedule_wire;
 use paracord_planner::generate::{scenario, Layout};
 use paracord_planner::scenario::Scenario;
 use paracord_planner::space::Space;
 use paracord_planner::verify::verify;
+use paracord_shared::check::check;
+use paracord_shared::wire::Schedule;
 
 fn load(text: &str, name: &str) -> Scenario {
     let dir = tempfile::tempdir().unwrap();
@@ -64,9 +68,21 @@ fn generated_scenarios_plan_and_verify_up_to_32_robots() {
             }
             let out = paracord_planner::plan(&sc, &mut |_| {})
                 .unwrap_or_else(|e| panic!("{} with {m} robots: {e}", layout.name()));
+            let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
             for sol in [&out.time_only, &out.time_safety] {
                 verify(&out.space, &sol.plan)
                     .unwrap_or_else(|e| panic!("{} with {m} robots: {e}", layout.name()));
+                // The schedule checker of publish and paracord-exec accepts it too.
+                let bytes = schedule_wire(&names, &out.space, &sol.plan, sc.dt).unwrap();
+                let mut s = Box::new(Schedule::new());
+                s.decode_from(&bytes).unwrap();
+                let checked = check(&s).unwrap_or_else(|e| {
+                    panic!(
+                        "{} with {m} robots: the checker refuses: {e}",
+                        layout.name()
+                    )
+                });
+                eprintln!("{} with {m} robots: {checked:?}", layout.name());
             }
             // No plan is faster than the slowest robot driving alone at top speed.
             let lower = out

@@ -88,6 +88,17 @@ fn scenario_toml(robots: &[RobotGen], seed: u64, allow_reverse: bool) -> String 
     t
 }
 
+/// The schedule checker of `paracord publish` and `paracord-exec` on the plan's bytes.
+fn checked(sc: &Scenario, space: &Space, plan: &Plan) -> Result<(), String> {
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    let bytes = paracord_planner::export::schedule_wire(&names, space, plan, sc.dt)?;
+    let mut s = Box::new(paracord_shared::wire::Schedule::new());
+    s.decode_from(&bytes).map_err(|e| e.to_string())?;
+    paracord_shared::check::check(&s)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
 
@@ -104,6 +115,9 @@ proptest! {
         for sol in [&outcome.time_only, &outcome.time_safety] {
             if let Err(e) = verify(&outcome.space, &sol.plan) {
                 return Err(TestCaseError::fail(format!("{e}\nscenario:\n{text}")));
+            }
+            if let Err(e) = checked(&sc, &outcome.space, &sol.plan) {
+                return Err(TestCaseError::fail(format!("the checker refuses: {e}\nscenario:\n{text}")));
             }
             prop_assert!(sol.metrics.min_clearance >= sc.params.margin - TOL);
             prop_assert!(sol.metrics.max_potential <= sc.params.safety.u_max);
@@ -232,6 +246,10 @@ fn reversing_allowed_still_keeps_every_property_but_direction() {
         assert!((top - 1.0).abs() < 1e-9);
     }
     assert!(out.time_safety.metrics.min_clearance >= sc.params.margin - TOL);
+    // Backwards legs within the top speeds are legitimate: the checker accepts them.
+    for sol in [&out.time_only, &out.time_safety] {
+        checked(&sc, &out.space, &sol.plan).unwrap();
+    }
 }
 
 /// Every plan of the shipped paper scenarios over several sample counts and seeds passes
@@ -251,6 +269,9 @@ fn paper_scenarios_verify_over_samples_and_seeds() {
                 for sol in [&out.time_only, &out.time_safety] {
                     verify(&out.space, &sol.plan)
                         .unwrap_or_else(|e| panic!("{name}, n = {samples}, seed {seed}: {e}"));
+                    checked(&sc, &out.space, &sol.plan).unwrap_or_else(|e| {
+                        panic!("{name}, n = {samples}, seed {seed}: the checker refuses: {e}")
+                    });
                 }
             }
         }
