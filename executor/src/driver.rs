@@ -92,6 +92,9 @@ impl Driver {
         schedule
             .decode_from(&bytes)
             .map_err(|e| DriverError::Schedule(e.to_string()))?;
+        // The same check as the executor's: a driver never follows a plan that collides.
+        paracord_shared::check::check(&schedule)
+            .map_err(|e| DriverError::Schedule(e.to_string()))?;
         let Some(index) = schedule.names.iter().position(|n| n.as_str() == robot) else {
             return Err(DriverError::UnknownRobot {
                 robot: robot.to_string(),

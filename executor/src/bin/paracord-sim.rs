@@ -141,6 +141,8 @@ fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
     schedule
         .decode_from(&bytes)
         .map_err(|e| format!("the fleet's schedule is invalid: {e}"))?;
+    paracord_shared::check::check(&schedule)
+        .map_err(|e| format!("the fleet's schedule is refused: {e}"))?;
     let index = schedule
         .names
         .iter()
