@@ -262,7 +262,12 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
         causes.extend(out.hold_starts.iter().map(|h| h.cause));
         modes.extend(modes_of(&out));
     }
-    let all: BTreeSet<&str> = HoldCause::NAMES.into_iter().collect();
+    // `replaced` is the link's verdict on a second driver process; lockstep runs have one
+    // in-process driver per robot. It is reached in tests/monitor.rs and tests/roles.rs.
+    let all: BTreeSet<&str> = HoldCause::NAMES
+        .into_iter()
+        .filter(|n| *n != "replaced")
+        .collect();
     assert_eq!(causes, all);
     let all_modes: BTreeSet<&str> = ["run", "slow", "hold", "stop"].into_iter().collect();
     assert_eq!(modes, all_modes);

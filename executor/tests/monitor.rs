@@ -462,6 +462,12 @@ fn every_hold_cause_and_every_mode_is_reached_by_name() {
         exec.cycle(t(0), &near(&sch));
         note(&exec);
     }
+    // replaced (the link marks reports from a second driver process).
+    let mut exec = executor(&sch);
+    let mut second = ok(1, 1);
+    second.status = DriverStatus::Replaced as u32;
+    exec.cycle(t(0), &[Some(ok(0, 0)), Some(second)]);
+    note(&exec);
     // stopped.
     let mut exec = executor(&sch);
     exec.stop();
@@ -580,4 +586,94 @@ fn a_robot_at_the_end_of_its_path_still_moves_on_in_the_stopping_prediction() {
             "v = {v}: {hold:?}"
         );
     }
+}
+
+#[test]
+fn a_robot_whose_reports_came_from_another_driver_holds_the_fleet_for_the_rest_of_the_run() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let mut exec = executor(&sch);
+    let (hold, _) = run(&mut exec, 5, |k, t| {
+        let mut b = at(&sch, 1, k + 1, t, 0.0, 0.0);
+        if k == 2 {
+            b.status = DriverStatus::Replaced as u32;
+        }
+        [Some(at(&sch, 0, k + 1, t, 0.0, 0.0)), Some(b)]
+    });
+    assert_eq!(hold, Some(HoldCause::Replaced(1)));
+    // Good reports afterwards do not end it.
+    let (hold, mode) = run(&mut exec, 50, |k, t| {
+        [
+            Some(at(&sch, 0, k + 10, t, 0.0, 0.0)),
+            Some(at(&sch, 1, k + 10, t, 0.0, 0.0)),
+        ]
+    });
+    assert_eq!((hold, mode), (Some(HoldCause::Replaced(1)), Mode::Hold));
+}
+
+#[test]
+fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one_is() {
+    // R0 drives 0 to 10 s while R1 waits; R1 then drives.
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let t0 = 1_000_000_000;
+    // At the start: plan time 0.
+    let mut waiting = executor(&sch);
+    waiting.cycle(
+        t0,
+        &[
+            Some(at(&sch, 0, 1, t0, 0.0, 0.0)),
+            Some(at(&sch, 1, 1, t0, 0.0, 0.0)),
+        ],
+    );
+    let mut exec = executor(&sch);
+    exec.adopt_feedback(&waiting);
+    exec.start_where_robots_are();
+    assert_eq!(exec.plan_time(), 0.0);
+    // R0 at 4 m (the plan has it there at 4 s), R1 still at its start: R1 has waited
+    // there since 0 s, so the plan resumes at 0 and R0 waits for it to catch up.
+    let mut waiting = executor(&sch);
+    waiting.cycle(
+        t0,
+        &[
+            Some(at(&sch, 0, 1, t0, 4.0, 0.0)),
+            Some(at(&sch, 1, 1, t0, 0.0, 0.0)),
+        ],
+    );
+    let mut exec = executor(&sch);
+    exec.adopt_feedback(&waiting);
+    exec.start_where_robots_are();
+    assert_eq!(exec.plan_time(), 0.0);
+    // R0 at its goal and R1 2 m along: the plan has R0 there first (at about 10 s), so it
+    // resumes then and R1, ahead of the plan, waits for it.
+    let tol = Config::default().goal_tolerance;
+    let length0 = sch.paths[0].length();
+    let expected = sch.time_reaching(0, length0 - tol);
+    assert!(expected < sch.time_reaching(1, 2.0 - tol));
+    assert!((9.9..10.0).contains(&expected), "{expected}");
+    let mut waiting = executor(&sch);
+    waiting.cycle(
+        t0,
+        &[
+            Some(at(&sch, 0, 1, t0, length0, 0.0)),
+            Some(at(&sch, 1, 1, t0, 2.0, 0.0)),
+        ],
+    );
+    let mut exec = executor(&sch);
+    exec.adopt_feedback(&waiting);
+    exec.start_where_robots_are();
+    assert!(
+        (exec.plan_time() - expected).abs() < 1e-9,
+        "{} vs {expected}",
+        exec.plan_time()
+    );
+    let out = exec.cycle(
+        t0 + PERIOD,
+        &[
+            Some(at(&sch, 0, 2, t0 + PERIOD, length0, 0.0)),
+            Some(at(&sch, 1, 2, t0 + PERIOD, 2.0, 0.0)),
+        ],
+    );
+    assert_eq!(
+        out.setpoints[1].velocity, 0.0,
+        "R1 ahead of the plan must wait"
+    );
 }

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context};
 use clap::Parser;
 use paracord_executor::clock::{Clock, MonotonicClock};
-use paracord_executor::control::{Config, Executor, HoldCause};
+use paracord_executor::control::{Config, Executor};
 use paracord_executor::runner::{
     apply_rt, sleep_until_or_stop, stop_on_signals, stop_requested, summary, Ending, Loop,
     RtSettings,
@@ -148,9 +148,9 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     let mut deadline = clock.now_ns();
     loop {
         lp.cycle(&mut waiting, &mut ports, &clock);
-        match waiting.hold() {
-            Some(HoldCause::NoFeedback(_)) | Some(HoldCause::StaleFeedback(_)) => {}
-            _ => break,
+        // Every driver has reported on this run (whatever else holds the fleet then).
+        if waiting.silent_robots(clock.now_ns()).is_empty() {
+            break;
         }
         if stop.load(std::sync::atomic::Ordering::Relaxed) {
             // Tell the drivers that reported so far that the run is over.
