@@ -300,3 +300,46 @@ fn a_fleet_is_removed_only_once_nothing_of_it_runs() {
         .count();
     assert_eq!(left, 0, "files of the fleet left in /dev/shm");
 }
+
+#[test]
+fn a_stray_blackboard_of_another_schedule_does_not_command_the_drivers() {
+    let fleet = fleet("stray-board");
+    // A stray program writes a setpoint blackboard for the fleet before the executor
+    // starts: robot 0 at top speed, with another schedule's identity.
+    let stray = node(&fleet, "stray").expect("node");
+    let name = ServiceName::new(&format!("paracord/{fleet}/setpoints/0000000000000001")).unwrap();
+    let board = stray
+        .service_builder(&name)
+        .blackboard_creator::<u64>()
+        .add::<Setpoint>(0, Setpoint::hold(0))
+        .create()
+        .expect("the stray blackboard");
+    let writer = board.writer_builder().create().expect("stray writer");
+    let entry = writer.entry::<Setpoint>(&0).expect("stray entry");
+    let mut driver = DriverPorts::open(&fleet, "R0", 0, SCHEDULE_ID).expect("driver");
+    for seq in 1..=5 {
+        entry.update_with_copy(Setpoint {
+            seq,
+            velocity: 2.0,
+            mode: Mode::Run as u32,
+            run_id: 99,
+            schedule_id: SCHEDULE_ID + 1,
+            ..Setpoint::hold(0)
+        });
+        assert!(
+            driver.newest_setpoint().is_none(),
+            "obeyed a stray blackboard"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The real executor appears: the driver finds its blackboard and follows it.
+    let mut exec = executor(&fleet, 1, SCHEDULE_ID);
+    let got = eventually(|| {
+        send(&mut exec, 1, 7);
+        driver.newest_setpoint()
+    })
+    .expect("the driver never found the executor");
+    assert_eq!((got.run_id, got.seq), (exec.run_id(), 7));
+    drop(entry);
+    drop(writer);
+}

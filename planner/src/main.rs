@@ -263,7 +263,7 @@ struct HilArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Control rate, Hz, in [1, 1000] (also the simulated drivers' step).
-    #[arg(long, default_value_t = 100.0, value_parser = paracord_executor::settings::flag_in(paracord_shared::limits::RATE_HZ, "Hz"))]
+    #[arg(long, default_value_t = 100.0)]
     rate: f64,
     /// Write the trace (a line per cycle) to this file.
     #[arg(long)]
@@ -299,7 +299,7 @@ struct DemoArgs {
     #[arg(long, short, default_value = "out/demo")]
     out: PathBuf,
     /// Control rate of the executor, Hz, in [1, 1000].
-    #[arg(long, default_value_t = 100.0, value_parser = paracord_executor::settings::flag_in(paracord_shared::limits::RATE_HZ, "Hz"))]
+    #[arg(long, default_value_t = 100.0)]
     rate: f64,
     /// Fleet name (default: demo-PID, unique per run).
     #[arg(long)]

@@ -225,15 +225,20 @@ fn publish_refuses_tampered_schedules_with_the_reason() {
         let (code, stderr) = publish(case, &j);
         eprintln!("{case}: exit {code:?}: {}", stderr.trim());
         assert_eq!(code, Some(1), "{case}: publish exit code\n{stderr}");
-        assert!(
-            stderr.contains("refusing to publish the schedule"),
-            "{case}: {stderr}"
-        );
+        assert!(!stderr.contains("offering"), "{case}: {stderr}");
+        // Two layers refuse: the schedule.json reader (ranges, names, positions on the
+        // paths) and, on what it lets through, the schedule checker on the decoded bytes.
+        if !stderr.contains("refusing to publish the schedule") {
+            assert!(
+                stderr.contains("schedule.json: "),
+                "{case}: neither the reader nor the checker refused:\n{stderr}"
+            );
+            continue;
+        }
         assert!(
             stderr.contains(reason),
             "{case}: {reason:?} not in\n{stderr}"
         );
-        assert!(!stderr.contains("offering"), "{case}: {stderr}");
     }
 }
 
