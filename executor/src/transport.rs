@@ -426,6 +426,14 @@ impl ExecutorPorts {
         self.run_id
     }
 
+    /// Marks the start of the run proper (after waiting for the drivers): from here on a
+    /// robot's reports must keep coming from the publisher of its first report. A driver
+    /// restarted while the executor was still waiting is not a replacement.
+    pub fn begin_run(&mut self) {
+        self.sources.iter_mut().for_each(|s| *s = None);
+        self.replaced.iter_mut().for_each(|r| *r = false);
+    }
+
     /// The alarm listener's file descriptor: readable while an alarm is pending.
     pub fn alarm_fd(&self) -> std::os::fd::RawFd {
         // SAFETY: the descriptor stays open as long as the listener, which `self` owns; it

@@ -210,6 +210,24 @@ fn reports_from_a_second_publisher_mid_run_are_marked_replaced() {
 }
 
 #[test]
+fn a_driver_restarted_before_the_run_begins_is_not_a_replacement() {
+    let fleet = fleet("restart-waiting");
+    let mut exec = executor(&fleet, 1, SCHEDULE_ID);
+    let mut first = DriverPorts::open(&fleet, "R0", 0, SCHEDULE_ID).expect("driver");
+    let _ = first.newest_setpoint();
+    first.send_feedback(report(0, 1, DriverStatus::Ok));
+    assert!(counted(&mut exec, 1, 0).is_some());
+    drop(first);
+    let mut second = DriverPorts::open(&fleet, "R0", 0, SCHEDULE_ID).expect("second driver");
+    let _ = second.newest_setpoint();
+    // The executor was still waiting for its drivers: the run begins now.
+    exec.begin_run();
+    second.send_feedback(report(0, 2, DriverStatus::Ok));
+    let fb = counted(&mut exec, 1, 0).expect("the second driver's report");
+    assert_eq!((fb.seq, fb.status), (2, DriverStatus::Ok as u32));
+}
+
+#[test]
 fn a_new_executor_takes_over_and_drivers_join_it_once_the_old_run_is_quiet() {
     let fleet = fleet("takeover");
     let mut driver = DriverPorts::open(&fleet, "R0", 0, SCHEDULE_ID).expect("driver");

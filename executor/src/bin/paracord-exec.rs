@@ -180,6 +180,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         names.len(),
         t0.elapsed().as_secs_f64()
     );
+    ports.begin_run();
     let mut exec = Executor::new(schedule, config)?;
     exec.adopt_feedback(&waiting);
     // After a crash of an earlier executor the robots stand part way: resume there.
