@@ -115,4 +115,6 @@ fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
     );
     assert_eq!(alarm_cycles, 1, "one alarm, one extra cycle");
     assert!(holds.contains(&HoldCause::DriverFault(0)), "{holds:?}");
+    drop(drivers);
+    let _ = paracord_executor::transport::remove_fleet(&fleet);
 }

@@ -326,6 +326,9 @@ impl Capture {
 /// exit, then SIGKILL; the process is always reaped, so nothing a test starts outlives it.
 pub struct Proc {
     name: String,
+    /// The fleet of its `--fleet` flag, if any: removed from shared memory when the last
+    /// process of it is dropped.
+    fleet: Option<String>,
     child: Child,
     status: Option<ExitStatus>,
     stdout: Capture,
@@ -346,8 +349,17 @@ impl Proc {
             .unwrap_or_else(|e| panic!("cannot start {name}: {e}"));
         let stdout = Capture::start(child.stdout.take().expect("piped stdout"));
         let stderr = Capture::start(child.stderr.take().expect("piped stderr"));
+        let args: Vec<String> = cmd
+            .get_args()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect();
+        let fleet = args
+            .iter()
+            .position(|a| a == "--fleet")
+            .and_then(|i| args.get(i + 1).cloned());
         Proc {
             name: name.to_string(),
+            fleet,
             child,
             status: None,
             stdout,
@@ -496,6 +508,11 @@ impl Drop for Proc {
         }
         if self.group_alive() {
             self.signal_group(libc::SIGKILL);
+        }
+        // Nothing of the fleet left running: leave nothing of it in shared memory (a no-op
+        // while another process of the fleet lives).
+        if let Some(fleet) = &self.fleet {
+            let _ = paracord_executor::transport::remove_fleet(fleet);
         }
     }
 }
