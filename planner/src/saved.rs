@@ -315,8 +315,23 @@ pub fn read_schedule(file: &FsPath) -> Result<Saved, ReadError> {
         message,
     };
     let text = read_bounded(file, MAX_FILE_BYTES).map_err(err)?;
+    parse_schedule(&text, file)
+}
+
+/// Parses and checks the text of a `schedule.json` (as [`read_schedule`] does after reading
+/// the file); `file` names it in errors.
+pub fn parse_schedule(text: &str, file: &FsPath) -> Result<Saved, ReadError> {
+    let err = |message: String| ReadError {
+        file: file.to_path_buf(),
+        message,
+    };
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(err(format!(
+            "larger than {MAX_FILE_BYTES} bytes: not a paracord output"
+        )));
+    }
     let f: File =
-        serde_json::from_str(&text).map_err(|e| err(format!("not a paracord schedule: {e}")))?;
+        serde_json::from_str(text).map_err(|e| err(format!("not a paracord schedule: {e}")))?;
     if f.format != FORMAT || f.version != FORMAT_VERSION {
         return Err(err(format!(
             "format {} version {} is not {FORMAT} version {FORMAT_VERSION}",
