@@ -454,9 +454,12 @@ impl Ctx<'_> {
             return String::new();
         };
         let key = line[..eq].trim_end();
+        // After the last character that cannot be in a bare key (which may be wider than
+        // one byte).
         let start = key
-            .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
-            .map_or(0, |i| i + 1);
+            .char_indices()
+            .rfind(|&(_, c)| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+            .map_or(0, |(i, c)| i + c.len_utf8());
         key[start..].to_string()
     }
 
