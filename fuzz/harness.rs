@@ -14,8 +14,11 @@ use std::path::Path;
 use paracord_executor::sim::Model;
 use paracord_shared::wire::{checksum, Schedule, CHECKSUM_LEN};
 
+/// A target: whether it accepted the input.
+pub type Target = fn(&[u8]) -> bool;
+
 /// The targets, by the name of their directory in `fuzz/corpus` and `fuzz/regressions`.
-pub const TARGETS: [(&str, fn(&[u8]) -> bool); 5] = [
+pub const TARGETS: [(&str, Target); 5] = [
     ("scenario", scenario),
     ("fault_script", fault_script),
     ("runtime_settings", runtime_settings),

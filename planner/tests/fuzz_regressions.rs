@@ -35,7 +35,7 @@ fn files(dir: &Path, prefix: &str) -> Vec<PathBuf> {
 }
 
 /// Runs `target` on `file`; the failure, if any, as a message.
-fn replay(name: &str, target: fn(&[u8]) -> bool, file: &Path) -> Result<bool, String> {
+fn replay(name: &str, target: harness::Target, file: &Path) -> Result<bool, String> {
     let data = std::fs::read(file).unwrap();
     let t0 = Instant::now();
     let r = std::panic::catch_unwind(|| target(&data));
