@@ -234,10 +234,9 @@ mod floor {
     /// The ends of one side: publish on `out`, subscribe to `inp`, notify `out`'s event,
     /// listen on `inp`'s.
     pub(super) fn open(tag: &str, out: &str, inp: &str) -> Result<Ends, BenchError> {
-        set_log_level_from_env_or(LogLevel::Error);
-        let node = NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
+        // The fleet's own directory and prefix, never a configuration file, as every
+        // paracord node (the floor's services live in the fleet `floor-TAG`).
+        let node = paracord_executor::transport::node(&format!("floor-{tag}"), "floor")
             .map_err(e("node"))?;
         let service = |tail: &str| -> Result<_, BenchError> {
             node.service_builder(&name(tag, tail)?)
@@ -441,6 +440,8 @@ pub fn floor(
     bye.seq = u64::MAX;
     floor::send(&ends, bye, notify);
     peer.finish(Duration::from_secs(5))?;
+    drop(ends);
+    let _ = paracord_executor::transport::remove_fleet(&format!("floor-{tag}"));
     Ok(FloorResult {
         wake,
         paced_hz,
@@ -725,6 +726,9 @@ pub fn delivery(
     }
     drop(link);
     peer.finish(Duration::from_secs(10))?;
+    // The run's fleets are this benchmark's own: leave nothing of them in shared memory.
+    let _ = paracord_executor::transport::remove_fleet(&fleet);
+    let _ = paracord_executor::transport::remove_fleet(&format!("floor-{fleet}"));
     let text = std::fs::read_to_string(&out).map_err(fail("the drivers wrote no results"))?;
     let drivers: DriverSide =
         serde_json::from_str(&text).map_err(fail("the drivers' results do not parse"))?;

@@ -624,6 +624,8 @@ fn reject(case: &str, bytes: &[u8]) {
         statuses += 1;
     }
     let stderr = exec.stderr();
+    drop((offer, monitor, exec, sim));
+    let _ = paracord_executor::transport::remove_fleet(&fleet);
     eprintln!(
         "{case} ({} bytes): paracord-exec {status} after {:.2} s: {}\n  paracord-sim {sim_status}: {}",
         bytes.len(),

@@ -65,6 +65,7 @@ fn publish(case: &str, json: &Value) -> (Option<i32>, String) {
     .expect("write schedule.json");
     let fleet = fleet(&format!("publish-{case}"));
     let out = paracord(&["publish", s(dir.path()), "--fleet", &fleet, "--for", "0.5"]);
+    let _ = paracord_executor::transport::remove_fleet(&fleet);
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(
         !stderr.contains("panicked"),
@@ -292,6 +293,8 @@ fn exec_rejects(case: &str, bytes: &[u8], reason: &str) {
         statuses += 1;
     }
     let stderr = exec.stderr();
+    drop((offer, monitor, exec));
+    let _ = paracord_executor::transport::remove_fleet(&fleet);
     eprintln!("{case}: paracord-exec {status}: {}", stderr.trim());
     assert_eq!(status.code(), Some(1), "{case}: {status}\n{stderr}");
     assert!(!stderr.contains("panicked"), "{case}: {stderr}");
