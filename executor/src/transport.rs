@@ -80,15 +80,38 @@ fn service_name(fleet: &str, tail: &str) -> Result<ServiceName, TransportError> 
     ServiceName::new(&name).map_err(err(&format!("invalid service name {name:?}")))
 }
 
+static CONFIGS: std::sync::Mutex<Vec<(String, Config)>> = std::sync::Mutex::new(Vec::new());
+
+/// The fleet's iceoryx2 configuration, prepared and checked by [`isolation::config`]. Every
+/// node is created with a fresh check ([`node`]); listing and cleaning (drivers look for a
+/// new executor every [`SCAN_PERIOD`] while they have none, and one process may drive many
+/// robots) reuse the process's last checked one.
 fn fleet_config(fleet: &str) -> Result<Config, TransportError> {
-    isolation::config(fleet).map_err(|e| TransportError(e.to_string()))
+    if let Some((_, c)) = CONFIGS
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .iter()
+        .find(|(f, _)| f == fleet)
+    {
+        return Ok(c.clone());
+    }
+    checked_config(fleet)
+}
+
+/// [`isolation::config`], remembered for [`fleet_config`].
+fn checked_config(fleet: &str) -> Result<Config, TransportError> {
+    let config = isolation::config(fleet).map_err(|e| TransportError(e.to_string()))?;
+    let mut cache = CONFIGS.lock().unwrap_or_else(|e| e.into_inner());
+    cache.retain(|(f, _)| f != fleet);
+    cache.push((fleet.to_string(), config.clone()));
+    Ok(config)
 }
 
 /// Creates a node of `fleet` named `name` that leaves signal handling to the process,
 /// with the fleet's own directory and prefix ([`crate::isolation`]).
 pub fn node(fleet: &str, name: &str) -> Result<Node<ipc::Service>, TransportError> {
     set_log_level_from_env_or(LogLevel::Error);
-    let config = fleet_config(fleet)?;
+    let config = checked_config(fleet)?;
     let node_name = NodeName::new(name).map_err(err("invalid node name"))?;
     let node = NodeBuilder::new()
         .name(&node_name)
@@ -509,6 +532,25 @@ fn board_name(fleet: &str, run_id: u64) -> Result<ServiceName, TransportError> {
     service_name(fleet, &format!("setpoints/{run_id:016x}"))
 }
 
+/// The names of `fleet`'s setpoint blackboards still in shared memory, after removing what
+/// dead processes left (a dead executor's writer counts until then). One scan per fleet
+/// and [`SCAN_PERIOD`] serves every reader of the process.
+fn scan_boards(fleet: &str) -> Vec<String> {
+    type Scans = Vec<(String, Instant, Vec<String>)>;
+    static SCANS: std::sync::Mutex<Scans> = std::sync::Mutex::new(Vec::new());
+    let mut scans = SCANS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, at, names)) = scans.iter().find(|(f, _, _)| f == fleet) {
+        if at.elapsed().as_secs_f64() < SCAN_PERIOD {
+            return names.clone();
+        }
+    }
+    clean_stale_resources(fleet);
+    let names = boards(fleet);
+    scans.retain(|(f, _, _)| f != fleet);
+    scans.push((fleet.to_string(), Instant::now(), names.clone()));
+    names
+}
+
 /// The names of `fleet`'s setpoint blackboards still in shared memory.
 fn boards(fleet: &str) -> Vec<String> {
     let Ok(config) = fleet_config(fleet) else {
@@ -597,8 +639,7 @@ impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
             return false;
         }
         self.last_scan = Some(Instant::now());
-        // A dead executor's writer counts until its resources are removed.
-        clean_stale_resources(fleet);
+        let names = scan_boards(fleet);
         if self
             .board
             .as_ref()
@@ -606,7 +647,7 @@ impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
         {
             self.release();
         }
-        for name in boards(fleet) {
+        for name in names {
             if self.name.as_deref() == Some(name.as_str()) {
                 continue;
             }
