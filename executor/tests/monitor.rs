@@ -628,6 +628,10 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
     exec.adopt_feedback(&waiting);
     exec.start_where_robots_are();
     assert_eq!(exec.plan_time(), 0.0);
+    // Its setpoints go on numbering from the waiting one's (drivers order them by number).
+    let waited = waiting.output().setpoints[0].seq;
+    let first = exec.cycle(t0 + PERIOD, &[None, None]).setpoints[0].seq;
+    assert_eq!(first, waited + 1);
     // R0 at 4 m (the plan has it there at 4 s), R1 still at its start: R1 has waited
     // there since 0 s, so the plan resumes at 0 and R0 waits for it to catch up.
     let mut waiting = executor(&sch);

@@ -331,6 +331,9 @@ impl Executor {
         self.fresh_ns = other.fresh_ns;
         self.implausible = other.implausible;
         self.replaced = other.replaced;
+        // Setpoint numbers go on from the waiting one's: a driver that orders setpoints by
+        // number must not take the run's first ones for stale.
+        self.seq = other.seq;
     }
 
     /// Starts plan time where the robots are: at the earliest time at which the plan has

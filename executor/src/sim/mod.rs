@@ -268,6 +268,8 @@ pub struct SimRobot {
     command: f64,
     last_setpoint_ns: Option<u64>,
     last_setpoint_seq: u64,
+    /// The run of that setpoint.
+    last_setpoint_run: u64,
     start_ns: Option<u64>,
     last_ns: Option<u64>,
     seq: u64,
@@ -301,6 +303,7 @@ impl SimRobot {
             command: 0.0,
             last_setpoint_ns: None,
             last_setpoint_seq: 0,
+            last_setpoint_run: 0,
             start_ns: None,
             last_ns: None,
             seq: 0,
@@ -406,9 +409,12 @@ impl SimRobot {
 
     /// Takes a setpoint received at `now_ns`.
     pub fn apply(&mut self, now_ns: u64, sp: &Setpoint) {
-        if sp.seq <= self.last_setpoint_seq && self.last_setpoint_ns.is_some() {
+        // Numbers order the setpoints of one run; a new run (a new executor) starts afresh.
+        let same_run = sp.run_id == self.last_setpoint_run;
+        if same_run && sp.seq <= self.last_setpoint_seq && self.last_setpoint_ns.is_some() {
             return;
         }
+        self.last_setpoint_run = sp.run_id;
         let runs = matches!(Mode::from_code(sp.mode), Some(Mode::Run) | Some(Mode::Slow));
         let command = if runs && sp.velocity.is_finite() {
             sp.velocity.clamp(-self.max_speed, self.max_speed)

@@ -375,3 +375,26 @@ fn validate_names_the_bad_parameter() {
     };
     assert!(bad.validate().unwrap_err().starts_with("accel = NaN"));
 }
+
+#[test]
+fn a_new_run_numbers_its_setpoints_afresh_and_the_robot_follows_them() {
+    let mut d = Drive::new(straight(), 1.0, uni());
+    d.run(0.5, 1.0, |_| {});
+    assert!(d.robot.v() > 0.45, "v = {}", d.robot.v());
+    // A stale setpoint of the same run is ignored...
+    let stale = setpoint(d.seq - 1, 0.0, Mode::Hold);
+    d.robot.apply(d.now, &stale);
+    for _ in 0..10 {
+        d.step(None);
+    }
+    assert!(d.robot.v() > 0.45, "a stale setpoint was applied: v = {}", d.robot.v());
+    // ...but the next executor's run starts again at 1, and is followed.
+    let mut hold = setpoint(1, 0.0, Mode::Hold);
+    hold.run_id = 2;
+    d.robot.apply(d.now, &hold);
+    // (35 steps: within the watchdog of the last setpoint of the first run.)
+    for _ in 0..35 {
+        d.step(None);
+    }
+    assert!(d.robot.v().abs() < 0.05, "the new run's hold was ignored: v = {}", d.robot.v());
+}
