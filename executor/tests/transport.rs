@@ -13,31 +13,8 @@ use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoin
 /// The identity of the (pretend) schedule both ends follow.
 const SCHEDULE_ID: u64 = 0x5eed;
 
-/// A fleet name unique to the test and process; its files are removed when it goes (it
-/// is declared before the ports, so it goes after them).
-struct FleetName(String);
-
-impl std::ops::Deref for FleetName {
-    type Target = str;
-    fn deref(&self) -> &str {
-        &self.0
-    }
-}
-
-impl std::fmt::Display for FleetName {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl Drop for FleetName {
-    fn drop(&mut self) {
-        let _ = paracord_executor::transport::remove_fleet(&self.0);
-    }
-}
-
-fn fleet(tag: &str) -> FleetName {
-    FleetName(format!("transport-{tag}-{}", std::process::id()))
+fn fleet(tag: &str) -> common::FleetName {
+    common::FleetName::new("transport", tag)
 }
 
 fn names(m: usize) -> Vec<String> {

@@ -387,7 +387,11 @@ fn a_new_run_numbers_its_setpoints_afresh_and_the_robot_follows_them() {
     for _ in 0..10 {
         d.step(None);
     }
-    assert!(d.robot.v() > 0.45, "a stale setpoint was applied: v = {}", d.robot.v());
+    assert!(
+        d.robot.v() > 0.45,
+        "a stale setpoint was applied: v = {}",
+        d.robot.v()
+    );
     // ...but the next executor's run starts again at 1, and is followed.
     let mut hold = setpoint(1, 0.0, Mode::Hold);
     hold.run_id = 2;
@@ -396,5 +400,9 @@ fn a_new_run_numbers_its_setpoints_afresh_and_the_robot_follows_them() {
     for _ in 0..35 {
         d.step(None);
     }
-    assert!(d.robot.v().abs() < 0.05, "the new run's hold was ignored: v = {}", d.robot.v());
+    assert!(
+        d.robot.v().abs() < 0.05,
+        "the new run's hold was ignored: v = {}",
+        d.robot.v()
+    );
 }

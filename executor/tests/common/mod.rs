@@ -137,3 +137,33 @@ pub fn report(robot: u32, seq: u64, status: DriverStatus) -> Feedback {
         ..Feedback::at_start(robot, status)
     }
 }
+
+/// A fleet name unique to the test file, the tag and the process; its files are removed
+/// when it goes (declared before the ports, it goes after them).
+pub struct FleetName(String);
+
+impl FleetName {
+    /// `FILE-TAG-PID`.
+    pub fn new(file: &str, tag: &str) -> FleetName {
+        FleetName(format!("{file}-{tag}-{}", std::process::id()))
+    }
+}
+
+impl std::ops::Deref for FleetName {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::fmt::Display for FleetName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl Drop for FleetName {
+    fn drop(&mut self) {
+        let _ = paracord_executor::transport::remove_fleet(&self.0);
+    }
+}
