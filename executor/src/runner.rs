@@ -126,6 +126,20 @@ extern "C" fn on_signal(_: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);
 }
 
+/// Parses the command line of a paracord binary. A bad flag is reported and ends the
+/// process with code 1, like every other bad input (clap's own 2 means "stopped by a
+/// signal" for these binaries); `--help` and `--version` end it with 0.
+pub fn parse_args<A: clap::Parser>() -> Result<A, std::process::ExitCode> {
+    A::try_parse().map_err(|e| {
+        let _ = e.print();
+        if e.use_stderr() {
+            std::process::ExitCode::from(1)
+        } else {
+            std::process::ExitCode::SUCCESS
+        }
+    })
+}
+
 /// Installs SIGINT and SIGTERM handlers that ask the loop to stop; returns the flag.
 ///
 /// Every wait of paracord's processes looks at the flag at least every [`STOP_SLICE_NS`]:

@@ -140,6 +140,26 @@ pub fn paracord(args: &[&str]) -> Output {
         .expect("run paracord")
 }
 
+/// `paracord plan SCENARIO --no-figures -q` into a new temporary directory; panics (with
+/// the planner's stderr) when planning fails.
+pub fn plan(scenario: &str) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let out = paracord(&[
+        "plan",
+        scenario,
+        "--out",
+        dir.path().to_str().expect("a UTF-8 temporary path"),
+        "--no-figures",
+        "-q",
+    ]);
+    assert!(
+        out.status.success(),
+        "paracord plan {scenario} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
+}
+
 /// The scenario files shipped in `config/`.
 pub fn shipped_scenarios() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(workspace().join("config"))

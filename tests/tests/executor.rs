@@ -17,7 +17,7 @@ use paracord_executor::transport::{
 };
 use paracord_shared::msg::{DriverStatus, Feedback, Mode};
 use paracord_shared::wire::Schedule;
-use paracord_tests::{exec_bin, paracord, read_schedule, shipped_scenarios, sim_bin, Proc};
+use paracord_tests::{exec_bin, plan, read_schedule, shipped_scenarios, sim_bin, Proc};
 use tempfile::TempDir;
 
 /// Driver watchdog of `paracord-sim` (its default), s.
@@ -47,25 +47,6 @@ fn s(p: &Path) -> &str {
 
 fn secs(ns: u64) -> f64 {
     ns as f64 * 1e-9
-}
-
-/// `paracord plan SCENARIO --out DIR --no-figures -q` into a new temporary directory.
-fn plan(scenario: &str) -> TempDir {
-    let dir = tempfile::tempdir().expect("temporary directory");
-    let out = paracord(&[
-        "plan",
-        scenario,
-        "--out",
-        s(dir.path()),
-        "--no-figures",
-        "-q",
-    ]);
-    assert!(
-        out.status.success(),
-        "paracord plan {scenario} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    dir
 }
 
 /// Builds every binary before a test starts its clocks.

@@ -13,25 +13,6 @@ fn fleet(tag: &str) -> String {
     format!("iso-{tag}-{}", std::process::id())
 }
 
-/// A planned scenario in a temporary directory.
-fn planned() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    let out = paracord_tests::paracord(&[
-        "plan",
-        "config/crossing-short.toml",
-        "--out",
-        dir.path().to_str().unwrap(),
-        "--no-figures",
-        "-q",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    dir
-}
-
 fn shm_files(prefix: &str) -> Vec<std::fs::DirEntry> {
     std::fs::read_dir("/dev/shm")
         .unwrap()
@@ -42,7 +23,7 @@ fn shm_files(prefix: &str) -> Vec<std::fs::DirEntry> {
 
 #[test]
 fn an_iceoryx2_config_in_the_current_directory_is_not_read() {
-    let plan = planned();
+    let plan = paracord_tests::plan("config/crossing-short.toml");
     let cwd = tempfile::tempdir().unwrap();
     std::fs::create_dir(cwd.path().join("config")).unwrap();
     let evil = format!("evil{}_", std::process::id());
@@ -88,7 +69,7 @@ fn a_shared_memory_file_of_another_user_is_refused_by_name() {
         eprintln!("skipped: giving a file to another user needs root (CI runs as root)");
         return;
     }
-    let plan = planned();
+    let plan = paracord_tests::plan("config/crossing-short.toml");
     let f = fleet("squat");
     // Another user (nobody) was first: a file of the fleet's prefix, open to all.
     let squat = format!("/dev/shm/{}squatted", isolation::prefix(&f));

@@ -10,8 +10,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use paracord_executor::transport::{clean_stale_resources, StatusMonitor};
-use paracord_tests::{exec_bin, paracord, sim_bin, Proc};
-use tempfile::TempDir;
+use paracord_tests::{exec_bin, sim_bin, Proc};
 
 /// How long a signalled process may take to exit: far more than it needs.
 const EXIT_WITHIN: Duration = Duration::from_secs(30);
@@ -132,30 +131,11 @@ fn paracord_sim_waiting_for_a_schedule_ends_on_sigterm_and_sigint() {
     }
 }
 
-/// `paracord plan config/paper-experiment.toml` into a new temporary directory.
-fn plan() -> TempDir {
-    let dir = tempfile::tempdir().expect("temporary directory");
-    let out = paracord(&[
-        "plan",
-        "config/paper-experiment.toml",
-        "--out",
-        s(dir.path()),
-        "--no-figures",
-        "-q",
-    ]);
-    assert!(
-        out.status.success(),
-        "paracord plan failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    dir
-}
-
 #[test]
 fn signals_end_the_wait_for_drivers_and_for_the_executor_and_publish_exits_0() {
     exec_bin();
     sim_bin();
-    let dir = plan();
+    let dir = paracord_tests::plan("config/paper-experiment.toml");
     let f = fleet("drivers");
     let mut publish = Proc::paracord(
         "paracord publish",

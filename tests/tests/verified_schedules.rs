@@ -27,23 +27,7 @@ fn s(p: &Path) -> &str {
 /// The paper experiment (A1 and A2 crossing), planned once per test process.
 fn planned() -> &'static TempDir {
     static DIR: OnceLock<TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("temporary directory");
-        let out = paracord(&[
-            "plan",
-            "config/paper-experiment.toml",
-            "--out",
-            s(dir.path()),
-            "--no-figures",
-            "-q",
-        ]);
-        assert!(
-            out.status.success(),
-            "paracord plan failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        dir
-    })
+    DIR.get_or_init(|| paracord_tests::plan("config/paper-experiment.toml"))
 }
 
 fn good_json() -> Value {

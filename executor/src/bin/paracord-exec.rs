@@ -280,17 +280,9 @@ fn lockstep(
 }
 
 fn main() -> ExitCode {
-    // A bad flag exits with 1 like every other bad input (clap's own 2 means a signal here).
-    let args = match Args::try_parse() {
+    let args: Args = match paracord_executor::runner::parse_args() {
         Ok(args) => args,
-        Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(1)
-            } else {
-                ExitCode::SUCCESS
-            };
-        }
+        Err(code) => return code,
     };
     match run(args) {
         Ok(Ending::Finished) => ExitCode::SUCCESS,

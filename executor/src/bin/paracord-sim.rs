@@ -234,17 +234,9 @@ const EXIT_SIGNAL: u8 = 2;
 const STOP_RAMP_NS: u64 = 2_000_000_000;
 
 fn main() -> ExitCode {
-    // A bad flag exits with 1 like every other bad input (clap's own 2 means a signal here).
-    let args = match Args::try_parse() {
+    let args: Args = match paracord_executor::runner::parse_args() {
         Ok(args) => args,
-        Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(1)
-            } else {
-                ExitCode::SUCCESS
-            };
-        }
+        Err(code) => return code,
     };
     if let Err(e) = sim_params(&args).validate() {
         eprintln!("paracord-sim {}: error: {e}", args.robot);
