@@ -1,5 +1,5 @@
 //! The fuzz targets' bodies, shared by the libFuzzer targets (`fuzz/fuzz_targets/*.rs`) and
-//! the stable regression test (`planner/tests/fuzz_regressions.rs`), which replays every
+//! the stable regression test (`tests/tests/fuzz_regressions.rs`), which replays every
 //! seed (`fuzz/corpus/TARGET/`) and every input that once crashed
 //! (`fuzz/regressions/TARGET/`) through the same function.
 //!
@@ -72,20 +72,16 @@ pub fn runtime_settings(data: &[u8]) -> bool {
     paracord_executor::settings::parse(text, Path::new("fuzz.toml")).is_ok()
 }
 
-/// A `schedule.json`: `saved::parse_schedule`, then what `paracord publish` does with it
-/// (encode for shared memory, decode again, check).
+/// A `schedule.json`: what `paracord report` reads (`saved::parse_schedule`) and what
+/// `paracord publish` does with it (`saved::parse_wire`, decode again, check).
 pub fn schedule_json(data: &[u8]) -> bool {
     let Some(text) = text(data) else { return false };
-    let Ok(saved) = paracord_planner::saved::parse_schedule(text, Path::new("schedule.json"))
-    else {
+    let file = Path::new("schedule.json");
+    let read = paracord_planner::saved::parse_schedule(text, file).is_ok();
+    let Ok(bytes) = paracord_planner::saved::parse_wire(text, file) else {
         return false;
     };
-    let Ok(bytes) =
-        paracord_planner::export::schedule_wire(&saved.names, &saved.space, &saved.plan, saved.dt)
-    else {
-        return false;
-    };
-    decode_and_check(&bytes)
+    read && decode_and_check(&bytes)
 }
 
 /// The shared-memory schedule: `Schedule::decode_from`, then `check::check` on what

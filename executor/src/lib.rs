@@ -10,16 +10,33 @@
 //! setpoint and feedback exchange as traits), [`transport`] (iceoryx2) and [`sockets`]
 //! (UDP and Unix sockets, for comparison), and the loop around them ([`runner`]).
 
+//!
+//! With the default feature `harness`, also what runs paracord without real robots:
+//! [`sim`] (the simulated robot), [`faults`] (fault scripts), [`lockstep`] (the
+//! hardware-in-the-loop harness on a simulated clock), [`orchestrate`] (the demo's and
+//! hardware-in-the-loop runs' child processes) and [`latency`] (the latency benchmark). A
+//! driver needs none of it: `default-features = false` leaves the driver API ([`driver`],
+//! [`link`]) and the transports.
+
 pub mod clock;
 pub mod control;
 pub mod driver;
-pub mod faults;
+pub mod exit;
 pub mod isolation;
 pub mod link;
-pub mod lockstep;
 pub mod runner;
 pub mod settings;
-pub mod sim;
 pub mod sockets;
 pub mod trace;
 pub mod transport;
+
+#[cfg(feature = "harness")]
+pub mod faults;
+#[cfg(feature = "harness")]
+pub mod latency;
+#[cfg(feature = "harness")]
+pub mod lockstep;
+#[cfg(feature = "harness")]
+pub mod orchestrate;
+#[cfg(feature = "harness")]
+pub mod sim;

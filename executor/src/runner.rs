@@ -133,7 +133,7 @@ pub fn parse_args<A: clap::Parser>() -> Result<A, std::process::ExitCode> {
     A::try_parse().map_err(|e| {
         let _ = e.print();
         if e.use_stderr() {
-            std::process::ExitCode::from(1)
+            crate::exit::Exit::Input.into()
         } else {
             std::process::ExitCode::SUCCESS
         }

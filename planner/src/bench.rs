@@ -119,17 +119,7 @@ pub struct Settings {
 
 /// The median of some values (`None` for none).
 pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
-    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
+    paracord_shared::stats::median(&mut values.into_iter().collect::<Vec<f64>>())
 }
 
 fn cost(s: &Solution) -> f64 {

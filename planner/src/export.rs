@@ -9,78 +9,17 @@ use std::fmt::Write as _;
 use std::io;
 use std::path::Path as FsPath;
 
-use paracord_shared::path::Segment;
-use serde::Serialize;
+use paracord_shared::footprint::Footprint;
+use paracord_shared::path::{Path, Segment};
+use paracord_shared::safety::SafetyParams;
+use paracord_shared::wire::{Knot, Schedule, WireError};
 
 use crate::scenario::Scenario;
 use crate::schedule::{Metrics, Plan};
+use crate::schedule_file::{KnotEntry, PlannerEntry, RobotEntry, ScheduleFile, SegmentEntry};
 use crate::space::Space;
 
-/// Name of the format in `schedule.json`.
-pub const FORMAT: &str = "paracord-schedule";
-/// Version of the format in `schedule.json`.
-pub const FORMAT_VERSION: u32 = 1;
-
-#[derive(Serialize)]
-struct ScheduleFile<'a> {
-    scenario: &'a str,
-    dt: f64,
-    robots: Vec<RobotOut<'a>>,
-    knots: Vec<KnotOut<'a>>,
-    metrics: Metrics,
-    format: &'static str,
-    version: u32,
-    objective: &'a str,
-    mu: f64,
-    planner: PlannerOut,
-}
-
-#[derive(Serialize)]
-struct RobotOut<'a> {
-    name: &'a str,
-    max_speed: f64,
-    path_length: f64,
-    footprint: Vec<[f64; 2]>,
-    path: Vec<SegmentOut>,
-}
-
-/// A path segment as `schedule.json` holds it.
-#[derive(Serialize, serde::Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub(crate) enum SegmentOut {
-    Line {
-        start: [f64; 2],
-        heading: f64,
-        length: f64,
-    },
-    Arc {
-        center: [f64; 2],
-        radius: f64,
-        start_angle: f64,
-        turn: f64,
-    },
-}
-
-#[derive(Serialize)]
-struct KnotOut<'a> {
-    t: f64,
-    s: &'a [f64],
-}
-
-#[derive(Serialize)]
-struct PlannerOut {
-    samples: usize,
-    neighbours: usize,
-    step: f64,
-    eta: f64,
-    d_star: f64,
-    u_max: f64,
-    seed: u64,
-    margin: f64,
-    allow_reverse: bool,
-    vertices: usize,
-    edges: usize,
-}
+pub use crate::schedule_file::{FORMAT, FORMAT_VERSION};
 
 /// Roadmap size, for the record in `schedule.json`.
 #[derive(Clone, Copy, Debug)]
@@ -103,8 +42,8 @@ pub fn schedule_json(
     let robots = sc
         .robots
         .iter()
-        .map(|r| RobotOut {
-            name: &r.name,
+        .map(|r| RobotEntry {
+            name: r.name.clone(),
             max_speed: r.max_speed,
             path_length: r.path.length(),
             footprint: r.footprint.vertices().iter().map(|v| [v.x, v.y]).collect(),
@@ -118,7 +57,7 @@ pub fn schedule_json(
                         heading,
                         length,
                         ..
-                    } => SegmentOut::Line {
+                    } => SegmentEntry::Line {
                         start: [start.x, start.y],
                         heading,
                         length,
@@ -128,7 +67,7 @@ pub fn schedule_json(
                         radius,
                         start_angle,
                         turn,
-                    } => SegmentOut::Arc {
+                    } => SegmentEntry::Arc {
                         center: [center.x, center.y],
                         radius,
                         start_angle,
@@ -139,25 +78,25 @@ pub fn schedule_json(
         })
         .collect();
     let knots = (0..plan.len())
-        .map(|k| KnotOut {
+        .map(|k| KnotEntry {
             t: plan.times[k],
-            s: plan.knot(k),
+            s: plan.knot(k).to_vec(),
         })
         .collect();
     let p = &sc.params;
     let file = ScheduleFile {
-        scenario: &sc.name,
+        scenario: sc.name.clone(),
         dt: sc.dt,
         robots,
         knots,
         metrics: *metrics,
-        format: FORMAT,
+        format: FORMAT.to_string(),
         version: FORMAT_VERSION,
-        objective,
+        objective: objective.to_string(),
         mu,
-        planner: PlannerOut {
-            samples: p.samples,
-            neighbours: p.neighbours,
+        planner: PlannerEntry {
+            samples: p.samples as u64,
+            neighbours: p.neighbours as u64,
             step: p.step,
             eta: p.safety.eta,
             d_star: p.safety.d_star,
@@ -165,8 +104,8 @@ pub fn schedule_json(
             seed: p.seed,
             margin: p.margin,
             allow_reverse: p.allow_reverse,
-            vertices: size.vertices,
-            edges: size.edges,
+            vertices: size.vertices as u64,
+            edges: size.edges as u64,
         },
     };
     // Serialising plain structs of numbers and strings cannot fail.
@@ -239,73 +178,112 @@ pub fn write_atomic(path: &FsPath, text: &str) -> io::Result<()> {
     std::fs::rename(&tmp, path)
 }
 
-/// The schedule in the shared-memory encoding (see `paracord_shared::wire`): what
-/// `paracord publish` puts on the fleet's schedule service.
+/// What the shared-memory schedule is made of, borrowed from wherever it is: the planner's
+/// coordination space (`paracord plan`, `paracord hil`) or a `schedule.json` read back
+/// (`paracord publish`), so that both give the same bytes through one encoder.
+pub struct WireParts<'a> {
+    /// Robot names.
+    pub names: &'a [String],
+    /// Paths.
+    pub paths: &'a [Path],
+    /// Footprints.
+    pub footprints: &'a [Footprint],
+    /// Top speeds, m/s.
+    pub max_speeds: &'a [f64],
+    /// The safety potential's parameters.
+    pub safety: SafetyParams,
+    /// Clearance margin, m.
+    pub margin: f64,
+    /// Planner step, m.
+    pub step: f64,
+    /// The knots.
+    pub plan: &'a Plan,
+    /// Trajectory period, s.
+    pub dt: f64,
+}
+
+impl<'a> WireParts<'a> {
+    /// The parts of a plan in `space`.
+    pub fn of(names: &'a [String], space: &'a Space, plan: &'a Plan, dt: f64) -> Self {
+        WireParts {
+            names,
+            paths: &space.paths,
+            footprints: &space.footprints,
+            max_speeds: &space.max_speeds,
+            safety: space.safety,
+            margin: space.margin,
+            step: space.step,
+            plan,
+            dt,
+        }
+    }
+
+    /// The schedule in the shared-memory types of `paracord_shared::wire`.
+    pub fn schedule(&self) -> Result<Box<Schedule>, WireError> {
+        let m = self.plan.dim;
+        let robots = [
+            self.names.len(),
+            self.paths.len(),
+            self.footprints.len(),
+            self.max_speeds.len(),
+        ];
+        if robots.iter().any(|&n| n != m) {
+            return Err(WireError::RobotCount { found: m });
+        }
+        let mut s = Box::new(Schedule::new());
+        s.dt = self.dt;
+        s.safety = self.safety;
+        s.margin = self.margin;
+        s.step = self.step;
+        for (i, name) in self.names.iter().enumerate() {
+            let name =
+                heapless::String::try_from(name.as_str()).map_err(|_| WireError::BadRobot {
+                    index: i,
+                    what: "its name is longer than the 32 bytes a schedule holds",
+                })?;
+            s.names.push(name).map_err(full(m))?;
+            s.max_speeds.push(self.max_speeds[i]).map_err(full(m))?;
+            s.paths.push(self.paths[i].clone()).map_err(full(m))?;
+            s.footprints
+                .push(self.footprints[i].clone())
+                .map_err(full(m))?;
+        }
+        let plan = self.plan;
+        for k in 0..plan.len() {
+            let mut knot = Knot {
+                t: plan.times[k],
+                s: [0.0; paracord_shared::MAX_ROBOTS],
+            };
+            knot.s[..m].copy_from_slice(plan.knot(k));
+            s.knots
+                .push(knot)
+                .map_err(|_| WireError::KnotCount { found: plan.len() })?;
+        }
+        Ok(s)
+    }
+
+    /// The schedule's bytes, written by [`Schedule::encode_into`] (the one encoder of the
+    /// format): what `paracord publish` offers on the fleet's schedule service.
+    pub fn encode(&self) -> Result<Vec<u8>, WireError> {
+        let schedule = self.schedule()?;
+        let mut buf = vec![0u8; paracord_shared::wire::MAX_ENCODED];
+        let n = schedule.encode_into(&mut buf)?;
+        buf.truncate(n);
+        Ok(buf)
+    }
+}
+
+/// The error of a robot list over its capacity.
+fn full<T>(m: usize) -> impl FnOnce(T) -> WireError {
+    move |_| WireError::RobotCount { found: m }
+}
+
+/// The bytes of a plan in `space` in the shared-memory encoding (see [`WireParts`]).
 pub fn schedule_wire(
     names: &[String],
     space: &Space,
     plan: &Plan,
     dt: f64,
-) -> Result<Vec<u8>, String> {
-    use paracord_shared::wire::{WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, VERSION};
-    let m = space.dim();
-    let header = WireHeader {
-        magic: MAGIC,
-        version: VERSION,
-        robots: u16::try_from(m).map_err(|_| "too many robots".to_string())?,
-        knots: u32::try_from(plan.len()).map_err(|_| "too many knots".to_string())?,
-        dt,
-        eta: space.safety.eta,
-        d_star: space.safety.d_star,
-        u_max: space.safety.u_max,
-        margin: space.margin,
-        step: space.step,
-    };
-    let enc = |e: postcard::Error| format!("cannot encode the schedule: {e}");
-    let mut out = postcard::to_allocvec(&header).map_err(enc)?;
-    for (i, name) in names.iter().enumerate() {
-        let path = &space.paths[i];
-        let start = path.pose(0.0);
-        let mut segments = heapless::Vec::new();
-        for seg in path.segments() {
-            let w = match *seg {
-                Segment::Line { length, .. } => WireSegment::Line(length),
-                Segment::Arc { radius, turn, .. } => WireSegment::Arc(radius, turn),
-            };
-            segments
-                .push(w)
-                .map_err(|_| "too many segments".to_string())?;
-        }
-        let mut footprint = heapless::Vec::new();
-        for v in space.footprints[i].vertices() {
-            footprint
-                .push([v.x, v.y])
-                .map_err(|_| "too many footprint vertices".to_string())?;
-        }
-        let robot = WireRobot {
-            name: heapless::String::try_from(name.as_str()).map_err(|_| {
-                format!(
-                    "robot name {name:?} is longer than {} bytes",
-                    paracord_shared::wire::MAX_NAME
-                )
-            })?,
-            max_speed: space.max_speeds[i],
-            start: [start.position.x, start.position.y],
-            heading: start.heading,
-            segments,
-            footprint,
-        };
-        out.extend(postcard::to_allocvec(&robot).map_err(enc)?);
-    }
-    for k in 0..plan.len() {
-        let knot = WireKnot {
-            t: plan.times[k],
-            s: heapless::Vec::from_slice(plan.knot(k))
-                .map_err(|_| "too many robots".to_string())?,
-        };
-        out.extend(postcard::to_allocvec(&knot).map_err(enc)?);
-    }
-    let crc = paracord_shared::wire::checksum(&out);
-    out.extend(crc.to_le_bytes());
-    Ok(out)
+) -> Result<Vec<u8>, WireError> {
+    WireParts::of(names, space, plan, dt).encode()
 }

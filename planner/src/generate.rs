@@ -19,6 +19,7 @@ use crate::roadmap::Sampler;
 
 /// Which layout to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Layout {
     /// A grid of aisles.
     Warehouse,

@@ -11,9 +11,10 @@ use paracord_shared::path::{Path, PathBuilder};
 use paracord_shared::safety::SafetyParams;
 use serde::{Deserialize, Serialize};
 
-use crate::export::{SegmentOut, FORMAT, FORMAT_VERSION};
+use crate::export::WireParts;
 use crate::roadmap::Roadmap;
 use crate::schedule::{Metrics, Plan};
+use crate::schedule_file::{ScheduleFile as File, SegmentEntry, FORMAT, FORMAT_VERSION};
 use crate::space::Space;
 
 /// Why a saved file could not be read.
@@ -39,60 +40,6 @@ pub const MAX_FILE_BYTES: u64 = 64 << 20;
 /// A heading or an arc's start angle in `schedule.json`, rad (a path of at most
 /// [`paracord_shared::MAX_SEGMENTS`] arcs of at most a full turn each, from any start).
 const ANGLE: Range = Range::within(-1000.0, 1000.0);
-
-// Unknown keys are errors: a misspelt or injected key is never silently ignored.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct File {
-    scenario: String,
-    dt: f64,
-    robots: Vec<RobotIn>,
-    knots: Vec<KnotIn>,
-    metrics: Metrics,
-    format: String,
-    version: u32,
-    objective: String,
-    mu: f64,
-    planner: PlannerIn,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RobotIn {
-    name: String,
-    max_speed: f64,
-    path_length: f64,
-    footprint: Vec<[f64; 2]>,
-    path: Vec<SegmentOut>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct KnotIn {
-    t: f64,
-    s: Vec<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PlannerIn {
-    samples: u64,
-    neighbours: u64,
-    step: f64,
-    eta: f64,
-    d_star: f64,
-    u_max: f64,
-    // Known keys the reader has no use for (they record how the plan was made).
-    #[allow(dead_code)]
-    seed: u64,
-    margin: f64,
-    #[allow(dead_code)]
-    allow_reverse: bool,
-    #[allow(dead_code)]
-    vertices: u64,
-    #[allow(dead_code)]
-    edges: u64,
-}
 
 /// "`key`: must be a finite number in RANGE, got X" unless `x` is in `range`.
 fn within(key: &str, x: f64, range: Range) -> Result<(), String> {
@@ -198,7 +145,7 @@ fn check_bounds(f: &File) -> Result<(), String> {
         for (k, seg) in r.path.iter().enumerate() {
             let sk = format!("{}[{k}]", key("path"));
             match *seg {
-                SegmentOut::Line {
+                SegmentEntry::Line {
                     start,
                     heading,
                     length,
@@ -208,7 +155,7 @@ fn check_bounds(f: &File) -> Result<(), String> {
                     within(&format!("{sk}.heading"), heading, ANGLE)?;
                     within(&format!("{sk}.length"), length, limits::LINE_LENGTH)?;
                 }
-                SegmentOut::Arc {
+                SegmentEntry::Arc {
                     center,
                     radius,
                     start_angle,
@@ -266,10 +213,10 @@ pub struct Saved {
     pub mu: f64,
 }
 
-fn rebuild_path(segs: &[SegmentOut]) -> Result<Path, String> {
+fn rebuild_path(segs: &[SegmentEntry]) -> Result<Path, String> {
     let (start, heading) = match segs.first() {
-        Some(SegmentOut::Line { start, heading, .. }) => (vec2(start[0], start[1]), *heading),
-        Some(SegmentOut::Arc {
+        Some(SegmentEntry::Line { start, heading, .. }) => (vec2(start[0], start[1]), *heading),
+        Some(SegmentEntry::Arc {
             center,
             radius,
             start_angle,
@@ -286,8 +233,8 @@ fn rebuild_path(segs: &[SegmentOut]) -> Result<Path, String> {
     let mut b = PathBuilder::new(start, heading);
     for seg in segs {
         b = match *seg {
-            SegmentOut::Line { length, .. } => b.line(length),
-            SegmentOut::Arc { radius, turn, .. } => b.arc(radius, turn),
+            SegmentEntry::Line { length, .. } => b.line(length),
+            SegmentEntry::Arc { radius, turn, .. } => b.arc(radius, turn),
         }
         .map_err(|e| e.to_string())?;
     }
@@ -318,9 +265,24 @@ pub fn read_schedule(file: &FsPath) -> Result<Saved, ReadError> {
     parse_schedule(&text, file)
 }
 
-/// Parses and checks the text of a `schedule.json` (as [`read_schedule`] does after reading
-/// the file); `file` names it in errors.
-pub fn parse_schedule(text: &str, file: &FsPath) -> Result<Saved, ReadError> {
+/// A `schedule.json` parsed and checked, its paths and footprints rebuilt.
+struct Parsed {
+    file: File,
+    names: Vec<String>,
+    paths: Vec<Path>,
+    footprints: Vec<Footprint>,
+    safety: SafetyParams,
+    plan: Plan,
+}
+
+impl Parsed {
+    fn max_speeds(&self) -> Vec<f64> {
+        self.file.robots.iter().map(|r| r.max_speed).collect()
+    }
+}
+
+/// Parses and checks the text of a `schedule.json`; `file` names it in errors.
+fn parse(text: &str, file: &FsPath) -> Result<Parsed, ReadError> {
     let err = |message: String| ReadError {
         file: file.to_path_buf(),
         message,
@@ -359,14 +321,6 @@ pub fn parse_schedule(text: &str, file: &FsPath) -> Result<Saved, ReadError> {
     }
     let safety = SafetyParams::new(f.planner.eta, f.planner.d_star, f.planner.u_max)
         .map_err(|e| err(e.to_string()))?;
-    let space = Space::from_parts(
-        paths,
-        footprints,
-        f.robots.iter().map(|r| r.max_speed).collect(),
-        f.planner.margin,
-        safety,
-        f.planner.step,
-    );
     if f.knots.is_empty() || f.knots.iter().any(|k| k.s.len() != m) {
         return Err(err(format!("every knot must have {m} positions")));
     }
@@ -375,16 +329,73 @@ pub fn parse_schedule(text: &str, file: &FsPath) -> Result<Saved, ReadError> {
         times: f.knots.iter().map(|k| k.t).collect(),
         states: f.knots.iter().flat_map(|k| k.s.iter().copied()).collect(),
     };
+    Ok(Parsed {
+        names: f.robots.iter().map(|r| r.name.clone()).collect(),
+        file: f,
+        paths,
+        footprints,
+        safety,
+        plan,
+    })
+}
+
+/// Parses and checks the text of a `schedule.json` (as [`read_schedule`] does after reading
+/// the file); `file` names it in errors.
+pub fn parse_schedule(text: &str, file: &FsPath) -> Result<Saved, ReadError> {
+    let p = parse(text, file)?;
+    let max_speeds = p.max_speeds();
+    let f = p.file;
+    let space = Space::from_parts(
+        p.paths,
+        p.footprints,
+        max_speeds,
+        f.planner.margin,
+        p.safety,
+        f.planner.step,
+    );
     Ok(Saved {
         scenario: f.scenario,
         dt: f.dt,
-        names: f.robots.iter().map(|r| r.name.clone()).collect(),
+        names: p.names,
         space,
-        plan,
+        plan: p.plan,
         metrics: f.metrics,
         objective: f.objective,
         mu: f.mu,
     })
+}
+
+/// The shared-memory bytes of a `schedule.json`'s text, straight from what the file holds
+/// (no coordination space is built): what `paracord publish` offers. The bytes are those
+/// `paracord plan` would encode for the same plan.
+pub fn parse_wire(text: &str, file: &FsPath) -> Result<Vec<u8>, ReadError> {
+    let p = parse(text, file)?;
+    let max_speeds = p.max_speeds();
+    WireParts {
+        names: &p.names,
+        paths: &p.paths,
+        footprints: &p.footprints,
+        max_speeds: &max_speeds,
+        safety: p.safety,
+        margin: p.file.planner.margin,
+        step: p.file.planner.step,
+        plan: &p.plan,
+        dt: p.file.dt,
+    }
+    .encode()
+    .map_err(|e| ReadError {
+        file: file.to_path_buf(),
+        message: format!("cannot encode the schedule: {e}"),
+    })
+}
+
+/// Reads a `schedule.json` as [`parse_wire`] does.
+pub fn read_wire(file: &FsPath) -> Result<Vec<u8>, ReadError> {
+    let text = read_bounded(file, MAX_FILE_BYTES).map_err(|message| ReadError {
+        file: file.to_path_buf(),
+        message,
+    })?;
+    parse_wire(&text, file)
 }
 
 /// The roadmap as saved in `roadmap.json`: vertex states and edges (vertex pairs).

@@ -290,23 +290,6 @@ pub struct SimLimits {
     pub turn_accel: Option<f64>,
 }
 
-impl SimLimits {
-    /// The simulated robots of a hil run or a demo: `model` with these limits over the
-    /// simulator's defaults.
-    pub fn params(
-        &self,
-        model: paracord_executor::sim::Model,
-    ) -> paracord_executor::sim::SimParams {
-        let d = paracord_executor::sim::SimParams::with_model(model);
-        paracord_executor::sim::SimParams {
-            accel: self.accel.or(d.accel),
-            max_turn_rate: self.max_turn_rate.unwrap_or(d.max_turn_rate),
-            turn_accel: self.turn_accel.unwrap_or(d.turn_accel),
-            ..d
-        }
-    }
-}
-
 /// A checked scenario.
 #[derive(Debug, Clone)]
 pub struct Scenario {

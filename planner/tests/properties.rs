@@ -91,7 +91,8 @@ fn scenario_toml(robots: &[RobotGen], seed: u64, allow_reverse: bool) -> String 
 /// The schedule checker of `paracord publish` and `paracord-exec` on the plan's bytes.
 fn checked(sc: &Scenario, space: &Space, plan: &Plan) -> Result<(), String> {
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    let bytes = paracord_planner::export::schedule_wire(&names, space, plan, sc.dt)?;
+    let bytes = paracord_planner::export::schedule_wire(&names, space, plan, sc.dt)
+        .map_err(|e| e.to_string())?;
     let mut s = Box::new(paracord_shared::wire::Schedule::new());
     s.decode_from(&bytes).map_err(|e| e.to_string())?;
     paracord_shared::check::check(&s)

@@ -215,6 +215,31 @@ fn every_shipped_scenario_survives_the_round_trip() {
     }
 }
 
+/// What `paracord publish` offers (`schedule.json` read back by `saved::parse_wire`, with
+/// no coordination space built) is byte for byte what the planner encodes in process, for
+/// both plans of every shipped scenario.
+#[test]
+fn the_schedule_json_gives_the_bytes_of_the_plan() {
+    use paracord_planner::export::{schedule_json, RoadmapSize};
+    for file in config_files() {
+        let mut sc = Scenario::load(&file).unwrap();
+        sc.params.samples = 300;
+        let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
+        let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+        let size = RoadmapSize {
+            vertices: out.roadmap.len(),
+            edges: out.roadmap.edges.len(),
+        };
+        for sol in [&out.time_only, &out.time_safety] {
+            let text = schedule_json(&sc, &sol.plan, &sol.metrics, "time-only", sol.mu, size);
+            let offered =
+                paracord_planner::saved::parse_wire(&text, FsPath::new("schedule.json")).unwrap();
+            let planned = schedule_wire(&names, &out.space, &sol.plan, sc.dt).unwrap();
+            assert!(offered == planned, "{}: the bytes differ", file.display());
+        }
+    }
+}
+
 #[test]
 fn every_truncation_is_rejected_and_leaves_the_schedule_empty() {
     for p in planned() {

@@ -18,6 +18,7 @@ pub mod msg;
 pub mod path;
 pub mod projection;
 pub mod safety;
+pub mod stats;
 pub mod wire;
 
 /// Largest fleet paracord coordinates. Scenarios with more robots are rejected.

@@ -495,11 +495,7 @@ pub fn encode(
     for k in knots {
         put(k, buf, &mut used)?;
     }
-    let crc = checksum(&buf[..used]).to_le_bytes();
-    buf.get_mut(used..used + CHECKSUM_LEN)
-        .ok_or(WireError::Truncated)?
-        .copy_from_slice(&crc);
-    Ok(used + CHECKSUM_LEN)
+    seal(buf, used)
 }
 
 impl Schedule {
@@ -568,12 +564,18 @@ impl Schedule {
             };
             put(&knot, buf, &mut used)?;
         }
-        let crc = checksum(&buf[..used]).to_le_bytes();
-        buf.get_mut(used..used + CHECKSUM_LEN)
-            .ok_or(WireError::Truncated)?
-            .copy_from_slice(&crc);
-        Ok(used + CHECKSUM_LEN)
+        seal(buf, used)
     }
+}
+
+/// Appends the checksum trailer of the `used` bytes of `buf` and returns the encoding's
+/// length: the one place the trailer is written.
+fn seal(buf: &mut [u8], used: usize) -> Result<usize, WireError> {
+    let crc = checksum(&buf[..used]).to_le_bytes();
+    buf.get_mut(used..used + CHECKSUM_LEN)
+        .ok_or(WireError::Truncated)?
+        .copy_from_slice(&crc);
+    Ok(used + CHECKSUM_LEN)
 }
 
 fn put<T: Serialize>(item: &T, buf: &mut [u8], used: &mut usize) -> Result<(), WireError> {

@@ -97,7 +97,7 @@ pub fn paracord_bin() -> PathBuf {
     BIN.get_or_init(|| {
         if !fresh(&["paracord"]) {
             cargo_build(
-                &["-p", "paracord-planner", "--bin", "paracord"],
+                &["-p", "paracord-cli", "--bin", "paracord"],
                 "the paracord binary",
             );
         }

@@ -7,6 +7,7 @@ use anyhow::{bail, Context};
 use clap::Parser;
 use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::control::{Config, Executor};
+use paracord_executor::exit::Exit;
 use paracord_executor::runner::{
     apply_rt, sleep_until_or_stop, stop_on_signals, stop_requested, summary, Ending, Loop,
     RtSettings,
@@ -27,8 +28,8 @@ use paracord_shared::wire::Schedule;
 /// schedule or the drivers, within about 10 ms at any rate: the robots are commanded to
 /// stop and the process exits with code 2.
 ///
-/// Exit codes: 0 finished, 1 error (also a bad flag or settings file), 2 stopped by a
-/// signal, 3 timed out.
+/// Exit codes (the table in the README): 0 finished, 1 bad input (also a bad flag or settings
+/// file), 2 stopped by a signal, 5 timed out or a driver stopped answering.
 #[derive(Parser)]
 #[command(name = "paracord-exec", version)]
 struct Args {
@@ -137,7 +138,10 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     }
     let mut ports = ExecutorPorts::open(&args.fleet, &refs, paracord_shared::wire::digest(&bytes))?;
     if args.lockstep {
+        #[cfg(feature = "harness")]
         return lockstep(&args, schedule, config, &mut ports, &refs);
+        #[cfg(not(feature = "harness"))]
+        bail!("--lockstep needs paracord-executor's feature `harness` (on by default)");
     }
     let clock = MonotonicClock;
     // Hold every robot until every driver has reported.
@@ -224,6 +228,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
 
 /// Runs the schedule in lockstep with `paracord-sim --lockstep` drivers; prints the trace
 /// hash and writes the trace to `--trace`.
+#[cfg(feature = "harness")]
 fn lockstep(
     args: &Args,
     schedule: Box<Schedule>,
@@ -285,12 +290,12 @@ fn main() -> ExitCode {
         Err(code) => return code,
     };
     match run(args) {
-        Ok(Ending::Finished) => ExitCode::SUCCESS,
-        Ok(Ending::Stopped) => ExitCode::from(2),
-        Ok(Ending::TimedOut) => ExitCode::from(3),
+        Ok(Ending::Finished) => Exit::Success.into(),
+        Ok(Ending::Stopped) => Exit::Stopped.into(),
+        Ok(Ending::TimedOut) => Exit::TimedOut.into(),
         Err(e) => {
             eprintln!("paracord-exec: error: {e:#}");
-            ExitCode::from(1)
+            Exit::Input.into()
         }
     }
 }

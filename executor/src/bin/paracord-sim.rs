@@ -8,6 +8,7 @@ use std::time::Duration;
 use clap::Parser;
 use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::driver::Driver;
+use paracord_executor::exit::Exit;
 use paracord_executor::runner::{sleep_until_or_stop, stop_on_signals, stop_requested};
 use paracord_executor::settings::flag_in;
 use paracord_executor::sim::{ranges, Model, SimParams, SimRobot};
@@ -228,8 +229,6 @@ fn sim_params(args: &Args) -> SimParams {
     }
 }
 
-/// Exit code of a run stopped by SIGINT or SIGTERM (as paracord-exec's).
-const EXIT_SIGNAL: u8 = 2;
 /// The longest a signalled robot is ramped toward rest before the process exits, ns.
 const STOP_RAMP_NS: u64 = 2_000_000_000;
 
@@ -240,7 +239,7 @@ fn main() -> ExitCode {
     };
     if let Err(e) = sim_params(&args).validate() {
         eprintln!("paracord-sim {}: error: {e}", args.robot);
-        return ExitCode::from(1);
+        return ExitCode::from(Exit::Input);
     }
     if args.lockstep {
         let params = sim_params(&args);
@@ -250,7 +249,7 @@ fn main() -> ExitCode {
                     "paracord-sim {}: lockstep stopped by a signal at s = {s:.4} m",
                     args.robot
                 );
-                ExitCode::from(EXIT_SIGNAL)
+                ExitCode::from(Exit::Stopped)
             }
             Ok(s) => {
                 eprintln!("paracord-sim {}: lockstep done at s = {s:.4} m", args.robot);
@@ -258,11 +257,11 @@ fn main() -> ExitCode {
             }
             Err(e) if stop_requested() => {
                 eprintln!("paracord-sim {}: {e}", args.robot);
-                ExitCode::from(EXIT_SIGNAL)
+                ExitCode::from(Exit::Stopped)
             }
             Err(e) => {
                 eprintln!("paracord-sim {}: error: {e}", args.robot);
-                ExitCode::from(1)
+                ExitCode::from(Exit::Input)
             }
         };
     }
@@ -275,11 +274,11 @@ fn main() -> ExitCode {
         Ok(d) => d,
         Err(e) if stop_requested() => {
             eprintln!("paracord-sim {}: {e}", args.robot);
-            return ExitCode::from(EXIT_SIGNAL);
+            return ExitCode::from(Exit::Stopped);
         }
         Err(e) => {
             eprintln!("paracord-sim {}: error: {e}", args.robot);
-            return ExitCode::from(1);
+            return ExitCode::from(Exit::Input);
         }
     };
     driver.set_watchdog(args.watchdog);
@@ -355,7 +354,7 @@ fn main() -> ExitCode {
             sim.s(),
             sim.v()
         );
-        return ExitCode::from(EXIT_SIGNAL);
+        return ExitCode::from(Exit::Stopped);
     }
     eprintln!(
         "paracord-sim {}: stopped at s = {:.4} m",

@@ -169,6 +169,23 @@ impl SimParams {
         }
     }
 
+    /// `model`'s defaults with the limits that are given (a scenario's `[sim]` table):
+    /// acceleration, m/s², top turn rate, rad/s, and angular acceleration, rad/s².
+    pub fn with_limits(
+        model: Model,
+        accel: Option<f64>,
+        max_turn_rate: Option<f64>,
+        turn_accel: Option<f64>,
+    ) -> SimParams {
+        let d = SimParams::with_model(model);
+        SimParams {
+            accel: accel.or(d.accel),
+            max_turn_rate: max_turn_rate.unwrap_or(d.max_turn_rate),
+            turn_accel: turn_accel.unwrap_or(d.turn_accel),
+            ..d
+        }
+    }
+
     /// Checks every number against its range ([`ranges`]); the error names the
     /// parameter, its value and the range.
     pub fn validate(&self) -> Result<(), String> {

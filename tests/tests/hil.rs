@@ -31,14 +31,41 @@ fn files(dir: &str) -> Vec<PathBuf> {
     v
 }
 
+fn bless() -> bool {
+    std::env::var("PARACORD_BLESS").is_ok_and(|v| v == "1")
+}
+
+/// The schedule of a shipped scenario as checked into `tests/golden/schedules/NAME.bin`
+/// (its shared-memory bytes), so that a change of the planner does not move the executor's
+/// goldens. With PARACORD_BLESS=1 the scenario is planned afresh and the file rewritten.
 fn schedule_of(file: &Path) -> (String, Box<Schedule>) {
-    let sc = Scenario::load(file).unwrap();
-    let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
-    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    let bytes = schedule_wire(&names, &out.space, &out.time_safety.plan, sc.dt).unwrap();
+    let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+    let bin = workspace().join(format!("tests/golden/schedules/{name}.bin"));
+    if bless() {
+        let sc = Scenario::load(file).unwrap();
+        let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
+        let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+        let bytes = schedule_wire(&names, &out.space, &out.time_safety.plan, sc.dt).unwrap();
+        std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
+        std::fs::write(&bin, bytes).unwrap();
+    }
+    let bytes = std::fs::read(&bin).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; PARACORD_BLESS=1 cargo test -p paracord-tests --test hil writes it",
+            bin.display()
+        )
+    });
     let mut sch = Box::new(Schedule::new());
-    sch.decode_from(&bytes).unwrap();
-    (sc.name, sch)
+    sch.decode_from(&bytes)
+        .unwrap_or_else(|e| panic!("{}: {e}; rewrite it with PARACORD_BLESS=1", bin.display()));
+    paracord_shared::check::check(&sch).unwrap_or_else(|e| panic!("{}: {e}", bin.display()));
+    (name, sch)
+}
+
+/// The simulated robots of `file`'s scenario: `model` with its `[sim]` limits.
+fn sim_of(file: &Path, model: Model) -> SimParams {
+    let l = Scenario::load(file).unwrap().sim;
+    SimParams::with_limits(model, l.accel, l.max_turn_rate, l.turn_accel)
 }
 
 /// What a case must show: its ending, the hold cause the fault must provoke (and how soon
@@ -227,15 +254,6 @@ fn judge(
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v[v.len() / 2]
-    }
-}
-
 /// Every shipped scenario (the crossing of issue 12 among them) against every shipped
 /// fault script, with the differential-drive robot, checked at the true 2-D footprints:
 /// the margin holds in every case the executor can counter, each case shows its expected
@@ -255,9 +273,8 @@ fn every_scenario_keeps_every_property_under_every_fault() {
     let config = Config::default();
     let mut rows = Vec::new();
     for file in files("config") {
-        let sc = Scenario::load(&file).unwrap();
         let (name, sch) = schedule_of(&file);
-        let sim = sc.sim.params(Model::Unicycle);
+        let sim = unicycle_of(&file);
         for script in &scripts {
             let out = lockstep::run(&sch, script, config, sim, 1);
             rows.push((
@@ -320,7 +337,11 @@ fn every_scenario_keeps_every_property_under_every_fault() {
             if reactions.is_empty() {
                 "-".to_string()
             } else {
-                format!("{:.0} / {:.0} ms", median(&mut reactions) * 1e3, max * 1e3)
+                format!(
+                    "{:.0} / {:.0} ms",
+                    paracord_shared::stats::median(&mut reactions).unwrap_or(f64::NAN) * 1e3,
+                    max * 1e3
+                )
             },
             if e.countered { "" } else { " (not countered)" },
             endings.into_iter().collect::<Vec<_>>().join(", "),
@@ -341,7 +362,7 @@ fn every_scenario_keeps_every_property_under_every_fault() {
 
 /// The simulated robots of `file`'s scenario: unicycles with its `[sim]` limits.
 fn unicycle_of(file: &Path) -> SimParams {
-    Scenario::load(file).unwrap().sim.params(Model::Unicycle)
+    sim_of(file, Model::Unicycle)
 }
 
 #[test]
@@ -366,7 +387,7 @@ fn golden_traces_are_unchanged() {
         ("paper-experiment", "a2-stall-before-crossing"),
         ("intersection-four", "feedback-dropout"),
     ];
-    let bless = std::env::var("PARACORD_BLESS").is_ok_and(|v| v == "1");
+    let bless = bless();
     let mut failures = Vec::new();
     for (scenario, fault) in cases {
         let (_, sch) = schedule_of(&workspace().join(format!("config/{scenario}.toml")));

@@ -1,0 +1,101 @@
+//! `paracord demo`: plan a scenario and run it with the executor and simulated drivers.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use paracord_executor::exit::Exit;
+use paracord_executor::sim::Model;
+use paracord_planner::saved::read_schedule;
+use paracord_planner::scenario::Scenario;
+use paracord_shared::limits;
+
+use crate::flags::in_range;
+use crate::plan::{Method, PlanArgs};
+use crate::sim_setup::sim_flags;
+use crate::Outcome;
+
+#[derive(Args)]
+pub(crate) struct DemoArgs {
+    /// The scenario to run.
+    #[arg(default_value = "config/paper-experiment.toml")]
+    scenario: PathBuf,
+    /// Where the plan's files go.
+    #[arg(long, short, default_value = "out/demo")]
+    out: PathBuf,
+    /// Control rate of the executor, Hz, in [1, 1000].
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// Fleet name (default: demo-PID, unique per run).
+    #[arg(long)]
+    fleet: Option<String>,
+    /// Extra arguments for every simulated driver (e.g. "--noise 0.005"; see
+    /// paracord-sim --help). The model (--model) and the scenario's `[sim]` limits are
+    /// passed already.
+    #[arg(long, allow_hyphen_values = true, default_value = "")]
+    sim_args: String,
+    /// The simulated robots: unicycle (differential-drive bases following their paths)
+    /// or path (points always exactly on their paths).
+    #[arg(long, default_value_t = Model::Unicycle)]
+    model: Model,
+    /// Also draw the figures of the plan.
+    #[arg(long)]
+    figures: bool,
+}
+
+pub(crate) fn run(args: DemoArgs) -> Outcome {
+    use paracord_executor::orchestrate::{self, Demo};
+    let input = |e: anyhow::Error| (Exit::Input, e);
+    in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
+    // Both binaries first: a missing one is reported before minutes of planning.
+    for name in ["paracord-exec", "paracord-sim"] {
+        orchestrate::sibling(name).map_err(|e| input(e.into()))?;
+    }
+    let plan_args = PlanArgs {
+        method: Method::Prm,
+        scenario: args.scenario.clone(),
+        out: args.out.clone(),
+        mu: None,
+        samples: None,
+        neighbours: None,
+        seed: None,
+        dt: None,
+        quiet: true,
+        roadmap: false,
+        no_figures: !args.figures,
+        time_limit: None,
+    };
+    crate::plan::run(plan_args)?;
+    let limits = Scenario::load(&args.scenario)
+        .map_err(|e| input(e.into()))?
+        .sim;
+    let bytes = crate::publish::wire_of(&args.out).map_err(input)?;
+    let saved = read_schedule(&args.out.join("schedule.json")).map_err(|e| input(e.into()))?;
+    let fleet = args
+        .fleet
+        .clone()
+        .unwrap_or_else(|| format!("demo-{}", std::process::id()));
+    let mut sim_args = sim_flags(args.model, &limits);
+    sim_args.extend(args.sim_args.split_whitespace().map(String::from));
+    let trace = args.out.join("trace.csv");
+    let ending = orchestrate::demo(&Demo {
+        fleet: &fleet,
+        schedule: &bytes,
+        robots: &saved.names,
+        sim_args: &sim_args,
+        rate_hz: args.rate,
+        trace: &trace,
+    })
+    .map_err(|e| input(e.into()))?;
+    if args.figures && trace.exists() {
+        let files = crate::report::figures(&args.out, false).map_err(input)?;
+        eprintln!(
+            "demo: drew {} figures (planned against actual) in {}",
+            files.len(),
+            args.out.display()
+        );
+    }
+    match ending {
+        Exit::Success => Ok(()),
+        other => Err((other, anyhow::anyhow!("the executor ended: {other}"))),
+    }
+}

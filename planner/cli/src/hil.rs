@@ -1,0 +1,157 @@
+//! `paracord hil`: one hardware-in-the-loop case in lockstep, with a fault script.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+use paracord_executor::exit::Exit;
+use paracord_executor::sim::Model;
+use paracord_planner::export;
+use paracord_planner::scenario::Scenario;
+use paracord_shared::limits;
+
+use crate::flags::in_range;
+use crate::sim_setup::{sim_flags, sim_params};
+use crate::Outcome;
+
+#[derive(Args)]
+pub(crate) struct HilArgs {
+    /// The scenario.
+    scenario: PathBuf,
+    /// The fault script (see config/faults/README.md); default: no fault.
+    #[arg(long)]
+    faults: Option<PathBuf>,
+    /// Seed of the simulated noise: any integer from 0 to 2^64 - 1.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Control rate, Hz, in [1, 1000] (also the simulated drivers' step).
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// Write the trace (a line per cycle) to this file.
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// Also run the case across processes (paracord-exec --lockstep and one paracord-sim
+    /// --lockstep per robot over iceoryx2) and check that its trace hash is the same.
+    #[arg(long)]
+    cross_process: bool,
+    /// The simulated robots: unicycle (differential-drive bases following their paths)
+    /// or path (points always exactly on their paths).
+    #[arg(long, default_value_t = Model::Unicycle)]
+    model: Model,
+}
+
+pub(crate) fn run(args: HilArgs) -> Outcome {
+    use paracord_executor::faults::{self, FaultScript};
+    let input = |e: anyhow::Error| (Exit::Input, e);
+    in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
+    let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
+    let script = match &args.faults {
+        Some(f) => faults::load(f).map_err(|e| input(anyhow::Error::msg(e)))?,
+        None => FaultScript::none(),
+    };
+    let config = paracord_executor::control::Config {
+        rate_hz: args.rate,
+        ..Default::default()
+    };
+    config.validate().map_err(|e| input(e.into()))?;
+    let outcome = paracord_planner::plan(&sc, &mut |_| {})
+        .map_err(|e| (Exit::NoPlan, anyhow::Error::new(e)))?;
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    let bytes = export::schedule_wire(&names, &outcome.space, &outcome.time_safety.plan, sc.dt)
+        .map_err(|e| input(anyhow::Error::msg(e)))?;
+    let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
+    schedule
+        .decode_from(&bytes)
+        .map_err(|e| input(anyhow::anyhow!("the encoded schedule is invalid: {e}")))?;
+    let sim = sim_params(&sc.sim, args.model);
+    for f in script.inapplicable(args.model) {
+        println!(
+            "  note: {} faults do nothing to the {} model (its robots are always on their paths): ignored",
+            f.kind.name(),
+            args.model
+        );
+    }
+    let t0 = Instant::now();
+    let out = paracord_executor::lockstep::run(&schedule, &script, config, sim, args.seed);
+    println!(
+        "hil {} x {} ({} model): {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
+        sc.name,
+        script.name,
+        args.model,
+        out.ending,
+        out.elapsed,
+        out.makespan,
+        (out.elapsed / out.makespan - 1.0) * 100.0,
+        out.cycles,
+        t0.elapsed().as_secs_f64()
+    );
+    println!(
+        "  min clearance at true poses {:.4} m, max U_rep at true state {:.4} (U_max {})",
+        out.min_clearance, out.max_u, sc.params.safety.u_max
+    );
+    println!("  holds {}", out.holds.len());
+    for (cause, at, cycles) in &out.holds {
+        println!("    at plan time {at:.2} s for {cycles} cycles: {cause}");
+    }
+    println!(
+        "  trace hash {:016x} ({} lines)",
+        out.hash,
+        out.trace.lines().count()
+    );
+    if let Some(path) = &args.trace {
+        export::write_atomic(path, &out.trace)
+            .with_context(|| format!("cannot write {}", path.display()))
+            .map_err(input)?;
+    }
+    let kills_executor = script
+        .faults
+        .iter()
+        .any(|f| matches!(f.kind, paracord_executor::faults::Kind::KillExecutor));
+    if args.cross_process && kills_executor {
+        println!("  cross-process: skipped (kill-executor runs in one process or in real time)");
+    } else if args.cross_process {
+        let hash = paracord_executor::orchestrate::cross_process(
+            &paracord_executor::orchestrate::CrossProcess {
+                schedule: &bytes,
+                robots: &names,
+                sim_args: &sim_flags(args.model, &sc.sim),
+                rate_hz: args.rate,
+                seed: args.seed,
+                faults: args.faults.as_deref(),
+            },
+        )
+        .map_err(|e| input(e.into()))?;
+        let same = hash == out.hash;
+        println!(
+            "  cross-process trace hash {hash:016x}: {}",
+            if same { "the same" } else { "DIFFERENT" }
+        );
+        if !same {
+            return Err((
+                Exit::Violation,
+                anyhow::anyhow!("the cross-process trace differs from the in-process one"),
+            ));
+        }
+    }
+    let checked: Vec<&str> = paracord_executor::lockstep::PROPERTIES
+        .iter()
+        .map(|(tag, _)| *tag)
+        .collect();
+    println!(
+        "  properties checked at the true poses: {}",
+        checked.join(", ")
+    );
+    if out.violations.is_empty() {
+        println!("  all properties held");
+        Ok(())
+    } else {
+        for v in &out.violations {
+            println!("  VIOLATED: {v}");
+        }
+        Err((
+            Exit::Violation,
+            anyhow::anyhow!("{} properties violated", out.violations.len()),
+        ))
+    }
+}

@@ -1,0 +1,156 @@
+//! `paracord`: the command line of paracord. One module per subcommand; the work is in
+//! the libraries (`paracord_planner` plans, `paracord_executor` runs, simulates and
+//! measures). Every failure ends with a code of the one table in
+//! [`paracord_executor::exit`].
+
+mod bench;
+mod demo;
+mod flags;
+mod gen;
+mod hil;
+mod plan;
+mod publish;
+mod report;
+mod sim_setup;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use paracord_executor::exit::Exit;
+
+use bench::latency::{BenchLatencyArgs, LatencyPeerArgs};
+use bench::planner::BenchPlannerArgs;
+use bench::scale::BenchScaleArgs;
+use demo::DemoArgs;
+use gen::GenArgs;
+use hil::HilArgs;
+use plan::PlanArgs;
+use publish::PublishArgs;
+use report::ReportArgs;
+
+#[global_allocator]
+static ALLOC: paracord_planner::meter::Metered = paracord_planner::meter::Metered;
+
+/// What a subcommand returns: done, or its ending on the exit code table and why.
+type Outcome = Result<(), (Exit, anyhow::Error)>;
+
+#[derive(Parser)]
+#[command(
+    name = "paracord",
+    version,
+    about = "Coordinates robots on fixed paths: collision-free, Pareto-optimal, safety-aware velocity schedules",
+    long_about = "paracord plans when each robot should go how fast along its fixed path so that no two \
+                  robots ever collide, all finish as early as possible (at every instant at least one \
+                  robot drives at top speed) and they keep away from likely collision points.\n\n\
+                  Scenarios are TOML files; see config/README.md for every key and its default."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a scenario twice (time only, and time + safety), print both, write the schedules.
+    ///
+    /// Writes DIR/schedule.json (time + safety), DIR/schedule-time-only.json,
+    /// DIR/trajectory.csv, DIR/trajectory-time-only.csv and the figures:
+    /// coordination.svg/png (two robots) or coordination-pairs.svg/png (three or more),
+    /// velocities.svg/png, workspace.svg/png and animation.gif. Exit code 1: bad input;
+    /// 3: no collision-free coordination found (nothing is written).
+    Plan(PlanArgs),
+    /// Redraw the figures of a planned output directory from its saved files.
+    ///
+    /// Reads DIR/schedule.json and DIR/schedule-time-only.json (and DIR/roadmap.json when
+    /// present) and writes the figures into DIR.
+    Report(ReportArgs),
+    /// Put a planned schedule on the fleet's schedule service and keep it on offer.
+    ///
+    /// Reads DIR/schedule.json (the time + safety plan) and offers it, with history, on
+    /// paracord/FLEET/schedule, so that an executor or driver started later still receives
+    /// it. Runs until SIGINT/SIGTERM (seen within 5 ms) or --for seconds. Exit code 0 when
+    /// the offer ended (by a signal or after --for); 1: bad input.
+    Publish(PublishArgs),
+    /// Plan a scenario and run it: the executor and one simulated driver per robot as
+    /// separate processes over iceoryx2, to the end, then print the executor's summary.
+    Demo(DemoArgs),
+    /// Run one hardware-in-the-loop case: the scenario's plan, executed in lockstep on a
+    /// simulated clock by the executor and simulated drivers, with a fault script.
+    ///
+    /// Prints the outcome (ending, time against the makespan, holds, clearance and U_rep at
+    /// the simulated true poses, the trace hash) and every property the run broke. Exit
+    /// code 0: all properties held; 4: some did not.
+    Hil(HilArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+    /// Write a generated scenario: a warehouse grid or a row of crossroads, 2 to 32 robots.
+    ///
+    /// warehouse: half the robots drive east along aisles 2.5 m apart, the others north
+    /// along cross aisles, every east-bound robot crossing every north-bound one.
+    /// intersection: four-way crossroads 40 m apart, up to four robots each (east, west,
+    /// north, south). Starts are staggered and speeds and footprints vary with the seed;
+    /// every start and goal lies off the other paths, so a plan always exists.
+    Gen(GenArgs),
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// How good and how fast the planner is: for each scenario, the exact lattice reference
+    /// at dt and dt/2, and the roadmap planner at several sample counts over several seeds.
+    ///
+    /// Prints a table per scenario (medians over the seeds: time-only makespan and its gap
+    /// to the lattice optimum at dt, the gap of the time + safety cost, planning time,
+    /// roadmap size, peak heap) and writes every run to a JSON file. The lattice at dt/2 of
+    /// a three-robot scenario takes about a minute and a gigabyte.
+    Planner(BenchPlannerArgs),
+    /// How planning time and memory grow with the fleet: generated warehouse and
+    /// intersection scenarios (see `paracord gen`) of 4 to 32 robots at several sample
+    /// counts, every plan checked at ten times the planner's resolution.
+    ///
+    /// Prints a table (medians over the seeds), writes every run to a JSON file and draws
+    /// time and peak heap against the number of robots.
+    Scale(BenchScaleArgs),
+    /// Latency between processes: the raw iceoryx2 floor (busy-poll and WaitSet, back to
+    /// back, and busy-poll paced at the control rate), setpoint delivery by the executor's
+    /// own loop over iceoryx2, UDP and Unix sockets at 100 Hz and 1 kHz with 2 to 32 robots
+    /// (all robots, and one driver's own view), hold reaction (a driver's fault raises the
+    /// link's alarm), and loop jitter.
+    ///
+    /// Each run measures the floors first, and an in-run floor (raw iceoryx2 pings) during
+    /// every delivery run, so ratios are taken within one run and the same minutes. Prints
+    /// the medians over the runs with their range, and writes every run to a JSON file. The
+    /// executor runs on CPU 0 (SCHED_FIFO 80 and mlockall where granted), the drivers'
+    /// process busy-polls on CPU 1. Takes about 8 minutes a run with the defaults.
+    Latency(BenchLatencyArgs),
+    /// The other end of `bench latency` (started by it).
+    #[command(hide = true)]
+    LatencyPeer(LatencyPeerArgs),
+}
+
+fn main() -> ExitCode {
+    // A bad flag is bad input (1) like any other; clap's own 2 means "stopped" here.
+    let cli: Cli = match paracord_executor::runner::parse_args() {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
+    let result = match cli.command {
+        Command::Plan(args) => plan::run(args),
+        Command::Report(args) => report::run(args),
+        Command::Publish(args) => publish::run(args),
+        Command::Demo(args) => demo::run(args),
+        Command::Hil(args) => hil::run(args),
+        Command::Bench(BenchCommand::Planner(args)) => bench::planner::run(args),
+        Command::Bench(BenchCommand::Scale(args)) => bench::scale::run(args),
+        Command::Bench(BenchCommand::Latency(args)) => bench::latency::run(args),
+        Command::Bench(BenchCommand::LatencyPeer(args)) => bench::latency::run_peer(args),
+        Command::Gen(args) => gen::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((exit, e)) => {
+            eprintln!("error: {e:#}");
+            exit.into()
+        }
+    }
+}

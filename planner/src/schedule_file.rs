@@ -1,0 +1,82 @@
+//! The one definition of `schedule.json`: [`export`](crate::export) writes it and
+//! [`saved`](crate::saved) reads it back, so the two cannot drift apart. Unknown keys are
+//! errors when reading: a misspelt or injected key is never silently ignored. (The
+//! cross-process tests keep an independent reader of their own, on purpose, as an oracle.)
+
+use serde::{Deserialize, Serialize};
+
+use crate::schedule::Metrics;
+
+/// Name of the format in `schedule.json`.
+pub const FORMAT: &str = "paracord-schedule";
+/// Version of the format in `schedule.json`.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A whole `schedule.json`, in the order its keys are written.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ScheduleFile {
+    pub scenario: String,
+    pub dt: f64,
+    pub robots: Vec<RobotEntry>,
+    pub knots: Vec<KnotEntry>,
+    pub metrics: Metrics,
+    pub format: String,
+    pub version: u32,
+    pub objective: String,
+    pub mu: f64,
+    pub planner: PlannerEntry,
+}
+
+/// One robot: footprint polygon in the body frame (counter-clockwise) and the path.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RobotEntry {
+    pub name: String,
+    pub max_speed: f64,
+    pub path_length: f64,
+    pub footprint: Vec<[f64; 2]>,
+    pub path: Vec<SegmentEntry>,
+}
+
+/// A path segment.
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub(crate) enum SegmentEntry {
+    Line {
+        start: [f64; 2],
+        heading: f64,
+        length: f64,
+    },
+    Arc {
+        center: [f64; 2],
+        radius: f64,
+        start_angle: f64,
+        turn: f64,
+    },
+}
+
+/// A knot of the coordination path: time and every robot's path position.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct KnotEntry {
+    pub t: f64,
+    pub s: Vec<f64>,
+}
+
+/// How the plan was made: the planner's parameters and the roadmap's size.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PlannerEntry {
+    pub samples: u64,
+    pub neighbours: u64,
+    pub step: f64,
+    pub eta: f64,
+    pub d_star: f64,
+    pub u_max: f64,
+    pub seed: u64,
+    pub margin: f64,
+    pub allow_reverse: bool,
+    pub vertices: u64,
+    pub edges: u64,
+}
