@@ -6,6 +6,12 @@
 //! and return plain numbers. The planner uses these functions to build its roadmap; the
 //! executor calls the very same functions on the robots' actual states, so what was
 //! planned is exactly what is monitored.
+//!
+//! The crate builds for bare-metal targets, dependencies included (the iceoryx2 derive
+//! macro and trait behind [`msg`]'s `ZeroCopySend` are `no_std` too), so a driver on a
+//! microcontroller can decode the same messages and schedule bytes. CI checks it with
+//! `cargo build -p paracord-shared --target thumbv7em-none-eabihf`
+//! (`rustup target add thumbv7em-none-eabihf` first).
 #![no_std]
 #![deny(missing_docs)]
 

@@ -79,6 +79,228 @@ impl DriverStatus {
     }
 }
 
+/// Why the executor holds the fleet, with the robots it names. It travels as the code of
+/// its [`HoldKind`] in [`ExecutorStatus::hold_cause`] (and the first robot in
+/// [`ExecutorStatus::hold_robot`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HoldCause {
+    /// No feedback ever received from the robot.
+    NoFeedback(usize),
+    /// The robot's newest feedback is older than the timeout (or its driver died).
+    StaleFeedback(usize),
+    /// The robot's feedback is malformed (not finite, unknown status, wrong robot).
+    Malformed(usize),
+    /// The robot's driver reports a fault.
+    DriverFault(usize),
+    /// `U_rep` at the actual state is above `U_max`; the pair at risk.
+    Risk(usize, usize),
+    /// Two footprints overlap, or would come closer than the margin if the fleet stopped
+    /// now (each robot's stopping distance from its speed, deceleration and latency).
+    Clearance(usize, usize),
+    /// Stopped on request (a signal).
+    Stopped,
+    /// The robot's reports moved further than its top speed allows (a jump of s or of
+    /// the pose): its localisation cannot be trusted. Lasts for the rest of the run.
+    Implausible(usize),
+    /// The robot keeps moving while commanded to stand.
+    Disobeying(usize),
+    /// The robot is further from its path (laterally or in heading) than twice the
+    /// tolerance.
+    OffPath(usize),
+    /// The robot's reports come from another driver process than the one the run started
+    /// with (a second driver, or one restarted mid-run). Lasts for the rest of the run.
+    Replaced(usize),
+}
+
+/// The kind of a [`HoldCause`], without its robots: what [`ExecutorStatus::hold_cause`]
+/// carries as a code (0 there means no hold).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum HoldKind {
+    /// [`HoldCause::NoFeedback`].
+    NoFeedback = 1,
+    /// [`HoldCause::StaleFeedback`].
+    StaleFeedback = 2,
+    /// [`HoldCause::Malformed`].
+    Malformed = 3,
+    /// [`HoldCause::DriverFault`].
+    DriverFault = 4,
+    /// [`HoldCause::Risk`].
+    Risk = 5,
+    /// [`HoldCause::Clearance`].
+    Clearance = 6,
+    /// [`HoldCause::Stopped`].
+    Stopped = 7,
+    /// [`HoldCause::Implausible`].
+    Implausible = 8,
+    /// [`HoldCause::Disobeying`].
+    Disobeying = 9,
+    /// [`HoldCause::OffPath`].
+    OffPath = 10,
+    /// [`HoldCause::Replaced`].
+    Replaced = 11,
+}
+
+impl HoldKind {
+    /// Every kind, in code order (code 1 first).
+    pub const ALL: [HoldKind; 11] = [
+        HoldKind::NoFeedback,
+        HoldKind::StaleFeedback,
+        HoldKind::Malformed,
+        HoldKind::DriverFault,
+        HoldKind::Risk,
+        HoldKind::Clearance,
+        HoldKind::Stopped,
+        HoldKind::Implausible,
+        HoldKind::Disobeying,
+        HoldKind::OffPath,
+        HoldKind::Replaced,
+    ];
+
+    /// The kind of a wire code, or `None` for 0 (no hold) and unknown codes.
+    pub fn from_code(code: u32) -> Option<HoldKind> {
+        (code as usize)
+            .checked_sub(1)
+            .and_then(|i| Self::ALL.get(i))
+            .copied()
+    }
+
+    /// Wire code for [`ExecutorStatus::hold_cause`].
+    pub const fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// A short name (`clearance`, `disobeying`, ...).
+    pub fn name(self) -> &'static str {
+        HoldCause::NAMES[self as usize - 1]
+    }
+}
+
+impl core::fmt::Display for HoldKind {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl HoldCause {
+    /// Every cause's name, in code order (code 1 first).
+    pub const NAMES: [&'static str; 11] = [
+        "no-feedback",
+        "stale-feedback",
+        "malformed",
+        "driver-fault",
+        "risk",
+        "clearance",
+        "stopped",
+        "implausible",
+        "disobeying",
+        "off-path",
+        "replaced",
+    ];
+
+    /// Its kind.
+    pub fn kind(&self) -> HoldKind {
+        match self {
+            HoldCause::NoFeedback(_) => HoldKind::NoFeedback,
+            HoldCause::StaleFeedback(_) => HoldKind::StaleFeedback,
+            HoldCause::Malformed(_) => HoldKind::Malformed,
+            HoldCause::DriverFault(_) => HoldKind::DriverFault,
+            HoldCause::Risk(..) => HoldKind::Risk,
+            HoldCause::Clearance(..) => HoldKind::Clearance,
+            HoldCause::Stopped => HoldKind::Stopped,
+            HoldCause::Implausible(_) => HoldKind::Implausible,
+            HoldCause::Disobeying(_) => HoldKind::Disobeying,
+            HoldCause::OffPath(_) => HoldKind::OffPath,
+            HoldCause::Replaced(_) => HoldKind::Replaced,
+        }
+    }
+
+    /// Wire code for [`ExecutorStatus::hold_cause`] (its kind's).
+    pub fn code(&self) -> u32 {
+        self.kind().code()
+    }
+
+    /// A short name (`clearance`, `disobeying`, ...).
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+
+    /// The name of a wire code, or `None` for 0 and unknown codes.
+    pub fn name_of_code(code: u32) -> Option<&'static str> {
+        HoldKind::from_code(code).map(HoldKind::name)
+    }
+
+    /// The robot it names (the first of a pair), or -1.
+    pub fn robot(&self) -> i32 {
+        match *self {
+            HoldCause::NoFeedback(i)
+            | HoldCause::StaleFeedback(i)
+            | HoldCause::Malformed(i)
+            | HoldCause::DriverFault(i)
+            | HoldCause::Implausible(i)
+            | HoldCause::Disobeying(i)
+            | HoldCause::OffPath(i)
+            | HoldCause::Replaced(i)
+            | HoldCause::Risk(i, _)
+            | HoldCause::Clearance(i, _) => i as i32,
+            HoldCause::Stopped => -1,
+        }
+    }
+
+    /// A description naming the robots (`names` in schedule order), to be displayed.
+    pub fn describe<'a>(&self, names: &'a [heapless::String<32>]) -> HoldDescription<'a> {
+        HoldDescription {
+            cause: *self,
+            names,
+        }
+    }
+}
+
+/// [`HoldCause::describe`]: a hold's cause in words, naming the robots.
+#[derive(Clone, Copy, Debug)]
+pub struct HoldDescription<'a> {
+    cause: HoldCause,
+    names: &'a [heapless::String<32>],
+}
+
+impl core::fmt::Display for HoldDescription<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let n = |i: usize| self.names.get(i).map(|s| s.as_str()).unwrap_or("?");
+        match self.cause {
+            HoldCause::NoFeedback(i) => write!(f, "no feedback from {}", n(i)),
+            HoldCause::StaleFeedback(i) => {
+                write!(f, "feedback from {} too old (driver stalled or dead)", n(i))
+            }
+            HoldCause::Malformed(i) => write!(f, "malformed feedback from {}", n(i)),
+            HoldCause::DriverFault(i) => write!(f, "driver of {} reports a fault", n(i)),
+            HoldCause::Risk(i, j) => {
+                write!(f, "U_rep above U_max between {} and {}", n(i), n(j))
+            }
+            HoldCause::Clearance(i, j) => write!(
+                f,
+                "clearance after stopping below the margin between {} and {}",
+                n(i),
+                n(j)
+            ),
+            HoldCause::Stopped => f.write_str("stopped on request"),
+            HoldCause::Implausible(i) => write!(
+                f,
+                "{} reported motion faster than its top speed allows (localisation jump)",
+                n(i)
+            ),
+            HoldCause::Disobeying(i) => {
+                write!(f, "{} keeps moving while commanded to stand", n(i))
+            }
+            HoldCause::OffPath(i) => write!(f, "{} is off its path", n(i)),
+            HoldCause::Replaced(i) => write!(
+                f,
+                "the reports of {} come from another driver process than at the start of the run",
+                n(i)
+            ),
+        }
+    }
+}
+
 /// One velocity setpoint for one robot, sent every control cycle.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
@@ -249,7 +471,7 @@ pub struct ExecutorStatus {
     pub robots: u32,
     /// Robot that caused the current hold, or -1.
     pub hold_robot: i32,
-    /// Code of the hold's cause (see the executor's `HoldCause`), 0 when not holding.
+    /// [`HoldKind`] code of the hold's cause ([`HoldCause::code`]), 0 when not holding.
     pub hold_cause: u32,
     /// The executor's run identifier (as in [`Setpoint::run_id`]).
     pub run_id: u64,
@@ -278,3 +500,60 @@ impl ExecutorStatus {
 const _: () = assert!(core::mem::size_of::<Setpoint>() == 64);
 const _: () = assert!(core::mem::size_of::<Feedback>() == 96);
 const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 8 * MAX_ROBOTS + 24);
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn hold_codes_round_trip_in_name_order() {
+        assert_eq!(HoldKind::from_code(0), None);
+        assert_eq!(HoldKind::from_code(12), None);
+        assert_eq!(HoldCause::name_of_code(0), None);
+        for (i, kind) in HoldKind::ALL.into_iter().enumerate() {
+            assert_eq!(kind.code() as usize, i + 1);
+            assert_eq!(HoldKind::from_code(kind.code()), Some(kind));
+            assert_eq!(kind.name(), HoldCause::NAMES[i]);
+            assert_eq!(kind.to_string(), HoldCause::NAMES[i]);
+        }
+        let causes = [
+            HoldCause::NoFeedback(0),
+            HoldCause::StaleFeedback(0),
+            HoldCause::Malformed(0),
+            HoldCause::DriverFault(0),
+            HoldCause::Risk(0, 1),
+            HoldCause::Clearance(0, 1),
+            HoldCause::Stopped,
+            HoldCause::Implausible(0),
+            HoldCause::Disobeying(0),
+            HoldCause::OffPath(0),
+            HoldCause::Replaced(0),
+        ];
+        for (cause, kind) in causes.into_iter().zip(HoldKind::ALL) {
+            assert_eq!(cause.kind(), kind);
+            assert_eq!(cause.code(), kind as u32);
+            assert_eq!(cause.name(), kind.name());
+        }
+    }
+
+    #[test]
+    fn a_hold_is_described_with_the_robots_names() {
+        let names: [heapless::String<32>; 2] = ["A1".try_into().unwrap(), "A2".try_into().unwrap()];
+        let d = |c: HoldCause| c.describe(&names).to_string();
+        assert_eq!(
+            d(HoldCause::Clearance(0, 1)),
+            "clearance after stopping below the margin between A1 and A2"
+        );
+        assert_eq!(
+            d(HoldCause::StaleFeedback(1)),
+            "feedback from A2 too old (driver stalled or dead)"
+        );
+        assert_eq!(
+            d(HoldCause::Disobeying(5)),
+            "? keeps moving while commanded to stand"
+        );
+        assert_eq!(d(HoldCause::Stopped), "stopped on request");
+    }
+}

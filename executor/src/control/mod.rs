@@ -26,7 +26,8 @@ mod hold;
 pub mod monitor;
 
 pub use config::{out_of_range, range_of, short, Config, ConfigError, RANGES};
-pub use hold::{HoldCause, HoldRecord, MAX_HOLD_RECORDS};
+pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
+pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
 
 use paracord_shared::geometry::Pose;
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
