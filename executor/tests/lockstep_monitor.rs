@@ -7,7 +7,7 @@ mod common;
 
 use std::collections::BTreeSet;
 
-use paracord_executor::control::{Config, Executor, HoldCause};
+use paracord_executor::control::{Config, Executor, HoldKind};
 use paracord_executor::faults::{Fault, FaultScript, Kind, RobotRef, Trigger};
 use paracord_executor::lockstep::{self, LockstepDriver};
 use paracord_executor::sim::SimParams;
@@ -65,7 +65,7 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
     let clearance = out
         .hold_starts
         .iter()
-        .find(|h| h.cause == "clearance")
+        .find(|h| h.cause == HoldKind::Clearance.name())
         .expect("no clearance hold");
     assert!(
         clearance.t > 10.0,
@@ -82,7 +82,10 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
     // The same case with the lag rule on waits without a hold.
     let waited = lockstep::run(&sch, &faults, Config::default(), SimParams::unicycle(), 1);
     assert!(waited.violations.is_empty(), "{:?}", waited.violations);
-    assert!(waited.hold_starts.iter().all(|h| h.cause != "clearance"));
+    assert!(waited
+        .hold_starts
+        .iter()
+        .all(|h| h.cause != HoldKind::Clearance.name()));
 }
 
 #[test]
@@ -95,13 +98,16 @@ fn a_robot_starting_off_its_path_slows_or_holds_the_fleet_and_creeps_back() {
     // 0.15 m: beyond the 0.1 m tolerance, within twice it: slow until back on the path.
     let slow = lockstep::run(&sch, &FaultScript::none(), Config::default(), off(0.15), 1);
     assert!(slow.violations.is_empty(), "{:?}", slow.violations);
-    assert!(modes(&slow).contains("slow"), "never slowed");
-    assert!(slow.hold_starts.iter().all(|h| h.cause != "off-path"));
+    assert!(modes(&slow).contains(Mode::Slow.name()), "never slowed");
+    assert!(slow
+        .hold_starts
+        .iter()
+        .all(|h| h.cause != HoldKind::OffPath.name()));
     // 0.3 m: held, and moved alone until it is back.
     let held = lockstep::run(&sch, &FaultScript::none(), Config::default(), off(0.3), 1);
     assert!(held.violations.is_empty(), "{:?}", held.violations);
     assert_eq!(held.ending, "finished");
-    assert_eq!(held.hold_starts[0].cause, "off-path");
+    assert_eq!(held.hold_starts[0].cause, HoldKind::OffPath.name());
     assert!(
         held.holds
             .iter()
@@ -122,7 +128,7 @@ fn a_risk_above_u_max_holds_the_fleet_in_a_lockstep_run() {
         SimParams::unicycle(),
         1,
     );
-    assert_eq!(out.hold_starts[0].cause, "risk");
+    assert_eq!(out.hold_starts[0].cause, HoldKind::Risk.name());
     assert_eq!(out.ending, "held");
     // Nobody moved.
     assert!(out
@@ -264,12 +270,16 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
     }
     // `replaced` is the link's verdict on a second driver process; lockstep runs have one
     // in-process driver per robot. It is reached in tests/monitor.rs and tests/roles.rs.
-    let all: BTreeSet<&str> = HoldCause::NAMES
+    let all: BTreeSet<&str> = HoldKind::ALL
         .into_iter()
-        .filter(|n| *n != "replaced")
+        .filter(|k| *k != HoldKind::Replaced)
+        .map(HoldKind::name)
         .collect();
     assert_eq!(causes, all);
-    let all_modes: BTreeSet<&str> = ["run", "slow", "hold", "stop"].into_iter().collect();
+    let all_modes: BTreeSet<&str> = [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop]
+        .map(Mode::name)
+        .into_iter()
+        .collect();
     assert_eq!(modes, all_modes);
 }
 

@@ -442,7 +442,7 @@ fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
 /// nothing either, but are not under test).
 #[test]
 fn the_monitor_paths_allocate_nothing() {
-    use paracord_executor::control::HoldCause;
+    use paracord_executor::control::HoldKind;
     use paracord_shared::msg::{Feedback, Setpoint};
     use paracord_shared::MAX_ROBOTS;
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -487,8 +487,8 @@ fn the_monitor_paths_allocate_nothing() {
             *slot = Some(exec.output().setpoints[i]);
         }
         if let Some(c) = exec.hold() {
-            if !causes.contains(&c.name()) {
-                causes.push(c.name());
+            if !causes.contains(&c.kind()) {
+                causes.push(c.kind());
             }
         }
         recovering |= exec.recovering().is_some();
@@ -497,13 +497,7 @@ fn the_monitor_paths_allocate_nothing() {
         }
     }
     assert_eq!(counted, 0, "the monitor's cycles touched the heap");
-    assert!(
-        causes.contains(&HoldCause::Clearance(0, 1).name()),
-        "{causes:?}"
-    );
-    assert!(
-        causes.contains(&HoldCause::Disobeying(0).name()),
-        "{causes:?}"
-    );
+    assert!(causes.contains(&HoldKind::Clearance), "{causes:?}");
+    assert!(causes.contains(&HoldKind::Disobeying), "{causes:?}");
     assert!(recovering, "no recovery was tried");
 }

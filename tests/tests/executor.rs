@@ -15,7 +15,7 @@ use paracord_executor::clock::monotonic_ns;
 use paracord_executor::transport::{
     clean_stale_resources, receive_schedule, SchedulePublisher, StatusMonitor,
 };
-use paracord_shared::msg::{DriverStatus, Feedback, Mode};
+use paracord_shared::msg::{DriverStatus, Feedback, HoldKind, Mode};
 use paracord_shared::wire::Schedule;
 use paracord_tests::{exec_bin, plan, read_schedule, shipped_scenarios, sim_bin, Proc};
 use tempfile::TempDir;
@@ -445,7 +445,7 @@ fn killing_a_driver_holds_the_others() {
     let v0 = f.speeds();
     let killed = monotonic_ns();
     f.sims[1].kill();
-    // The executor's status: Hold naming A2 (index 1) with cause 2 (stale feedback).
+    // The executor's status: Hold naming A2 (index 1) for stale feedback.
     let bound = FEEDBACK_TIMEOUT + 0.2;
     let t0 = Instant::now();
     let mut last = None;
@@ -454,7 +454,7 @@ fn killing_a_driver_holds_the_others() {
             if st.time_ns >= killed
                 && st.mode == Mode::Hold as u32
                 && st.hold_robot == 1
-                && st.hold_cause == 2
+                && st.hold_cause == HoldKind::StaleFeedback.code()
             {
                 break secs(st.time_ns - killed);
             }
@@ -508,7 +508,9 @@ fn killing_a_driver_holds_the_others() {
     // The executor still holds; SIGINT ends it with code 2 and a summary naming the hold.
     let st = f.monitor.newest_status();
     assert!(
-        st.is_none_or(|st| st.mode == Mode::Hold as u32 && st.hold_cause == 2),
+        st.is_none_or(
+            |st| st.mode == Mode::Hold as u32 && st.hold_cause == HoldKind::StaleFeedback.code()
+        ),
         "the executor no longer holds: {st:?}"
     );
     f.exec.signal(libc::SIGINT);
