@@ -8,6 +8,30 @@
 //! [`search`] (A*) -> [`schedule`] (velocities, metrics) -> [`export`] (files).
 //! [`plan`] runs the whole pipeline twice on one roadmap: time only (mu = 0) and
 //! time + safety.
+//!
+//! # Module dependencies
+//!
+//! The modules depend on each other one way, with no cycle: each uses only modules of the
+//! layers above its own (`tests/modules.rs` checks it).
+//!
+//! 1. [`budget`], [`meter`], [`latency`], and [`pairs`] (the pairwise tables, made from
+//!    the robots' paths and footprints)
+//! 2. [`space`] (the coordination space; its edge checks read the tables of [`pairs`])
+//! 3. [`schedule`], [`seed`]
+//! 4. [`roadmap`], [`grid`], [`verify`]
+//! 5. [`search`], [`shortcut`], [`generate`], [`need`] (the memory estimate, from the sizes
+//!    of the tables, edges and roadmap)
+//! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
+//!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
+//!    [`Space`] of a checked scenario, [`Space::new`])
+//! 7. [`export`], [`bench`]
+//! 8. [`saved`]
+//! 9. [`figures`]
+//!
+//! The pipeline starts with the scenario, yet [`scenario`] comes late in this order:
+//! checking a scenario needs the inflation and the memory estimate, while the space, the
+//! roadmap and the searches need only paths, footprints and numbers, never the file format
+//! ([`saved`] makes a space from a schedule file, with no scenario).
 
 pub mod bench;
 pub mod budget;

@@ -22,11 +22,10 @@
 use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
+use paracord_shared::fleet::Fleet;
 use paracord_shared::footprint::{collides, Placed};
 use paracord_shared::geometry::Vec2;
 use paracord_shared::safety::{pair_distance, EstimatedPath, SafetyParams};
-
-use crate::space::Space;
 
 /// Cells per block side.
 pub const BLOCK: usize = 32;
@@ -112,13 +111,21 @@ fn bounding_circle(points: &[Vec2]) -> (Vec2, f64) {
 }
 
 impl PairTables {
-    /// Samples every path of `space` and lays out the (empty) tables.
-    pub fn new(space: &Space) -> PairTables {
-        let h = space.step / 2.0;
-        let robots: Vec<Samples> = space
+    /// Samples every path of `fleet` every `step / 2` and lays out the (empty) tables for
+    /// the inflated collision test (`margin + inflation[i] + inflation[j]` between robots `i`
+    /// and `j`, see [`crate::space`]) and the potential of `safety`.
+    pub fn new(
+        fleet: Fleet<'_>,
+        inflation: &[f64],
+        margin: f64,
+        safety: SafetyParams,
+        step: f64,
+    ) -> PairTables {
+        let h = step / 2.0;
+        let robots: Vec<Samples> = fleet
             .paths
             .iter()
-            .zip(&space.footprints)
+            .zip(fleet.footprints)
             .map(|(path, fp)| {
                 let l = path.length();
                 let count = (l / h).ceil() as usize + 1;
@@ -142,9 +149,9 @@ impl PairTables {
         let mut pairs = Vec::with_capacity(m * m.saturating_sub(1) / 2);
         for i in 0..m {
             for j in i + 1..m {
-                let need = space.margin + space.inflation[i] + space.inflation[j];
-                let radii = space.footprints[i].radius() + space.footprints[j].radius();
-                let reach = space.safety.d_star.max(radii + need);
+                let need = margin + inflation[i] + inflation[j];
+                let radii = fleet.footprints[i].radius() + fleet.footprints[j].radius();
+                let reach = safety.d_star.max(radii + need);
                 let (ci, cj) = (&robots[i].chunks, &robots[j].chunks);
                 let blocks = ci
                     .iter()
@@ -176,11 +183,11 @@ impl PairTables {
             meets,
             h,
             inv_h: 1.0 / h,
-            lengths: space.lengths.clone(),
+            lengths: fleet.paths.iter().map(|p| p.length()).collect(),
             last: robots.iter().map(|r| r.positions.len() - 1).collect(),
             robots,
             pairs,
-            safety: space.safety,
+            safety,
             stored_blocks: AtomicUsize::new(0),
             computed_cells: AtomicUsize::new(0),
         }

@@ -19,6 +19,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::need::Need;
+use crate::space::Space;
 
 /// Ranges of the scenario keys that only the planner reads (the others are in
 /// [`paracord_shared::limits`]); `config/README.md` documents them all.
@@ -401,6 +402,21 @@ impl Scenario {
             self.params.neighbours,
             self.dt,
             self.longest_drive(),
+        )
+    }
+}
+
+impl Space {
+    /// The space of a checked scenario (here rather than in [`crate::space`], so that the
+    /// space does not depend on the scenario that checks against it).
+    pub fn new(sc: &Scenario) -> Space {
+        Space::from_parts(
+            sc.robots.iter().map(|r| r.path.clone()).collect(),
+            sc.robots.iter().map(|r| r.footprint.clone()).collect(),
+            sc.max_speeds(),
+            sc.params.margin,
+            sc.params.safety,
+            sc.params.step,
         )
     }
 }

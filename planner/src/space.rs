@@ -9,6 +9,10 @@
 //! of path, so each checked state must keep `margin + inflation_i + inflation_j` between
 //! robots `i` and `j`, with `inflation_i = step / 2 * (1 + R_i K_i)`. Then the whole
 //! continuous schedule keeps at least `margin`.
+//!
+//! A space is made of its parts ([`Space::from_parts`]) and knows nothing of scenario
+//! files: [`Space::new`], the space of a checked scenario, is defined beside the scenario
+//! in [`crate::scenario`], which depends on this module and not the other way round.
 
 use paracord_shared::fleet::Fleet;
 use paracord_shared::footprint::Footprint;
@@ -19,7 +23,6 @@ use paracord_shared::MAX_ROBOTS;
 use std::sync::Arc;
 
 use crate::pairs::PairTables;
-use crate::scenario::Scenario;
 
 /// Per-robot inflation that covers motion between check points `step` apart.
 pub fn inflation(paths: &[Path], footprints: &[Footprint], step: f64) -> Vec<f64> {
@@ -92,30 +95,18 @@ pub struct Space {
 }
 
 impl Space {
-    /// The space of a checked scenario.
-    pub fn new(sc: &Scenario) -> Space {
-        let paths: Vec<Path> = sc.robots.iter().map(|r| r.path.clone()).collect();
-        let footprints: Vec<Footprint> = sc.robots.iter().map(|r| r.footprint.clone()).collect();
-        let inflation = inflation(&paths, &footprints, sc.params.step);
-        Space {
-            lengths: paths.iter().map(|p| p.length()).collect(),
-            max_speeds: sc.max_speeds(),
-            paths,
-            footprints,
-            inflation,
-            margin: sc.params.margin,
-            safety: sc.params.safety,
-            step: sc.params.step,
-            tables: None,
-        }
-    }
-
     /// The same space with pairwise tables ([`crate::pairs`]): [`Space::check_edge`] then
     /// checks grid points `step / 2` apart from the tables instead of evaluating every pair
     /// at every check point. The inflation is unchanged (the module docs of
     /// [`crate::pairs`] say why it still covers the edge).
     pub fn with_tables(mut self) -> Space {
-        self.tables = Some(Arc::new(PairTables::new(&self)));
+        self.tables = Some(Arc::new(PairTables::new(
+            self.fleet(),
+            &self.inflation,
+            self.margin,
+            self.safety,
+            self.step,
+        )));
         self
     }
 
