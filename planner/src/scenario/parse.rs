@@ -1,0 +1,165 @@
+//! Reading scenario TOML: the raw tables as written (every value with its position), and
+//! the file, line, column and key of an error.
+
+use std::ops::Range;
+use std::path::Path as FsPath;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::{ranges, Scenario, ScenarioError};
+
+/// Parses and checks scenario text ([`Scenario::parse`]).
+pub(super) fn parse(text: &str, file: &FsPath) -> Result<Scenario, ScenarioError> {
+    if text.len() as u64 > ranges::MAX_FILE_BYTES {
+        return Err(ScenarioError {
+            file: file.to_path_buf(),
+            line: 0,
+            column: 0,
+            key: String::new(),
+            message: format!(
+                "a scenario file has at most {} bytes (1 MiB); this one is larger",
+                ranges::MAX_FILE_BYTES
+            ),
+        });
+    }
+    let ctx = Ctx { text, file };
+    let raw: RawScenario = toml::from_str(text).map_err(|e| {
+        let (line, column) = e.span().map(|s| ctx.line_col(s.start)).unwrap_or((0, 0));
+        ScenarioError {
+            file: file.to_path_buf(),
+            line,
+            column,
+            key: e
+                .span()
+                .map(|s| ctx.key_before(s.start))
+                .unwrap_or_default(),
+            message: e.message().trim().to_string(),
+        }
+    })?;
+    ctx.check(raw)
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScenario {
+    pub(super) name: Option<Spanned<String>>,
+    pub(super) dt: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) planner: RawPlanner,
+    #[serde(default)]
+    pub(super) sim: RawSim,
+    pub(super) robots: Option<Spanned<Vec<Spanned<RawRobot>>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSim {
+    pub(super) accel: Option<Spanned<f64>>,
+    pub(super) max_turn_rate: Option<Spanned<f64>>,
+    pub(super) turn_accel: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPlanner {
+    pub(super) samples: Option<Spanned<i64>>,
+    pub(super) neighbours: Option<Spanned<i64>>,
+    pub(super) step: Option<Spanned<f64>>,
+    pub(super) eta: Option<Spanned<f64>>,
+    pub(super) d_star: Option<Spanned<f64>>,
+    pub(super) u_max: Option<Spanned<f64>>,
+    pub(super) mu: Option<Spanned<f64>>,
+    pub(super) seed: Option<Spanned<i64>>,
+    pub(super) margin: Option<Spanned<f64>>,
+    pub(super) allow_reverse: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRobot {
+    pub(super) name: Spanned<String>,
+    pub(super) max_speed: Spanned<f64>,
+    pub(super) footprint: Spanned<RawFootprint>,
+    pub(super) path: Spanned<RawPath>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawFootprint {
+    pub(super) length: Option<Spanned<f64>>,
+    pub(super) width: Option<Spanned<f64>>,
+    pub(super) radius: Option<Spanned<f64>>,
+    pub(super) polygon: Option<Spanned<Vec<Spanned<Vec<f64>>>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPath {
+    pub(super) waypoints: Option<Spanned<Vec<Spanned<Vec<f64>>>>>,
+    pub(super) corner_radius: Option<Spanned<f64>>,
+    pub(super) start: Option<Spanned<Vec<f64>>>,
+    pub(super) heading: Option<Spanned<f64>>,
+    pub(super) segments: Option<Spanned<Vec<Spanned<RawSegment>>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSegment {
+    pub(super) line: Option<Spanned<f64>>,
+    pub(super) radius: Option<Spanned<f64>>,
+    pub(super) turn: Option<Spanned<f64>>,
+}
+
+/// The text being read and its file, for the positions and the file of errors.
+pub(super) struct Ctx<'a> {
+    pub(super) text: &'a str,
+    pub(super) file: &'a FsPath,
+}
+
+impl Ctx<'_> {
+    fn line_col(&self, offset: usize) -> (usize, usize) {
+        let before = self.text.get(..offset).unwrap_or(self.text);
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let column = before[line_start..].chars().count() + 1;
+        (line, column)
+    }
+
+    /// The key whose value starts at (or contains) `offset`, as written on its line
+    /// (`radius` in `footprint = { radius = 1e400 }`), or empty: names the key of a value of
+    /// the wrong type.
+    fn key_before(&self, offset: usize) -> String {
+        let Some(before) = self.text.get(..offset) else {
+            return String::new();
+        };
+        let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
+        let Some(eq) = line.rfind('=') else {
+            return String::new();
+        };
+        let key = line[..eq].trim_end();
+        // After the last character that cannot be in a bare key (which may be wider than
+        // one byte).
+        let start = key
+            .char_indices()
+            .rfind(|&(_, c)| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+            .map_or(0, |(i, c)| i + c.len_utf8());
+        key[start..].to_string()
+    }
+
+    pub(super) fn err(
+        &self,
+        span: Option<Range<usize>>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ScenarioError {
+        let (line, column) = span.map(|s| self.line_col(s.start)).unwrap_or((0, 0));
+        ScenarioError {
+            file: self.file.to_path_buf(),
+            line,
+            column,
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+}
