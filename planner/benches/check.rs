@@ -11,17 +11,13 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use paracord_planner::bench::median;
 use paracord_planner::export::schedule_wire;
 use paracord_planner::scenario::Scenario;
 use paracord_shared::check::{check, MAX_CHECKS};
 use paracord_shared::wire::{
     encode, Schedule, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION,
 };
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 fn bench(label: &str, s: &Schedule, runs: usize) {
     let mut times = Vec::with_capacity(runs);
@@ -41,7 +37,7 @@ fn bench(label: &str, s: &Schedule, runs: usize) {
         "{label:<24} {:>3} robots {:>5} knots  median {:>9.3} ms  max {:>9.3} ms  {outcome}",
         s.dim(),
         s.knots.len(),
-        median(times),
+        median(times).expect("at least one run"),
         max
     );
 }

@@ -8,17 +8,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use paracord_planner::bench::median;
 use paracord_planner::scenario::Scenario;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
 
 fn main() {
     let runs: usize = std::env::args()
@@ -68,7 +59,7 @@ fn main() {
         }
         let o = last.expect("at least one run");
         let min = times.iter().copied().fold(f64::INFINITY, f64::min);
-        let med = median(times);
+        let med = median(times).expect("at least one run");
         for (k, (label, s)) in [("time only", &o.time_only), ("time+safety", &o.time_safety)]
             .into_iter()
             .enumerate()
