@@ -30,10 +30,7 @@ pub(super) fn parse(text: &str, file: &FsPath) -> Result<Scenario, ScenarioError
             file: file.to_path_buf(),
             line,
             column,
-            key: e
-                .span()
-                .map(|s| ctx.key_before(s.start))
-                .unwrap_or_default(),
+            key: e.span().map(|s| ctx.key_of(s)).unwrap_or_default(),
             message: e.message().trim().to_string(),
         }
     })?;
@@ -124,6 +121,28 @@ impl Ctx<'_> {
         let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
         let column = before[line_start..].chars().count() + 1;
         (line, column)
+    }
+
+    /// The key an error at `span` is about: the key written there when the span is a key
+    /// (an unknown key, `colour` in `footprint = { radius = 1, colour = 2 }`), else the key
+    /// whose value the span is ([`Ctx::key_before`]).
+    fn key_of(&self, span: Range<usize>) -> String {
+        let (Some(at), Some(after)) = (self.text.get(span.clone()), self.text.get(span.end..))
+        else {
+            return String::new();
+        };
+        let bare = |k: &str| {
+            !k.is_empty()
+                && k.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        };
+        let quoted = at.len() >= 2
+            && ((at.starts_with('"') && at.ends_with('"'))
+                || (at.starts_with('\'') && at.ends_with('\'')));
+        if (bare(at) || quoted) && after.trim_start_matches([' ', '\t']).starts_with('=') {
+            return at.to_string();
+        }
+        self.key_before(span.start)
     }
 
     /// The key whose value starts at (or contains) `offset`, as written on its line
