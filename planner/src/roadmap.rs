@@ -539,3 +539,6 @@ pub fn checked_summary(space: &Space, rm: &Roadmap) -> String {
     }
     line
 }
+
+#[cfg(test)]
+mod tests;

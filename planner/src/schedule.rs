@@ -140,3 +140,102 @@ pub fn evaluate(space: &Space, plan: &Plan) -> Metrics {
     }
     m
 }
+
+#[cfg(test)]
+mod tests {
+    use paracord_shared::footprint::CIRCLE_SIDES;
+
+    use super::*;
+    use crate::space::fixtures::{self, RADIUS};
+
+    #[test]
+    fn velocities_keep_the_top_speeds_with_one_robot_at_top_speed_on_every_leg() {
+        let speeds = [1.0, 2.0, 0.5];
+        let space = fixtures::lines(
+            &[
+                ([0.0, 0.0], [10.0, 0.0]),
+                ([0.0, 50.0], [10.0, 50.0]),
+                ([0.0, 100.0], [10.0, 100.0]),
+            ],
+            &speeds,
+        );
+        // Waits, a robot moving back, one moving alone, all moving.
+        let states: [&[f64]; 6] = [
+            &[0.0, 0.0, 0.0],
+            &[2.0, 8.0, 1.0],
+            &[2.0, 8.0, 3.0],
+            &[5.0, 6.0, 3.5],
+            &[9.0, 10.0, 4.0],
+            &[10.0, 10.0, 10.0],
+        ];
+        let plan = Plan::timed(&space, &states);
+        assert_eq!((plan.dim, plan.len()), (3, 6));
+        assert_eq!(plan.times[0], 0.0);
+        // Leg by leg: the time of the slowest to finish at top speed.
+        let expected = [4.0, 4.0, 3.0, 4.0, 12.0];
+        for (k, want) in expected.iter().enumerate() {
+            let dt = plan.times[k + 1] - plan.times[k];
+            assert!((dt - want).abs() < 1e-12, "leg {k}: {dt} s");
+            let v = plan.leg_velocity(k);
+            let share: Vec<f64> = v.iter().zip(speeds).map(|(v, top)| v.abs() / top).collect();
+            assert!(share.iter().all(|&r| r <= 1.0 + 1e-12), "leg {k}: {v:?}");
+            let fastest = share.iter().copied().fold(0.0, f64::max);
+            assert!(
+                (fastest - 1.0).abs() < 1e-12,
+                "leg {k}: nobody at top speed: {v:?}"
+            );
+        }
+        assert!((plan.makespan() - expected.iter().sum::<f64>()).abs() < 1e-12);
+        // The leg from knot 2 to 3 moves robot 1 backwards.
+        assert!(plan.leg_velocity(2)[1] < 0.0);
+    }
+
+    #[test]
+    fn the_state_at_a_time_is_on_the_plan() {
+        let space = fixtures::crossing([1.0, 1.0]);
+        let corner = [10.0, 0.0];
+        let plan = Plan::timed(&space, &[&space.start(), &corner, &space.goal()]);
+        assert_eq!(plan.times, vec![0.0, 10.0, 20.0]);
+        let mut x = [0.0; 2];
+        for (t, want) in [
+            (-1.0, [0.0, 0.0]),
+            (0.0, [0.0, 0.0]),
+            (2.5, [2.5, 0.0]),
+            (10.0, [10.0, 0.0]),
+            (15.0, [10.0, 5.0]),
+            (20.0, [10.0, 10.0]),
+            (99.0, [10.0, 10.0]),
+        ] {
+            plan.state_at(t, &mut x);
+            assert_eq!(x, want, "at {t} s");
+        }
+    }
+
+    #[test]
+    fn the_metrics_measure_the_plan() {
+        let space = fixtures::crossing([1.0, 1.0]);
+        let (start, goal) = (space.start(), space.goal());
+        // A drives past the crossing, then B: the discs' centres come no nearer than 5 m
+        // (A at the crossing with B at its start, and the other way round).
+        let plan = Plan::timed(&space, &[&start, &[10.0, 0.0], &goal]);
+        let m = evaluate(&space, &plan);
+        assert_eq!((m.makespan, m.motion_cost), (20.0, 20.0));
+        let corner = RADIUS / (std::f64::consts::PI / CIRCLE_SIDES as f64).cos();
+        assert!(
+            m.min_clearance <= 5.0 - 2.0 * RADIUS + 1e-9
+                && m.min_clearance >= 5.0 - 2.0 * corner - 1e-9,
+            "{m:?}"
+        );
+        // Far from the crossing whenever the other robot is near it: no potential.
+        assert_eq!((m.safety_cost, m.max_potential), (0.0, 0.0));
+        // Straight through the crossing together: faster, but they touch.
+        let plan = Plan::timed(&space, &[&start, &goal]);
+        let m = evaluate(&space, &plan);
+        assert_eq!(m.makespan, 10.0);
+        assert_eq!(m.min_clearance, 0.0);
+        assert!(
+            m.max_potential > space.safety.u_max && m.safety_cost > 0.0,
+            "{m:?}"
+        );
+    }
+}

@@ -211,3 +211,96 @@ pub fn shortcut(
     }
     path
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::space::fixtures;
+
+    /// `L_m + mu * L_s` of a path, leg by leg, by the exact walk.
+    fn cost(space: &Space, path: &[Vec<f64>], mu: f64) -> f64 {
+        path.windows(2)
+            .map(|w| {
+                let c = space.edge_cost(&w[0], &w[1]);
+                c.motion + mu * c.safety_forward
+            })
+            .sum()
+    }
+
+    /// The footprints keep the margin when the legs are walked ten times finer than the
+    /// step, without inflation, and every knot is usable. (A leg need not pass the table
+    /// check again: the part of an old leg up to a shortcut's end was checked as part of
+    /// that leg, at other check points.)
+    fn assert_free(space: &Space, path: &[Vec<f64>]) {
+        let fleet = space.fleet();
+        for w in path.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            assert!(space.usable(a).is_some() && space.usable(b).is_some());
+            let n = space.pieces(a, b, space.step / 10.0);
+            for j in 0..=n {
+                let f = j as f64 / n as f64;
+                let x: Vec<f64> = a.iter().zip(b).map(|(p, q)| p + (q - p) * f).collect();
+                assert_eq!(fleet.first_collision(&x, space.margin, &[]), None, "{x:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn shortcutting_never_lengthens_the_path_and_keeps_it_free() {
+        let space = fixtures::crossing([1.0, 1.0]).with_tables();
+        // A all the way, then B: 20 s, when 2 m of A's way is enough before B may go.
+        let input = vec![space.start(), vec![10.0, 0.0], space.goal()];
+        assert_free(&space, &input);
+        for mu in [0.0, 1.0] {
+            for seed in 1..=4 {
+                let out = shortcut(&space, input.clone(), mu, seed, &Budget::unlimited());
+                assert_eq!(out.first(), Some(&space.start()));
+                assert_eq!(out.last(), Some(&space.goal()));
+                let (before, after) = (cost(&space, &input, mu), cost(&space, &out, mu));
+                assert!(
+                    after <= before + 1e-9,
+                    "mu {mu}, seed {seed}: {after} > {before}"
+                );
+                if mu == 0.0 {
+                    // Time only: far from the 20 s it was given.
+                    assert!(after < 15.0, "seed {seed}: {after}");
+                    assert!(after >= 10.0 - 1e-9, "faster than a robot drives: {after}");
+                }
+                assert_free(&space, &out);
+                // Shortcuts between points of a path that never backs never back either.
+                for w in out.windows(2) {
+                    assert!(w[0].iter().zip(&w[1]).all(|(x, y)| x <= y), "{w:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_path_of_one_leg_is_left_as_it_is() {
+        let space = fixtures::apart([1.0, 1.0]);
+        let input = vec![space.start(), space.goal()];
+        let out = shortcut(&space, input.clone(), 0.0, 1, &Budget::unlimited());
+        assert_eq!(out, input);
+    }
+
+    #[test]
+    fn fastest_ways_take_the_time_of_the_straight_leg() {
+        let space = fixtures::crossing([1.0, 0.5]);
+        let (a, b) = ([0.0, 0.0], [6.0, 4.0]);
+        let straight = space.motion_cost(&a, &b);
+        for late in [[false, false], [true, false], [false, true], [true, true]] {
+            let inner = fastest_way(&space, &a, &b, &late);
+            let mut knots = vec![a.to_vec()];
+            knots.extend(inner);
+            knots.push(b.to_vec());
+            let total: f64 = knots
+                .windows(2)
+                .map(|w| space.motion_cost(&w[0], &w[1]))
+                .sum();
+            assert!(
+                (total - straight).abs() < 1e-9,
+                "{late:?}: {total} vs {straight}"
+            );
+        }
+    }
+}

@@ -333,3 +333,181 @@ impl Space {
         Some(cost)
     }
 }
+
+/// Spaces whose answers are known, for the unit tests of this module and of those built
+/// on it.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use paracord_shared::footprint::Footprint;
+    use paracord_shared::path::{point, straight};
+    use paracord_shared::safety::SafetyParams;
+
+    use super::Space;
+
+    /// The robots' disc radius, m.
+    pub const RADIUS: f64 = 0.3;
+    /// The check step, m.
+    pub const STEP: f64 = 0.05;
+
+    /// The default safety map (eta 1, d* 1 m, u_max 10).
+    pub fn safety() -> SafetyParams {
+        SafetyParams::new(1.0, 1.0, 10.0).unwrap()
+    }
+
+    /// Robots with discs of [`RADIUS`] on the straight paths `from -> to`, no margin.
+    pub fn lines(ends: &[([f64; 2], [f64; 2])], speeds: &[f64]) -> Space {
+        let paths = ends
+            .iter()
+            .map(|(a, b)| straight(point(a[0], a[1]), point(b[0], b[1])).unwrap())
+            .collect();
+        let footprints = ends
+            .iter()
+            .map(|_| Footprint::circle(RADIUS).unwrap())
+            .collect();
+        Space::from_parts(paths, footprints, speeds.to_vec(), 0.0, safety(), STEP)
+    }
+
+    /// Two robots whose 10 m paths cross at right angles at both midpoints (the origin): A
+    /// from (-5, 0) to (5, 0), B from (0, -5) to (0, 5).
+    pub fn crossing(speeds: [f64; 2]) -> Space {
+        lines(
+            &[([-5.0, 0.0], [5.0, 0.0]), ([0.0, -5.0], [0.0, 5.0])],
+            &speeds,
+        )
+    }
+
+    /// Two robots on parallel 10 m paths 100 m apart: nothing to avoid.
+    pub fn apart(speeds: [f64; 2]) -> Space {
+        lines(
+            &[([0.0, 0.0], [10.0, 0.0]), ([0.0, 100.0], [10.0, 100.0])],
+            &speeds,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use paracord_shared::footprint::{Footprint, CIRCLE_SIDES};
+    use paracord_shared::geometry::vec2;
+    use paracord_shared::path::PathBuilder;
+
+    use super::fixtures::{self, RADIUS, STEP};
+    use super::*;
+
+    /// The distance between the robots' centres in the crossing space at `s`.
+    fn centres(s: &[f64]) -> f64 {
+        (s[0] - 5.0).hypot(s[1] - 5.0)
+    }
+
+    #[test]
+    fn crossing_lines_collide_only_where_both_are_near_the_crossing() {
+        let space = fixtures::crossing([1.0, 1.0]);
+        // Straight paths: the inflation is half a step, whatever the footprint.
+        assert_eq!(space.inflation, vec![STEP / 2.0; 2]);
+        let need = STEP;
+        // The 16-gon holds the disc and lies within its corners' circle, so states collide
+        // when the discs come closer than `need` and are free when the corner circles stay
+        // `need` apart.
+        let corner = RADIUS / (std::f64::consts::PI / CIRCLE_SIDES as f64).cos();
+        let (mut colliding, mut free) = (0, 0);
+        for a in 0..=200 {
+            for b in 0..=200 {
+                let s = [a as f64 * 0.05, b as f64 * 0.05];
+                let d = centres(&s);
+                let ok = space.collision_free(&s);
+                if d < 2.0 * RADIUS + need - 1e-9 {
+                    assert!(!ok, "{s:?} ({d} m apart) is free");
+                    colliding += 1;
+                } else if d >= 2.0 * corner + need {
+                    assert!(ok, "{s:?} ({d} m apart) collides");
+                    free += 1;
+                }
+            }
+        }
+        assert!(colliding > 100 && free > 30_000, "{colliding} {free}");
+        // The crossing itself, and the robot that went first past it.
+        assert!(!space.collision_free(&[5.0, 5.0]));
+        assert!(space.collision_free(&[10.0, 5.0]));
+        assert!(space.usable(&[5.0, 5.0]).is_none());
+    }
+
+    #[test]
+    fn inflation_grows_with_the_curvature_and_the_footprint() {
+        // A quarter circle of radius 2: curvature 0.5.
+        let arc = PathBuilder::new(vec2(0.0, 0.0), 0.0)
+            .arc(2.0, std::f64::consts::FRAC_PI_2)
+            .unwrap()
+            .build()
+            .unwrap();
+        let fp = Footprint::rectangle(0.8, 0.6).unwrap();
+        let r = fp.radius();
+        assert!((r - 0.5).abs() < 1e-12, "half the diagonal: {r}");
+        let infl = inflation(&[arc], &[fp], 0.1);
+        assert!(
+            (infl[0] - 0.05 * (1.0 + 0.5 * 0.5)).abs() < 1e-12,
+            "{infl:?}"
+        );
+    }
+
+    #[test]
+    fn motion_cost_is_the_time_of_the_slowest_to_finish_robot() {
+        let space = fixtures::crossing([1.0, 2.0]);
+        assert_eq!(space.motion_cost(&[0.0, 0.0], &[3.0, 4.0]), 3.0);
+        assert_eq!(space.motion_cost(&[0.0, 0.0], &[1.0, 4.0]), 2.0);
+        assert_eq!(space.motion_cost(&[3.0, 4.0], &[0.0, 0.0]), 3.0);
+        // Pieces: no robot moves more than the step in one.
+        assert_eq!(space.pieces(&[0.0, 0.0], &[1.0, 0.5], 0.1), 10);
+        assert_eq!(space.pieces(&[0.0, 0.0], &[0.0, 0.0], 0.1), 1);
+    }
+
+    #[test]
+    fn edge_checks_refuse_the_crossing_and_pass_around_it() {
+        for space in [
+            fixtures::crossing([1.0, 2.0]),
+            fixtures::crossing([1.0, 2.0]).with_tables(),
+        ] {
+            let u = |s: &[f64]| space.usable(s).unwrap();
+            let (start, goal) = (space.start(), space.goal());
+            // Together along the diagonal: both at the crossing half way.
+            assert_eq!(space.check_edge(&start, u(&start), &goal, u(&goal)), None);
+            // A drives first, then B.
+            let corner = [10.0, 0.0];
+            let first = space.check_edge(&start, u(&start), &corner, u(&corner));
+            let second = space.check_edge(&corner, u(&corner), &goal, u(&goal));
+            let (first, second) = (first.unwrap(), second.unwrap());
+            assert_eq!((first.motion, second.motion), (10.0, 5.0));
+            for c in [first, second] {
+                assert!(c.safety_forward >= 0.0 && c.safety_backward >= 0.0, "{c:?}");
+                assert!(c.max_potential <= space.safety.u_max, "{c:?}");
+            }
+            // B waits until A is 0.7 m past the crossing, then both drive: free. Had A only
+            // reached 0.5 m past it, B's disc would touch A's.
+            let (a, b) = ([5.7, 0.0], [5.7, 10.0]);
+            let c = space.check_edge(&a, u(&a), &b, u(&b));
+            assert!(c.is_some());
+            let (a, b) = ([5.5, 0.0], [5.5, 10.0]);
+            assert!(space.check_edge(&a, u(&a), &b, u(&b)).is_none());
+        }
+    }
+
+    #[test]
+    fn edge_cost_is_the_checked_cost_where_the_edge_is_free() {
+        let space = fixtures::crossing([1.0, 1.0]);
+        // A drives past B, which waits 0.9 m short of the crossing: the potential rises and
+        // falls, with no collision.
+        let (a, b) = ([0.0, 4.1], [10.0, 4.1]);
+        let (ua, ub) = (space.potential(&a), space.potential(&b));
+        let checked = space.check_edge(&a, ua, &b, ub).expect("a free edge");
+        assert_eq!(space.edge_cost(&a, &b), checked);
+        assert!(checked.safety_forward > 0.0, "{checked:?}");
+        assert!(checked.safety_backward > 0.0, "{checked:?}");
+        assert!(checked.max_potential > 0.0, "{checked:?}");
+        // Backwards, the rising and falling parts swap.
+        let back = space.edge_cost(&b, &a);
+        assert!((back.safety_forward - checked.safety_backward).abs() < 1e-9);
+        // Through the collision: the cost of every check point, no refusal.
+        let through = space.edge_cost(&space.start(), &space.goal());
+        assert_eq!(through.motion, 10.0);
+        assert!(through.max_potential > space.safety.u_max, "{through:?}");
+    }
+}
