@@ -24,7 +24,7 @@
 //! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
 //!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
 //!    [`Space`] of a checked scenario, [`Space::new`])
-//! 7. [`export`], [`bench`]
+//! 7. [`export`], [`bench`](mod@bench)
 //! 8. [`saved`]
 //! 9. [`figures`]
 //!
