@@ -27,7 +27,8 @@
 //!    [`Space`] of a checked scenario, [`Space::new`])
 //! 7. [`export`], [`bench`](mod@bench)
 //! 8. [`saved`]
-//! 9. [`figures`]
+//! 9. [`outputs`] (the files of `paracord plan`)
+//! 10. [`figures`]
 //!
 //! The pipeline starts with the scenario, yet [`scenario`] comes late in this order:
 //! checking a scenario needs the inflation and the memory estimate, while the space, the
@@ -42,6 +43,7 @@ pub mod generate;
 pub mod grid;
 pub mod meter;
 pub mod need;
+pub mod outputs;
 pub mod pairs;
 pub mod roadmap;
 pub mod saved;

@@ -3,11 +3,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::Context;
 use clap::Args;
 use paracord_executor::exit::Exit;
-use paracord_planner::export::{self, RoadmapSize};
-use paracord_planner::saved::SavedRoadmap;
 use paracord_planner::scenario::Scenario;
 use paracord_planner::{Outcome as Planned, Solution};
 use paracord_shared::limits;
@@ -252,81 +249,18 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
             eprintln!("warning: {line}");
         }
     }
-    // The plans are known now: their rows must fit as well, and they must be schedules an
-    // executor accepts.
-    for sol in [&outcome.time_only, &outcome.time_safety] {
-        let makespan = sol.metrics.makespan;
-        if !limits::MAKESPAN.contains(makespan) {
-            return Err(input(anyhow::anyhow!(
-                "{}: the plan lasts {makespan:.4e} s; a schedule lasts at most {} s",
-                args.scenario.display(),
-                limits::MAKESPAN.max
-            )));
-        }
-        let rows = paracord_planner::need::rows(sc.robots.len(), sc.dt, makespan);
-        let bytes = paracord_planner::need::row_bytes(rows);
-        if !bytes.is_finite() || bytes > paracord_planner::need::MAX_BYTES {
-            return Err(input(anyhow::anyhow!(
-                "{}: trajectory.csv would have {rows:.3e} rows ({:.3} GB) for a plan of {makespan:.3} s \
-                 at dt = {} s; paracord writes at most {:.3} GB: use a larger dt (--dt)",
-                args.scenario.display(),
-                bytes / 1e9,
-                sc.dt,
-                paracord_planner::need::MAX_BYTES / 1e9
-            )));
-        }
-    }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create the output directory {}", args.out.display()))
-        .map_err(input)?;
-    let size = RoadmapSize {
-        vertices: outcome.roadmap.len(),
-        edges: outcome.roadmap.edges.len(),
-    };
-    let files = [
-        (
-            "schedule.json",
-            "trajectory.csv",
-            "time+safety",
-            &outcome.time_safety,
-        ),
-        (
-            "schedule-time-only.json",
-            "trajectory-time-only.csv",
-            "time-only",
-            &outcome.time_only,
-        ),
-    ];
-    for (json, csv, objective, sol) in files {
-        let text = export::schedule_json(&sc, &sol.plan, &sol.metrics, objective, sol.mu, size);
-        let path = args.out.join(json);
-        export::write_atomic(&path, &text)
-            .with_context(|| format!("cannot write {}", path.display()))
-            .map_err(input)?;
-        let text = export::trajectory_csv(&sc, &outcome.space, &sol.plan, sc.dt);
-        let path = args.out.join(csv);
-        export::write_atomic(&path, &text)
-            .with_context(|| format!("cannot write {}", path.display()))
-            .map_err(input)?;
-    }
+    // The plans are known now: their files must fit as well.
+    paracord_planner::outputs::write_all(&args.out, &sc, &mut outcome, args.roadmap).map_err(
+        |e| {
+            let e = anyhow::Error::new(e);
+            input(e.context(format!("{}", args.scenario.display())))
+        },
+    )?;
     progress(&format!(
-        "wrote {}/schedule.json, schedule-time-only.json, trajectory.csv, trajectory-time-only.csv",
-        args.out.display()
+        "wrote {}/schedule.json, schedule-time-only.json, trajectory.csv, trajectory-time-only.csv{}",
+        args.out.display(),
+        if args.roadmap { ", roadmap.json" } else { "" }
     ));
-    if args.roadmap {
-        // The searches checked only the edges they needed; the figure shows them all.
-        if outcome.roadmap.stats.checked < outcome.roadmap.stats.candidates {
-            outcome.roadmap.check_all(&outcome.space);
-        }
-        let path = args.out.join("roadmap.json");
-        let text = serde_json::to_string(&SavedRoadmap::of(&outcome.roadmap)).unwrap_or_default();
-        export::write_atomic(&path, &text)
-            .with_context(|| format!("cannot write {}", path.display()))
-            .map_err(input)?;
-    } else {
-        // A roadmap left from an earlier run would not match this plan.
-        let _ = std::fs::remove_file(args.out.join("roadmap.json"));
-    }
     if !args.no_figures {
         let files = crate::report::figures(&args.out, false).map_err(input)?;
         progress(&format!("drew {} figures", files.len()));
