@@ -19,7 +19,7 @@
 //! 2. [`space`] (the coordination space; its edge checks read the tables of [`pairs`])
 //! 3. [`schedule`], [`seed`]
 //! 4. [`roadmap`], [`grid`], [`verify`], [`schedule_file`] (the one definition of
-//!    `schedule.json`)
+//!    `schedule.json`), [`ramp`] (acceleration-limited re-timing)
 //! 5. [`search`], [`shortcut`], [`generate`], [`need`] (the memory estimate, from the sizes
 //!    of the tables, edges and roadmap)
 //! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
@@ -45,6 +45,7 @@ pub mod meter;
 pub mod need;
 pub mod outputs;
 pub mod pairs;
+pub mod ramp;
 pub mod roadmap;
 pub mod saved;
 pub mod scenario;
