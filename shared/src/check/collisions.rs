@@ -1,0 +1,88 @@
+//! The collision walk along the continuous schedule (see the module docs of
+//! [`crate::check`]).
+
+use super::{CheckError, Checked, CLEARANCE_TOLERANCE, MAX_CHECKS};
+use crate::wire::Schedule;
+use crate::MAX_ROBOTS;
+
+/// The collision walk (see the docs of [`crate::check`]). Needs the robots and knots checked.
+// Index loops over robots read clearer here.
+#[allow(clippy::needless_range_loop)]
+pub(super) fn check_collisions(s: &Schedule) -> Result<Checked, CheckError> {
+    let m = s.dim();
+    let fleet = s.fleet();
+    let fine = s.step / 10.0;
+    let margin = s.margin;
+    // How fast a footprint point moves per metre of path.
+    let mut lip = [0.0f64; MAX_ROBOTS];
+    for i in 0..m {
+        lip[i] = 1.0 + s.footprints[i].radius() * s.paths[i].max_abs_curvature();
+    }
+    let mut out = Checked {
+        checks: 0,
+        min_clearance: f64::INFINITY,
+    };
+    let mut x = [0.0f64; MAX_ROBOTS];
+    // Checks the state `x` at time `t` of the leg from knot `k`; returns its clearance.
+    let pairs = m * (m - 1) / 2;
+    let at = |x: &[f64], k: usize, t: f64, out: &mut Checked| -> Result<f64, CheckError> {
+        if (out.checks + 1).saturating_mul(pairs) > MAX_CHECKS {
+            return Err(CheckError::TooMuchWork { knot: k });
+        }
+        out.checks += 1;
+        let c = fleet.closest(x);
+        out.min_clearance = out.min_clearance.min(c.clearance);
+        if c.clearance <= 0.0 || c.clearance < margin - CLEARANCE_TOLERANCE {
+            let (i, j) = c.pair.unwrap_or((0, 1));
+            return Err(CheckError::Collision {
+                knot: k,
+                t,
+                robots: (s.names[i].clone(), s.names[j].clone()),
+                clearance: c.clearance.max(0.0),
+                margin,
+            });
+        }
+        Ok(c.clearance)
+    };
+    let first = &s.knots[0];
+    let mut c = at(&first.s[..m], 0, first.t, &mut out)?;
+    for k in 0..s.knots.len() - 1 {
+        let (a, b) = (&s.knots[k], &s.knots[k + 1]);
+        // The longest motion and the two fastest-moving footprints of the leg.
+        let mut longest = 0.0f64;
+        let (mut r1, mut r2) = (0.0f64, 0.0f64);
+        for i in 0..m {
+            let d = (b.s[i] - a.s[i]).abs();
+            longest = longest.max(d);
+            let r = lip[i] * d;
+            if r > r1 {
+                r2 = r1;
+                r1 = r;
+            } else if r > r2 {
+                r2 = r;
+            }
+        }
+        if longest == 0.0 {
+            // Everyone waits: the state is the one already checked.
+            continue;
+        }
+        // `rate` bounds how fast any pair's clearance changes per unit of the leg's
+        // fraction `f`; `min_df` is the stride of `fine` for the fastest robot.
+        let rate = r1 + r2;
+        let min_df = fine / longest;
+        let mut f = 0.0f64;
+        loop {
+            let proven = (c - margin - CLEARANCE_TOLERANCE) / rate;
+            f = (f + proven.max(min_df)).min(1.0);
+            if f >= 1.0 {
+                c = at(&b.s[..m], k, b.t, &mut out)?;
+                break;
+            }
+            for i in 0..m {
+                x[i] = a.s[i] + (b.s[i] - a.s[i]) * f;
+            }
+            c = at(&x[..m], k, a.t + (b.t - a.t) * f, &mut out)?;
+        }
+    }
+    Ok(out)
+}
