@@ -3,12 +3,13 @@
 //! several sample counts over several seeds, with the gap of each plan to the reference,
 //! the planning time, the roadmap's size and the peak heap ([`crate::meter`]).
 
+use std::fmt;
 use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::generate::{self, Layout};
-use crate::scenario::Scenario;
+use crate::generate::{self, GenerateError, Layout};
+use crate::scenario::{Scenario, ScenarioError};
 use crate::verify::verify;
 use crate::{meter, plan, plan_grid, Solution};
 
@@ -248,6 +249,55 @@ pub struct ScaleRow {
     pub row: Row,
 }
 
+/// Why the scaling benchmark could not make one of its scenarios.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScaleError {
+    /// The generator refused the size.
+    Generate {
+        /// The layout.
+        layout: Layout,
+        /// Robots asked for.
+        robots: usize,
+        /// The generator's error.
+        source: GenerateError,
+    },
+    /// The generated scenario does not parse (a bug of the generator).
+    Parse {
+        /// The layout.
+        layout: Layout,
+        /// Robots asked for.
+        robots: usize,
+        /// The parser's error (it names the line and the key).
+        source: ScenarioError,
+    },
+}
+
+impl fmt::Display for ScaleError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ScaleError::Generate { layout, robots, .. } => write!(
+                f,
+                "cannot generate the {} scenario of {robots} robots",
+                layout.name()
+            ),
+            ScaleError::Parse { layout, robots, .. } => write!(
+                f,
+                "the generated {} scenario of {robots} robots does not parse",
+                layout.name()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ScaleError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ScaleError::Generate { source, .. } => Some(source),
+            ScaleError::Parse { source, .. } => Some(source),
+        }
+    }
+}
+
 /// The scaling benchmark: generated `layouts` with each of `robots` robots (scenario seed
 /// 1), planned at each sample count over `seeds` planner seeds.
 pub fn scale(
@@ -256,14 +306,23 @@ pub fn scale(
     samples: &[usize],
     seeds: u64,
     on_run: &mut dyn FnMut(&str),
-) -> Result<Vec<ScaleRow>, String> {
+) -> Result<Vec<ScaleRow>, ScaleError> {
     let mut out = Vec::new();
     for &layout in layouts {
         for &m in robots {
-            let text = generate::scenario(layout, m, 1).map_err(|e| e.to_string())?;
+            let text = generate::scenario(layout, m, 1).map_err(|source| ScaleError::Generate {
+                layout,
+                robots: m,
+                source,
+            })?;
             let name = format!("{}-{m}.toml", layout.name());
-            let sc =
-                Scenario::parse(&text, std::path::Path::new(&name)).map_err(|e| e.to_string())?;
+            let sc = Scenario::parse(&text, std::path::Path::new(&name)).map_err(|source| {
+                ScaleError::Parse {
+                    layout,
+                    robots: m,
+                    source,
+                }
+            })?;
             let meeting_pairs = {
                 let space = crate::space::Space::new(&sc).with_tables();
                 let t = space.tables.as_ref().map(|t| t.stats()).unwrap_or_default();

@@ -4,11 +4,12 @@
 use std::fmt;
 use std::path::{Path as FsPath, PathBuf};
 
-use paracord_shared::footprint::Footprint;
+use paracord_shared::footprint::{Footprint, FootprintError};
 use paracord_shared::geometry::vec2;
 use paracord_shared::limits::{self, Range};
-use paracord_shared::path::{Path, PathBuilder};
-use paracord_shared::safety::SafetyParams;
+use paracord_shared::path::{Path, PathBuilder, PathError};
+use paracord_shared::safety::{SafetyError, SafetyParams};
+use paracord_shared::wire::WireError;
 use serde::{Deserialize, Serialize};
 
 use crate::export::WireParts;
@@ -17,22 +18,124 @@ use crate::schedule::{Metrics, Plan};
 use crate::schedule_file::{ScheduleFile as File, SegmentEntry, FORMAT, FORMAT_VERSION};
 use crate::space::Space;
 
-/// Why a saved file could not be read.
+/// Why a saved file could not be read: the file and what is wrong with it.
+///
+/// Its message names the file and what is wrong; the error underneath (the I/O error, the
+/// JSON parser's, the path builder's), where there is one, is its
+/// [`source`](std::error::Error::source), so `{:#}` of an `anyhow::Error` prints both.
 #[derive(Debug)]
 pub struct ReadError {
     /// The file.
     pub file: PathBuf,
     /// What is wrong.
-    pub message: String,
+    pub kind: ReadErrorKind,
+}
+
+/// What is wrong with a saved file.
+#[derive(Debug)]
+pub enum ReadErrorKind {
+    /// The file cannot be opened or read.
+    Io(std::io::Error),
+    /// The file is larger than `max` bytes.
+    TooLarge {
+        /// The largest file read, bytes.
+        max: u64,
+    },
+    /// The text is not JSON of the file's form.
+    Json {
+        /// The form: `schedule` or `roadmap`.
+        what: &'static str,
+        /// The parser's error (it names the line, the column and the unknown key).
+        source: serde_json::Error,
+    },
+    /// A `schedule.json` of another format or version.
+    Format {
+        /// The file's format.
+        format: String,
+        /// The file's version.
+        version: u32,
+    },
+    /// A value out of its range or inconsistent with the others: the key and what is
+    /// wrong (`robots[0].max_speed (A1): must be a finite number in (0, 10], got 1000000`).
+    Invalid(String),
+    /// A robot's path cannot be built from its segments.
+    Path {
+        /// The robot.
+        robot: String,
+        /// The path builder's error.
+        source: PathError,
+    },
+    /// A robot's footprint is not a convex polygon.
+    Footprint {
+        /// The robot.
+        robot: String,
+        /// The footprint's error.
+        source: FootprintError,
+    },
+    /// The safety parameters are refused.
+    Safety(SafetyError),
+    /// The plan cannot be encoded as the schedule's shared-memory bytes.
+    Encode(WireError),
+}
+
+impl fmt::Display for ReadErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ReadErrorKind::Io(_) => write!(f, "cannot read"),
+            ReadErrorKind::TooLarge { max } => {
+                write!(f, "larger than {max} bytes: not a paracord output")
+            }
+            ReadErrorKind::Json { what, .. } => write!(f, "not a paracord {what}"),
+            ReadErrorKind::Format { format, version } => write!(
+                f,
+                "format {format} version {version} is not {FORMAT} version {FORMAT_VERSION}"
+            ),
+            ReadErrorKind::Invalid(message) => f.write_str(message),
+            ReadErrorKind::Path { robot, .. } | ReadErrorKind::Footprint { robot, .. } => {
+                write!(f, "robot {robot}")
+            }
+            ReadErrorKind::Safety(_) => write!(f, "the safety parameters"),
+            ReadErrorKind::Encode(_) => write!(f, "cannot encode the schedule"),
+        }
+    }
+}
+
+impl std::error::Error for ReadErrorKind {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ReadErrorKind::Io(e) => Some(e),
+            ReadErrorKind::Json { source, .. } => Some(source),
+            ReadErrorKind::Path { source, .. } => Some(source),
+            ReadErrorKind::Footprint { source, .. } => Some(source),
+            ReadErrorKind::Safety(e) => Some(e),
+            ReadErrorKind::Encode(e) => Some(e),
+            ReadErrorKind::TooLarge { .. }
+            | ReadErrorKind::Format { .. }
+            | ReadErrorKind::Invalid(_) => None,
+        }
+    }
 }
 
 impl fmt::Display for ReadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.file.display(), self.message)
+        write!(f, "{}: {}", self.file.display(), self.kind)
     }
 }
 
-impl std::error::Error for ReadError {}
+impl std::error::Error for ReadError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        std::error::Error::source(&self.kind)
+    }
+}
+
+impl ReadError {
+    fn new(file: &FsPath, kind: ReadErrorKind) -> ReadError {
+        ReadError {
+            file: file.to_path_buf(),
+            kind,
+        }
+    }
+}
 
 /// Largest `schedule.json` read, bytes (64 MiB).
 pub const MAX_FILE_BYTES: u64 = 64 << 20;
@@ -213,7 +316,8 @@ pub struct Saved {
     pub mu: f64,
 }
 
-fn rebuild_path(segs: &[SegmentEntry]) -> Result<Path, String> {
+/// The path of a robot from its segments; `None` when it has none.
+fn rebuild_path(segs: &[SegmentEntry]) -> Option<Result<Path, PathError>> {
     let (start, heading) = match segs.first() {
         Some(SegmentEntry::Line { start, heading, .. }) => (vec2(start[0], start[1]), *heading),
         Some(SegmentEntry::Arc {
@@ -228,28 +332,30 @@ fn rebuild_path(segs: &[SegmentEntry]) -> Result<Path, String> {
             ),
             start_angle + turn.signum() * std::f64::consts::FRAC_PI_2,
         ),
-        None => return Err("a robot has an empty path".into()),
+        None => return None,
     };
-    let mut b = PathBuilder::new(start, heading);
+    Some(build_path(PathBuilder::new(start, heading), segs))
+}
+
+fn build_path(mut b: PathBuilder, segs: &[SegmentEntry]) -> Result<Path, PathError> {
     for seg in segs {
         b = match *seg {
             SegmentEntry::Line { length, .. } => b.line(length),
             SegmentEntry::Arc { radius, turn, .. } => b.arc(radius, turn),
-        }
-        .map_err(|e| e.to_string())?;
+        }?;
     }
-    b.build().map_err(|e| e.to_string())
+    b.build()
 }
 
 /// The text of `file`, refused when it is larger than `max` bytes (never reading more).
-fn read_bounded(file: &FsPath, max: u64) -> Result<String, String> {
+fn read_bounded(file: &FsPath, max: u64) -> Result<String, ReadError> {
     use std::io::Read as _;
     let mut text = String::new();
     std::fs::File::open(file)
         .and_then(|f| f.take(max + 1).read_to_string(&mut text))
-        .map_err(|e| format!("cannot read: {e}"))?;
+        .map_err(|e| ReadError::new(file, ReadErrorKind::Io(e)))?;
     if text.len() as u64 > max {
-        return Err(format!("larger than {max} bytes: not a paracord output"));
+        return Err(ReadError::new(file, ReadErrorKind::TooLarge { max }));
     }
     Ok(text)
 }
@@ -257,11 +363,7 @@ fn read_bounded(file: &FsPath, max: u64) -> Result<String, String> {
 /// Reads a `schedule.json` written by `paracord plan`: every key known, every value within
 /// its documented range.
 pub fn read_schedule(file: &FsPath) -> Result<Saved, ReadError> {
-    let err = |message: String| ReadError {
-        file: file.to_path_buf(),
-        message,
-    };
-    let text = read_bounded(file, MAX_FILE_BYTES).map_err(err)?;
+    let text = read_bounded(file, MAX_FILE_BYTES)?;
     parse_schedule(&text, file)
 }
 
@@ -283,46 +385,67 @@ impl Parsed {
 
 /// Parses and checks the text of a `schedule.json`; `file` names it in errors.
 fn parse(text: &str, file: &FsPath) -> Result<Parsed, ReadError> {
-    let err = |message: String| ReadError {
-        file: file.to_path_buf(),
-        message,
-    };
+    let err = |kind| ReadError::new(file, kind);
     if text.len() as u64 > MAX_FILE_BYTES {
-        return Err(err(format!(
-            "larger than {MAX_FILE_BYTES} bytes: not a paracord output"
-        )));
+        return Err(err(ReadErrorKind::TooLarge {
+            max: MAX_FILE_BYTES,
+        }));
     }
-    let f: File =
-        serde_json::from_str(text).map_err(|e| err(format!("not a paracord schedule: {e}")))?;
+    let f: File = serde_json::from_str(text).map_err(|source| {
+        err(ReadErrorKind::Json {
+            what: "schedule",
+            source,
+        })
+    })?;
     if f.format != FORMAT || f.version != FORMAT_VERSION {
-        return Err(err(format!(
-            "format {} version {} is not {FORMAT} version {FORMAT_VERSION}",
-            f.format, f.version
-        )));
+        return Err(err(ReadErrorKind::Format {
+            format: f.format,
+            version: f.version,
+        }));
     }
-    check_bounds(&f).map_err(err)?;
+    check_bounds(&f).map_err(|m| err(ReadErrorKind::Invalid(m)))?;
     let m = f.robots.len();
     let mut paths = Vec::with_capacity(m);
     let mut footprints = Vec::with_capacity(m);
     for r in &f.robots {
-        let path = rebuild_path(&r.path).map_err(|e| err(format!("robot {}: {e}", r.name)))?;
+        let robot = || r.name.clone();
+        let path = match rebuild_path(&r.path) {
+            Some(path) => path.map_err(|source| {
+                err(ReadErrorKind::Path {
+                    robot: robot(),
+                    source,
+                })
+            })?,
+            None => {
+                return Err(err(ReadErrorKind::Invalid(format!(
+                    "robot {}: a robot has an empty path",
+                    r.name
+                ))))
+            }
+        };
         if (path.length() - r.path_length).abs() > 1e-6 * r.path_length.max(1.0) {
-            return Err(err(format!(
+            return Err(err(ReadErrorKind::Invalid(format!(
                 "robot {}: path_length is {} m but its segments are {} m long",
                 r.name,
                 r.path_length,
                 path.length()
-            )));
+            ))));
         }
         paths.push(path);
         let pts: Vec<_> = r.footprint.iter().map(|p| vec2(p[0], p[1])).collect();
-        footprints
-            .push(Footprint::polygon(&pts).map_err(|e| err(format!("robot {}: {e}", r.name)))?);
+        footprints.push(Footprint::polygon(&pts).map_err(|source| {
+            err(ReadErrorKind::Footprint {
+                robot: robot(),
+                source,
+            })
+        })?);
     }
     let safety = SafetyParams::new(f.planner.eta, f.planner.d_star, f.planner.u_max)
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| err(ReadErrorKind::Safety(e)))?;
     if f.knots.is_empty() || f.knots.iter().any(|k| k.s.len() != m) {
-        return Err(err(format!("every knot must have {m} positions")));
+        return Err(err(ReadErrorKind::Invalid(format!(
+            "every knot must have {m} positions"
+        ))));
     }
     let plan = Plan {
         dim: m,
@@ -383,18 +506,12 @@ pub fn parse_wire(text: &str, file: &FsPath) -> Result<Vec<u8>, ReadError> {
         dt: p.file.dt,
     }
     .encode()
-    .map_err(|e| ReadError {
-        file: file.to_path_buf(),
-        message: format!("cannot encode the schedule: {e}"),
-    })
+    .map_err(|e| ReadError::new(file, ReadErrorKind::Encode(e)))
 }
 
 /// Reads a `schedule.json` as [`parse_wire`] does.
 pub fn read_wire(file: &FsPath) -> Result<Vec<u8>, ReadError> {
-    let text = read_bounded(file, MAX_FILE_BYTES).map_err(|message| ReadError {
-        file: file.to_path_buf(),
-        message,
-    })?;
+    let text = read_bounded(file, MAX_FILE_BYTES)?;
     parse_wire(&text, file)
 }
 
@@ -422,18 +539,21 @@ impl SavedRoadmap {
 
     /// Reads `roadmap.json`.
     pub fn read(file: &FsPath) -> Result<SavedRoadmap, ReadError> {
-        let err = |message: String| ReadError {
-            file: file.to_path_buf(),
-            message,
-        };
-        let text = std::fs::read_to_string(file).map_err(|e| err(format!("cannot read: {e}")))?;
-        let rm: SavedRoadmap =
-            serde_json::from_str(&text).map_err(|e| err(format!("not a paracord roadmap: {e}")))?;
+        let err = |kind| ReadError::new(file, kind);
+        let text = std::fs::read_to_string(file).map_err(|e| err(ReadErrorKind::Io(e)))?;
+        let rm: SavedRoadmap = serde_json::from_str(&text).map_err(|source| {
+            err(ReadErrorKind::Json {
+                what: "roadmap",
+                source,
+            })
+        })?;
         let n = rm.vertices.len() as u32;
         if rm.vertices.iter().any(|v| v.len() != rm.dim)
             || rm.edges.iter().any(|e| e[0] >= n || e[1] >= n)
         {
-            return Err(err("inconsistent vertices or edges".into()));
+            return Err(err(ReadErrorKind::Invalid(
+                "inconsistent vertices or edges".into(),
+            )));
         }
         Ok(rm)
     }
@@ -460,11 +580,9 @@ pub struct SavedTrace {
 impl SavedTrace {
     /// Reads `trace.csv`.
     pub fn read(file: &FsPath) -> Result<SavedTrace, ReadError> {
-        let err = |message: String| ReadError {
-            file: file.to_path_buf(),
-            message,
-        };
-        let text = std::fs::read_to_string(file).map_err(|e| err(format!("cannot read: {e}")))?;
+        let err = |message: String| ReadError::new(file, ReadErrorKind::Invalid(message));
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| ReadError::new(file, ReadErrorKind::Io(e)))?;
         let mut lines = text.lines();
         if lines.next() != Some("t,plan_time,mode,robot,s,v") {
             return Err(err(

@@ -4,29 +4,131 @@
 // Index loops over robots read clearer in checks.
 #![allow(clippy::needless_range_loop)]
 
+use std::fmt;
+
 use crate::schedule::Plan;
 use crate::space::Space;
 
 /// Tolerance of the speed and end-state checks.
 const TOL: f64 = 1e-9;
 
+/// The first property a plan violates.
+#[derive(Clone, Debug, PartialEq)]
+pub enum VerifyError {
+    /// A robot does not start at the start of its path.
+    Start {
+        /// The robot's index.
+        robot: usize,
+        /// Its first position, m.
+        s: f64,
+    },
+    /// A robot does not end at the end of its path.
+    End {
+        /// The robot's index.
+        robot: usize,
+        /// Its last position, m.
+        s: f64,
+        /// The path's length, m.
+        length: f64,
+    },
+    /// A robot moves backwards on a leg.
+    Backwards {
+        /// The robot's index.
+        robot: usize,
+        /// The leg (from knot `leg` to `leg + 1`).
+        leg: usize,
+        /// Its speed on the leg, m/s (negative).
+        v: f64,
+    },
+    /// A robot is faster than its top speed on a leg.
+    TooFast {
+        /// The robot's index.
+        robot: usize,
+        /// The leg (from knot `leg` to `leg + 1`).
+        leg: usize,
+        /// Its speed on the leg, m/s.
+        v: f64,
+        /// Its top speed, m/s.
+        max_speed: f64,
+    },
+    /// No robot is at its top speed on a leg (the leg could be shorter).
+    NoneAtTopSpeed {
+        /// The leg (from knot `leg` to `leg + 1`).
+        leg: usize,
+        /// The largest fraction of its top speed any robot drives at.
+        best: f64,
+    },
+    /// Two robots come closer than the margin.
+    Clearance {
+        /// Their clearance, m.
+        clearance: f64,
+        /// The margin, m.
+        margin: f64,
+        /// The coordination state where it happens.
+        state: Vec<f64>,
+        /// The closest pair of robots there, if the fleet names one.
+        pair: Option<(usize, usize)>,
+    },
+}
+
+impl fmt::Display for VerifyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            VerifyError::Start { robot, s } => write!(f, "robot {robot} starts at s = {s}"),
+            VerifyError::End { robot, s, length } => {
+                write!(f, "robot {robot} ends at s = {s} of {length}")
+            }
+            VerifyError::Backwards { robot, leg, v } => {
+                write!(f, "robot {robot} moves backwards on leg {leg}: v = {v}")
+            }
+            VerifyError::TooFast {
+                robot,
+                leg,
+                v,
+                max_speed,
+            } => write!(
+                f,
+                "robot {robot} exceeds its top speed on leg {leg}: {v} > {max_speed}"
+            ),
+            VerifyError::NoneAtTopSpeed { leg, best } => {
+                write!(f, "no robot at top speed on leg {leg} (best {best})")
+            }
+            VerifyError::Clearance {
+                clearance,
+                margin,
+                state,
+                pair,
+            } => write!(
+                f,
+                "clearance {clearance} < margin {margin} at {state:?} (pair {pair:?})"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for VerifyError {}
+
 /// Re-checks a plan and returns the first violated property: it starts at the start state
 /// and ends at the goal, no robot reverses or exceeds its top speed, some robot is at top
 /// speed on every leg, and every pair keeps the margin (exact footprints, no inflation) at
 /// points `step / 10` apart along every leg, ten times the planner's resolution.
-pub fn verify(space: &Space, plan: &Plan) -> Result<(), String> {
+pub fn verify(space: &Space, plan: &Plan) -> Result<(), VerifyError> {
     let m = space.dim();
     let first = plan.knot(0);
     let last = plan.knot(plan.len() - 1);
     for i in 0..m {
         if first[i].abs() > TOL {
-            return Err(format!("robot {i} starts at s = {}", first[i]));
+            return Err(VerifyError::Start {
+                robot: i,
+                s: first[i],
+            });
         }
         if (last[i] - space.lengths[i]).abs() > TOL {
-            return Err(format!(
-                "robot {i} ends at s = {} of {}",
-                last[i], space.lengths[i]
-            ));
+            return Err(VerifyError::End {
+                robot: i,
+                s: last[i],
+                length: space.lengths[i],
+            });
         }
     }
     let fleet = space.fleet();
@@ -37,22 +139,25 @@ pub fn verify(space: &Space, plan: &Plan) -> Result<(), String> {
         let mut top = 0.0f64;
         for i in 0..m {
             if v[i] < -TOL {
-                return Err(format!(
-                    "robot {i} moves backwards on leg {k}: v = {}",
-                    v[i]
-                ));
+                return Err(VerifyError::Backwards {
+                    robot: i,
+                    leg: k,
+                    v: v[i],
+                });
             }
             let ratio = v[i].abs() / space.max_speeds[i];
             if ratio > 1.0 + 1e-9 {
-                return Err(format!(
-                    "robot {i} exceeds its top speed on leg {k}: {} > {}",
-                    v[i], space.max_speeds[i]
-                ));
+                return Err(VerifyError::TooFast {
+                    robot: i,
+                    leg: k,
+                    v: v[i],
+                    max_speed: space.max_speeds[i],
+                });
             }
             top = top.max(ratio);
         }
         if top < 1.0 - 1e-9 {
-            return Err(format!("no robot at top speed on leg {k} (best {top})"));
+            return Err(VerifyError::NoneAtTopSpeed { leg: k, best: top });
         }
         let (a, b) = (plan.knot(k), plan.knot(k + 1));
         let n = space.pieces(a, b, fine);
@@ -63,10 +168,12 @@ pub fn verify(space: &Space, plan: &Plan) -> Result<(), String> {
             }
             let c = fleet.closest(&x);
             if c.clearance < space.margin - TOL {
-                return Err(format!(
-                    "clearance {} < margin {} at {x:?} (pair {:?})",
-                    c.clearance, space.margin, c.pair
-                ));
+                return Err(VerifyError::Clearance {
+                    clearance: c.clearance,
+                    margin: space.margin,
+                    state: x,
+                    pair: c.pair,
+                });
             }
         }
     }

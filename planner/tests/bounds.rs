@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use paracord_planner::budget::Budget;
 use paracord_planner::roadmap::Sampler;
+use paracord_planner::saved::ReadErrorKind;
 use paracord_planner::scenario::Scenario;
 use paracord_planner::space::Space;
 
@@ -85,11 +86,21 @@ fn planned() -> serde_json::Value {
     serde_json::from_str(&text).unwrap()
 }
 
-fn read(v: &serde_json::Value) -> Result<paracord_planner::saved::Saved, String> {
+/// Reads `v` back as a `schedule.json`; the error with the errors underneath it, as
+/// `paracord report` prints it.
+fn read(v: &serde_json::Value) -> Result<paracord_planner::saved::Saved, (ReadErrorKind, String)> {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("schedule.json");
     std::fs::write(&file, serde_json::to_string(v).unwrap()).unwrap();
-    paracord_planner::saved::read_schedule(&file).map_err(|e| e.to_string())
+    paracord_planner::saved::read_schedule(&file).map_err(|e| {
+        let mut text = e.to_string();
+        let mut source = std::error::Error::source(&e);
+        while let Some(s) = source {
+            text += &format!(": {s}");
+            source = s.source();
+        }
+        (e.kind, text)
+    })
 }
 
 #[test]
@@ -115,8 +126,21 @@ fn schedule_json_unknown_keys_and_values_out_of_range_are_refused() {
     for (what, edit) in unknown {
         let mut v = good.clone();
         edit(&mut v);
-        let e = read(&v).expect_err(what);
-        assert!(e.contains("unknown field"), "{what}: {e}");
+        let (kind, e) = read(&v).expect_err(what);
+        assert!(
+            matches!(
+                kind,
+                ReadErrorKind::Json {
+                    what: "schedule",
+                    ..
+                }
+            ),
+            "{what}: {e}"
+        );
+        assert!(
+            e.contains("not a paracord schedule: unknown field"),
+            "{what}: {e}"
+        );
     }
     let out_of_range: [(&str, Edit); 13] = [
         ("dt", |v| v["dt"] = 1e-308.into()),
@@ -146,7 +170,8 @@ fn schedule_json_unknown_keys_and_values_out_of_range_are_refused() {
     for (key, edit) in out_of_range {
         let mut v = good.clone();
         edit(&mut v);
-        let e = read(&v).expect_err(key);
+        let (kind, e) = read(&v).expect_err(key);
+        assert!(matches!(kind, ReadErrorKind::Invalid(_)), "{key}: {e}");
         assert!(e.contains(key), "{key}: {e}");
     }
 }

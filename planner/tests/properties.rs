@@ -15,7 +15,7 @@ use proptest::prelude::*;
 
 const TOL: f64 = 1e-9;
 
-use paracord_planner::verify::verify;
+use paracord_planner::verify::{verify, VerifyError};
 
 fn footprint_toml(kind: u8, a: f64, b: f64) -> String {
     match kind {
@@ -149,14 +149,17 @@ fn verifier_catches_a_collision_and_a_speeding_robot() {
         states: vec![0.0, 0.0, l1, l2],
     };
     let e = verify(&space, &straight).unwrap_err();
-    assert!(e.contains("clearance"), "{e}");
+    assert!(matches!(e, VerifyError::Clearance { .. }), "{e}");
+    assert!(e.to_string().contains("clearance"), "{e}");
     // The same path in half the time breaks the speed limit.
     let fast = Plan {
         dim: 2,
         times: vec![0.0, t / 2.0],
         states: vec![0.0, 0.0, l1, l2],
     };
-    assert!(verify(&space, &fast).unwrap_err().contains("top speed"));
+    let e = verify(&space, &fast).unwrap_err();
+    assert!(matches!(e, VerifyError::TooFast { .. }), "{e}");
+    assert!(e.to_string().contains("top speed"), "{e}");
 }
 
 #[test]

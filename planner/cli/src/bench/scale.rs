@@ -47,7 +47,7 @@ pub(crate) fn run(args: BenchScaleArgs) -> Outcome {
             bar.inc(1);
         },
     )
-    .map_err(|e| input(anyhow::anyhow!(e)))?;
+    .map_err(|e| input(e.into()))?;
     bar.finish_and_clear();
     println!(
         "scaling: generated scenarios (seed 1), medians over planner seeds 1..={}, {} threads",
