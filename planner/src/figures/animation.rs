@@ -96,13 +96,19 @@ fn frame(saved: &Saved, t: f64, buf: &mut [u8]) -> Result<(), FigureError> {
 /// Writes `animation.gif`.
 pub fn write(dir: &FsPath, saved: &Saved, files: &mut Vec<PathBuf>) -> Result<(), FigureError> {
     let path = dir.join("animation.gif");
-    let err = |e: std::io::Error| FigureError(format!("{}: {e}", path.display()));
+    let err = |source| FigureError::Io {
+        path: path.clone(),
+        source,
+    };
     let makespan = saved.plan.makespan();
     let period = saved.dt.max(makespan / MAX_FRAMES as f64).max(0.01);
     let pal = palette();
     let flat: Vec<u8> = pal.iter().flatten().copied().collect();
     let file = BufWriter::new(File::create(&path).map_err(err)?);
-    let gif_err = |e: gif::EncodingError| FigureError(format!("{}: {e}", path.display()));
+    let gif_err = |source| FigureError::Gif {
+        path: path.clone(),
+        source,
+    };
     let mut enc = gif::Encoder::new(file, SIZE.0 as u16, SIZE.1 as u16, &flat).map_err(gif_err)?;
     enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
     let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];

@@ -16,23 +16,55 @@ use std::path::{Path as FsPath, PathBuf};
 
 use crate::saved::{Saved, SavedRoadmap, SavedTrace};
 
-/// A figure could not be drawn or written.
+/// A figure could not be drawn or written. The error underneath is its
+/// [`source`](std::error::Error::source).
 #[derive(Debug)]
-pub struct FigureError(pub String);
+pub enum FigureError {
+    /// The plotting library could not draw or write a figure (its backend's error: the
+    /// type differs between the SVG and the bitmap backends).
+    Draw(Box<dyn std::error::Error + Send + Sync>),
+    /// A file could not be written.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The animation could not be encoded.
+    Gif {
+        /// The file.
+        path: PathBuf,
+        /// The encoder's error.
+        source: gif::EncodingError,
+    },
+}
 
 impl fmt::Display for FigureError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "cannot draw a figure: {}", self.0)
+        match self {
+            FigureError::Draw(_) => write!(f, "cannot draw a figure"),
+            FigureError::Io { path, .. } | FigureError::Gif { path, .. } => {
+                write!(f, "cannot draw a figure: {}", path.display())
+            }
+        }
     }
 }
 
-impl std::error::Error for FigureError {}
+impl std::error::Error for FigureError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            FigureError::Draw(e) => Some(e.as_ref()),
+            FigureError::Io { source, .. } => Some(source),
+            FigureError::Gif { source, .. } => Some(source),
+        }
+    }
+}
 
-impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>>
+impl<E: std::error::Error + Send + Sync + 'static> From<plotters::drawing::DrawingAreaErrorKind<E>>
     for FigureError
 {
     fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
-        FigureError(e.to_string())
+        FigureError::Draw(Box::new(e))
     }
 }
 
