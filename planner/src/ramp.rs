@@ -418,3 +418,18 @@ pub fn alone(length: f64, v: f64, accel: f64, decel: f64) -> f64 {
         w * (inv(accel) + inv(decel))
     }
 }
+
+/// The least makespan any schedule of `space` with `limits` can have: the longest time a
+/// robot alone needs on its trapezoid (see [`alone`]).
+pub fn lower_bound(space: &Space, limits: &Limits) -> f64 {
+    (0..space.dim())
+        .map(|i| {
+            alone(
+                space.lengths[i],
+                space.max_speeds[i],
+                limits.accel[i],
+                limits.decel[i],
+            )
+        })
+        .fold(0.0, f64::max)
+}

@@ -178,6 +178,10 @@ pub struct Robot {
     pub name: String,
     /// Top speed, m/s.
     pub max_speed: f64,
+    /// Acceleration limit, m/s² (`None`: speeds may jump, as in the paper).
+    pub max_accel: Option<f64>,
+    /// Deceleration limit, m/s² (`max_decel`, or `max_accel` when only that is given).
+    pub max_decel: Option<f64>,
     /// The fixed path.
     pub path: Path,
     /// The footprint polygon (body frame).
@@ -262,6 +266,15 @@ impl Scenario {
     /// Top speeds in robot order.
     pub fn max_speeds(&self) -> Vec<f64> {
         self.robots.iter().map(|r| r.max_speed).collect()
+    }
+
+    /// The robots' acceleration limits (unlimited where a robot has none).
+    pub fn accel_limits(&self) -> crate::ramp::Limits {
+        let or_inf = |a: Option<f64>| a.unwrap_or(f64::INFINITY);
+        crate::ramp::Limits {
+            accel: self.robots.iter().map(|r| or_inf(r.max_accel)).collect(),
+            decel: self.robots.iter().map(|r| or_inf(r.max_decel)).collect(),
+        }
     }
 
     /// Path lengths in robot order.

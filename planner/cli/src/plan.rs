@@ -178,6 +178,30 @@ fn print_table(sc: &Scenario, o: &Planned) {
     println!("(safety cost: eq. 14 without mu; in brackets where it was not optimised; plan time includes the shared roadmap)");
 }
 
+/// With acceleration limits (robots' `max_accel`): the makespans of both plans re-timed
+/// to ramps within the limits, against the jump plans and each robot alone on its
+/// trapezoid. The files still hold the jump plans (issue 15 goes on).
+fn print_ramped(sc: &Scenario, o: &Planned) -> anyhow::Result<()> {
+    use paracord_planner::ramp;
+    let limits = sc.accel_limits();
+    if limits.is_none() {
+        return Ok(());
+    }
+    let bound = ramp::lower_bound(&o.space, &limits);
+    for (label, sol) in [("time only", &o.time_only), ("time+safety", &o.time_safety)] {
+        let p = ramp::ramp(&o.space, &sol.plan, &limits)
+            .map_err(|e| anyhow::anyhow!("{}: {label}: {e}", sc.name))?;
+        println!(
+            "{label:<14} with acceleration limits: makespan {:.3} s ({:+.1}% over the plan that \
+             jumps, {:+.1}% over the robots alone on their trapezoids, {bound:.3} s)",
+            p.makespan(),
+            100.0 * (p.makespan() / sol.metrics.makespan - 1.0),
+            100.0 * (p.makespan() / bound - 1.0)
+        );
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: PlanArgs) -> Outcome {
     let input = |e: anyhow::Error| (Exit::Input, e);
     let sc = load(&args).map_err(input)?;
@@ -239,6 +263,7 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
     };
     spinner.finish_and_clear();
     print_table(&sc, &outcome);
+    print_ramped(&sc, &outcome).map_err(|e| (Exit::NoPlan, e))?;
     if !outcome.cut_short.is_empty() {
         let line = format!(
             "cut short by --time-limit: {}; these are the best plans found in time",

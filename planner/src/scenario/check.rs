@@ -307,6 +307,23 @@ impl Ctx<'_> {
         }
         let key = |k: &str| format!("robots[{i}].{k} ({name})");
         let max_speed = self.ranged(&r.max_speed, &key("max_speed"), limits::MAX_SPEED, "m/s")?;
+        let limit = |v: &Option<Spanned<f64>>, k: &str| {
+            v.as_ref()
+                .map(|v| self.ranged(v, &key(k), limits::ACCEL, "m/s²"))
+                .transpose()
+        };
+        let max_accel = limit(&r.max_accel, "max_accel")?;
+        let max_decel = limit(&r.max_decel, "max_decel")?;
+        if max_decel.is_some() && max_accel.is_none() {
+            let span = r.max_decel.as_ref().map(|v| v.span());
+            return Err(self.err(
+                span,
+                key("max_decel"),
+                "max_decel needs max_accel as well (max_decel alone would leave speeding up \
+                 unlimited): add max_accel"
+                    .to_string(),
+            ));
+        }
         let (footprint, footprint_spec) =
             self.footprint(r.footprint.get_ref(), r.footprint.span(), &key("footprint"))?;
         let path = self.path(r.path.get_ref(), r.path.span(), &key("path"))?;
@@ -348,6 +365,8 @@ impl Ctx<'_> {
         Ok(Robot {
             name,
             max_speed,
+            max_accel,
+            max_decel: max_decel.or(max_accel),
             path,
             footprint,
             footprint_spec,

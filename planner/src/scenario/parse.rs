@@ -77,6 +77,8 @@ pub(super) struct RawPlanner {
 pub(super) struct RawRobot {
     pub(super) name: Spanned<String>,
     pub(super) max_speed: Spanned<f64>,
+    pub(super) max_accel: Option<Spanned<f64>>,
+    pub(super) max_decel: Option<Spanned<f64>>,
     pub(super) footprint: Spanned<RawFootprint>,
     pub(super) path: Spanned<RawPath>,
 }

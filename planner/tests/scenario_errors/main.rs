@@ -516,3 +516,57 @@ fn a_key_given_twice_is_refused_at_its_second_place() {
     assert_eq!(e.key, "dt", "{e}");
     assert!(e.message.contains("duplicate key"), "{e}");
 }
+
+/// Robot A with acceleration keys `extra` (one `key = value` per line) after its top speed.
+fn robot_a_with(extra: &str) -> String {
+    format!(
+        "[[robots]]\nname = \"A\"\nmax_speed = 1.0\n{extra}\nfootprint = {DISC}\npath = {LINE_A}\n\n{}",
+        robot("B", DISC, LINE_B)
+    )
+}
+
+#[test]
+fn acceleration_limits_must_be_finite_and_positive() {
+    for bad in ["0.0", "-1.0", "nan", "inf", "-inf", "100.5"] {
+        for key in ["max_accel", "max_decel"] {
+            // max_decel needs max_accel: give a good one beside the bad max_decel.
+            let extra = if key == "max_decel" {
+                format!("max_accel = 0.5\nmax_decel = {bad}")
+            } else {
+                format!("max_accel = {bad}")
+            };
+            let text = robot_a_with(&extra);
+            refused_at(
+                &text,
+                &format!("{key} = {bad}"),
+                &format!("robots[0].{key} (A)"),
+                "must be",
+            );
+        }
+    }
+    // max_decel alone would leave speeding up unlimited.
+    let text = robot_a_with("max_decel = 0.5");
+    refused_at(
+        &text,
+        "max_decel = 0.5",
+        "robots[0].max_decel (A)",
+        "needs max_accel",
+    );
+    // A limit so low that the robot never reaches its top speed on its path is fine.
+    let sc = parse(&robot_a_with("max_accel = 0.01")).unwrap();
+    assert_eq!(sc.robots[0].max_accel, Some(0.01));
+    assert_eq!(
+        sc.robots[0].max_decel,
+        Some(0.01),
+        "max_decel defaults to max_accel"
+    );
+    assert_eq!(
+        sc.robots[1].max_accel, None,
+        "without the keys, speeds may jump"
+    );
+    let sc = parse(&robot_a_with("max_accel = 2.0\nmax_decel = 100.0")).unwrap();
+    assert_eq!(
+        (sc.robots[0].max_accel, sc.robots[0].max_decel),
+        (Some(2.0), Some(100.0))
+    );
+}
