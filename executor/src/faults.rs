@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use paracord_shared::limits::Range;
+use paracord_shared::text::line_col;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -271,10 +272,6 @@ pub mod ranges {
     pub const JUMP: Range = Range::within(-2.0, 2.0);
     /// `fraction` of an `odometry-bias`.
     pub const ODOMETRY_BIAS: Range = Range::within(0.0, 0.1);
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    crate::settings::line_col(text, offset)
 }
 
 /// The robot a fault names: an index below [`paracord_shared::MAX_ROBOTS`], or a name of

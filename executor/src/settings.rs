@@ -10,6 +10,7 @@
 use std::path::Path;
 
 use paracord_shared::limits::Range;
+use paracord_shared::text::line_col;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -51,16 +52,6 @@ struct Realtime {
     lock_memory: Option<bool>,
     priority: Option<Spanned<i64>>,
     cpu: Option<Spanned<i64>>,
-}
-
-/// 1-based line and column of byte `offset` in `text`.
-pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = text.get(..offset).unwrap_or(text);
-    let start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-    (
-        before.matches('\n').count() + 1,
-        before[start..].chars().count() + 1,
-    )
 }
 
 /// The dotted key (`realtime.cpu`, `fault.duration`) whose `key = value` line holds byte

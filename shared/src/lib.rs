@@ -25,6 +25,7 @@ pub mod path;
 pub mod projection;
 pub mod safety;
 pub mod stats;
+pub mod text;
 pub mod wire;
 
 /// Largest fleet paracord coordinates. Scenarios with more robots are rejected.
