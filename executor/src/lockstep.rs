@@ -20,34 +20,97 @@ use std::collections::VecDeque;
 use std::fmt::Write as _;
 
 use paracord_shared::geometry::Pose;
-use paracord_shared::msg::{Feedback, Mode, Setpoint};
+use paracord_shared::msg::{Feedback, HoldCause, Mode, Setpoint};
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
-use crate::control::{Config, Executor};
+use crate::control::{Config, Executor, HoldRecord};
 use crate::faults::{FaultScript, Kind, Trigger};
 use crate::sim::{SimParams, SimRobot};
 
 /// Simulated time of step 0, ns.
 pub const START_NS: u64 = 1_000_000_000;
 /// A hold that lasts this long, with no robot being moved to recover from it, ends the run
-/// as `held` (a driver died, or a fault that does not clear), s.
+/// as [`Ending::Held`] (a driver died, or a fault that does not clear), s.
 pub const HELD_FOR: f64 = 3.0;
+
+/// How a lockstep run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Ending {
+    /// The plan was carried out: every robot at its goal.
+    Finished,
+    /// The fleet stood held for [`HELD_FOR`] with no robot moved to recover (a driver
+    /// died and the others stand held, or a fault that does not clear).
+    Held,
+    /// The executor died and the drivers' watchdogs stopped their robots.
+    Stopped,
+    /// The run outlasted its time limit ([`crate::runner::time_limit`]).
+    TimedOut,
+    /// The executor refused the schedule or the configuration (the reason is among the
+    /// outcome's violations); nothing ran.
+    Rejected,
+}
+
+impl Ending {
+    /// Every ending, in order.
+    pub const ALL: [Ending; 5] = [
+        Ending::Finished,
+        Ending::Held,
+        Ending::Stopped,
+        Ending::TimedOut,
+        Ending::Rejected,
+    ];
+
+    /// Its name in traces, golden files and summaries: `finished`, `held`, `stopped`,
+    /// `timed out` or `rejected`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Finished => "finished",
+            Ending::Held => "held",
+            Ending::Stopped => "stopped",
+            Ending::TimedOut => "timed out",
+            Ending::Rejected => "rejected",
+        }
+    }
+}
+
+impl std::fmt::Display for Ending {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why a cross-process lockstep run ([`exec_loop`]) could not go on.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LockstepError {
+    /// The script kills the executor, which only a run in one process can show.
+    #[error("kill-executor runs in one process (paracord hil) or in real time, not in a cross-process lockstep")]
+    KillsExecutor,
+    /// Some drivers did not acknowledge a step before `wait` gave up.
+    #[error("lockstep step {step}: no acknowledgement from {}", .missing.join(", "))]
+    NoAcknowledgement {
+        /// The step.
+        step: u64,
+        /// The robots that did not acknowledge it.
+        missing: Vec<String>,
+    },
+}
 
 /// One run's result.
 #[derive(Clone, Debug)]
 pub struct Outcome {
-    /// `finished`, `held` (a driver died: the others stand held), `stopped` (the executor
-    /// died: the drivers stopped their robots), or `timed out`.
-    pub ending: &'static str,
+    /// How the run ended.
+    pub ending: Ending,
     /// Simulated time the run took, s.
     pub elapsed: f64,
     /// The plan's makespan, s.
     pub makespan: f64,
     /// Executor cycles run.
     pub cycles: u64,
-    /// Holds: cause, plan time when it began, cycles.
-    pub holds: Vec<(String, f64, u64)>,
+    /// The executor's record of its holds: cause, plan time when each began, cycles, the
+    /// robot moved to recover (describe one with [`HoldRecord::describe`] and the
+    /// schedule's names).
+    pub holds: Vec<HoldRecord>,
     /// Smallest clearance between footprints at the true poses, m.
     pub min_clearance: f64,
     /// Largest U_rep at the true state.
@@ -87,8 +150,8 @@ pub const PROPERTIES: [(&str, &str); 7] = [
 /// When a fault struck in a lockstep run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Onset {
-    /// The fault's kind (`Kind::name`).
-    pub kind: &'static str,
+    /// The fault's kind.
+    pub kind: Kind,
     /// The robot it struck (`None`: the executor).
     pub robot: Option<usize>,
     /// Time since the start of the run, s.
@@ -100,10 +163,8 @@ pub struct Onset {
 pub struct HoldStart {
     /// Time since the start of the run, s.
     pub t: f64,
-    /// The cause's name (see `HoldCause::name`).
-    pub cause: &'static str,
-    /// The robot it names, or -1.
-    pub robot: i32,
+    /// Its cause (the robot it names: [`HoldCause::robot`]).
+    pub cause: HoldCause,
 }
 
 /// FNV-1a, 64 bits: a stable hash of trace bytes.
@@ -346,6 +407,47 @@ impl ExecFaults {
     }
 }
 
+/// The rules that end a lockstep run, the same in one process ([`run`]) and across
+/// processes ([`exec_loop`]).
+struct Termination {
+    /// [`crate::runner::time_limit`] of the plan.
+    max_time: f64,
+    /// Since when the fleet stands held with no robot moved to recover, s.
+    held_since: Option<f64>,
+}
+
+impl Termination {
+    fn new(makespan: f64) -> Termination {
+        Termination {
+            max_time: crate::runner::time_limit(makespan),
+            held_since: None,
+        }
+    }
+
+    /// Notes the executor's cycle at time `t` (s since the start).
+    fn observe(&mut self, t: f64, exec: &Executor) {
+        let held = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
+        self.held_since = if held { self.held_since.or(Some(t)) } else { None };
+    }
+
+    /// How the run ends at time `t`, if it does, in this order: finished; stopped, when
+    /// the executor is gone (`executor_gone`: it died long enough ago for the drivers'
+    /// watchdogs to have stopped the robots); held, after [`HELD_FOR`] held; timed out.
+    fn ending(&self, t: f64, exec: &Executor, executor_gone: bool) -> Option<Ending> {
+        if exec.finished() {
+            Some(Ending::Finished)
+        } else if executor_gone {
+            Some(Ending::Stopped)
+        } else if self.held_since.is_some_and(|h| t > h + HELD_FOR) {
+            Some(Ending::Held)
+        } else if t > self.max_time {
+            Some(Ending::TimedOut)
+        } else {
+            None
+        }
+    }
+}
+
 /// The trace line of executor cycle `k`.
 pub fn trace_line(k: u64, exec: &Executor, out: &mut String) {
     let m = exec.schedule().dim();
@@ -380,7 +482,7 @@ pub fn run(
     let period = config.period_ns();
     let dt = period as f64 * 1e-9;
     let mut outcome = Outcome {
-        ending: "rejected",
+        ending: Ending::Rejected,
         elapsed: 0.0,
         makespan: schedule.makespan(),
         cycles: 0,
@@ -413,10 +515,9 @@ pub fn run(
         }
     };
     let fleet = schedule.fleet();
-    let max_time = 3.0 * schedule.makespan() + 30.0;
+    let mut rules = Termination::new(schedule.makespan());
     let timeout = config.feedback_timeout;
     let mut died_at: Option<f64> = None;
-    let mut held_since: Option<f64> = None;
     let mut last_hold = None;
     let mut k: u64 = 0;
     let ending = loop {
@@ -452,20 +553,12 @@ pub fn run(
             trace_line(k, &exec, &mut outcome.trace);
             if exec.hold() != last_hold {
                 last_hold = exec.hold();
-                if let Some(c) = last_hold {
-                    outcome.hold_starts.push(HoldStart {
-                        t,
-                        cause: c.name(),
-                        robot: c.robot(),
-                    });
+                if let Some(cause) = last_hold {
+                    outcome.hold_starts.push(HoldStart { t, cause });
                 }
             }
             // A hold being recovered from (a robot moved on alone) is no dead end.
-            held_since = if mode == Mode::Hold && exec.recovering().is_none() {
-                held_since.or(Some(t))
-            } else {
-                None
-            };
+            rules.observe(t, &exec);
         } else {
             let _ = writeln!(outcome.trace, "{k} dead");
         }
@@ -502,44 +595,34 @@ pub fn run(
             let _ = write!(outcome.truth, "{s:.6} ");
         }
         outcome.truth.push('\n');
-        if exec.finished() {
-            break "finished";
-        }
-        if let Some(d) = died_at {
-            if t > d + sim.watchdog + sim.accel_time + 1.0 {
-                for (i, dr) in drivers.iter().enumerate() {
-                    if dr.sim().v().abs() > 1e-9 {
-                        note(format!(
-                            "[stop] {} still moving {:.2} s after the executor died",
-                            names[i],
-                            t - d
-                        ));
-                    }
-                }
-                break "stopped";
-            }
-        }
-        if held_since.is_some_and(|h| t > h + HELD_FOR) {
+        let gone = died_at.is_some_and(|d| t > d + sim.watchdog + sim.accel_time + 1.0);
+        if let Some(ending) = rules.ending(t, &exec, gone) {
             for (i, dr) in drivers.iter().enumerate() {
-                // (A robot moved alone to recover from the hold is meant to move.)
-                if dr.alive() && dr.sim().v().abs() > 1e-9 && exec.recovering() != Some(i) {
-                    note(format!(
-                        "[stop] {} still moving while the fleet is held",
-                        names[i]
-                    ));
+                let moving = dr.sim().v().abs() > 1e-9;
+                match (ending, died_at) {
+                    (Ending::Stopped, Some(d)) if moving => note(format!(
+                        "[stop] {} still moving {:.2} s after the executor died",
+                        names[i],
+                        t - d
+                    )),
+                    // (A robot moved alone to recover from the hold is meant to move.)
+                    (Ending::Held, _) if dr.alive() && moving && exec.recovering() != Some(i) => {
+                        note(format!(
+                            "[stop] {} still moving while the fleet is held",
+                            names[i]
+                        ))
+                    }
+                    _ => {}
                 }
             }
-            break "held";
-        }
-        if t > max_time {
-            break "timed out";
+            break ending;
         }
         k += 1;
     };
     for (i, d) in drivers.iter().enumerate() {
         for (kind, since) in d.onsets() {
             outcome.onsets.push(Onset {
-                kind: kind.name(),
+                kind,
                 robot: Some(i),
                 t: since,
             });
@@ -547,7 +630,7 @@ pub fn run(
     }
     if let Some(d) = died_at {
         outcome.onsets.push(Onset {
-            kind: "kill-executor",
+            kind: Kind::KillExecutor,
             robot: None,
             t: d,
         });
@@ -557,17 +640,13 @@ pub fn run(
             note(format!("[order] {}: {v}", names[i]));
         }
     }
-    if !faults.is_permanent() && ending != "finished" {
+    if !faults.is_permanent() && ending != Ending::Finished {
         note(format!(
             "[finish] the run did not finish after its transient faults ({ending})"
         ));
     }
     let st = exec.stats();
-    outcome.holds = st
-        .holds
-        .iter()
-        .map(|h| (h.describe(&schedule.names), h.plan_time, h.cycles))
-        .collect();
+    outcome.holds = st.holds.to_vec();
     outcome.ending = ending;
     outcome.elapsed = k as f64 * dt;
     outcome.cycles = st.cycles;
@@ -580,7 +659,8 @@ pub fn run(
 /// has acknowledged step k (a feedback message whose `setpoint_seq` is k; a message with
 /// `seq` 0 acknowledges without a measurement). `read` returns the newest message per
 /// robot, `write` sends a cycle's output; `wait` is called between polls and returns false
-/// to give up. Returns the trace and how the run ended.
+/// to give up. Returns the trace and how the run ended (never [`Ending::Stopped`] or
+/// [`Ending::Rejected`]: a script that kills the executor is refused).
 pub fn exec_loop(
     exec: &mut Executor,
     script: &FaultScript,
@@ -588,21 +668,20 @@ pub fn exec_loop(
     mut read: impl FnMut(&mut [Option<Feedback>]),
     mut write: impl FnMut(&Executor),
     mut wait: impl FnMut() -> bool,
-) -> Result<(String, &'static str), String> {
+) -> Result<(String, Ending), LockstepError> {
     let m = exec.schedule().dim();
     let period = exec.config().period_ns();
     let dt = period as f64 * 1e-9;
-    let max_time = 3.0 * exec.schedule().makespan() + 30.0;
+    let mut rules = Termination::new(exec.schedule().makespan());
     let mut exec_faults = ExecFaults::new(script, seed);
     if script
         .faults
         .iter()
         .any(|f| matches!(f.kind, Kind::KillExecutor))
     {
-        return Err("kill-executor runs in one process (paracord hil) or in real time, not in a cross-process lockstep".into());
+        return Err(LockstepError::KillsExecutor);
     }
     let mut trace = String::new();
-    let mut held_since: Option<f64> = None;
     let mut k: u64 = 0;
     loop {
         let mut acked = [false; MAX_ROBOTS];
@@ -619,39 +698,29 @@ pub fn exec_loop(
                 }
             }
             if !acked[..m].iter().all(|a| *a) && !wait() {
-                let missing: Vec<&str> = (0..m)
-                    .filter(|&i| !acked[i])
-                    .map(|i| exec.schedule().names[i].as_str())
-                    .collect();
-                return Err(format!(
-                    "lockstep step {k}: no acknowledgement from {}",
-                    missing.join(", ")
-                ));
+                return Err(LockstepError::NoAcknowledgement {
+                    step: k,
+                    missing: (0..m)
+                        .filter(|&i| !acked[i])
+                        .map(|i| exec.schedule().names[i].to_string())
+                        .collect(),
+                });
             }
         }
         let t = k as f64 * dt;
-        let plan_time = exec.plan_time();
-        if exec_faults.killed(t, plan_time) {
-            return Ok((trace, "stopped"));
-        }
-        let now = exec_faults.now(k, period, plan_time);
+        let now = exec_faults.now(k, period, exec.plan_time());
         exec.cycle(now, &delivered[..m]);
         write(exec);
         trace_line(k, exec, &mut trace);
-        if exec.finished() {
-            // One more cycle tells the drivers the run is over.
-            exec.stop();
-            exec.cycle(now + period, &[None; MAX_ROBOTS][..m]);
-            write(exec);
-            return Ok((trace, "finished"));
-        }
-        let held = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
-        held_since = if held { held_since.or(Some(t)) } else { None };
-        if held_since.is_some_and(|h| t > h + HELD_FOR) {
-            return Ok((trace, "held"));
-        }
-        if t > max_time {
-            return Ok((trace, "timed out"));
+        rules.observe(t, exec);
+        if let Some(ending) = rules.ending(t, exec, false) {
+            if ending == Ending::Finished {
+                // One more cycle tells the drivers the run is over.
+                exec.stop();
+                exec.cycle(now + period, &[None; MAX_ROBOTS][..m]);
+                write(exec);
+            }
+            return Ok((trace, ending));
         }
         k += 1;
     }

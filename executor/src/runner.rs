@@ -179,6 +179,15 @@ pub fn sleep_until_or_stop<C: Clock>(clock: &C, deadline_ns: u64, stop: &AtomicB
     }
 }
 
+/// How long a run of a plan with makespan `makespan` (s) may last before it gives up and
+/// holds the fleet, when nobody said: three times the makespan, room for slowing and holds,
+/// plus 30 s for the drivers to start and the fleet to settle, s. The default of
+/// `paracord-exec --max-seconds`, and the time after which a lockstep run ends
+/// `timed out`.
+pub fn time_limit(makespan: f64) -> f64 {
+    3.0 * makespan + 30.0
+}
+
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Ending {

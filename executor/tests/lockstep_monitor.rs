@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 
 use paracord_executor::control::{Config, Executor, HoldKind};
 use paracord_executor::faults::{Fault, FaultScript, Kind, RobotRef, Trigger};
-use paracord_executor::lockstep::{self, LockstepDriver};
+use paracord_executor::lockstep::{self, Ending, LockstepDriver};
 use paracord_executor::sim::SimParams;
 use paracord_shared::msg::{DriverStatus, Feedback, Mode, Setpoint};
 use paracord_shared::wire::Schedule;
@@ -61,11 +61,11 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
         out.min_clearance,
         sch.margin
     );
-    assert_eq!(out.ending, "finished");
+    assert_eq!(out.ending, Ending::Finished);
     let clearance = out
         .hold_starts
         .iter()
-        .find(|h| h.cause == HoldKind::Clearance.name())
+        .find(|h| h.cause.kind() == HoldKind::Clearance)
         .expect("no clearance hold");
     assert!(
         clearance.t > 10.0,
@@ -75,7 +75,7 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
     assert!(
         out.holds
             .iter()
-            .any(|(d, ..)| d.contains("recovered by moving R0")),
+            .any(|h| h.recovered_by == Some(0)),
         "{:?}",
         out.holds
     );
@@ -85,7 +85,7 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
     assert!(waited
         .hold_starts
         .iter()
-        .all(|h| h.cause != HoldKind::Clearance.name()));
+        .all(|h| h.cause.kind() != HoldKind::Clearance));
 }
 
 #[test]
@@ -102,16 +102,16 @@ fn a_robot_starting_off_its_path_slows_or_holds_the_fleet_and_creeps_back() {
     assert!(slow
         .hold_starts
         .iter()
-        .all(|h| h.cause != HoldKind::OffPath.name()));
+        .all(|h| h.cause.kind() != HoldKind::OffPath));
     // 0.3 m: held, and moved alone until it is back.
     let held = lockstep::run(&sch, &FaultScript::none(), Config::default(), off(0.3), 1);
     assert!(held.violations.is_empty(), "{:?}", held.violations);
-    assert_eq!(held.ending, "finished");
-    assert_eq!(held.hold_starts[0].cause, HoldKind::OffPath.name());
+    assert_eq!(held.ending, Ending::Finished);
+    assert_eq!(held.hold_starts[0].cause.kind(), HoldKind::OffPath);
     assert!(
         held.holds
             .iter()
-            .any(|(d, ..)| d.contains("off its path; recovered by moving")),
+            .any(|h| h.cause.kind() == HoldKind::OffPath && h.recovered_by.is_some()),
         "{:?}",
         held.holds
     );
@@ -128,8 +128,8 @@ fn a_risk_above_u_max_holds_the_fleet_in_a_lockstep_run() {
         SimParams::unicycle(),
         1,
     );
-    assert_eq!(out.hold_starts[0].cause, HoldKind::Risk.name());
-    assert_eq!(out.ending, "held");
+    assert_eq!(out.hold_starts[0].cause.kind(), HoldKind::Risk);
+    assert_eq!(out.ending, Ending::Held);
     // Nobody moved.
     assert!(out
         .truth
@@ -143,7 +143,7 @@ fn by_hand(
     sch: &Schedule,
     steps: u64,
     mut tamper: impl FnMut(u64, &mut [Option<Feedback>], &mut Executor),
-) -> (BTreeSet<&'static str>, BTreeSet<&'static str>) {
+) -> (BTreeSet<HoldKind>, BTreeSet<&'static str>) {
     let m = sch.dim();
     let mut exec = Executor::new(Box::new(sch.clone()), Config::default()).unwrap();
     let period = exec.config().period_ns();
@@ -163,7 +163,7 @@ fn by_hand(
             *slot = Some(exec.output().setpoints[i]);
         }
         if let Some(c) = exec.hold() {
-            causes.insert(c.name());
+            causes.insert(c.kind());
         }
         modes.insert(Mode::from_code(exec.output().status.mode).unwrap().name());
     }
@@ -265,15 +265,14 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
     ];
     for (s, f, c, p) in &cases {
         let out = lockstep::run(s, f, *c, *p, 1);
-        causes.extend(out.hold_starts.iter().map(|h| h.cause));
+        causes.extend(out.hold_starts.iter().map(|h| h.cause.kind()));
         modes.extend(modes_of(&out));
     }
     // `replaced` is the link's verdict on a second driver process; lockstep runs have one
     // in-process driver per robot. It is reached in tests/monitor.rs and tests/roles.rs.
-    let all: BTreeSet<&str> = HoldKind::ALL
+    let all: BTreeSet<HoldKind> = HoldKind::ALL
         .into_iter()
         .filter(|k| *k != HoldKind::Replaced)
-        .map(HoldKind::name)
         .collect();
     assert_eq!(causes, all);
     let all_modes: BTreeSet<&str> = [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop]

@@ -114,7 +114,7 @@ pub enum HoldCause {
 
 /// The kind of a [`HoldCause`], without its robots: what [`ExecutorStatus::hold_cause`]
 /// carries as a code (0 there means no hold).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[repr(u32)]
 pub enum HoldKind {
     /// [`HoldCause::NoFeedback`].

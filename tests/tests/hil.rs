@@ -10,11 +10,12 @@
 use std::path::{Path, PathBuf};
 
 use paracord_executor::control::Config;
-use paracord_executor::faults::{self, FaultScript};
-use paracord_executor::lockstep;
+use paracord_executor::faults::{self, FaultScript, Kind};
+use paracord_executor::lockstep::{self, Ending};
 use paracord_executor::sim::{Model, SimParams};
 use paracord_planner::export::schedule_wire;
 use paracord_planner::scenario::Scenario;
+use paracord_shared::msg::HoldKind;
 use paracord_shared::wire::Schedule;
 
 fn workspace() -> PathBuf {
@@ -68,40 +69,51 @@ fn sim_of(file: &Path, model: Model) -> SimParams {
     SimParams::with_limits(model, l.accel, l.max_turn_rate, l.turn_accel)
 }
 
-/// What a case must show: its ending, the hold cause the fault must provoke (and how soon
-/// after the fault strikes), and whether the executor can counter the fault, so that the
-/// margin must hold at the true poses.
+/// What a case must show: the endings it may have, the hold cause the fault must provoke
+/// (and how soon after the fault strikes), and whether the executor can counter the fault,
+/// so that the margin must hold at the true poses.
 struct Expect {
-    ending: &'static str,
-    cause: Option<&'static str>,
+    ending: &'static [Ending],
+    cause: Option<HoldKind>,
     within: Option<f64>,
     countered: bool,
 }
 
+/// `a|b`: the endings a case may have, for messages.
+fn either(endings: &[Ending]) -> String {
+    endings
+        .iter()
+        .map(|e| e.name())
+        .collect::<Vec<_>>()
+        .join("|")
+}
+
 fn expect(script: &FaultScript, config: &Config) -> Expect {
-    let has = |k: &str| script.faults.iter().any(|f| f.kind.name() == k);
+    let has = |kind: fn(&Kind) -> bool| script.faults.iter().any(|f| kind(&f.kind));
     let period = 1.0 / config.rate_hz;
     // Silence is seen once it is older than the timeout, at the next cycle.
     let silence = config.feedback_timeout + 2.0 * period;
-    let (ending, cause, within, countered) = if has("kill-executor") {
-        ("stopped", None, None, true)
-    } else if has("kill-driver") {
-        ("held", Some("stale-feedback"), Some(silence), true)
-    } else if has("pose-jump") {
-        // The jumped report is the next one: held in that cycle, for the rest of the run.
-        ("held", Some("implausible"), Some(2.0 * period), true)
-    } else if has("ignore-hold") {
-        // Not countered: the disobedient robot drives on; the others must hold.
-        ("finished", Some("disobeying"), None, false)
-    } else if has("dropout") {
-        ("finished", Some("stale-feedback"), Some(silence), true)
-    } else if has("odometry-bias") {
-        // Not countered: no executor can see a bias along the path without an outside
-        // reference; a bias across it shows as lateral error and may hold the fleet.
-        ("finished|held", None, None, false)
-    } else {
-        ("finished", None, None, true)
-    };
+    use Ending::{Finished, Held, Stopped};
+    let (ending, cause, within, countered): (&[Ending], _, _, _) =
+        if has(|k| matches!(k, Kind::KillExecutor)) {
+            (&[Stopped], None, None, true)
+        } else if has(|k| matches!(k, Kind::KillDriver)) {
+            (&[Held], Some(HoldKind::StaleFeedback), Some(silence), true)
+        } else if has(|k| matches!(k, Kind::PoseJump { .. })) {
+            // The jumped report is the next one: held in that cycle, for the rest of the run.
+            (&[Held], Some(HoldKind::Implausible), Some(2.0 * period), true)
+        } else if has(|k| matches!(k, Kind::IgnoreHold { .. })) {
+            // Not countered: the disobedient robot drives on; the others must hold.
+            (&[Finished], Some(HoldKind::Disobeying), None, false)
+        } else if has(|k| matches!(k, Kind::Dropout { .. })) {
+            (&[Finished], Some(HoldKind::StaleFeedback), Some(silence), true)
+        } else if has(|k| matches!(k, Kind::OdometryBias { .. })) {
+            // Not countered: no executor can see a bias along the path without an outside
+            // reference; a bias across it shows as lateral error and may hold the fleet.
+            (&[Finished, Held], None, None, false)
+        } else {
+            (&[Finished], None, None, true)
+        };
     Expect {
         ending,
         cause,
@@ -115,8 +127,8 @@ fn expect(script: &FaultScript, config: &Config) -> Expect {
 struct Row {
     scenario: String,
     script: String,
-    ending: &'static str,
-    first_hold: Option<(&'static str, f64)>,
+    ending: Ending,
+    first_hold: Option<(HoldKind, f64)>,
     min_clearance: f64,
     margin: f64,
     failures: Vec<String>,
@@ -137,12 +149,16 @@ fn judge(
         .iter()
         .filter(|h| h.t >= onset - 1e-9)
         .collect();
-    let mut first_hold = after.first().map(|h| (h.cause, h.t - onset));
-    if !e.ending.split('|').any(|x| x == out.ending) {
-        failures.push(format!("ended {} instead of {}", out.ending, e.ending));
+    let mut first_hold = after.first().map(|h| (h.cause.kind(), h.t - onset));
+    if !e.ending.contains(&out.ending) {
+        failures.push(format!(
+            "ended {} instead of {}",
+            out.ending,
+            either(e.ending)
+        ));
     }
     if let Some(cause) = e.cause {
-        match after.iter().find(|h| h.cause == cause) {
+        match after.iter().find(|h| h.cause.kind() == cause) {
             None => failures.push(format!("no {cause} hold after the fault")),
             Some(h) => {
                 if let Some(bound) = e.within {
@@ -153,20 +169,23 @@ fn judge(
                         ));
                     }
                 }
-                if cause == "disobeying" {
+                if cause == HoldKind::Disobeying {
                     // The cause names the disobedient robot, and every other robot stands
                     // within its stopping time and the reaction time.
                     let bad: Vec<usize> = script
                         .faults
                         .iter()
-                        .filter(|f| f.kind.name() == "ignore-hold")
+                        .filter(|f| matches!(f.kind, Kind::IgnoreHold { .. }))
                         .filter_map(|f| f.robot.as_ref())
                         .filter_map(|r| {
                             r.resolve(&sch.names.iter().map(|n| n.as_str()).collect::<Vec<_>>())
                         })
                         .collect();
-                    if !bad.contains(&(h.robot as usize)) {
-                        failures.push(format!("the disobeying hold names robot {}", h.robot));
+                    if !bad.contains(&(h.cause.robot() as usize)) {
+                        failures.push(format!(
+                            "the disobeying hold names robot {}",
+                            h.cause.robot()
+                        ));
                     }
                     let dt = 1.0 / config.rate_hz;
                     let rows: Vec<Vec<f64>> = out
@@ -185,7 +204,7 @@ fn judge(
                         .collect();
                     let start = (h.t / dt).round() as usize;
                     // Reaction: from the first standing order the robot ignored.
-                    let b = h.robot as usize;
+                    let b = h.cause.robot() as usize;
                     let from = (onset / dt).round() as usize;
                     let told = (from..start).find(|&k| {
                         out.trace
@@ -197,7 +216,7 @@ fn judge(
                             == Some(0.0)
                     });
                     if let Some(k) = told {
-                        first_hold = Some(("disobeying", (start - k) as f64 * dt));
+                        first_hold = Some((HoldKind::Disobeying, (start - k) as f64 * dt));
                     }
                     let end = (start..modes.len())
                         .find(|&k| modes[k] != "hold")
@@ -234,13 +253,13 @@ fn judge(
     for v in &out.violations {
         let tag = v.split(']').next().unwrap_or("").trim_start_matches('[');
         let excused = (!e.countered && matches!(tag, "margin" | "contact" | "risk"))
-            || (!e.ending.starts_with("finished") || !e.countered) && tag == "finish";
+            || (!e.ending.contains(&Ending::Finished) || !e.countered) && tag == "finish";
         if !excused {
             failures.push(v.clone());
         }
     }
     // (Clock jitter may end a run a cycle early.)
-    if e.ending == "finished" && out.elapsed < out.makespan - 2.0 / config.rate_hz {
+    if e.ending == [Ending::Finished] && out.elapsed < out.makespan - 2.0 / config.rate_hz {
         failures.push("faster than planned".into());
     }
     Row {
@@ -328,12 +347,12 @@ fn every_scenario_keeps_every_property_under_every_fault() {
             .map(|r| r.min_clearance - r.margin)
             .fold(f64::INFINITY, f64::min);
         let max = reactions.iter().copied().fold(f64::NAN, f64::max);
-        let endings: std::collections::BTreeSet<&str> = of.iter().map(|r| r.ending).collect();
+        let endings: std::collections::BTreeSet<Ending> = of.iter().map(|r| r.ending).collect();
         let ok = of.iter().filter(|r| r.failures.is_empty()).count();
         summary.push_str(&format!(
             "| {} | {} | {} | {worst:+.3} m{} | {} ({ok}/{} pass) |\n",
             script.name,
-            e.cause.unwrap_or("-"),
+            e.cause.map_or("-", HoldKind::name),
             if reactions.is_empty() {
                 "-".to_string()
             } else {
@@ -344,7 +363,11 @@ fn every_scenario_keeps_every_property_under_every_fault() {
                 )
             },
             if e.countered { "" } else { " (not countered)" },
-            endings.into_iter().collect::<Vec<_>>().join(", "),
+            endings
+                .into_iter()
+                .map(Ending::name)
+                .collect::<Vec<_>>()
+                .join(", "),
             of.len()
         ));
     }

@@ -9,8 +9,8 @@ use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::control::{Config, Executor};
 use paracord_executor::exit::Exit;
 use paracord_executor::runner::{
-    apply_rt, sleep_until_or_stop, stop_on_signals, stop_requested, summary, Ending, Loop,
-    RtSettings,
+    apply_rt, sleep_until_or_stop, stop_on_signals, stop_requested, summary, time_limit, Ending,
+    Loop, RtSettings,
 };
 use paracord_executor::settings::{cpu_flag, flag_in};
 use paracord_executor::transport::{clean_stale_resources, receive_schedule, ExecutorPorts};
@@ -56,7 +56,7 @@ struct Args {
     #[arg(long, value_parser = flag_in(limits::FEEDBACK_TIMEOUT, "s"))]
     feedback_timeout: Option<f64>,
     /// Give up (and hold) after this many seconds, in (0, 86400]; default: 3 x makespan +
-    /// 30 s.
+    /// 30 s (`runner::time_limit`).
     #[arg(long, value_parser = flag_in(limits::WAIT, "s"))]
     max_seconds: Option<f64>,
     /// Write a trace of the run (one row per robot and cycle) to this CSV file.
@@ -197,7 +197,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     }
     let max_seconds = args
         .max_seconds
-        .unwrap_or(3.0 * exec.schedule().makespan() + 30.0);
+        .unwrap_or_else(|| time_limit(exec.schedule().makespan()));
     let mut lp = Loop::new();
     if args.trace.is_some() {
         let rows = (max_seconds * config.rate_hz).ceil() as usize + 16;
@@ -264,8 +264,7 @@ fn lockstep(
             !stop.load(std::sync::atomic::Ordering::Relaxed)
                 && last_progress.get().elapsed() < limit
         },
-    )
-    .map_err(anyhow::Error::msg)?;
+    )?;
     let hash = paracord_executor::lockstep::fnv1a(trace.as_bytes());
     println!(
         "lockstep {ending}: {} cycles, plan time {:.2} s of {:.2} s, trace hash {hash:016x}",
@@ -277,10 +276,12 @@ fn lockstep(
         std::fs::write(path, &trace)
             .with_context(|| format!("cannot write the trace {}", path.display()))?;
     }
+    use paracord_executor::lockstep::Ending as Lockstep;
     Ok(match ending {
-        "finished" => Ending::Finished,
-        "stopped" | "held" => Ending::Stopped,
-        _ => Ending::TimedOut,
+        Lockstep::Finished => Ending::Finished,
+        // Held to the end (a driver died): the robots stand, as after a signal.
+        Lockstep::Held | Lockstep::Stopped => Ending::Stopped,
+        Lockstep::TimedOut | Lockstep::Rejected => Ending::TimedOut,
     })
 }
 

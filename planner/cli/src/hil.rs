@@ -91,8 +91,13 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         out.min_clearance, out.max_u, sc.params.safety.u_max
     );
     println!("  holds {}", out.holds.len());
-    for (cause, at, cycles) in &out.holds {
-        println!("    at plan time {at:.2} s for {cycles} cycles: {cause}");
+    for h in &out.holds {
+        println!(
+            "    at plan time {:.2} s for {} cycles: {}",
+            h.plan_time,
+            h.cycles,
+            h.describe(&schedule.names)
+        );
     }
     println!(
         "  trace hash {:016x} ({} lines)",
