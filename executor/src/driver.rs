@@ -16,12 +16,12 @@
 //! }
 //! ```
 
-use std::fmt;
 use std::time::Duration;
 
 use paracord_shared::msg::{DriverStatus, Feedback, Mode, Setpoint};
 use paracord_shared::path::Path;
-use paracord_shared::wire::Schedule;
+use paracord_shared::check::CheckError;
+use paracord_shared::wire::{Schedule, WireError};
 
 use crate::transport::{receive_schedule, DriverPorts, TransportError};
 
@@ -29,43 +29,26 @@ use crate::transport::{receive_schedule, DriverPorts, TransportError};
 pub const DEFAULT_WATCHDOG: f64 = 0.5;
 
 /// Why a driver could not connect.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, thiserror::Error)]
 pub enum DriverError {
     /// IPC failed.
-    Transport(TransportError),
-    /// The schedule could not be decoded.
-    Schedule(String),
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The schedule's bytes do not decode.
+    #[error("the fleet's schedule is invalid")]
+    Decode(#[source] WireError),
+    /// The schedule decodes but fails the executor's check (it would collide, or breaks a
+    /// limit).
+    #[error("the fleet's schedule is invalid")]
+    Check(#[source] CheckError),
     /// The robot is not in the schedule.
+    #[error("robot {robot:?} is not in the schedule (it has {})", .known.join(", "))]
     UnknownRobot {
         /// The robot asked for.
         robot: String,
         /// The robots the schedule has.
         known: Vec<String>,
     },
-}
-
-impl fmt::Display for DriverError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            DriverError::Transport(e) => write!(f, "{e}"),
-            DriverError::Schedule(e) => write!(f, "the fleet's schedule is invalid: {e}"),
-            DriverError::UnknownRobot { robot, known } => {
-                write!(
-                    f,
-                    "robot {robot:?} is not in the schedule (it has {})",
-                    known.join(", ")
-                )
-            }
-        }
-    }
-}
-
-impl std::error::Error for DriverError {}
-
-impl From<TransportError> for DriverError {
-    fn from(e: TransportError) -> Self {
-        DriverError::Transport(e)
-    }
 }
 
 /// A robot's connection to the executor.
@@ -91,10 +74,9 @@ impl Driver {
         let mut schedule = Box::new(Schedule::new());
         schedule
             .decode_from(&bytes)
-            .map_err(|e| DriverError::Schedule(e.to_string()))?;
+            .map_err(DriverError::Decode)?;
         // The same check as the executor's: a driver never follows a plan that collides.
-        paracord_shared::check::check(&schedule)
-            .map_err(|e| DriverError::Schedule(e.to_string()))?;
+        paracord_shared::check::check(&schedule).map_err(DriverError::Check)?;
         let Some(index) = schedule.names.iter().position(|n| n.as_str() == robot) else {
             return Err(DriverError::UnknownRobot {
                 robot: robot.to_string(),

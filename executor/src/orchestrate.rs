@@ -2,7 +2,6 @@
 //! offered on the fleet's service, one `paracord-sim` per robot and a `paracord-exec`, run
 //! to the end and reaped, with nothing of the fleet left in shared memory afterwards.
 
-use std::fmt;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -13,9 +12,10 @@ use crate::exit::Exit;
 use crate::transport::{self, SchedulePublisher, TransportError};
 
 /// Why a run of child processes could not be made or did not end well.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum OrchestrateError {
     /// A binary is not next to this one.
+    #[error("{name} not found next to {}: build the workspace (cargo build --release)", .beside.display())]
     MissingBinary {
         /// Its name.
         name: &'static str,
@@ -23,6 +23,7 @@ pub enum OrchestrateError {
         beside: PathBuf,
     },
     /// A process could not be started or waited for.
+    #[error("{what}")]
     Process {
         /// Which.
         what: String,
@@ -30,8 +31,10 @@ pub enum OrchestrateError {
         source: std::io::Error,
     },
     /// The schedule could not be offered.
-    Transport(TransportError),
+    #[error(transparent)]
+    Transport(#[from] TransportError),
     /// The lockstep executor ended badly.
+    #[error("the lockstep executor ended with {status}: {output}")]
     Lockstep {
         /// How it ended.
         status: ExitStatus,
@@ -39,46 +42,11 @@ pub enum OrchestrateError {
         output: String,
     },
     /// The lockstep executor printed no trace hash.
+    #[error("no trace hash in the executor's output: {output}")]
     NoHash {
         /// What it printed.
         output: String,
     },
-}
-
-impl fmt::Display for OrchestrateError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            OrchestrateError::MissingBinary { name, beside } => write!(
-                f,
-                "{name} not found next to {}: build the workspace (cargo build --release)",
-                beside.display()
-            ),
-            OrchestrateError::Process { what, source } => write!(f, "{what}: {source}"),
-            OrchestrateError::Transport(e) => write!(f, "{e}"),
-            OrchestrateError::Lockstep { status, output } => {
-                write!(f, "the lockstep executor ended with {status}: {output}")
-            }
-            OrchestrateError::NoHash { output } => {
-                write!(f, "no trace hash in the executor's output: {output}")
-            }
-        }
-    }
-}
-
-impl std::error::Error for OrchestrateError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            OrchestrateError::Process { source, .. } => Some(source),
-            OrchestrateError::Transport(e) => Some(e),
-            _ => None,
-        }
-    }
-}
-
-impl From<TransportError> for OrchestrateError {
-    fn from(e: TransportError) -> Self {
-        OrchestrateError::Transport(e)
-    }
 }
 
 /// A binary next to this one (`paracord-exec`, `paracord-sim`).

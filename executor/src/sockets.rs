@@ -51,8 +51,8 @@ enum Addr {
     Unix(UnixAddr),
 }
 
-fn io<E: std::fmt::Display>(what: String) -> impl FnOnce(E) -> TransportError {
-    move |e| TransportError(format!("{what}: {e}"))
+fn io(what: String) -> impl FnOnce(std::io::Error) -> TransportError {
+    move |source| TransportError::Socket { what, source }
 }
 
 fn udp_addr(port: u16) -> SocketAddr {
@@ -72,7 +72,10 @@ fn unix_path(dir: &Path, who: Option<usize>) -> PathBuf {
 
 fn port_of(base: u16, i: usize) -> Result<u16, TransportError> {
     u16::try_from(base as usize + 1 + i)
-        .map_err(|_| TransportError(format!("UDP port {base} + {} is out of range", 1 + i)))
+        .map_err(|_| TransportError::PortOutOfRange {
+            base,
+            offset: 1 + i,
+        })
 }
 
 impl Socket {

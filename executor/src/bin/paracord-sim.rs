@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
+use anyhow::{anyhow, bail, Context};
 use clap::Parser;
 use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::driver::Driver;
@@ -124,38 +125,35 @@ struct Args {
 
 /// Lockstep: step k applies the setpoint of cycle k - 1 and acknowledges with
 /// `setpoint_seq = k`; a message with `seq = 0` acknowledges without a measurement.
-fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
+fn lockstep(args: &Args, params: SimParams) -> anyhow::Result<f64> {
     use paracord_executor::lockstep::LockstepDriver;
     use paracord_executor::transport::{receive_schedule, DriverPorts};
     let stop = stop_on_signals();
     let script = match &args.faults {
-        Some(f) => paracord_executor::faults::load(f)?,
+        Some(f) => paracord_executor::faults::load(f).map_err(anyhow::Error::msg)?,
         None => paracord_executor::faults::FaultScript::none(),
     };
     let bytes = receive_schedule(
         &args.fleet,
         &format!("sim-{}", args.robot),
         Duration::from_secs_f64(args.timeout),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
     schedule
         .decode_from(&bytes)
-        .map_err(|e| format!("the fleet's schedule is invalid: {e}"))?;
-    paracord_shared::check::check(&schedule)
-        .map_err(|e| format!("the fleet's schedule is refused: {e}"))?;
+        .context("the fleet's schedule is invalid")?;
+    paracord_shared::check::check(&schedule).context("the fleet's schedule is refused")?;
     let index = schedule
         .names
         .iter()
         .position(|n| n.as_str() == args.robot)
-        .ok_or_else(|| format!("robot {:?} is not in the schedule", args.robot))?;
+        .ok_or_else(|| anyhow!("robot {:?} is not in the schedule", args.robot))?;
     let mut ports = DriverPorts::open(
         &args.fleet,
         &args.robot,
         index as u32,
         paracord_shared::wire::digest(&bytes),
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let mut driver = LockstepDriver::new(&schedule, index, &script, params, args.seed);
     let period = (1e9 / args.rate).round() as u64;
     let ack = |fb: Option<Feedback>, k: u64| {
@@ -173,11 +171,7 @@ fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
         }
         let Some(sp) = ports.newest_setpoint() else {
             if last.elapsed() > Duration::from_secs_f64(args.timeout) {
-                return Err(format!(
-                    "no setpoint for step {} within {} s",
-                    k + 1,
-                    args.timeout
-                ));
+                bail!("no setpoint for step {} within {} s", k + 1, args.timeout);
             }
             // Until the executor has taken the first acknowledgement, repeat it.
             if k == 0 && last.elapsed() > Duration::from_millis(50) {
@@ -191,11 +185,7 @@ fn lockstep(args: &Args, params: SimParams) -> Result<f64, String> {
             break;
         }
         if sp.seq != k + 1 {
-            return Err(format!(
-                "lockstep: setpoint {} where {} was due",
-                sp.seq,
-                k + 1
-            ));
+            bail!("lockstep: setpoint {} where {} was due", sp.seq, k + 1);
         }
         k += 1;
         let fb = driver.step(k, period, sp.plan_time, Some(sp));
@@ -256,11 +246,11 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Err(e) if stop_requested() => {
-                eprintln!("paracord-sim {}: {e}", args.robot);
+                eprintln!("paracord-sim {}: {e:#}", args.robot);
                 ExitCode::from(Exit::Stopped)
             }
             Err(e) => {
-                eprintln!("paracord-sim {}: error: {e}", args.robot);
+                eprintln!("paracord-sim {}: error: {e:#}", args.robot);
                 ExitCode::from(Exit::Input)
             }
         };
@@ -273,11 +263,15 @@ fn main() -> ExitCode {
     ) {
         Ok(d) => d,
         Err(e) if stop_requested() => {
-            eprintln!("paracord-sim {}: {e}", args.robot);
+            eprintln!("paracord-sim {}: {:#}", args.robot, anyhow::Error::new(e));
             return ExitCode::from(Exit::Stopped);
         }
         Err(e) => {
-            eprintln!("paracord-sim {}: error: {e}", args.robot);
+            eprintln!(
+                "paracord-sim {}: error: {:#}",
+                args.robot,
+                anyhow::Error::new(e)
+            );
             return ExitCode::from(Exit::Input);
         }
     };

@@ -7,7 +7,7 @@ use iceoryx2::prelude::*;
 use paracord_shared::msg::{Feedback, Setpoint};
 
 use super::board::BoardEntry;
-use super::errors::err;
+use super::errors::port;
 use super::{
     alarm_service, clean_stale_resources, node, publisher, send, service_name, Pub, TransportError,
     REJOIN_QUIET,
@@ -53,7 +53,7 @@ impl DriverPorts {
             .notifier_builder()
             .default_event_id(EventId::new(index as usize))
             .create()
-            .map_err(err("cannot raise the fleet's alarms"))?;
+            .map_err(port("cannot raise the fleet's alarms"))?;
         Ok(DriverPorts {
             setpoint: BoardEntry::new(index as u64),
             last_seq: None,

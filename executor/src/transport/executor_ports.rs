@@ -6,7 +6,7 @@ use iceoryx2::prelude::*;
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Setpoint};
 
 use super::board::{board_name, Board, EntryMut};
-use super::errors::err;
+use super::errors::port;
 use super::{
     alarm_service, newest_from, node, publisher, service_name, subscriber, Pub, Sub,
     TransportError, MAX_NODES, STATUS_KEY,
@@ -66,11 +66,14 @@ fn setpoint_board(
     let board = creator
         .add::<ExecutorStatus>(STATUS_KEY, ExecutorStatus::initial(robots as u32))
         .create()
-        .map_err(err(&format!("cannot create {}", name.as_str())))?;
+        .map_err(|e| TransportError::CreateService {
+            service: name.to_string(),
+            source: e.into(),
+        })?;
     let writer = board
         .writer_builder()
         .create()
-        .map_err(err("cannot write the setpoint blackboard"))?;
+        .map_err(port("cannot write the setpoint blackboard"))?;
     Ok((board, writer))
 }
 
@@ -97,7 +100,7 @@ impl ExecutorPorts {
         for i in 0..robots.len() {
             let entry = writer
                 .entry::<Setpoint>(&(i as u64))
-                .map_err(err("cannot write a setpoint entry"))?;
+                .map_err(port("cannot write a setpoint entry"))?;
             // Before the first cycle: hold, but tell the drivers whose run this is.
             let mut hold = Setpoint::hold(i as u32);
             hold.run_id = run_id;
@@ -107,7 +110,7 @@ impl ExecutorPorts {
         }
         let status = writer
             .entry::<ExecutorStatus>(&STATUS_KEY)
-            .map_err(err("cannot write the status entry"))?;
+            .map_err(port("cannot write the status entry"))?;
         let mut initial = ExecutorStatus::initial(robots.len() as u32);
         initial.run_id = run_id;
         status.update_with_copy(initial);
@@ -122,7 +125,7 @@ impl ExecutorPorts {
         let alarm = alarm_service
             .listener_builder()
             .create()
-            .map_err(err("cannot listen for the fleet's alarms"))?;
+            .map_err(port("cannot listen for the fleet's alarms"))?;
         Ok(ExecutorPorts {
             setpoints,
             status,

@@ -50,7 +50,7 @@ mod monitor;
 mod schedule;
 
 pub use driver_ports::DriverPorts;
-pub use errors::TransportError;
+pub use errors::{Holder, Iceoryx2Error, TransportError};
 pub use executor_ports::ExecutorPorts;
 pub use monitor::StatusMonitor;
 pub use schedule::{receive_schedule, SchedulePublisher};
@@ -62,7 +62,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
 use crate::isolation;
-use errors::err;
+use errors::{open, port};
 
 /// Subscribers per service (the executor, a monitor, tests).
 const MAX_SUBSCRIBERS: usize = 8;
@@ -71,7 +71,10 @@ const MAX_NODES: usize = 48;
 
 fn service_name(fleet: &str, tail: &str) -> Result<ServiceName, TransportError> {
     let name = format!("paracord/{fleet}/{tail}");
-    ServiceName::new(&name).map_err(err(&format!("invalid service name {name:?}")))
+    ServiceName::new(&name).map_err(|e| TransportError::ServiceName {
+        source: e.into(),
+        name,
+    })
 }
 
 static CONFIGS: std::sync::Mutex<Vec<(String, Config)>> = std::sync::Mutex::new(Vec::new());
@@ -94,7 +97,7 @@ fn fleet_config(fleet: &str) -> Result<Config, TransportError> {
 
 /// [`isolation::config`], remembered for [`fleet_config`].
 fn checked_config(fleet: &str) -> Result<Config, TransportError> {
-    let config = isolation::config(fleet).map_err(|e| TransportError(e.to_string()))?;
+    let config = isolation::config(fleet)?;
     let mut cache = CONFIGS.lock().unwrap_or_else(|e| e.into_inner());
     cache.retain(|(f, _)| f != fleet);
     cache.push((fleet.to_string(), config.clone()));
@@ -106,24 +109,28 @@ fn checked_config(fleet: &str) -> Result<Config, TransportError> {
 pub fn node(fleet: &str, name: &str) -> Result<Node<ipc::Service>, TransportError> {
     set_log_level_from_env_or(LogLevel::Error);
     let config = checked_config(fleet)?;
-    let node_name = NodeName::new(name).map_err(err("invalid node name"))?;
+    let node_name = NodeName::new(name).map_err(|e| TransportError::NodeName {
+        name: name.to_string(),
+        source: e.into(),
+    })?;
     let node = NodeBuilder::new()
         .name(&node_name)
         .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
-        .map_err(err("cannot create an iceoryx2 node"))?;
+        .map_err(|e| TransportError::Node { source: e.into() })?;
     // The node created the global management file if it was the first: close it.
-    isolation::guard_shared_memory(fleet).map_err(|e| TransportError(e.to_string()))?;
+    isolation::guard_shared_memory(fleet)?;
     Ok(node)
 }
 
 /// The process that created the node `id`, for error messages.
-fn holder(id: &iceoryx2::identifiers::UniqueNodeId) -> String {
-    match id.pid::<ipc::Service>() {
-        Ok(pid) => format!("process {}", pid.value()),
-        Err(_) => "another process".to_string(),
-    }
+fn holder(id: &iceoryx2::identifiers::UniqueNodeId) -> Holder {
+    Holder(
+        id.pid::<ipc::Service>()
+            .ok()
+            .and_then(|pid| u32::try_from(pid.value()).ok()),
+    )
 }
 
 /// Removes what crashed processes of `fleet` left in shared memory; returns how many dead
@@ -174,7 +181,7 @@ pub fn remove_fleet(fleet: &str) -> Result<bool, TransportError> {
     if alive {
         return Ok(false);
     }
-    isolation::remove_fleet_files(fleet).map_err(|e| TransportError(e.to_string()))?;
+    isolation::remove_fleet_files(fleet)?;
     Ok(true)
 }
 
@@ -195,7 +202,7 @@ fn open_pubsub<T: std::fmt::Debug + ZeroCopySend + 'static>(
         .history_size(1)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(err(&format!("cannot open the service {}", name.as_str())))?;
+        .map_err(open(name.as_str()))?;
     one_publisher(&factory, name)?;
     Ok(factory)
 }
@@ -208,10 +215,10 @@ fn one_publisher<T: std::fmt::Debug + IceoryxSend + ?Sized + 'static>(
 ) -> Result<(), TransportError> {
     let n = factory.static_config().max_publishers();
     if n != 1 {
-        return Err(TransportError(format!(
-            "{} was created by another program with room for {n} publishers; paracord admits one: stop that program",
-            name.as_str()
-        )));
+        return Err(TransportError::NotOnePublisher {
+            service: name.to_string(),
+            publishers: n,
+        });
     }
     Ok(())
 }
@@ -219,8 +226,8 @@ fn one_publisher<T: std::fmt::Debug + IceoryxSend + ?Sized + 'static>(
 /// Who publishes on `factory` now, for error messages.
 fn publisher_holder<T: std::fmt::Debug + IceoryxSend + ?Sized + 'static>(
     factory: &PubSubFactory<ipc::Service, T, ()>,
-) -> String {
-    let mut who = "another process".to_string();
+) -> Holder {
+    let mut who = Holder(None);
     factory.dynamic_config().list_publishers(|p| {
         who = holder(&p.node_id);
         CallbackProgression::Stop
@@ -238,12 +245,11 @@ fn publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
         .publisher_builder()
         .max_loaned_samples(2)
         .create()
-        .map_err(|e| {
-            TransportError(format!(
-                "cannot publish on {} ({e:?}): {role} is already held by {}; stop it first",
-                name.as_str(),
-                publisher_holder(&factory)
-            ))
+        .map_err(|e| TransportError::Held {
+            service: name.to_string(),
+            role: role.to_string(),
+            holder: publisher_holder(&factory),
+            source: e.into(),
         })
 }
 
@@ -255,7 +261,7 @@ fn subscriber<T: std::fmt::Debug + ZeroCopySend + 'static>(
         .subscriber_builder()
         .buffer_size(4)
         .create()
-        .map_err(err(&format!("cannot subscribe to {}", name.as_str())))
+        .map_err(port(&format!("cannot subscribe to {}", name.as_str())))
 }
 
 /// Drains `sub` and returns the newest sample.
@@ -292,7 +298,7 @@ fn alarm_service(
         .max_nodes(MAX_NODES)
         .event_id_max_value(paracord_shared::MAX_ROBOTS)
         .open_or_create()
-        .map_err(err(&format!("cannot open the service {}", name.as_str())))
+        .map_err(open(name.as_str()))
 }
 
 fn send<T: std::fmt::Debug + ZeroCopySend + 'static>(publisher: &Pub<T>, value: T) -> bool {

@@ -6,7 +6,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
-use super::errors::err;
+use super::errors::{open, port};
 use super::{node, one_publisher, publisher_holder, service_name, TransportError, MAX_NODES};
 
 fn schedule_service(
@@ -24,7 +24,7 @@ fn schedule_service(
         .history_size(1)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(err(&format!("cannot open the service {}", name.as_str())))?;
+        .map_err(open(name.as_str()))?;
     one_publisher(&factory, &name)?;
     Ok(factory)
 }
@@ -49,11 +49,10 @@ impl SchedulePublisher {
             .initial_max_slice_len(bytes.len().max(1))
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(|e| {
-                TransportError(format!(
-                    "cannot offer the schedule ({e:?}): another schedule is on offer for fleet {fleet} ({}); stop it first",
-                    publisher_holder(&service)
-                ))
+            .map_err(|e| TransportError::ScheduleOnOffer {
+                fleet: fleet.to_string(),
+                holder: publisher_holder(&service),
+                source: e.into(),
             })?;
         let p = SchedulePublisher {
             _node: node,
@@ -75,11 +74,11 @@ impl SchedulePublisher {
         let sample = self
             .publisher
             .loan_slice_uninit(bytes.len())
-            .map_err(err("cannot loan memory for the schedule"))?;
+            .map_err(port("cannot loan memory for the schedule"))?;
         sample
             .write_from_slice(bytes)
             .send()
-            .map_err(err("cannot send the schedule"))?;
+            .map_err(port("cannot send the schedule"))?;
         Ok(())
     }
 }
@@ -102,22 +101,22 @@ pub fn receive_schedule(
         .buffer_size(1)
         .history_request(1)
         .create()
-        .map_err(err("cannot subscribe to the schedule"))?;
+        .map_err(port("cannot subscribe to the schedule"))?;
     let t0 = Instant::now();
     loop {
         if let Ok(Some(sample)) = sub.receive() {
             return Ok(sample.payload().to_vec());
         }
         if crate::runner::stop_requested() {
-            return Err(TransportError(format!(
-                "stopped by a signal while waiting for a schedule on paracord/{fleet}/schedule"
-            )));
+            return Err(TransportError::StoppedWaiting {
+                fleet: fleet.to_string(),
+            });
         }
         if t0.elapsed() > timeout {
-            return Err(TransportError(format!(
-                "no schedule on paracord/{fleet}/schedule after {:.1} s: publish one with `paracord publish DIR --fleet {fleet}`",
-                timeout.as_secs_f64()
-            )));
+            return Err(TransportError::NoSchedule {
+                fleet: fleet.to_string(),
+                waited: timeout,
+            });
         }
         std::thread::sleep(Duration::from_millis(5));
     }
