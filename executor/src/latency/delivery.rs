@@ -252,8 +252,9 @@ impl InRunPinger {
                 let ends = match floor::open(&fleet, "in-run-ping", "in-run-pong") {
                     Ok(e) => e,
                     Err(e) => {
-                        let _ = ready_tx.send(Err(BenchError(e.0.clone())));
-                        return Err(e);
+                        // Told through the channel; the thread ends there.
+                        let _ = ready_tx.send(Err(e));
+                        return Ok(());
                     }
                 };
                 let _ = apply_rt(&RtSettings {
@@ -287,7 +288,7 @@ impl InRunPinger {
         };
         ready_rx
             .recv()
-            .map_err(|_| BenchError("the in-run pinger did not start".into()))??;
+            .map_err(|_| BenchError::PingerDidNotStart)??;
         Ok(InRunPinger { stop, thread })
     }
 
@@ -295,6 +296,6 @@ impl InRunPinger {
         self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
         self.thread
             .join()
-            .map_err(|_| BenchError("the in-run pinger panicked".into()))?
+            .map_err(|_| BenchError::PingerPanicked)?
     }
 }

@@ -74,7 +74,7 @@ pub fn floor(
             match floor::receive(&ends, Duration::from_secs(5)) {
                 Some(p) if p.seq == k => break p,
                 Some(_) => continue,
-                None => return Err(BenchError(format!("no pong for ping {k} within 5 s"))),
+                None => return Err(BenchError::NoPong(k)),
             }
         };
         Ok((t0, pong.plan_time as u64, monotonic_ns()))

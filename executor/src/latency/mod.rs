@@ -25,19 +25,19 @@
 //! busy-polls on CPU 1: two spinners on one core would starve each other.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::clock::{monotonic_ns, Clock, MonotonicClock};
-use crate::control::{Config, Executor};
+use crate::control::{Config, ConfigError, Executor};
 use crate::link::{DriverLink, ExecutorLink};
 use crate::runner::{apply_rt, Loop, RtSettings};
 use crate::sim::{SimParams, SimRobot};
 use crate::sockets::{Endpoint, SocketDriver, SocketExecutor};
-use crate::transport::{DriverPorts, ExecutorPorts};
+use crate::transport::{DriverPorts, ExecutorPorts, Iceoryx2Error, TransportError};
 use hdrhistogram::Histogram;
 use paracord_shared::msg::{DriverStatus, Mode, Setpoint};
-use paracord_shared::wire::Schedule;
+use paracord_shared::wire::{Schedule, WireError};
 use serde::{Deserialize, Serialize};
 
 /// A latency distribution, microseconds.
@@ -126,20 +126,107 @@ impl Wake {
     }
 }
 
-/// A benchmark failure, with what was being done.
-#[derive(Debug)]
-pub struct BenchError(pub String);
-
-impl std::fmt::Display for BenchError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
+/// A benchmark failure, with what was being done; the error it came from is its source.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// A file, directory or process could not be made, read, written or waited for.
+    #[error("{what}")]
+    Io {
+        /// What was being done.
+        what: &'static str,
+        /// Why it failed.
+        source: std::io::Error,
+    },
+    /// The ports of a transport could not be opened.
+    #[error("{what}")]
+    Transport {
+        /// What was being done.
+        what: &'static str,
+        /// Why it failed.
+        source: TransportError,
+    },
+    /// iceoryx2 refused (the floor's own ports).
+    #[error("{what}")]
+    Iceoryx2 {
+        /// What was being done.
+        what: &'static str,
+        /// Why it failed.
+        source: Iceoryx2Error,
+    },
+    /// The drivers' results did not parse.
+    #[error("{what}")]
+    Json {
+        /// What was being done.
+        what: &'static str,
+        /// Why it failed.
+        source: serde_json::Error,
+    },
+    /// The benchmark's schedule did not decode.
+    #[error("{what}")]
+    Schedule {
+        /// What was being done.
+        what: &'static str,
+        /// Why it failed.
+        source: WireError,
+    },
+    /// The executor refused its settings or the schedule.
+    #[error("{what}")]
+    Config {
+        /// What was being done.
+        what: &'static str,
+        /// Why it failed.
+        source: ConfigError,
+    },
+    /// The peer process ended with an error.
+    #[error("the peer process failed: {0}")]
+    PeerFailed(ExitStatus),
+    /// The peer process did not end in time.
+    #[error("the peer process did not finish")]
+    PeerDidNotFinish,
+    /// The peer process did not write its ready file in time.
+    #[error("the peer process did not get ready ({} missing)", .0.display())]
+    PeerNotReady(PathBuf),
+    /// The floor's peer had no ping for 30 s.
+    #[error("no ping for 30 s")]
+    NoPing,
+    /// No pong came for a ping.
+    #[error("no pong for ping {0} within 5 s")]
+    NoPong(u64),
+    /// The thread sending in-run pings did not start.
+    #[error("the in-run pinger did not start")]
+    PingerDidNotStart,
+    /// The thread sending in-run pings panicked.
+    #[error("the in-run pinger panicked")]
+    PingerPanicked,
 }
 
-impl std::error::Error for BenchError {}
+/// An error a benchmark step can fail with, made a [`BenchError`] with what was being done.
+trait Because {
+    fn because(self, what: &'static str) -> BenchError;
+}
 
-fn fail<E: std::fmt::Display>(what: &str) -> impl FnOnce(E) -> BenchError + '_ {
-    move |e| BenchError(format!("{what}: {e}"))
+macro_rules! because {
+    ($($source:ty => $variant:ident),* $(,)?) => {
+        $(impl Because for $source {
+            fn because(self, what: &'static str) -> BenchError {
+                BenchError::$variant { what, source: self }
+            }
+        })*
+    };
+}
+
+because!(
+    std::io::Error => Io,
+    TransportError => Transport,
+    Iceoryx2Error => Iceoryx2,
+    serde_json::Error => Json,
+    WireError => Schedule,
+    ConfigError => Config,
+);
+
+/// `map_err` for a step doing `what`.
+fn fail<E: Because>(what: &'static str) -> impl FnOnce(E) -> BenchError {
+    move |e| e.because(what)
 }
 
 /// A child process that is killed and reaped when dropped (so no zombie holds iceoryx2's
@@ -171,12 +258,10 @@ impl Peer {
         loop {
             match self.0.try_wait() {
                 Ok(Some(st)) if st.success() => return Ok(()),
-                Ok(Some(st)) => return Err(BenchError(format!("the peer process failed: {st}"))),
-                Ok(None) if t0.elapsed() > timeout => {
-                    return Err(BenchError("the peer process did not finish".into()))
-                }
+                Ok(Some(st)) => return Err(BenchError::PeerFailed(st)),
+                Ok(None) if t0.elapsed() > timeout => return Err(BenchError::PeerDidNotFinish),
                 Ok(None) => std::thread::sleep(Duration::from_millis(5)),
-                Err(e) => return Err(BenchError(format!("cannot wait for the peer: {e}"))),
+                Err(e) => return Err(fail("cannot wait for the peer")(e)),
             }
         }
     }
@@ -187,10 +272,7 @@ fn wait_for(file: &Path, timeout: Duration) -> Result<(), BenchError> {
     let t0 = Instant::now();
     while !file.exists() {
         if t0.elapsed() > timeout {
-            return Err(BenchError(format!(
-                "the peer process did not get ready ({} missing)",
-                file.display()
-            )));
+            return Err(BenchError::PeerNotReady(file.to_path_buf()));
         }
         std::thread::sleep(Duration::from_millis(2));
     }

@@ -17,12 +17,15 @@ pub(super) struct Ends {
 }
 
 fn name(tag: &str, tail: &str) -> Result<ServiceName, BenchError> {
-    ServiceName::new(&format!("paracord-bench/{tag}/{tail}"))
-        .map_err(|e| BenchError(format!("invalid service name: {e:?}")))
+    ServiceName::new(&format!("paracord-bench/{tag}/{tail}")).map_err(e("invalid service name"))
 }
 
-fn e<X: std::fmt::Debug>(what: &'static str) -> impl FnOnce(X) -> BenchError {
-    move |x| BenchError(format!("{what}: {x:?}"))
+/// `map_err` for iceoryx2's error doing `what`.
+fn e<X: Into<Iceoryx2Error>>(what: &'static str) -> impl FnOnce(X) -> BenchError {
+    move |x| BenchError::Iceoryx2 {
+        what,
+        source: x.into(),
+    }
 }
 
 /// The ends of one side: publish on `out`, subscribe to `inp`, notify `out`'s event,
@@ -30,38 +33,39 @@ fn e<X: std::fmt::Debug>(what: &'static str) -> impl FnOnce(X) -> BenchError {
 pub(super) fn open(tag: &str, out: &str, inp: &str) -> Result<Ends, BenchError> {
     // The fleet's own directory and prefix, never a configuration file, as every
     // paracord node (the floor's services live in the fleet `floor-TAG`).
-    let node = crate::transport::node(&format!("floor-{tag}"), "floor").map_err(e("node"))?;
+    let node = crate::transport::node(&format!("floor-{tag}"), "floor")
+        .map_err(fail("cannot create the floor's node"))?;
     let service = |tail: &str| -> Result<_, BenchError> {
         node.service_builder(&name(tag, tail)?)
             .publish_subscribe::<Setpoint>()
             .subscriber_max_buffer_size(4)
             .enable_safe_overflow(true)
             .open_or_create()
-            .map_err(e("pub-sub service"))
+            .map_err(e("cannot open the floor's pub-sub service"))
     };
     let event = |tail: &str| -> Result<_, BenchError> {
         node.service_builder(&name(tag, &format!("{tail}-event"))?)
             .event()
             .open_or_create()
-            .map_err(e("event service"))
+            .map_err(e("cannot open the floor's event service"))
     };
     let publisher = service(out)?
         .publisher_builder()
         .create()
-        .map_err(e("publisher"))?;
+        .map_err(e("cannot create the floor's publisher"))?;
     let subscriber = service(inp)?
         .subscriber_builder()
         .buffer_size(4)
         .create()
-        .map_err(e("subscriber"))?;
+        .map_err(e("cannot create the floor's subscriber"))?;
     let notifier = event(out)?
         .notifier_builder()
         .create()
-        .map_err(e("notifier"))?;
+        .map_err(e("cannot create the floor's notifier"))?;
     let listener = event(inp)?
         .listener_builder()
         .create()
-        .map_err(e("listener"))?;
+        .map_err(e("cannot create the floor's listener"))?;
     Ok(Ends {
         publisher,
         subscriber,
@@ -103,7 +107,7 @@ pub(super) fn serve(
     match wake {
         Wake::Busy => loop {
             let Some(sp) = receive(ends, Duration::from_secs(30)) else {
-                return Err(BenchError("no ping for 30 s".into()));
+                return Err(BenchError::NoPing);
             };
             if !answer(sp) {
                 return Ok(());
@@ -112,10 +116,10 @@ pub(super) fn serve(
         Wake::WaitSet => {
             let ws = WaitSetBuilder::new()
                 .create::<ipc::Service>()
-                .map_err(e("waitset"))?;
+                .map_err(e("cannot create the floor's waitset"))?;
             let guard = ws
                 .attach_notification(&ends.listener)
-                .map_err(e("waitset attachment"))?;
+                .map_err(e("cannot attach the floor's listener to its waitset"))?;
             let mut going = true;
             while going {
                 ws.wait_and_process_once_with_timeout(
@@ -132,7 +136,7 @@ pub(super) fn serve(
                     },
                     Duration::from_secs(30),
                 )
-                .map_err(e("waitset wait"))?;
+                .map_err(e("cannot wait in the floor's waitset"))?;
             }
             Ok(())
         }
