@@ -4,10 +4,10 @@
 use std::path::Path;
 
 use paracord_shared::limits::Range;
-use paracord_shared::text::line_col;
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::input::{self, LoadError, ParseError, Problem};
 use crate::sim::Model;
 
 /// When a fault begins.
@@ -276,7 +276,7 @@ pub mod ranges {
 
 /// The robot a fault names: an index below [`paracord_shared::MAX_ROBOTS`], or a name of
 /// printable characters of at most [`paracord_shared::wire::MAX_NAME`] bytes.
-fn robot_ref(v: &toml::Value) -> Result<RobotRef, String> {
+fn robot_ref(v: &toml::Value) -> Result<RobotRef, Problem> {
     let max = paracord_shared::MAX_ROBOTS;
     let name_max = paracord_shared::wire::MAX_NAME;
     match v {
@@ -286,38 +286,48 @@ fn robot_ref(v: &toml::Value) -> Result<RobotRef, String> {
         {
             Ok(RobotRef::Name(n.clone()))
         }
-        other => Err(format!(
-            "robot = {} must be an index 0 to {} or a robot's name (1 to {name_max} bytes, no control characters)",
-            match other {
-                toml::Value::Float(x) => crate::control::short(*x),
-                _ => other.to_string(),
-            },
-            max - 1
-        )),
+        other => Err(Problem::Robot(match other {
+            toml::Value::Float(x) => crate::control::short(*x),
+            _ => other.to_string(),
+        })),
     }
 }
 
 /// Parses fault-script text; `file` names it in errors (`FILE:LINE:COL: message`, the
 /// line of the key at fault).
-pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
-    let raw: RawScript =
-        toml::from_str(text).map_err(|e| crate::settings::toml_error(file, text, &e))?;
+pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
+    let raw: RawScript = toml::from_str(text).map_err(|e| ParseError::toml(file, text, e))?;
     let mut faults = Vec::new();
     for (i, f) in raw.fault.iter().enumerate() {
-        let (l, _) = line_col(text, f.span().start);
-        let at = |msg: String| format!("{}:{l}: fault[{i}]: {msg}", file.display());
-        let at_key = |span: std::ops::Range<usize>, msg: String| {
-            let (l, c) = line_col(text, span.start);
-            format!("{}:{l}:{c}: fault[{i}]: {msg}", file.display())
+        let entry = f.span().start;
+        // About the whole entry: its line.
+        let at = |problem: Problem| {
+            ParseError::at(file, text, Some(entry), problem)
+                .line_only()
+                .in_entry(format!("fault[{i}]"))
+        };
+        // About a key's value: its line and column.
+        let at_key = |span: std::ops::Range<usize>, key: &str, problem: Problem| {
+            ParseError::at(file, text, Some(span.start), problem)
+                .in_entry(format!("fault[{i}]"))
+                .of_key(key)
         };
         let f = f.get_ref();
-        let need = |v: &Num, key: &str, range: Range, unit: &str| -> Result<f64, String> {
+        let need = |v: &Num,
+                    key: &'static str,
+                    range: Range,
+                    unit: &'static str|
+         -> Result<f64, ParseError> {
             match v {
                 Some(x) => match crate::control::out_of_range(key, *x.get_ref(), range, unit) {
-                    Some(e) => Err(at_key(x.span(), e)),
+                    Some(e) => Err(at_key(x.span(), key, Problem::OutOfRange(e))),
                     None => Ok(*x.get_ref()),
                 },
-                None => Err(at(format!("kind = {:?} needs {key}", f.kind))),
+                None => Err(at(Problem::Missing {
+                    kind: f.kind.clone(),
+                    key,
+                })
+                .of_key(key)),
             }
         };
         use ranges::*;
@@ -331,26 +341,23 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
             "kill-executor" => Kind::KillExecutor,
             "jitter" => Kind::Jitter { seconds: need(&f.seconds, "seconds", JITTER, "s")? },
             "overspeed" => {
-                let factor = need(&f.factor, "factor", OVERSPEED, "")
-                    .map_err(|e| format!("{e}: an overspeed is faster than commanded (use kind = \"slow\" below 1)"))?;
+                let factor = need(&f.factor, "factor", OVERSPEED, "").map_err(|e| {
+                    e.with_hint("an overspeed is faster than commanded (use kind = \"slow\" below 1)")
+                })?;
                 Kind::Overspeed { factor }
             }
             "ignore-hold" => Kind::IgnoreHold { duration: need(&f.duration, "duration", IGNORE_HOLD, "s")? },
             "drift" => match (&f.offset, &f.rate) {
                 (Some(_), None) => Kind::Drift { offset: need(&f.offset, "offset", DRIFT_OFFSET, "m")?, rate: 0.0 },
                 (None, Some(_)) => Kind::Drift { offset: 0.0, rate: need(&f.rate, "rate", DRIFT_RATE, "m/s")? },
-                _ => return Err(at("kind = \"drift\" needs exactly one of offset (m) and rate (m/s)".into())),
+                _ => return Err(at(Problem::DriftNeedsOne)),
             },
             "pose-jump" => Kind::PoseJump {
                 dx: need(&f.dx, "dx", JUMP, "m")?,
                 dy: need(&f.dy, "dy", JUMP, "m")?,
             },
             "odometry-bias" => Kind::OdometryBias { fraction: need(&f.fraction, "fraction", ODOMETRY_BIAS, "")? },
-            other => {
-                return Err(at(format!(
-                    "unknown kind {other:?}: one of stall, delay, dropout, noise, slow, kill-driver, kill-executor, jitter, overspeed, ignore-hold, drift, pose-jump, odometry-bias"
-                )))
-            }
+            other => return Err(at(Problem::UnknownKind(other.to_string())).of_key("kind")),
         };
         let given = [
             ("duration", &f.duration),
@@ -378,7 +385,14 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
             .find(|(key, v)| v.is_some() && !takes.contains(key))
         {
             let span = v.as_ref().map(|v| v.span()).unwrap_or_default();
-            return Err(at_key(span, format!("kind = {:?} takes no {key}", f.kind)));
+            return Err(at_key(
+                span,
+                key,
+                Problem::Unexpected {
+                    kind: f.kind.clone(),
+                    key,
+                },
+            ));
         }
         let triggers = [
             (
@@ -411,13 +425,11 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
             [] => Trigger::Time(0.0),
             [t] => *t,
             _ => {
-                return Err(at(
-                    "give at most one of at_time, at_plan_time, at_position".into()
-                ))
+                return Err(at(Problem::Triggers))
             }
         };
         let robot = match &f.robot {
-            Some(r) => Some(robot_ref(r.get_ref()).map_err(|e| at_key(r.span(), e))?),
+            Some(r) => Some(robot_ref(r.get_ref()).map_err(|e| at_key(r.span(), "robot", e))?),
             None => None,
         };
         if robot.is_none()
@@ -431,7 +443,10 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
                     | Kind::IgnoreHold { .. }
             )
         {
-            return Err(at(format!("kind = {:?} needs robot = NAME", f.kind)));
+            return Err(at(Problem::NeedsRobot {
+                kind: f.kind.clone(),
+            })
+            .of_key("robot"));
         }
         faults.push(Fault {
             kind,
@@ -452,10 +467,8 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, String> {
 }
 
 /// Reads a fault script file.
-pub fn load(file: &Path) -> Result<FaultScript, String> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| format!("{}: cannot read: {e}", file.display()))?;
-    parse(&text, file)
+pub fn load(file: &Path) -> Result<FaultScript, LoadError> {
+    Ok(parse(&input::read(file)?, file)?)
 }
 
 #[cfg(test)]
@@ -464,7 +477,9 @@ mod tests {
 
     fn one(body: &str) -> Result<Kind, String> {
         let text = format!("[[fault]]\n{body}\n");
-        parse(&text, Path::new("f.toml")).map(|s| s.faults[0].kind)
+        parse(&text, Path::new("f.toml"))
+            .map(|s| s.faults[0].kind)
+            .map_err(|e| e.to_string())
     }
 
     #[test]

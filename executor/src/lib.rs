@@ -22,6 +22,7 @@ pub mod clock;
 pub mod control;
 pub mod driver;
 pub mod exit;
+pub mod input;
 pub mod isolation;
 pub mod link;
 pub mod runner;

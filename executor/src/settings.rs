@@ -10,12 +10,12 @@
 use std::path::Path;
 
 use paracord_shared::limits::Range;
-use paracord_shared::text::line_col;
 use serde::Deserialize;
 use toml::Spanned;
 
 use crate::control::Config;
 use crate::control::{out_of_range, range_of, short};
+use crate::input::{self, LoadError, ParseError, Problem};
 use crate::runner::RtSettings;
 
 /// The SCHED_FIFO priorities `realtime.priority` and `--priority` may take.
@@ -54,73 +54,24 @@ struct Realtime {
     cpu: Option<Spanned<i64>>,
 }
 
-/// The dotted key (`realtime.cpu`, `fault.duration`) whose `key = value` line holds byte
-/// `offset` of `text`, if that line has one.
-fn key_at(text: &str, offset: usize) -> Option<String> {
-    let offset = offset.min(text.len());
-    let line_start = text[..offset].rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line = text[line_start..].lines().next().unwrap_or("");
-    let (key, _) = line.split_once('=')?;
-    let key = key.trim();
-    let bare = |k: &str| {
-        !k.is_empty()
-            && k.chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
-    };
-    if !bare(key) {
-        return None;
-    }
-    let table = text[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-    Some(match table {
-        Some(t) if bare(&t) => format!("{t}.{key}"),
-        _ => key.to_string(),
-    })
-}
-
-/// `FILE:LINE:COL: KEY: message` for a TOML error in `text` (the key where the error is on
-/// a `key = value` line and the message does not name it already).
-pub(crate) fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> String {
-    let message = e.message().trim();
-    let Some(span) = e.span() else {
-        return format!("{}: {message}", file.display());
-    };
-    let (line, col) = line_col(text, span.start);
-    match key_at(text, span.start) {
-        Some(key)
-            if !message.contains(&format!("`{key}`"))
-                && !message.contains(key.rsplit('.').next().unwrap_or(&key)) =>
-        {
-            format!("{}:{line}:{col}: {key}: {message}", file.display())
-        }
-        _ => format!("{}:{line}:{col}: {message}", file.display()),
-    }
-}
-
 /// Reads a runtime file into a control configuration and real-time settings.
-pub fn load(path: &Path) -> Result<(Config, RtSettings), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    parse(&text, path)
+pub fn load(path: &Path) -> Result<(Config, RtSettings), LoadError> {
+    Ok(parse(&input::read(path)?, path)?)
 }
 
 /// Parses runtime-file text; `path` names it in errors (`FILE:LINE:COL: message`).
-pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), String> {
-    let f: File = toml::from_str(text).map_err(|e| toml_error(path, text, &e))?;
-    let at = |span: std::ops::Range<usize>, msg: String| {
-        let (line, col) = line_col(text, span.start);
-        format!("{}:{line}:{col}: {msg}", path.display())
+pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError> {
+    let f: File = toml::from_str(text).map_err(|e| ParseError::toml(path, text, e))?;
+    let at = |span: std::ops::Range<usize>, problem: Problem| {
+        ParseError::at(path, text, Some(span.start), problem)
     };
     let d = Config::default();
-    let get = |v: &Num, key: &str, default: f64| -> Result<f64, String> {
+    let get = |v: &Num, key: &'static str, default: f64| -> Result<f64, ParseError> {
         let Some(v) = v else { return Ok(default) };
-        let (range, unit) = range_of(key).ok_or_else(|| format!("no range for {key}"))?;
+        // (Every key given here is one of RANGES: tests/settings.rs loads each.)
+        let (range, unit) = range_of(key).expect("a key of the runtime file has a range");
         match out_of_range(key, *v.get_ref(), range, unit) {
-            Some(e) => Err(at(v.span(), e)),
+            Some(e) => Err(at(v.span(), Problem::OutOfRange(e)).of_key(key)),
             None => Ok(*v.get_ref()),
         }
     };
@@ -156,19 +107,11 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), String> {
     };
     config
         .validate()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| ParseError::at(path, text, None, Problem::Config(e)))?;
     let priority = match &f.realtime.priority {
         Some(p) if PRIORITY.contains(p.get_ref()) => Some(*p.get_ref() as i32),
         Some(p) => {
-            return Err(at(
-                p.span(),
-                format!(
-                    "realtime.priority = {} is out of range [{}, {}] (SCHED_FIFO)",
-                    p.get_ref(),
-                    PRIORITY.start(),
-                    PRIORITY.end()
-                ),
-            ))
+            return Err(at(p.span(), Problem::Priority(*p.get_ref())).of_key("realtime.priority"))
         }
         None => None,
     };
@@ -178,7 +121,9 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), String> {
             let checked = usize::try_from(n)
                 .map_err(|_| format!("{n} is not a CPU number"))
                 .and_then(|cpu| crate::runner::check_cpu(cpu).map(|()| cpu));
-            Some(checked.map_err(|e| at(c.span(), format!("realtime.cpu = {n}: {e}")))?)
+            Some(checked.map_err(|why| {
+                at(c.span(), Problem::Cpu { value: n, why }).of_key("realtime.cpu")
+            })?)
         }
         None => None,
     };
@@ -220,4 +165,29 @@ pub fn cpu_flag(s: &str) -> Result<usize, String> {
         .map_err(|e| format!("{s:?} is not a CPU number ({e})"))?;
     crate::runner::check_cpu(cpu)?;
     Ok(cpu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_file_line_column_and_key() {
+        let e = parse("[realtime]\ncpu = -1\n", Path::new("x.toml")).unwrap_err();
+        assert_eq!((e.line, e.column), (Some(2), Some(7)));
+        assert_eq!(e.key.as_deref(), Some("realtime.cpu"));
+        assert_eq!(
+            e.to_string(),
+            "x.toml:2:7: realtime.cpu = -1: -1 is not a CPU number"
+        );
+        let e = parse("gain = 1\nbogus = 1\n", Path::new("x.toml")).unwrap_err();
+        assert!(matches!(e.problem, Problem::Toml(_)), "{e:?}");
+        assert!(e.to_string().starts_with("x.toml:2:1: unknown field `bogus`"), "{e}");
+        let e = parse("rate_hz = 5000\n", Path::new("x.toml")).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("rate_hz"));
+        assert_eq!(
+            e.to_string(),
+            "x.toml:1:11: rate_hz = 5000 is out of range [1, 1000] Hz"
+        );
+    }
 }

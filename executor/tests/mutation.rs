@@ -176,10 +176,12 @@ fn mutated_runtime_files_load_or_name_the_key() {
         .replace("# priority = 80", "priority = 80")
         .replace("# cpu = 1", &format!("cpu = {cpu}"));
     let load = |t: &str| {
-        paracord_executor::settings::parse(t, &file).map(|(config, _)| {
-            // What loads is within every range.
-            assert_eq!(config.validate(), Ok(()));
-        })
+        paracord_executor::settings::parse(t, &file)
+            .map(|(config, _)| {
+                // What loads is within every range.
+                assert_eq!(config.validate(), Ok(()));
+            })
+            .map_err(|e| e.to_string())
     };
     fuzz(&file, &text, 13, &load);
 }
@@ -196,7 +198,11 @@ fn mutated_fault_scripts_load_or_name_the_key() {
     assert!(files.len() >= 13, "{} scripts", files.len());
     for (n, file) in files.iter().enumerate() {
         let text = std::fs::read_to_string(file).expect("read a fault script");
-        let load = |t: &str| paracord_executor::faults::parse(t, file).map(|_| ());
+        let load = |t: &str| {
+            paracord_executor::faults::parse(t, file)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        };
         fuzz(file, &text, 1000 + n as u64, &load);
     }
 }

@@ -32,7 +32,7 @@ fn bad_runtime_files_name_file_line_and_key() {
     ] {
         let path = dir.path().join("exec.toml");
         std::fs::write(&path, text).unwrap();
-        let e = load(&path).unwrap_err();
+        let e = load(&path).unwrap_err().to_string();
         assert!(
             e.contains("exec.toml") && e.contains(want),
             "{text:?} gave {e}"
@@ -92,7 +92,7 @@ fn every_key_out_of_range_names_file_line_and_key() {
     }
     for (text, want) in cases {
         std::fs::write(&path, &text).unwrap();
-        let e = load(&path).unwrap_err();
+        let e = load(&path).unwrap_err().to_string();
         assert!(
             e.starts_with(&path.display().to_string()) && e.contains(&want),
             "{text:?} gave {e}, wanted {want:?}"

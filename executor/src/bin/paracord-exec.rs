@@ -87,7 +87,7 @@ struct Args {
 fn run(args: Args) -> anyhow::Result<Ending> {
     let stop = stop_on_signals();
     let (mut config, mut rt) = match &args.config {
-        Some(path) => paracord_executor::settings::load(path).map_err(anyhow::Error::msg)?,
+        Some(path) => paracord_executor::settings::load(path)?,
         None => (Config::default(), RtSettings::default()),
     };
     config.rate_hz = args.rate.unwrap_or(config.rate_hz);
@@ -237,7 +237,7 @@ fn lockstep(
     names: &[&str],
 ) -> anyhow::Result<Ending> {
     let script = match &args.faults {
-        Some(f) => paracord_executor::faults::load(f).map_err(anyhow::Error::msg)?,
+        Some(f) => paracord_executor::faults::load(f)?,
         None => paracord_executor::faults::FaultScript::none(),
     };
     let mut exec = Executor::new(schedule, config)?;

@@ -130,7 +130,7 @@ fn lockstep(args: &Args, params: SimParams) -> anyhow::Result<f64> {
     use paracord_executor::transport::{receive_schedule, DriverPorts};
     let stop = stop_on_signals();
     let script = match &args.faults {
-        Some(f) => paracord_executor::faults::load(f).map_err(anyhow::Error::msg)?,
+        Some(f) => paracord_executor::faults::load(f)?,
         None => paracord_executor::faults::FaultScript::none(),
     };
     let bytes = receive_schedule(

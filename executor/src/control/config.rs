@@ -1,8 +1,6 @@
 //! Tuning of the control policy and the monitor (see `config/runtime/executor.toml` for the
 //! defaults and what each key does).
 
-use std::fmt;
-
 use paracord_shared::limits::{self, Range};
 
 /// Tuning of the control policy.
@@ -74,18 +72,39 @@ impl Default for Config {
     }
 }
 
-/// A configuration value out of range (the message names the key, its value and its
-/// range), or a schedule the executor cannot run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ConfigError(pub String);
+/// A value out of its range: `KEY = VALUE is out of range RANGE UNIT`.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("{key} = {} is out of range {range}{}{unit}", short(*.value), space_before(.unit))]
+pub struct OutOfRange {
+    /// The key (or flag, or parameter).
+    pub key: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// Its range.
+    pub range: Range,
+    /// The range's unit (may be empty).
+    pub unit: &'static str,
+}
 
-impl fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "executor configuration: {}", self.0)
+/// " " before a unit, nothing before none.
+fn space_before(unit: &str) -> &'static str {
+    if unit.is_empty() {
+        ""
+    } else {
+        " "
     }
 }
 
-impl std::error::Error for ConfigError {}
+/// A configuration the executor cannot run with.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A value out of its range ([`RANGES`]).
+    #[error("executor configuration: {0}")]
+    OutOfRange(OutOfRange),
+    /// A schedule without robots.
+    #[error("executor configuration: the schedule is empty")]
+    EmptySchedule,
+}
 
 /// Every key of [`Config`] with its range and unit, in the order of the runtime file
 /// (`config/runtime/executor.toml` documents them).
@@ -116,20 +135,19 @@ pub fn range_of(key: &str) -> Option<(Range, &'static str)> {
         .map(|&(_, r, unit)| (r, unit))
 }
 
-/// `KEY = VALUE is out of range RANGE UNIT`, or `None` when `value` is within.
-pub fn out_of_range(key: &str, value: f64, range: Range, unit: &str) -> Option<String> {
-    if range.contains(value) {
-        return None;
-    }
-    let unit = if unit.is_empty() {
-        String::new()
-    } else {
-        format!(" {unit}")
-    };
-    Some(format!(
-        "{key} = {} is out of range {range}{unit}",
-        short(value)
-    ))
+/// [`OutOfRange`], or `None` when `value` is within `range`.
+pub fn out_of_range(
+    key: &'static str,
+    value: f64,
+    range: Range,
+    unit: &'static str,
+) -> Option<OutOfRange> {
+    (!range.contains(value)).then_some(OutOfRange {
+        key,
+        value,
+        range,
+        unit,
+    })
 }
 
 /// `x` as written in a file or on a command line: 1e308 and 1e-300, not all their digits.
@@ -170,7 +188,7 @@ impl Config {
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (&(key, range, unit), value) in RANGES.iter().zip(self.values()) {
             if let Some(e) = out_of_range(key, value, range, unit) {
-                return Err(ConfigError(e));
+                return Err(ConfigError::OutOfRange(e));
             }
         }
         Ok(())

@@ -25,7 +25,7 @@ mod config;
 mod hold;
 pub mod monitor;
 
-pub use config::{out_of_range, range_of, short, Config, ConfigError, RANGES};
+pub use config::{out_of_range, range_of, short, Config, ConfigError, OutOfRange, RANGES};
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
 pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
 
@@ -213,7 +213,7 @@ impl Executor {
     pub fn new(schedule: Box<Schedule>, config: Config) -> Result<Executor, ConfigError> {
         config.validate()?;
         if schedule.is_empty() {
-            return Err(ConfigError("the schedule is empty".into()));
+            return Err(ConfigError::EmptySchedule);
         }
         let status = ExecutorStatus::initial(schedule.dim() as u32);
         let limits = Limits::new(&schedule, &config);

@@ -188,7 +188,7 @@ impl SimParams {
 
     /// Checks every number against its range ([`ranges`]); the error names the
     /// parameter, its value and the range.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), crate::control::OutOfRange> {
         use ranges::*;
         let checks = [
             ("accel_time", self.accel_time, ACCEL_TIME, "s"),

@@ -47,7 +47,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
     in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
     let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
     let script = match &args.faults {
-        Some(f) => faults::load(f).map_err(|e| input(anyhow::Error::msg(e)))?,
+        Some(f) => faults::load(f).map_err(|e| input(e.into()))?,
         None => FaultScript::none(),
     };
     let config = paracord_executor::control::Config {
