@@ -16,7 +16,6 @@
 //! hold begins in the very cycle its cause becomes observable, every setpoint reaches its
 //! live driver in order, and the run finishes once transient faults end.
 
-use std::collections::VecDeque;
 use std::fmt::Write as _;
 
 use paracord_shared::geometry::Pose;
@@ -26,7 +25,13 @@ use paracord_shared::MAX_ROBOTS;
 
 use crate::control::{Config, Executor, HoldRecord};
 use crate::faults::{FaultScript, Kind, Trigger};
-use crate::sim::{SimParams, SimRobot};
+use crate::sim::SimParams;
+
+mod cross_process;
+mod driver;
+
+pub use cross_process::{exec_loop, LockstepError};
+pub use driver::LockstepDriver;
 
 /// Simulated time of step 0, ns.
 pub const START_NS: u64 = 1_000_000_000;
@@ -78,22 +83,6 @@ impl std::fmt::Display for Ending {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
     }
-}
-
-/// Why a cross-process lockstep run ([`exec_loop`]) could not go on.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum LockstepError {
-    /// The script kills the executor, which only a run in one process can show.
-    #[error("kill-executor runs in one process (paracord hil) or in real time, not in a cross-process lockstep")]
-    KillsExecutor,
-    /// Some drivers did not acknowledge a step before `wait` gave up.
-    #[error("lockstep step {step}: no acknowledgement from {}", .missing.join(", "))]
-    NoAcknowledgement {
-        /// The step.
-        step: u64,
-        /// The robots that did not acknowledge it.
-        missing: Vec<String>,
-    },
 }
 
 /// One run's result.
@@ -179,179 +168,6 @@ pub fn robot_seed(seed: u64, i: usize) -> u64 {
     seed.wrapping_add(i as u64 * 7919)
 }
 
-/// One simulated driver in lockstep, with the faults of a script that concern it.
-pub struct LockstepDriver {
-    sim: SimRobot,
-    base: SimParams,
-    faults: Vec<(Kind, Trigger, Option<f64>)>,
-    queue: VecDeque<(f64, Feedback)>,
-    alive: bool,
-    last_seq: u64,
-    delivered: Option<Feedback>,
-    last_delivery: f64,
-    out_of_order: Option<String>,
-}
-
-impl LockstepDriver {
-    /// Driver of robot `index` of `schedule` under `script`.
-    pub fn new(
-        schedule: &Schedule,
-        index: usize,
-        script: &FaultScript,
-        sim: SimParams,
-        seed: u64,
-    ) -> LockstepDriver {
-        let names: Vec<&str> = schedule.names.iter().map(|n| n.as_str()).collect();
-        let faults = script
-            .faults
-            .iter()
-            .filter(|f| !matches!(f.kind, Kind::KillExecutor | Kind::Jitter { .. }))
-            .filter(|f| {
-                f.robot
-                    .as_ref()
-                    .is_none_or(|r| r.resolve(&names) == Some(index))
-            })
-            .map(|f| (f.kind, f.trigger, None))
-            .collect();
-        let p = SimParams {
-            seed: robot_seed(seed, index),
-            ..sim
-        };
-        LockstepDriver {
-            sim: SimRobot::new(
-                index as u32,
-                schedule.paths[index].clone(),
-                schedule.max_speeds[index],
-                p,
-            ),
-            base: sim,
-            faults,
-            queue: VecDeque::new(),
-            alive: true,
-            last_seq: 0,
-            delivered: None,
-            last_delivery: 0.0,
-            out_of_order: None,
-        }
-    }
-
-    /// The faults that have struck this robot, with the time each did (s since the start).
-    pub fn onsets(&self) -> impl Iterator<Item = (Kind, f64)> + '_ {
-        self.faults
-            .iter()
-            .filter_map(|(kind, _, since)| since.map(|s| (*kind, s)))
-    }
-
-    /// The simulated robot.
-    pub fn sim(&self) -> &SimRobot {
-        &self.sim
-    }
-
-    /// False once a kill-driver fault struck.
-    pub fn alive(&self) -> bool {
-        self.alive
-    }
-
-    /// The feedback the executor most recently received from this driver.
-    pub fn delivered(&self) -> Option<Feedback> {
-        self.delivered
-    }
-
-    /// Step k: set the robot's faults active at `k * period` (a position trigger looks at
-    /// the robot's true s), apply the setpoint of the last cycle (plan time `plan_time`),
-    /// step the robot to `k * period` and report. Returns the feedback that reaches the
-    /// executor now.
-    pub fn step(
-        &mut self,
-        k: u64,
-        period: u64,
-        plan_time: f64,
-        setpoint: Option<Setpoint>,
-    ) -> Option<Feedback> {
-        let t = k as f64 * period as f64 * 1e-9;
-        let now = START_NS + k * period;
-        let s_before = self.sim.s();
-        for (kind, trigger, since) in &mut self.faults {
-            if since.is_none() {
-                let hit = match *trigger {
-                    Trigger::Time(x) => t >= x,
-                    Trigger::PlanTime(x) => plan_time >= x,
-                    Trigger::Position(x) => s_before >= x,
-                };
-                if hit {
-                    *since = Some(t);
-                    if matches!(kind, Kind::KillDriver) {
-                        self.alive = false;
-                    }
-                }
-            }
-        }
-        let on = |kind: &Kind, since: &Option<f64>| {
-            since.is_some_and(|s| kind.duration().is_none_or(|d| t < s + d))
-        };
-        let b = &self.base;
-        let (mut blocked, mut factor, mut noise, mut delay, mut dropped) =
-            (false, b.speed_factor, b.noise, 0.0, false);
-        let (mut disobey, mut drift, mut offset, mut jump, mut bias) =
-            (false, b.drift, b.follow_offset, (0.0, 0.0), b.odometry_bias);
-        for (kind, _, since) in &self.faults {
-            if !on(kind, since) {
-                continue;
-            }
-            match *kind {
-                Kind::Stall { .. } => blocked = true,
-                Kind::Slow { factor: x } | Kind::Overspeed { factor: x } => factor = x,
-                Kind::Noise { sigma } => noise = sigma,
-                Kind::Delay { seconds } => delay = seconds,
-                Kind::Dropout { .. } => dropped = true,
-                Kind::IgnoreHold { .. } => disobey = true,
-                Kind::Drift { offset: o, rate } => (offset, drift) = (o, rate),
-                Kind::PoseJump { dx, dy } => jump = (jump.0 + dx, jump.1 + dy),
-                Kind::OdometryBias { fraction } => bias = fraction,
-                Kind::KillDriver | Kind::KillExecutor | Kind::Jitter { .. } => {}
-            }
-        }
-        self.sim.set_blocked(blocked);
-        self.sim.set_speed_factor(factor);
-        self.sim.set_noise(noise);
-        self.sim.set_ignore_slowdown(disobey);
-        self.sim.set_drift(drift);
-        self.sim.set_follow_offset(offset);
-        self.sim.set_pose_offset(jump.0, jump.1);
-        self.sim.set_odometry_bias(bias);
-        if self.alive {
-            if let Some(sp) = setpoint {
-                if self.last_seq != 0 && sp.seq != self.last_seq + 1 && self.out_of_order.is_none()
-                {
-                    self.out_of_order = Some(format!(
-                        "setpoint {} arrived after {} (lost or out of order)",
-                        sp.seq, self.last_seq
-                    ));
-                }
-                self.last_seq = sp.seq;
-                self.sim.apply(now, &sp);
-            }
-        }
-        self.sim.step(now);
-        if !self.alive {
-            return None;
-        }
-        let fb = self.sim.feedback(now);
-        if !dropped {
-            self.queue.push_back((t + delay, fb));
-        }
-        let mut out = None;
-        while self.queue.front().is_some_and(|(due, _)| *due <= t + 1e-12) {
-            out = self.queue.pop_front().map(|(_, f)| f);
-        }
-        if out.is_some() {
-            self.delivered = out;
-            self.last_delivery = t;
-        }
-        out
-    }
-}
-
 /// The executor's side of a fault script: its death and its clock's jitter.
 pub struct ExecFaults {
     kill: Option<Trigger>,
@@ -427,7 +243,11 @@ impl Termination {
     /// Notes the executor's cycle at time `t` (s since the start).
     fn observe(&mut self, t: f64, exec: &Executor) {
         let held = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
-        self.held_since = if held { self.held_since.or(Some(t)) } else { None };
+        self.held_since = if held {
+            self.held_since.or(Some(t))
+        } else {
+            None
+        };
     }
 
     /// How the run ends at time `t`, if it does, in this order: finished; stopped, when
@@ -653,75 +473,4 @@ pub fn run(
     outcome.violations = violations;
     outcome.hash = fnv1a(outcome.trace.as_bytes());
     outcome
-}
-
-/// The executor's side of a cross-process lockstep run: cycle k starts once every driver
-/// has acknowledged step k (a feedback message whose `setpoint_seq` is k; a message with
-/// `seq` 0 acknowledges without a measurement). `read` returns the newest message per
-/// robot, `write` sends a cycle's output; `wait` is called between polls and returns false
-/// to give up. Returns the trace and how the run ended (never [`Ending::Stopped`] or
-/// [`Ending::Rejected`]: a script that kills the executor is refused).
-pub fn exec_loop(
-    exec: &mut Executor,
-    script: &FaultScript,
-    seed: u64,
-    mut read: impl FnMut(&mut [Option<Feedback>]),
-    mut write: impl FnMut(&Executor),
-    mut wait: impl FnMut() -> bool,
-) -> Result<(String, Ending), LockstepError> {
-    let m = exec.schedule().dim();
-    let period = exec.config().period_ns();
-    let dt = period as f64 * 1e-9;
-    let mut rules = Termination::new(exec.schedule().makespan());
-    let mut exec_faults = ExecFaults::new(script, seed);
-    if script
-        .faults
-        .iter()
-        .any(|f| matches!(f.kind, Kind::KillExecutor))
-    {
-        return Err(LockstepError::KillsExecutor);
-    }
-    let mut trace = String::new();
-    let mut k: u64 = 0;
-    loop {
-        let mut acked = [false; MAX_ROBOTS];
-        let mut delivered: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
-        let mut buf: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
-        while !acked[..m].iter().all(|a| *a) {
-            read(&mut buf[..m]);
-            for i in 0..m {
-                if let Some(fb) = buf[i].take() {
-                    if fb.setpoint_seq == k {
-                        acked[i] = true;
-                        delivered[i] = (fb.seq != 0).then_some(fb);
-                    }
-                }
-            }
-            if !acked[..m].iter().all(|a| *a) && !wait() {
-                return Err(LockstepError::NoAcknowledgement {
-                    step: k,
-                    missing: (0..m)
-                        .filter(|&i| !acked[i])
-                        .map(|i| exec.schedule().names[i].to_string())
-                        .collect(),
-                });
-            }
-        }
-        let t = k as f64 * dt;
-        let now = exec_faults.now(k, period, exec.plan_time());
-        exec.cycle(now, &delivered[..m]);
-        write(exec);
-        trace_line(k, exec, &mut trace);
-        rules.observe(t, exec);
-        if let Some(ending) = rules.ending(t, exec, false) {
-            if ending == Ending::Finished {
-                // One more cycle tells the drivers the run is over.
-                exec.stop();
-                exec.cycle(now + period, &[None; MAX_ROBOTS][..m]);
-                write(exec);
-            }
-            return Ok((trace, ending));
-        }
-        k += 1;
-    }
 }
