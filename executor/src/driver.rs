@@ -18,9 +18,9 @@
 
 use std::time::Duration;
 
+use paracord_shared::check::CheckError;
 use paracord_shared::msg::{DriverStatus, Feedback, Mode, Setpoint};
 use paracord_shared::path::Path;
-use paracord_shared::check::CheckError;
 use paracord_shared::wire::{Schedule, WireError};
 
 use crate::transport::{receive_schedule, DriverPorts, TransportError};
@@ -72,9 +72,7 @@ impl Driver {
     pub fn connect(fleet: &str, robot: &str, timeout: Duration) -> Result<Driver, DriverError> {
         let bytes = receive_schedule(fleet, &format!("driver-{robot}"), timeout)?;
         let mut schedule = Box::new(Schedule::new());
-        schedule
-            .decode_from(&bytes)
-            .map_err(DriverError::Decode)?;
+        schedule.decode_from(&bytes).map_err(DriverError::Decode)?;
         // The same check as the executor's: a driver never follows a plan that collides.
         paracord_shared::check::check(&schedule).map_err(DriverError::Check)?;
         let Some(index) = schedule.names.iter().position(|n| n.as_str() == robot) else {

@@ -332,31 +332,55 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
         };
         use ranges::*;
         let kind = match f.kind.as_str() {
-            "stall" => Kind::Stall { duration: need(&f.duration, "duration", DURATION, "s")? },
-            "delay" => Kind::Delay { seconds: need(&f.seconds, "seconds", DELAY, "s")? },
-            "dropout" => Kind::Dropout { duration: need(&f.duration, "duration", DURATION, "s")? },
-            "noise" => Kind::Noise { sigma: need(&f.sigma, "sigma", SIGMA, "m")? },
-            "slow" => Kind::Slow { factor: need(&f.factor, "factor", SLOW, "")? },
+            "stall" => Kind::Stall {
+                duration: need(&f.duration, "duration", DURATION, "s")?,
+            },
+            "delay" => Kind::Delay {
+                seconds: need(&f.seconds, "seconds", DELAY, "s")?,
+            },
+            "dropout" => Kind::Dropout {
+                duration: need(&f.duration, "duration", DURATION, "s")?,
+            },
+            "noise" => Kind::Noise {
+                sigma: need(&f.sigma, "sigma", SIGMA, "m")?,
+            },
+            "slow" => Kind::Slow {
+                factor: need(&f.factor, "factor", SLOW, "")?,
+            },
             "kill-driver" => Kind::KillDriver,
             "kill-executor" => Kind::KillExecutor,
-            "jitter" => Kind::Jitter { seconds: need(&f.seconds, "seconds", JITTER, "s")? },
+            "jitter" => Kind::Jitter {
+                seconds: need(&f.seconds, "seconds", JITTER, "s")?,
+            },
             "overspeed" => {
                 let factor = need(&f.factor, "factor", OVERSPEED, "").map_err(|e| {
-                    e.with_hint("an overspeed is faster than commanded (use kind = \"slow\" below 1)")
+                    e.with_hint(
+                        "an overspeed is faster than commanded (use kind = \"slow\" below 1)",
+                    )
                 })?;
                 Kind::Overspeed { factor }
             }
-            "ignore-hold" => Kind::IgnoreHold { duration: need(&f.duration, "duration", IGNORE_HOLD, "s")? },
+            "ignore-hold" => Kind::IgnoreHold {
+                duration: need(&f.duration, "duration", IGNORE_HOLD, "s")?,
+            },
             "drift" => match (&f.offset, &f.rate) {
-                (Some(_), None) => Kind::Drift { offset: need(&f.offset, "offset", DRIFT_OFFSET, "m")?, rate: 0.0 },
-                (None, Some(_)) => Kind::Drift { offset: 0.0, rate: need(&f.rate, "rate", DRIFT_RATE, "m/s")? },
+                (Some(_), None) => Kind::Drift {
+                    offset: need(&f.offset, "offset", DRIFT_OFFSET, "m")?,
+                    rate: 0.0,
+                },
+                (None, Some(_)) => Kind::Drift {
+                    offset: 0.0,
+                    rate: need(&f.rate, "rate", DRIFT_RATE, "m/s")?,
+                },
                 _ => return Err(at(Problem::DriftNeedsOne)),
             },
             "pose-jump" => Kind::PoseJump {
                 dx: need(&f.dx, "dx", JUMP, "m")?,
                 dy: need(&f.dy, "dy", JUMP, "m")?,
             },
-            "odometry-bias" => Kind::OdometryBias { fraction: need(&f.fraction, "fraction", ODOMETRY_BIAS, "")? },
+            "odometry-bias" => Kind::OdometryBias {
+                fraction: need(&f.fraction, "fraction", ODOMETRY_BIAS, "")?,
+            },
             other => return Err(at(Problem::UnknownKind(other.to_string())).of_key("kind")),
         };
         let given = [
@@ -424,9 +448,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
         let trigger = match given.as_slice() {
             [] => Trigger::Time(0.0),
             [t] => *t,
-            _ => {
-                return Err(at(Problem::Triggers))
-            }
+            _ => return Err(at(Problem::Triggers)),
         };
         let robot = match &f.robot {
             Some(r) => Some(robot_ref(r.get_ref()).map_err(|e| at_key(r.span(), "robot", e))?),

@@ -68,15 +68,15 @@ pub struct ParseError {
     /// The file.
     pub file: PathBuf,
     /// The 1-based line, when known.
-    pub line: Option<usize>,
+    pub line: Option<u32>,
     /// The 1-based column, when known (an error about a whole entry names only its line).
-    pub column: Option<usize>,
+    pub column: Option<u32>,
     /// The entry of a list the error is in (`fault[0]`).
     pub entry: Option<String>,
     /// The dotted key at fault (`realtime.cpu`, `fault.duration`), when known.
     pub key: Option<String>,
-    /// What is wrong.
-    pub problem: Problem,
+    /// What is wrong (boxed: errors travel up by value, and a TOML error is large).
+    pub problem: Box<Problem>,
     /// What to do instead, when there is advice.
     pub hint: Option<&'static str>,
 }
@@ -84,8 +84,9 @@ pub struct ParseError {
 impl ParseError {
     /// `problem` in `file`, at byte `offset` of its `text` (`None`: nowhere in particular).
     pub fn at(file: &Path, text: &str, offset: Option<usize>, problem: Problem) -> ParseError {
+        let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
         let (line, column) = match offset.map(|o| line_col(text, o)) {
-            Some((l, c)) => (Some(l), Some(c)),
+            Some((l, c)) => (Some(count(l)), Some(count(c))),
             None => (None, None),
         };
         ParseError {
@@ -94,7 +95,7 @@ impl ParseError {
             column,
             entry: None,
             key: None,
-            problem,
+            problem: Box::new(problem),
             hint: None,
         }
     }
@@ -148,7 +149,7 @@ impl fmt::Display for ParseError {
         if let Some(entry) = &self.entry {
             write!(f, "{entry}: ")?;
         }
-        match &self.problem {
+        match &*self.problem {
             Problem::Toml(e) => {
                 let message = e.message().trim();
                 // The key, unless the message names it already.

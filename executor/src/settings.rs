@@ -181,8 +181,12 @@ mod tests {
             "x.toml:2:7: realtime.cpu = -1: -1 is not a CPU number"
         );
         let e = parse("gain = 1\nbogus = 1\n", Path::new("x.toml")).unwrap_err();
-        assert!(matches!(e.problem, Problem::Toml(_)), "{e:?}");
-        assert!(e.to_string().starts_with("x.toml:2:1: unknown field `bogus`"), "{e}");
+        assert!(matches!(*e.problem, Problem::Toml(_)), "{e:?}");
+        assert!(
+            e.to_string()
+                .starts_with("x.toml:2:1: unknown field `bogus`"),
+            "{e}"
+        );
         let e = parse("rate_hz = 5000\n", Path::new("x.toml")).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("rate_hz"));
         assert_eq!(

@@ -71,11 +71,10 @@ fn unix_path(dir: &Path, who: Option<usize>) -> PathBuf {
 }
 
 fn port_of(base: u16, i: usize) -> Result<u16, TransportError> {
-    u16::try_from(base as usize + 1 + i)
-        .map_err(|_| TransportError::PortOutOfRange {
-            base,
-            offset: 1 + i,
-        })
+    u16::try_from(base as usize + 1 + i).map_err(|_| TransportError::PortOutOfRange {
+        base,
+        offset: 1 + i,
+    })
 }
 
 impl Socket {

@@ -73,9 +73,7 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
         clearance.t
     );
     assert!(
-        out.holds
-            .iter()
-            .any(|h| h.recovered_by == Some(0)),
+        out.holds.iter().any(|h| h.recovered_by == Some(0)),
         "{:?}",
         out.holds
     );

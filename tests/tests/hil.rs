@@ -101,12 +101,22 @@ fn expect(script: &FaultScript, config: &Config) -> Expect {
             (&[Held], Some(HoldKind::StaleFeedback), Some(silence), true)
         } else if has(|k| matches!(k, Kind::PoseJump { .. })) {
             // The jumped report is the next one: held in that cycle, for the rest of the run.
-            (&[Held], Some(HoldKind::Implausible), Some(2.0 * period), true)
+            (
+                &[Held],
+                Some(HoldKind::Implausible),
+                Some(2.0 * period),
+                true,
+            )
         } else if has(|k| matches!(k, Kind::IgnoreHold { .. })) {
             // Not countered: the disobedient robot drives on; the others must hold.
             (&[Finished], Some(HoldKind::Disobeying), None, false)
         } else if has(|k| matches!(k, Kind::Dropout { .. })) {
-            (&[Finished], Some(HoldKind::StaleFeedback), Some(silence), true)
+            (
+                &[Finished],
+                Some(HoldKind::StaleFeedback),
+                Some(silence),
+                true,
+            )
         } else if has(|k| matches!(k, Kind::OdometryBias { .. })) {
             // Not countered: no executor can see a bias along the path without an outside
             // reference; a bias across it shows as lateral error and may hold the fleet.

@@ -294,8 +294,6 @@ impl InRunPinger {
 
     fn stop(self) -> Result<(), BenchError> {
         self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
-        self.thread
-            .join()
-            .map_err(|_| BenchError::PingerPanicked)?
+        self.thread.join().map_err(|_| BenchError::PingerPanicked)?
     }
 }

@@ -363,17 +363,29 @@ fn validate_names_the_bad_parameter() {
         turn_accel: 0.0,
         ..uni()
     };
-    assert!(bad.validate().unwrap_err().to_string().starts_with("turn_accel = 0"));
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .starts_with("turn_accel = 0"));
     let bad = SimParams {
         speed_factor: 2.5,
         ..uni()
     };
-    assert!(bad.validate().unwrap_err().to_string().contains("speed_factor"));
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("speed_factor"));
     let bad = SimParams {
         accel: Some(f64::NAN),
         ..uni()
     };
-    assert!(bad.validate().unwrap_err().to_string().starts_with("accel = NaN"));
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .starts_with("accel = NaN"));
 }
 
 #[test]

@@ -200,9 +200,7 @@ pub(super) fn port<E: Into<Iceoryx2Error>>(what: &str) -> impl FnOnce(E) -> Tran
 }
 
 /// `map_err` for opening `service`: [`TransportError::OpenService`].
-pub(super) fn open<E: Into<Iceoryx2Error>>(
-    service: &str,
-) -> impl FnOnce(E) -> TransportError + '_ {
+pub(super) fn open<E: Into<Iceoryx2Error>>(service: &str) -> impl FnOnce(E) -> TransportError + '_ {
     move |e| TransportError::OpenService {
         service: service.to_string(),
         source: e.into(),

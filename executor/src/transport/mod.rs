@@ -6,10 +6,10 @@
 //! - `paracord/F/executor`: held by the running executor (one publisher, never sending):
 //!   the fleet's executor role;
 //! - `paracord/F/setpoints/RUN`: a blackboard created by the executor for its run `RUN`
-//!   (16 hex digits), key `i` holding robot i's newest [`Setpoint`] and key
-//!   [`STATUS_KEY`] the executor's [`ExecutorStatus`]. Readers find it by listing the
+//!   (16 hex digits), key `i` holding robot i's newest [`Setpoint`](paracord_shared::msg::Setpoint) and key
+//!   [`STATUS_KEY`] the executor's [`ExecutorStatus`](paracord_shared::msg::ExecutorStatus). Readers find it by listing the
 //!   fleet's services;
-//! - `paracord/F/R/feedback`: driver to executor, [`Feedback`] (publish-subscribe);
+//! - `paracord/F/R/feedback`: driver to executor, [`Feedback`](paracord_shared::msg::Feedback) (publish-subscribe);
 //! - `paracord/F/alarm`: an event service. A driver notifies it (event id: its robot
 //!   index) when its reports turn to a fault, right after publishing that feedback, and the
 //!   executor's loop, waiting on the listener's file descriptor as well as its deadline,
@@ -23,7 +23,7 @@
 //! random run identifier; its setpoints carry it and the schedule's
 //! [`paracord_shared::wire::digest`]. A driver obeys only setpoints of the schedule it
 //! connected to, and reports the run it follows; the executor counts only reports of its
-//! own run, and marks a robot's report [`DriverStatus::Replaced`] when it comes from
+//! own run, and marks a robot's report [`DriverStatus::Replaced`](paracord_shared::msg::DriverStatus::Replaced) when it comes from
 //! another publisher than the run started with (the fleet then holds).
 //!
 //! **After an executor crash** the drivers' watchdogs stop the robots. The next executor
