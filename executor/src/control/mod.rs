@@ -24,17 +24,20 @@
 mod config;
 mod hold;
 pub mod monitor;
+mod observe;
+mod pace;
+mod recovery;
 
-pub use config::{out_of_range, range_of, short, Config, ConfigError, RANGES};
+pub use config::{out_of_range, range_of, short, Config, ConfigError, OutOfRange, RANGES};
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
 pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
 
-use paracord_shared::geometry::Pose;
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
-use monitor::{stopping_distance, Limits, SlackTable};
+use monitor::{Limits, SlackTable};
+use observe::StandOrder;
 
 /// What the executor saw over a run.
 #[derive(Clone, Debug)]
@@ -88,89 +91,10 @@ const RECOVER_AFTER: f64 = 0.3;
 const CLEARANCE_HYSTERESIS: f64 = 0.01;
 /// Plan time slows when the lagged plan comes within this of the margin, m.
 const LAG_BAND: f64 = 0.01;
-/// Lags below this (noise) are not looked at by the lag check, m.
-const LAG_FLOOR: f64 = 1e-3;
-/// Most plan-time samples the lag check looks at in one cycle.
-const MAX_LAG_CHECKS: usize = 32;
-/// Reports in a row past its stopping point that make a robot told to stand disobedient.
-const DISOBEY_CYCLES: u8 = 3;
-/// A position that moves less than this between two reports stands, m.
-const STILL: f64 = 0.002;
 /// A command that changes by more than this fraction of top speed is not steady.
 const STEADY_BAND: f64 = 0.02;
-/// Only commands above this fraction of top speed teach the achieved fraction.
-const ACHIEVED_MIN_COMMAND: f64 = 0.2;
-/// Time constant of the achieved-fraction filter, s.
-const ACHIEVED_TAU: f64 = 1.0;
-/// The achieved fraction is kept within this range.
-const ACHIEVED_RANGE: (f64, f64) = (0.5, 1.5);
 /// A search for a robot to move that found none is repeated after this, s.
 const RECOVER_RETRY: f64 = 0.1;
-/// Step of the walk that finds whether moving a robot on opens the gap, m.
-const RECOVERY_PROBE: f64 = 0.02;
-/// How far that walk looks, m.
-const RECOVERY_REACH: f64 = 1.0;
-/// How much the gap must grow on the walk for the move to count, m.
-const RECOVERY_GAIN: f64 = 0.01;
-
-/// What one cycle sees at the robots' reported states.
-struct Seen {
-    /// Arc length per robot (0 without feedback).
-    s: [f64; MAX_ROBOTS],
-    /// Signed lateral error per robot, m.
-    lateral: [f64; MAX_ROBOTS],
-    /// Heading error per robot, rad.
-    heading: [f64; MAX_ROBOTS],
-    /// Reported speed per robot, m/s.
-    v: [f64; MAX_ROBOTS],
-    /// Reported poses.
-    poses: heapless::Vec<Pose, MAX_ROBOTS>,
-    /// Poses after each robot's stopping distance.
-    stops: heapless::Vec<Pose, MAX_ROBOTS>,
-    /// Poses half way there (two robots that pass corner to corner come closest on the
-    /// way, not at its ends).
-    mids: heapless::Vec<Pose, MAX_ROBOTS>,
-    /// Path curvature at each robot's s.
-    curvature: [f64; MAX_ROBOTS],
-}
-
-/// `pose` moved on by the displacement of `path` from `s` to `s + d` (beyond the ends:
-/// along the end tangents), and turned as the path turns.
-fn displaced(path: &paracord_shared::path::Path, pose: &Pose, s: f64, d: f64) -> Pose {
-    let len = path.length();
-    let at = |x: f64| {
-        let c = x.clamp(0.0, len);
-        let p = path.pose(c);
-        (p.position + p.tangent * (x - c), p.heading)
-    };
-    let (a, ha) = at(s);
-    let (b, hb) = at(s + d);
-    Pose::new(pose.position + (b - a), pose.heading + (hb - ha))
-}
-
-/// A robot told to stand: where it was, how fast it went, since when.
-#[derive(Clone, Copy, Debug)]
-struct StandOrder {
-    s: f64,
-    x: f64,
-    y: f64,
-    speed: f64,
-    last_x: f64,
-    last_y: f64,
-}
-
-impl StandOrder {
-    fn at(s: f64, p: paracord_shared::geometry::Vec2, speed: f64) -> StandOrder {
-        StandOrder {
-            s,
-            x: p.x,
-            y: p.y,
-            speed,
-            last_x: p.x,
-            last_y: p.y,
-        }
-    }
-}
 
 /// The executor's state between cycles.
 pub struct Executor {
@@ -213,7 +137,7 @@ impl Executor {
     pub fn new(schedule: Box<Schedule>, config: Config) -> Result<Executor, ConfigError> {
         config.validate()?;
         if schedule.is_empty() {
-            return Err(ConfigError("the schedule is empty".into()));
+            return Err(ConfigError::EmptySchedule);
         }
         let status = ExecutorStatus::initial(schedule.dim() as u32);
         let limits = Limits::new(&schedule, &config);
@@ -372,305 +296,6 @@ impl Executor {
     /// Counts a missed deadline in the status.
     pub fn count_overrun(&mut self, missed: u64) {
         self.output.status.overruns += missed;
-    }
-
-    fn feedback_fault(&self, now_ns: u64) -> Option<HoldCause> {
-        let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
-        // A robot that drives while told to stand is named first: it is the one whose
-        // motion the others' hold must be about, whatever else is wrong.
-        if let Some(i) = (0..self.schedule.dim()).find(|&i| self.disobeying[i]) {
-            return Some(HoldCause::Disobeying(i));
-        }
-        for i in 0..self.schedule.dim() {
-            let Some(fb) = self.latest[i] else {
-                return Some(HoldCause::NoFeedback(i));
-            };
-            if !fb.is_well_formed() || fb.robot as usize != i {
-                return Some(HoldCause::Malformed(i));
-            }
-            if now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
-                return Some(HoldCause::StaleFeedback(i));
-            }
-            if DriverStatus::from_code(fb.status) == Some(DriverStatus::Fault) {
-                return Some(HoldCause::DriverFault(i));
-            }
-            if self.implausible[i] {
-                return Some(HoldCause::Implausible(i));
-            }
-            if self.replaced[i] {
-                return Some(HoldCause::Replaced(i));
-            }
-        }
-        None
-    }
-
-    /// A new report `new` of robot `i` after `old`: implausible when s or the pose moved
-    /// further than 1.5 times the top speed allows in the time between them.
-    fn check_motion(&mut self, i: usize, old: &Feedback, old_at: u64, new: &Feedback, now_ns: u64) {
-        if !(old.is_well_formed() && new.is_well_formed())
-            || old.robot as usize != i
-            || new.robot as usize != i
-        {
-            return;
-        }
-        // The driver's own time between the two, but never more than they arrived apart
-        // (plus a second): a driver's clock that jumps cannot excuse a jump.
-        let arrived = now_ns.saturating_sub(old_at) as f64 * 1e-9;
-        let dt = if new.time_ns > old.time_ns {
-            ((new.time_ns - old.time_ns) as f64 * 1e-9).min(arrived + 1.0)
-        } else {
-            arrived
-        };
-        let allowed = 1.5 * self.schedule.max_speeds[i] * dt.min(10.0) + self.config.jump_tolerance;
-        let moved = ((new.x - old.x).powi(2) + (new.y - old.y).powi(2)).sqrt();
-        if (new.s - old.s).abs() > allowed || moved > allowed {
-            self.implausible[i] = true;
-        }
-    }
-
-    /// Disobedience: a robot told to stand that has gone further than it can take to stop
-    /// (plus the tolerance). It is forgiven once it stands still.
-    fn check_stand(&mut self, i: usize, seen: &Seen) {
-        // A jump of the report is not a drive (and is held for already).
-        let Some(order) = self.stand[i].filter(|_| !self.implausible[i]) else {
-            return;
-        };
-        // One look per report, not per cycle.
-        if self.beyond_report[i] == self.reports[i] {
-            return;
-        }
-        self.beyond_report[i] = self.reports[i];
-        let vmax = self.schedule.max_speeds[i];
-        // How far it went: along the path, or straight (past an end of the path s stops).
-        let p = seen.poses[i].position;
-        let went = (seen.s[i] - order.s)
-            .abs()
-            .max(((p.x - order.x).powi(2) + (p.y - order.y).powi(2)).sqrt());
-        if self.disobeying[i] {
-            // Forgiven once it reports standing and its position stands too.
-            let still = (p.x - order.last_x).hypot(p.y - order.last_y) < STILL;
-            if seen.v[i].abs() < AT_REST * vmax && still {
-                self.disobeying[i] = false;
-                self.beyond[i] = 0;
-                self.stand[i] = Some(StandOrder::at(seen.s[i], p, 0.0));
-            } else if let Some(o) = self.stand[i].as_mut() {
-                o.last_x = p.x;
-                o.last_y = p.y;
-            }
-            return;
-        }
-        let allowed = stopping_distance(
-            order.speed,
-            order.speed,
-            self.limits.decel[i],
-            self.config.reaction(),
-        )
-        .abs()
-            + self.config.disobey_tolerance;
-        // Past it in DISOBEY_CYCLES reports in a row: one noisy report is no drive.
-        if went > allowed {
-            self.beyond[i] = self.beyond[i].saturating_add(1);
-        } else {
-            self.beyond[i] = 0;
-        }
-        if self.beyond[i] >= DISOBEY_CYCLES {
-            self.disobeying[i] = true;
-        }
-        if let Some(o) = self.stand[i].as_mut() {
-            o.last_x = p.x;
-            o.last_y = p.y;
-        }
-    }
-
-    /// The robots' reported states, and where each would stand if told to stop now.
-    fn see(&self, now_ns: u64) -> Seen {
-        let m = self.schedule.dim();
-        let mut seen = Seen {
-            s: [0.0; MAX_ROBOTS],
-            lateral: [0.0; MAX_ROBOTS],
-            heading: [0.0; MAX_ROBOTS],
-            v: [0.0; MAX_ROBOTS],
-            poses: heapless::Vec::new(),
-            stops: heapless::Vec::new(),
-            mids: heapless::Vec::new(),
-            curvature: [0.0; MAX_ROBOTS],
-        };
-        let reaction = self.config.reaction();
-        for i in 0..m {
-            let path = &self.schedule.paths[i];
-            let fb = self.latest[i].filter(|f| f.is_well_formed());
-            let (pose, age) = match fb {
-                Some(f) => {
-                    seen.s[i] = f.s.clamp(0.0, path.length());
-                    seen.lateral[i] = f.lateral;
-                    seen.heading[i] = f.heading_error;
-                    seen.v[i] = f.v;
-                    // How old the measurement is: since it arrived, or since it was taken
-                    // when the driver's clock is the executor's (one machine).
-                    let arrived = now_ns.saturating_sub(self.fresh_ns[i]);
-                    let taken = now_ns.saturating_sub(f.time_ns);
-                    (f.pose(), (arrived.max(taken) as f64 * 1e-9).min(1.0))
-                }
-                None => (path.pose(0.0), 0.0),
-            };
-            seen.curvature[i] = path.curvature(seen.s[i]);
-            let d = stopping_distance(
-                seen.v[i],
-                self.last_cmd[i],
-                self.limits.decel[i],
-                reaction + age,
-            );
-            // Moved on from the reported pose by the path's own displacement, extended
-            // along the end tangents, so that a robot at or past an end of its path still
-            // moves on in the prediction.
-            let stop = displaced(path, &pose, seen.s[i], d);
-            let _ = seen.mids.push(displaced(path, &pose, seen.s[i], d / 2.0));
-            let _ = seen.poses.push(pose);
-            let _ = seen.stops.push(stop);
-        }
-        seen
-    }
-
-    /// The robot of the pair `(i, j)` whose forward motion opens the gap soonest: walked
-    /// on alone in RECOVERY_PROBE steps, up to RECOVERY_REACH, the fleet's clearance (for a
-    /// risk hold: the distance `d_e`) never shrinks and grows by RECOVERY_GAIN. For an
-    /// off-path robot `i`, that robot if its first step keeps the margin.
-    fn choose_mover(&self, cause: HoldCause, seen: &Seen) -> Option<usize> {
-        let fleet = self.schedule.fleet();
-        let m = self.schedule.dim();
-        // Moving robot k alone changes only k's pairs: score those.
-        let score = |poses: &[Pose], k: usize| match cause {
-            HoldCause::Risk(..) => fleet.distance_to(poses, &seen.curvature[..m], k),
-            _ => fleet.closest_to(poses, k).clearance,
-        };
-        let moved = |k: usize, d: f64| {
-            let mut poses = seen.stops.clone();
-            poses[k] =
-                self.schedule.paths[k].offset_pose(seen.s[k] + d, seen.lateral[k], seen.heading[k]);
-            poses
-        };
-        let (i, j) = match cause {
-            HoldCause::Clearance(i, j) | HoldCause::Risk(i, j) => (i, j),
-            HoldCause::OffPath(i) => {
-                // At most RECOVERY_REACH of creeping: a robot its follower does not bring
-                // back by then stays held.
-                let crept = self
-                    .recovery_from
-                    .filter(|&(k, _)| k == i)
-                    .map(|(_, s)| seen.s[i] - s)
-                    .unwrap_or(0.0);
-                let c = fleet.closest_to(&moved(i, RECOVERY_PROBE), i).clearance;
-                let room = self.schedule.paths[i].length() - seen.s[i];
-                let ok = crept < RECOVERY_REACH
-                    && room > RECOVERY_PROBE
-                    && c >= self.schedule.margin
-                    && c > 0.0;
-                return ok.then_some(i);
-            }
-            _ => return None,
-        };
-        let opens = |k: usize| -> Option<f64> {
-            // From where it is (its own stopping distance would make the first step look
-            // like a step back once it creeps).
-            let now = score(&moved(k, 0.0), k);
-            let room = self.schedule.paths[k].length() - seen.s[k];
-            let steps = (RECOVERY_REACH.min(room) / RECOVERY_PROBE).floor() as usize;
-            for n in 1..=steps {
-                let d = n as f64 * RECOVERY_PROBE;
-                let c = score(&moved(k, d), k);
-                if c < now - 1e-9 {
-                    return None;
-                }
-                if c >= now + RECOVERY_GAIN {
-                    return Some(d);
-                }
-            }
-            None
-        };
-        // A robot already being moved is kept while its walk still opens the gap.
-        if let Some(k) = self.mover.filter(|&k| k == i || k == j) {
-            if opens(k).is_some() {
-                return Some(k);
-            }
-        }
-        match (opens(i), opens(j)) {
-            (Some(a), Some(b)) => Some(if a <= b { i } else { j }),
-            (Some(_), None) => Some(i),
-            (None, Some(_)) => Some(j),
-            (None, None) => None,
-        }
-    }
-
-    /// Learns what fraction of its commanded speed each robot achieves (a slow or an
-    /// overspeeding drive), from reports taken while its command has been steady for
-    /// longer than it takes to reach it: a first-order filter with a time constant of
-    /// ACHIEVED_TAU, kept within ACHIEVED_RANGE. The feed-forward is divided by it, so a
-    /// robot that makes 80% of its commands is asked for 125% (up to its top speed) and
-    /// tracks without a standing lag.
-    fn learn_achieved(&mut self, now_ns: u64, dt: f64, seen: &Seen) {
-        for i in 0..self.schedule.dim() {
-            let vmax = self.schedule.max_speeds[i];
-            let cmd = self.last_cmd[i];
-            let steady = now_ns.saturating_sub(self.steady_since_ns[i]) as f64 * 1e-9
-                > self.config.stop_time + self.config.reaction();
-            // A robot that stands (stalled, blocked) teaches nothing: it is not slow.
-            let moving = seen.v[i] > 0.5 * ACHIEVED_MIN_COMMAND * vmax;
-            if !(steady && moving && cmd > ACHIEVED_MIN_COMMAND * vmax && self.latest[i].is_some())
-            {
-                continue;
-            }
-            let ratio = (seen.v[i] / cmd).clamp(ACHIEVED_RANGE.0, ACHIEVED_RANGE.1);
-            let k = (dt / ACHIEVED_TAU).min(1.0);
-            self.achieved[i] += k * (ratio - self.achieved[i]);
-        }
-    }
-
-    /// The fraction of its commanded speed robot `i` has been seen to achieve (1 until
-    /// learnt).
-    pub fn achieved(&self, i: usize) -> f64 {
-        self.achieved.get(i).copied().unwrap_or(1.0)
-    }
-
-    /// The pace plan time may keep with the robots lagging by `lag` (m, >= 0): 1 when
-    /// the plan stays clear by LAG_BAND over the slack horizon with every robot kept that
-    /// far behind its planned position, falling to 0 at the margin. `deviation` (the two
-    /// largest lags in metres of footprint motion) skips the check where the plan's own
-    /// slack exceeds it by LAG_BAND, and at samples where the planned clearance alone
-    /// rules it out.
-    fn lag_rate(&self, lag: &[f64; MAX_ROBOTS], deviation: f64) -> f64 {
-        let margin = self.schedule.margin;
-        if deviation <= 0.0 || self.slack.at(self.tau) - margin >= deviation + LAG_BAND {
-            return 1.0;
-        }
-        let m = self.schedule.dim();
-        let fleet = self.schedule.fleet();
-        let tight = |c: f64| c - margin < deviation + LAG_BAND;
-        let count = self
-            .slack
-            .window(self.tau)
-            .filter(|&(_, c)| tight(c))
-            .count();
-        let stride = count.div_ceil(MAX_LAG_CHECKS).max(1);
-        let mut worst = f64::INFINITY;
-        let mut s = [0.0f64; MAX_ROBOTS];
-        let mut poses: heapless::Vec<Pose, MAX_ROBOTS> = heapless::Vec::new();
-        for (tau, _) in self
-            .slack
-            .window(self.tau)
-            .filter(|&(_, c)| tight(c))
-            .step_by(stride)
-        {
-            self.schedule.state_at(tau, &mut s[..m]);
-            poses.clear();
-            for i in 0..m {
-                let _ = poses.push(self.schedule.paths[i].pose((s[i] - lag[i]).max(0.0)));
-            }
-            // Only the pairs of a lagging robot leave the plan.
-            for k in (0..m).filter(|&k| lag[k] > LAG_FLOOR) {
-                worst = worst.min(fleet.closest_to(&poses, k).clearance);
-            }
-        }
-        ((worst - margin) / LAG_BAND).clamp(0.0, 1.0)
     }
 
     /// One control cycle at time `now_ns` with the newest feedback received per robot

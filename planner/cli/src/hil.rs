@@ -47,7 +47,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
     in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
     let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
     let script = match &args.faults {
-        Some(f) => faults::load(f).map_err(|e| input(anyhow::Error::msg(e)))?,
+        Some(f) => faults::load(f).map_err(|e| input(e.into()))?,
         None => FaultScript::none(),
     };
     let config = paracord_executor::control::Config {
@@ -91,8 +91,13 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         out.min_clearance, out.max_u, sc.params.safety.u_max
     );
     println!("  holds {}", out.holds.len());
-    for (cause, at, cycles) in &out.holds {
-        println!("    at plan time {at:.2} s for {cycles} cycles: {cause}");
+    for h in &out.holds {
+        println!(
+            "    at plan time {:.2} s for {} cycles: {}",
+            h.plan_time,
+            h.cycles,
+            h.describe(&schedule.names)
+        );
     }
     println!(
         "  trace hash {:016x} ({} lines)",

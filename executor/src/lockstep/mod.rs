@@ -16,38 +16,90 @@
 //! hold begins in the very cycle its cause becomes observable, every setpoint reaches its
 //! live driver in order, and the run finishes once transient faults end.
 
-use std::collections::VecDeque;
 use std::fmt::Write as _;
 
 use paracord_shared::geometry::Pose;
-use paracord_shared::msg::{Feedback, Mode, Setpoint};
+use paracord_shared::msg::{Feedback, HoldCause, Mode, Setpoint};
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
-use crate::control::{Config, Executor};
+use crate::control::{Config, Executor, HoldRecord};
 use crate::faults::{FaultScript, Kind, Trigger};
-use crate::sim::{SimParams, SimRobot};
+use crate::sim::SimParams;
+
+mod cross_process;
+mod driver;
+
+pub use cross_process::{exec_loop, LockstepError};
+pub use driver::LockstepDriver;
 
 /// Simulated time of step 0, ns.
 pub const START_NS: u64 = 1_000_000_000;
 /// A hold that lasts this long, with no robot being moved to recover from it, ends the run
-/// as `held` (a driver died, or a fault that does not clear), s.
+/// as [`Ending::Held`] (a driver died, or a fault that does not clear), s.
 pub const HELD_FOR: f64 = 3.0;
+
+/// How a lockstep run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Ending {
+    /// The plan was carried out: every robot at its goal.
+    Finished,
+    /// The fleet stood held for [`HELD_FOR`] with no robot moved to recover (a driver
+    /// died and the others stand held, or a fault that does not clear).
+    Held,
+    /// The executor died and the drivers' watchdogs stopped their robots.
+    Stopped,
+    /// The run outlasted its time limit ([`crate::runner::time_limit`]).
+    TimedOut,
+    /// The executor refused the schedule or the configuration (the reason is among the
+    /// outcome's violations); nothing ran.
+    Rejected,
+}
+
+impl Ending {
+    /// Every ending, in order.
+    pub const ALL: [Ending; 5] = [
+        Ending::Finished,
+        Ending::Held,
+        Ending::Stopped,
+        Ending::TimedOut,
+        Ending::Rejected,
+    ];
+
+    /// Its name in traces, golden files and summaries: `finished`, `held`, `stopped`,
+    /// `timed out` or `rejected`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Finished => "finished",
+            Ending::Held => "held",
+            Ending::Stopped => "stopped",
+            Ending::TimedOut => "timed out",
+            Ending::Rejected => "rejected",
+        }
+    }
+}
+
+impl std::fmt::Display for Ending {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// One run's result.
 #[derive(Clone, Debug)]
 pub struct Outcome {
-    /// `finished`, `held` (a driver died: the others stand held), `stopped` (the executor
-    /// died: the drivers stopped their robots), or `timed out`.
-    pub ending: &'static str,
+    /// How the run ended.
+    pub ending: Ending,
     /// Simulated time the run took, s.
     pub elapsed: f64,
     /// The plan's makespan, s.
     pub makespan: f64,
     /// Executor cycles run.
     pub cycles: u64,
-    /// Holds: cause, plan time when it began, cycles.
-    pub holds: Vec<(String, f64, u64)>,
+    /// The executor's record of its holds: cause, plan time when each began, cycles, the
+    /// robot moved to recover (describe one with [`HoldRecord::describe`] and the
+    /// schedule's names).
+    pub holds: Vec<HoldRecord>,
     /// Smallest clearance between footprints at the true poses, m.
     pub min_clearance: f64,
     /// Largest U_rep at the true state.
@@ -87,8 +139,8 @@ pub const PROPERTIES: [(&str, &str); 7] = [
 /// When a fault struck in a lockstep run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Onset {
-    /// The fault's kind (`Kind::name`).
-    pub kind: &'static str,
+    /// The fault's kind.
+    pub kind: Kind,
     /// The robot it struck (`None`: the executor).
     pub robot: Option<usize>,
     /// Time since the start of the run, s.
@@ -100,10 +152,8 @@ pub struct Onset {
 pub struct HoldStart {
     /// Time since the start of the run, s.
     pub t: f64,
-    /// The cause's name (see `HoldCause::name`).
-    pub cause: &'static str,
-    /// The robot it names, or -1.
-    pub robot: i32,
+    /// Its cause (the robot it names: [`HoldCause::robot`]).
+    pub cause: HoldCause,
 }
 
 /// FNV-1a, 64 bits: a stable hash of trace bytes.
@@ -116,179 +166,6 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// The seed of robot `i`'s simulation.
 pub fn robot_seed(seed: u64, i: usize) -> u64 {
     seed.wrapping_add(i as u64 * 7919)
-}
-
-/// One simulated driver in lockstep, with the faults of a script that concern it.
-pub struct LockstepDriver {
-    sim: SimRobot,
-    base: SimParams,
-    faults: Vec<(Kind, Trigger, Option<f64>)>,
-    queue: VecDeque<(f64, Feedback)>,
-    alive: bool,
-    last_seq: u64,
-    delivered: Option<Feedback>,
-    last_delivery: f64,
-    out_of_order: Option<String>,
-}
-
-impl LockstepDriver {
-    /// Driver of robot `index` of `schedule` under `script`.
-    pub fn new(
-        schedule: &Schedule,
-        index: usize,
-        script: &FaultScript,
-        sim: SimParams,
-        seed: u64,
-    ) -> LockstepDriver {
-        let names: Vec<&str> = schedule.names.iter().map(|n| n.as_str()).collect();
-        let faults = script
-            .faults
-            .iter()
-            .filter(|f| !matches!(f.kind, Kind::KillExecutor | Kind::Jitter { .. }))
-            .filter(|f| {
-                f.robot
-                    .as_ref()
-                    .is_none_or(|r| r.resolve(&names) == Some(index))
-            })
-            .map(|f| (f.kind, f.trigger, None))
-            .collect();
-        let p = SimParams {
-            seed: robot_seed(seed, index),
-            ..sim
-        };
-        LockstepDriver {
-            sim: SimRobot::new(
-                index as u32,
-                schedule.paths[index].clone(),
-                schedule.max_speeds[index],
-                p,
-            ),
-            base: sim,
-            faults,
-            queue: VecDeque::new(),
-            alive: true,
-            last_seq: 0,
-            delivered: None,
-            last_delivery: 0.0,
-            out_of_order: None,
-        }
-    }
-
-    /// The faults that have struck this robot, with the time each did (s since the start).
-    pub fn onsets(&self) -> impl Iterator<Item = (Kind, f64)> + '_ {
-        self.faults
-            .iter()
-            .filter_map(|(kind, _, since)| since.map(|s| (*kind, s)))
-    }
-
-    /// The simulated robot.
-    pub fn sim(&self) -> &SimRobot {
-        &self.sim
-    }
-
-    /// False once a kill-driver fault struck.
-    pub fn alive(&self) -> bool {
-        self.alive
-    }
-
-    /// The feedback the executor most recently received from this driver.
-    pub fn delivered(&self) -> Option<Feedback> {
-        self.delivered
-    }
-
-    /// Step k: set the robot's faults active at `k * period` (a position trigger looks at
-    /// the robot's true s), apply the setpoint of the last cycle (plan time `plan_time`),
-    /// step the robot to `k * period` and report. Returns the feedback that reaches the
-    /// executor now.
-    pub fn step(
-        &mut self,
-        k: u64,
-        period: u64,
-        plan_time: f64,
-        setpoint: Option<Setpoint>,
-    ) -> Option<Feedback> {
-        let t = k as f64 * period as f64 * 1e-9;
-        let now = START_NS + k * period;
-        let s_before = self.sim.s();
-        for (kind, trigger, since) in &mut self.faults {
-            if since.is_none() {
-                let hit = match *trigger {
-                    Trigger::Time(x) => t >= x,
-                    Trigger::PlanTime(x) => plan_time >= x,
-                    Trigger::Position(x) => s_before >= x,
-                };
-                if hit {
-                    *since = Some(t);
-                    if matches!(kind, Kind::KillDriver) {
-                        self.alive = false;
-                    }
-                }
-            }
-        }
-        let on = |kind: &Kind, since: &Option<f64>| {
-            since.is_some_and(|s| kind.duration().is_none_or(|d| t < s + d))
-        };
-        let b = &self.base;
-        let (mut blocked, mut factor, mut noise, mut delay, mut dropped) =
-            (false, b.speed_factor, b.noise, 0.0, false);
-        let (mut disobey, mut drift, mut offset, mut jump, mut bias) =
-            (false, b.drift, b.follow_offset, (0.0, 0.0), b.odometry_bias);
-        for (kind, _, since) in &self.faults {
-            if !on(kind, since) {
-                continue;
-            }
-            match *kind {
-                Kind::Stall { .. } => blocked = true,
-                Kind::Slow { factor: x } | Kind::Overspeed { factor: x } => factor = x,
-                Kind::Noise { sigma } => noise = sigma,
-                Kind::Delay { seconds } => delay = seconds,
-                Kind::Dropout { .. } => dropped = true,
-                Kind::IgnoreHold { .. } => disobey = true,
-                Kind::Drift { offset: o, rate } => (offset, drift) = (o, rate),
-                Kind::PoseJump { dx, dy } => jump = (jump.0 + dx, jump.1 + dy),
-                Kind::OdometryBias { fraction } => bias = fraction,
-                Kind::KillDriver | Kind::KillExecutor | Kind::Jitter { .. } => {}
-            }
-        }
-        self.sim.set_blocked(blocked);
-        self.sim.set_speed_factor(factor);
-        self.sim.set_noise(noise);
-        self.sim.set_ignore_slowdown(disobey);
-        self.sim.set_drift(drift);
-        self.sim.set_follow_offset(offset);
-        self.sim.set_pose_offset(jump.0, jump.1);
-        self.sim.set_odometry_bias(bias);
-        if self.alive {
-            if let Some(sp) = setpoint {
-                if self.last_seq != 0 && sp.seq != self.last_seq + 1 && self.out_of_order.is_none()
-                {
-                    self.out_of_order = Some(format!(
-                        "setpoint {} arrived after {} (lost or out of order)",
-                        sp.seq, self.last_seq
-                    ));
-                }
-                self.last_seq = sp.seq;
-                self.sim.apply(now, &sp);
-            }
-        }
-        self.sim.step(now);
-        if !self.alive {
-            return None;
-        }
-        let fb = self.sim.feedback(now);
-        if !dropped {
-            self.queue.push_back((t + delay, fb));
-        }
-        let mut out = None;
-        while self.queue.front().is_some_and(|(due, _)| *due <= t + 1e-12) {
-            out = self.queue.pop_front().map(|(_, f)| f);
-        }
-        if out.is_some() {
-            self.delivered = out;
-            self.last_delivery = t;
-        }
-        out
-    }
 }
 
 /// The executor's side of a fault script: its death and its clock's jitter.
@@ -346,6 +223,51 @@ impl ExecFaults {
     }
 }
 
+/// The rules that end a lockstep run, the same in one process ([`run`]) and across
+/// processes ([`exec_loop`]).
+struct Termination {
+    /// [`crate::runner::time_limit`] of the plan.
+    max_time: f64,
+    /// Since when the fleet stands held with no robot moved to recover, s.
+    held_since: Option<f64>,
+}
+
+impl Termination {
+    fn new(makespan: f64) -> Termination {
+        Termination {
+            max_time: crate::runner::time_limit(makespan),
+            held_since: None,
+        }
+    }
+
+    /// Notes the executor's cycle at time `t` (s since the start).
+    fn observe(&mut self, t: f64, exec: &Executor) {
+        let held = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
+        self.held_since = if held {
+            self.held_since.or(Some(t))
+        } else {
+            None
+        };
+    }
+
+    /// How the run ends at time `t`, if it does, in this order: finished; stopped, when
+    /// the executor is gone (`executor_gone`: it died long enough ago for the drivers'
+    /// watchdogs to have stopped the robots); held, after [`HELD_FOR`] held; timed out.
+    fn ending(&self, t: f64, exec: &Executor, executor_gone: bool) -> Option<Ending> {
+        if exec.finished() {
+            Some(Ending::Finished)
+        } else if executor_gone {
+            Some(Ending::Stopped)
+        } else if self.held_since.is_some_and(|h| t > h + HELD_FOR) {
+            Some(Ending::Held)
+        } else if t > self.max_time {
+            Some(Ending::TimedOut)
+        } else {
+            None
+        }
+    }
+}
+
 /// The trace line of executor cycle `k`.
 pub fn trace_line(k: u64, exec: &Executor, out: &mut String) {
     let m = exec.schedule().dim();
@@ -380,7 +302,7 @@ pub fn run(
     let period = config.period_ns();
     let dt = period as f64 * 1e-9;
     let mut outcome = Outcome {
-        ending: "rejected",
+        ending: Ending::Rejected,
         elapsed: 0.0,
         makespan: schedule.makespan(),
         cycles: 0,
@@ -413,10 +335,9 @@ pub fn run(
         }
     };
     let fleet = schedule.fleet();
-    let max_time = 3.0 * schedule.makespan() + 30.0;
+    let mut rules = Termination::new(schedule.makespan());
     let timeout = config.feedback_timeout;
     let mut died_at: Option<f64> = None;
-    let mut held_since: Option<f64> = None;
     let mut last_hold = None;
     let mut k: u64 = 0;
     let ending = loop {
@@ -452,20 +373,12 @@ pub fn run(
             trace_line(k, &exec, &mut outcome.trace);
             if exec.hold() != last_hold {
                 last_hold = exec.hold();
-                if let Some(c) = last_hold {
-                    outcome.hold_starts.push(HoldStart {
-                        t,
-                        cause: c.name(),
-                        robot: c.robot(),
-                    });
+                if let Some(cause) = last_hold {
+                    outcome.hold_starts.push(HoldStart { t, cause });
                 }
             }
             // A hold being recovered from (a robot moved on alone) is no dead end.
-            held_since = if mode == Mode::Hold && exec.recovering().is_none() {
-                held_since.or(Some(t))
-            } else {
-                None
-            };
+            rules.observe(t, &exec);
         } else {
             let _ = writeln!(outcome.trace, "{k} dead");
         }
@@ -502,44 +415,34 @@ pub fn run(
             let _ = write!(outcome.truth, "{s:.6} ");
         }
         outcome.truth.push('\n');
-        if exec.finished() {
-            break "finished";
-        }
-        if let Some(d) = died_at {
-            if t > d + sim.watchdog + sim.accel_time + 1.0 {
-                for (i, dr) in drivers.iter().enumerate() {
-                    if dr.sim().v().abs() > 1e-9 {
-                        note(format!(
-                            "[stop] {} still moving {:.2} s after the executor died",
-                            names[i],
-                            t - d
-                        ));
-                    }
-                }
-                break "stopped";
-            }
-        }
-        if held_since.is_some_and(|h| t > h + HELD_FOR) {
+        let gone = died_at.is_some_and(|d| t > d + sim.watchdog + sim.accel_time + 1.0);
+        if let Some(ending) = rules.ending(t, &exec, gone) {
             for (i, dr) in drivers.iter().enumerate() {
-                // (A robot moved alone to recover from the hold is meant to move.)
-                if dr.alive() && dr.sim().v().abs() > 1e-9 && exec.recovering() != Some(i) {
-                    note(format!(
-                        "[stop] {} still moving while the fleet is held",
-                        names[i]
-                    ));
+                let moving = dr.sim().v().abs() > 1e-9;
+                match (ending, died_at) {
+                    (Ending::Stopped, Some(d)) if moving => note(format!(
+                        "[stop] {} still moving {:.2} s after the executor died",
+                        names[i],
+                        t - d
+                    )),
+                    // (A robot moved alone to recover from the hold is meant to move.)
+                    (Ending::Held, _) if dr.alive() && moving && exec.recovering() != Some(i) => {
+                        note(format!(
+                            "[stop] {} still moving while the fleet is held",
+                            names[i]
+                        ))
+                    }
+                    _ => {}
                 }
             }
-            break "held";
-        }
-        if t > max_time {
-            break "timed out";
+            break ending;
         }
         k += 1;
     };
     for (i, d) in drivers.iter().enumerate() {
         for (kind, since) in d.onsets() {
             outcome.onsets.push(Onset {
-                kind: kind.name(),
+                kind,
                 robot: Some(i),
                 t: since,
             });
@@ -547,7 +450,7 @@ pub fn run(
     }
     if let Some(d) = died_at {
         outcome.onsets.push(Onset {
-            kind: "kill-executor",
+            kind: Kind::KillExecutor,
             robot: None,
             t: d,
         });
@@ -557,102 +460,17 @@ pub fn run(
             note(format!("[order] {}: {v}", names[i]));
         }
     }
-    if !faults.is_permanent() && ending != "finished" {
+    if !faults.is_permanent() && ending != Ending::Finished {
         note(format!(
             "[finish] the run did not finish after its transient faults ({ending})"
         ));
     }
     let st = exec.stats();
-    outcome.holds = st
-        .holds
-        .iter()
-        .map(|h| (h.describe(&schedule.names), h.plan_time, h.cycles))
-        .collect();
+    outcome.holds = st.holds.to_vec();
     outcome.ending = ending;
     outcome.elapsed = k as f64 * dt;
     outcome.cycles = st.cycles;
     outcome.violations = violations;
     outcome.hash = fnv1a(outcome.trace.as_bytes());
     outcome
-}
-
-/// The executor's side of a cross-process lockstep run: cycle k starts once every driver
-/// has acknowledged step k (a feedback message whose `setpoint_seq` is k; a message with
-/// `seq` 0 acknowledges without a measurement). `read` returns the newest message per
-/// robot, `write` sends a cycle's output; `wait` is called between polls and returns false
-/// to give up. Returns the trace and how the run ended.
-pub fn exec_loop(
-    exec: &mut Executor,
-    script: &FaultScript,
-    seed: u64,
-    mut read: impl FnMut(&mut [Option<Feedback>]),
-    mut write: impl FnMut(&Executor),
-    mut wait: impl FnMut() -> bool,
-) -> Result<(String, &'static str), String> {
-    let m = exec.schedule().dim();
-    let period = exec.config().period_ns();
-    let dt = period as f64 * 1e-9;
-    let max_time = 3.0 * exec.schedule().makespan() + 30.0;
-    let mut exec_faults = ExecFaults::new(script, seed);
-    if script
-        .faults
-        .iter()
-        .any(|f| matches!(f.kind, Kind::KillExecutor))
-    {
-        return Err("kill-executor runs in one process (paracord hil) or in real time, not in a cross-process lockstep".into());
-    }
-    let mut trace = String::new();
-    let mut held_since: Option<f64> = None;
-    let mut k: u64 = 0;
-    loop {
-        let mut acked = [false; MAX_ROBOTS];
-        let mut delivered: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
-        let mut buf: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
-        while !acked[..m].iter().all(|a| *a) {
-            read(&mut buf[..m]);
-            for i in 0..m {
-                if let Some(fb) = buf[i].take() {
-                    if fb.setpoint_seq == k {
-                        acked[i] = true;
-                        delivered[i] = (fb.seq != 0).then_some(fb);
-                    }
-                }
-            }
-            if !acked[..m].iter().all(|a| *a) && !wait() {
-                let missing: Vec<&str> = (0..m)
-                    .filter(|&i| !acked[i])
-                    .map(|i| exec.schedule().names[i].as_str())
-                    .collect();
-                return Err(format!(
-                    "lockstep step {k}: no acknowledgement from {}",
-                    missing.join(", ")
-                ));
-            }
-        }
-        let t = k as f64 * dt;
-        let plan_time = exec.plan_time();
-        if exec_faults.killed(t, plan_time) {
-            return Ok((trace, "stopped"));
-        }
-        let now = exec_faults.now(k, period, plan_time);
-        exec.cycle(now, &delivered[..m]);
-        write(exec);
-        trace_line(k, exec, &mut trace);
-        if exec.finished() {
-            // One more cycle tells the drivers the run is over.
-            exec.stop();
-            exec.cycle(now + period, &[None; MAX_ROBOTS][..m]);
-            write(exec);
-            return Ok((trace, "finished"));
-        }
-        let held = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
-        held_since = if held { held_since.or(Some(t)) } else { None };
-        if held_since.is_some_and(|h| t > h + HELD_FOR) {
-            return Ok((trace, "held"));
-        }
-        if t > max_time {
-            return Ok((trace, "timed out"));
-        }
-        k += 1;
-    }
 }
