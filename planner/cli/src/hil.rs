@@ -59,7 +59,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         .map_err(|e| (Exit::NoPlan, anyhow::Error::new(e)))?;
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
     let bytes = export::schedule_wire(&names, &outcome.space, &outcome.time_safety.plan, sc.dt)
-        .map_err(|e| input(anyhow::Error::msg(e)))?;
+        .map_err(|e| input(anyhow::Error::new(e)))?;
     let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
     schedule
         .decode_from(&bytes)

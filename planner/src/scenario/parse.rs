@@ -118,11 +118,7 @@ pub(super) struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn line_col(&self, offset: usize) -> (usize, usize) {
-        let before = self.text.get(..offset).unwrap_or(self.text);
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-        let column = before[line_start..].chars().count() + 1;
-        (line, column)
+        paracord_shared::text::line_col(self.text, offset)
     }
 
     /// The key an error at `span` is about: the key written there when the span is a key

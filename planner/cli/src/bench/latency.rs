@@ -128,7 +128,7 @@ fn bench_schedule(m: usize, seconds: f64) -> anyhow::Result<Vec<u8>> {
     }
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
     export::schedule_wire(&names, &out.space, &out.time_safety.plan, sc.dt)
-        .map_err(anyhow::Error::msg)
+        .map_err(anyhow::Error::new)
 }
 
 pub(crate) fn run(args: BenchLatencyArgs) -> Outcome {
