@@ -433,3 +433,102 @@ pub fn lower_bound(space: &Space, limits: &Limits) -> f64 {
         })
         .fold(0.0, f64::max)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::space::fixtures;
+
+    /// Samples `p` every `dt` and returns the first time it leaves the usable space.
+    fn first_unusable(space: &Space, p: &Profile, dt: f64) -> Option<f64> {
+        let mut s = vec![0.0; p.dim];
+        let n = (p.makespan() / dt).ceil() as usize;
+        (0..=n).map(|j| j as f64 * dt).find(|&t| {
+            p.state_at(t, &mut s);
+            space.usable(&s).is_none()
+        })
+    }
+
+    /// A plan whose corner hugs the forbidden region: on the crossing, A drives through at
+    /// 1 m/s while B waits as near as it can, then B follows on the diagonal just clear of
+    /// the region. A long ramp (5 s to top speed) cuts that corner by about 0.6 m, into the
+    /// region, so the repairs must act; the result must stay usable everywhere.
+    #[test]
+    fn a_corner_cut_into_the_forbidden_region_is_repaired() {
+        let space = fixtures::crossing([1.0, 1.0]);
+        // The diagonal s1 = s0 + c closest to the crossing that is usable all along.
+        let usable_line = |c: f64| {
+            (0..=2000).all(|j| {
+                let s0 = j as f64 * 0.005;
+                let s1 = s0 + c;
+                !(0.0..=10.0).contains(&s1) || space.usable(&[s0, s1]).is_some()
+            })
+        };
+        let mut c = -0.1;
+        while !usable_line(c) {
+            c -= 0.01;
+        }
+        let c = c - 0.02;
+        // B waits as near the crossing as it can while A passes.
+        let usable_wait =
+            |w: f64| (0..=2000).all(|j| space.usable(&[j as f64 * 0.005, w]).is_some());
+        let mut w = 4.9;
+        while !usable_wait(w) {
+            w -= 0.01;
+        }
+        let w = w - 0.02;
+        // The corner: where the wait meets the diagonal.
+        let a = w - c;
+        let b_at_a_end = w + 10.0 - a;
+        let plan = Plan {
+            dim: 2,
+            times: vec![0.0, a, 10.0, 10.0 + 10.0 - b_at_a_end],
+            states: vec![0.0, w, a, w, 10.0, b_at_a_end, 10.0, 10.0],
+        };
+        // The plan itself is usable (finely sampled).
+        assert_eq!(
+            first_unusable(&space, &Profile::of_plan(&plan), 0.001),
+            None
+        );
+        let limits = Limits {
+            accel: vec![0.2, 0.2],
+            decel: vec![0.2, 0.2],
+        };
+        // Without the repairs the corner's blend is not usable: the check must see that.
+        let v = Vias {
+            dim: 2,
+            points: plan.states.clone(),
+            legs: plan.times.windows(2).map(|w| w[1] - w[0]).collect(),
+        };
+        let mut unrepaired = Vias { ..v };
+        assert!(unrepaired.make_room(&limits));
+        assert_eq!(
+            first_unusable_blend(&space, &unrepaired, &limits, &[false; 4]),
+            Some(1),
+            "the corner's blend should cut into the region"
+        );
+        let p = ramp(&space, &plan, &limits).unwrap();
+        assert_eq!(
+            first_unusable(&space, &p, 0.001),
+            None,
+            "the repaired profile leaves the usable space"
+        );
+        // Still within the limits and continuous.
+        for k in 0..p.len() - 1 {
+            let dt = p.times[k + 1] - p.times[k];
+            for i in 0..2 {
+                let acc = p.acceleration(k, i);
+                assert!(
+                    acc.abs() <= 0.2 + 1e-9,
+                    "robot {i} accelerates {acc} after knot {k}"
+                );
+                let arrive = p.velocity(k)[i] + acc * dt;
+                assert!(
+                    (arrive - p.velocity(k + 1)[i]).abs() < 1e-9,
+                    "robot {i} jumps at knot {}",
+                    k + 1
+                );
+            }
+        }
+    }
+}

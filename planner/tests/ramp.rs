@@ -188,3 +188,36 @@ fn a_lone_robot_needs_its_trapezoid_or_triangle() {
     // Slower braking: 0.5 s up (0.25 m), 1 s down (0.5 m), 9.25 m at 1 m/s.
     assert!((alone(10.0, 1.0, 2.0, 1.0) - (9.25 + 1.5)).abs() < 1e-12);
 }
+
+/// Fresh generated fleets (seeds and sizes the ramps were not tuned on): the same checks.
+#[test]
+fn ramped_profiles_of_generated_fleets_keep_every_limit_and_the_free_space() {
+    use paracord_planner::generate::{scenario, Layout};
+    for (layout, robots, seed) in [
+        (Layout::Warehouse, 4, 11),
+        (Layout::Warehouse, 6, 12345),
+        (Layout::Intersection, 4, 7),
+        (Layout::Intersection, 8, 99),
+    ] {
+        let text = scenario(layout, robots, seed).unwrap();
+        let name = format!("{}-{robots}-seed{seed}", layout.name());
+        let mut sc = Scenario::parse(&text, std::path::Path::new(&name)).unwrap();
+        sc.params.samples = 200;
+        let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
+        // Limits from the seed: 0.3 s to 4 s to top speed.
+        let ramp_s = 0.3 + (seed % 10) as f64 * 0.4;
+        let l = limits(&sc, ramp_s);
+        let p =
+            ramp(&out.space, &out.time_safety.plan, &l).unwrap_or_else(|e| panic!("{name}: {e}"));
+        check(&name, &sc, &out.space, &p, &l);
+        let lb = paracord_planner::ramp::lower_bound(&out.space, &l);
+        assert!(
+            p.makespan() >= lb - 1e-9 && p.makespan() >= out.time_safety.plan.makespan() - 1e-9
+        );
+        eprintln!(
+            "{name} (ramps of {ramp_s:.1} s): jumps {:.3} s, ramped {:.3} s, bound {lb:.3} s",
+            out.time_safety.plan.makespan(),
+            p.makespan()
+        );
+    }
+}
