@@ -102,10 +102,13 @@ fn serve_until_done(
             Ok(Some(st)) => return Ok(st),
             Ok(None) => {}
             Err(source) => {
+                // Never leave it running under a fleet about to be removed.
+                let _ = exec.kill();
+                let _ = exec.wait();
                 return Err(OrchestrateError::Process {
                     what: "cannot wait for the executor".into(),
                     source,
-                })
+                });
             }
         }
         if !sent && interrupt.is_some_and(|s| s.load(Ordering::Relaxed)) {
@@ -147,6 +150,7 @@ pub fn demo(d: &Demo) -> Result<Exit, OrchestrateError> {
     let offer = SchedulePublisher::offer(d.fleet, d.schedule)?;
     let stop = crate::runner::stop_on_signals();
     let mut sims = Vec::new();
+    let mut started = Ok(());
     for name in d.robots {
         let mut cmd = Command::new(&sim_bin);
         cmd.args(["--fleet", d.fleet, "--robot", name])
@@ -154,22 +158,23 @@ pub fn demo(d: &Demo) -> Result<Exit, OrchestrateError> {
         match spawn(&mut cmd, &sim_bin) {
             Ok(c) => sims.push(c),
             Err(e) => {
-                reap(&mut sims, Duration::ZERO, libc::SIGTERM);
-                return Err(e);
+                started = Err(e);
+                break;
             }
         }
     }
-    eprintln!(
-        "demo: fleet {}: executor at {} Hz and {} simulated drivers",
-        d.fleet,
-        d.rate_hz,
-        sims.len()
-    );
-    let mut cmd = Command::new(&exec_bin);
-    cmd.args(["--fleet", d.fleet, "--rate", &d.rate_hz.to_string()])
-        .arg("--trace")
-        .arg(d.trace);
-    let status = spawn(&mut cmd, &exec_bin).and_then(|mut exec| {
+    let status = started.and_then(|()| {
+        eprintln!(
+            "demo: fleet {}: executor at {} Hz and {} simulated drivers",
+            d.fleet,
+            d.rate_hz,
+            sims.len()
+        );
+        let mut cmd = Command::new(&exec_bin);
+        cmd.args(["--fleet", d.fleet, "--rate", &d.rate_hz.to_string()])
+            .arg("--trace")
+            .arg(d.trace);
+        let mut exec = spawn(&mut cmd, &exec_bin)?;
         serve_until_done(&offer, &mut exec, Some(stop), Duration::from_millis(5))
     });
     // Give the drivers a moment to see the stop, then end and reap them.
@@ -198,7 +203,8 @@ pub struct CrossProcess<'a> {
 
 /// Runs a lockstep case across processes (`paracord-exec --lockstep` and one
 /// `paracord-sim --lockstep` per robot over iceoryx2, in a fleet of its own) and returns
-/// the executor's trace hash.
+/// the executor's trace hash. SIGINT or SIGTERM to this process stops the executor, which
+/// holds the robots; the children are reaped and the fleet removed on every path.
 pub fn cross_process(c: &CrossProcess) -> Result<u64, OrchestrateError> {
     let exec_bin = sibling("paracord-exec")?;
     let sim_bin = sibling("paracord-sim")?;
@@ -235,7 +241,8 @@ pub fn cross_process(c: &CrossProcess) -> Result<u64, OrchestrateError> {
         let mut cmd = Command::new(&exec_bin);
         cmd.args(&common).stdout(Stdio::piped());
         let mut exec = spawn(&mut cmd, &exec_bin)?;
-        let status = serve_until_done(&offer, &mut exec, None, Duration::from_millis(2))?;
+        let stop = crate::runner::stop_on_signals();
+        let status = serve_until_done(&offer, &mut exec, Some(stop), Duration::from_millis(2))?;
         let mut output = String::new();
         if let Some(mut out) = exec.stdout.take() {
             let _ = out.read_to_string(&mut output);
@@ -246,8 +253,12 @@ pub fn cross_process(c: &CrossProcess) -> Result<u64, OrchestrateError> {
     drop(offer);
     let _ = transport::remove_fleet(&fleet);
     let (status, output) = ran?;
-    // A lockstep run that held to the end (code 2) still hashes its trace.
-    if !(status.success() || Exit::of_child(status) == Exit::Stopped) {
+    // A lockstep run that held to the end (2) or ran out of time (5) still hashes its
+    // trace; any other ending is the executor's failure.
+    if !matches!(
+        Exit::of_child(status),
+        Exit::Success | Exit::Stopped | Exit::TimedOut
+    ) {
         return Err(OrchestrateError::Lockstep { status, output });
     }
     output

@@ -239,7 +239,7 @@ impl<'a> WireParts<'a> {
             let name =
                 heapless::String::try_from(name.as_str()).map_err(|_| WireError::BadRobot {
                     index: i,
-                    what: "its name is longer than the 32 bytes a schedule holds",
+                    what: "its name is longer than the bytes a schedule holds (wire::MAX_NAME)",
                 })?;
             s.names.push(name).map_err(full(m))?;
             s.max_speeds.push(self.max_speeds[i]).map_err(full(m))?;
@@ -262,7 +262,7 @@ impl<'a> WireParts<'a> {
         Ok(s)
     }
 
-    /// The schedule's bytes, written by [`Schedule::encode_into`] (the one encoder of the
+    /// The schedule's bytes, written by [`Schedule::encode_into`] (the encoder of the shared
     /// format): what `paracord publish` offers on the fleet's schedule service.
     pub fn encode(&self) -> Result<Vec<u8>, WireError> {
         let schedule = self.schedule()?;

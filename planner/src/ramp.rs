@@ -17,7 +17,9 @@
 //!   collision or forbidden region: its two legs are slowed (a smaller `dV` cuts less),
 //!   and after [`MAX_SLOWDOWNS`] tries the fleet stops at that via point instead (a blend
 //!   down to rest and one up from rest, both on the polyline itself);
-//! - robots without limits (`f64::INFINITY`) keep their jumps (a blend of zero length).
+//! - robots without limits (`f64::INFINITY`) set no length for a blend; in a fleet where
+//!   no robot has one every blend has zero length and the plan keeps its jumps, while in a
+//!   mixed fleet the unlimited robots ride along the blends the limited ones need.
 //!
 //! Between two knots of the resulting [`Profile`] every robot's acceleration is constant;
 //! at every knot its velocity is continuous when it has a limit.
@@ -303,9 +305,6 @@ fn profile(v: &Vias, limits: &Limits) -> Profile {
             push(centre, enter, &vout);
         }
     }
-    if let Some(first) = p.times.first_mut() {
-        *first = 0.0;
-    }
     p
 }
 
@@ -500,7 +499,7 @@ mod tests {
             points: plan.states.clone(),
             legs: plan.times.windows(2).map(|w| w[1] - w[0]).collect(),
         };
-        let mut unrepaired = Vias { ..v };
+        let mut unrepaired = v;
         assert!(unrepaired.make_room(&limits));
         assert_eq!(
             first_unusable_blend(&space, &unrepaired, &limits, &[false; 4]),

@@ -245,7 +245,7 @@ fn lockstep(
     let last_progress = std::cell::Cell::new(Instant::now());
     let limit = Duration::from_secs_f64(args.driver_timeout);
     let ports_cell = std::cell::RefCell::new(ports);
-    let (trace, ending) = paracord_executor::lockstep::exec_loop(
+    let looped = paracord_executor::lockstep::exec_loop(
         &mut exec,
         &script,
         args.seed,
@@ -264,7 +264,20 @@ fn lockstep(
             !stop.load(std::sync::atomic::Ordering::Relaxed)
                 && last_progress.get().elapsed() < limit
         },
-    )?;
+    );
+    let (trace, ending) = match looped {
+        Ok(done) => done,
+        // Given up waiting: a signal stops the run (2), a silent driver times it out (5).
+        Err(e @ paracord_executor::lockstep::LockstepError::NoAcknowledgement { .. }) => {
+            eprintln!("paracord-exec: {e}");
+            return Ok(if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                Ending::Stopped
+            } else {
+                Ending::TimedOut
+            });
+        }
+        Err(e) => return Err(e.into()),
+    };
     let hash = paracord_executor::lockstep::fnv1a(trace.as_bytes());
     println!(
         "lockstep {ending}: {} cycles, plan time {:.2} s of {:.2} s, trace hash {hash:016x}",
@@ -279,9 +292,12 @@ fn lockstep(
     use paracord_executor::lockstep::Ending as Lockstep;
     Ok(match ending {
         Lockstep::Finished => Ending::Finished,
-        // Held to the end (a driver died): the robots stand, as after a signal.
+        // Held to the end (a driver died): the robots stand, as after a signal (code 2,
+        // "held" in the README's table).
         Lockstep::Held | Lockstep::Stopped => Ending::Stopped,
-        Lockstep::TimedOut | Lockstep::Rejected => Ending::TimedOut,
+        Lockstep::TimedOut => Ending::TimedOut,
+        // exec_loop never rejects (that is the in-process run's ending for a bad schedule).
+        Lockstep::Rejected => anyhow::bail!("the lockstep run rejected the schedule"),
     })
 }
 

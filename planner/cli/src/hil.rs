@@ -126,7 +126,18 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
                 faults: args.faults.as_deref(),
             },
         )
-        .map_err(|e| input(e.into()))?;
+        .map_err(|e| {
+            use paracord_executor::orchestrate::OrchestrateError as E;
+            let exit = match &e {
+                E::Lockstep { status, .. } => Exit::of_child(*status),
+                E::NoHash { .. } => Exit::ChildFailed,
+                _ => Exit::Input,
+            };
+            (exit, anyhow::Error::new(e))
+        })?;
+        if paracord_executor::runner::stop_requested() {
+            return Err((Exit::Stopped, anyhow::anyhow!("stopped by a signal")));
+        }
         let same = hash == out.hash;
         println!(
             "  cross-process trace hash {hash:016x}: {}",

@@ -263,7 +263,6 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
     };
     spinner.finish_and_clear();
     print_table(&sc, &outcome);
-    print_ramped(&sc, &outcome).map_err(|e| (Exit::NoPlan, e))?;
     if !outcome.cut_short.is_empty() {
         let line = format!(
             "cut short by --time-limit: {}; these are the best plans found in time",
@@ -281,6 +280,10 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
             input(e.context(format!("{}", args.scenario.display())))
         },
     )?;
+    // The plans are written whatever the re-timing gives: it is reported, not a failure.
+    if let Err(e) = print_ramped(&sc, &outcome) {
+        eprintln!("warning: {e:#}");
+    }
     progress(&format!(
         "wrote {}/schedule.json, schedule-time-only.json, trajectory.csv, trajectory-time-only.csv{}",
         args.out.display(),
