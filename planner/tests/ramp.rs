@@ -6,21 +6,11 @@
 //! as the plan that jumps and as each robot alone on its trapezoid, and without limits it
 //! is that plan.
 
-use std::path::PathBuf;
-
 use paracord_planner::ramp::{alone, ramp, Limits, Profile};
 use paracord_planner::scenario::Scenario;
 
-fn shipped() -> Vec<PathBuf> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../config");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    v.sort();
-    v
-}
+mod common;
+use common::config_files;
 
 /// A shipped scenario with fewer samples, planned.
 fn planned(file: &std::path::Path) -> (Scenario, paracord_planner::Outcome) {
@@ -116,7 +106,7 @@ fn check(
 
 #[test]
 fn ramped_profiles_of_every_shipped_plan_keep_every_limit_and_the_free_space() {
-    for file in shipped() {
+    for file in config_files() {
         let (sc, out) = planned(&file);
         for ramp_s in [0.5, 3.0] {
             let l = limits(&sc, ramp_s);
@@ -159,7 +149,7 @@ fn ramped_profiles_of_every_shipped_plan_keep_every_limit_and_the_free_space() {
 
 #[test]
 fn without_limits_the_profile_is_the_plan() {
-    let (sc, out) = planned(&shipped()[0]);
+    let (sc, out) = planned(&config_files()[0]);
     let p = ramp(
         &out.space,
         &out.time_safety.plan,

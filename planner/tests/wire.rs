@@ -5,7 +5,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over robots read clearer in checks
 
-use std::path::{Path as FsPath, PathBuf};
+use std::path::Path as FsPath;
 use std::sync::OnceLock;
 
 use paracord_planner::export::schedule_wire;
@@ -18,6 +18,9 @@ use paracord_shared::wire::{
     VERSION,
 };
 use proptest::prelude::*;
+
+mod common;
+use common::config_files;
 
 const TOL: f64 = 1e-9;
 
@@ -32,18 +35,6 @@ struct Planned {
     plan: Plan,
     dt: f64,
     bytes: Vec<u8>,
-}
-
-fn config_files() -> Vec<PathBuf> {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../config");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    assert!(!files.is_empty(), "no scenarios in {dir}");
-    files
 }
 
 fn plan_file(file: &FsPath) -> Planned {
