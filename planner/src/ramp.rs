@@ -1,25 +1,34 @@
 //! Acceleration-limited re-timing of a plan: speeds that real robots can follow.
 //!
-//! A [`Plan`] is a polyline in coordination space, each leg at constant velocities, so a
-//! robot's speed jumps at every knot. [`ramp`] keeps the polyline and blends each of its
-//! corners with a segment of constant acceleration (linear segments with parabolic blends):
-//! at via point `k` the velocity changes from the incoming leg's `V(k-1)` to the outgoing
-//! leg's `V(k)` over `T(k) = max_i |V(k)_i - V(k-1)_i| / a_i`, centred on the via point's
-//! time, where `a_i` is robot `i`'s acceleration limit when it speeds up and its
-//! deceleration limit when it slows down (the smaller of the two when it reverses). Every
-//! robot starts and ends at rest, so the first and last blends ramp up from and down to
-//! zero along the path.
+//! A [`Plan`] is a polyline in coordination space, each leg at constant velocities `V(k)`,
+//! so a robot's speed jumps at every via point. [`ramp`] keeps the polyline and gives the
+//! fleet a speed factor `sigma` along it (robot `i` drives at `sigma V(k)_i`), as CNC and
+//! 3D-printer planners do with their junction speeds:
+//! - **at each via point** the fleet passes at factor `sigma_k` through a blend of constant
+//!   acceleration from `sigma_k V(k-1)` to `sigma_k V(k)`, lasting `sigma_k T_k`, where
+//!   `T_k = max_i |V(k)_i - V(k-1)_i| / a_i` (`a_i` is robot `i`'s acceleration limit when
+//!   it speeds up, its deceleration limit when it slows down). The blend cuts the corner
+//!   by `sigma_k^2 |dV_i| T_k / 8` per robot, so a slower passage cuts less;
+//! - **on each leg** between its two blends, `sigma` follows a trapezoid: up at the leg's
+//!   acceleration limit (`min_i accel_i / |V_i|`), at most 1 (the plan's speeds), down at
+//!   its deceleration limit, like `v^2 = v0^2 + 2 a x`.
 //!
-//! Three repairs keep the result a schedule:
-//! - blends must not overlap: a leg too short for the blends at its ends is stretched
-//!   (slower on the same segment, so just as free of collisions);
-//! - a blend cuts its corner (by `|dV_i| T / 8` per robot) and the cut may reach the
-//!   collision or forbidden region: its two legs are slowed (a smaller `dV` cuts less),
-//!   and after [`MAX_SLOWDOWNS`] tries the fleet stops at that via point instead (a blend
-//!   down to rest and one up from rest, both on the polyline itself);
-//! - robots without limits (`f64::INFINITY`) set no length for a blend; in a fleet where
-//!   no robot has one every blend has zero length and the plan keeps its jumps, while in a
-//!   mixed fleet the unlimited robots ride along the blends the limited ones need.
+//! The factors at the via points are chosen in three steps, in the squared factors
+//! `x = sigma^2` (in which every condition is linear):
+//! 1. each via point on its own: a blend takes at most half of each leg beside it, and
+//!    while its cut leaves the usable space (the planner's inflated collision test and the
+//!    forbidden region, sampled at a tenth of the planner's step), the factor is divided
+//!    by [`SLOWDOWN`], at most [`MAX_SLOWDOWNS`] times; then the fleet stops there (no
+//!    blend, no cut);
+//! 2. forward and backward passes lower the factors until every leg can speed up from
+//!    one to the next, and slow down, within its limits;
+//! 3. the fleet starts and ends at rest, at the first and last via points.
+//!
+//! The straight parts lie on the polyline, whose legs the planner checked, and every blend
+//! was checked in step 1, so the profile stays usable. Robots without limits
+//! (`f64::INFINITY`) set no blend length and no leg limit: a fleet without any limit keeps
+//! its plan's jumps, and in a mixed fleet the unlimited robots ride along the ramps the
+//! limited ones need.
 //!
 //! Between two knots of the resulting [`Profile`] every robot's acceleration is constant;
 //! at every knot its velocity is continuous when it has a limit.
@@ -33,8 +42,8 @@ pub const MAX_SLOWDOWNS: usize = 8;
 /// Each try slows a failing corner's two legs by this factor.
 const SLOWDOWN: f64 = 1.5;
 
-/// Passes over the legs to make room for the blends, at most (each pass stretches every
-/// leg that is too short to what its blends need now; they converge in a few).
+/// Forward and backward passes over the via points' factors, at most (each pass only
+/// lowers them, and they settle in a few; if not, the fleet stops at every via point).
 const MAX_PASSES: usize = 10_000;
 
 /// The acceleration limits of the robots, m/s^2; `f64::INFINITY` for none.
@@ -75,8 +84,10 @@ impl Limits {
     }
 }
 
-/// A schedule with piecewise-constant accelerations: knots `(t, s, v)`; between two knots
-/// each robot's acceleration is constant, `a = 2 (s1 - s0 - v0 dt) / dt^2`.
+/// A schedule with piecewise-constant accelerations: knots `(t, s, v, a)`, where `v` and `a`
+/// are each robot's velocity and (constant) acceleration on the piece that leaves the knot,
+/// so that `s1 = s0 + v dt + a dt^2 / 2` at the next knot. The acceleration is kept, not
+/// derived from the states, since a piece can last microseconds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Profile {
     /// Number of robots.
@@ -87,6 +98,9 @@ pub struct Profile {
     pub states: Vec<f64>,
     /// Velocities leaving each knot, `dim` values each, m/s.
     pub velocities: Vec<f64>,
+    /// Accelerations on the piece leaving each knot (zero at the last), `dim` values each,
+    /// m/s^2.
+    pub accelerations: Vec<f64>,
 }
 
 impl Profile {
@@ -117,9 +131,7 @@ impl Profile {
 
     /// Robot `i`'s constant acceleration between knots `k` and `k + 1`, m/s^2.
     pub fn acceleration(&self, k: usize, i: usize) -> f64 {
-        let dt = self.times[k + 1] - self.times[k];
-        let (s0, s1) = (self.knot(k)[i], self.knot(k + 1)[i]);
-        2.0 * (s1 - s0 - self.velocity(k)[i] * dt) / (dt * dt)
+        self.accelerations[k * self.dim + i]
     }
 
     /// The interval holding `t` (the last knot at or before it) and the time into it.
@@ -175,20 +187,93 @@ impl Profile {
             times: plan.times.clone(),
             states: plan.states.clone(),
             velocities,
+            accelerations: vec![0.0; n * plan.dim],
         }
     }
 }
 
-/// The via points of the polyline and the durations of its legs, being repaired.
-struct Vias {
+/// The polyline of a plan: its via points, each leg's duration at the plan's speeds and
+/// velocities, and what the limits make of them.
+struct Polyline {
     dim: usize,
     /// Via states, `dim` each.
     points: Vec<f64>,
-    /// Leg durations, one fewer than the via points.
+    /// Leg durations at the plan's speeds, one fewer than the via points.
     legs: Vec<f64>,
+    /// Each leg's velocities at the plan's speeds, `dim` each.
+    velocities: Vec<f64>,
+    /// Each leg's least time to change its speed factor by one while speeding up: the
+    /// largest `|V_i| / accel_i` (0 without limits).
+    up: Vec<f64>,
+    /// The same while slowing down, with the deceleration limits.
+    down: Vec<f64>,
+    /// Each via point's blend duration at full speed, `max_i |dV_i| / a_i` (zero at the
+    /// two ends, where the fleet is at rest).
+    blends: Vec<f64>,
 }
 
-impl Vias {
+impl Polyline {
+    /// The polyline of `plan`, without legs that do not move.
+    fn new(plan: &Plan, limits: &Limits) -> Polyline {
+        let dim = plan.dim;
+        let mut points = plan.knot(0).to_vec();
+        let mut legs = Vec::new();
+        let mut velocities = Vec::new();
+        for k in 0..plan.len() - 1 {
+            let (a, b) = (plan.knot(k), plan.knot(k + 1));
+            let dt = plan.times[k + 1] - plan.times[k];
+            if a == b || dt <= 0.0 {
+                continue;
+            }
+            points.extend_from_slice(b);
+            legs.push(dt);
+            velocities.extend(a.iter().zip(b).map(|(x, y)| (y - x) / dt));
+        }
+        let mut p = Polyline {
+            dim,
+            points,
+            legs,
+            velocities,
+            up: Vec::new(),
+            down: Vec::new(),
+            blends: Vec::new(),
+        };
+        let per_unit = |k: usize, limit: &[f64]| {
+            (0..dim)
+                .map(|i| p.v(k as isize, i).abs() / limit[i])
+                .fold(0.0, f64::max)
+        };
+        let up: Vec<f64> = (0..p.legs.len())
+            .map(|k| per_unit(k, &limits.accel))
+            .collect();
+        let down: Vec<f64> = (0..p.legs.len())
+            .map(|k| per_unit(k, &limits.decel))
+            .collect();
+        let blends: Vec<f64> = (0..p.n())
+            .map(|k| {
+                if k == 0 || k + 1 == p.n() {
+                    return 0.0;
+                }
+                (0..dim)
+                    .map(|i| {
+                        let (from, to) = (p.v(k as isize - 1, i), p.v(k as isize, i));
+                        let dv = (to - from).abs();
+                        if dv == 0.0 {
+                            0.0
+                        } else {
+                            dv / limits.of(i, from, to)
+                        }
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        p.up = up;
+        p.down = down;
+        p.blends = blends;
+        p
+    }
+
+    /// Number of via points.
     fn n(&self) -> usize {
         self.legs.len() + 1
     }
@@ -197,62 +282,136 @@ impl Vias {
         &self.points[k * self.dim..(k + 1) * self.dim]
     }
 
-    /// Robot `i`'s velocity on leg `k`; legs before the first and after the last are at
-    /// rest, and so is a leg that does not move.
+    /// Robot `i`'s velocity on leg `k` at the plan's speed; at rest before the first leg
+    /// and after the last.
     fn v(&self, k: isize, i: usize) -> f64 {
         if k < 0 || k as usize >= self.legs.len() {
             return 0.0;
         }
-        let k = k as usize;
-        let ds = self.point(k + 1)[i] - self.point(k)[i];
-        if ds == 0.0 {
-            0.0
+        self.velocities[k as usize * self.dim + i]
+    }
+
+    /// The fraction of leg `k` that the blend at via point `j` (its start or its end) takes
+    /// when the fleet passes `j` at speed factor `sqrt(x)`: the blend lasts `sqrt(x) T_j`
+    /// at speeds `sqrt(x) V`, so it covers `x T_j / 2` of the leg's time at full speed.
+    fn taken(&self, k: usize, j: usize, x: f64) -> f64 {
+        0.5 * x * self.blends[j] / self.legs[k]
+    }
+
+    /// What is left of leg `k` between its two blends, as a fraction of it.
+    fn straight(&self, k: usize, x: &[f64]) -> f64 {
+        (1.0 - self.taken(k, k, x[k]) - self.taken(k, k + 1, x[k + 1])).max(0.0)
+    }
+
+    /// The largest change of the squared speed factor per unit fraction of leg `k`:
+    /// `2 T_leg / (time to change the factor by one)` (as `v^2` grows by `2 a` per unit
+    /// of distance), infinite without limits.
+    fn slope(&self, k: usize, per_unit: f64) -> f64 {
+        if per_unit == 0.0 {
+            f64::INFINITY
         } else {
-            ds / self.legs[k]
+            2.0 * self.legs[k] / per_unit
         }
     }
 
-    /// The blend's length at via point `k`.
-    fn blend(&self, k: usize, limits: &Limits) -> f64 {
-        (0..self.dim)
-            .map(|i| {
-                let (from, to) = (self.v(k as isize - 1, i), self.v(k as isize, i));
-                let dv = (to - from).abs();
-                if dv == 0.0 {
-                    0.0
-                } else {
-                    dv / limits.of(i, from, to)
-                }
-            })
-            .fold(0.0, f64::max)
-    }
-
-    /// Stretches every leg too short for its two blends; true when none was.
-    fn make_room(&mut self, limits: &Limits) -> bool {
+    /// Lowers `x` (squared speed factors at the via points) until every leg can change
+    /// from one to the next within its limits, forwards and backwards; `false` when the
+    /// passes did not settle (the caller then stops at every via point).
+    fn settle(&self, x: &mut [f64]) -> bool {
         for _ in 0..MAX_PASSES {
-            let mut fits = true;
-            for k in 0..self.legs.len() {
-                let need = 0.5 * (self.blend(k, limits) + self.blend(k + 1, limits));
-                if self.legs[k] < need * (1.0 - 1e-12) {
-                    // Slower on this leg also shortens its blends: aim a little beyond.
-                    self.legs[k] = need.max(self.legs[k] * 1.01);
-                    fits = false;
+            let mut changed = false;
+            // Backwards: slow enough at via k to brake to via k + 1's factor.
+            for k in (0..self.legs.len()).rev() {
+                let c = self.slope(k, self.down[k]);
+                if x[k] - x[k + 1] > c * self.straight(k, x) * (1.0 + 1e-12) + 1e-15 {
+                    // x_k - x_{k+1} = c (1 - x_k b_k - x_{k+1} b_{k+1}), solved for x_k.
+                    let (bk, bn) = (self.taken(k, k, 1.0), self.taken(k, k + 1, 1.0));
+                    x[k] = ((x[k + 1] * (1.0 - c * bn) + c) / (1.0 + c * bk)).clamp(0.0, x[k]);
+                    changed = true;
                 }
             }
-            if fits {
+            // Forwards: slow enough at via k + 1 to have got there from via k's factor.
+            for k in 0..self.legs.len() {
+                let c = self.slope(k, self.up[k]);
+                if x[k + 1] - x[k] > c * self.straight(k, x) * (1.0 + 1e-12) + 1e-15 {
+                    let (bk, bn) = (self.taken(k, k, 1.0), self.taken(k, k + 1, 1.0));
+                    x[k + 1] = ((x[k] * (1.0 - c * bk) + c) / (1.0 + c * bn)).clamp(0.0, x[k + 1]);
+                    changed = true;
+                }
+            }
+            if !changed {
                 return true;
             }
         }
         false
     }
 
-    /// Makes via point `k` a stop: a leg of no motion inserted there, so the fleet comes to
-    /// rest on the polyline and sets off along it again.
-    fn stop_at(&mut self, k: usize) {
-        let p = self.point(k).to_vec();
-        let at = k * self.dim;
-        self.points.splice(at..at, p);
-        self.legs.insert(k, 0.0);
+    /// The state at via point `k` blended at squared speed factor `x`, `tau` into the
+    /// blend.
+    fn blend_state(&self, k: usize, x: f64, tau: f64, out: &mut [f64]) {
+        let sigma = x.sqrt();
+        let t = sigma * self.blends[k];
+        let q = self.point(k);
+        for (i, o) in out.iter_mut().enumerate() {
+            let (vin, vout) = (
+                sigma * self.v(k as isize - 1, i),
+                sigma * self.v(k as isize, i),
+            );
+            let a = if t > 0.0 { (vout - vin) / t } else { 0.0 };
+            *o = q[i] - vin * 0.5 * t + vin * tau + 0.5 * a * tau * tau;
+        }
+    }
+
+    /// True when the blend at via point `k` with squared speed factor `x` stays in the
+    /// usable space (collision-free under the planner's inflated test, not forbidden),
+    /// sampled at one tenth of the planner's step moved by the fastest robot.
+    fn blend_usable(&self, space: &Space, k: usize, x: f64) -> bool {
+        let t = x.sqrt() * self.blends[k];
+        if t == 0.0 {
+            return true;
+        }
+        let fastest = (0..self.dim)
+            .map(|i| {
+                self.v(k as isize - 1, i)
+                    .abs()
+                    .max(self.v(k as isize, i).abs())
+            })
+            .fold(0.0, f64::max)
+            * x.sqrt();
+        let pieces = ((fastest * t) / (CHECK_FRACTION * space.step))
+            .ceil()
+            .max(1.0) as usize;
+        let mut s = vec![0.0; self.dim];
+        (0..=pieces).all(|j| {
+            self.blend_state(k, x, t * j as f64 / pieces as f64, &mut s);
+            space.usable(&s).is_some()
+        })
+    }
+
+    /// The fastest usable squared speed factor at each via point on its own: the full
+    /// speed when the blend fits in half of each leg beside it and stays usable, slowed by
+    /// [`SLOWDOWN`] up to [`MAX_SLOWDOWNS`] times while its cut leaves the usable space,
+    /// then a stop (no blend, so no cut).
+    fn corner_caps(&self, space: &Space) -> Vec<f64> {
+        (0..self.n())
+            .map(|k| {
+                if k == 0 || k + 1 == self.n() {
+                    return 0.0;
+                }
+                let t = self.blends[k];
+                if t == 0.0 {
+                    return 1.0;
+                }
+                let mut x = (self.legs[k - 1].min(self.legs[k]) / t).min(1.0);
+                for _ in 0..=MAX_SLOWDOWNS {
+                    if self.blend_usable(space, k, x) {
+                        return x;
+                    }
+                    x /= SLOWDOWN * SLOWDOWN;
+                }
+                0.0
+            })
+            .collect()
     }
 }
 
@@ -260,143 +419,151 @@ impl Vias {
 /// planner's step moved by the fastest robot (the independent check's resolution).
 const CHECK_FRACTION: f64 = 0.1;
 
-/// Knots closer in time than this are one (a leg just long enough for its blends).
-const MERGE: f64 = 1e-9;
+/// Knots closer in time than this are one (a piece of floating-point noise).
+const MERGE: f64 = 1e-12;
 
-/// The profile of `vias`: knots where blends begin and end.
-fn profile(v: &Vias, limits: &Limits) -> Profile {
-    let (m, n) = (v.dim, v.n());
-    let blends: Vec<f64> = (0..n).map(|k| v.blend(k, limits)).collect();
-    let mut p = Profile {
-        dim: m,
-        times: Vec::new(),
-        states: Vec::new(),
-        velocities: Vec::new(),
+/// A profile being built: knots appended in time.
+struct Builder {
+    p: Profile,
+    t: f64,
+}
+
+impl Builder {
+    /// Appends a knot `dt` after the last one, with the velocities and accelerations of
+    /// the piece that leaves it; a piece of no time before it only replaces the last knot's
+    /// (a jump, for robots without limits).
+    fn push(&mut self, dt: f64, s: &[f64], v: &[f64], a: &[f64]) {
+        let m = self.p.dim;
+        if !self.p.is_empty() && dt <= MERGE {
+            let at = self.p.len() - 1;
+            self.p.velocities[at * m..(at + 1) * m].copy_from_slice(v);
+            self.p.accelerations[at * m..(at + 1) * m].copy_from_slice(a);
+            return;
+        }
+        self.t += dt.max(0.0);
+        self.p.times.push(self.t);
+        self.p.states.extend_from_slice(s);
+        self.p.velocities.extend_from_slice(v);
+        self.p.accelerations.extend_from_slice(a);
+    }
+}
+
+/// The profile of the polyline with squared speed factors `x` at its via points: at each
+/// via a blend, on each leg between the blends a trapezoid of the speed factor (up at the
+/// leg's acceleration limit, at most full speed, down at its deceleration limit).
+fn profile(l: &Polyline, x: &[f64]) -> Profile {
+    let m = l.dim;
+    let mut b = Builder {
+        p: Profile {
+            dim: m,
+            times: Vec::new(),
+            states: Vec::new(),
+            velocities: Vec::new(),
+            accelerations: Vec::new(),
+        },
+        t: 0.0,
     };
-    let mut centre = 0.5 * blends[0];
-    for (k, blend) in blends.iter().enumerate() {
-        if k > 0 {
-            centre += v.legs[k - 1];
-        }
-        let half = 0.5 * blend;
-        let vin: Vec<f64> = (0..m).map(|i| v.v(k as isize - 1, i)).collect();
-        let vout: Vec<f64> = (0..m).map(|i| v.v(k as isize, i)).collect();
-        let q = v.point(k);
-        let mut push = |t: f64, s: Vec<f64>, vel: &[f64]| {
-            // A blend of zero length, or a leg of (next to) no time: one knot.
-            if let Some(&last) = p.times.last() {
-                if t <= last + MERGE {
-                    let at = p.times.len() - 1;
-                    p.velocities[at * m..(at + 1) * m].copy_from_slice(vel);
-                    return;
-                }
-            }
-            p.times.push(t);
-            p.states.extend(s);
-            p.velocities.extend_from_slice(vel);
-        };
-        let enter: Vec<f64> = (0..m).map(|i| q[i] - vin[i] * half).collect();
-        let leave: Vec<f64> = (0..m).map(|i| q[i] + vout[i] * half).collect();
-        if half > 0.0 {
-            push(centre - half, enter, &vin);
-            push(centre + half, leave, &vout);
-        } else {
-            // No blend: the velocity jumps here (robots without limits, or none changes).
-            push(centre, enter, &vout);
-        }
-    }
-    p
-}
-
-/// The first blend that leaves the usable space (collision-free under the planner's
-/// inflated test, not forbidden), as the index of the via point it blends. Blends at stops
-/// (`on_path`) lie on the polyline, whose legs the planner checked, and are skipped.
-fn first_unusable_blend(
-    space: &Space,
-    v: &Vias,
-    limits: &Limits,
-    on_path: &[bool],
-) -> Option<usize> {
-    let m = v.dim;
     let mut s = vec![0.0; m];
-    for (k, &stop) in on_path.iter().enumerate().take(v.n()) {
-        let t_blend = v.blend(k, limits);
-        if t_blend == 0.0 || stop {
-            continue;
+    let mut v = vec![0.0; m];
+    let mut a = vec![0.0; m];
+    let at = |k: usize, u: f64, s: &mut [f64]| {
+        let (p, q) = (l.point(k), l.point(k + 1));
+        for i in 0..m {
+            s[i] = p[i] + (q[i] - p[i]) * u;
         }
-        let vin: Vec<f64> = (0..m).map(|i| v.v(k as isize - 1, i)).collect();
-        let vout: Vec<f64> = (0..m).map(|i| v.v(k as isize, i)).collect();
-        let fastest = vin.iter().chain(&vout).fold(0.0f64, |a, x| a.max(x.abs()));
-        let pieces = ((fastest * t_blend) / (CHECK_FRACTION * space.step))
-            .ceil()
-            .max(1.0) as usize;
-        let q = v.point(k);
-        for j in 0..=pieces {
-            let tau = t_blend * j as f64 / pieces as f64;
+    };
+    // Robot i's velocity on leg k at factor `sigma`, and its acceleration when the factor
+    // changes by `rate` per second.
+    let on_leg = |k: usize, sigma: f64, rate: f64, v: &mut [f64], a: &mut [f64]| {
+        for i in 0..m {
+            v[i] = sigma * l.v(k as isize, i);
+            a[i] = rate * l.v(k as isize, i);
+        }
+    };
+    let per_second = |per_unit: f64| if per_unit == 0.0 { 0.0 } else { 1.0 / per_unit };
+    // The time since the last knot.
+    let mut pending = 0.0;
+    for k in 0..l.legs.len() {
+        let (x0, x1) = (x[k], x[k + 1]);
+        let (s0, s1) = (x0.sqrt(), x1.sqrt());
+        // The blend at via k: from its start (the last knot) to its end on leg k.
+        let blend = s0 * l.blends[k];
+        if blend > 0.0 {
+            l.blend_state(k, x0, 0.0, &mut s);
             for i in 0..m {
-                let a = (vout[i] - vin[i]) / t_blend;
-                s[i] = q[i] - vin[i] * 0.5 * t_blend + vin[i] * tau + 0.5 * a * tau * tau;
+                let (vin, vout) = (l.v(k as isize - 1, i), l.v(k as isize, i));
+                v[i] = s0 * vin;
+                a[i] = (vout - vin) / l.blends[k];
             }
-            if space.usable(&s).is_none() {
-                return Some(k);
-            }
+            b.push(pending, &s, &v, &a);
+            pending = blend;
         }
+        // The trapezoid of the speed factor on what is left of leg k.
+        let u0 = l.taken(k, k, x0);
+        let straight = l.straight(k, x);
+        let inv = |c: f64| if c.is_infinite() { 0.0 } else { 1.0 / c };
+        let (iu, id) = (inv(l.slope(k, l.up[k])), inv(l.slope(k, l.down[k])));
+        let peak = if iu + id == 0.0 {
+            1.0
+        } else {
+            ((straight + x0 * iu + x1 * id) / (iu + id)).min(1.0)
+        };
+        let (ua, ud) = ((peak - x0).max(0.0) * iu, (peak - x1).max(0.0) * id);
+        let cruise = (straight - ua - ud).max(0.0);
+        let sp = peak.sqrt();
+        // Up to the peak, at the leg's acceleration limit.
+        at(k, u0, &mut s);
+        on_leg(k, s0, per_second(l.up[k]), &mut v, &mut a);
+        b.push(pending, &s, &v, &a);
+        pending = (sp - s0) * l.up[k];
+        // At the peak.
+        at(k, u0 + ua, &mut s);
+        on_leg(k, sp, 0.0, &mut v, &mut a);
+        b.push(pending, &s, &v, &a);
+        pending = if sp > 0.0 {
+            cruise * l.legs[k] / sp
+        } else {
+            0.0
+        };
+        // Down to the next via point's factor, at the leg's deceleration limit.
+        at(k, u0 + ua + cruise, &mut s);
+        on_leg(k, sp, -per_second(l.down[k]), &mut v, &mut a);
+        b.push(pending, &s, &v, &a);
+        pending = (sp - s1) * l.down[k];
+        // At the start of the next blend (or the next via point), whose piece the next
+        // leg's first knot sets.
+        at(k, 1.0 - l.taken(k, k + 1, x1), &mut s);
+        on_leg(k, s1, 0.0, &mut v, &mut a);
+        b.push(pending, &s, &v, &a);
+        pending = 0.0;
     }
-    None
+    // The last knot is the goal, at rest (no blend at the last via point).
+    let last = b.p.len() - 1;
+    b.p.states[last * m..(last + 1) * m].copy_from_slice(l.point(l.n() - 1));
+    b.p.velocities[last * m..(last + 1) * m]
+        .iter_mut()
+        .for_each(|o| *o = 0.0);
+    b.p.accelerations[last * m..(last + 1) * m]
+        .iter_mut()
+        .for_each(|o| *o = 0.0);
+    b.p
 }
-
-/// Why no ramped profile was made.
-#[derive(Clone, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum RampError {
-    /// The legs could not be stretched to fit their blends.
-    NoRoom,
-}
-
-impl std::fmt::Display for RampError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            RampError::NoRoom => {
-                write!(f, "the plan's legs could not be stretched to fit its ramps")
-            }
-        }
-    }
-}
-
-impl std::error::Error for RampError {}
 
 /// The acceleration-limited profile of `plan` in `space` (see the module docs).
-pub fn ramp(space: &Space, plan: &Plan, limits: &Limits) -> Result<Profile, RampError> {
-    let dim = plan.dim;
-    let mut v = Vias {
-        dim,
-        points: plan.states.clone(),
-        legs: plan.times.windows(2).map(|w| w[1] - w[0]).collect(),
-    };
-    // Tries per original via point; a stop is made once they are used up.
-    let mut tries = vec![0usize; v.n()];
-    let mut stopped = vec![false; v.n()];
-    // Bounded: each round slows a corner or turns it into a stop, at most
-    // (MAX_SLOWDOWNS + 1) times per via point.
-    for _ in 0..(MAX_SLOWDOWNS + 2) * (plan.len() + 1) * 2 {
-        if !v.make_room(limits) {
-            return Err(RampError::NoRoom);
-        }
-        let Some(k) = first_unusable_blend(space, &v, limits, &stopped) else {
-            return Ok(profile(&v, limits));
-        };
-        if tries[k] < MAX_SLOWDOWNS && k > 0 && k + 1 < v.n() {
-            tries[k] += 1;
-            v.legs[k - 1] *= SLOWDOWN;
-            v.legs[k] *= SLOWDOWN;
-        } else {
-            v.stop_at(k);
-            tries.insert(k, MAX_SLOWDOWNS);
-            stopped.insert(k, true);
-            stopped[k + 1] = true;
-        }
+pub fn ramp(space: &Space, plan: &Plan, limits: &Limits) -> Profile {
+    if limits.is_none() {
+        return Profile::of_plan(plan);
     }
-    Err(RampError::NoRoom)
+    let l = Polyline::new(plan, limits);
+    if l.legs.is_empty() {
+        return Profile::of_plan(plan);
+    }
+    let mut x = l.corner_caps(space);
+    if !l.settle(&mut x) {
+        // Stopping at every via point always fits: each leg a trapezoid from rest to rest.
+        x.iter_mut().for_each(|x| *x = 0.0);
+    }
+    profile(&l, &x)
 }
 
 /// The least time robot `i` alone needs to drive `length` from rest to rest at top speed
@@ -494,19 +661,13 @@ mod tests {
             decel: vec![0.2, 0.2],
         };
         // Without the repairs the corner's blend is not usable: the check must see that.
-        let v = Vias {
-            dim: 2,
-            points: plan.states.clone(),
-            legs: plan.times.windows(2).map(|w| w[1] - w[0]).collect(),
-        };
-        let mut unrepaired = v;
-        assert!(unrepaired.make_room(&limits));
-        assert_eq!(
-            first_unusable_blend(&space, &unrepaired, &limits, &[false; 4]),
-            Some(1),
+        let l = Polyline::new(&plan, &limits);
+        let fits = (l.legs[0].min(l.legs[1]) / l.blends[1]).min(1.0);
+        assert!(
+            !l.blend_usable(&space, 1, fits),
             "the corner's blend should cut into the region"
         );
-        let p = ramp(&space, &plan, &limits).unwrap();
+        let p = ramp(&space, &plan, &limits);
         assert_eq!(
             first_unusable(&space, &p, 0.001),
             None,
@@ -528,6 +689,36 @@ mod tests {
                     k + 1
                 );
             }
+        }
+    }
+
+    /// Two robots that never meet, on one leg or two collinear ones: the fleet ramps up
+    /// once, cruises and ramps down once, so the profile takes exactly as long as the
+    /// robot whose trapezoid is longest (the lower bound), and passing the via point of the
+    /// two-leg plan costs nothing since no velocity changes there.
+    #[test]
+    fn a_straight_plan_takes_exactly_its_slowest_robots_trapezoid() {
+        let space = fixtures::apart([1.0, 0.5]);
+        let limits = Limits {
+            accel: vec![1.0, 0.25],
+            decel: vec![2.0, 0.125],
+        };
+        // Robot 1 alone: 2 s up (0.5 m), 4 s down (1 m), 8.5 m at 0.5 m/s (17 s): 23 s.
+        let bound = lower_bound(&space, &limits);
+        assert!((bound - 23.0).abs() < 1e-12, "{bound}");
+        for states in [
+            vec![&[0.0, 0.0][..], &[10.0, 10.0][..]],
+            vec![&[0.0, 0.0][..], &[4.0, 4.0][..], &[10.0, 10.0][..]],
+        ] {
+            let plan = Plan::timed(&space, &states);
+            assert!((plan.makespan() - 20.0).abs() < 1e-12);
+            let p = ramp(&space, &plan, &limits);
+            assert!(
+                (p.makespan() - bound).abs() < 1e-9,
+                "{} legs: {} s, not {bound} s",
+                states.len() - 1,
+                p.makespan()
+            );
         }
     }
 }

@@ -50,7 +50,15 @@ fn check(
             let limit = l.of(i, v0, v1);
             assert!(
                 a.abs() <= limit * (1.0 + tol) + tol,
-                "{name}: robot {i} accelerates {a} > {limit} after knot {k}"
+                "{name}: robot {i} accelerates {a} > {limit} after knot {k} (for {dt} s)"
+            );
+            // The piece arrives at the next knot's state, at the speed that leaves it.
+            let s1 = p.knot(k)[i] + v0 * dt + 0.5 * a * dt * dt;
+            assert!(
+                (s1 - p.knot(k + 1)[i]).abs() <= 1e-9,
+                "{name}: robot {i} does not arrive at knot {}: {s1} vs {}",
+                k + 1,
+                p.knot(k + 1)[i]
             );
             // The speed arriving at the next knot is the one leaving it.
             assert!(
@@ -112,7 +120,7 @@ fn ramped_profiles_of_every_shipped_plan_keep_every_limit_and_the_free_space() {
             let l = limits(&sc, ramp_s);
             for sol in [&out.time_only, &out.time_safety] {
                 let name = format!("{} (ramps of {ramp_s} s, mu = {})", sc.name, sol.mu);
-                let p = ramp(&out.space, &sol.plan, &l).unwrap_or_else(|e| panic!("{name}: {e}"));
+                let p = ramp(&out.space, &sol.plan, &l);
                 check(&name, &sc, &out.space, &p, &l);
                 let lb = (0..sc.robots.len())
                     .map(|i| {
@@ -154,8 +162,7 @@ fn without_limits_the_profile_is_the_plan() {
         &out.space,
         &out.time_safety.plan,
         &Limits::none(sc.robots.len()),
-    )
-    .unwrap();
+    );
     let jump = Profile::of_plan(&out.time_safety.plan);
     assert_eq!(p.times.len(), jump.times.len());
     for k in 0..p.len() {
@@ -197,8 +204,7 @@ fn ramped_profiles_of_generated_fleets_keep_every_limit_and_the_free_space() {
         // Limits from the seed: 0.3 s to 4 s to top speed.
         let ramp_s = 0.3 + (seed % 10) as f64 * 0.4;
         let l = limits(&sc, ramp_s);
-        let p =
-            ramp(&out.space, &out.time_safety.plan, &l).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let p = ramp(&out.space, &out.time_safety.plan, &l);
         check(&name, &sc, &out.space, &p, &l);
         let lb = paracord_planner::ramp::lower_bound(&out.space, &l);
         assert!(

@@ -189,8 +189,7 @@ fn print_ramped(sc: &Scenario, o: &Planned) -> anyhow::Result<()> {
     }
     let bound = ramp::lower_bound(&o.space, &limits);
     for (label, sol) in [("time only", &o.time_only), ("time+safety", &o.time_safety)] {
-        let p = ramp::ramp(&o.space, &sol.plan, &limits)
-            .map_err(|e| anyhow::anyhow!("{}: {label}: {e}", sc.name))?;
+        let p = ramp::ramp(&o.space, &sol.plan, &limits);
         println!(
             "{label:<14} with acceleration limits: makespan {:.3} s ({:+.1}% over the plan that \
              jumps, {:+.1}% over the robots alone on their trapezoids, {bound:.3} s)",
