@@ -100,9 +100,9 @@ pub fn wire_schedule(data: &[u8]) -> bool {
 
 fn decode_and_check(bytes: &[u8]) -> bool {
     thread_local! {
-        // About 450 KB: made once, not per input.
+        // About a megabyte: made once, not per input.
         static SCHEDULE: std::cell::RefCell<Box<Schedule>> =
-            std::cell::RefCell::new(Box::new(Schedule::new()));
+            std::cell::RefCell::new(Schedule::boxed());
     }
     SCHEDULE.with(|s| {
         let mut s = s.borrow_mut();

@@ -47,7 +47,7 @@ fn main() {
 
 fn run(m: usize, case: &str, cycles: u64) -> Histogram<u64> {
     let sch = common::crossing_one_by_one(m, 1.0);
-    let mut exec = Executor::new(sch.clone(), Config::default()).expect("executor");
+    let mut exec = Executor::new(sch.boxed_copy(), Config::default()).expect("executor");
     let mut hist = Histogram::<u64>::new_with_bounds(1, 1_000_000_000, 3).expect("histogram");
     let period = exec.config().period_ns();
     let mut planned = [0.0f64; MAX_ROBOTS];
@@ -75,7 +75,7 @@ fn run(m: usize, case: &str, cycles: u64) -> Histogram<u64> {
         exec.cycle(now, &fb[..m]);
         hist.record(t0.elapsed().as_nanos().max(1) as u64).ok();
         if exec.finished() {
-            exec = Executor::new(sch.clone(), Config::default()).expect("executor");
+            exec = Executor::new(sch.boxed_copy(), Config::default()).expect("executor");
         }
     }
     hist

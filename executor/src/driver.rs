@@ -57,6 +57,7 @@ pub struct Driver {
     index: u32,
     path: Path,
     max_speed: f64,
+    accel_limits: (f64, f64),
     watchdog: f64,
     last: Option<(Setpoint, u64)>,
     seq: u64,
@@ -71,7 +72,7 @@ impl Driver {
     /// Waits up to `timeout` for the fleet's schedule, finds `robot` in it and connects.
     pub fn connect(fleet: &str, robot: &str, timeout: Duration) -> Result<Driver, DriverError> {
         let bytes = receive_schedule(fleet, &format!("driver-{robot}"), timeout)?;
-        let mut schedule = Box::new(Schedule::new());
+        let mut schedule = Schedule::boxed();
         schedule.decode_from(&bytes).map_err(DriverError::Decode)?;
         // The same check as the executor's: a driver never follows a plan that collides.
         paracord_shared::check::check(&schedule).map_err(DriverError::Check)?;
@@ -92,6 +93,7 @@ impl Driver {
             index: index as u32,
             path: schedule.paths[index].clone(),
             max_speed: schedule.max_speeds[index],
+            accel_limits: (schedule.max_accels[index], schedule.max_decels[index]),
             watchdog: DEFAULT_WATCHDOG,
             last: None,
             seq: 0,
@@ -112,6 +114,12 @@ impl Driver {
     /// The robot's top speed, m/s.
     pub fn max_speed(&self) -> f64 {
         self.max_speed
+    }
+
+    /// The robot's acceleration limits in the schedule, speeding up and slowing down, m/s²
+    /// (`f64::INFINITY`: none, the schedule's speeds may jump).
+    pub fn accel_limits(&self) -> (f64, f64) {
+        self.accel_limits
     }
 
     /// The robot's index in the schedule.

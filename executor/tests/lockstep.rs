@@ -228,11 +228,11 @@ fn same_inputs_same_outputs() {
 fn an_executor_taking_over_from_the_waiting_one_starts_without_a_hold() {
     let sch = common::crossing_one_by_one(2, 1.0);
     let fb = |robot: u32| good(robot, 1);
-    let mut waiting = Executor::new(sch.clone(), Config::default()).unwrap();
+    let mut waiting = Executor::new(sch.boxed_copy(), Config::default()).unwrap();
     waiting.cycle(0, &[Some(fb(0)), Some(fb(1))]);
     assert_eq!(waiting.hold(), None);
     // Robot 1's next report has not arrived when the run starts, 10 ms later.
-    let mut fresh = Executor::new(sch.clone(), Config::default()).unwrap();
+    let mut fresh = Executor::new(sch.boxed_copy(), Config::default()).unwrap();
     fresh.cycle(10_000_000, &[Some(fb(0)), None]);
     assert_eq!(fresh.hold(), Some(HoldCause::NoFeedback(1)));
     let mut adopted = Executor::new(sch, Config::default()).unwrap();

@@ -143,7 +143,7 @@ fn by_hand(
     mut tamper: impl FnMut(u64, &mut [Option<Feedback>], &mut Executor),
 ) -> (BTreeSet<HoldKind>, BTreeSet<&'static str>) {
     let m = sch.dim();
-    let mut exec = Executor::new(Box::new(sch.clone()), Config::default()).unwrap();
+    let mut exec = Executor::new(sch.boxed_copy(), Config::default()).unwrap();
     let period = exec.config().period_ns();
     let mut drivers: Vec<LockstepDriver> = (0..m)
         .map(|i| LockstepDriver::new(sch, i, &FaultScript::none(), SimParams::unicycle(), 1))
@@ -194,7 +194,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
     let uni = SimParams::unicycle();
     let cases: Vec<(Box<Schedule>, FaultScript, Config, SimParams)> = vec![
         (
-            sch.clone(),
+            sch.boxed_copy(),
             script(
                 "stall",
                 vec![(Kind::Stall { duration: 12.0 }, 0, Trigger::Position(4.9))],
@@ -207,7 +207,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
             uni,
         ),
         (
-            sch.clone(),
+            sch.boxed_copy(),
             FaultScript::none(),
             config,
             SimParams {
@@ -222,7 +222,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
             uni,
         ),
         (
-            sch.clone(),
+            sch.boxed_copy(),
             script(
                 "delay",
                 vec![(Kind::Delay { seconds: 0.05 }, 0, Trigger::Time(0.0))],
@@ -231,7 +231,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
             uni,
         ),
         (
-            sch.clone(),
+            sch.boxed_copy(),
             script(
                 "dropout",
                 vec![(Kind::Dropout { duration: 0.5 }, 0, Trigger::Time(1.0))],
@@ -240,7 +240,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
             uni,
         ),
         (
-            sch.clone(),
+            sch.boxed_copy(),
             script(
                 "jump",
                 vec![(Kind::PoseJump { dx: 0.5, dy: 0.0 }, 0, Trigger::Time(1.0))],
@@ -249,7 +249,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
             uni,
         ),
         (
-            sch.clone(),
+            sch.boxed_copy(),
             script(
                 "disobey",
                 vec![

@@ -50,7 +50,7 @@ fn run(
 }
 
 fn executor(sch: &Schedule) -> Executor {
-    Executor::new(Box::new(sch.clone()), Config::default()).unwrap()
+    Executor::new(sch.boxed_copy(), Config::default()).unwrap()
 }
 
 #[test]

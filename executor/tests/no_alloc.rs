@@ -454,7 +454,7 @@ fn the_monitor_paths_allocate_nothing() {
         slack_horizon: 0.01,
         ..Config::default()
     };
-    let mut exec = Executor::new(sch.clone(), config).unwrap();
+    let mut exec = Executor::new(sch.boxed_copy(), config).unwrap();
     let period = exec.config().period_ns();
     let mut robots: Vec<SimRobot> = (0..2)
         .map(|i| SimRobot::new(i as u32, sch.paths[i].clone(), 1.0, SimParams::unicycle()))

@@ -45,8 +45,15 @@ fn bench(label: &str, s: &Schedule, runs: usize) {
 fn planned(sc: &Scenario) -> Box<Schedule> {
     let out = paracord_planner::plan(sc, &mut |_| {}).expect("the scenario plans");
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    let bytes = schedule_wire(&names, &out.space, &out.time_safety.plan, sc.dt).unwrap();
-    let mut s = Box::new(Schedule::new());
+    let bytes = schedule_wire(
+        &names,
+        &out.space,
+        &sc.accel_limits(),
+        &out.time_safety.profile,
+        sc.dt,
+    )
+    .unwrap();
+    let mut s = Schedule::boxed();
     s.decode_from(&bytes).expect("a planned schedule decodes");
     s
 }
@@ -58,6 +65,8 @@ fn worst_case(m: usize) -> Box<Schedule> {
         .map(|i| WireRobot {
             name: format!("R{i}").as_str().try_into().unwrap(),
             max_speed: 1.0,
+            max_accel: f64::INFINITY,
+            max_decel: f64::INFINITY,
             start: [0.0, i as f64 * (0.7 + 1e-7)],
             heading: 0.0,
             segments: heapless::Vec::from_slice(&[WireSegment::Line(1000.0)]).unwrap(),
@@ -70,10 +79,13 @@ fn worst_case(m: usize) -> Box<Schedule> {
             .unwrap(),
         })
         .collect();
-    let knots = [(0.0, 0.0), (1000.0, 1000.0)].map(|(t, s)| WireKnot {
+    let mut knots = [(0.0, 0.0), (1000.0, 1000.0)].map(|(t, s)| WireKnot {
         t,
         s: heapless::Vec::from_slice(&vec![s; m]).unwrap(),
+        v: heapless::Vec::new(),
+        a: heapless::Vec::new(),
     });
+    paracord_shared::wire::jump_velocities(&mut knots);
     let header = WireHeader {
         magic: MAGIC,
         version: VERSION,
@@ -88,7 +100,7 @@ fn worst_case(m: usize) -> Box<Schedule> {
     };
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = encode(&mut buf, &header, &robots, &knots).unwrap();
-    let mut s = Box::new(Schedule::new());
+    let mut s = Schedule::boxed();
     s.decode_from(&buf[..n]).unwrap();
     s
 }

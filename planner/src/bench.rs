@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::generate::{self, GenerateError, Layout};
 use crate::scenario::{Scenario, ScenarioError};
-use crate::verify::verify;
+use crate::verify::{verify, verify_profile};
 use crate::{meter, plan, plan_grid, Solution};
 
 /// The lattice reference at one period.
@@ -183,8 +183,10 @@ pub fn run(sc: &Scenario, samples: usize, seed: u64) -> Run {
             candidates: o.roadmap.stats.candidates,
             checked: o.roadmap.stats.checked,
             peak_bytes,
-            verified: verify(&o.space, &o.time_only.plan).is_ok()
-                && verify(&o.space, &o.time_safety.plan).is_ok(),
+            verified: [&o.time_only, &o.time_safety].iter().all(|s| {
+                verify(&o.space, &s.plan).is_ok()
+                    && verify_profile(&o.space, &s.profile, &sc.accel_limits()).is_ok()
+            }),
             lower_bound,
         },
         Err(e) => Run {

@@ -1,9 +1,11 @@
 //! Writes plans as `schedule.json` and `trajectory.csv`.
 //!
 //! The JSON carries everything a consumer needs to follow or re-check the plan: the
-//! robots (footprint polygon in the body frame, counter-clockwise, and the path as line
-//! and arc segments), the knots of the coordination path in time, and the metrics. No
-//! timing information is written, so the same scenario and seed give byte-identical files.
+//! robots (footprint polygon in the body frame, counter-clockwise, the path as line and
+//! arc segments, the top speed and the acceleration limits), the knots of the schedule in
+//! time (positions, and the velocities and constant accelerations until the next knot),
+//! and the metrics. No timing information is written, so the same scenario and seed give
+//! byte-identical files.
 
 use std::fmt::Write as _;
 use std::io;
@@ -14,8 +16,9 @@ use paracord_shared::path::{Path, Segment};
 use paracord_shared::safety::SafetyParams;
 use paracord_shared::wire::{Knot, Schedule, WireError};
 
+use crate::ramp::{Limits, Profile};
 use crate::scenario::Scenario;
-use crate::schedule::{Metrics, Plan};
+use crate::schedule::Metrics;
 use crate::schedule_file::{KnotEntry, PlannerEntry, RobotEntry, ScheduleFile, SegmentEntry};
 use crate::space::Space;
 
@@ -30,10 +33,10 @@ pub struct RoadmapSize {
     pub edges: usize,
 }
 
-/// The `schedule.json` text of a plan.
+/// The `schedule.json` text of a plan's profile.
 pub fn schedule_json(
     sc: &Scenario,
-    plan: &Plan,
+    profile: &Profile,
     metrics: &Metrics,
     objective: &str,
     mu: f64,
@@ -45,6 +48,8 @@ pub fn schedule_json(
         .map(|r| RobotEntry {
             name: r.name.clone(),
             max_speed: r.max_speed,
+            max_accel: r.max_accel,
+            max_decel: r.max_decel,
             path_length: r.path.length(),
             footprint: r.footprint.vertices().iter().map(|v| [v.x, v.y]).collect(),
             path: r
@@ -77,10 +82,16 @@ pub fn schedule_json(
                 .collect(),
         })
         .collect();
-    let knots = (0..plan.len())
+    let knots = (0..profile.len())
         .map(|k| KnotEntry {
-            t: plan.times[k],
-            s: plan.knot(k).to_vec(),
+            t: profile.times[k],
+            s: profile.knot(k).to_vec(),
+            v: Some(profile.velocity(k).to_vec()),
+            a: Some(
+                (0..profile.dim)
+                    .map(|i| profile.acceleration(k, i))
+                    .collect(),
+            ),
         })
         .collect();
     let p = &sc.params;
@@ -130,30 +141,26 @@ pub fn sample_times(makespan: f64, dt: f64) -> Vec<f64> {
     times
 }
 
-/// The `trajectory.csv` text: `t,robot,s,v,x,y,theta`, a row per robot every `dt` from 0
-/// up to and including the makespan. `v` is the signed speed along the path on the
-/// interval that starts at `t` (0 on the last row).
-pub fn trajectory_csv(sc: &Scenario, space: &Space, plan: &Plan, dt: f64) -> String {
-    let times = sample_times(plan.makespan(), dt);
+/// The `trajectory.csv` text: `t,robot,s,v,a,x,y,theta`, a row per robot every `dt` from
+/// 0 up to and including the makespan. `s`, `v` and `a` are the profile's position, signed
+/// speed along the path and acceleration at `t` (those leaving a knot at `t`; at rest on
+/// the last row).
+pub fn trajectory_csv(sc: &Scenario, space: &Space, profile: &Profile, dt: f64) -> String {
+    let times = sample_times(profile.makespan(), dt);
     let m = space.dim();
-    let mut states = vec![0.0; times.len() * m];
-    for (k, &t) in times.iter().enumerate() {
-        plan.state_at(t, &mut states[k * m..(k + 1) * m]);
-    }
-    let mut out = String::from("t,robot,s,v,x,y,theta\n");
-    for (k, &t) in times.iter().enumerate() {
+    let (mut s, mut v, mut a) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+    let mut out = String::from("t,robot,s,v,a,x,y,theta\n");
+    for &t in &times {
+        profile.state_at(t, &mut s);
+        profile.velocity_at(t, &mut v);
+        profile.acceleration_at(t, &mut a);
         for i in 0..m {
-            let s = states[k * m + i];
-            let v = if k + 1 < times.len() {
-                (states[(k + 1) * m + i] - s) / (times[k + 1] - t)
-            } else {
-                0.0
-            };
+            let (s, v, a) = (s[i], v[i], a[i]);
             let pose = space.paths[i].pose(s);
             let theta = angle_text(pose.heading);
             let _ = writeln!(
                 out,
-                "{t:.6},{},{s:.6},{v:.6},{:.6},{:.6},{theta}",
+                "{t:.6},{},{s:.6},{v:.6},{a:.6},{:.6},{:.6},{theta}",
                 sc.robots[i].name, pose.position.x, pose.position.y
             );
         }
@@ -190,47 +197,61 @@ pub struct WireParts<'a> {
     pub footprints: &'a [Footprint],
     /// Top speeds, m/s.
     pub max_speeds: &'a [f64],
+    /// Acceleration limits speeding up, m/s² (`f64::INFINITY`: none).
+    pub max_accels: &'a [f64],
+    /// Acceleration limits slowing down, m/s² (`f64::INFINITY`: none).
+    pub max_decels: &'a [f64],
     /// The safety potential's parameters.
     pub safety: SafetyParams,
     /// Clearance margin, m.
     pub margin: f64,
     /// Planner step, m.
     pub step: f64,
-    /// The knots.
-    pub plan: &'a Plan,
+    /// The schedule.
+    pub profile: &'a Profile,
     /// Trajectory period, s.
     pub dt: f64,
 }
 
 impl<'a> WireParts<'a> {
-    /// The parts of a plan in `space`.
-    pub fn of(names: &'a [String], space: &'a Space, plan: &'a Plan, dt: f64) -> Self {
+    /// The parts of a profile in `space` for robots with `limits`.
+    pub fn of(
+        names: &'a [String],
+        space: &'a Space,
+        limits: &'a Limits,
+        profile: &'a Profile,
+        dt: f64,
+    ) -> Self {
         WireParts {
             names,
             paths: &space.paths,
             footprints: &space.footprints,
             max_speeds: &space.max_speeds,
+            max_accels: &limits.accel,
+            max_decels: &limits.decel,
             safety: space.safety,
             margin: space.margin,
             step: space.step,
-            plan,
+            profile,
             dt,
         }
     }
 
     /// The schedule in the shared-memory types of `paracord_shared::wire`.
     pub fn schedule(&self) -> Result<Box<Schedule>, WireError> {
-        let m = self.plan.dim;
+        let m = self.profile.dim;
         let robots = [
             self.names.len(),
             self.paths.len(),
             self.footprints.len(),
             self.max_speeds.len(),
+            self.max_accels.len(),
+            self.max_decels.len(),
         ];
         if robots.iter().any(|&n| n != m) {
             return Err(WireError::RobotCount { found: m });
         }
-        let mut s = Box::new(Schedule::new());
+        let mut s = Schedule::boxed();
         s.dt = self.dt;
         s.safety = self.safety;
         s.margin = self.margin;
@@ -243,21 +264,29 @@ impl<'a> WireParts<'a> {
                 })?;
             s.names.push(name).map_err(full(m))?;
             s.max_speeds.push(self.max_speeds[i]).map_err(full(m))?;
+            s.max_accels.push(self.max_accels[i]).map_err(full(m))?;
+            s.max_decels.push(self.max_decels[i]).map_err(full(m))?;
             s.paths.push(self.paths[i].clone()).map_err(full(m))?;
             s.footprints
                 .push(self.footprints[i].clone())
                 .map_err(full(m))?;
         }
-        let plan = self.plan;
-        for k in 0..plan.len() {
+        let p = self.profile;
+        for k in 0..p.len() {
             let mut knot = Knot {
-                t: plan.times[k],
+                t: p.times[k],
                 s: [0.0; paracord_shared::MAX_ROBOTS],
+                v: [0.0; paracord_shared::MAX_ROBOTS],
+                a: [0.0; paracord_shared::MAX_ROBOTS],
             };
-            knot.s[..m].copy_from_slice(plan.knot(k));
+            knot.s[..m].copy_from_slice(p.knot(k));
+            knot.v[..m].copy_from_slice(p.velocity(k));
+            for i in 0..m {
+                knot.a[i] = p.acceleration(k, i);
+            }
             s.knots
                 .push(knot)
-                .map_err(|_| WireError::KnotCount { found: plan.len() })?;
+                .map_err(|_| WireError::KnotCount { found: p.len() })?;
         }
         Ok(s)
     }
@@ -278,12 +307,14 @@ fn full<T>(m: usize) -> impl FnOnce(T) -> WireError {
     move |_| WireError::RobotCount { found: m }
 }
 
-/// The bytes of a plan in `space` in the shared-memory encoding (see [`WireParts`]).
+/// The bytes of a profile in `space` for robots with `limits` in the shared-memory
+/// encoding (see [`WireParts`]).
 pub fn schedule_wire(
     names: &[String],
     space: &Space,
-    plan: &Plan,
+    limits: &Limits,
+    profile: &Profile,
     dt: f64,
 ) -> Result<Vec<u8>, WireError> {
-    WireParts::of(names, space, plan, dt).encode()
+    WireParts::of(names, space, limits, profile, dt).encode()
 }

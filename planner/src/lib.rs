@@ -18,10 +18,11 @@
 //!    the robots' paths and footprints)
 //! 2. [`space`] (the coordination space; its edge checks read the tables of [`pairs`])
 //! 3. [`schedule`], [`seed`]
-//! 4. [`roadmap`], [`grid`], [`verify`], [`schedule_file`] (the one definition of
-//!    `schedule.json`), [`ramp`] (acceleration-limited re-timing)
+//! 4. [`roadmap`], [`grid`], [`schedule_file`] (the one definition of `schedule.json`),
+//!    [`ramp`] (acceleration-limited re-timing)
 //! 5. [`search`], [`shortcut`], [`generate`], [`need`] (the memory estimate, from the sizes
-//!    of the tables, edges and roadmap)
+//!    of the tables, edges and roadmap), [`verify`] (the independent check of plans and of
+//!    their ramped profiles)
 //! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
 //!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
 //!    [`Space`] of a checked scenario, [`Space::new`])
@@ -72,8 +73,11 @@ use space::Space;
 pub struct Solution {
     /// The weight of the safety cost used in the search.
     pub mu: f64,
-    /// The timed coordination path.
+    /// The timed coordination path the search found (speeds that jump).
     pub plan: Plan,
+    /// What the robots follow: `plan` re-timed within the robots' acceleration limits
+    /// ([`ramp`]), or `plan` itself without limits.
+    pub profile: ramp::Profile,
     /// Its metrics.
     pub metrics: Metrics,
     /// Time spent in the search.
@@ -174,6 +178,7 @@ fn solve(
     adj: &Adjacency,
     mu: f64,
     seed: u64,
+    limits: &ramp::Limits,
     budget: &Budget,
 ) -> Option<Solution> {
     let t0 = Instant::now();
@@ -205,10 +210,11 @@ fn solve(
     let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
     let plan = Plan::timed(space, &states);
     let search_time = t0.elapsed();
-    let metrics = schedule::evaluate(space, &plan);
+    let (profile, metrics) = ramp::timed(space, &plan, limits, schedule::evaluate(space, &plan));
     Some(Solution {
         mu,
         plan,
+        profile,
         metrics,
         search_time,
         expanded: found.expanded,
@@ -267,9 +273,10 @@ pub fn plan_within(
     // The two searches run side by side and share the edge checks; an edge's check gives
     // the same result whichever search makes it, so the plans do not depend on the timing.
     progress("searching: time only and time + safety, side by side");
+    let limits = sc.accel_limits();
     let (time_only, time_safety) = rayon::join(
-        || solve(&space, &roadmap, &adj, 0.0, p.seed, budget),
-        || solve(&space, &roadmap, &adj, p.mu, p.seed, budget),
+        || solve(&space, &roadmap, &adj, 0.0, p.seed, &limits, budget),
+        || solve(&space, &roadmap, &adj, p.mu, p.seed, &limits, budget),
     );
     let (Some(time_only), Some(time_safety)) = (time_only, time_safety) else {
         return Err(no_path(&mut roadmap));
@@ -319,10 +326,16 @@ pub fn plan_grid(
         let t = Instant::now();
         let plan = grid::plan(&space, dt, mu, progress)?;
         let search_time = t.elapsed();
-        let metrics = schedule::evaluate(&space, &plan);
+        let (profile, metrics) = ramp::timed(
+            &space,
+            &plan,
+            &sc.accel_limits(),
+            schedule::evaluate(&space, &plan),
+        );
         Ok(Solution {
             mu,
             plan,
+            profile,
             metrics,
             search_time,
             expanded: points,

@@ -148,11 +148,11 @@ pub fn write_all(
         ),
     ];
     for (json, csv, objective, sol) in files {
-        let text = schedule_json(sc, &sol.plan, &sol.metrics, objective, sol.mu, size);
+        let text = schedule_json(sc, &sol.profile, &sol.metrics, objective, sol.mu, size);
         write(dir.join(json), &text)?;
         write(
             dir.join(csv),
-            &trajectory_csv(sc, &o.space, &sol.plan, sc.dt),
+            &trajectory_csv(sc, &o.space, &sol.profile, sc.dt),
         )?;
     }
     let path = dir.join("roadmap.json");

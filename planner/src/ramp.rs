@@ -33,7 +33,7 @@
 //! Between two knots of the resulting [`Profile`] every robot's acceleration is constant;
 //! at every knot its velocity is continuous when it has a limit.
 
-use crate::schedule::Plan;
+use crate::schedule::{Metrics, Plan};
 use crate::space::Space;
 
 /// Tries of slowing a corner's legs before the fleet stops at it instead.
@@ -72,15 +72,10 @@ impl Limits {
             .all(|a| a.is_infinite())
     }
 
-    /// The limit robot `i` is held to when its velocity changes from `from` to `to`.
+    /// The limit robot `i` is held to when its velocity changes from `from` to `to` (as
+    /// the schedule checker has it, [`paracord_shared::check::limit_of`]).
     pub fn of(&self, i: usize, from: f64, to: f64) -> f64 {
-        if from * to < 0.0 {
-            self.accel[i].min(self.decel[i])
-        } else if to.abs() >= from.abs() {
-            self.accel[i]
-        } else {
-            self.decel[i]
-        }
+        paracord_shared::check::limit_of(self.accel[i], self.decel[i], from, to)
     }
 }
 
@@ -165,6 +160,18 @@ impl Profile {
             Some((k, tau)) => {
                 for (i, o) in out.iter_mut().enumerate().take(self.dim) {
                     *o = self.velocity(k)[i] + self.acceleration(k, i) * tau;
+                }
+            }
+        }
+    }
+
+    /// The accelerations at time `t` (zero after the end), written into `out`.
+    pub fn acceleration_at(&self, t: f64, out: &mut [f64]) {
+        match self.interval(t) {
+            None => out.iter_mut().for_each(|o| *o = 0.0),
+            Some((k, _)) => {
+                for (i, o) in out.iter_mut().enumerate().take(self.dim) {
+                    *o = self.acceleration(k, i);
                 }
             }
         }
@@ -564,6 +571,52 @@ pub fn ramp(space: &Space, plan: &Plan, limits: &Limits) -> Profile {
         x.iter_mut().for_each(|x| *x = 0.0);
     }
     profile(&l, &x)
+}
+
+/// The profile that the robots follow for `plan` (the plan itself, as a profile, without
+/// limits) and the plan's metrics for it: the makespan and the clearance of the profile,
+/// the jump plan's makespan kept beside them.
+pub fn timed(space: &Space, plan: &Plan, limits: &Limits, metrics: Metrics) -> (Profile, Metrics) {
+    if limits.is_none() {
+        return (Profile::of_plan(plan), metrics);
+    }
+    let p = ramp(space, plan, limits);
+    let m = Metrics {
+        makespan: p.makespan(),
+        jump_makespan: plan.makespan(),
+        min_clearance: min_clearance(space, &p),
+        ..metrics
+    };
+    (p, m)
+}
+
+/// The smallest clearance between two exact footprints along `p`, sampled where the
+/// fastest robot has moved a tenth of the planner's step (as the plan's metrics are).
+pub fn min_clearance(space: &Space, p: &Profile) -> f64 {
+    let fleet = space.fleet();
+    let mut s = vec![0.0; p.dim];
+    let mut best = f64::INFINITY;
+    for k in 0..p.len() {
+        let Some(&next) = p.times.get(k + 1) else {
+            best = best.min(fleet.closest(p.knot(k)).clearance);
+            break;
+        };
+        let dt = next - p.times[k];
+        let fastest = (0..p.dim)
+            .map(|i| {
+                let v = p.velocity(k)[i];
+                v.abs().max((v + p.acceleration(k, i) * dt).abs())
+            })
+            .fold(0.0, f64::max);
+        let n = ((fastest * dt) / (CHECK_FRACTION * space.step))
+            .ceil()
+            .max(1.0) as usize;
+        for j in 0..n {
+            p.state_at(p.times[k] + dt * j as f64 / n as f64, &mut s);
+            best = best.min(fleet.closest(&s).clearance);
+        }
+    }
+    best
 }
 
 /// The least time robot `i` alone needs to drive `length` from rest to rest at top speed

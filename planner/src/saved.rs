@@ -13,9 +13,12 @@ use paracord_shared::wire::WireError;
 use serde::{Deserialize, Serialize};
 
 use crate::export::WireParts;
+use crate::ramp::{Limits, Profile};
 use crate::roadmap::Roadmap;
-use crate::schedule::{Metrics, Plan};
-use crate::schedule_file::{ScheduleFile as File, SegmentEntry, FORMAT, FORMAT_VERSION};
+use crate::schedule::Metrics;
+use crate::schedule_file::{
+    ScheduleFile as File, SegmentEntry, FORMAT, FORMAT_VERSION, OLDEST_VERSION,
+};
 use crate::space::Space;
 
 /// Why a saved file could not be read: the file and what is wrong with it.
@@ -88,7 +91,8 @@ impl fmt::Display for ReadErrorKind {
             ReadErrorKind::Json { what, .. } => write!(f, "not a paracord {what}"),
             ReadErrorKind::Format { format, version } => write!(
                 f,
-                "format {format} version {version} is not {FORMAT} version {FORMAT_VERSION}"
+                "format {format} version {version} is not {FORMAT} version {OLDEST_VERSION} to \
+                 {FORMAT_VERSION}"
             ),
             ReadErrorKind::Invalid(message) => f.write_str(message),
             ReadErrorKind::Path { robot, .. } | ReadErrorKind::Footprint { robot, .. } => {
@@ -276,10 +280,45 @@ fn check_bounds(f: &File) -> Result<(), String> {
     if f.knots.is_empty() {
         return Err("knots: a schedule has at least one knot".into());
     }
+    for (i, r) in f.robots.iter().enumerate() {
+        for (key, a) in [("max_accel", r.max_accel), ("max_decel", r.max_decel)] {
+            if f.version < 2 && a.is_some() {
+                return Err(format!(
+                    "robots[{i}].{key}: version 1 has no acceleration limits"
+                ));
+            }
+            if let Some(a) = a {
+                within(&format!("robots[{i}].{key}"), a, limits::ACCEL)?;
+            }
+        }
+    }
     for (k, knot) in f.knots.iter().enumerate() {
         within(&format!("knots[{k}].t"), knot.t, limits::MAKESPAN)?;
         if knot.s.len() != n {
             return Err(format!("knots[{k}].s: every knot must have {n} positions"));
+        }
+        for (key, values) in [("v", &knot.v), ("a", &knot.a)] {
+            match values {
+                Some(_) if f.version < 2 => {
+                    return Err(format!(
+                        "knots[{k}].{key}: version 1 knots have only t and s"
+                    ))
+                }
+                None if f.version >= 2 => {
+                    return Err(format!(
+                        "knots[{k}].{key}: missing (version 2 knots have t, s, v and a)"
+                    ))
+                }
+                Some(x) if x.len() != n => {
+                    return Err(format!("knots[{k}].{key}: every knot must have {n} values"))
+                }
+                Some(x) => {
+                    if let Some(i) = x.iter().position(|x| !x.is_finite()) {
+                        return Err(format!("knots[{k}].{key}[{i}]: must be a finite number"));
+                    }
+                }
+                None => {}
+            }
         }
         for (i, (&s, r)) in knot.s.iter().zip(&f.robots).enumerate() {
             // On the path, give or take a rounding.
@@ -306,9 +345,11 @@ pub struct Saved {
     pub names: Vec<String>,
     /// The coordination space rebuilt from the file.
     pub space: Space,
-    /// The plan.
-    pub plan: Plan,
-    /// The metrics as written.
+    /// The schedule (a version 1 file's knots at constant speeds between them).
+    pub profile: Profile,
+    /// The robots' acceleration limits (`f64::INFINITY`: none).
+    pub limits: Limits,
+    /// The metrics as written (a version 1 file's `jump_makespan` is its makespan).
     pub metrics: Metrics,
     /// `time+safety` or `time-only`.
     pub objective: String,
@@ -374,7 +415,8 @@ struct Parsed {
     paths: Vec<Path>,
     footprints: Vec<Footprint>,
     safety: SafetyParams,
-    plan: Plan,
+    profile: Profile,
+    limits: Limits,
 }
 
 impl Parsed {
@@ -397,7 +439,7 @@ fn parse(text: &str, file: &FsPath) -> Result<Parsed, ReadError> {
             source,
         })
     })?;
-    if f.format != FORMAT || f.version != FORMAT_VERSION {
+    if f.format != FORMAT || !(OLDEST_VERSION..=FORMAT_VERSION).contains(&f.version) {
         return Err(err(ReadErrorKind::Format {
             format: f.format,
             version: f.version,
@@ -447,10 +489,34 @@ fn parse(text: &str, file: &FsPath) -> Result<Parsed, ReadError> {
             "every knot must have {m} positions"
         ))));
     }
-    let plan = Plan {
-        dim: m,
-        times: f.knots.iter().map(|k| k.t).collect(),
-        states: f.knots.iter().flat_map(|k| k.s.iter().copied()).collect(),
+    let times: Vec<f64> = f.knots.iter().map(|k| k.t).collect();
+    let states: Vec<f64> = f.knots.iter().flat_map(|k| k.s.iter().copied()).collect();
+    let profile = if f.version < 2 {
+        Profile::of_plan(&crate::schedule::Plan {
+            dim: m,
+            times,
+            states,
+        })
+    } else {
+        // Checked above: version 2 knots have both lists.
+        let all = |pick: fn(&crate::schedule_file::KnotEntry) -> &Option<Vec<f64>>| {
+            f.knots
+                .iter()
+                .flat_map(|k| pick(k).iter().flatten().copied())
+                .collect()
+        };
+        Profile {
+            dim: m,
+            times,
+            states,
+            velocities: all(|k| &k.v),
+            accelerations: all(|k| &k.a),
+        }
+    };
+    let inf = |a: Option<f64>| a.unwrap_or(f64::INFINITY);
+    let limits = Limits {
+        accel: f.robots.iter().map(|r| inf(r.max_accel)).collect(),
+        decel: f.robots.iter().map(|r| inf(r.max_decel)).collect(),
     };
     Ok(Parsed {
         names: f.robots.iter().map(|r| r.name.clone()).collect(),
@@ -458,7 +524,8 @@ fn parse(text: &str, file: &FsPath) -> Result<Parsed, ReadError> {
         paths,
         footprints,
         safety,
-        plan,
+        profile,
+        limits,
     })
 }
 
@@ -467,7 +534,10 @@ fn parse(text: &str, file: &FsPath) -> Result<Parsed, ReadError> {
 pub fn parse_schedule(text: &str, file: &FsPath) -> Result<Saved, ReadError> {
     let p = parse(text, file)?;
     let max_speeds = p.max_speeds();
-    let f = p.file;
+    let mut f = p.file;
+    if f.metrics.jump_makespan.is_nan() {
+        f.metrics.jump_makespan = f.metrics.makespan;
+    }
     let space = Space::from_parts(
         p.paths,
         p.footprints,
@@ -481,7 +551,8 @@ pub fn parse_schedule(text: &str, file: &FsPath) -> Result<Saved, ReadError> {
         dt: f.dt,
         names: p.names,
         space,
-        plan: p.plan,
+        profile: p.profile,
+        limits: p.limits,
         metrics: f.metrics,
         objective: f.objective,
         mu: f.mu,
@@ -499,10 +570,12 @@ pub fn parse_wire(text: &str, file: &FsPath) -> Result<Vec<u8>, ReadError> {
         paths: &p.paths,
         footprints: &p.footprints,
         max_speeds: &max_speeds,
+        max_accels: &p.limits.accel,
+        max_decels: &p.limits.decel,
         safety: p.safety,
         margin: p.file.planner.margin,
         step: p.file.planner.step,
-        plan: &p.plan,
+        profile: &p.profile,
         dt: p.file.dt,
     }
     .encode()

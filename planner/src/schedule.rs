@@ -95,8 +95,12 @@ impl Plan {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Metrics {
-    /// Time until the last robot arrives, s.
+    /// Time until the last robot arrives (at rest, with acceleration limits), s.
     pub makespan: f64,
+    /// The makespan of the plan that the search found, at speeds that jump (equal to
+    /// `makespan` without acceleration limits), s.
+    #[serde(default = "unknown")]
+    pub jump_makespan: f64,
     /// `sum L_m` over the legs (eq. 17), s.
     pub motion_cost: f64,
     /// `sum L_s` over the legs (eq. 14 without the weight mu).
@@ -107,10 +111,16 @@ pub struct Metrics {
     pub min_clearance: f64,
 }
 
+/// A value a `schedule.json` of version 1 does not have (NaN; the reader fills it in).
+fn unknown() -> f64 {
+    f64::NAN
+}
+
 /// Evaluates a plan at the planner's check points, and its clearance ten times finer.
 pub fn evaluate(space: &Space, plan: &Plan) -> Metrics {
     let mut m = Metrics {
         makespan: plan.makespan(),
+        jump_makespan: plan.makespan(),
         motion_cost: 0.0,
         safety_cost: 0.0,
         max_potential: if plan.is_empty() {

@@ -9,8 +9,13 @@ use crate::schedule::Metrics;
 
 /// Name of the format in `schedule.json`.
 pub const FORMAT: &str = "paracord-schedule";
-/// Version of the format in `schedule.json`.
-pub const FORMAT_VERSION: u32 = 1;
+/// Version of the format in `schedule.json`. Version 2 added each knot's velocities `v`
+/// and accelerations `a` (the schedule is piecewise quadratic in time) and each robot's
+/// `max_accel` and `max_decel` (`null` without limits); version 1 files are still read, as
+/// schedules that jump between their knots.
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest version still read.
+pub const OLDEST_VERSION: u32 = 1;
 
 /// A whole `schedule.json`, in the order its keys are written.
 #[derive(Serialize, Deserialize)]
@@ -34,6 +39,12 @@ pub(crate) struct ScheduleFile {
 pub(crate) struct RobotEntry {
     pub name: String,
     pub max_speed: f64,
+    /// Absent in version 1; `null` without a limit.
+    #[serde(default)]
+    pub max_accel: Option<f64>,
+    /// Absent in version 1; `null` without a limit.
+    #[serde(default)]
+    pub max_decel: Option<f64>,
     pub path_length: f64,
     pub footprint: Vec<[f64; 2]>,
     pub path: Vec<SegmentEntry>,
@@ -56,12 +67,19 @@ pub(crate) enum SegmentEntry {
     },
 }
 
-/// A knot of the coordination path: time and every robot's path position.
+/// A knot of the schedule: time, every robot's path position, and its velocity and
+/// (constant) acceleration until the next knot.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct KnotEntry {
     pub t: f64,
     pub s: Vec<f64>,
+    /// Absent in version 1 (the velocity to the next knot, constant).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v: Option<Vec<f64>>,
+    /// Absent in version 1 (zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a: Option<Vec<f64>>,
 }
 
 /// How the plan was made: the planner's parameters and the roadmap's size.

@@ -6,6 +6,7 @@
 
 use std::fmt;
 
+use crate::ramp::{Limits, Profile};
 use crate::schedule::Plan;
 use crate::space::Space;
 
@@ -58,6 +59,36 @@ pub enum VerifyError {
         /// The largest fraction of its top speed any robot drives at.
         best: f64,
     },
+    /// A robot's piece of a profile does not arrive where the next knot has it, or (with
+    /// a limit) at the speed that leaves it, or a limited robot does not start at rest, or
+    /// a robot does not end at rest.
+    Discontinuous {
+        /// The robot's index.
+        robot: usize,
+        /// The knot.
+        knot: usize,
+        /// What differs: `position`, `speed`, `start` or `end`.
+        what: &'static str,
+        /// By how much (m or m/s).
+        by: f64,
+    },
+    /// A robot accelerates beyond its limit on a piece of a profile.
+    TooSharp {
+        /// The robot's index.
+        robot: usize,
+        /// The piece (from knot `piece` to `piece + 1`).
+        piece: usize,
+        /// Its acceleration, m/s².
+        a: f64,
+        /// The limit that applies, m/s².
+        limit: f64,
+    },
+    /// On a piece of a profile no robot is at its top speed or at one of its acceleration
+    /// limits (the piece could be shorter).
+    NoneAtALimit {
+        /// The piece (from knot `piece` to `piece + 1`).
+        piece: usize,
+    },
     /// Two robots come closer than the margin.
     Clearance {
         /// Their clearance, m.
@@ -93,6 +124,25 @@ impl fmt::Display for VerifyError {
             VerifyError::NoneAtTopSpeed { leg, best } => {
                 write!(f, "no robot at top speed on leg {leg} (best {best})")
             }
+            VerifyError::Discontinuous {
+                robot,
+                knot,
+                what,
+                by,
+            } => write!(f, "robot {robot}'s {what} differs by {by} at knot {knot}"),
+            VerifyError::TooSharp {
+                robot,
+                piece,
+                a,
+                limit,
+            } => write!(
+                f,
+                "robot {robot} accelerates at {a} m/s² on piece {piece}, beyond {limit}"
+            ),
+            VerifyError::NoneAtALimit { piece } => write!(
+                f,
+                "on piece {piece} no robot is at its top speed or at an acceleration limit"
+            ),
             VerifyError::Clearance {
                 clearance,
                 margin,
@@ -165,6 +215,137 @@ pub fn verify(space: &Space, plan: &Plan) -> Result<(), VerifyError> {
             let f = j as f64 / n as f64;
             for i in 0..m {
                 x[i] = a[i] + (b[i] - a[i]) * f;
+            }
+            let c = fleet.closest(&x);
+            if c.clearance < space.margin - TOL {
+                return Err(VerifyError::Clearance {
+                    clearance: c.clearance,
+                    margin: space.margin,
+                    state: x,
+                    pair: c.pair,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Tolerance of a profile's continuity, m and m/s.
+const CONTINUITY: f64 = 1e-9;
+
+/// Re-checks a profile (what the robots follow) against `limits` and returns the first
+/// violated property: it starts at the start state and ends at the goal, at rest (a limited
+/// robot also starts at rest); every piece arrives at the next knot's position and, for a
+/// limited robot, at the speed that leaves it; no robot reverses or exceeds its top speed;
+/// accelerations keep the limits (the acceleration limit speeding up, the deceleration
+/// limit slowing down); on every piece some robot is at its top speed or accelerates or
+/// brakes at its limit; and every pair keeps the margin (exact footprints) at points where
+/// the fastest robot has moved `step / 10`, along the curve.
+pub fn verify_profile(space: &Space, p: &Profile, limits: &Limits) -> Result<(), VerifyError> {
+    let m = space.dim();
+    let n = p.len();
+    let (first, last) = (p.knot(0), p.knot(n - 1));
+    for i in 0..m {
+        if first[i].abs() > TOL {
+            return Err(VerifyError::Start {
+                robot: i,
+                s: first[i],
+            });
+        }
+        if (last[i] - space.lengths[i]).abs() > TOL {
+            return Err(VerifyError::End {
+                robot: i,
+                s: last[i],
+                length: space.lengths[i],
+            });
+        }
+        let limited = limits.accel[i].is_finite() || limits.decel[i].is_finite();
+        let (v0, end) = (p.velocity(0)[i], p.velocity(n - 1)[i]);
+        if limited && v0 != 0.0 {
+            return Err(VerifyError::Discontinuous {
+                robot: i,
+                knot: 0,
+                what: "start",
+                by: v0,
+            });
+        }
+        if end != 0.0 {
+            return Err(VerifyError::Discontinuous {
+                robot: i,
+                knot: n - 1,
+                what: "end",
+                by: end,
+            });
+        }
+    }
+    let fleet = space.fleet();
+    let fine = space.step / 10.0;
+    let mut x = vec![0.0; m];
+    for k in 0..n - 1 {
+        let dt = p.times[k + 1] - p.times[k];
+        let mut at_limit = false;
+        let mut fastest = 0.0f64;
+        for i in 0..m {
+            let (v0, a) = (p.velocity(k)[i], p.acceleration(k, i));
+            let v1 = v0 + a * dt;
+            let arrives = p.knot(k)[i] + v0 * dt + 0.5 * a * dt * dt;
+            let off = arrives - p.knot(k + 1)[i];
+            if off.abs() > CONTINUITY * space.lengths[i].max(1.0) {
+                return Err(VerifyError::Discontinuous {
+                    robot: i,
+                    knot: k + 1,
+                    what: "position",
+                    by: off,
+                });
+            }
+            let limited = limits.accel[i].is_finite() || limits.decel[i].is_finite();
+            let jump = v1 - p.velocity(k + 1)[i];
+            if limited && jump.abs() > 1e-6 {
+                return Err(VerifyError::Discontinuous {
+                    robot: i,
+                    knot: k + 1,
+                    what: "speed",
+                    by: jump,
+                });
+            }
+            for v in [v0, v1] {
+                if v < -TOL {
+                    return Err(VerifyError::Backwards {
+                        robot: i,
+                        leg: k,
+                        v,
+                    });
+                }
+                if v.abs() > space.max_speeds[i] * (1.0 + 1e-9) {
+                    return Err(VerifyError::TooFast {
+                        robot: i,
+                        leg: k,
+                        v,
+                        max_speed: space.max_speeds[i],
+                    });
+                }
+            }
+            let limit = limits.of(i, v0, v1);
+            if a.abs() > limit * (1.0 + 1e-9) + TOL {
+                return Err(VerifyError::TooSharp {
+                    robot: i,
+                    piece: k,
+                    a,
+                    limit,
+                });
+            }
+            let top = a == 0.0 && v0.abs() >= space.max_speeds[i] * (1.0 - 1e-9);
+            at_limit |= top || (a != 0.0 && a.abs() >= limit * (1.0 - 1e-6));
+            fastest = fastest.max(v0.abs()).max(v1.abs());
+        }
+        if !at_limit {
+            return Err(VerifyError::NoneAtALimit { piece: k });
+        }
+        let pieces = ((fastest * dt) / fine).ceil().max(1.0) as usize;
+        for j in 0..=pieces {
+            p.state_at(p.times[k] + dt * j as f64 / pieces as f64, &mut x);
+            if j == pieces {
+                x.copy_from_slice(p.knot(k + 1));
             }
             let c = fleet.closest(&x);
             if c.clearance < space.margin - TOL {

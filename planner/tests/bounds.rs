@@ -77,7 +77,7 @@ fn planned() -> serde_json::Value {
     };
     let text = paracord_planner::export::schedule_json(
         &sc,
-        &o.time_safety.plan,
+        &o.time_safety.profile,
         &o.time_safety.metrics,
         "time+safety",
         o.time_safety.mu,
@@ -114,7 +114,7 @@ fn schedule_json_unknown_keys_and_values_out_of_range_are_refused() {
         ("segment", |v| {
             v["robots"][0]["path"][0]["colour"] = 1.into()
         }),
-        ("knot", |v| v["knots"][0]["v"] = 1.into()),
+        ("knot", |v| v["knots"][0]["w"] = 1.into()),
         ("planner", |v| v["planner"]["speed"] = 1.into()),
         ("metrics", |v| v["metrics"]["extra"] = 1.into()),
         ("margin misspelt", |v| {
@@ -142,7 +142,25 @@ fn schedule_json_unknown_keys_and_values_out_of_range_are_refused() {
             "{what}: {e}"
         );
     }
-    let out_of_range: [(&str, Edit); 13] = [
+    let out_of_range: [(&str, Edit); 19] = [
+        ("robots[0].max_accel", |v| {
+            v["robots"][0]["max_accel"] = 0.0.into()
+        }),
+        ("robots[1].max_decel", |v| {
+            v["robots"][1]["max_decel"] = (-1.0).into()
+        }),
+        ("robots[1].max_decel", |v| {
+            v["robots"][1]["max_decel"] = 1e9.into()
+        }),
+        ("knots[2].a: missing", |v| {
+            v["knots"][2].as_object_mut().unwrap().remove("a");
+        }),
+        ("knots[0].v: every knot must have 2 values", |v| {
+            v["knots"][0]["v"] = serde_json::json!([0.0]);
+        }),
+        ("knots[0].v: version 1 knots have only t and s", |v| {
+            v["version"] = 1.into();
+        }),
         ("dt", |v| v["dt"] = 1e-308.into()),
         ("mu", |v| v["mu"] = (-1.0).into()),
         ("planner.u_max", |v| v["planner"]["u_max"] = 1e308.into()),
@@ -174,6 +192,47 @@ fn schedule_json_unknown_keys_and_values_out_of_range_are_refused() {
         assert!(matches!(kind, ReadErrorKind::Invalid(_)), "{key}: {e}");
         assert!(e.contains(key), "{key}: {e}");
     }
+}
+
+/// A `schedule.json` of version 1 (knots of `t` and `s` only, no limits) still reads, as a
+/// schedule that jumps between its knots; a version 3 is refused naming the versions read.
+#[test]
+fn schedule_json_of_version_1_reads_as_a_plan_that_jumps() {
+    let good = planned();
+    let v2 = read(&good).unwrap();
+    let mut v1 = good.clone();
+    v1["version"] = 1.into();
+    for r in v1["robots"].as_array_mut().unwrap() {
+        let r = r.as_object_mut().unwrap();
+        r.remove("max_accel");
+        r.remove("max_decel");
+    }
+    for k in v1["knots"].as_array_mut().unwrap() {
+        let k = k.as_object_mut().unwrap();
+        k.remove("v");
+        k.remove("a");
+    }
+    v1["metrics"]
+        .as_object_mut()
+        .unwrap()
+        .remove("jump_makespan");
+    let old = read(&v1).expect("version 1 reads");
+    // The paper experiment has no limits: version 2 is that plan, with its velocities.
+    assert_eq!(old.profile.times, v2.profile.times);
+    assert_eq!(old.profile.states, v2.profile.states);
+    for (a, b) in old.profile.velocities.iter().zip(&v2.profile.velocities) {
+        assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+    assert!(old.profile.accelerations.iter().all(|&a| a == 0.0));
+    assert_eq!(old.metrics.jump_makespan, old.metrics.makespan);
+    let mut v3 = good.clone();
+    v3["version"] = 3.into();
+    let (kind, e) = read(&v3).expect_err("version 3");
+    assert!(matches!(kind, ReadErrorKind::Format { .. }), "{e}");
+    assert!(
+        e.contains("version 3 is not paracord-schedule version 1 to 2"),
+        "{e}"
+    );
 }
 
 /// Byte ranges of the numbers in TOML text outside comments and strings.

@@ -144,7 +144,7 @@ fn random_byte_flips_and_field_perturbations_never_panic() {
     let mut checked = 0;
     for name in ["paper-experiment", "warehouse-eight"] {
         let good = good(name);
-        let mut s = Box::new(Schedule::new());
+        let mut s = Schedule::boxed();
         // Byte flips with the checksum made right again, so that they reach the decoder's
         // structure and the checker.
         for _ in 0..3000 {

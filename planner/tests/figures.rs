@@ -43,7 +43,7 @@ fn collision_pixels_match_the_planner_and_plans_avoid_them() {
         ("schedule.json", &out.time_safety, "time+safety"),
         ("schedule-time-only.json", &out.time_only, "time-only"),
     ] {
-        let text = schedule_json(&sc, &sol.plan, &sol.metrics, objective, sol.mu, size);
+        let text = schedule_json(&sc, &sol.profile, &sol.metrics, objective, sol.mu, size);
         std::fs::write(dir.path().join(name), text).unwrap();
     }
     let safe = read_schedule(&dir.path().join("schedule.json")).unwrap();

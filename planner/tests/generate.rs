@@ -73,8 +73,10 @@ fn generated_scenarios_plan_and_verify_up_to_32_robots() {
                 verify(&out.space, &sol.plan)
                     .unwrap_or_else(|e| panic!("{} with {m} robots: {e}", layout.name()));
                 // The schedule checker of publish and paracord-exec accepts it too.
-                let bytes = schedule_wire(&names, &out.space, &sol.plan, sc.dt).unwrap();
-                let mut s = Box::new(Schedule::new());
+                let bytes =
+                    schedule_wire(&names, &out.space, &sc.accel_limits(), &sol.profile, sc.dt)
+                        .unwrap();
+                let mut s = Schedule::boxed();
                 s.decode_from(&bytes).unwrap();
                 let checked = check(&s).unwrap_or_else(|e| {
                     panic!(

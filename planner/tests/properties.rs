@@ -1,6 +1,8 @@
 //! Properties every plan must have, over random scenarios (proptest): collision-free when
 //! re-checked ten times finer than `step`, speed limits kept, a robot at top speed on
-//! every leg, no robot moving backwards, from the start state to the goal state; and the
+//! every leg, no robot moving backwards, from the start state to the goal state; with
+//! acceleration limits (on some robots, or none), the same for the ramped profile, which
+//! keeps the limits and has a robot at its top speed or at a limit on every piece; and the
 //! same seed giving the same bytes.
 
 #![allow(clippy::needless_range_loop)] // index loops over robots read clearer in checks
@@ -8,6 +10,7 @@
 use std::path::Path as FsPath;
 
 use paracord_planner::export::{schedule_json, RoadmapSize};
+use paracord_planner::ramp::Profile;
 use paracord_planner::scenario::Scenario;
 use paracord_planner::schedule::Plan;
 use paracord_planner::space::Space;
@@ -15,7 +18,7 @@ use proptest::prelude::*;
 
 const TOL: f64 = 1e-9;
 
-use paracord_planner::verify::{verify, VerifyError};
+use paracord_planner::verify::{verify, verify_profile, VerifyError};
 
 fn footprint_toml(kind: u8, a: f64, b: f64) -> String {
     match kind {
@@ -40,6 +43,9 @@ struct RobotGen {
     speed: f64,
     kind: u8,
     size: (f64, f64),
+    /// Seconds to top speed and the braking limit's share of the acceleration limit, or no
+    /// limits.
+    ramp: Option<(f64, f64)>,
 }
 
 fn robot_gen() -> impl Strategy<Value = RobotGen> {
@@ -51,16 +57,20 @@ fn robot_gen() -> impl Strategy<Value = RobotGen> {
         0.2..2.0f64,
         0u8..3,
         (0.3..1.0f64, 0.3..1.0f64),
+        proptest::option::of((0.1..6.0f64, 0.3..3.0f64)),
     )
-        .prop_map(|(start, mid, end, turning, speed, kind, size)| RobotGen {
-            start,
-            mid,
-            end,
-            turning,
-            speed,
-            kind,
-            size,
-        })
+        .prop_map(
+            |(start, mid, end, turning, speed, kind, size, ramp)| RobotGen {
+                start,
+                mid,
+                end,
+                turning,
+                speed,
+                kind,
+                size,
+                ramp,
+            },
+        )
 }
 
 fn scenario_toml(robots: &[RobotGen], seed: u64, allow_reverse: bool) -> String {
@@ -84,16 +94,24 @@ fn scenario_toml(robots: &[RobotGen], seed: u64, allow_reverse: bool) -> String 
             r.speed,
             footprint_toml(r.kind, r.size.0, r.size.1)
         ));
+        if let Some((seconds, share)) = r.ramp {
+            let accel = r.speed / seconds;
+            t.push_str(&format!(
+                "max_accel = {accel}\nmax_decel = {}\n",
+                accel * share
+            ));
+        }
     }
     t
 }
 
 /// The schedule checker of `paracord publish` and `paracord-exec` on the plan's bytes.
-fn checked(sc: &Scenario, space: &Space, plan: &Plan) -> Result<(), String> {
+fn checked(sc: &Scenario, space: &Space, profile: &Profile) -> Result<(), String> {
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    let bytes = paracord_planner::export::schedule_wire(&names, space, plan, sc.dt)
+    let limits = sc.accel_limits();
+    let bytes = paracord_planner::export::schedule_wire(&names, space, &limits, profile, sc.dt)
         .map_err(|e| e.to_string())?;
-    let mut s = Box::new(paracord_shared::wire::Schedule::new());
+    let mut s = paracord_shared::wire::Schedule::boxed();
     s.decode_from(&bytes).map_err(|e| e.to_string())?;
     paracord_shared::check::check(&s)
         .map(|_| ())
@@ -117,15 +135,20 @@ proptest! {
             if let Err(e) = verify(&outcome.space, &sol.plan) {
                 return Err(TestCaseError::fail(format!("{e}\nscenario:\n{text}")));
             }
-            if let Err(e) = checked(&sc, &outcome.space, &sol.plan) {
+            if let Err(e) = verify_profile(&outcome.space, &sol.profile, &sc.accel_limits()) {
+                return Err(TestCaseError::fail(format!("profile: {e}\nscenario:\n{text}")));
+            }
+            if let Err(e) = checked(&sc, &outcome.space, &sol.profile) {
                 return Err(TestCaseError::fail(format!("the checker refuses: {e}\nscenario:\n{text}")));
             }
             prop_assert!(sol.metrics.min_clearance >= sc.params.margin - TOL);
             prop_assert!(sol.metrics.max_potential <= sc.params.safety.u_max);
-            prop_assert!((sol.metrics.makespan - sol.plan.makespan()).abs() < TOL);
+            prop_assert!((sol.metrics.makespan - sol.profile.makespan()).abs() < TOL);
+            prop_assert!((sol.metrics.jump_makespan - sol.plan.makespan()).abs() < TOL);
+            prop_assert!(sol.metrics.makespan >= sol.metrics.jump_makespan - TOL);
         }
-        // Lower bound: no robot can finish faster than at top speed all the way.
-        let lower = outcome.space.lengths.iter().zip(&outcome.space.max_speeds).map(|(l, v)| l / v).fold(0.0, f64::max);
+        // Lower bound: no robot can finish faster than on its trapezoid alone.
+        let lower = paracord_planner::ramp::lower_bound(&outcome.space, &sc.accel_limits());
         prop_assert!(outcome.time_only.metrics.makespan >= lower - TOL);
         // The time-only plan is never slower than the time + safety plan.
         prop_assert!(outcome.time_only.metrics.makespan <= outcome.time_safety.metrics.makespan + TOL);
@@ -210,7 +233,7 @@ fn same_seed_same_bytes_other_seed_other_roadmap() {
         (
             schedule_json(
                 sc,
-                &o.time_safety.plan,
+                &o.time_safety.profile,
                 &o.time_safety.metrics,
                 "time+safety",
                 o.time_safety.mu,
@@ -252,7 +275,7 @@ fn reversing_allowed_still_keeps_every_property_but_direction() {
     assert!(out.time_safety.metrics.min_clearance >= sc.params.margin - TOL);
     // Backwards legs within the top speeds are legitimate: the checker accepts them.
     for sol in [&out.time_only, &out.time_safety] {
-        checked(&sc, &out.space, &sol.plan).unwrap();
+        checked(&sc, &out.space, &sol.profile).unwrap();
     }
 }
 
@@ -273,7 +296,7 @@ fn paper_scenarios_verify_over_samples_and_seeds() {
                 for sol in [&out.time_only, &out.time_safety] {
                     verify(&out.space, &sol.plan)
                         .unwrap_or_else(|e| panic!("{name}, n = {samples}, seed {seed}: {e}"));
-                    checked(&sc, &out.space, &sol.plan).unwrap_or_else(|e| {
+                    checked(&sc, &out.space, &sol.profile).unwrap_or_else(|e| {
                         panic!("{name}, n = {samples}, seed {seed}: the checker refuses: {e}")
                     });
                 }

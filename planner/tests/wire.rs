@@ -9,8 +9,8 @@ use std::path::Path as FsPath;
 use std::sync::OnceLock;
 
 use paracord_planner::export::schedule_wire;
+use paracord_planner::ramp::Profile;
 use paracord_planner::scenario::Scenario;
-use paracord_planner::schedule::Plan;
 use paracord_planner::space::Space;
 use paracord_shared::geometry::wrap_angle;
 use paracord_shared::wire::{
@@ -32,7 +32,7 @@ struct Planned {
     file: String,
     names: Vec<String>,
     space: Space,
-    plan: Plan,
+    profile: Profile,
     dt: f64,
     bytes: Vec<u8>,
 }
@@ -43,13 +43,13 @@ fn plan_file(file: &FsPath) -> Planned {
     let out = paracord_planner::plan(&sc, &mut |_| {})
         .unwrap_or_else(|_| panic!("{} has no plan with 300 samples", file.display()));
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    let plan = out.time_safety.plan;
-    let bytes = schedule_wire(&names, &out.space, &plan, sc.dt).unwrap();
+    let profile = out.time_safety.profile;
+    let bytes = schedule_wire(&names, &out.space, &sc.accel_limits(), &profile, sc.dt).unwrap();
     Planned {
         file: file.display().to_string(),
         names,
         space: out.space,
-        plan,
+        profile,
         dt: sc.dt,
         bytes,
     }
@@ -69,7 +69,7 @@ fn by_dim(dim: usize) -> &'static Planned {
 }
 
 fn decoded(bytes: &[u8]) -> Box<Schedule> {
-    let mut s = Box::new(Schedule::new());
+    let mut s = Schedule::boxed();
     s.decode_from(bytes).unwrap();
     s
 }
@@ -170,38 +170,40 @@ fn every_shipped_scenario_survives_the_round_trip() {
                 );
             }
         }
-        assert_eq!(s.knots.len(), p.plan.len(), "{f}");
-        for k in 0..p.plan.len() {
+        let q = &p.profile;
+        assert_eq!(s.knots.len(), q.len(), "{f}");
+        for k in 0..q.len() {
             let knot = &s.knots[k];
-            assert_eq!(knot.t, p.plan.times[k], "{f} knot {k}");
-            assert_eq!(&knot.s[..m], p.plan.knot(k), "{f} knot {k}");
-            assert!(knot.s[m..].iter().all(|&x| x == 0.0), "{f} knot {k}");
+            assert_eq!(knot.t, q.times[k], "{f} knot {k}");
+            assert_eq!(&knot.s[..m], q.knot(k), "{f} knot {k}");
+            assert_eq!(&knot.v[..m], q.velocity(k), "{f} knot {k}");
+            for i in 0..m {
+                assert_eq!(knot.a[i], q.acceleration(k, i), "{f} knot {k}");
+            }
+            for x in [&knot.s, &knot.v, &knot.a] {
+                assert!(x[m..].iter().all(|&x| x == 0.0), "{f} knot {k}");
+            }
         }
-        assert_eq!(s.makespan(), p.plan.makespan(), "{f}");
+        assert_eq!(s.makespan(), q.makespan(), "{f}");
         let (mut a, mut b) = (vec![0.0; m], vec![0.0; m]);
         for j in 0..200 {
-            let t = p.plan.makespan() * j as f64 / 199.0;
+            let t = q.makespan() * j as f64 / 199.0;
             s.state_at(t, &mut a);
-            p.plan.state_at(t, &mut b);
+            q.state_at(t, &mut b);
             for i in 0..m {
                 assert!((a[i] - b[i]).abs() < TOL, "{f} at t = {t}: {a:?} vs {b:?}");
             }
-        }
-        let mut v = vec![0.0; m];
-        for k in 0..p.plan.len() - 1 {
-            let (t0, t1) = (p.plan.times[k], p.plan.times[k + 1]);
-            s.velocity_at((t0 + t1) / 2.0, &mut v);
-            let (a, b) = (p.plan.knot(k), p.plan.knot(k + 1));
+            s.velocity_at(t, &mut a);
+            q.velocity_at(t, &mut b);
             for i in 0..m {
-                let want = (b[i] - a[i]) / (t1 - t0);
                 assert!(
-                    (v[i] - want).abs() < TOL,
-                    "{f} leg {k} robot {i}: v = {} vs {want}",
-                    v[i]
+                    (a[i] - b[i]).abs() < TOL,
+                    "{f} at t = {t}: v {a:?} vs {b:?}"
                 );
             }
         }
-        s.velocity_at(p.plan.makespan(), &mut v);
+        let mut v = vec![0.0; m];
+        s.velocity_at(q.makespan(), &mut v);
         assert!(v.iter().all(|&x| x == 0.0), "{f}: moving at the end");
     }
 }
@@ -222,10 +224,11 @@ fn the_schedule_json_gives_the_bytes_of_the_plan() {
             edges: out.roadmap.edges.len(),
         };
         for sol in [&out.time_only, &out.time_safety] {
-            let text = schedule_json(&sc, &sol.plan, &sol.metrics, "time-only", sol.mu, size);
+            let text = schedule_json(&sc, &sol.profile, &sol.metrics, "time-only", sol.mu, size);
             let offered =
                 paracord_planner::saved::parse_wire(&text, FsPath::new("schedule.json")).unwrap();
-            let planned = schedule_wire(&names, &out.space, &sol.plan, sc.dt).unwrap();
+            let limits = sc.accel_limits();
+            let planned = schedule_wire(&names, &out.space, &limits, &sol.profile, sc.dt).unwrap();
             assert!(offered == planned, "{}: the bytes differ", file.display());
         }
     }
@@ -234,7 +237,7 @@ fn the_schedule_json_gives_the_bytes_of_the_plan() {
 #[test]
 fn every_truncation_is_rejected_and_leaves_the_schedule_empty() {
     for p in planned() {
-        let mut s = Box::new(Schedule::new());
+        let mut s = Schedule::boxed();
         for len in 0..p.bytes.len() {
             s.decode_from(&p.bytes).unwrap();
             let what = format!("{} cut to {len} of {} bytes", p.file, p.bytes.len());
@@ -248,7 +251,7 @@ fn every_truncation_is_rejected_and_leaves_the_schedule_empty() {
 #[test]
 fn a_truncation_after_the_magic_is_reported_as_truncated() {
     for p in planned() {
-        let mut s = Box::new(Schedule::new());
+        let mut s = Schedule::boxed();
         for len in 4..p.bytes.len() {
             let r = s.decode_from(&p.bytes[..len]);
             assert_eq!(
@@ -302,10 +305,13 @@ fn the_checksum_is_the_standard_crc32() {
 fn a_changed_number_that_still_makes_sense_fails_the_checksum() {
     let good = &corruption_target().bytes;
     let body = good.len() - CHECKSUM_LEN;
-    // The last 8 bytes of the body are the last knot's last position (postcard writes an
-    // f64 as 8 little-endian bytes); its lowest byte changes it by about 1e-15 m.
+    // The body ends with the last knot's positions, velocities and accelerations, each a
+    // list of `m` f64 (postcard writes a length byte, then each as 8 little-endian bytes):
+    // the last position's lowest byte is `2 (8 m + 1) + 8` bytes before the end, and
+    // changes it by about 1e-15 m.
+    let m = decoded(good).dim();
     let mut bad = good.clone();
-    bad[body - 8] ^= 1;
+    bad[body - 2 * (8 * m + 1) - 8] ^= 1;
     let found = u32::from_le_bytes(good[body..].try_into().unwrap());
     let want = WireError::Checksum {
         found,
@@ -500,10 +506,10 @@ fn decoding_replaces_a_previous_schedule_completely() {
         assert_eq!(s.paths, fresh.paths);
         assert_eq!(s.footprints, fresh.footprints);
         assert_eq!(s.knots, fresh.knots);
-        assert_eq!(s.knots.len(), second.plan.len());
-        for k in 0..second.plan.len() {
-            assert_eq!(s.knots[k].t, second.plan.times[k]);
-            assert_eq!(&s.knots[k].s[..m], second.plan.knot(k));
+        assert_eq!(s.knots.len(), second.profile.len());
+        for k in 0..second.profile.len() {
+            assert_eq!(s.knots[k].t, second.profile.times[k]);
+            assert_eq!(&s.knots[k].s[..m], second.profile.knot(k));
             assert!(s.knots[k].s[m..].iter().all(|&x| x == 0.0));
         }
         assert_eq!(s.dt, fresh.dt);

@@ -15,6 +15,9 @@
 #![no_std]
 #![deny(missing_docs)]
 
+#[cfg(any(feature = "alloc", test))]
+extern crate alloc;
+
 pub mod check;
 pub mod fleet;
 pub mod footprint;

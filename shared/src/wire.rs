@@ -23,8 +23,10 @@ use crate::{MAX_FOOTPRINT_VERTICES, MAX_ROBOTS, MAX_SEGMENTS};
 /// First bytes of every encoded schedule.
 pub const MAGIC: [u8; 4] = *b"PCSC";
 /// Version of the encoding; a decoder takes only its own version. Version 2 added the
-/// checksum trailer.
-pub const VERSION: u16 = 2;
+/// checksum trailer; version 3 each knot's velocities and accelerations (the schedule is
+/// piecewise quadratic in time) and each robot's acceleration limits. The header's first
+/// fields (magic, version) stay where they are, so every version refuses every other.
+pub const VERSION: u16 = 3;
 /// Bytes of the checksum trailer.
 pub const CHECKSUM_LEN: usize = 4;
 /// Largest number of knots in a schedule.
@@ -34,7 +36,8 @@ pub const MAX_NAME: usize = 32;
 /// Largest encoded schedule, bytes (a bound for shared-memory slices).
 pub const MAX_ENCODED: usize = 64
     + MAX_ROBOTS * (MAX_NAME + 48 + MAX_SEGMENTS * 18 + MAX_FOOTPRINT_VERTICES * 16)
-    + MAX_KNOTS * (10 + 8 * (MAX_ROBOTS + 1))
+    + MAX_ROBOTS * 16
+    + MAX_KNOTS * (12 + 8 * (3 * MAX_ROBOTS + 1))
     + CHECKSUM_LEN;
 
 const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
@@ -97,6 +100,11 @@ pub struct WireRobot {
     pub name: heapless::String<MAX_NAME>,
     /// Top speed, m/s.
     pub max_speed: f64,
+    /// Acceleration limit when speeding up, m/s² (`f64::INFINITY`: none, the plan may
+    /// jump).
+    pub max_accel: f64,
+    /// Acceleration limit when slowing down, m/s² (`f64::INFINITY`: none).
+    pub max_decel: f64,
     /// Start of the path, m.
     pub start: [f64; 2],
     /// Heading at the start, rad.
@@ -107,13 +115,40 @@ pub struct WireRobot {
     pub footprint: heapless::Vec<[f64; 2], MAX_FOOTPRINT_VERTICES>,
 }
 
-/// One knot of the coordination path in time.
+/// One knot of the schedule: where each robot is at time `t`, and its velocity and
+/// (constant) acceleration on the piece of the schedule that leaves the knot, so that
+/// `s + v dt + a dt² / 2` is its position `dt` later, up to the next knot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WireKnot {
     /// Time, s.
     pub t: f64,
     /// Position of each robot along its path, m.
     pub s: heapless::Vec<f64, MAX_ROBOTS>,
+    /// Velocity of each robot leaving the knot, m/s.
+    pub v: heapless::Vec<f64, MAX_ROBOTS>,
+    /// Acceleration of each robot until the next knot, m/s² (0 at the last).
+    pub a: heapless::Vec<f64, MAX_ROBOTS>,
+}
+
+/// Fills the velocities of `knots` as a schedule that jumps: each piece at the constant
+/// velocity that takes it from its knot to the next (`a = 0`), at rest after the last.
+pub fn jump_velocities(knots: &mut [WireKnot]) {
+    for k in 0..knots.len() {
+        let m = knots[k].s.len();
+        knots[k].v.clear();
+        knots[k].a.clear();
+        for i in 0..m {
+            let v = match knots.get(k + 1) {
+                Some(next) if next.t > knots[k].t => {
+                    (next.s[i] - knots[k].s[i]) / (next.t - knots[k].t)
+                }
+                _ => 0.0,
+            };
+            // Both capacities are MAX_ROBOTS.
+            let _ = knots[k].v.push(v);
+            let _ = knots[k].a.push(0.0);
+        }
+    }
 }
 
 /// Why encoded schedule bytes were rejected.
@@ -174,7 +209,15 @@ impl fmt::Display for WireError {
             WireError::Truncated => write!(f, "the schedule is truncated"),
             WireError::Corrupt => write!(f, "the schedule is corrupted (or a list exceeds its capacity)"),
             WireError::NotASchedule => write!(f, "the bytes are not a paracord schedule"),
-            WireError::Version { found } => write!(f, "schedule format version {found}, this executor reads version {VERSION}"),
+            WireError::Version { found } => write!(
+                f,
+                "schedule format version {found}, this executor reads version {VERSION} ({})",
+                if found < VERSION {
+                    "an older planner wrote it: publish it again with this version's `paracord publish`"
+                } else {
+                    "a newer planner wrote it: update paracord-exec and the drivers"
+                }
+            ),
             WireError::RobotCount { found } => write!(f, "{found} robots: a schedule has 2 to {MAX_ROBOTS}"),
             WireError::KnotCount { found } => write!(f, "{found} knots: a schedule has 2 to {MAX_KNOTS}"),
             WireError::BadParameter(what) => write!(f, "the schedule's {what} is not a finite number > 0"),
@@ -192,17 +235,35 @@ impl fmt::Display for WireError {
     }
 }
 
-/// A knot in fixed storage: positions beyond the robot count are zero.
+/// A knot in fixed storage: values beyond the robot count are zero.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Knot {
     /// Time, s.
     pub t: f64,
     /// Positions, m.
     pub s: [f64; MAX_ROBOTS],
+    /// Velocities leaving the knot, m/s.
+    pub v: [f64; MAX_ROBOTS],
+    /// Accelerations until the next knot, m/s².
+    pub a: [f64; MAX_ROBOTS],
 }
 
-/// A decoded schedule in fixed-capacity storage (about 450 KB: keep it boxed).
-#[derive(Clone, Debug)]
+impl Knot {
+    /// Robot `i`'s position `tau` after this knot (within its piece), m.
+    pub fn position(&self, i: usize, tau: f64) -> f64 {
+        self.s[i] + self.v[i] * tau + 0.5 * self.a[i] * tau * tau
+    }
+
+    /// Robot `i`'s velocity `tau` after this knot (within its piece), m/s.
+    pub fn velocity(&self, i: usize, tau: f64) -> f64 {
+        self.v[i] + self.a[i] * tau
+    }
+}
+
+/// A decoded schedule in fixed-capacity storage (about a megabyte: keep it boxed). It is
+/// not `Clone`, since a clone passes over the stack: [`Schedule::copy_from`] and
+/// [`Schedule::boxed_copy`] copy in place.
+#[derive(Debug)]
 pub struct Schedule {
     /// Trajectory period of the plan, s.
     pub dt: f64,
@@ -216,6 +277,10 @@ pub struct Schedule {
     pub names: heapless::Vec<heapless::String<MAX_NAME>, MAX_ROBOTS>,
     /// Top speeds, m/s.
     pub max_speeds: heapless::Vec<f64, MAX_ROBOTS>,
+    /// Acceleration limits when speeding up, m/s² (`f64::INFINITY`: none).
+    pub max_accels: heapless::Vec<f64, MAX_ROBOTS>,
+    /// Acceleration limits when slowing down, m/s² (`f64::INFINITY`: none).
+    pub max_decels: heapless::Vec<f64, MAX_ROBOTS>,
     /// Paths.
     pub paths: heapless::Vec<Path, MAX_ROBOTS>,
     /// Footprints.
@@ -231,6 +296,40 @@ fn take<'a, T: Deserialize<'a>>(bytes: &'a [u8]) -> Result<(T, &'a [u8]), WireEr
     })
 }
 
+#[cfg(any(feature = "alloc", test))]
+impl Schedule {
+    /// An empty schedule made in place on the heap. `Schedule::boxed()` builds its
+    /// megabyte on the stack first (twice in a debug build), more than a thread's 2 MB.
+    pub fn boxed() -> alloc::boxed::Box<Schedule> {
+        let mut b = alloc::boxed::Box::<Schedule>::new_uninit();
+        let p = b.as_mut_ptr();
+        let empty = Schedule::new_params();
+        // SAFETY: `p` points to memory for a Schedule; every field is written once, in
+        // place, before `assume_init`.
+        unsafe {
+            (&raw mut (*p).dt).write(empty.0);
+            (&raw mut (*p).safety).write(empty.1);
+            (&raw mut (*p).margin).write(empty.2);
+            (&raw mut (*p).step).write(empty.3);
+            (&raw mut (*p).names).write(heapless::Vec::new());
+            (&raw mut (*p).max_speeds).write(heapless::Vec::new());
+            (&raw mut (*p).max_accels).write(heapless::Vec::new());
+            (&raw mut (*p).max_decels).write(heapless::Vec::new());
+            (&raw mut (*p).paths).write(heapless::Vec::new());
+            (&raw mut (*p).footprints).write(heapless::Vec::new());
+            (&raw mut (*p).knots).write(heapless::Vec::new());
+            b.assume_init()
+        }
+    }
+
+    /// A copy of `self` on the heap, made in place (see [`Schedule::boxed`]).
+    pub fn boxed_copy(&self) -> alloc::boxed::Box<Schedule> {
+        let mut b = Schedule::boxed();
+        b.copy_from(self);
+        b
+    }
+}
+
 impl Default for Schedule {
     fn default() -> Self {
         Schedule::new()
@@ -238,28 +337,57 @@ impl Default for Schedule {
 }
 
 impl Schedule {
-    /// An empty schedule.
+    /// The parameters of an empty schedule: dt, safety, margin, step.
+    const fn new_params() -> (f64, SafetyParams, f64, f64) {
+        let safety = SafetyParams {
+            eta: 1.0,
+            d_star: 1.0,
+            u_max: 1.0,
+        };
+        (0.0, safety, 0.0, 0.0)
+    }
+
+    /// An empty schedule (about a megabyte: with `alloc`, [`Schedule::boxed`] makes one on
+    /// the heap without passing it over the stack).
     pub fn new() -> Schedule {
+        let (dt, safety, margin, step) = Schedule::new_params();
         Schedule {
-            dt: 0.0,
-            safety: SafetyParams {
-                eta: 1.0,
-                d_star: 1.0,
-                u_max: 1.0,
-            },
-            margin: 0.0,
-            step: 0.0,
+            dt,
+            safety,
+            margin,
+            step,
             names: heapless::Vec::new(),
             max_speeds: heapless::Vec::new(),
+            max_accels: heapless::Vec::new(),
+            max_decels: heapless::Vec::new(),
             paths: heapless::Vec::new(),
             footprints: heapless::Vec::new(),
             knots: heapless::Vec::new(),
         }
     }
 
+    /// Makes `self` a copy of `other` without building one on the stack (as `clone` does).
+    pub fn copy_from(&mut self, other: &Schedule) {
+        self.clear();
+        self.dt = other.dt;
+        self.safety = other.safety;
+        self.margin = other.margin;
+        self.step = other.step;
+        // Same capacities: nothing is lost.
+        let _ = self.names.extend_from_slice(&other.names);
+        let _ = self.max_speeds.extend_from_slice(&other.max_speeds);
+        let _ = self.max_accels.extend_from_slice(&other.max_accels);
+        let _ = self.max_decels.extend_from_slice(&other.max_decels);
+        let _ = self.paths.extend_from_slice(&other.paths);
+        let _ = self.footprints.extend_from_slice(&other.footprints);
+        let _ = self.knots.extend_from_slice(&other.knots);
+    }
+
     fn clear(&mut self) {
         self.names.clear();
         self.max_speeds.clear();
+        self.max_accels.clear();
+        self.max_decels.clear();
         self.paths.clear();
         self.footprints.clear();
         self.knots.clear();
@@ -328,6 +456,12 @@ impl Schedule {
             if !positive(r.max_speed) {
                 return Err(bad("top speed is not a finite number > 0"));
             }
+            let limit = |a: f64| positive(a) || a == f64::INFINITY;
+            if !(limit(r.max_accel) && limit(r.max_decel)) {
+                return Err(bad(
+                    "acceleration limit is not a number > 0 (or infinite: none)",
+                ));
+            }
             let mut b = PathBuilder::new(vec2(r.start[0], r.start[1]), r.heading);
             for seg in &r.segments {
                 b = match *seg {
@@ -346,6 +480,8 @@ impl Schedule {
             // Capacities equal MAX_ROBOTS and m <= MAX_ROBOTS: these pushes cannot fail.
             let _ = self.names.push(r.name);
             let _ = self.max_speeds.push(r.max_speed);
+            let _ = self.max_accels.push(r.max_accel);
+            let _ = self.max_decels.push(r.max_decel);
             let _ = self.paths.push(path);
             let _ = self.footprints.push(fp);
         }
@@ -353,22 +489,32 @@ impl Schedule {
             let (k, next): (WireKnot, _) = take(rest)?;
             rest = next;
             let bad = WireError::BadKnot { index };
-            if k.s.len() != m || !k.t.is_finite() {
+            if k.s.len() != m || k.v.len() != m || k.a.len() != m || !k.t.is_finite() {
+                return Err(bad);
+            }
+            if !k.v.iter().chain(&k.a).all(|x| x.is_finite()) {
                 return Err(bad);
             }
             let prev_t = self.knots.last().map(|p| p.t);
             if (index == 0 && k.t != 0.0) || prev_t.is_some_and(|p| k.t <= p) {
                 return Err(bad);
             }
-            let mut s = [0.0; MAX_ROBOTS];
+            let mut knot = Knot {
+                t: k.t,
+                s: [0.0; MAX_ROBOTS],
+                v: [0.0; MAX_ROBOTS],
+                a: [0.0; MAX_ROBOTS],
+            };
             for (i, &x) in k.s.iter().enumerate() {
                 let l = self.paths[i].length();
                 if !x.is_finite() || x < -1e-9 || x > l + 1e-9 {
                     return Err(bad);
                 }
-                s[i] = x;
+                knot.s[i] = x;
             }
-            let _ = self.knots.push(Knot { t: k.t, s });
+            knot.v[..m].copy_from_slice(&k.v);
+            knot.a[..m].copy_from_slice(&k.a);
+            let _ = self.knots.push(knot);
         }
         if rest.len() < CHECKSUM_LEN {
             return Err(WireError::Truncated);
@@ -428,45 +574,104 @@ impl Schedule {
         }
         for w in self.knots.windows(2) {
             let (a, b) = (&w[0], &w[1]);
-            if b.s[i] >= s {
-                let f = ((s - a.s[i]) / (b.s[i] - a.s[i])).clamp(0.0, 1.0);
-                return a.t + (b.t - a.t) * f;
+            let dt = b.t - a.t;
+            // The piece's extremes are at its ends or where its velocity is zero.
+            let turn = if a.a[i] != 0.0 {
+                (-a.v[i] / a.a[i]).clamp(0.0, dt)
+            } else {
+                0.0
+            };
+            let highest = a.position(i, dt).max(a.position(i, turn)).max(b.s[i]);
+            if highest >= s {
+                // Bisection for the first time at or beyond `s` (the piece may go back).
+                let (mut lo, mut hi) = (0.0, if a.position(i, turn) >= s { turn } else { dt });
+                if a.position(i, hi) < s {
+                    return b.t;
+                }
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if a.position(i, mid) >= s {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                return a.t + hi;
             }
         }
         self.makespan()
     }
 
+    /// The knot of the piece holding `t` and the time into it, `None` at and after the end.
+    fn piece(&self, t: f64) -> Option<(&Knot, f64)> {
+        if self.knots.len() < 2 || t >= self.makespan() {
+            return None;
+        }
+        let a = &self.knots[self.leg(t.max(0.0))];
+        Some((a, (t - a.t).max(0.0)))
+    }
+
     /// The planned state at time `t` (clamped to the plan) into `out[..dim]`.
     pub fn state_at(&self, t: f64, out: &mut [f64]) {
-        if self.knots.is_empty() {
-            return;
-        }
         let m = self.dim().min(out.len());
-        let last = self.knots[self.knots.len() - 1];
-        if t >= last.t {
-            out[..m].copy_from_slice(&last.s[..m]);
-            return;
-        }
-        let k = self.leg(t.max(0.0));
-        let (a, b) = (&self.knots[k], &self.knots[k + 1]);
-        let f = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
-        for ((o, sa), sb) in out[..m].iter_mut().zip(&a.s).zip(&b.s) {
-            *o = sa + (sb - sa) * f;
+        match self.piece(t) {
+            Some((a, tau)) => {
+                for (i, o) in out[..m].iter_mut().enumerate() {
+                    *o = a.position(i, tau);
+                }
+            }
+            None => {
+                if let Some(last) = self.knots.last() {
+                    out[..m].copy_from_slice(&last.s[..m]);
+                }
+            }
         }
     }
 
-    /// The planned velocities at time `t` (those of the leg starting at or before `t`;
-    /// zero at and after the end) into `out[..dim]`.
+    /// The planned velocities at time `t` (those leaving a knot at `t`; zero at and after
+    /// the end) into `out[..dim]`.
     pub fn velocity_at(&self, t: f64, out: &mut [f64]) {
         let m = self.dim().min(out.len());
-        if self.knots.len() < 2 || t >= self.makespan() {
-            out[..m].iter_mut().for_each(|v| *v = 0.0);
-            return;
+        match self.piece(t) {
+            Some((a, tau)) => {
+                for (i, o) in out[..m].iter_mut().enumerate() {
+                    *o = a.velocity(i, tau);
+                }
+            }
+            None => out[..m].iter_mut().for_each(|v| *v = 0.0),
         }
-        let k = self.leg(t.max(0.0));
-        let (a, b) = (&self.knots[k], &self.knots[k + 1]);
-        for ((o, sa), sb) in out[..m].iter_mut().zip(&a.s).zip(&b.s) {
-            *o = (sb - sa) / (b.t - a.t);
+    }
+
+    /// The planned accelerations at time `t` (zero at and after the end) into `out[..dim]`.
+    pub fn acceleration_at(&self, t: f64, out: &mut [f64]) {
+        let m = self.dim().min(out.len());
+        match self.piece(t) {
+            Some((a, _)) => out[..m].copy_from_slice(&a.a[..m]),
+            None => out[..m].iter_mut().for_each(|v| *v = 0.0),
+        }
+    }
+
+    /// True when robot `i` has an acceleration limit (its speed must be continuous).
+    pub fn is_limited(&self, i: usize) -> bool {
+        self.max_accels.get(i).is_some_and(|a| a.is_finite())
+            || self.max_decels.get(i).is_some_and(|a| a.is_finite())
+    }
+
+    /// Sets every knot's velocities to those of a schedule that jumps: the constant
+    /// velocity to the next knot (`a = 0`), at rest at the last (for tools and tests that
+    /// move knots).
+    pub fn jump_velocities(&mut self) {
+        let m = self.dim();
+        for k in 0..self.knots.len() {
+            let next = self.knots.get(k + 1).copied();
+            let knot = &mut self.knots[k];
+            for i in 0..m {
+                knot.v[i] = match next {
+                    Some(n) if n.t > knot.t => (n.s[i] - knot.s[i]) / (n.t - knot.t),
+                    _ => 0.0,
+                };
+                knot.a[i] = 0.0;
+            }
         }
     }
 }
@@ -520,9 +725,11 @@ impl Schedule {
         };
         if (
             self.max_speeds.len(),
+            self.max_accels.len(),
+            self.max_decels.len(),
             self.paths.len(),
             self.footprints.len(),
-        ) != (m, m, m)
+        ) != (m, m, m, m, m)
         {
             return Err(WireError::RobotCount { found: m });
         }
@@ -549,6 +756,8 @@ impl Schedule {
             let robot = WireRobot {
                 name: self.names[i].clone(),
                 max_speed: self.max_speeds[i],
+                max_accel: self.max_accels[i],
+                max_decel: self.max_decels[i],
                 start: [start.position.x, start.position.y],
                 heading: start.heading,
                 segments,
@@ -557,10 +766,15 @@ impl Schedule {
             put(&robot, buf, &mut used)?;
         }
         for k in &self.knots {
+            let m = m.min(MAX_ROBOTS);
+            let list = |x: &[f64; MAX_ROBOTS]| {
+                heapless::Vec::from_slice(&x[..m]).map_err(|_| WireError::RobotCount { found: m })
+            };
             let knot = WireKnot {
                 t: k.t,
-                s: heapless::Vec::from_slice(&k.s[..m.min(MAX_ROBOTS)])
-                    .map_err(|_| WireError::RobotCount { found: m })?,
+                s: list(&k.s)?,
+                v: list(&k.v)?,
+                a: list(&k.a)?,
             };
             put(&knot, buf, &mut used)?;
         }

@@ -195,6 +195,10 @@ pub struct RobotOut {
     pub name: String,
     /// Top speed.
     pub max_speed: f64,
+    /// Acceleration limit speeding up (none: `null`).
+    pub max_accel: Option<f64>,
+    /// Acceleration limit slowing down (none: `null`).
+    pub max_decel: Option<f64>,
     /// Path length.
     pub path_length: f64,
     /// Body-frame polygon.
@@ -229,13 +233,31 @@ pub enum SegmentOut {
     },
 }
 
-/// A knot.
+/// A knot: where each robot is, and its velocity and constant acceleration until the next.
 #[derive(Debug, Deserialize)]
 pub struct Knot {
     /// Time.
     pub t: f64,
     /// One arc length per robot.
     pub s: Vec<f64>,
+    /// One velocity per robot.
+    pub v: Vec<f64>,
+    /// One acceleration per robot.
+    pub a: Vec<f64>,
+}
+
+impl ScheduleFile {
+    /// Robot `i`'s position, velocity and acceleration at `t` (at rest at the end).
+    pub fn at(&self, i: usize, t: f64) -> (f64, f64, f64) {
+        let last = self.knots.last().expect("knots");
+        if t >= last.t {
+            return (last.s[i], 0.0, 0.0);
+        }
+        let k = self.knots.partition_point(|k| k.t <= t).max(1) - 1;
+        let (knot, tau) = (&self.knots[k], t - self.knots[k].t);
+        let (v, a) = (knot.v[i], knot.a[i]);
+        (knot.s[i] + v * tau + 0.5 * a * tau * tau, v + a * tau, a)
+    }
 }
 
 /// Metrics block.
@@ -243,6 +265,8 @@ pub struct Knot {
 pub struct Metrics {
     /// Makespan.
     pub makespan: f64,
+    /// Makespan of the plan that jumps.
+    pub jump_makespan: f64,
     /// Motion cost.
     pub motion_cost: f64,
     /// Safety cost.

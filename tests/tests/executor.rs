@@ -633,7 +633,7 @@ fn a_malformed_schedule_is_rejected_and_no_robot_moves() {
     let _serial = serial();
     build();
     let valid = valid_wire("config/paper-experiment.toml");
-    let mut check = Box::new(Schedule::new());
+    let mut check = Schedule::boxed();
     check
         .decode_from(&valid)
         .expect("the published schedule decodes");

@@ -46,7 +46,14 @@ fn schedule_of(file: &Path) -> (String, Box<Schedule>) {
         let sc = Scenario::load(file).unwrap();
         let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
         let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-        let bytes = schedule_wire(&names, &out.space, &out.time_safety.plan, sc.dt).unwrap();
+        let bytes = schedule_wire(
+            &names,
+            &out.space,
+            &sc.accel_limits(),
+            &out.time_safety.profile,
+            sc.dt,
+        )
+        .unwrap();
         std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
         std::fs::write(&bin, bytes).unwrap();
     }
@@ -56,7 +63,7 @@ fn schedule_of(file: &Path) -> (String, Box<Schedule>) {
             bin.display()
         )
     });
-    let mut sch = Box::new(Schedule::new());
+    let mut sch = Schedule::boxed();
     sch.decode_from(&bytes)
         .unwrap_or_else(|e| panic!("{}: {e}; rewrite it with PARACORD_BLESS=1", bin.display()));
     paracord_shared::check::check(&sch).unwrap_or_else(|e| panic!("{}: {e}", bin.display()));
@@ -233,11 +240,16 @@ fn judge(
                         .unwrap_or(modes.len());
                     let speed = |k: usize, i: usize| (rows[k + 1][i] - rows[k][i]) / dt;
                     let react = ((config.reaction() + 0.05) / dt).ceil() as usize;
-                    let settle =
-                        ((config.stop_time + config.reaction() + 0.1) / dt).ceil() as usize;
                     for i in (0..sch.dim()).filter(|i| !bad.contains(i)) {
                         let v0 = speed(start, i).abs();
                         let vmax = sch.max_speeds[i];
+                        // A robot with a deceleration limit needs what it says to stop.
+                        let stop_time = if sch.max_decels[i].is_finite() {
+                            vmax / sch.max_decels[i]
+                        } else {
+                            config.stop_time
+                        };
+                        let settle = ((stop_time + config.reaction() + 0.1) / dt).ceil() as usize;
                         // Braking from the reaction time on, and standing once it could.
                         for k in start + react..end.min(rows.len() - 1) {
                             let v = speed(k, i).abs();

@@ -54,41 +54,87 @@ fn check_schedule(name: &str, sch: &ScheduleFile) {
         );
     }
     assert!((last.t - sch.metrics.makespan).abs() < TOL);
-    assert!((sch.metrics.motion_cost - sch.metrics.makespan).abs() < 1e-6);
+    assert!((sch.metrics.motion_cost - sch.metrics.jump_makespan).abs() < 1e-6);
+    assert!(sch.metrics.makespan >= sch.metrics.jump_makespan - TOL);
     assert!(sch.metrics.min_clearance >= sch.planner.margin - TOL);
+    assert!(
+        last.v.iter().all(|&v| v == 0.0),
+        "{name}: not at rest at the end"
+    );
+    let limited = |i: usize| {
+        let r = &sch.robots[i];
+        (r.max_accel.is_some() || r.max_decel.is_some()).then(|| {
+            (
+                r.max_accel.unwrap_or(f64::INFINITY),
+                r.max_decel.unwrap_or(f64::INFINITY),
+            )
+        })
+    };
+    for i in 0..m {
+        if limited(i).is_some() {
+            assert_eq!(first.v[i], 0.0, "{name}: robot {i} does not start at rest");
+        }
+    }
     let mut worst = f64::INFINITY;
     let mut x = vec![0.0; m];
     for w in sch.knots.windows(2) {
         let (a, b) = (&w[0], &w[1]);
         let dt = b.t - a.t;
         assert!(dt > 0.0, "{name}: knot times must increase");
-        let mut top = 0.0f64;
+        let mut at_limit = false;
+        let mut fastest = 0.0f64;
         for i in 0..m {
-            let v = (b.s[i] - a.s[i]) / dt;
+            let (v0, acc) = (a.v[i], a.a[i]);
+            let v1 = v0 + acc * dt;
+            let arrives = a.s[i] + v0 * dt + 0.5 * acc * dt * dt;
             assert!(
-                v >= -TOL || sch.planner.allow_reverse,
-                "{name}: robot {i} reverses"
+                (arrives - b.s[i]).abs() < 1e-9 * paths[i].length().max(1.0),
+                "{name}: robot {i} arrives at {arrives}, not at the next knot's {}",
+                b.s[i]
             );
-            let ratio = v.abs() / sch.robots[i].max_speed;
-            assert!(
-                ratio <= 1.0 + 1e-9,
-                "{name}: robot {i} over its top speed ({v})"
-            );
-            top = top.max(ratio);
+            let vmax = sch.robots[i].max_speed;
+            for v in [v0, v1] {
+                assert!(
+                    v >= -TOL || sch.planner.allow_reverse,
+                    "{name}: robot {i} reverses"
+                );
+                assert!(
+                    v.abs() <= vmax * (1.0 + 1e-9),
+                    "{name}: robot {i} over its top speed ({v})"
+                );
+            }
+            match limited(i) {
+                Some((up, down)) => {
+                    let limit = if v1.abs() >= v0.abs() { up } else { down };
+                    assert!(
+                        acc.abs() <= limit * (1.0 + 1e-9),
+                        "{name}: robot {i} accelerates at {acc} > {limit} at t = {}",
+                        a.t
+                    );
+                    assert!(
+                        (v1 - b.v[i]).abs() < 1e-6,
+                        "{name}: robot {i}'s speed jumps from {v1} to {} at t = {}",
+                        b.v[i],
+                        b.t
+                    );
+                    at_limit |= acc != 0.0 && acc.abs() >= limit * (1.0 - 1e-6);
+                }
+                None => assert_eq!(acc, 0.0, "{name}: robot {i} has no limit but ramps"),
+            }
+            at_limit |= acc == 0.0 && v0.abs() >= vmax * (1.0 - 1e-9);
+            fastest = fastest.max(v0.abs()).max(v1.abs());
         }
         assert!(
-            top >= 1.0 - 1e-9,
-            "{name}: no robot at top speed between t = {} and {}",
-            a.t,
-            b.t
+            at_limit,
+            "{name}: no robot at top speed or at an acceleration limit between t = {} and {}",
+            a.t, b.t
         );
-        // Re-check at 1 cm of robot motion.
-        let longest = (0..m).map(|i| (b.s[i] - a.s[i]).abs()).fold(0.0, f64::max);
-        let n = (longest / 0.01).ceil().max(1.0) as usize;
+        // Re-check at 1 cm of robot motion, along the curve.
+        let n = (fastest * dt / 0.01).ceil().max(1.0) as usize;
         for j in 0..=n {
-            let f = j as f64 / n as f64;
-            for i in 0..m {
-                x[i] = a.s[i] + (b.s[i] - a.s[i]) * f;
+            let t = a.t + dt * j as f64 / n as f64;
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = if j == n { b.s[i] } else { sch.at(i, t).0 };
             }
             let c = fleet.closest(&x);
             worst = worst.min(c.clearance);
@@ -112,7 +158,7 @@ fn check_schedule(name: &str, sch: &ScheduleFile) {
 fn check_csv(name: &str, sch: &ScheduleFile, csv: &str) {
     let paths: Vec<_> = sch.robots.iter().map(|r| r.rebuild_path()).collect();
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("t,robot,s,v,x,y,theta"));
+    assert_eq!(lines.next(), Some("t,robot,s,v,a,x,y,theta"));
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let m = sch.robots.len();
     assert_eq!(rows.len() % m, 0);
@@ -134,13 +180,20 @@ fn check_csv(name: &str, sch: &ScheduleFile, csv: &str) {
             "{name}: row time {t}, expected {want_t}"
         );
         for (i, row) in group.iter().enumerate() {
-            assert_eq!(row.len(), 7);
+            assert_eq!(row.len(), 8);
             assert_eq!(row[0], group[0][0], "{name}: rows ordered by t then robot");
             assert_eq!(row[1], sch.robots[i].name);
             let num = |j: usize| row[j].parse::<f64>().unwrap();
-            let (s, v, xx, yy, th) = (num(2), num(3), num(4), num(5), num(6));
+            let (s, v, acc) = (num(2), num(3), num(4));
+            let (xx, yy, th) = (num(5), num(6), num(7));
             assert!(th > -PI && th <= PI, "{name}: theta {th} out of (-pi, pi]");
             assert!(v <= sch.robots[i].max_speed + 1e-5 && v >= -1e-6);
+            // The schedule's own position, speed and acceleration at the row's time.
+            let (ws, wv, wa) = sch.at(i, want_t);
+            assert!(
+                (s - ws).abs() < 1e-5 && (v - wv).abs() < 1e-5 && (acc - wa).abs() < 1e-5,
+                "{name}: row at t = {t} has s, v, a = {s}, {v}, {acc}, the schedule {ws}, {wv}, {wa}"
+            );
             if k + 1 == steps {
                 assert_eq!(v, 0.0);
                 assert!((s - paths[i].length()).abs() < 1e-5);

@@ -98,6 +98,28 @@ fn colliding_json(j: &mut Value) {
         .map(|(t, s)| serde_json::json!({"t": t, "s": s}))
         .collect();
     j["knots"] = Value::Array(knots);
+    rejump(j);
+}
+
+/// Sets every knot's velocities to the constant speed to the next knot (at rest at the
+/// last) and its accelerations to zero: the knots of a plan that jumps, as the paper
+/// experiment's is, so that a tampered position is refused for what it does, not for a
+/// velocity left over.
+fn rejump(j: &mut Value) {
+    let knots = j["knots"].as_array().expect("knots").clone();
+    for (k, knot) in knots.iter().enumerate() {
+        let s: Vec<f64> = knot["s"].as_array().expect("s").iter().map(num).collect();
+        let v: Vec<f64> = match knots.get(k + 1) {
+            Some(next) if num(&next["t"]) > num(&knot["t"]) => {
+                let dt = num(&next["t"]) - num(&knot["t"]);
+                let n: Vec<f64> = next["s"].as_array().expect("s").iter().map(num).collect();
+                s.iter().zip(&n).map(|(a, b)| (b - a) / dt).collect()
+            }
+            _ => vec![0.0; s.len()],
+        };
+        j["knots"][k]["v"] = v.into();
+        j["knots"][k]["a"] = vec![0.0; s.len()].into();
+    }
 }
 
 #[test]
@@ -123,12 +145,26 @@ fn publish_refuses_tampered_schedules_with_the_reason() {
                 let l = num(&j["robots"][1]["path_length"]);
                 let s = &mut j["knots"][1]["s"][1];
                 *s = ((num(s) + 1.0).min(l)).into();
+                rejump(j);
             }),
             "robot A2 drives at ",
         ),
         (
+            "a-piece-that-misses-its-knot",
+            Box::new(|j| {
+                let l = num(&j["robots"][1]["path_length"]);
+                let s = &mut j["knots"][1]["s"][1];
+                *s = ((num(s) + 1.0).min(l)).into();
+            }),
+            // The knot moved, its piece did not: the piece no longer arrives there.
+            "robot A2's piece from knot 0 (t = 0 s) ends at s = ",
+        ),
+        (
             "backwards",
-            Box::new(|j| j["knots"][2]["s"][0] = 0.0.into()),
+            Box::new(|j| {
+                j["knots"][2]["s"][0] = 0.0.into();
+                rejump(j);
+            }),
             "robot A1 drives at -",
         ),
         (
@@ -171,6 +207,7 @@ fn publish_refuses_tampered_schedules_with_the_reason() {
                 let n = j["knots"].as_array().expect("knots").len();
                 let s = &mut j["knots"][n - 1]["s"][1];
                 *s = (num(s) - 0.5).into();
+                rejump(j);
             }),
             "robot A2 ends at s = ",
         ),
@@ -295,7 +332,7 @@ fn exec_rejects(case: &str, bytes: &[u8], reason: &str) {
 fn the_executor_refuses_tampered_bytes_before_anything_moves() {
     assert!(exec_bin().exists());
     let good = good_bytes();
-    let mut base = Box::new(Schedule::new());
+    let mut base = Schedule::boxed();
     base.decode_from(&good)
         .expect("the published schedule decodes");
     type Tamper = Box<dyn Fn(&mut Schedule)>;
@@ -352,10 +389,13 @@ fn the_executor_refuses_tampered_bytes_before_anything_moves() {
     ];
     let mut buf = vec![0u8; MAX_ENCODED];
     for (case, tamper, reason) in cases {
-        let mut s = base.clone();
+        let mut s = base.boxed_copy();
         tamper(&mut s);
+        // Velocities that follow the changed positions: the change itself is what the
+        // executor must see (the published plan has no limits, so it may jump).
+        s.jump_velocities();
         let n = s.encode_into(&mut buf).expect("encode");
-        let mut again = Box::new(Schedule::new());
+        let mut again = Schedule::boxed();
         again
             .decode_from(&buf[..n])
             .unwrap_or_else(|e| panic!("{case}: the tampered bytes must decode: {e}"));

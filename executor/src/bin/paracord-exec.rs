@@ -113,7 +113,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         }
         Err(e) => return Err(e.into()),
     };
-    let mut schedule = Box::new(Schedule::new());
+    let mut schedule = Schedule::boxed();
     // Decode and check before opening any port: a refused schedule moves nothing.
     let verdict = schedule
         .decode_from(&bytes)
@@ -145,7 +145,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     }
     let clock = MonotonicClock;
     // Hold every robot until every driver has reported.
-    let mut waiting = Executor::new(schedule.clone(), config)?;
+    let mut waiting = Executor::new(schedule.boxed_copy(), config)?;
     let mut lp = Loop::new();
     let t0 = Instant::now();
     let period = config.period_ns();

@@ -53,9 +53,14 @@ struct Args {
     /// --accel).
     #[arg(long, default_value_t = SimParams::default().accel_time, value_parser = flag_in(ranges::ACCEL_TIME, "s"))]
     accel_time: f64,
-    /// Linear acceleration limit, m/s², in (0, 100] (default: top speed / --accel-time).
+    /// Linear acceleration limit, m/s², in (0, 100] (default: the robot's `max_accel` in
+    /// the schedule, or top speed / --accel-time without one).
     #[arg(long, value_parser = flag_in(ranges::ACCEL, "m/s²"))]
     accel: Option<f64>,
+    /// Linear deceleration limit, m/s², in (0, 100] (default: the robot's `max_decel` in the
+    /// schedule, or --accel).
+    #[arg(long, value_parser = flag_in(ranges::ACCEL, "m/s²"))]
+    decel: Option<f64>,
     /// Unicycle: top angular rate, rad/s, in (0, 100].
     #[arg(long, default_value_t = SimParams::default().max_turn_rate, value_parser = flag_in(ranges::TURN_RATE, "rad/s"))]
     max_turn_rate: f64,
@@ -138,7 +143,7 @@ fn lockstep(args: &Args, params: SimParams) -> anyhow::Result<f64> {
         &format!("sim-{}", args.robot),
         Duration::from_secs_f64(args.timeout),
     )?;
-    let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
+    let mut schedule = paracord_shared::wire::Schedule::boxed();
     schedule
         .decode_from(&bytes)
         .context("the fleet's schedule is invalid")?;
@@ -200,6 +205,7 @@ fn sim_params(args: &Args) -> SimParams {
         model: args.model,
         accel_time: args.accel_time,
         accel: args.accel,
+        decel: args.decel,
         lag: args.lag,
         noise: args.noise,
         heading_noise: args.heading_noise,
@@ -276,7 +282,8 @@ fn main() -> ExitCode {
         }
     };
     driver.set_watchdog(args.watchdog);
-    let params = sim_params(&args);
+    let (accel, decel) = driver.accel_limits();
+    let params = sim_params(&args).with_schedule_limits(accel, decel);
     let mut sim = SimRobot::new(
         driver.index(),
         driver.path().clone(),

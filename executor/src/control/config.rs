@@ -25,8 +25,8 @@ pub struct Config {
     pub slow_factor: f64,
     /// A robot within this of its goal has arrived, m.
     pub goal_tolerance: f64,
-    /// Time a robot needs to stop from its top speed, s: its deceleration limit is
-    /// `max_speed / stop_time` (until schedules carry deceleration limits).
+    /// Time a robot without a deceleration limit in the schedule (`max_decel`) needs to
+    /// stop from its top speed, s: its deceleration is taken as `max_speed / stop_time`.
     pub stop_time: f64,
     /// Latency from a measurement to the robot's brakes beyond two control periods
     /// (transport both ways, the driver's own cycle), s.

@@ -11,7 +11,8 @@ use super::Config;
 /// Per-robot constants of the monitor.
 #[derive(Clone, Copy, Debug)]
 pub struct Limits {
-    /// Deceleration limit, m/s^2 (`max_speed / stop_time`).
+    /// Deceleration limit, m/s^2: the schedule's (`max_decel`), or `max_speed / stop_time`
+    /// for a robot without one.
     pub decel: [f64; MAX_ROBOTS],
     /// Largest distance any point of the footprint moves per metre along the path:
     /// `1 + max |curvature| * footprint radius`.
@@ -26,7 +27,12 @@ impl Limits {
             lipschitz: [1.0; MAX_ROBOTS],
         };
         for i in 0..schedule.dim() {
-            l.decel[i] = (schedule.max_speeds[i] / config.stop_time).max(1e-6);
+            let own = schedule.max_decels.get(i).copied().unwrap_or(f64::INFINITY);
+            l.decel[i] = if own.is_finite() {
+                own
+            } else {
+                (schedule.max_speeds[i] / config.stop_time).max(1e-6)
+            };
             let radius = schedule.footprints[i].radius();
             l.lipschitz[i] = 1.0 + schedule.paths[i].max_abs_curvature() * radius;
         }

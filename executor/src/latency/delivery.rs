@@ -136,7 +136,7 @@ pub fn delivery(
     std::fs::write(&schedule_file, schedule_bytes).map_err(fail("cannot write the schedule"))?;
     let ready = dir.path().join("ready");
     let out = dir.path().join("drivers.json");
-    let mut schedule = Box::new(Schedule::new());
+    let mut schedule = Schedule::boxed();
     schedule
         .decode_from(schedule_bytes)
         .map_err(fail("the benchmark's schedule does not decode"))?;

@@ -44,7 +44,7 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
         ..RtSettings::default()
     });
     let bytes = std::fs::read(&a.schedule).map_err(fail("cannot read the schedule"))?;
-    let mut schedule = Box::new(Schedule::new());
+    let mut schedule = Schedule::boxed();
     schedule
         .decode_from(&bytes)
         .map_err(fail("the schedule does not decode"))?;

@@ -48,7 +48,8 @@ impl LockstepDriver {
         let p = SimParams {
             seed: robot_seed(seed, index),
             ..sim
-        };
+        }
+        .with_schedule_limits(schedule.max_accels[index], schedule.max_decels[index]);
         LockstepDriver {
             sim: SimRobot::new(
                 index as u32,

@@ -116,6 +116,12 @@ pub struct Outcome {
     pub hold_starts: Vec<HoldStart>,
     /// When each fault struck, in robot order then the executor's.
     pub onsets: Vec<Onset>,
+    /// The true tracking errors, m: every cycle the executor ran, for every robot, how far
+    /// its true position along the path is from where the plan has it at the executor's
+    /// plan time (positive: behind).
+    pub tracking_errors: Vec<f64>,
+    /// Cycles in which the executor slowed or stopped plan time because robots lagged.
+    pub lag_cycles: u64,
 }
 
 /// The properties a lockstep run checks, by the tag its violations carry, with what each
@@ -315,8 +321,11 @@ pub fn run(
         hash: 0,
         hold_starts: Vec::new(),
         onsets: Vec::new(),
+        tracking_errors: Vec::new(),
+        lag_cycles: 0,
     };
-    let mut exec = match Executor::new(Box::new(schedule.clone()), config) {
+    let mut planned = [0.0f64; MAX_ROBOTS];
+    let mut exec = match Executor::new(schedule.boxed_copy(), config) {
         Ok(e) => e,
         Err(e) => {
             outcome.violations.push(e.to_string());
@@ -327,6 +336,11 @@ pub fn run(
         .map(|i| LockstepDriver::new(schedule, i, faults, sim, seed))
         .collect();
     let mut exec_faults = ExecFaults::new(faults, seed);
+    // The longest any simulated robot needs to stop from its top speed.
+    let stop_time = drivers
+        .iter()
+        .map(|d| d.sim().stop_time())
+        .fold(0.0, f64::max);
     let mut inflight: [Option<Setpoint>; MAX_ROBOTS] = [None; MAX_ROBOTS];
     let mut violations: Vec<String> = Vec::new();
     let mut note = |v: String| {
@@ -411,11 +425,17 @@ pub fn run(
                 "[risk] U_rep {u:.3} above U_max at t = {t:.2} s (true poses)"
             ));
         }
+        if died_at.is_none() {
+            schedule.state_at(exec.plan_time(), &mut planned[..m]);
+            for (p, s) in planned.iter().zip(&truth) {
+                outcome.tracking_errors.push(p - s);
+            }
+        }
         for s in &truth {
             let _ = write!(outcome.truth, "{s:.6} ");
         }
         outcome.truth.push('\n');
-        let gone = died_at.is_some_and(|d| t > d + sim.watchdog + sim.accel_time + 1.0);
+        let gone = died_at.is_some_and(|d| t > d + sim.watchdog + stop_time + 1.0);
         if let Some(ending) = rules.ending(t, &exec, gone) {
             for (i, dr) in drivers.iter().enumerate() {
                 let moving = dr.sim().v().abs() > 1e-9;
@@ -470,6 +490,7 @@ pub fn run(
     outcome.ending = ending;
     outcome.elapsed = k as f64 * dt;
     outcome.cycles = st.cycles;
+    outcome.lag_cycles = st.lag_cycles;
     outcome.violations = violations;
     outcome.hash = fnv1a(outcome.trace.as_bytes());
     outcome

@@ -83,6 +83,8 @@ pub struct SimParams {
     pub accel_time: f64,
     /// Linear acceleration limit, m/s² (`None`: top speed / `accel_time`).
     pub accel: Option<f64>,
+    /// Linear deceleration limit (while the speed falls), m/s² (`None`: as `accel`).
+    pub decel: Option<f64>,
     /// Time constant of the first-order velocity lag, s.
     pub lag: f64,
     /// Standard deviation of the noise on the reported position, m: on s for the path
@@ -131,6 +133,7 @@ impl Default for SimParams {
             model: Model::Path,
             accel_time: 0.5,
             accel: None,
+            decel: None,
             lag: 0.05,
             noise: 0.0,
             heading_noise: 0.0,
@@ -186,6 +189,25 @@ impl SimParams {
         }
     }
 
+    /// These parameters for a robot whose schedule gives it the acceleration limits
+    /// `accel` and `decel` (m/s², `f64::INFINITY`: none): the simulated robot then has the
+    /// same limits, unless an acceleration was set here (a `[sim]` table, a flag), which
+    /// stays (to simulate a robot weaker than its plan).
+    pub fn with_schedule_limits(self, accel: f64, decel: f64) -> SimParams {
+        if self.accel.is_some() {
+            return self;
+        }
+        let own = |a: f64| a.is_finite().then_some(a);
+        match (own(accel), own(decel)) {
+            (None, None) => self,
+            (a, d) => SimParams {
+                accel: a.or(d),
+                decel: d.or(a),
+                ..self
+            },
+        }
+    }
+
     /// Checks every number against its range ([`ranges`]); the error names the
     /// parameter, its value and the range.
     pub fn validate(&self) -> Result<(), crate::control::OutOfRange> {
@@ -193,6 +215,7 @@ impl SimParams {
         let checks = [
             ("accel_time", self.accel_time, ACCEL_TIME, "s"),
             ("accel", self.accel.unwrap_or(1.0), ACCEL, "m/s²"),
+            ("decel", self.decel.unwrap_or(1.0), ACCEL, "m/s²"),
             ("lag", self.lag, LAG, "s"),
             ("watchdog", self.watchdog, WATCHDOG, "s"),
             ("max_turn_rate", self.max_turn_rate, TURN_RATE, "rad/s"),
@@ -445,6 +468,13 @@ impl SimRobot {
         self.last_setpoint_seq = sp.seq;
     }
 
+    /// The time the robot needs to stop from its top speed at its deceleration limit, s.
+    pub fn stop_time(&self) -> f64 {
+        let p = &self.params;
+        let accel = p.accel.unwrap_or(self.max_speed / p.accel_time.max(1e-6));
+        self.max_speed / p.decel.unwrap_or(accel)
+    }
+
     /// Advances the robot to `now_ns`.
     pub fn step(&mut self, now_ns: u64) {
         let start = *self.start_ns.get_or_insert(now_ns);
@@ -469,6 +499,7 @@ impl SimRobot {
                 && t >= p.stall_start
                 && t < p.stall_start + p.stall_duration);
         let accel = p.accel.unwrap_or(self.max_speed / p.accel_time.max(1e-6));
+        let decel = p.decel.unwrap_or(accel);
         let before = self.true_pose().position;
         match &mut self.body {
             Body::Path { s, v } => {
@@ -479,11 +510,7 @@ impl SimRobot {
                 }
                 if dt > 0.0 {
                     let lagged = *v + (target - *v) * (1.0 - (-dt / p.lag.max(1e-6)).exp());
-                    let max_dv = match p.accel {
-                        Some(a) => a * dt,
-                        None => self.max_speed / p.accel_time.max(1e-6) * dt,
-                    };
-                    *v += (lagged - *v).clamp(-max_dv, max_dv);
+                    *v += unicycle::limited_change(*v, lagged - *v, accel, decel, dt);
                     *s = (*s + *v * dt).clamp(0.0, self.path.length());
                     if *s <= 0.0 && *v < 0.0 || *s >= self.path.length() && *v > 0.0 {
                         *v = 0.0;
@@ -494,6 +521,7 @@ impl SimRobot {
                 let limits = Limits {
                     max_speed: self.max_speed,
                     accel,
+                    decel,
                     max_turn_rate: p.max_turn_rate,
                     turn_accel: p.turn_accel,
                     lag: p.lag,

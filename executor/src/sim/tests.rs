@@ -418,3 +418,71 @@ fn a_new_run_numbers_its_setpoints_afresh_and_the_robot_follows_them() {
         d.robot.v()
     );
 }
+
+/// A robot given its schedule's limits (0.25 m/s² up, 0.5 m/s² braking) speeds up and
+/// brakes no faster than they allow, in both models: from rest to 1 m/s takes 4 s, from
+/// 1 m/s to rest 2 s; an acceleration set for the simulator stays over the schedule's.
+#[test]
+fn the_schedules_acceleration_limits_bound_the_simulated_robot() {
+    for model in [Model::Path, Model::Unicycle] {
+        let params = SimParams {
+            lag: 0.001,
+            ..SimParams::with_model(model)
+        }
+        .with_schedule_limits(0.25, 0.5);
+        assert_eq!((params.accel, params.decel), (Some(0.25), Some(0.5)));
+        let mut d = Drive::new(straight(), 1.0, params);
+        let mut prev = 0.0;
+        let mut steepest = 0.0f64;
+        d.run(1.0, 2.0, |r| {
+            steepest = steepest.max((r.v() - prev) / DT);
+            prev = r.v();
+        });
+        assert!(steepest <= 0.25 + 1e-9, "{model}: speeds up at {steepest}");
+        // Half-way to top speed after 2 s.
+        assert!((d.robot.v() - 0.5).abs() < 0.02, "{model}: {}", d.robot.v());
+        d.run(1.0, 2.5, |_| {});
+        assert!(d.robot.v() > 0.97, "{model}: {}", d.robot.v());
+        let mut braking = 0.0f64;
+        let mut stood = None;
+        for k in 0..400 {
+            let before = d.robot.v();
+            d.step(Some((0.0, Mode::Hold)));
+            braking = braking.max((before - d.robot.v()) / DT);
+            if stood.is_none() && d.robot.v() < 1e-6 {
+                stood = Some(k as f64 * DT);
+            }
+        }
+        assert!(braking <= 0.5 + 1e-9, "{model}: brakes at {braking}");
+        let stood = stood.expect("stops");
+        assert!((stood - 2.0).abs() < 0.1, "{model}: stood after {stood} s");
+        assert!((d.robot.stop_time() - 2.0).abs() < 1e-12);
+    }
+    // A simulator acceleration stays; no schedule limits change nothing.
+    let own = SimParams {
+        accel: Some(2.0),
+        ..SimParams::default()
+    };
+    assert_eq!(own.with_schedule_limits(0.25, 0.5), own);
+    let plain = SimParams::default();
+    assert_eq!(
+        plain.with_schedule_limits(f64::INFINITY, f64::INFINITY),
+        plain
+    );
+}
+
+/// Braking through zero: the deceleration limit down to rest, then the acceleration limit
+/// the other way, within one step.
+#[test]
+fn a_change_through_zero_brakes_then_speeds_up() {
+    use super::unicycle::limited_change;
+    // 0.1 m/s forward, asked for -1 m/s, 0.1 s at 2 m/s² braking and 1 m/s² accelerating:
+    // 0.05 s to rest, then 0.05 s at 1 m/s²: -0.05 m/s.
+    let dv = limited_change(0.1, -1.1, 1.0, 2.0, 0.1);
+    assert!((0.1 + dv + 0.05).abs() < 1e-12, "{dv}");
+    // Within the braking: only braking.
+    assert!((limited_change(1.0, -0.5, 1.0, 2.0, 0.1) + 0.2).abs() < 1e-12);
+    assert!((limited_change(1.0, -0.1, 1.0, 2.0, 0.1) + 0.1).abs() < 1e-12);
+    // Speeding up at the acceleration limit.
+    assert!((limited_change(0.0, 1.0, 1.0, 2.0, 0.1) - 0.1).abs() < 1e-12);
+}

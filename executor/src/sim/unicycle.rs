@@ -18,8 +18,10 @@ pub const TRACK_WINDOW: f64 = 0.5;
 pub struct Limits {
     /// Top forward speed, m/s (both directions).
     pub max_speed: f64,
-    /// Largest change of forward speed, m/s².
+    /// Largest change of forward speed while it grows, m/s².
     pub accel: f64,
+    /// Largest change of forward speed while it falls, m/s².
+    pub decel: f64,
     /// Top angular rate, rad/s.
     pub max_turn_rate: f64,
     /// Largest change of angular rate, rad/s².
@@ -99,7 +101,7 @@ impl Unicycle {
             self.omega = 0.0;
         } else {
             let lag = 1.0 - (-dt / lim.lag.max(1e-6)).exp();
-            let dv = ((v_target - self.v) * lag).clamp(-lim.accel * dt, lim.accel * dt);
+            let dv = limited_change(self.v, (v_target - self.v) * lag, lim.accel, lim.decel, dt);
             let dw =
                 ((w_target - self.omega) * lag).clamp(-lim.turn_accel * dt, lim.turn_accel * dt);
             self.v += dv;
@@ -133,4 +135,22 @@ impl Unicycle {
         self.position = p;
         self.at = path.project(&self.pose(), Some((self.at.s, moved + TRACK_WINDOW)));
     }
+}
+
+/// The change `dv` of a speed `v` over `dt` within the limits: at most `accel * dt` while
+/// the speed grows in magnitude, `decel * dt` while it falls (through zero: falling to
+/// zero, then growing the other way).
+pub fn limited_change(v: f64, dv: f64, accel: f64, decel: f64, dt: f64) -> f64 {
+    let falls = v * dv < 0.0;
+    if !falls {
+        return dv.clamp(-accel * dt, accel * dt);
+    }
+    // Braking first, at the deceleration limit, down to zero at most.
+    let brake = dv.abs().min(v.abs()).min(decel * dt);
+    if brake < v.abs() || dv.abs() <= v.abs() {
+        return dv.signum() * brake;
+    }
+    // Through zero: what is left of the step speeds up the other way.
+    let left = dt - brake / decel;
+    dv.signum() * (brake + (dv.abs() - brake).min(accel * left.max(0.0)))
 }

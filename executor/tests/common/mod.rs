@@ -75,6 +75,8 @@ pub fn lines(
             WireRobot {
                 name: heapless::String::try_from(format!("R{i}").as_str()).unwrap(),
                 max_speed: speed,
+                max_accel: f64::INFINITY,
+                max_decel: f64::INFINITY,
                 start,
                 heading,
                 segments,
@@ -82,13 +84,16 @@ pub fn lines(
             }
         })
         .collect();
-    let knots: Vec<WireKnot> = knots
+    let mut knots: Vec<WireKnot> = knots
         .iter()
         .map(|(t, s)| WireKnot {
             t: *t,
             s: heapless::Vec::from_slice(s).unwrap(),
+            v: heapless::Vec::new(),
+            a: heapless::Vec::new(),
         })
         .collect();
+    paracord_shared::wire::jump_velocities(&mut knots);
     let header = WireHeader {
         magic: MAGIC,
         version: VERSION,
@@ -103,7 +108,7 @@ pub fn lines(
     };
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = encode(&mut buf, &header, &robots, &knots).unwrap();
-    let mut sch = Box::new(Schedule::new());
+    let mut sch = Schedule::boxed();
     sch.decode_from(&buf[..n]).unwrap();
     sch
 }

@@ -58,9 +58,15 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
     let outcome = paracord_planner::plan(&sc, &mut |_| {})
         .map_err(|e| (Exit::NoPlan, anyhow::Error::new(e)))?;
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    let bytes = export::schedule_wire(&names, &outcome.space, &outcome.time_safety.plan, sc.dt)
-        .map_err(|e| input(anyhow::Error::new(e)))?;
-    let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
+    let bytes = export::schedule_wire(
+        &names,
+        &outcome.space,
+        &sc.accel_limits(),
+        &outcome.time_safety.profile,
+        sc.dt,
+    )
+    .map_err(|e| input(anyhow::Error::new(e)))?;
+    let mut schedule = paracord_shared::wire::Schedule::boxed();
     schedule
         .decode_from(&bytes)
         .map_err(|e| input(anyhow::anyhow!("the encoded schedule is invalid: {e}")))?;

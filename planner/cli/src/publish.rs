@@ -32,7 +32,7 @@ pub(crate) fn wire_of(dir: &std::path::Path) -> anyhow::Result<Vec<u8>> {
 pub(crate) fn checked_wire_of(dir: &std::path::Path) -> anyhow::Result<Vec<u8>> {
     let file = dir.join("schedule.json");
     let bytes = wire_of(dir)?;
-    let mut schedule = Box::new(paracord_shared::wire::Schedule::new());
+    let mut schedule = paracord_shared::wire::Schedule::boxed();
     let refused = || format!("{}: refusing to publish the schedule", file.display());
     schedule.decode_from(&bytes).with_context(refused)?;
     paracord_shared::check::check(&schedule).with_context(refused)?;

@@ -58,7 +58,7 @@ fn frame(saved: &Saved, t: f64, buf: &mut [u8]) -> Result<(), FigureError> {
             format!(
                 "{}: t = {t:5.1} s of {:.1} s (time + safety)",
                 saved.scenario,
-                saved.plan.makespan()
+                saved.profile.makespan()
             ),
             (FONT, 16),
         )
@@ -75,7 +75,7 @@ fn frame(saved: &Saved, t: f64, buf: &mut [u8]) -> Result<(), FigureError> {
         .draw()?;
     draw_paths(&mut chart, space, true)?;
     let mut s = vec![0.0; space.dim()];
-    saved.plan.state_at(t, &mut s);
+    saved.profile.state_at(t, &mut s);
     for (i, &si) in s.iter().enumerate() {
         let pose = space.paths[i].pose(si);
         let colour = style::robot(i);
@@ -100,7 +100,7 @@ pub fn write(dir: &FsPath, saved: &Saved, files: &mut Vec<PathBuf>) -> Result<()
         path: path.clone(),
         source,
     };
-    let makespan = saved.plan.makespan();
+    let makespan = saved.profile.makespan();
     let period = saved.dt.max(makespan / MAX_FRAMES as f64).max(0.01);
     let pal = palette();
     let flat: Vec<u8> = pal.iter().flatten().copied().collect();

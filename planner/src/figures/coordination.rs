@@ -14,8 +14,8 @@ use rayon::prelude::*;
 
 use super::style::{self, FONT};
 use super::{FigureError, Inputs};
+use crate::ramp::Profile;
 use crate::saved::SavedRoadmap;
-use crate::schedule::Plan;
 use crate::space::Space;
 
 /// Cell classes of the raster.
@@ -157,11 +157,26 @@ fn contour_segments(grid: &Grid<'_>, level: f64, stride: usize) -> Vec<[(f64, f6
     out
 }
 
-/// A plan projected on robots `i` and `j`.
-fn projected(plan: &Plan, i: usize, j: usize) -> Vec<(f64, f64)> {
-    (0..plan.len())
-        .map(|k| (plan.knot(k)[i], plan.knot(k)[j]))
-        .collect()
+/// A schedule projected on robots `i` and `j`: its knots, and on pieces where a robot
+/// accelerates (the curves of the ramps) points in between.
+fn projected(p: &Profile, i: usize, j: usize) -> Vec<(f64, f64)> {
+    const BETWEEN: usize = 8;
+    let mut out = Vec::with_capacity(p.len());
+    let mut s = vec![0.0; p.dim];
+    for k in 0..p.len() {
+        out.push((p.knot(k)[i], p.knot(k)[j]));
+        let curved = p.acceleration(k, i) != 0.0 || p.acceleration(k, j) != 0.0;
+        if let (true, Some(&next)) = (curved, p.times.get(k + 1)) {
+            for n in 1..BETWEEN {
+                p.state_at(
+                    p.times[k] + (next - p.times[k]) * n as f64 / BETWEEN as f64,
+                    &mut s,
+                );
+                out.push((s[i], s[j]));
+            }
+        }
+    }
+    out
 }
 
 struct Panel<'a> {
@@ -362,8 +377,8 @@ fn panel_for<'a>(inputs: &Inputs<'a>, i: usize, j: usize, title: String) -> Pane
         xlabel: format!("s of {} [m]", names[i]),
         ylabel: format!("s of {} [m]", names[j]),
         title,
-        fast: projected(&inputs.fast.plan, i, j),
-        safe: projected(&inputs.safe.plan, i, j),
+        fast: projected(&inputs.fast.profile, i, j),
+        safe: projected(&inputs.safe.profile, i, j),
         actual: inputs
             .trace
             .filter(|tr| tr.s.len() == inputs.safe.space.dim())

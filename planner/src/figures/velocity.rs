@@ -41,16 +41,18 @@ where
     Ok(chart)
 }
 
-/// The step curve of robot `i`'s speed.
+/// Robot `i`'s speed over time, exactly: linear on every piece of the schedule (constant
+/// where the speeds jump, ramps within the limits where they do not).
 fn steps(saved: &Saved, i: usize) -> Vec<(f64, f64)> {
-    let plan = &saved.plan;
-    let mut pts = Vec::with_capacity(2 * plan.len());
-    for k in 0..plan.len().saturating_sub(1) {
-        let v = plan.leg_velocity(k)[i];
-        pts.push((plan.times[k], v));
-        pts.push((plan.times[k + 1], v));
+    let p = &saved.profile;
+    let mut pts = Vec::with_capacity(2 * p.len());
+    for k in 0..p.len().saturating_sub(1) {
+        let (t0, t1) = (p.times[k], p.times[k + 1]);
+        let v = p.velocity(k)[i];
+        pts.push((t0, v));
+        pts.push((t1, v + p.acceleration(k, i) * (t1 - t0)));
     }
-    pts.push((plan.makespan(), 0.0));
+    pts.push((p.makespan(), 0.0));
     pts
 }
 

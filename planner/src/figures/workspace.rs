@@ -79,24 +79,31 @@ where
     Ok(())
 }
 
-/// The state and clearance of the closest approach of a plan, sampled every `step / 2`.
+/// The time, state and clearance of the closest approach of a schedule, sampled where the
+/// fastest robot has moved `step / 2`.
 pub fn closest_approach(saved: &Saved) -> (f64, Vec<f64>, f64) {
     let space = &saved.space;
-    let plan = &saved.plan;
+    let p = &saved.profile;
     let fleet = space.fleet();
-    let mut best = (0.0, plan.knot(0).to_vec(), f64::INFINITY);
-    let mut x = vec![0.0; plan.dim];
-    for k in 1..plan.len() {
-        let (a, b) = (plan.knot(k - 1), plan.knot(k));
-        let n = space.pieces(a, b, space.step / 2.0);
-        for j in 0..=n {
-            let f = j as f64 / n as f64;
-            for i in 0..plan.dim {
-                x[i] = a[i] + (b[i] - a[i]) * f;
-            }
+    let mut best = (0.0, p.knot(0).to_vec(), f64::INFINITY);
+    let mut x = vec![0.0; p.dim];
+    for k in 0..p.len() {
+        let (t0, dt) = match p.times.get(k + 1) {
+            Some(&t1) => (p.times[k], t1 - p.times[k]),
+            None => (p.times[k], 0.0),
+        };
+        let fastest = (0..p.dim)
+            .map(|i| {
+                let v = p.velocity(k)[i];
+                v.abs().max((v + p.acceleration(k, i) * dt).abs())
+            })
+            .fold(0.0, f64::max);
+        let n = ((fastest * dt) / (space.step / 2.0)).ceil().max(1.0) as usize;
+        for j in 0..n {
+            let t = t0 + dt * j as f64 / n as f64;
+            p.state_at(t, &mut x);
             let c = fleet.closest(&x).clearance;
             if c < best.2 {
-                let t = plan.times[k - 1] + (plan.times[k] - plan.times[k - 1]) * f;
                 best = (t, x.clone(), c);
             }
         }

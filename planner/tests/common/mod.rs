@@ -31,7 +31,7 @@ pub fn config_files() -> Vec<PathBuf> {
 
 /// Decodes `bytes` into a new boxed schedule.
 pub fn decoded(bytes: &[u8]) -> Box<Schedule> {
-    let mut s = Box::new(Schedule::new());
+    let mut s = Schedule::boxed();
     s.decode_from(bytes).expect("a planned schedule decodes");
     s
 }
@@ -43,8 +43,9 @@ pub fn plan_file(file: &FsPath) -> [Vec<u8>; 2] {
     let out = paracord_planner::plan(&sc, &mut |_| {})
         .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    [&out.time_only, &out.time_safety]
-        .map(|sol| schedule_wire(&names, &out.space, &sol.plan, sc.dt).unwrap())
+    [&out.time_only, &out.time_safety].map(|sol| {
+        schedule_wire(&names, &out.space, &sc.accel_limits(), &sol.profile, sc.dt).unwrap()
+    })
 }
 
 /// The time + safety plan of `paper-experiment` or `warehouse-eight`, planned once per
@@ -81,7 +82,7 @@ pub enum Refusal {
 pub fn through_wire(s: &Schedule) -> Result<Checked, Refusal> {
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = s.encode_into(&mut buf).map_err(Refusal::Decoder)?;
-    let mut d = Box::new(Schedule::new());
+    let mut d = Schedule::boxed();
     d.decode_from(&buf[..n]).map_err(Refusal::Decoder)?;
     check(&d).map_err(Refusal::Checker)
 }
@@ -90,6 +91,9 @@ pub fn through_wire(s: &Schedule) -> Result<Checked, Refusal> {
 pub fn tampered(change: impl FnOnce(&mut Schedule)) -> Box<Schedule> {
     let mut s = decoded(good("paper-experiment"));
     change(&mut s);
+    // The knots' velocities follow their positions (a plan that jumps, as the paper
+    // experiment's is): what is refused is the change itself, not a velocity left over.
+    s.jump_velocities();
     s
 }
 

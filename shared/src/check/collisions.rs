@@ -48,13 +48,15 @@ pub(super) fn check_collisions(s: &Schedule) -> Result<Checked, CheckError> {
     let mut c = at(&first.s[..m], 0, first.t, &mut out)?;
     for k in 0..s.knots.len() - 1 {
         let (a, b) = (&s.knots[k], &s.knots[k + 1]);
-        // The longest motion and the two fastest-moving footprints of the leg.
-        let mut longest = 0.0f64;
+        let dt = b.t - a.t;
+        // The fastest speed of the piece (at one of its ends: speeds are linear on it) and
+        // the two fastest-moving footprints.
+        let mut fastest = 0.0f64;
         let (mut r1, mut r2) = (0.0f64, 0.0f64);
         for i in 0..m {
-            let d = (b.s[i] - a.s[i]).abs();
-            longest = longest.max(d);
-            let r = lip[i] * d;
+            let w = a.v[i].abs().max(a.velocity(i, dt).abs());
+            fastest = fastest.max(w);
+            let r = lip[i] * w;
             if r > r1 {
                 r2 = r1;
                 r1 = r;
@@ -62,26 +64,26 @@ pub(super) fn check_collisions(s: &Schedule) -> Result<Checked, CheckError> {
                 r2 = r;
             }
         }
-        if longest == 0.0 {
+        if fastest == 0.0 {
             // Everyone waits: the state is the one already checked.
             continue;
         }
-        // `rate` bounds how fast any pair's clearance changes per unit of the leg's
-        // fraction `f`; `min_df` is the stride of `fine` for the fastest robot.
+        // `rate` bounds how fast any pair's clearance changes per second of the piece;
+        // `min_dt` is the stride of `fine` for the fastest robot.
         let rate = r1 + r2;
-        let min_df = fine / longest;
-        let mut f = 0.0f64;
+        let min_dt = fine / fastest;
+        let mut tau = 0.0f64;
         loop {
             let proven = (c - margin - CLEARANCE_TOLERANCE) / rate;
-            f = (f + proven.max(min_df)).min(1.0);
-            if f >= 1.0 {
+            tau = (tau + proven.max(min_dt)).min(dt);
+            if tau >= dt {
                 c = at(&b.s[..m], k, b.t, &mut out)?;
                 break;
             }
             for i in 0..m {
-                x[i] = a.s[i] + (b.s[i] - a.s[i]) * f;
+                x[i] = a.position(i, tau);
             }
-            c = at(&x[..m], k, a.t + (b.t - a.t) * f, &mut out)?;
+            c = at(&x[..m], k, a.t + tau, &mut out)?;
         }
     }
     Ok(out)

@@ -133,6 +133,45 @@ pub enum CheckError {
         /// The robot's top speed, m/s.
         max_speed: f64,
     },
+    /// A robot's piece from `knot` does not arrive where knot `knot + 1` has it.
+    Discontinuous {
+        /// Index of the knot that starts the piece.
+        knot: usize,
+        /// Its time, s.
+        t: f64,
+        /// The robot.
+        robot: Name,
+        /// Where the piece ends, m.
+        arrives: f64,
+        /// Where the next knot has the robot, m.
+        next: f64,
+    },
+    /// A robot with acceleration limits accelerates beyond them on the piece from `knot`.
+    Acceleration {
+        /// Index of the knot that starts the piece.
+        knot: usize,
+        /// Its time, s.
+        t: f64,
+        /// The robot.
+        robot: Name,
+        /// Its acceleration on the piece, m/s².
+        accel: f64,
+        /// The limit that applies (speeding up or slowing down), m/s².
+        limit: f64,
+    },
+    /// A robot with acceleration limits changes speed in no time at knot `knot`.
+    SpeedJump {
+        /// Index of the knot.
+        knot: usize,
+        /// Its time, s.
+        t: f64,
+        /// The robot.
+        robot: Name,
+        /// Speed arriving, m/s.
+        from: f64,
+        /// Speed leaving, m/s.
+        to: f64,
+    },
     /// Two footprints overlap or come closer than the margin on the leg from `knot` to
     /// `knot + 1`, at time `t`.
     Collision {
@@ -269,6 +308,49 @@ impl fmt::Display for CheckError {
                 Num(*speed),
                 Num(*t),
                 Num(*max_speed)
+            ),
+            CheckError::Discontinuous {
+                knot,
+                t,
+                robot,
+                arrives,
+                next,
+            } => write!(
+                f,
+                "robot {robot}'s piece from knot {knot} (t = {} s) ends at s = {} m, but knot {} \
+                 has it at s = {} m",
+                Num(*t),
+                Num(*arrives),
+                knot + 1,
+                Num(*next)
+            ),
+            CheckError::Acceleration {
+                knot,
+                t,
+                robot,
+                accel,
+                limit,
+            } => write!(
+                f,
+                "robot {robot} accelerates at {} m/s² from knot {knot} (t = {} s), beyond its \
+                 limit {} m/s²",
+                Num(*accel),
+                Num(*t),
+                Num(*limit)
+            ),
+            CheckError::SpeedJump {
+                knot,
+                t,
+                robot,
+                from,
+                to,
+            } => write!(
+                f,
+                "robot {robot} has acceleration limits but its speed jumps from {} to {} m/s at \
+                 knot {knot} (t = {} s)",
+                Num(*from),
+                Num(*to),
+                Num(*t)
             ),
             CheckError::Collision {
                 knot,

@@ -1,14 +1,17 @@
-//! The knots: their count, times and positions, the start and the end, and the speed on
-//! every leg.
+//! The knots: their count, times and positions, the start and the end, and on every piece
+//! between two knots the continuity, the speed and the acceleration.
 
 use super::{
     CheckError, TimeProblem, PATH_END_TOLERANCE, POSITION_TOLERANCE, SPEED_SLACK, SPEED_TOLERANCE,
+    VELOCITY_TOLERANCE,
 };
 use crate::limits;
 use crate::wire::{Schedule, MAX_KNOTS};
 
 /// 2 to [`MAX_KNOTS`] knots; times finite, from 0, increasing, within the makespan;
-/// positions on the paths, from the start to the end; no robot faster than its top speed.
+/// positions on the paths, from the start to the end; every piece arriving at the next
+/// knot; no robot faster than its top speed; a robot with limits within them, its speed
+/// continuous and from rest; every robot at rest at the end.
 /// Needs the robots checked.
 pub(super) fn check_knots(s: &Schedule) -> Result<(), CheckError> {
     let n = s.knots.len();
@@ -69,22 +72,86 @@ pub(super) fn check_knots(s: &Schedule) -> Result<(), CheckError> {
     }
     for k in 0..n - 1 {
         let (a, b) = (&s.knots[k], &s.knots[k + 1]);
+        // Knot times are finite and increasing and within the makespan, so `dt` is a
+        // finite number > 0.
         let dt = b.t - a.t;
         for i in 0..m {
-            let ds = b.s[i] - a.s[i];
-            let v = s.max_speeds[i];
-            // Knot times are finite and increasing and within the makespan, so `dt` is a
-            // finite number > 0.
-            if ds.abs() > v * dt * (1.0 + SPEED_TOLERANCE) + SPEED_SLACK {
+            let robot = || s.names[i].clone();
+            let (v0, v1) = (a.v[i], a.velocity(i, dt));
+            let arrives = a.position(i, dt);
+            if (arrives - b.s[i]).abs() > POSITION_TOLERANCE {
+                return Err(CheckError::Discontinuous {
+                    knot: k,
+                    t: a.t,
+                    robot: robot(),
+                    arrives,
+                    next: b.s[i],
+                });
+            }
+            // The speed is linear on a piece: its largest is at one end.
+            let vmax = s.max_speeds[i];
+            let fastest = if v0.abs() >= v1.abs() { v0 } else { v1 };
+            if fastest.abs() > vmax * (1.0 + SPEED_TOLERANCE) + SPEED_SLACK {
                 return Err(CheckError::Speed {
                     knot: k,
                     t: a.t,
-                    robot: s.names[i].clone(),
-                    speed: ds / dt,
-                    max_speed: v,
+                    robot: robot(),
+                    speed: fastest,
+                    max_speed: vmax,
+                });
+            }
+            let limit = limit_of(s.max_accels[i], s.max_decels[i], v0, v1);
+            if a.a[i].abs() > limit * (1.0 + SPEED_TOLERANCE) + SPEED_SLACK {
+                return Err(CheckError::Acceleration {
+                    knot: k,
+                    t: a.t,
+                    robot: robot(),
+                    accel: a.a[i],
+                    limit,
+                });
+            }
+            if s.is_limited(i) && (v1 - b.v[i]).abs() > VELOCITY_TOLERANCE {
+                return Err(CheckError::SpeedJump {
+                    knot: k + 1,
+                    t: b.t,
+                    robot: robot(),
+                    from: v1,
+                    to: b.v[i],
                 });
             }
         }
     }
+    // A limited robot starts from rest, and every robot ends at rest.
+    for i in 0..m {
+        let (v0, end) = (s.knots[0].v[i], s.knots[n - 1].v[i]);
+        if (s.is_limited(i) && v0.abs() > VELOCITY_TOLERANCE) || end != 0.0 {
+            let (knot, from, to) = if end != 0.0 {
+                (n - 1, end, 0.0)
+            } else {
+                (0, 0.0, v0)
+            };
+            return Err(CheckError::SpeedJump {
+                knot,
+                t: s.knots[knot].t,
+                robot: s.names[i].clone(),
+                from,
+                to,
+            });
+        }
+    }
     Ok(())
+}
+
+/// The acceleration limit a robot is held to when its speed changes from `from` to `to`:
+/// `accel` speeding up, `decel` slowing down, the smaller when it reverses. A speed within
+/// [`VELOCITY_TOLERANCE`] of zero is a stop, not a reversal (a piece that brakes to rest
+/// ends a rounding error beyond it).
+pub fn limit_of(accel: f64, decel: f64, from: f64, to: f64) -> f64 {
+    if from * to < 0.0 && from.abs().min(to.abs()) > VELOCITY_TOLERANCE {
+        accel.min(decel)
+    } else if to.abs() >= from.abs() {
+        accel
+    } else {
+        decel
+    }
 }

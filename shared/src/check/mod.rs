@@ -12,11 +12,14 @@
 //! - **knots**: 2 to [`MAX_KNOTS`](crate::wire::MAX_KNOTS); times finite, the first 0, strictly increasing, the
 //!   makespan within [`limits::MAKESPAN`](crate::limits::MAKESPAN); positions finite and on the path, every robot
 //!   starting at 0 and ending at the end of its path;
-//! - **speeds**: on every leg each robot's speed `|Δs| / Δt` is at most its top speed
-//!   (backwards motion is allowed: plans of `allow_reverse = true` scenarios have it);
-//! - **collisions**: along the continuous schedule (linear between knots in the
-//!   coordination space) every pair of footprints keeps at least `margin` and never
-//!   overlaps.
+//! - **pieces**: between two knots each robot moves at constant acceleration,
+//!   `s + v dt + a dt² / 2`, which must arrive at the next knot's position; its speed is at
+//!   most its top speed at both ends (backwards motion is allowed: plans of
+//!   `allow_reverse = true` scenarios have it); a robot with acceleration limits keeps
+//!   them (its acceleration limit speeding up, its deceleration limit slowing down), starts
+//!   from rest and its speed never jumps at a knot; every robot is at rest at the end;
+//! - **collisions**: along the continuous schedule every pair of footprints keeps at
+//!   least `margin` and never overlaps.
 //!
 //! The collision walk looks at points no further apart than `step / 10` of the fastest
 //! robot's motion, as the planner's own verification does (ten times finer than the
@@ -48,6 +51,7 @@ mod robots;
 mod tests;
 
 pub use error::{CheckError, TimeProblem};
+pub use knots::limit_of;
 
 use crate::wire::{Schedule, MAX_NAME};
 
@@ -67,6 +71,9 @@ pub const SPEED_TOLERANCE: f64 = 1e-6;
 /// Absolute tolerance of the speed check: a leg may move this much more than its top
 /// speed allows, m.
 pub const SPEED_SLACK: f64 = 1e-9;
+/// Tolerance on a limited robot's speed jump at a knot, m/s (the planner's ramps are
+/// continuous to the last bits).
+pub const VELOCITY_TOLERANCE: f64 = 1e-6;
 /// Tolerance of the clearance check, m.
 pub const CLEARANCE_TOLERANCE: f64 = 1e-6;
 

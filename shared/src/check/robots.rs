@@ -35,14 +35,18 @@ pub(super) fn check_parameters(s: &Schedule) -> Result<(), CheckError> {
     param("margin", s.margin, limits::MARGIN)
 }
 
-/// As many names, top speeds, paths and footprints; 2 to [`MAX_ROBOTS`] robots; names
+/// As many names, top speeds (and acceleration limits), paths and footprints; 2 to [`MAX_ROBOTS`] robots; names
 /// non-empty, printable and unique; every number of a robot within its range.
 pub(super) fn check_robots(s: &Schedule) -> Result<(), CheckError> {
     let m = s.names.len();
-    if (m, m, m) != (s.max_speeds.len(), s.paths.len(), s.footprints.len()) {
+    let speeds = [s.max_speeds.len(), s.max_accels.len(), s.max_decels.len()]
+        .into_iter()
+        .find(|&n| n != m)
+        .unwrap_or(m);
+    if (m, m, m) != (speeds, s.paths.len(), s.footprints.len()) {
         return Err(CheckError::Inconsistent {
             names: m,
-            speeds: s.max_speeds.len(),
+            speeds,
             paths: s.paths.len(),
             footprints: s.footprints.len(),
         });
@@ -83,6 +87,15 @@ pub(super) fn check_robots(s: &Schedule) -> Result<(), CheckError> {
         };
         if !limits::MAX_SPEED.contains(s.max_speeds[i]) {
             return bad("top speed", None, s.max_speeds[i], limits::MAX_SPEED);
+        }
+        for (what, a) in [
+            ("acceleration limit", s.max_accels[i]),
+            ("deceleration limit", s.max_decels[i]),
+        ] {
+            // Infinite: no limit (the plan may jump).
+            if a != f64::INFINITY && !limits::ACCEL.contains(a) {
+                return bad(what, None, a, limits::ACCEL);
+            }
         }
         let path = &s.paths[i];
         if !derived(limits::PATH_LENGTH).contains(path.length()) {

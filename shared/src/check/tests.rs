@@ -18,6 +18,8 @@ fn robot(name: &str, start: [f64; 2], heading: f64, length: f64) -> WireRobot {
     WireRobot {
         name: Name::try_from(name).unwrap(),
         max_speed: 1.0,
+        max_accel: f64::INFINITY,
+        max_decel: f64::INFINITY,
         start,
         heading,
         segments: heapless::Vec::from_slice(&[WireSegment::Line(length)]).unwrap(),
@@ -51,16 +53,19 @@ fn schedule(
         margin,
         step,
     };
-    let knots: Vec<WireKnot> = knots
+    let mut knots: Vec<WireKnot> = knots
         .iter()
         .map(|(t, s)| WireKnot {
             t: *t,
             s: heapless::Vec::from_slice(s).unwrap(),
+            v: heapless::Vec::new(),
+            a: heapless::Vec::new(),
         })
         .collect();
+    crate::wire::jump_velocities(&mut knots);
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = encode(&mut buf, &header, robots, &knots).unwrap();
-    let mut s = Box::new(Schedule::new());
+    let mut s = Schedule::boxed();
     s.decode_from(&buf[..n]).unwrap();
     s
 }
@@ -200,4 +205,121 @@ fn proven_strides_never_skip_what_dense_sampling_finds() {
         passed > 5 && refused > 5,
         "{passed} passed, {refused} refused"
     );
+}
+
+/// A knot of two robots: `(t, s, v, a)`.
+type Piece = (f64, [f64; 2], [f64; 2], [f64; 2]);
+
+/// A schedule of `robots` with explicit knots (step 0.05 m, no margin).
+fn pieces(robots: &[WireRobot; 2], knots: &[Piece]) -> Box<Schedule> {
+    let header = WireHeader {
+        magic: MAGIC,
+        version: VERSION,
+        robots: 2,
+        knots: knots.len() as u32,
+        dt: 0.1,
+        eta: 1.0,
+        d_star: 1.0,
+        u_max: 10.0,
+        margin: 0.0,
+        step: 0.05,
+    };
+    let knots: Vec<WireKnot> = knots
+        .iter()
+        .map(|(t, s, v, a)| WireKnot {
+            t: *t,
+            s: heapless::Vec::from_slice(s).unwrap(),
+            v: heapless::Vec::from_slice(v).unwrap(),
+            a: heapless::Vec::from_slice(a).unwrap(),
+        })
+        .collect();
+    let mut buf = vec![0u8; MAX_ENCODED];
+    let n = encode(&mut buf, &header, robots, &knots).unwrap();
+    let mut s = Schedule::boxed();
+    s.decode_from(&buf[..n]).unwrap();
+    s
+}
+
+/// A drives 100 m east through the origin at 1 m/s (at the origin at t = 50 s); B drives
+/// 10 m north from (0, -2.5), through the origin when it has driven 2.5 m.
+fn late_crossing() -> [WireRobot; 2] {
+    [
+        robot("A", [-50.0, 0.0], 0.0, 100.0),
+        robot("B", [0.0, -2.5], FRAC_PI_2, 10.0),
+    ]
+}
+
+/// On the straight chord between the two knots B passes the origin at t = 25 s, long
+/// before A; along the schedule's curve (B from rest at constant acceleration) it is at the
+/// origin at t = 50 s, with A. The walk must follow the curve.
+#[test]
+fn a_piece_of_constant_acceleration_is_walked_along_its_curve() {
+    let knots = [
+        (0.0, [0.0, 0.0], [1.0, 0.0], [0.0, 0.002]),
+        (100.0, [100.0, 10.0], [0.0, 0.0], [0.0, 0.0]),
+    ];
+    let curve = pieces(&late_crossing(), &knots);
+    match check(&curve) {
+        Err(CheckError::Collision { knot: 0, t, .. }) => {
+            assert!((t - 50.0).abs() < 1.0, "found at t = {t}");
+        }
+        other => panic!("expected the collision at t = 50 s, got {other:?}"),
+    }
+    drop(curve);
+    let mut chord = pieces(&late_crossing(), &knots);
+    chord.jump_velocities();
+    check(&chord).expect("the chord is clear");
+}
+
+#[test]
+fn a_piece_that_does_not_arrive_at_the_next_knot_is_refused() {
+    // A at 0.9 m/s for 100 s ends at 90 m, not at the next knot's 100 m.
+    let s = pieces(
+        &late_crossing(),
+        &[
+            (0.0, [0.0, 0.0], [0.9, 0.1], [0.0, 0.0]),
+            (100.0, [100.0, 10.0], [0.0, 0.0], [0.0, 0.0]),
+        ],
+    );
+    match check(&s) {
+        Err(e @ CheckError::Discontinuous { knot: 0, .. }) => {
+            assert!(e.to_string().contains("ends at s = 90 m"), "{e}");
+        }
+        other => panic!("expected a discontinuity, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_limited_robot_must_keep_its_limits_and_never_jump() {
+    // B speeds up at 0.002 m/s² and arrives at 0.2 m/s, where the last knot has it at rest.
+    let knots = [
+        (0.0, [0.0, 0.0], [0.1, 0.0], [0.0, 0.002]),
+        (100.0, [10.0, 10.0], [0.0, 0.0], [0.0, 0.0]),
+    ];
+    let [a, mut b] = [
+        robot("A", [-50.0, 5.0], 0.0, 10.0),
+        robot("B", [0.0, -2.5], FRAC_PI_2, 10.0),
+    ];
+    b.max_accel = 0.001;
+    b.max_decel = 0.001;
+    match check(&pieces(&[a.clone(), b.clone()], &knots)) {
+        Err(e @ CheckError::Acceleration { knot: 0, .. }) => {
+            assert!(e.to_string().contains("beyond its limit 0.001 m/s²"), "{e}");
+        }
+        other => panic!("expected the acceleration limit, got {other:?}"),
+    }
+    b.max_accel = 1.0;
+    b.max_decel = 1.0;
+    match check(&pieces(&[a.clone(), b.clone()], &knots)) {
+        Err(CheckError::SpeedJump {
+            knot: 1, from, to, ..
+        }) => {
+            assert!((from - 0.2).abs() < 1e-12 && to == 0.0, "{from} -> {to}");
+        }
+        other => panic!("expected a jump at the last knot, got {other:?}"),
+    }
+    // A (without limits) may jump: from 0.1 m/s to rest at the end.
+    b.max_accel = f64::INFINITY;
+    b.max_decel = f64::INFINITY;
+    check(&pieces(&[a, b], &knots)).expect("robots without limits may jump");
 }

@@ -127,8 +127,14 @@ fn bench_schedule(m: usize, seconds: f64) -> anyhow::Result<Vec<u8>> {
         out = paracord_planner::plan(&sc, &mut |_| {})?;
     }
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-    export::schedule_wire(&names, &out.space, &out.time_safety.plan, sc.dt)
-        .map_err(anyhow::Error::new)
+    export::schedule_wire(
+        &names,
+        &out.space,
+        &sc.accel_limits(),
+        &out.time_safety.profile,
+        sc.dt,
+    )
+    .map_err(anyhow::Error::new)
 }
 
 pub(crate) fn run(args: BenchLatencyArgs) -> Outcome {
