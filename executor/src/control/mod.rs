@@ -203,6 +203,14 @@ impl Executor {
         &self.config
     }
 
+    /// The longest time any robot needs to stop from its top speed, by the monitor's model
+    /// of its braking (the schedule's `max_decel`, or `stop_time` without one), s.
+    pub fn stop_time(&self) -> f64 {
+        (0..self.schedule.dim())
+            .map(|i| self.schedule.max_speeds[i] / self.limits.decel[i])
+            .fold(0.0, f64::max)
+    }
+
     /// Plan time tau, s.
     pub fn plan_time(&self) -> f64 {
         self.tau

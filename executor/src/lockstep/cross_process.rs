@@ -40,7 +40,7 @@ pub fn exec_loop(
     let m = exec.schedule().dim();
     let period = exec.config().period_ns();
     let dt = period as f64 * 1e-9;
-    let mut rules = Termination::new(exec.schedule().makespan());
+    let mut rules = Termination::new(exec);
     let mut exec_faults = ExecFaults::new(script, seed);
     if script
         .faults

@@ -234,14 +234,20 @@ impl ExecFaults {
 struct Termination {
     /// [`crate::runner::time_limit`] of the plan.
     max_time: f64,
+    /// How long a hold may last before the run ends held: [`HELD_FOR`], lengthened by how
+    /// much longer than the executor's `stop_time` the slowest-braking robot needs to stop
+    /// (a robot with a low deceleration limit is still braking when a quick one stands).
+    held_for: f64,
     /// Since when the fleet stands held with no robot moved to recover, s.
     held_since: Option<f64>,
 }
 
 impl Termination {
-    fn new(makespan: f64) -> Termination {
+    fn new(exec: &Executor) -> Termination {
+        let braking = (exec.stop_time() - exec.config().stop_time).max(0.0);
         Termination {
-            max_time: crate::runner::time_limit(makespan),
+            max_time: crate::runner::time_limit(exec.schedule().makespan()),
+            held_for: HELD_FOR + braking,
             held_since: None,
         }
     }
@@ -258,13 +264,13 @@ impl Termination {
 
     /// How the run ends at time `t`, if it does, in this order: finished; stopped, when
     /// the executor is gone (`executor_gone`: it died long enough ago for the drivers'
-    /// watchdogs to have stopped the robots); held, after [`HELD_FOR`] held; timed out.
+    /// watchdogs to have stopped the robots); held, after `held_for` held; timed out.
     fn ending(&self, t: f64, exec: &Executor, executor_gone: bool) -> Option<Ending> {
         if exec.finished() {
             Some(Ending::Finished)
         } else if executor_gone {
             Some(Ending::Stopped)
-        } else if self.held_since.is_some_and(|h| t > h + HELD_FOR) {
+        } else if self.held_since.is_some_and(|h| t > h + self.held_for) {
             Some(Ending::Held)
         } else if t > self.max_time {
             Some(Ending::TimedOut)
@@ -295,7 +301,9 @@ pub fn trace_line(k: u64, exec: &Executor, out: &mut String) {
     out.push('\n');
 }
 
-/// Runs `schedule` in lockstep with `faults` in one process and checks it.
+/// Runs `schedule` in lockstep with `faults` in one process and checks it: every robot
+/// simulated with `sim` (each with its schedule's acceleration limits, unless `sim` sets
+/// an acceleration).
 pub fn run(
     schedule: &Schedule,
     faults: &FaultScript,
@@ -303,7 +311,22 @@ pub fn run(
     sim: SimParams,
     seed: u64,
 ) -> Outcome {
+    let sims = vec![sim; schedule.dim()];
+    run_robots(schedule, faults, config, &sims, seed)
+}
+
+/// [`run`] with robot `i` simulated with `sims[i]` (a robot beyond the list with the last
+/// one's): to run two schedules with the very same robots, whatever limits each schedule
+/// carries.
+pub fn run_robots(
+    schedule: &Schedule,
+    faults: &FaultScript,
+    config: Config,
+    sims: &[SimParams],
+    seed: u64,
+) -> Outcome {
     let m = schedule.dim();
+    let sim_of = |i: usize| sims.get(i).or(sims.last()).copied().unwrap_or_default();
     let names: Vec<&str> = schedule.names.iter().map(|n| n.as_str()).collect();
     let period = config.period_ns();
     let dt = period as f64 * 1e-9;
@@ -333,7 +356,7 @@ pub fn run(
         }
     };
     let mut drivers: Vec<LockstepDriver> = (0..m)
-        .map(|i| LockstepDriver::new(schedule, i, faults, sim, seed))
+        .map(|i| LockstepDriver::new(schedule, i, faults, sim_of(i), seed))
         .collect();
     let mut exec_faults = ExecFaults::new(faults, seed);
     // The longest any simulated robot needs to stop from its top speed.
@@ -341,6 +364,7 @@ pub fn run(
         .iter()
         .map(|d| d.sim().stop_time())
         .fold(0.0, f64::max);
+    let watchdog = (0..m).map(|i| sim_of(i).watchdog).fold(0.0, f64::max);
     let mut inflight: [Option<Setpoint>; MAX_ROBOTS] = [None; MAX_ROBOTS];
     let mut violations: Vec<String> = Vec::new();
     let mut note = |v: String| {
@@ -349,7 +373,7 @@ pub fn run(
         }
     };
     let fleet = schedule.fleet();
-    let mut rules = Termination::new(schedule.makespan());
+    let mut rules = Termination::new(&exec);
     let timeout = config.feedback_timeout;
     let mut died_at: Option<f64> = None;
     let mut last_hold = None;
@@ -435,7 +459,7 @@ pub fn run(
             let _ = write!(outcome.truth, "{s:.6} ");
         }
         outcome.truth.push('\n');
-        let gone = died_at.is_some_and(|d| t > d + sim.watchdog + stop_time + 1.0);
+        let gone = died_at.is_some_and(|d| t > d + watchdog + stop_time + 1.0);
         if let Some(ending) = rules.ending(t, &exec, gone) {
             for (i, dr) in drivers.iter().enumerate() {
                 let moving = dr.sim().v().abs() > 1e-9;

@@ -21,6 +21,7 @@ use paracord_executor::exit::Exit;
 use bench::latency::{BenchLatencyArgs, LatencyPeerArgs};
 use bench::planner::BenchPlannerArgs;
 use bench::scale::BenchScaleArgs;
+use bench::tracking::BenchTrackingArgs;
 use demo::DemoArgs;
 use gen::GenArgs;
 use hil::HilArgs;
@@ -111,6 +112,16 @@ enum BenchCommand {
     /// Prints a table (medians over the seeds), writes every run to a JSON file and draws
     /// time and peak heap against the number of robots.
     Scale(BenchScaleArgs),
+    /// How closely the simulated robots follow their plans: for each scenario, the plan
+    /// that jumps and the acceleration-limited plan (the scenario's own limits, or
+    /// `--accel`/`--decel` for robots without), each run nominally in lockstep with the very
+    /// same simulated robots (each with its limited plan's limits).
+    ///
+    /// Prints a table: planning time, planned makespan and its lower bound (each robot
+    /// alone on its trapezoid), the run's duration, the true tracking error's p50, p99 and
+    /// maximum over every robot and cycle, holds, the share of cycles the executor slowed
+    /// plan time because robots lagged, and the true clearance over the margin.
+    Tracking(BenchTrackingArgs),
     /// Latency between processes: the raw iceoryx2 floor (busy-poll and WaitSet, back to
     /// back, and busy-poll paced at the control rate), setpoint delivery by the executor's
     /// own loop over iceoryx2, UDP and Unix sockets at 100 Hz and 1 kHz with 2 to 32 robots
@@ -142,6 +153,7 @@ fn main() -> ExitCode {
         Command::Hil(args) => hil::run(args),
         Command::Bench(BenchCommand::Planner(args)) => bench::planner::run(args),
         Command::Bench(BenchCommand::Scale(args)) => bench::scale::run(args),
+        Command::Bench(BenchCommand::Tracking(args)) => bench::tracking::run(args),
         Command::Bench(BenchCommand::Latency(args)) => bench::latency::run(args),
         Command::Bench(BenchCommand::LatencyPeer(args)) => bench::latency::run_peer(args),
         Command::Gen(args) => gen::run(args),

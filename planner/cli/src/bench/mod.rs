@@ -3,3 +3,4 @@
 pub mod latency;
 pub mod planner;
 pub mod scale;
+pub mod tracking;
