@@ -556,11 +556,82 @@ fn profile(l: &Polyline, x: &[f64]) -> Profile {
     b.p
 }
 
+/// The blend duration at full speed of the corner between legs `a -> b` and `b -> c`, each
+/// at the plan's speeds (the slowest robot to arrive at top speed).
+fn corner_blend(space: &Space, limits: &Limits, a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    let (d0, d1) = (space.motion_cost(a, b), space.motion_cost(b, c));
+    (0..a.len())
+        .map(|i| {
+            let v = |x: f64, y: f64, d: f64| if d > 0.0 { (y - x) / d } else { 0.0 };
+            let (from, to) = (v(a[i], b[i], d0), v(b[i], c[i], d1));
+            let dv = (to - from).abs();
+            if dv == 0.0 {
+                0.0
+            } else {
+                dv / limits.of(i, from, to)
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// True when the straight leg from `a` to `b` is usable (as a blend's samples are checked).
+fn chord_usable(space: &Space, a: &[f64], b: &[f64]) -> bool {
+    let longest = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (y - x).abs())
+        .fold(0.0, f64::max);
+    let pieces = (longest / (CHECK_FRACTION * space.step)).ceil().max(1.0) as usize;
+    let mut s = vec![0.0; a.len()];
+    (0..=pieces).all(|j| {
+        let f = j as f64 / pieces as f64;
+        for (o, (x, y)) in s.iter_mut().zip(a.iter().zip(b)) {
+            *o = x + (y - x) * f;
+        }
+        space.usable(&s).is_some()
+    })
+}
+
+/// Most via points [`simplify`] looks at: a longer plan is ramped as it is.
+const MAX_SIMPLIFY: usize = 2_000;
+
+/// The plan without the via points of its legs too short for their corners: a search's
+/// path often turns twice within millimetres (a leg of a few milliseconds between two
+/// large changes of velocity), and a ramp must all but stop at each such corner. A via
+/// point whose shorter leg is shorter than its corner's blend at full speed is dropped
+/// when the straight leg between its neighbours is usable, shortest legs first; the legs
+/// are timed as the plan's are (the slowest robot to arrive at top speed).
+fn simplify(space: &Space, plan: &Plan, limits: &Limits) -> Plan {
+    let mut pts: Vec<&[f64]> = (0..plan.len()).map(|k| plan.knot(k)).collect();
+    if pts.len() > MAX_SIMPLIFY {
+        return plan.clone();
+    }
+    loop {
+        let mut candidates: Vec<(f64, usize)> = (1..pts.len().saturating_sub(1))
+            .filter_map(|k| {
+                let (a, b, c) = (pts[k - 1], pts[k], pts[k + 1]);
+                let shorter = space.motion_cost(a, b).min(space.motion_cost(b, c));
+                (shorter < corner_blend(space, limits, a, b, c)).then_some((shorter, k))
+            })
+            .collect();
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let Some(&(_, k)) = candidates
+            .iter()
+            .find(|&&(_, k)| chord_usable(space, pts[k - 1], pts[k + 1]))
+        else {
+            break;
+        };
+        pts.remove(k);
+    }
+    Plan::timed(space, &pts)
+}
+
 /// The acceleration-limited profile of `plan` in `space` (see the module docs).
 pub fn ramp(space: &Space, plan: &Plan, limits: &Limits) -> Profile {
     if limits.is_none() {
         return Profile::of_plan(plan);
     }
+    let plan = &simplify(space, plan, limits);
     let l = Polyline::new(plan, limits);
     if l.legs.is_empty() {
         return Profile::of_plan(plan);
@@ -773,5 +844,38 @@ mod tests {
                 p.makespan()
             );
         }
+    }
+
+    /// A search's path that turns twice within 2 mm (robot 1 stands for 2 ms): ramped as it
+    /// is, the fleet would all but stop there; the micro-leg is dropped (the straight leg
+    /// past it is usable), so the profile is the straight plan's, exactly its slowest
+    /// robot's trapezoid.
+    #[test]
+    fn a_leg_of_millimetres_between_two_corners_is_dropped() {
+        let space = fixtures::apart([1.0, 0.5]);
+        let limits = Limits {
+            accel: vec![1.0, 0.25],
+            decel: vec![2.0, 0.125],
+        };
+        let jerky = Plan::timed(
+            &space,
+            &[&[0.0, 0.0], &[5.0, 5.0], &[5.002, 5.0], &[10.0, 10.0]],
+        );
+        // One of the two corners goes; the other is (next to) straight then.
+        assert_eq!(simplify(&space, &jerky, &limits).len(), 3);
+        let p = ramp(&space, &jerky, &limits);
+        assert!((p.makespan() - 23.0).abs() < 1e-2, "{}", p.makespan());
+        // As it is, the fleet slows to a crawl at the corners: much longer.
+        let l = Polyline::new(&jerky, &limits);
+        let mut x = l.corner_caps(&space);
+        assert!(l.settle(&mut x));
+        assert!(profile(&l, &x).makespan() > 25.0);
+        // Where the corners are far apart they stay: a leg of 2 s at 0.5 m/s.
+        let slow = Plan::timed(
+            &space,
+            &[&[0.0, 0.0], &[5.0, 5.0], &[7.0, 5.0], &[10.0, 10.0]],
+        );
+        let kept = simplify(&space, &slow, &Limits::none(2));
+        assert_eq!(kept.len(), 4);
     }
 }

@@ -120,8 +120,8 @@ fn jumping(sc: &Scenario) -> Scenario {
 /// time (ms) and the lower bound of its limits (each robot alone on its trapezoid), s.
 fn schedule(sc: &Scenario) -> anyhow::Result<(Box<Schedule>, f64, f64)> {
     let start = Instant::now();
-    let out = paracord_planner::plan(sc, &mut |_| {})
-        .map_err(|e| anyhow::anyhow!("{}: {e}", sc.name))?;
+    let out =
+        paracord_planner::plan(sc, &mut |_| {}).map_err(|e| anyhow::anyhow!("{}: {e}", sc.name))?;
     let ms = start.elapsed().as_secs_f64() * 1e3;
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
     let limits = sc.accel_limits();
