@@ -178,27 +178,25 @@ fn print_table(sc: &Scenario, o: &Planned) {
     println!("(safety cost: eq. 14 without mu; in brackets where it was not optimised; plan time includes the shared roadmap)");
 }
 
-/// With acceleration limits (robots' `max_accel`): the makespans of both plans re-timed
-/// to ramps within the limits, against the jump plans and each robot alone on its
-/// trapezoid. The files still hold the jump plans (issue 15 goes on).
-fn print_ramped(sc: &Scenario, o: &Planned) -> anyhow::Result<()> {
-    use paracord_planner::ramp;
+/// With acceleration limits (robots' `max_accel`): the makespans of both plans as written
+/// (re-timed within the limits) against the plans that jump the search found and against
+/// each robot alone on its trapezoid.
+fn print_ramped(sc: &Scenario, o: &Planned) {
     let limits = sc.accel_limits();
     if limits.is_none() {
-        return Ok(());
+        return;
     }
-    let bound = ramp::lower_bound(&o.space, &limits);
+    let bound = paracord_planner::ramp::lower_bound(&o.space, &limits);
     for (label, sol) in [("time only", &o.time_only), ("time+safety", &o.time_safety)] {
-        let p = ramp::ramp(&o.space, &sol.plan, &limits);
+        let (ramped, jumps) = (sol.metrics.makespan, sol.metrics.jump_makespan);
         println!(
-            "{label:<14} with acceleration limits: makespan {:.3} s ({:+.1}% over the plan that \
-             jumps, {:+.1}% over the robots alone on their trapezoids, {bound:.3} s)",
-            p.makespan(),
-            100.0 * (p.makespan() / sol.metrics.makespan - 1.0),
-            100.0 * (p.makespan() / bound - 1.0)
+            "{label:<14} within the acceleration limits: makespan {ramped:.3} s ({:+.1}% over \
+             the plan that jumps, {jumps:.3} s; {:+.1}% over the robots alone on their \
+             trapezoids, {bound:.3} s)",
+            100.0 * (ramped / jumps - 1.0),
+            100.0 * (ramped / bound - 1.0)
         );
     }
-    Ok(())
 }
 
 pub(crate) fn run(args: PlanArgs) -> Outcome {
@@ -279,10 +277,7 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
             input(e.context(format!("{}", args.scenario.display())))
         },
     )?;
-    // The plans are written whatever the re-timing gives: it is reported, not a failure.
-    if let Err(e) = print_ramped(&sc, &outcome) {
-        eprintln!("warning: {e:#}");
-    }
+    print_ramped(&sc, &outcome);
     progress(&format!(
         "wrote {}/schedule.json, schedule-time-only.json, trajectory.csv, trajectory-time-only.csv{}",
         args.out.display(),
