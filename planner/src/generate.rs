@@ -12,6 +12,9 @@
 //! - **intersection**: `ceil(m / 4)` four-way crossroads 40 m apart on a line, each crossed
 //!   by up to four robots, east, west, north and south, keeping to the right-hand lane.
 //!   Robots at different crossroads never meet.
+//!
+//! Every robot gets the acceleration limits of a real AGV (seeded): 0.3 to 0.8 m/s² up,
+//! braking 1.2 to 2 times harder, so its plan ramps.
 
 use std::fmt::Write as _;
 
@@ -158,9 +161,14 @@ pub fn scenario(layout: Layout, m: usize, seed: u64) -> Result<String, GenerateE
         }
     );
     for r in robots {
+        // Acceleration limits of real AGVs and mobile bases: 0.3 to 0.8 m/s² up, braking
+        // 1.2 to 2 times harder (drawn after the layout, so that a seed's geometry is the
+        // same as before the limits were).
+        let accel = 0.3 + 0.5 * rng.unit();
+        let decel = accel * (1.2 + 0.8 * rng.unit());
         let _ = writeln!(
             out,
-            "\n[[robots]]\nname = \"{}\"\nmax_speed = {:.2}\nfootprint = {}\npath = {{ waypoints = [[{:.3}, {:.3}], [{:.3}, {:.3}]] }}",
+            "\n[[robots]]\nname = \"{}\"\nmax_speed = {:.2}\nmax_accel = {accel:.2}\nmax_decel = {decel:.2}\nfootprint = {}\npath = {{ waypoints = [[{:.3}, {:.3}], [{:.3}, {:.3}]] }}",
             r.name, r.speed, r.footprint, r.from.0, r.from.1, r.to.0, r.to.1
         );
     }

@@ -172,6 +172,58 @@ impl fmt::Display for NoPath {
 
 impl std::error::Error for NoPath {}
 
+/// The delay plan of `rm` as a found path, its legs checked (they are candidate edges the
+/// search may not have reached); `None` without one or when a leg fails.
+fn delay_found(space: &Space, rm: &Roadmap) -> Option<search::Found> {
+    let vertices = rm.delay_plan.clone()?;
+    for w in vertices.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        space.check_edge(rm.state(a), rm.potentials[a], rm.state(b), rm.potentials[b])?;
+    }
+    Some(search::Found {
+        vertices,
+        cost: f64::NAN,
+        expanded: 0,
+    })
+}
+
+/// The solution of a found path: shortcut (unless `as_found`), timed, re-timed within
+/// `limits`, evaluated.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    space: &Space,
+    rm: &Roadmap,
+    found: &search::Found,
+    mu: f64,
+    seed: u64,
+    limits: &ramp::Limits,
+    budget: &Budget,
+    as_found: bool,
+) -> Solution {
+    let t0 = Instant::now();
+    let path: Vec<Vec<f64>> = found
+        .vertices
+        .iter()
+        .map(|&v| rm.state(v).to_vec())
+        .collect();
+    let path = if as_found {
+        path
+    } else {
+        shortcut::shortcut(space, path, mu, seed, budget)
+    };
+    let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
+    let plan = Plan::timed(space, &states);
+    let (profile, metrics) = ramp::timed(space, &plan, limits, schedule::evaluate(space, &plan));
+    Solution {
+        mu,
+        plan,
+        profile,
+        metrics,
+        search_time: t0.elapsed(),
+        expanded: found.expanded,
+    }
+}
+
 fn solve(
     space: &Space,
     rm: &Roadmap,
@@ -186,39 +238,33 @@ fn solve(
         Some(found) => found,
         // Out of time: the delay plan, when there is one, is the best plan found so far.
         None if budget.over() => {
-            let vertices = rm.delay_plan.clone()?;
-            // Its legs are candidate edges the search may not have reached: check them.
-            for w in vertices.windows(2) {
-                let (a, b) = (w[0], w[1]);
-                space.check_edge(rm.state(a), rm.potentials[a], rm.state(b), rm.potentials[b])?;
-            }
+            let found = delay_found(space, rm)?;
             budget.note(format!("the plan for mu = {mu} is the delay plan"));
-            search::Found {
-                vertices,
-                cost: f64::NAN,
-                expanded: 0,
-            }
+            found
         }
         None => return None,
     };
-    let path: Vec<Vec<f64>> = found
-        .vertices
-        .iter()
-        .map(|&v| rm.state(v).to_vec())
-        .collect();
-    let path = shortcut::shortcut(space, path, mu, seed, budget);
-    let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
-    let plan = Plan::timed(space, &states);
-    let search_time = t0.elapsed();
-    let (profile, metrics) = ramp::timed(space, &plan, limits, schedule::evaluate(space, &plan));
-    Some(Solution {
-        mu,
-        plan,
-        profile,
-        metrics,
-        search_time,
-        expanded: found.expanded,
-    })
+    let mut best = finish(space, rm, &found, mu, seed, limits, budget, false);
+    // With limits the search's best plan that jumps need not ramp best: a path with fewer
+    // corners may be faster once every corner costs a blend. The delay plan (a few long
+    // legs), as it is and shortcut, is the other candidate, so that more planning never
+    // writes a slower schedule than the delay plan's (what a run cut short writes).
+    if !limits.is_none() {
+        if let Some(delay) = delay_found(space, rm) {
+            let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
+            for as_found in [true, false] {
+                let alt = finish(space, rm, &delay, mu, seed, limits, budget, as_found);
+                if joint(&alt) < joint(&best) {
+                    best = Solution {
+                        expanded: found.expanded,
+                        ..alt
+                    };
+                }
+            }
+        }
+    }
+    best.search_time = t0.elapsed();
+    Some(best)
 }
 
 /// Plans a checked scenario: builds one roadmap and searches it twice. `progress`
