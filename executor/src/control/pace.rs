@@ -21,12 +21,21 @@ const ACHIEVED_RANGE: (f64, f64) = (0.5, 1.5);
 impl Executor {
     /// Learns what fraction of its commanded speed each robot achieves (a slow or an
     /// overspeeding drive), from reports taken while its command has been steady for
-    /// longer than it takes to reach it: a first-order filter with a time constant of
+    /// longer than it takes to reach it, on a piece of the plan at constant speed (not on
+    /// a ramp): a first-order filter with a time constant of
     /// ACHIEVED_TAU, kept within ACHIEVED_RANGE. The feed-forward is divided by it, so a
     /// robot that makes 80% of its commands is asked for 125% (up to its top speed) and
     /// tracks without a standing lag.
     pub(super) fn learn_achieved(&mut self, now_ns: u64, dt: f64, seen: &Seen) {
+        // A robot on a ramp of the plan lags its changing command (first-order lag) and
+        // would teach a bias: only pieces of constant planned speed teach.
+        let mut accel = [0.0f64; MAX_ROBOTS];
+        self.schedule
+            .acceleration_at(self.tau, &mut accel[..self.schedule.dim()]);
         for i in 0..self.schedule.dim() {
+            if accel[i] != 0.0 {
+                continue;
+            }
             let vmax = self.schedule.max_speeds[i];
             let cmd = self.last_cmd[i];
             let steady = now_ns.saturating_sub(self.steady_since_ns[i]) as f64 * 1e-9
