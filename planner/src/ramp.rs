@@ -13,12 +13,15 @@
 //!   acceleration limit (`min_i accel_i / |V_i|`), at most 1 (the plan's speeds), down at
 //!   its deceleration limit, like `v^2 = v0^2 + 2 a x`.
 //!
-//! The factors at the via points are chosen in three steps, in the squared factors
-//! `x = sigma^2` (in which every condition is linear):
+//! First the via points of legs too short for their corners are dropped where the straight
+//! leg past them is usable (a search's path often turns twice within millimetres, and the
+//! fleet would all but stop at each such corner). Then the factors at the via points are
+//! chosen in three steps, in the squared factors `x = sigma^2` (in which every condition
+//! is linear):
 //! 1. each via point on its own: a blend takes at most half of each leg beside it, and
 //!    while its cut leaves the usable space (the planner's inflated collision test and the
 //!    forbidden region, sampled at a tenth of the planner's step), the factor is divided
-//!    by [`SLOWDOWN`], at most [`MAX_SLOWDOWNS`] times; then the fleet stops there (no
+//!    by 1.5, at most [`MAX_SLOWDOWNS`] times; then the fleet stops there (no
 //!    blend, no cut);
 //! 2. forward and backward passes lower the factors until every leg can speed up from
 //!    one to the next, and slow down, within its limits;
@@ -261,17 +264,8 @@ impl Polyline {
                 if k == 0 || k + 1 == p.n() {
                     return 0.0;
                 }
-                (0..dim)
-                    .map(|i| {
-                        let (from, to) = (p.v(k as isize - 1, i), p.v(k as isize, i));
-                        let dv = (to - from).abs();
-                        if dv == 0.0 {
-                            0.0
-                        } else {
-                            dv / limits.of(i, from, to)
-                        }
-                    })
-                    .fold(0.0, f64::max)
+                let leg = |k: isize| (0..dim).map(|i| p.v(k, i)).collect::<Vec<f64>>();
+                blend_time(limits, &leg(k as isize - 1), &leg(k as isize))
             })
             .collect();
         p.up = up;
@@ -397,7 +391,7 @@ impl Polyline {
 
     /// The fastest usable squared speed factor at each via point on its own: the full
     /// speed when the blend fits in half of each leg beside it and stays usable, slowed by
-    /// [`SLOWDOWN`] up to [`MAX_SLOWDOWNS`] times while its cut leaves the usable space,
+    /// `SLOWDOWN` up to [`MAX_SLOWDOWNS`] times while its cut leaves the usable space,
     /// then a stop (no blend, so no cut).
     fn corner_caps(&self, space: &Space) -> Vec<f64> {
         (0..self.n())
@@ -559,11 +553,23 @@ fn profile(l: &Polyline, x: &[f64]) -> Profile {
 /// The blend duration at full speed of the corner between legs `a -> b` and `b -> c`, each
 /// at the plan's speeds (the slowest robot to arrive at top speed).
 fn corner_blend(space: &Space, limits: &Limits, a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-    let (d0, d1) = (space.motion_cost(a, b), space.motion_cost(b, c));
-    (0..a.len())
-        .map(|i| {
-            let v = |x: f64, y: f64, d: f64| if d > 0.0 { (y - x) / d } else { 0.0 };
-            let (from, to) = (v(a[i], b[i], d0), v(b[i], c[i], d1));
+    let velocity = |p: &[f64], q: &[f64]| {
+        let d = space.motion_cost(p, q);
+        p.iter()
+            .zip(q)
+            .map(|(x, y)| if d > 0.0 { (y - x) / d } else { 0.0 })
+            .collect::<Vec<f64>>()
+    };
+    blend_time(limits, &velocity(a, b), &velocity(b, c))
+}
+
+/// How long a change of velocities from `from` to `to` takes within the limits: the
+/// largest `|dV_i| / a_i` (the robot that needs longest sets the blend).
+fn blend_time(limits: &Limits, from: &[f64], to: &[f64]) -> f64 {
+    from.iter()
+        .zip(to)
+        .enumerate()
+        .map(|(i, (&from, &to))| {
             let dv = (to - from).abs();
             if dv == 0.0 {
                 0.0

@@ -158,15 +158,9 @@ impl fmt::Display for VerifyError {
 
 impl std::error::Error for VerifyError {}
 
-/// Re-checks a plan and returns the first violated property: it starts at the start state
-/// and ends at the goal, no robot reverses or exceeds its top speed, some robot is at top
-/// speed on every leg, and every pair keeps the margin (exact footprints, no inflation) at
-/// points `step / 10` apart along every leg, ten times the planner's resolution.
-pub fn verify(space: &Space, plan: &Plan) -> Result<(), VerifyError> {
-    let m = space.dim();
-    let first = plan.knot(0);
-    let last = plan.knot(plan.len() - 1);
-    for i in 0..m {
+/// Every robot starts at its path's start (`first`) and ends at its end (`last`).
+fn ends(space: &Space, first: &[f64], last: &[f64]) -> Result<(), VerifyError> {
+    for i in 0..space.dim() {
         if first[i].abs() > TOL {
             return Err(VerifyError::Start {
                 robot: i,
@@ -181,6 +175,16 @@ pub fn verify(space: &Space, plan: &Plan) -> Result<(), VerifyError> {
             });
         }
     }
+    Ok(())
+}
+
+/// Re-checks a plan and returns the first violated property: it starts at the start state
+/// and ends at the goal, no robot reverses or exceeds its top speed, some robot is at top
+/// speed on every leg, and every pair keeps the margin (exact footprints, no inflation) at
+/// points `step / 10` apart along every leg, ten times the planner's resolution.
+pub fn verify(space: &Space, plan: &Plan) -> Result<(), VerifyError> {
+    let m = space.dim();
+    ends(space, plan.knot(0), plan.knot(plan.len() - 1))?;
     let fleet = space.fleet();
     let fine = space.step / 10.0;
     let mut x = vec![0.0; m];
@@ -244,21 +248,8 @@ const CONTINUITY: f64 = 1e-9;
 pub fn verify_profile(space: &Space, p: &Profile, limits: &Limits) -> Result<(), VerifyError> {
     let m = space.dim();
     let n = p.len();
-    let (first, last) = (p.knot(0), p.knot(n - 1));
+    ends(space, p.knot(0), p.knot(n - 1))?;
     for i in 0..m {
-        if first[i].abs() > TOL {
-            return Err(VerifyError::Start {
-                robot: i,
-                s: first[i],
-            });
-        }
-        if (last[i] - space.lengths[i]).abs() > TOL {
-            return Err(VerifyError::End {
-                robot: i,
-                s: last[i],
-                length: space.lengths[i],
-            });
-        }
         let limited = limits.accel[i].is_finite() || limits.decel[i].is_finite();
         let (v0, end) = (p.velocity(0)[i], p.velocity(n - 1)[i]);
         if limited && v0 != 0.0 {

@@ -145,7 +145,11 @@ proptest! {
             prop_assert!(sol.metrics.max_potential <= sc.params.safety.u_max);
             prop_assert!((sol.metrics.makespan - sol.profile.makespan()).abs() < TOL);
             prop_assert!((sol.metrics.jump_makespan - sol.plan.makespan()).abs() < TOL);
-            prop_assert!(sol.metrics.makespan >= sol.metrics.jump_makespan - TOL);
+            // Never faster than each robot alone on its trapezoid. (It may beat the plan
+            // that jumps: the ramp first drops the via points of millimetre legs, and the
+            // straight leg past one can be quicker than the two it replaces.)
+            let bound = paracord_planner::ramp::lower_bound(&outcome.space, &sc.accel_limits());
+            prop_assert!(sol.metrics.makespan >= bound - TOL);
         }
         // Lower bound: no robot can finish faster than on its trapezoid alone.
         let lower = paracord_planner::ramp::lower_bound(&outcome.space, &sc.accel_limits());

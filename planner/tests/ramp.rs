@@ -3,8 +3,7 @@
 //! and accelerations within the limits; the robots start and end at rest where the plan
 //! starts and ends; every state of the curve, sampled finer than the independent check
 //! does, is usable (collision-free and not forbidden); the profile takes at least as long
-//! as the plan that jumps and as each robot alone on its trapezoid, and without limits it
-//! is that plan.
+//! as each robot alone on its trapezoid, and without limits it is the plan that jumps.
 
 use paracord_planner::ramp::{alone, ramp, Limits, Profile};
 use paracord_planner::scenario::Scenario;
@@ -138,11 +137,8 @@ fn ramped_profiles_of_every_shipped_plan_keep_every_limit_and_the_free_space() {
                     p.makespan(),
                     p.len()
                 );
-                // Not faster than jumping, nor than any robot alone on its trapezoid.
-                assert!(
-                    p.makespan() >= sol.plan.makespan() - 1e-9,
-                    "{name}: faster than the plan that jumps"
-                );
+                // Not faster than any robot alone on its trapezoid. (It may beat the plan
+                // that jumps, where a dropped millimetre leg shortens the path.)
                 for (i, r) in sc.robots.iter().enumerate() {
                     let lb = alone(out.space.lengths[i], r.max_speed, l.accel[i], l.decel[i]);
                     assert!(
@@ -207,9 +203,7 @@ fn ramped_profiles_of_generated_fleets_keep_every_limit_and_the_free_space() {
         let p = ramp(&out.space, &out.time_safety.plan, &l);
         check(&name, &sc, &out.space, &p, &l);
         let lb = paracord_planner::ramp::lower_bound(&out.space, &l);
-        assert!(
-            p.makespan() >= lb - 1e-9 && p.makespan() >= out.time_safety.plan.makespan() - 1e-9
-        );
+        assert!(p.makespan() >= lb - 1e-9, "{name}: faster than the bound");
         eprintln!(
             "{name} (ramps of {ramp_s:.1} s): jumps {:.3} s, ramped {:.3} s, bound {lb:.3} s",
             out.time_safety.plan.makespan(),

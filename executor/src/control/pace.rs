@@ -32,8 +32,8 @@ impl Executor {
         let mut accel = [0.0f64; MAX_ROBOTS];
         self.schedule
             .acceleration_at(self.tau, &mut accel[..self.schedule.dim()]);
-        for i in 0..self.schedule.dim() {
-            if accel[i] != 0.0 {
+        for (i, &planned) in accel.iter().enumerate().take(self.schedule.dim()) {
+            if planned != 0.0 {
                 continue;
             }
             let vmax = self.schedule.max_speeds[i];
