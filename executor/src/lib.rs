@@ -25,6 +25,7 @@ pub mod exit;
 pub mod input;
 pub mod isolation;
 pub mod link;
+pub mod record;
 pub mod runner;
 pub mod settings;
 pub mod sockets;

@@ -135,6 +135,8 @@ pub struct Demo<'a> {
     pub rate_hz: f64,
     /// Where the executor writes its trace.
     pub trace: &'a Path,
+    /// Where the executor records the run as MCAP (`paracord-exec --record`).
+    pub record: &'a Path,
 }
 
 /// Runs a demo: the schedule on offer, one simulated driver per robot and the executor in
@@ -173,7 +175,9 @@ pub fn demo(d: &Demo) -> Result<Exit, OrchestrateError> {
         let mut cmd = Command::new(&exec_bin);
         cmd.args(["--fleet", d.fleet, "--rate", &d.rate_hz.to_string()])
             .arg("--trace")
-            .arg(d.trace);
+            .arg(d.trace)
+            .arg("--record")
+            .arg(d.record);
         let mut exec = spawn(&mut cmd, &exec_bin)?;
         serve_until_done(&offer, &mut exec, Some(stop), Duration::from_millis(5))
     });

@@ -298,7 +298,12 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
 
     // Start-up: everything here may allocate.
     let mut fleet = Fleet::start(open, false);
-    let mut lp = Loop::new();
+    // Recording as `--trace` and `--record` do: rows preallocated here, filled by the loop.
+    let rows = 4 * (WARMUP_CYCLES + 10_000);
+    let mut lp = Loop::new().with_trace(paracord_executor::trace::Trace::new(
+        fleet.exec.schedule().dim(),
+        rows,
+    ));
     let clock = MonotonicClock;
     let pause = Duration::from_micros(100);
 

@@ -119,6 +119,27 @@ fn demo_completes_on_every_shipped_scenario() {
             (elapsed - makespan).abs() <= 0.3 * makespan + 2.0,
             "{stem}: elapsed {elapsed} s against a makespan of {makespan} s\n{stdout}"
         );
+        // The run recorded for Foxglove: every cycle's status, the robots' reports.
+        let mcap_bytes = std::fs::read(out.path().join("run.mcap"))
+            .unwrap_or_else(|e| panic!("{stem}: run.mcap: {e}\n{stderr}"));
+        let (mut statuses, mut reports) = (0usize, 0usize);
+        for m in mcap::MessageStream::new(&mcap_bytes).expect("an MCAP file") {
+            let m = m.expect("a readable message");
+            statuses += usize::from(m.channel.topic == "/paracord/status");
+            reports += usize::from(m.channel.topic.ends_with("/feedback"));
+        }
+        let cycles = number_after(
+            stdout
+                .lines()
+                .find(|l| l.trim_start().starts_with("cycles "))
+                .unwrap_or(""),
+            "cycles ",
+        ) as usize;
+        assert_eq!(
+            statuses, cycles,
+            "{stem}: {statuses} statuses of {cycles} cycles"
+        );
+        assert!(reports > 0, "{stem}: no reports recorded");
         let clearance_line = stdout
             .lines()
             .find(|l| l.contains("min clearance "))

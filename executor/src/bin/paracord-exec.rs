@@ -62,6 +62,11 @@ struct Args {
     /// Write a trace of the run (one row per robot and cycle) to this CSV file.
     #[arg(long)]
     trace: Option<std::path::PathBuf>,
+    /// Record the run as an MCAP file for Foxglove: the executor's status, every robot's
+    /// setpoints, reports, reported and planned poses, and a scene of the paths and
+    /// footprints (written after the run; the loop only fills preallocated rows).
+    #[arg(long, value_name = "FILE.mcap")]
+    record: Option<std::path::PathBuf>,
     /// Lockstep mode: a simulated clock advanced one period per step, each step waiting
     /// for every driver's acknowledgement (drivers run `paracord-sim --lockstep`).
     #[arg(long)]
@@ -199,7 +204,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         .max_seconds
         .unwrap_or_else(|| time_limit(exec.schedule().makespan()));
     let mut lp = Loop::new();
-    if args.trace.is_some() {
+    if args.trace.is_some() || args.record.is_some() {
         let rows = (max_seconds * config.rate_hz).ceil() as usize + 16;
         lp = lp.with_trace(paracord_executor::trace::Trace::new(names.len(), rows));
     }
@@ -222,6 +227,22 @@ fn run(args: Args) -> anyhow::Result<Ending> {
                 trace.dropped
             );
         }
+    }
+    if let (Some(path), Some(trace)) = (&args.record, &stats.trace) {
+        // Log times on the wall clock: the run ended now.
+        let now_ns = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(0);
+        let last = trace.iter().last().map(|r| r.t).unwrap_or(0.0);
+        let start_ns = now_ns.saturating_sub((last * 1e9) as u64);
+        let n = paracord_executor::record::write_mcap_file(path, exec.schedule(), trace, start_ns)
+            .with_context(|| format!("cannot write the recording {}", path.display()))?;
+        eprintln!(
+            "paracord-exec: recorded {} cycles ({n} messages) to {}",
+            trace.rows(),
+            path.display()
+        );
     }
     Ok(stats.ending)
 }

@@ -26,6 +26,7 @@ use paracord_shared::MAX_ROBOTS;
 use crate::control::{Config, Executor, HoldRecord};
 use crate::faults::{FaultScript, Kind, Trigger};
 use crate::sim::SimParams;
+use crate::trace::Trace;
 
 mod cross_process;
 mod driver;
@@ -325,6 +326,34 @@ pub fn run_robots(
     sims: &[SimParams],
     seed: u64,
 ) -> Outcome {
+    run_inner(schedule, faults, config, sims, seed, None)
+}
+
+/// [`run`], also recording every cycle into a [`Trace`] (for an MCAP file,
+/// [`crate::record`]); its times are the lockstep clock's, from 0.
+pub fn run_recording(
+    schedule: &Schedule,
+    faults: &FaultScript,
+    config: Config,
+    sim: SimParams,
+    seed: u64,
+) -> (Outcome, Trace) {
+    let rows =
+        (crate::runner::time_limit(schedule.makespan()) * config.rate_hz).ceil() as usize + 16;
+    let mut trace = Trace::new(schedule.dim(), rows);
+    let sims = vec![sim; schedule.dim()];
+    let out = run_inner(schedule, faults, config, &sims, seed, Some(&mut trace));
+    (out, trace)
+}
+
+fn run_inner(
+    schedule: &Schedule,
+    faults: &FaultScript,
+    config: Config,
+    sims: &[SimParams],
+    seed: u64,
+    mut record: Option<&mut Trace>,
+) -> Outcome {
     let m = schedule.dim();
     let sim_of = |i: usize| sims.get(i).or(sims.last()).copied().unwrap_or_default();
     let names: Vec<&str> = schedule.names.iter().map(|n| n.as_str()).collect();
@@ -409,6 +438,9 @@ pub fn run_robots(
                 }
             }
             trace_line(k, &exec, &mut outcome.trace);
+            if let Some(trace) = record.as_deref_mut() {
+                trace.record(t, &exec);
+            }
             if exec.hold() != last_hold {
                 last_hold = exec.hold();
                 if let Some(cause) = last_hold {

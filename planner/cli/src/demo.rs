@@ -77,6 +77,7 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
     let mut sim_args = sim_flags(args.model, &limits);
     sim_args.extend(args.sim_args.split_whitespace().map(String::from));
     let trace = args.out.join("trace.csv");
+    let record = args.out.join("run.mcap");
     let ending = orchestrate::demo(&Demo {
         fleet: &fleet,
         schedule: &bytes,
@@ -84,6 +85,7 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
         sim_args: &sim_args,
         rate_hz: args.rate,
         trace: &trace,
+        record: &record,
     })
     .map_err(|e| input(e.into()))?;
     if args.figures && trace.exists() {

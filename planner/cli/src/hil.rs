@@ -39,6 +39,10 @@ pub(crate) struct HilArgs {
     /// or path (points always exactly on their paths).
     #[arg(long, default_value_t = Model::Unicycle)]
     model: Model,
+    /// Record the run as an MCAP file for Foxglove (the channels of `paracord-exec
+    /// --record`, on the lockstep clock from 0).
+    #[arg(long, value_name = "FILE.mcap")]
+    record: Option<PathBuf>,
 }
 
 pub(crate) fn run(args: HilArgs) -> Outcome {
@@ -79,7 +83,22 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         );
     }
     let t0 = Instant::now();
-    let out = paracord_executor::lockstep::run(&schedule, &script, config, sim, args.seed);
+    let out = match &args.record {
+        None => paracord_executor::lockstep::run(&schedule, &script, config, sim, args.seed),
+        Some(path) => {
+            let (out, trace) = paracord_executor::lockstep::run_recording(
+                &schedule, &script, config, sim, args.seed,
+            );
+            let n = paracord_executor::record::write_mcap_file(path, &schedule, &trace, 0)
+                .map_err(|e| input(anyhow::Error::new(e).context(format!("{}", path.display()))))?;
+            println!(
+                "  recorded {} cycles ({n} messages) to {}",
+                trace.rows(),
+                path.display()
+            );
+            out
+        }
+    };
     println!(
         "hil {} x {} ({} model): {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
         sc.name,
