@@ -158,6 +158,20 @@ impl fmt::Display for VerifyError {
 
 impl std::error::Error for VerifyError {}
 
+/// Every pair of exact footprints at state `x` keeps the margin.
+fn keeps_margin(space: &Space, x: &[f64]) -> Result<(), VerifyError> {
+    let c = space.fleet().closest(x);
+    if c.clearance < space.margin - TOL {
+        return Err(VerifyError::Clearance {
+            clearance: c.clearance,
+            margin: space.margin,
+            state: x.to_vec(),
+            pair: c.pair,
+        });
+    }
+    Ok(())
+}
+
 /// Every robot starts at its path's start (`first`) and ends at its end (`last`).
 fn ends(space: &Space, first: &[f64], last: &[f64]) -> Result<(), VerifyError> {
     for i in 0..space.dim() {
@@ -185,7 +199,6 @@ fn ends(space: &Space, first: &[f64], last: &[f64]) -> Result<(), VerifyError> {
 pub fn verify(space: &Space, plan: &Plan) -> Result<(), VerifyError> {
     let m = space.dim();
     ends(space, plan.knot(0), plan.knot(plan.len() - 1))?;
-    let fleet = space.fleet();
     let fine = space.step / 10.0;
     let mut x = vec![0.0; m];
     for k in 0..plan.len() - 1 {
@@ -220,15 +233,7 @@ pub fn verify(space: &Space, plan: &Plan) -> Result<(), VerifyError> {
             for i in 0..m {
                 x[i] = a[i] + (b[i] - a[i]) * f;
             }
-            let c = fleet.closest(&x);
-            if c.clearance < space.margin - TOL {
-                return Err(VerifyError::Clearance {
-                    clearance: c.clearance,
-                    margin: space.margin,
-                    state: x,
-                    pair: c.pair,
-                });
-            }
+            keeps_margin(space, &x)?;
         }
     }
     Ok(())
@@ -269,7 +274,6 @@ pub fn verify_profile(space: &Space, p: &Profile, limits: &Limits) -> Result<(),
             });
         }
     }
-    let fleet = space.fleet();
     let fine = space.step / 10.0;
     let mut x = vec![0.0; m];
     for k in 0..n - 1 {
@@ -338,15 +342,7 @@ pub fn verify_profile(space: &Space, p: &Profile, limits: &Limits) -> Result<(),
             if j == pieces {
                 x.copy_from_slice(p.knot(k + 1));
             }
-            let c = fleet.closest(&x);
-            if c.clearance < space.margin - TOL {
-                return Err(VerifyError::Clearance {
-                    clearance: c.clearance,
-                    margin: space.margin,
-                    state: x,
-                    pair: c.pair,
-                });
-            }
+            keeps_margin(space, &x)?;
         }
     }
     Ok(())

@@ -323,3 +323,36 @@ fn a_limited_robot_must_keep_its_limits_and_never_jump() {
     b.max_decel = f64::INFINITY;
     check(&pieces(&[a, b], &knots)).expect("robots without limits may jump");
 }
+
+/// The schedule's queries follow its pieces: B from rest at 0.002 m/s² has driven
+/// 0.001 t² m, so it reaches 2.5 m at t = 50 s at 0.1 m/s; A at 1 m/s reaches 50 m then.
+#[test]
+fn positions_speeds_and_times_follow_the_quadratic_pieces() {
+    let s = pieces(
+        &late_crossing(),
+        &[
+            (0.0, [0.0, 0.0], [1.0, 0.0], [0.0, 0.002]),
+            (100.0, [100.0, 10.0], [0.0, 0.0], [0.0, 0.0]),
+        ],
+    );
+    let (mut x, mut v, mut a) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    s.state_at(50.0, &mut x);
+    s.velocity_at(50.0, &mut v);
+    s.acceleration_at(50.0, &mut a);
+    assert!(
+        (x[0] - 50.0).abs() < 1e-12 && (x[1] - 2.5).abs() < 1e-12,
+        "{x:?}"
+    );
+    assert!(
+        (v[0] - 1.0).abs() < 1e-12 && (v[1] - 0.1).abs() < 1e-12,
+        "{v:?}"
+    );
+    assert_eq!(a, [0.0, 0.002]);
+    assert!((s.time_reaching(1, 2.5) - 50.0).abs() < 1e-9);
+    assert!((s.time_reaching(0, 50.0) - 50.0).abs() < 1e-9);
+    // At and after the end: at the goal, at rest.
+    s.state_at(200.0, &mut x);
+    s.velocity_at(100.0, &mut v);
+    assert_eq!((x, v), ([100.0, 10.0], [0.0, 0.0]));
+    assert_eq!(s.time_reaching(1, 11.0), 100.0);
+}
