@@ -35,12 +35,29 @@ fn crossing() -> [WireRobot; 2] {
     ]
 }
 
+/// A schedule of `robots` with knots `(t, s)` at constant speeds between them (a plan that
+/// jumps).
 fn schedule(
     robots: &[WireRobot; 2],
     knots: &[(f64, [f64; 2])],
     step: f64,
     margin: f64,
 ) -> Box<Schedule> {
+    let mut knots: Vec<WireKnot> = knots
+        .iter()
+        .map(|(t, s)| WireKnot {
+            t: *t,
+            s: heapless::Vec::from_slice(s).unwrap(),
+            v: heapless::Vec::new(),
+            a: heapless::Vec::new(),
+        })
+        .collect();
+    crate::wire::jump_velocities(&mut knots);
+    decoded(robots, &knots, step, margin)
+}
+
+/// The schedule of `robots` and `knots`, encoded and decoded again.
+fn decoded(robots: &[WireRobot; 2], knots: &[WireKnot], step: f64, margin: f64) -> Box<Schedule> {
     let header = WireHeader {
         magic: MAGIC,
         version: VERSION,
@@ -53,18 +70,8 @@ fn schedule(
         margin,
         step,
     };
-    let mut knots: Vec<WireKnot> = knots
-        .iter()
-        .map(|(t, s)| WireKnot {
-            t: *t,
-            s: heapless::Vec::from_slice(s).unwrap(),
-            v: heapless::Vec::new(),
-            a: heapless::Vec::new(),
-        })
-        .collect();
-    crate::wire::jump_velocities(&mut knots);
     let mut buf = vec![0u8; MAX_ENCODED];
-    let n = encode(&mut buf, &header, robots, &knots).unwrap();
+    let n = encode(&mut buf, &header, robots, knots).unwrap();
     let mut s = Schedule::boxed();
     s.decode_from(&buf[..n]).unwrap();
     s
@@ -212,18 +219,6 @@ type Piece = (f64, [f64; 2], [f64; 2], [f64; 2]);
 
 /// A schedule of `robots` with explicit knots (step 0.05 m, no margin).
 fn pieces(robots: &[WireRobot; 2], knots: &[Piece]) -> Box<Schedule> {
-    let header = WireHeader {
-        magic: MAGIC,
-        version: VERSION,
-        robots: 2,
-        knots: knots.len() as u32,
-        dt: 0.1,
-        eta: 1.0,
-        d_star: 1.0,
-        u_max: 10.0,
-        margin: 0.0,
-        step: 0.05,
-    };
     let knots: Vec<WireKnot> = knots
         .iter()
         .map(|(t, s, v, a)| WireKnot {
@@ -233,11 +228,7 @@ fn pieces(robots: &[WireRobot; 2], knots: &[Piece]) -> Box<Schedule> {
             a: heapless::Vec::from_slice(a).unwrap(),
         })
         .collect();
-    let mut buf = vec![0u8; MAX_ENCODED];
-    let n = encode(&mut buf, &header, robots, &knots).unwrap();
-    let mut s = Schedule::boxed();
-    s.decode_from(&buf[..n]).unwrap();
-    s
+    decoded(robots, &knots, 0.05, 0.0)
 }
 
 /// A drives 100 m east through the origin at 1 m/s (at the origin at t = 50 s); B drives
