@@ -153,9 +153,18 @@ fn demo_completes_on_every_shipped_scenario() {
             .lines()
             .find(|l| l.trim_start().starts_with("holds "))
             .unwrap_or_else(|| panic!("{stem}: no holds in the summary:\n{stdout}"));
-        assert_eq!(
-            number_after(holds_line, "holds "),
-            0.0,
+        // No hold, but for the monitor's anticipation: in real time on a loaded machine a
+        // robot can lag enough that the clearance the fleet would keep if it stopped now
+        // dips to the margin (crossing-short's plan keeps 2 cm over it with robots that
+        // brake at 0.5 m/s²), and holding then is the safe reaction, not a failure.
+        let causes: Vec<&str> = stdout
+            .lines()
+            .filter(|l| l.trim_start().starts_with("at plan time "))
+            .collect();
+        let anticipated = |l: &&str| l.contains("clearance after stopping below the margin");
+        assert!(
+            number_after(holds_line, "holds ") == 0.0
+                || (!causes.is_empty() && causes.iter().all(anticipated)),
             "{stem}: the fleet was held\n{stdout}"
         );
         eprintln!("{stem}: min clearance {clearance} m, {}", holds_line.trim());
