@@ -62,6 +62,7 @@ pub struct Driver {
     last: Option<(Setpoint, u64)>,
     seq: u64,
     previous: Option<(f64, u64)>,
+    last_report: Option<Feedback>,
 }
 
 /// Arc length around the previous projection searched for the next one, beyond what the
@@ -98,6 +99,7 @@ impl Driver {
             last: None,
             seq: 0,
             previous: None,
+            last_report: None,
         })
     }
 
@@ -224,6 +226,14 @@ impl Driver {
         if fb.s.is_finite() {
             self.previous = Some((fb.s, fb.time_ns));
         }
+        self.last_report = Some(fb);
+    }
+
+    /// The newest report made with [`Driver::report`] or [`Driver::report_pose`]: with a
+    /// pose, its projection onto the path (s, lateral error, heading error), which a
+    /// driver that steers its robot along the path follows.
+    pub fn last_report(&self) -> Option<&Feedback> {
+        self.last_report.as_ref()
     }
 
     /// Sends a complete feedback message as it is.

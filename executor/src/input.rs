@@ -57,6 +57,14 @@ pub enum Problem {
     Triggers,
     /// `robot` is neither an index below [`paracord_shared::MAX_ROBOTS`] nor a name.
     Robot(String),
+    /// A value the key cannot take, and why (used by files of other crates, such as the
+    /// ROS 2 bridge's, whose keys have rules of their own).
+    Invalid {
+        /// The key, as written.
+        key: String,
+        /// What is wrong with its value.
+        why: String,
+    },
 }
 
 /// The kinds a fault script knows, for [`Problem::UnknownKind`].
@@ -184,6 +192,7 @@ impl fmt::Display for ParseError {
                 paracord_shared::MAX_ROBOTS - 1,
                 paracord_shared::wire::MAX_NAME
             )?,
+            Problem::Invalid { key, why } => write!(f, "{key}: {why}")?,
         }
         if let Some(hint) = self.hint {
             write!(f, ": {hint}")?;

@@ -1,6 +1,7 @@
 //! The child processes of `paracord demo` and `paracord hil --cross-process`: the schedule
-//! offered on the fleet's service, one `paracord-sim` per robot and a `paracord-exec`, run
-//! to the end and reaped, with nothing of the fleet left in shared memory afterwards.
+//! offered on the fleet's service, the drivers (one `paracord-sim` per robot, or the ROS 2
+//! bridge and one simulated ROS 2 robot per robot) and a `paracord-exec`, run to the end
+//! and reaped, with nothing of the fleet left in shared memory afterwards.
 
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -121,16 +122,60 @@ fn serve_until_done(
     }
 }
 
+/// A driver process of a demo: a binary next to this one and its arguments, optionally
+/// started through a prefix (`ip netns exec NS`: the process runs in another network
+/// namespace).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriverProcess {
+    /// The binary (`paracord-sim`, `paracord-ros2`, `paracord-ros2-sim`).
+    pub program: &'static str,
+    /// Its arguments.
+    pub args: Vec<String>,
+    /// A command that runs it (empty: run it directly).
+    pub prefix: Vec<String>,
+}
+
+impl DriverProcess {
+    /// One `paracord-sim` per robot of `robots` in `fleet`, each with `sim_args`.
+    pub fn sims(fleet: &str, robots: &[String], sim_args: &[String]) -> Vec<DriverProcess> {
+        robots
+            .iter()
+            .map(|name| DriverProcess {
+                program: "paracord-sim",
+                args: ["--fleet", fleet, "--robot", name]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .chain(sim_args.iter().cloned())
+                    .collect(),
+                prefix: Vec::new(),
+            })
+            .collect()
+    }
+
+    fn command(&self) -> Result<(Command, PathBuf), OrchestrateError> {
+        let bin = sibling(self.program)?;
+        let mut cmd = match self.prefix.split_first() {
+            Some((first, rest)) => {
+                let mut c = Command::new(first);
+                c.args(rest).arg(&bin);
+                c
+            }
+            None => Command::new(&bin),
+        };
+        cmd.args(&self.args);
+        Ok((cmd, bin))
+    }
+}
+
 /// What a demo runs.
 pub struct Demo<'a> {
     /// The fleet (its services are `paracord/FLEET/...`).
     pub fleet: &'a str,
     /// The schedule's wire bytes.
     pub schedule: &'a [u8],
-    /// The robots' names, one `paracord-sim` each.
-    pub robots: &'a [String],
-    /// Flags for every `paracord-sim`.
-    pub sim_args: &'a [String],
+    /// The drivers, started in this order and, after the executor ends, given 2 s to end
+    /// by themselves in this order (then SIGTERM).
+    pub drivers: &'a [DriverProcess],
     /// The executor's control rate, Hz.
     pub rate_hz: f64,
     /// Where the executor writes its trace.
@@ -139,26 +184,25 @@ pub struct Demo<'a> {
     pub record: &'a Path,
 }
 
-/// Runs a demo: the schedule on offer, one simulated driver per robot and the executor in
-/// real time, until the executor ends (SIGINT or SIGTERM to this process stops it, holding
-/// the robots). Returns the executor's ending on the exit code table.
+/// Runs a demo: the schedule on offer, the drivers and the executor in real time, until
+/// the executor ends (SIGINT or SIGTERM to this process stops it, holding the robots).
+/// Returns the executor's ending on the exit code table.
 pub fn demo(d: &Demo) -> Result<Exit, OrchestrateError> {
     let exec_bin = sibling("paracord-exec")?;
-    let sim_bin = sibling("paracord-sim")?;
+    for p in d.drivers {
+        sibling(p.program)?;
+    }
     let stale = transport::clean_stale_resources(d.fleet);
     if stale > 0 {
         eprintln!("demo: removed resources of {stale} crashed processes from shared memory");
     }
     let offer = SchedulePublisher::offer(d.fleet, d.schedule)?;
     let stop = crate::runner::stop_on_signals();
-    let mut sims = Vec::new();
+    let mut drivers = Vec::new();
     let mut started = Ok(());
-    for name in d.robots {
-        let mut cmd = Command::new(&sim_bin);
-        cmd.args(["--fleet", d.fleet, "--robot", name])
-            .args(d.sim_args);
-        match spawn(&mut cmd, &sim_bin) {
-            Ok(c) => sims.push(c),
+    for p in d.drivers {
+        match p.command().and_then(|(mut cmd, bin)| spawn(&mut cmd, &bin)) {
+            Ok(c) => drivers.push(c),
             Err(e) => {
                 started = Err(e);
                 break;
@@ -167,10 +211,10 @@ pub fn demo(d: &Demo) -> Result<Exit, OrchestrateError> {
     }
     let status = started.and_then(|()| {
         eprintln!(
-            "demo: fleet {}: executor at {} Hz and {} simulated drivers",
+            "demo: fleet {}: executor at {} Hz and {} driver processes",
             d.fleet,
             d.rate_hz,
-            sims.len()
+            drivers.len()
         );
         let mut cmd = Command::new(&exec_bin);
         cmd.args(["--fleet", d.fleet, "--rate", &d.rate_hz.to_string()])
@@ -182,7 +226,7 @@ pub fn demo(d: &Demo) -> Result<Exit, OrchestrateError> {
         serve_until_done(&offer, &mut exec, Some(stop), Duration::from_millis(5))
     });
     // Give the drivers a moment to see the stop, then end and reap them.
-    reap(&mut sims, Duration::from_secs(2), libc::SIGTERM);
+    reap(&mut drivers, Duration::from_secs(2), libc::SIGTERM);
     // Nothing of the fleet runs any more: leave nothing of it in shared memory.
     drop(offer);
     let _ = transport::remove_fleet(d.fleet);

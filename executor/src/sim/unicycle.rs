@@ -44,13 +44,64 @@ pub struct Disturbance {
     pub blocked: bool,
 }
 
+/// A differential-drive base on its own: its pose and speeds, driven towards commanded
+/// speeds through the lag and limits of [`Limits`]. [`Unicycle`] adds the path it follows;
+/// the simulated ROS 2 robot drives one directly from `cmd_vel`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Base {
+    /// Position, m.
+    pub position: Vec2,
+    /// Heading, rad.
+    pub theta: f64,
+    /// Forward speed, m/s.
+    pub v: f64,
+    /// Angular rate, rad/s.
+    pub omega: f64,
+}
+
+impl Base {
+    /// A base at rest at `pose`.
+    pub fn at_rest(pose: Pose) -> Base {
+        Base {
+            position: pose.position,
+            theta: pose.heading,
+            v: 0.0,
+            omega: 0.0,
+        }
+    }
+
+    /// The pose.
+    pub fn pose(&self) -> Pose {
+        Pose::new(self.position, self.theta)
+    }
+
+    /// Moves the speeds over `dt` s towards `v_target` and `w_target` (within the limits
+    /// already) through the first-order lag, the acceleration and braking limits and the
+    /// turn limits.
+    pub fn actuate(&mut self, v_target: f64, w_target: f64, dt: f64, lim: &Limits) {
+        let lag = 1.0 - (-dt / lim.lag.max(1e-6)).exp();
+        let dv = limited_change(self.v, (v_target - self.v) * lag, lim.accel, lim.decel, dt);
+        let dw = ((w_target - self.omega) * lag).clamp(-lim.turn_accel * dt, lim.turn_accel * dt);
+        self.v += dv;
+        self.omega = (self.omega + dw).clamp(-lim.max_turn_rate, lim.max_turn_rate);
+    }
+
+    /// Where the base is after `dt` s at its speeds (the midpoint rule on the heading:
+    /// exact for straight motion, second order on arcs), and its heading then.
+    pub fn advance(&self, dt: f64) -> (Vec2, f64) {
+        let mid = self.theta + 0.5 * self.omega * dt;
+        let p = self.position + vec2(mid.cos(), mid.sin()) * (self.v * dt);
+        (
+            p,
+            paracord_shared::geometry::wrap_angle(self.theta + self.omega * dt),
+        )
+    }
+}
+
 /// The base's state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Unicycle {
-    position: Vec2,
-    theta: f64,
-    v: f64,
-    omega: f64,
+    base: Base,
     at: Projection,
 }
 
@@ -60,27 +111,24 @@ impl Unicycle {
     pub fn at_start(path: &Path, lateral: f64, heading: f64) -> Unicycle {
         let pose = path.offset_pose(0.0, lateral, heading);
         Unicycle {
-            position: pose.position,
-            theta: pose.heading,
-            v: 0.0,
-            omega: 0.0,
+            base: Base::at_rest(pose),
             at: path.project(&pose, Some((0.0, TRACK_WINDOW))),
         }
     }
 
     /// The true pose.
     pub fn pose(&self) -> Pose {
-        Pose::new(self.position, self.theta)
+        self.base.pose()
     }
 
     /// Forward speed, m/s.
     pub fn v(&self) -> f64 {
-        self.v
+        self.base.v
     }
 
     /// Angular rate, rad/s.
     pub fn omega(&self) -> f64 {
-        self.omega
+        self.base.omega
     }
 
     /// The true pose seen from the path (tracked near the previous projection).
@@ -93,46 +141,40 @@ impl Unicycle {
         if dt <= 0.0 {
             return;
         }
-        let demand = follower::follow(path, &self.at, self.v, v_path, d.offset);
+        let b = &mut self.base;
+        let demand = follower::follow(path, &self.at, b.v, v_path, d.offset);
         let v_target = demand.v.clamp(-lim.max_speed, lim.max_speed) * d.speed_factor;
         let w_target = demand.omega.clamp(-lim.max_turn_rate, lim.max_turn_rate);
         if d.blocked {
-            self.v = 0.0;
-            self.omega = 0.0;
+            b.v = 0.0;
+            b.omega = 0.0;
         } else {
-            let lag = 1.0 - (-dt / lim.lag.max(1e-6)).exp();
-            let dv = limited_change(self.v, (v_target - self.v) * lag, lim.accel, lim.decel, dt);
-            let dw =
-                ((w_target - self.omega) * lag).clamp(-lim.turn_accel * dt, lim.turn_accel * dt);
-            self.v += dv;
-            self.omega = (self.omega + dw).clamp(-lim.max_turn_rate, lim.max_turn_rate);
+            b.actuate(v_target, w_target, dt, lim);
         }
-        // Midpoint rule on the heading: exact for straight motion, second order on arcs.
-        let mid = self.theta + 0.5 * self.omega * dt;
-        let mut p = self.position + vec2(mid.cos(), mid.sin()) * (self.v * dt);
+        let (mut p, theta) = b.advance(dt);
         if d.drift != 0.0 && !d.blocked {
             let t = path.pose(self.at.s).tangent;
-            let fade = (self.v.abs() / GATE_SPEED).min(1.0);
+            let fade = (b.v.abs() / GATE_SPEED).min(1.0);
             p += vec2(-t.y, t.x) * (d.drift * fade * dt);
         }
-        self.theta = paracord_shared::geometry::wrap_angle(self.theta + self.omega * dt);
+        b.theta = theta;
         // The ends of the path: a base that crosses the line through an end, square to
         // the path, stops on it (the goal is reached; it never drives off its path).
         let (end, start) = (path.pose(path.length()), path.pose(0.0));
         let past_end = (p - end.position).dot(&end.tangent);
         let before_start = (p - start.position).dot(&start.tangent);
-        let near = TRACK_WINDOW + self.v.abs() * dt;
-        if past_end >= 0.0 && self.v > 0.0 && self.at.s >= path.length() - near {
+        let near = TRACK_WINDOW + b.v.abs() * dt;
+        if past_end >= 0.0 && b.v > 0.0 && self.at.s >= path.length() - near {
             p -= end.tangent * past_end;
-            self.v = 0.0;
-            self.omega = 0.0;
-        } else if before_start <= 0.0 && self.v < 0.0 && self.at.s <= near {
+            b.v = 0.0;
+            b.omega = 0.0;
+        } else if before_start <= 0.0 && b.v < 0.0 && self.at.s <= near {
             p -= start.tangent * before_start;
-            self.v = 0.0;
-            self.omega = 0.0;
+            b.v = 0.0;
+            b.omega = 0.0;
         }
-        let moved = (p - self.position).norm();
-        self.position = p;
+        let moved = (p - b.position).norm();
+        b.position = p;
         self.at = path.project(&self.pose(), Some((self.at.s, moved + TRACK_WINDOW)));
     }
 }

@@ -40,14 +40,51 @@ pub(crate) struct DemoArgs {
     /// Also draw the figures of the plan.
     #[arg(long)]
     figures: bool,
+    /// Run the robots through ROS 2: the bridge (paracord-ros2) as the fleet's driver and
+    /// one simulated ROS 2 robot (paracord-ros2-sim) per robot, over DDS. Each simulated
+    /// robot's odometry starts at its own origin; the bridge's file (written to
+    /// OUT/bridge.toml) maps it onto the world frame at the robot's start.
+    #[arg(long)]
+    ros2: bool,
+    /// With --ros2: the DDS domain, 0 to 232 (default: ROS_DOMAIN_ID, else 0).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232), requires = "ros2")]
+    domain_id: Option<u16>,
+    /// With --ros2: run the simulated ROS 2 robots in this network namespace (through `ip
+    /// netns exec`, as root), the executor and the bridge here: the robots are across a
+    /// network link.
+    #[arg(long, requires = "ros2")]
+    robot_netns: Option<String>,
+    /// With --ros2: extra arguments for every simulated ROS 2 robot (e.g. "--delay 0.05
+    /// --cmd-timeout 0.3"; see paracord-ros2-sim --help). Top speed and limits are passed
+    /// already.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "",
+        requires = "ros2"
+    )]
+    robot_args: String,
+    /// With --ros2: extra arguments for the bridge (see paracord-ros2 --help).
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "",
+        requires = "ros2"
+    )]
+    bridge_args: String,
 }
 
 pub(crate) fn run(args: DemoArgs) -> Outcome {
-    use paracord_executor::orchestrate::{self, Demo};
+    use paracord_executor::orchestrate::{self, Demo, DriverProcess};
     let input = |e: anyhow::Error| (Exit::Input, e);
     in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
-    // Both binaries first: a missing one is reported before minutes of planning.
-    for name in ["paracord-exec", "paracord-sim"] {
+    // The binaries first: a missing one is reported before minutes of planning.
+    let drivers: &[&'static str] = if args.ros2 {
+        &["paracord-ros2", "paracord-ros2-sim"]
+    } else {
+        &["paracord-sim"]
+    };
+    for name in std::iter::once(&"paracord-exec").chain(drivers) {
         orchestrate::sibling(name).map_err(|e| input(e.into()))?;
     }
     let plan_args = PlanArgs {
@@ -74,15 +111,29 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
         .fleet
         .clone()
         .unwrap_or_else(|| format!("demo-{}", std::process::id()));
-    let mut sim_args = sim_flags(args.model, &limits);
-    sim_args.extend(args.sim_args.split_whitespace().map(String::from));
+    let drivers = if args.ros2 {
+        crate::ros2_setup::drivers(&crate::ros2_setup::Chain {
+            fleet: &fleet,
+            wire: &bytes,
+            limits: &limits,
+            out: &args.out,
+            domain_id: args.domain_id,
+            robot_netns: args.robot_netns.as_deref(),
+            robot_args: &args.robot_args,
+            bridge_args: &args.bridge_args,
+        })
+        .map_err(input)?
+    } else {
+        let mut sim_args = sim_flags(args.model, &limits);
+        sim_args.extend(args.sim_args.split_whitespace().map(String::from));
+        DriverProcess::sims(&fleet, &saved.names, &sim_args)
+    };
     let trace = args.out.join("trace.csv");
     let record = args.out.join("run.mcap");
     let ending = orchestrate::demo(&Demo {
         fleet: &fleet,
         schedule: &bytes,
-        robots: &saved.names,
-        sim_args: &sim_args,
+        drivers: &drivers,
         rate_hz: args.rate,
         trace: &trace,
         record: &record,

@@ -11,6 +11,7 @@ mod hil;
 mod plan;
 mod publish;
 mod report;
+mod ros2_setup;
 mod sim_setup;
 
 use std::process::ExitCode;

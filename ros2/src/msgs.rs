@@ -1,0 +1,319 @@
+//! The ROS 2 messages the bridge and the simulated robot exchange, mirrored field by field
+//! from their `.msg` definitions (CDR is positional: the order of the fields is the wire
+//! format). Type names are ROS 2's, so a Fast DDS or Cyclone DDS node sees
+//! `geometry_msgs::msg::dds_::Twist_` on `rt/<namespace>/cmd_vel`.
+
+use ros2_client::{Message, MessageTypeName};
+use serde::{Deserialize, Serialize};
+use serde_big_array::BigArray;
+
+/// `builtin_interfaces/msg/Time`: seconds and nanoseconds (ROS time, the system clock).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Time {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds within the second.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// The time `ns` nanoseconds after the Unix epoch.
+    pub fn from_ns(ns: u64) -> Time {
+        Time {
+            sec: (ns / 1_000_000_000).min(i32::MAX as u64) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+
+    /// Nanoseconds after the Unix epoch (0 for a negative time).
+    pub fn as_ns(&self) -> u64 {
+        (self.sec.max(0) as u64) * 1_000_000_000 + self.nanosec as u64
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq)]
+pub struct Header {
+    /// When the data was measured or commanded.
+    pub stamp: Time,
+    /// The frame the data is in.
+    pub frame_id: String,
+}
+
+/// `geometry_msgs/msg/Vector3`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vector3 {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Twist`: what a ROS 2 base takes on `cmd_vel`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Twist {
+    /// Linear velocity in the base's frame, m/s (x forward).
+    pub linear: Vector3,
+    /// Angular velocity, rad/s (z counter-clockwise).
+    pub angular: Vector3,
+}
+impl Message for Twist {}
+
+impl Twist {
+    /// Forward speed `v` and turn rate `omega` of a planar base.
+    pub fn planar(v: f64, omega: f64) -> Twist {
+        Twist {
+            linear: Vector3 {
+                x: v,
+                ..Vector3::default()
+            },
+            angular: Vector3 {
+                z: omega,
+                ..Vector3::default()
+            },
+        }
+    }
+}
+
+/// `geometry_msgs/msg/TwistStamped`: Twist with a header (what `diff_drive_controller`
+/// takes since ROS 2 Jazzy).
+#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq)]
+pub struct TwistStamped {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The command.
+    pub twist: Twist,
+}
+impl Message for TwistStamped {}
+
+/// `geometry_msgs/msg/Point`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Point {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// z, m.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Quaternion`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+pub struct Quaternion {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    fn default() -> Quaternion {
+        Quaternion::from_yaw(0.0)
+    }
+}
+
+impl Quaternion {
+    /// A rotation by `yaw` rad about z.
+    pub fn from_yaw(yaw: f64) -> Quaternion {
+        let (s, c) = (0.5 * yaw).sin_cos();
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: s,
+            w: c,
+        }
+    }
+
+    /// The rotation's yaw about z, rad in (-pi, pi] (roll and pitch ignored, as for a
+    /// base on the floor).
+    pub fn yaw(&self) -> f64 {
+        (2.0 * (self.w * self.z + self.x * self.y))
+            .atan2(1.0 - 2.0 * (self.y * self.y + self.z * self.z))
+    }
+}
+
+/// `geometry_msgs/msg/Pose`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pose {
+    /// Position, m.
+    pub position: Point,
+    /// Orientation.
+    pub orientation: Quaternion,
+}
+
+impl Pose {
+    /// A planar pose at (`x`, `y`) heading `yaw`.
+    pub fn planar(x: f64, y: f64, yaw: f64) -> Pose {
+        Pose {
+            position: Point { x, y, z: 0.0 },
+            orientation: Quaternion::from_yaw(yaw),
+        }
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovariance`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct PoseWithCovariance {
+    /// The pose.
+    pub pose: Pose,
+    /// Row-major 6x6 covariance of (x, y, z, roll, pitch, yaw).
+    #[serde(with = "BigArray")]
+    pub covariance: [f64; 36],
+}
+
+/// `geometry_msgs/msg/TwistWithCovariance`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct TwistWithCovariance {
+    /// The twist.
+    pub twist: Twist,
+    /// Row-major 6x6 covariance.
+    #[serde(with = "BigArray")]
+    pub covariance: [f64; 36],
+}
+
+/// `nav_msgs/msg/Odometry`: what a ROS 2 base publishes on `odom`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct Odometry {
+    /// Stamp; `frame_id` is the odometry frame.
+    pub header: Header,
+    /// The base's frame (the twist is in it).
+    pub child_frame_id: String,
+    /// The base's pose in the odometry frame.
+    pub pose: PoseWithCovariance,
+    /// The base's velocity in its own frame.
+    pub twist: TwistWithCovariance,
+}
+impl Message for Odometry {}
+
+/// `geometry_msgs/msg/PoseStamped`.
+#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq)]
+pub struct PoseStamped {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The pose.
+    pub pose: Pose,
+}
+impl Message for PoseStamped {}
+
+/// `geometry_msgs/msg/PoseWithCovarianceStamped` (what AMCL publishes).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct PoseWithCovarianceStamped {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The pose and its covariance.
+    pub pose: PoseWithCovariance,
+}
+impl Message for PoseWithCovarianceStamped {}
+
+/// A measured planar pose, whichever message brought it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanarPose {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// Heading, rad.
+    pub yaw: f64,
+    /// Forward speed, m/s, when the message has one (Odometry).
+    pub v: Option<f64>,
+    /// The message's stamp, ns after the Unix epoch.
+    pub stamp_ns: u64,
+}
+
+impl PlanarPose {
+    fn of(pose: &Pose, v: Option<f64>, stamp: Time) -> PlanarPose {
+        PlanarPose {
+            x: pose.position.x,
+            y: pose.position.y,
+            yaw: pose.orientation.yaw(),
+            v,
+            stamp_ns: stamp.as_ns(),
+        }
+    }
+
+    /// True when every number is finite (a message with NaN is refused).
+    pub fn is_finite(&self) -> bool {
+        self.x.is_finite()
+            && self.y.is_finite()
+            && self.yaw.is_finite()
+            && self.v.is_none_or(f64::is_finite)
+    }
+}
+
+impl From<&Odometry> for PlanarPose {
+    fn from(m: &Odometry) -> PlanarPose {
+        PlanarPose::of(&m.pose.pose, Some(m.twist.twist.linear.x), m.header.stamp)
+    }
+}
+
+impl From<&PoseStamped> for PlanarPose {
+    fn from(m: &PoseStamped) -> PlanarPose {
+        PlanarPose::of(&m.pose, None, m.header.stamp)
+    }
+}
+
+impl From<&PoseWithCovarianceStamped> for PlanarPose {
+    fn from(m: &PoseWithCovarianceStamped) -> PlanarPose {
+        PlanarPose::of(&m.pose.pose, None, m.header.stamp)
+    }
+}
+
+/// The ROS 2 type name of `geometry_msgs/msg/Twist`.
+pub fn twist_type() -> MessageTypeName {
+    MessageTypeName::new("geometry_msgs", "Twist")
+}
+
+/// The ROS 2 type name of `geometry_msgs/msg/TwistStamped`.
+pub fn twist_stamped_type() -> MessageTypeName {
+    MessageTypeName::new("geometry_msgs", "TwistStamped")
+}
+
+/// The ROS 2 type name of `nav_msgs/msg/Odometry`.
+pub fn odometry_type() -> MessageTypeName {
+    MessageTypeName::new("nav_msgs", "Odometry")
+}
+
+/// The ROS 2 type name of `geometry_msgs/msg/PoseStamped`.
+pub fn pose_stamped_type() -> MessageTypeName {
+    MessageTypeName::new("geometry_msgs", "PoseStamped")
+}
+
+/// The ROS 2 type name of `geometry_msgs/msg/PoseWithCovarianceStamped`.
+pub fn pose_with_covariance_stamped_type() -> MessageTypeName {
+    MessageTypeName::new("geometry_msgs", "PoseWithCovarianceStamped")
+}
+
+/// Nanoseconds since the Unix epoch now (the ROS clock of a node without simulated time).
+pub fn ros_now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn yaw_round_trips_through_the_quaternion() {
+        for k in -31..=31 {
+            let yaw = k as f64 * 0.1;
+            let back = Quaternion::from_yaw(yaw).yaw();
+            assert!((back - yaw).abs() < 1e-12, "{yaw} came back as {back}");
+        }
+    }
+
+    #[test]
+    fn time_splits_into_seconds_and_nanoseconds() {
+        let t = Time::from_ns(1_765_000_000_123_456_789);
+        assert_eq!((t.sec, t.nanosec), (1_765_000_000, 123_456_789));
+        assert_eq!(t.as_ns(), 1_765_000_000_123_456_789);
+    }
+}
