@@ -81,6 +81,36 @@ pub fn twist_along(
     }
 }
 
+/// Time from top speed to rest the bridge assumes of a robot whose schedule has no braking
+/// limit, s (paracord's simulated robot's default).
+pub const DEFAULT_STOP_TIME: f64 = 0.5;
+
+/// How long a robot takes to start braking when commanded, s: its speed loop's lag and a
+/// pose period (the end-of-path cap brakes this much early).
+pub const END_RESPONSE: f64 = 0.1;
+/// The share of its braking limit a robot is counted on to reach at the end of its path
+/// (a speed loop with lag lags a braking ramp and overshoots a stop planned at the limit).
+pub const END_BRAKING: f64 = 0.8;
+
+/// The braking the bridge counts on for `driver`'s robot, m/s²: its schedule's limit, or
+/// top speed in [`DEFAULT_STOP_TIME`].
+fn braking(driver: &Driver) -> f64 {
+    let (_, decel) = driver.accel_limits();
+    if decel.is_finite() && decel > 0.0 {
+        decel
+    } else {
+        driver.max_speed() / DEFAULT_STOP_TIME
+    }
+}
+
+/// The fastest a robot `left` m before the end of its path may go forward and still stop
+/// on the end braking at `decel` m/s²: a ROS 2 base does not know where its path ends, and
+/// one that lags its plan is commanded a little faster to catch up, so without this it
+/// would coast past its goal.
+pub fn stop_by_the_end(left: f64, decel: f64) -> f64 {
+    (2.0 * decel * left.max(0.0)).sqrt()
+}
+
 /// What the bridge knows of one robot between cycles.
 pub struct RobotState {
     /// The robot's name.
@@ -198,19 +228,27 @@ impl RobotState {
         if !due {
             return None;
         }
-        let v_path = driver.command(now_ns);
         let (v, omega) = match (fresh, driver.last_report()) {
-            (Some(s), Some(fb)) if fb.s.is_finite() => twist_along(
-                driver.path(),
-                &Projection {
-                    s: fb.s,
-                    lateral: fb.lateral,
-                    heading_error: fb.heading_error,
-                },
-                s.v,
-                v_path,
-                driver.max_speed(),
-            ),
+            (Some(s), Some(fb)) if fb.s.is_finite() => {
+                // Where the robot is now, and where it is when it starts braking.
+                let age = now_ns.saturating_sub(s.measured_ns) as f64 * 1e-9;
+                let ahead = s.v.max(0.0) * (age + END_RESPONSE);
+                let left = driver.path().length() - fb.s - ahead;
+                let v_path = driver
+                    .command(now_ns)
+                    .min(stop_by_the_end(left, END_BRAKING * braking(driver)));
+                twist_along(
+                    driver.path(),
+                    &Projection {
+                        s: fb.s,
+                        lateral: fb.lateral,
+                        heading_error: fb.heading_error,
+                    },
+                    s.v,
+                    v_path,
+                    driver.max_speed(),
+                )
+            }
             _ => (0.0, 0.0),
         };
         let stamp = match driver.last_setpoint() {
@@ -266,6 +304,15 @@ mod tests {
         assert!(v > 0.0 && v <= 1.0);
         let (v, _) = twist_along(&straight(), &at, 2.0, 2.0, 0.8);
         assert_eq!(v, 0.8);
+    }
+
+    #[test]
+    fn a_robot_is_never_commanded_past_the_end_of_its_path() {
+        assert_eq!(stop_by_the_end(0.0, 0.8), 0.0);
+        assert_eq!(stop_by_the_end(-0.1, 0.8), 0.0);
+        // 0.1 m before the end at 0.8 m/s²: 0.4 m/s, which stops in exactly 0.1 m.
+        let v = stop_by_the_end(0.1, 0.8);
+        assert!((v - 0.4).abs() < 1e-12 && (v * v / (2.0 * 0.8) - 0.1).abs() < 1e-12);
     }
 
     #[test]

@@ -369,6 +369,35 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_file_documents_the_defaults() {
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../config/ros2/bridge.toml"
+        ));
+        let c = parse(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+        let d = BridgeConfig::default();
+        assert_eq!(
+            (
+                c.rate_hz,
+                c.pose_timeout,
+                c.setpoint_timeout,
+                c.domain_id,
+                c.cmd_type,
+                c.pose_type
+            ),
+            (
+                d.rate_hz,
+                d.pose_timeout,
+                d.setpoint_timeout,
+                d.domain_id,
+                d.cmd_type,
+                d.pose_type
+            )
+        );
+        assert!(c.robots.is_empty());
+    }
+
+    #[test]
     fn a_robot_table_overrides_its_topics_and_frame() {
         let c = parse_str(
             "cmd_type = \"twist_stamped\"\n[robot.A1]\nnamespace = \"/p3dx\"\npose_topic = \"RosAria/pose\"\nodom_to_world = [1.0, 2.0, 0.5]\n",

@@ -50,7 +50,7 @@ fn newest(dir: &std::path::Path) -> Option<std::time::SystemTime> {
 fn fresh(bins: &[&str]) -> bool {
     let root = workspace();
     let mut sources = Vec::new();
-    for c in ["shared", "planner", "executor"] {
+    for c in ["shared", "planner", "executor", "ros2"] {
         sources.push(newest(&root.join(c).join("src")));
         sources.push(
             std::fs::metadata(root.join(c).join("Cargo.toml"))
@@ -115,6 +115,22 @@ fn executor_bins() -> &'static PathBuf {
             cargo_build(
                 &["-p", "paracord-executor", "--bins"],
                 "the executor binaries",
+            );
+        }
+        bin_dir()
+    })
+}
+
+/// The directory holding `paracord-ros2` (the bridge) and `paracord-ros2-sim` of this
+/// build profile, built once per test process (next to `paracord`, where `paracord demo
+/// --ros2` looks for them).
+pub fn ros2_bins() -> &'static PathBuf {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        if !fresh(&["paracord-ros2", "paracord-ros2-sim", "paracord-exec"]) {
+            cargo_build(
+                &["-p", "paracord-ros2", "-p", "paracord-executor", "--bins"],
+                "the ROS 2 bridge and simulated robot",
             );
         }
         bin_dir()

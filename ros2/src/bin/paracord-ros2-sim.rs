@@ -300,8 +300,11 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
     }
     if let Some(p) = &args.summary {
         let json = format!(
-            "{{\"robot\":{:?},\"commands\":{received},\"odometry\":{published},\"timeouts\":{},\"driven\":{},\"stamped\":{},\"age_p50_ms\":{},\"age_p99_ms\":{},\"age_max_ms\":{}}}\n",
+            "{{\"robot\":{:?},\"accel\":{},\"decel\":{},\"cmd_timeout\":{},\"commands\":{received},\"odometry\":{published},\"timeouts\":{},\"driven\":{},\"stamped\":{},\"age_p50_ms\":{},\"age_p99_ms\":{},\"age_max_ms\":{}}}\n",
             args.robot,
+            limits.accel,
+            limits.decel,
+            args.cmd_timeout,
             base.timeouts(),
             base.driven(),
             ages_ms.len(),
