@@ -14,9 +14,10 @@
 //! With the default feature `harness`, also what runs paracord without real robots:
 //! [`sim`] (the simulated robot), [`faults`] (fault scripts), [`lockstep`] (the
 //! hardware-in-the-loop harness on a simulated clock), [`orchestrate`] (the demo's and
-//! hardware-in-the-loop runs' child processes) and [`latency`] (the latency benchmark). A
-//! driver needs none of it: `default-features = false` leaves the driver API ([`driver`],
-//! [`link`]) and the transports.
+//! hardware-in-the-loop runs' child processes), [`netns`] (a network link between two
+//! namespaces, with loss, cuts and a bandwidth limit) and [`latency`] (the latency
+//! benchmark). A driver needs none of it: `default-features = false` leaves the driver API
+//! ([`driver`], [`link`]) and the transports.
 
 pub mod clock;
 pub mod control;
@@ -38,6 +39,8 @@ pub mod faults;
 pub mod latency;
 #[cfg(feature = "harness")]
 pub mod lockstep;
+#[cfg(feature = "harness")]
+pub mod netns;
 #[cfg(feature = "harness")]
 pub mod orchestrate;
 #[cfg(feature = "harness")]

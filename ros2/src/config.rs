@@ -101,6 +101,11 @@ pub struct BridgeConfig {
     pub pose_type: PoseType,
     /// Robots with settings of their own, by name.
     pub robots: BTreeMap<String, RobotTopics>,
+    /// The robots whose table sets `cmd_type` (the others take the default, also when a
+    /// flag changes it after the file was read).
+    own_cmd_type: std::collections::BTreeSet<String>,
+    /// The robots whose table sets `pose_type`.
+    own_pose_type: std::collections::BTreeSet<String>,
     /// The file these came from (for errors about robot names), with its text.
     source: Option<(PathBuf, String)>,
 }
@@ -115,6 +120,8 @@ impl Default for BridgeConfig {
             cmd_type: CmdType::Twist,
             pose_type: PoseType::Odometry,
             robots: BTreeMap::new(),
+            own_cmd_type: Default::default(),
+            own_pose_type: Default::default(),
             source: None,
         }
     }
@@ -124,14 +131,18 @@ impl BridgeConfig {
     /// The topics of robot `name`: its own table's, or the defaults with the file's
     /// default types.
     pub fn topics(&self, name: &str) -> RobotTopics {
-        self.robots
+        let mut t = self
+            .robots
             .get(name)
             .cloned()
-            .unwrap_or_else(|| RobotTopics {
-                cmd_type: self.cmd_type,
-                pose_type: self.pose_type,
-                ..RobotTopics::defaults(name)
-            })
+            .unwrap_or_else(|| RobotTopics::defaults(name));
+        if !self.own_cmd_type.contains(name) {
+            t.cmd_type = self.cmd_type;
+        }
+        if !self.own_pose_type.contains(name) {
+            t.pose_type = self.pose_type;
+        }
+        t
     }
 
     /// Sets robot `name`'s odometry frame (keeping its other settings).
@@ -282,6 +293,8 @@ pub fn parse(text: &str, path: &Path) -> Result<BridgeConfig, ParseError> {
         cmd_type: f.cmd_type.unwrap_or_default(),
         pose_type: f.pose_type.unwrap_or_default(),
         robots: BTreeMap::new(),
+        own_cmd_type: Default::default(),
+        own_pose_type: Default::default(),
         source: Some((path.to_path_buf(), text.to_string())),
     };
     if let Some(id) = &f.domain_id {
@@ -327,9 +340,11 @@ pub fn parse(text: &str, path: &Path) -> Result<BridgeConfig, ParseError> {
         }
         if let Some(v) = r.cmd_type {
             t.cmd_type = v;
+            c.own_cmd_type.insert(name.clone());
         }
         if let Some(v) = r.pose_type {
             t.pose_type = v;
+            c.own_pose_type.insert(name.clone());
         }
         if let Some(frame) = &r.odom_to_world {
             let [x, y, yaw] = *frame.get_ref();
@@ -410,6 +425,18 @@ mod tests {
         assert_eq!(t.odom_to_world, Frame::at(1.0, 2.0, 0.5));
         // A robot without a table takes the file's default types.
         assert_eq!(c.topics("A2").cmd_type, CmdType::TwistStamped);
+    }
+
+    #[test]
+    fn a_default_type_changed_after_reading_reaches_every_robot_without_its_own() {
+        let mut c = parse_str(
+            "[robot.A1]\nodom_to_world = [1.0, 0.0, 0.0]\n[robot.A2]\ncmd_type = \"twist\"\n",
+        )
+        .unwrap();
+        c.cmd_type = CmdType::TwistStamped;
+        assert_eq!(c.topics("A1").cmd_type, CmdType::TwistStamped);
+        assert_eq!(c.topics("A3").cmd_type, CmdType::TwistStamped);
+        assert_eq!(c.topics("A2").cmd_type, CmdType::Twist);
     }
 
     #[test]

@@ -310,6 +310,62 @@ mod tests {
         }
     }
 
+    fn cdr<T: Serialize>(m: &T) -> Vec<u8> {
+        cdr_encoding::to_vec::<_, byteorder::LittleEndian>(m).unwrap()
+    }
+
+    /// The bytes any ROS 2 node puts on the wire (CDR, little endian, after the 4-byte
+    /// encapsulation header): six doubles for a Twist.
+    #[test]
+    fn a_twist_is_six_little_endian_doubles() {
+        let bytes = cdr(&Twist::planar(0.25, -0.5));
+        let mut expect = Vec::new();
+        for x in [0.25f64, 0.0, 0.0, 0.0, 0.0, -0.5] {
+            expect.extend_from_slice(&x.to_le_bytes());
+        }
+        assert_eq!(bytes, expect);
+    }
+
+    /// Odometry: the header's stamp and frame (a string is its length with the NUL, its
+    /// bytes and the NUL), the child frame, padding to 8 bytes, then 7 + 36 + 6 + 36
+    /// doubles: 720 bytes with "odom" and "base_link".
+    #[test]
+    fn odometry_has_ros_2_s_layout() {
+        let mut cov = [0.0; 36];
+        cov[35] = 9.0;
+        let m = Odometry {
+            header: Header {
+                stamp: Time { sec: 7, nanosec: 8 },
+                frame_id: "odom".into(),
+            },
+            child_frame_id: "base_link".into(),
+            pose: PoseWithCovariance {
+                pose: Pose::planar(1.5, -2.0, 0.0),
+                covariance: cov,
+            },
+            twist: TwistWithCovariance {
+                twist: Twist::planar(0.3, 0.1),
+                covariance: cov,
+            },
+        };
+        let b = cdr(&m);
+        assert_eq!(b.len(), 720);
+        assert_eq!(&b[0..4], &7i32.to_le_bytes());
+        assert_eq!(&b[4..8], &8u32.to_le_bytes());
+        assert_eq!(&b[8..12], &5u32.to_le_bytes());
+        assert_eq!(&b[12..17], b"odom\0");
+        assert_eq!(&b[20..24], &10u32.to_le_bytes());
+        assert_eq!(&b[24..34], b"base_link\0");
+        assert_eq!(&b[40..48], &1.5f64.to_le_bytes());
+        assert_eq!(&b[48..56], &(-2.0f64).to_le_bytes());
+        // After the pose (7 doubles) and its covariance (36) comes the twist's linear x.
+        let twist_at = 40 + (7 + 36) * 8;
+        assert_eq!(&b[twist_at..twist_at + 8], &0.3f64.to_le_bytes());
+        let (back, _) = cdr_encoding::from_bytes::<Odometry, byteorder::LittleEndian>(&b).unwrap();
+        assert_eq!(back, m);
+        assert_eq!(PlanarPose::from(&back).v, Some(0.3));
+    }
+
     #[test]
     fn time_splits_into_seconds_and_nanoseconds() {
         let t = Time::from_ns(1_765_000_000_123_456_789);

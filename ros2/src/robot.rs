@@ -73,6 +73,12 @@ impl CmdBase {
         self.driven += (p - before).norm();
     }
 
+    /// The newest command (forward speed, turn rate, when it arrived), clipped to the
+    /// limits.
+    pub fn last_command(&self) -> Option<(f64, f64, u64)> {
+        self.command
+    }
+
     /// The base's true pose and speeds.
     pub fn base(&self) -> &Base {
         &self.base

@@ -20,6 +20,7 @@ use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use paracord_executor::clock::monotonic_ns;
+use paracord_executor::netns::NetnsPair;
 use paracord_shared::footprint::{clearance, Footprint};
 use paracord_shared::geometry::{vec2, wrap_angle, Pose};
 use paracord_tests::{paracord_bin, read_schedule, ros2_bins, workspace, Proc, ScheduleFile};
@@ -43,149 +44,14 @@ fn unique() -> u32 {
     (std::process::id() % 1000) * 10 + N.fetch_add(1, Ordering::Relaxed)
 }
 
-fn run(cmd: &[&str]) -> Result<(), String> {
-    let out = Command::new(cmd[0])
-        .args(&cmd[1..])
-        .output()
-        .map_err(|e| format!("{}: {e}", cmd.join(" ")))?;
-    if out.status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "{} failed: {}",
-            cmd.join(" "),
-            String::from_utf8_lossy(&out.stderr).trim()
-        ))
-    }
-}
-
-/// Two network namespaces joined by a veth pair (10.231.N.1 and .2), deleted on drop.
-struct Link {
-    a: String,
-    b: String,
-    dev_a: String,
-    dev_b: String,
-}
-
-impl Link {
-    fn new() -> Link {
-        let n = unique();
-        let link = Link {
-            a: format!("pc-{n}-exec"),
-            b: format!("pc-{n}-robots"),
-            dev_a: format!("pc{n}a"),
-            dev_b: format!("pc{n}b"),
-        };
-        let subnet = n % 250;
-        let (a, b, da, db) = (&link.a, &link.b, &link.dev_a, &link.dev_b);
-        let addr_a = format!("10.231.{subnet}.1/24");
-        let addr_b = format!("10.231.{subnet}.2/24");
-        let steps: Vec<Vec<&str>> = vec![
-            vec!["ip", "netns", "add", a],
-            vec!["ip", "netns", "add", b],
-            vec!["ip", "link", "add", da, "type", "veth", "peer", "name", db],
-            vec!["ip", "link", "set", da, "netns", a],
-            vec!["ip", "link", "set", db, "netns", b],
-            vec!["ip", "-n", a, "addr", "add", &addr_a, "dev", da],
-            vec!["ip", "-n", b, "addr", "add", &addr_b, "dev", db],
-            vec!["ip", "-n", a, "link", "set", "lo", "up"],
-            vec!["ip", "-n", b, "link", "set", "lo", "up"],
-            vec!["ip", "-n", a, "link", "set", da, "up"],
-            vec!["ip", "-n", b, "link", "set", db, "up"],
-            // DDS discovers its peers by multicast.
-            vec!["ip", "-n", a, "route", "add", "224.0.0.0/4", "dev", da],
-            vec!["ip", "-n", b, "route", "add", "224.0.0.0/4", "dev", db],
-        ];
-        for s in &steps {
-            if let Err(e) = run(s) {
-                panic!(
-                    "cannot make the network namespaces of this test (it needs root and iproute2): {e}"
-                );
-            }
-        }
-        for (ns, dev) in [(a, da), (b, db)] {
-            for cmd in [
-                vec![
-                    "ip", "netns", "exec", ns, "nft", "add", "table", "inet", "impair",
-                ],
-                vec![
-                    "ip",
-                    "netns",
-                    "exec",
-                    ns,
-                    "nft",
-                    "add",
-                    "chain",
-                    "inet",
-                    "impair",
-                    "out",
-                    "{ type filter hook output priority 0; }",
-                ],
-            ] {
-                if let Err(e) = run(&cmd) {
-                    panic!(
-                        "cannot set up nftables in namespace {ns} for {dev} (install nftables: apt-get install nftables; .ci/run does): {e}"
-                    );
-                }
-            }
-        }
-        link
-    }
-
-    /// Every packet leaving either end: dropped with probability `percent` / 100.
-    fn loss(&self, percent: u32) {
-        self.clear();
-        for (ns, dev) in [(&self.a, &self.dev_a), (&self.b, &self.dev_b)] {
-            let p = percent.to_string();
-            run(&[
-                "ip", "netns", "exec", ns, "nft", "add", "rule", "inet", "impair", "out",
-                "oifname", dev, "numgen", "random", "mod", "100", "<", &p, "drop",
-            ])
-            .expect("an nft loss rule");
-        }
-    }
-
-    /// Every packet leaving either end dropped: the link is cut.
-    fn cut(&self) {
-        self.clear();
-        for (ns, dev) in [(&self.a, &self.dev_a), (&self.b, &self.dev_b)] {
-            run(&[
-                "ip", "netns", "exec", ns, "nft", "add", "rule", "inet", "impair", "out",
-                "oifname", dev, "drop",
-            ])
-            .expect("an nft drop rule");
-        }
-    }
-
-    /// No loss.
-    fn clear(&self) {
-        for ns in [&self.a, &self.b] {
-            run(&[
-                "ip", "netns", "exec", ns, "nft", "flush", "chain", "inet", "impair", "out",
-            ])
-            .expect("flush the nft chain");
-        }
-    }
-
-    /// Both ends limited to `rate` (tc tbf).
-    fn bandwidth(&self, rate: &str) {
-        for (ns, dev) in [(&self.a, &self.dev_a), (&self.b, &self.dev_b)] {
-            run(&["ip", "-n", ns, "link", "show", dev]).expect("the veth end");
-            run(&[
-                "ip", "netns", "exec", ns, "tc", "qdisc", "add", "dev", dev, "root", "tbf", "rate",
-                rate, "burst", "32kbit", "latency", "100ms",
-            ])
-            .expect("a tbf qdisc");
-        }
-    }
-}
-
-impl Drop for Link {
-    fn drop(&mut self) {
-        // The veth pair goes with its namespaces.
-        let _ = run(&["ip", "netns", "del", &self.a]);
-        let _ = run(&["ip", "netns", "del", &self.b]);
-    }
+/// Two namespaces joined by a veth pair; fails the test, saying why, when they cannot be
+/// made.
+fn link() -> NetnsPair {
+    NetnsPair::new(unique()).unwrap_or_else(|e| {
+        panic!(
+            "cannot make the network namespaces of this test (it needs root, iproute2 and nftables: apt-get install nftables; .ci/run installs it): {e}"
+        )
+    })
 }
 
 /// One row of a simulated robot's trace, in the world frame.
@@ -290,7 +156,21 @@ struct Ran {
 
 /// Starts `paracord demo --ros2` on `scenario` (in namespace `exec_ns`, with the robots in
 /// `robot_ns`, when given).
-fn start(scenario: &str, link: Option<&Link>, robot_args: &str) -> (Proc, tempfile::TempDir) {
+/// How a run chooses its DDS domain.
+#[derive(Clone, Copy, PartialEq)]
+enum Domain {
+    /// `paracord demo --domain-id N`, passed on to the bridge and the robots.
+    Flag,
+    /// `ROS_DOMAIN_ID=N` in the environment, which every process reads by itself.
+    Env,
+}
+
+fn start(
+    scenario: &str,
+    link: Option<&NetnsPair>,
+    robot_args: &str,
+    domain_by: Domain,
+) -> (Proc, tempfile::TempDir) {
     ros2_bins();
     let out = tempfile::tempdir().expect("a temporary directory");
     let n = unique();
@@ -299,19 +179,15 @@ fn start(scenario: &str, link: Option<&Link>, robot_args: &str) -> (Proc, tempfi
     let domain = (100 + n % 100).to_string();
     let out_dir = out.path().to_str().expect("utf-8").to_string();
     let mut args: Vec<String> = [
-        "demo",
-        scenario,
-        "--out",
-        &out_dir,
-        "--fleet",
-        &fleet,
-        "--ros2",
-        "--domain-id",
-        &domain,
+        "demo", scenario, "--out", &out_dir, "--fleet", &fleet, "--ros2",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
+    if domain_by == Domain::Flag {
+        args.push("--domain-id".into());
+        args.push(domain.clone());
+    }
     if !robot_args.is_empty() {
         args.push(format!("--robot-args={robot_args}"));
     }
@@ -326,6 +202,11 @@ fn start(scenario: &str, link: Option<&Link>, robot_args: &str) -> (Proc, tempfi
         None => Command::new(paracord_bin()),
     };
     cmd.args(&args);
+    if domain_by == Domain::Env {
+        cmd.env("ROS_DOMAIN_ID", &domain);
+    } else {
+        cmd.env_remove("ROS_DOMAIN_ID");
+    }
     (
         Proc::spawn(&format!("paracord demo --ros2 {scenario}"), cmd),
         out,
@@ -446,10 +327,33 @@ fn scenario(name: &str) -> String {
 #[test]
 fn demo_ros2_finishes_on_the_paper_experiment_and_four_robots_over_loopback() {
     let _serial = serial();
-    for name in ["paper-experiment", "intersection-four"] {
-        let (demo, out) = start(&scenario(name), None, "");
+    for (name, domain_by) in [
+        ("paper-experiment", Domain::Flag),
+        ("intersection-four", Domain::Env),
+    ] {
+        let (demo, out) = start(&scenario(name), None, "", domain_by);
         let ran = finish(demo, out);
         check_safe_and_done(&ran, name);
+        // The domain reached every process: given as a flag, or read from ROS_DOMAIN_ID.
+        let domain = ran
+            .stderr
+            .lines()
+            .find_map(|l| l.split("in DDS domain ").nth(1))
+            .and_then(|r| r.split(',').next())
+            .unwrap_or_else(|| panic!("{name}: the bridge names no domain:\n{}", ran.stderr));
+        let robots_domains = ran
+            .stderr
+            .lines()
+            .filter(|l| {
+                l.starts_with("paracord-ros2-sim") && l.contains(&format!("domain {domain},"))
+            })
+            .count();
+        assert_eq!(
+            robots_domains,
+            ran.sched.robots.len(),
+            "{name}: the robots' domains:\n{}",
+            ran.stderr
+        );
         // The bridge mapped every robot's odometry frame: the robots started at their
         // origins, far from the world's.
         assert!(ran.stderr.contains("odometry frame at"), "{}", ran.stderr);
@@ -466,10 +370,15 @@ fn demo_ros2_finishes_on_the_paper_experiment_and_four_robots_over_loopback() {
 #[test]
 fn across_a_link_with_loss_a_bandwidth_limit_and_a_delay_the_run_finishes_apart() {
     let _serial = serial();
-    let link = Link::new();
-    link.loss(1);
-    link.bandwidth("4mbit");
-    let (demo, out) = start(&scenario("intersection-four"), Some(&link), "--delay 0.05");
+    let link = link();
+    link.loss(1).expect("1% loss");
+    link.bandwidth("4mbit").expect("a bandwidth limit");
+    let (demo, out) = start(
+        &scenario("intersection-four"),
+        Some(&link),
+        "--delay 0.05",
+        Domain::Flag,
+    );
     let ran = finish(demo, out);
     check_safe_and_done(&ran, "intersection-four, 1% loss, 4 Mbit/s, 50 ms each way");
 }
@@ -477,19 +386,19 @@ fn across_a_link_with_loss_a_bandwidth_limit_and_a_delay_the_run_finishes_apart(
 #[test]
 fn across_a_link_a_burst_of_loss_and_a_cut_hold_the_fleet_and_the_run_resumes() {
     let _serial = serial();
-    let link = Link::new();
-    let (mut demo, out) = start(&scenario("paper-experiment"), Some(&link), "");
+    let link = link();
+    let (mut demo, out) = start(&scenario("paper-experiment"), Some(&link), "", Domain::Flag);
     let moving = wait_for_motion(out.path(), &mut demo, 0.05);
     // A 30% burst of loss for 3 s, 2 s of a clean link, then the link cut for 2 s.
     std::thread::sleep(Duration::from_secs(2));
-    link.loss(30);
+    link.loss(30).expect("30% loss");
     std::thread::sleep(Duration::from_secs(3));
-    link.clear();
+    link.clear().expect("a clean link");
     std::thread::sleep(Duration::from_secs(2));
     let cut_at = monotonic_ns();
-    link.cut();
+    link.cut().expect("a cut");
     std::thread::sleep(Duration::from_secs(2));
-    link.clear();
+    link.clear().expect("a clean link");
     let cut_end = monotonic_ns();
     assert!(cut_at > moving);
     let ran = finish(demo, out);
@@ -541,5 +450,242 @@ fn across_a_link_a_burst_of_loss_and_a_cut_hold_the_fleet_and_the_run_resumes() 
         longest >= 1.5,
         "the executor's longest hold is {longest:.2} s; the link was cut for 2 s\n{}",
         ran.stdout
+    );
+}
+
+/// The chain started by hand on the paper experiment: the schedule on offer, one
+/// simulated ROS 2 robot per robot (each switched on at the start of its path, so that
+/// its odometry frame is the world frame, the bridge's default), the bridge and the
+/// executor. Every process ends with its guard.
+struct Chain {
+    dir: tempfile::TempDir,
+    sched: ScheduleFile,
+    _publish: Proc,
+    robots: Vec<Proc>,
+    bridge: Proc,
+    exec: Proc,
+}
+
+impl Chain {
+    fn start() -> Chain {
+        ros2_bins();
+        let dir = paracord_tests::plan("config/paper-experiment.toml");
+        let sched = read_schedule(&dir.path().join("schedule.json"));
+        let n = unique();
+        let fleet = format!("t-ros2-chain-{n}");
+        let domain = (100 + n % 100).to_string();
+        let out = dir.path().to_str().expect("utf-8").to_string();
+        let publish = Proc::paracord("paracord publish", &["publish", &out, "--fleet", &fleet]);
+        std::fs::create_dir_all(dir.path().join("ros2")).expect("a directory");
+        let robots = sched
+            .robots
+            .iter()
+            .map(|r| {
+                let start = r.rebuild_path().pose(0.0);
+                let mut cmd = Command::new(ros2_bins().join("paracord-ros2-sim"));
+                cmd.args(["--robot", &r.name, "--domain-id", &domain])
+                    .args(["--max-speed", &r.max_speed.to_string(), "--accel", "0.3"])
+                    .arg(format!("--x={}", start.position.x))
+                    .arg(format!("--y={}", start.position.y))
+                    .arg(format!("--yaw={}", start.heading))
+                    .arg("--trace")
+                    .arg(dir.path().join("ros2").join(format!("{}.csv", r.name)));
+                Proc::spawn(&format!("paracord-ros2-sim {}", r.name), cmd)
+            })
+            .collect();
+        let mut cmd = Command::new(ros2_bins().join("paracord-ros2"));
+        cmd.args(["--fleet", &fleet, "--domain-id", &domain]);
+        let bridge = Proc::spawn("paracord-ros2", cmd);
+        let exec = Proc::exec("paracord-exec", &["--fleet", &fleet]);
+        Chain {
+            dir,
+            sched,
+            _publish: publish,
+            robots,
+            bridge,
+            exec,
+        }
+    }
+
+    fn stderr(&self) -> String {
+        let mut s = format!(
+            "exec:\n{}\nbridge:\n{}\n",
+            self.exec.stderr(),
+            self.bridge.stderr()
+        );
+        for r in &self.robots {
+            s += &format!("{}:\n{}\n", r.name(), r.stderr());
+        }
+        s
+    }
+
+    /// Ends the robots (their traces are flushed at exit) and reads their rows: the true
+    /// state (identity frames) with the last command applied and how many were applied.
+    fn robot_rows(&mut self) -> Vec<Vec<(TrueState, f64, u64, bool)>> {
+        for r in &self.robots {
+            r.signal(libc::SIGTERM);
+        }
+        for r in &mut self.robots {
+            r.expect_exit(Duration::from_secs(5));
+        }
+        self.sched
+            .robots
+            .iter()
+            .map(|r| {
+                let p = self.dir.path().join("ros2").join(format!("{}.csv", r.name));
+                let states = true_states(self.dir.path(), &r.name, [0.0, 0.0, 0.0]);
+                let text = std::fs::read_to_string(&p).expect("a trace");
+                states
+                    .into_iter()
+                    .zip(text.lines().skip(1))
+                    .map(|(st, l)| {
+                        let f: Vec<&str> = l.split(',').collect();
+                        (
+                            st,
+                            f[7].parse().expect("cmd_v"),
+                            f[9].parse().expect("commands"),
+                            f[6] == "1",
+                        )
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+/// Waits until every robot of `chain` drives faster than `v` (its trace), up to 60 s.
+fn wait_all_moving(chain: &mut Chain, v: f64) {
+    let t0 = Instant::now();
+    loop {
+        let moving = chain.sched.robots.iter().all(|r| {
+            let p = chain
+                .dir
+                .path()
+                .join("ros2")
+                .join(format!("{}.csv", r.name));
+            std::fs::read_to_string(p)
+                .unwrap_or_default()
+                .lines()
+                .skip(1)
+                .any(|l| {
+                    l.split(',')
+                        .nth(4)
+                        .and_then(|x| x.parse::<f64>().ok())
+                        .is_some_and(|x| x > v)
+                })
+        });
+        if moving {
+            return;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60) && chain.exec.try_wait().is_none(),
+            "the robots did not all move:\n{}",
+            chain.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn when_the_executor_dies_the_bridge_commands_zero_at_its_rate_and_keeps_doing_so() {
+    let _serial = serial();
+    let mut chain = Chain::start();
+    wait_all_moving(&mut chain, 0.05);
+    // The traces are written in blocks: let a second pass so the kill lands mid-motion.
+    std::thread::sleep(Duration::from_secs(1));
+    let killed = monotonic_ns();
+    chain.exec.kill();
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(
+        chain.bridge.try_wait().is_none(),
+        "the bridge ended:\n{}",
+        chain.stderr()
+    );
+    let rows = chain.robot_rows();
+    // The bridge's setpoint timeout (0.5 s) and a command period (20 ms) later, every
+    // command is zero; they keep coming at 50 Hz, so the robot's own timeout never trips.
+    let zero_from = killed + 600_000_000;
+    for (r, rows) in chain.sched.robots.iter().zip(&rows) {
+        let after: Vec<_> = rows.iter().filter(|x| x.0.t_ns >= zero_from).collect();
+        assert!(!after.is_empty(), "{}: no trace after the kill", r.name);
+        let moving: Vec<_> = after.iter().filter(|x| x.1 != 0.0).collect();
+        assert!(
+            moving.is_empty(),
+            "{}: commanded {} m/s {:.2} s after the executor died",
+            r.name,
+            moving[0].1,
+            (moving[0].0.t_ns - killed) as f64 * 1e-9
+        );
+        let (first, last) = (after[0], after[after.len() - 1]);
+        let seconds = (last.0.t_ns - first.0.t_ns) as f64 * 1e-9;
+        let got = last.2 - first.2;
+        assert!(
+            got as f64 >= 0.8 * 50.0 * seconds,
+            "{}: {got} commands in {seconds:.2} s after the executor died (50 Hz expected)",
+            r.name
+        );
+        assert!(
+            after.iter().all(|x| !x.3),
+            "{}: its cmd_vel timeout tripped: the zeros stopped",
+            r.name
+        );
+        assert!(last.0.v.abs() < AT_REST, "{}: at {} m/s", r.name, last.0.v);
+        eprintln!(
+            "executor killed: {} got {got} zero commands in {seconds:.2} s, at rest",
+            r.name
+        );
+    }
+}
+
+#[test]
+fn when_the_bridge_dies_each_robot_stops_by_its_own_timeout_and_the_executor_holds() {
+    let _serial = serial();
+    let mut chain = Chain::start();
+    wait_all_moving(&mut chain, 0.05);
+    std::thread::sleep(Duration::from_secs(1));
+    let killed = monotonic_ns();
+    chain.bridge.kill();
+    std::thread::sleep(Duration::from_secs(3));
+    let rows = chain.robot_rows();
+    for (r, rows) in chain.sched.robots.iter().zip(&rows) {
+        let at_kill = rows
+            .iter()
+            .find(|x| x.0.t_ns >= killed)
+            .unwrap_or_else(|| panic!("{}: no trace at the kill", r.name));
+        // The robots brake at 0.3 m/s² (--accel 0.3).
+        let bound = CMD_TIMEOUT + at_kill.0.v.abs() / 0.3 + 3.0 * LAG + 0.1;
+        let tripped = rows
+            .iter()
+            .find(|x| x.0.t_ns >= killed && x.3)
+            .unwrap_or_else(|| panic!("{}: its cmd_vel timeout never tripped", r.name));
+        let trip = (tripped.0.t_ns - killed) as f64 * 1e-9;
+        assert!(
+            (CMD_TIMEOUT - 0.05..=CMD_TIMEOUT + 0.05).contains(&trip),
+            "{}: cmd_vel timeout after {trip:.3} s",
+            r.name
+        );
+        let late = rows
+            .iter()
+            .find(|x| x.0.t_ns >= killed + (bound * 1e9) as u64 && x.0.v.abs() > AT_REST);
+        assert!(
+            late.is_none(),
+            "{}: still at {:.3} m/s {bound:.2} s after the bridge died",
+            r.name,
+            late.map_or(0.0, |x| x.0.v)
+        );
+        eprintln!(
+            "bridge killed: {} at {:.3} m/s, its timeout after {trip:.3} s, at rest within {bound:.2} s",
+            r.name, at_kill.0.v
+        );
+    }
+    // The executor lost every report and held the fleet.
+    chain.exec.signal(libc::SIGINT);
+    chain.exec.expect_exit(Duration::from_secs(10));
+    chain.exec.drain();
+    let out = chain.exec.stdout();
+    assert!(
+        out.contains("too old") && !out.contains("run Finished"),
+        "the executor did not hold on the lost reports:\n{out}\n{}",
+        chain.stderr()
     );
 }

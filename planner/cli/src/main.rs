@@ -135,6 +135,16 @@ enum BenchCommand {
     /// executor runs on CPU 0 (SCHED_FIFO 80 and mlockall where granted), the drivers'
     /// process busy-polls on CPU 1. Takes about 8 minutes a run with the defaults.
     Latency(BenchLatencyArgs),
+    /// ROS 2 robots: how old a command is when the robot's node takes it, from the
+    /// executor's send stamp through the bridge and DDS, over loopback and across a veth
+    /// link between two network namespaces (clean, 1% loss, 50 ms each way, both).
+    ///
+    /// Each configuration is a whole `paracord demo --ros2` run with TwistStamped commands
+    /// (every process on this machine: one clock). Prints the medians over the runs of the
+    /// p50, p99 and maximum age, the commands taken, and the executor's holds. The
+    /// namespace rows need root, iproute2 and nftables (skipped, saying why, without).
+    /// About 3 minutes a run with the paper experiment.
+    Ros2(bench::ros2::BenchRos2Args),
     /// The other end of `bench latency` (started by it).
     #[command(hide = true)]
     LatencyPeer(LatencyPeerArgs),
@@ -156,6 +166,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Scale(args)) => bench::scale::run(args),
         Command::Bench(BenchCommand::Tracking(args)) => bench::tracking::run(args),
         Command::Bench(BenchCommand::Latency(args)) => bench::latency::run(args),
+        Command::Bench(BenchCommand::Ros2(args)) => bench::ros2::run(args),
         Command::Bench(BenchCommand::LatencyPeer(args)) => bench::latency::run_peer(args),
         Command::Gen(args) => gen::run(args),
     };

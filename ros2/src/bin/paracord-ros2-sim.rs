@@ -23,9 +23,9 @@ use paracord_ros2::robot::{CmdBase, DEFAULT_CMD_TIMEOUT};
 use paracord_shared::limits;
 
 /// A simulated ROS 2 robot: a node that subscribes to geometry_msgs/msg/Twist (or
-/// TwistStamped) on /<robot>/cmd_vel, drives the differential-drive model of paracord's
+/// TwistStamped) on /ROBOT/cmd_vel, drives the differential-drive model of paracord's
 /// simulated robot (first-order lag, acceleration and braking limits, turn-rate limits)
-/// and publishes nav_msgs/msg/Odometry on /<robot>/odom in its odometry frame, which
+/// and publishes nav_msgs/msg/Odometry on /ROBOT/odom in its odometry frame, which
 /// starts where the robot is switched on (at --x, --y, --yaw of that frame; 0 by default).
 ///
 /// Like a real base driver it stops when commands stop: a command older than
@@ -34,8 +34,9 @@ use paracord_shared::limits;
 /// For tests across a network link: --delay holds every received command and every
 /// odometry message that long before it is applied or sent (a fixed delay in user space,
 /// as this kernel has no netem), --trace writes the true pose at every step and --summary
-/// writes what was received (with TwistStamped: the age of each command on arrival, from
-/// the executor's send time in its stamp).
+/// writes what was received (with TwistStamped: the age of each setpoint when the base
+/// first takes a command of it, after --delay, from the executor's send time in its
+/// stamp).
 ///
 /// Runs until SIGINT or SIGTERM (exit code 2) or for --duration (exit code 0).
 #[derive(Parser)]
@@ -96,7 +97,8 @@ struct Args {
     #[arg(long, value_parser = clap::value_parser!(u16).range(0..=232))]
     domain_id: Option<u16>,
     /// Write the true pose at every step to this CSV file (t_ns on the monotonic clock,
-    /// x, y, yaw in the odometry frame, v, omega, timed_out).
+    /// x, y, yaw in the odometry frame, v, omega, timed_out; the last command applied,
+    /// cmd_v and cmd_omega, and how many were applied so far, commands).
     #[arg(long)]
     trace: Option<std::path::PathBuf>,
     /// Write what was received to this JSON file at exit.
@@ -206,7 +208,7 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
         None => None,
     };
     if let Some(t) = trace.as_mut() {
-        writeln!(t, "t_ns,x,y,yaw,v,omega,timed_out")?;
+        writeln!(t, "t_ns,x,y,yaw,v,omega,timed_out,cmd_v,cmd_omega,commands")?;
     }
     eprintln!(
         "paracord-ros2-sim {}: {namespace}/{} ({:?}) -> {namespace}/{} at {} Hz, domain {domain}, cmd_vel timeout {} s",
@@ -218,10 +220,11 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
     let odom_period = (1e9 / args.rate).round() as u64;
     let start = clock.now_ns();
     let end = args.duration.map(|d| start + (d * 1e9) as u64);
-    let mut pending: VecDeque<(u64, Command)> = VecDeque::new();
+    let mut pending: VecDeque<(u64, Command, u64)> = VecDeque::new();
     let mut outgoing: VecDeque<(u64, Odometry)> = VecDeque::new();
     let mut ages_ms: Vec<f64> = Vec::new();
-    let (mut received, mut published) = (0u64, 0u64);
+    let mut last_stamp: Option<u64> = None;
+    let (mut received, mut applied, mut published) = (0u64, 0u64, 0u64);
     let mut next_odom = start;
     let mut last = start;
     let mut deadline = start;
@@ -229,23 +232,30 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
         let now = clock.now_ns();
         while let Ok(a) = commands.try_recv() {
             received += 1;
-            if let Some(stamp) = a.cmd.stamp_ns {
-                ages_ms.push((a.ros_ns as f64 - stamp as f64) * 1e-6);
-            }
-            pending.push_back((a.mono_ns + delay, a.cmd));
+            pending.push_back((a.mono_ns + delay, a.cmd, a.ros_ns + delay));
         }
-        while pending.front().is_some_and(|(due, _)| *due <= now) {
-            if let Some((due, c)) = pending.pop_front() {
+        while pending.front().is_some_and(|(due, _, _)| *due <= now) {
+            if let Some((due, c, ros_applied)) = pending.pop_front() {
                 base.command(c.v, c.omega, due);
+                applied += 1;
+                // The age of each setpoint when the base first takes a command of it
+                // (with --delay, after it). The bridge repeats the newest setpoint's
+                // command, with its stamp, at its rate: those repeats are older by design
+                // and are not deliveries.
+                if let Some(stamp) = c.stamp_ns.filter(|s| Some(*s) != last_stamp) {
+                    ages_ms.push((ros_applied as f64 - stamp as f64) * 1e-6);
+                    last_stamp = Some(stamp);
+                }
             }
         }
         base.step(now, (now - last) as f64 * 1e-9);
         last = now;
         if let Some(t) = trace.as_mut() {
             let b = base.base();
+            let (cv, cw) = base.last_command().map_or((0.0, 0.0), |(v, w, _)| (v, w));
             writeln!(
                 t,
-                "{now},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
+                "{now},{:.6},{:.6},{:.6},{:.6},{:.6},{},{cv:.6},{cw:.6},{applied}",
                 b.position.x,
                 b.position.y,
                 b.theta,
@@ -300,7 +310,7 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
     }
     if let Some(p) = &args.summary {
         let json = format!(
-            "{{\"robot\":{:?},\"accel\":{},\"decel\":{},\"cmd_timeout\":{},\"commands\":{received},\"odometry\":{published},\"timeouts\":{},\"driven\":{},\"stamped\":{},\"age_p50_ms\":{},\"age_p99_ms\":{},\"age_max_ms\":{}}}\n",
+            "{{\"robot\":{:?},\"accel\":{},\"decel\":{},\"cmd_timeout\":{},\"commands\":{received},\"odometry\":{published},\"timeouts\":{},\"driven\":{},\"stamped\":{},\"age_p50_ms\":{},\"age_p99_ms\":{},\"age_max_ms\":{},\"ages_ms\":[{}]}}\n",
             args.robot,
             limits.accel,
             limits.decel,
@@ -311,6 +321,11 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
             json_number(percentile(&ages_ms, 0.5)),
             json_number(percentile(&ages_ms, 0.99)),
             json_number(ages_ms.last().copied().unwrap_or(f64::NAN)),
+            ages_ms
+                .iter()
+                .map(|a| format!("{a:.4}"))
+                .collect::<Vec<_>>()
+                .join(","),
         );
         std::fs::write(p, json).with_context(|| format!("cannot write {}", p.display()))?;
     }

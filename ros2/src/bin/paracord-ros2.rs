@@ -21,10 +21,10 @@ use paracord_shared::limits;
 /// fleet's schedule (or those given with --robot) towards the executor, over iceoryx2, and
 /// one ROS 2 node (`/paracord_bridge`) towards the robots.
 ///
-/// Per robot it publishes geometry_msgs/msg/Twist on /<robot>/cmd_vel: the forward speed
+/// Per robot it publishes geometry_msgs/msg/Twist on /ROBOT/cmd_vel: the forward speed
 /// and turn rate that follow the robot's paracord path at the commanded speed from its
 /// measured pose (paracord's Stanley path follower), on every new setpoint and at least at
-/// --rate. It subscribes to nav_msgs/msg/Odometry on /<robot>/odom, maps the pose from the
+/// --rate. It subscribes to nav_msgs/msg/Odometry on /ROBOT/odom, maps the pose from the
 /// robot's odometry frame into the scenario's world frame and reports it to the executor.
 /// Namespaces, topics, types (TwistStamped; PoseStamped, PoseWithCovarianceStamped) and
 /// the odometry frames are set in the --config file (config/ros2/bridge.toml documents

@@ -2,5 +2,6 @@
 
 pub mod latency;
 pub mod planner;
+pub mod ros2;
 pub mod scale;
 pub mod tracking;
