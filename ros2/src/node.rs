@@ -239,20 +239,73 @@ impl RosNode {
         })
     }
 
-    /// A publisher of Odometry on `namespace`/`topic` (the simulated robot's side), with
-    /// the QoS of `diff_drive_controller`'s (reliable, keep the last 10).
-    pub fn odometry_publisher(
+    /// A publisher of poses of type `kind` on `namespace`/`topic` (the simulated robot's
+    /// side), with the QoS of `diff_drive_controller`'s odometry (reliable, keep the last
+    /// 10).
+    pub fn pose_publisher(
         &mut self,
         namespace: &str,
         topic: &str,
-    ) -> Result<Publisher<Odometry>, NodeError> {
-        let t = self.topic(namespace, topic, msgs::odometry_type(), &command_qos())?;
-        self.node
-            .create_publisher(&t, None)
-            .map_err(|e| NodeError::Create {
-                what: format!("a publisher on {namespace}/{topic}"),
-                why: format!("{e:?}"),
-            })
+        kind: PoseType,
+    ) -> Result<PosePublisher, NodeError> {
+        let qos = command_qos();
+        let fail = |e: &dyn std::fmt::Debug| NodeError::Create {
+            what: format!("a publisher on {namespace}/{topic}"),
+            why: format!("{e:?}"),
+        };
+        Ok(match kind {
+            PoseType::Odometry => {
+                let t = self.topic(namespace, topic, msgs::odometry_type(), &qos)?;
+                PosePublisher::Odometry(self.node.create_publisher(&t, None).map_err(|e| fail(&e))?)
+            }
+            PoseType::PoseStamped => {
+                let t = self.topic(namespace, topic, msgs::pose_stamped_type(), &qos)?;
+                PosePublisher::Stamped(self.node.create_publisher(&t, None).map_err(|e| fail(&e))?)
+            }
+            PoseType::PoseWithCovarianceStamped => {
+                let t = self.topic(
+                    namespace,
+                    topic,
+                    msgs::pose_with_covariance_stamped_type(),
+                    &qos,
+                )?;
+                PosePublisher::WithCovariance(
+                    self.node.create_publisher(&t, None).map_err(|e| fail(&e))?,
+                )
+            }
+        })
+    }
+}
+
+/// A pose publisher of any of the three types.
+pub enum PosePublisher {
+    /// Odometry.
+    Odometry(Publisher<Odometry>),
+    /// PoseStamped.
+    Stamped(Publisher<PoseStamped>),
+    /// PoseWithCovarianceStamped.
+    WithCovariance(Publisher<PoseWithCovarianceStamped>),
+}
+
+impl PosePublisher {
+    /// Publishes `odom` as this publisher's type (the pose and header of it; the twist
+    /// only in an Odometry). False when DDS refused the sample.
+    pub fn publish(&self, odom: Odometry) -> bool {
+        match self {
+            PosePublisher::Odometry(p) => p.publish(odom).is_ok(),
+            PosePublisher::Stamped(p) => p
+                .publish(PoseStamped {
+                    header: odom.header,
+                    pose: odom.pose.pose,
+                })
+                .is_ok(),
+            PosePublisher::WithCovariance(p) => p
+                .publish(PoseWithCovarianceStamped {
+                    header: odom.header,
+                    pose: odom.pose,
+                })
+                .is_ok(),
+        }
     }
 }
 

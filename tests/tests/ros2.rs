@@ -1,17 +1,21 @@
 //! The ROS 2 chain as a user runs it, `paracord demo --ros2`: the executor, the bridge
 //! (`paracord-ros2`) and one simulated ROS 2 robot (`paracord-ros2-sim`) per robot, over
-//! DDS. On loopback on the paper's experiment and a four-robot scenario, and across a real
-//! network link: the executor and the bridge in one network namespace, the robots in
-//! another, joined by a veth pair, with 1% loss, a bandwidth limit and a 50 ms delay each
-//! way, and with a 30% burst of loss and a 2 s cut of the link.
+//! DDS. On loopback on the paper's experiment (in the domain of `ROS_DOMAIN_ID`), and on
+//! four robots across a real network link: the executor and the bridge in one network
+//! namespace, the robots in another, joined by a veth pair, with 1% loss, a bandwidth limit
+//! and a 50 ms delay each way throughout, a 30% burst of loss and a 2 s cut of the link.
+//! Then the chain started by hand: the executor killed, the bridge killed (with robots that
+//! publish PoseStamped and PoseWithCovarianceStamped), and a robot on Eclipse Cyclone DDS.
 //!
 //! Every claim is checked on the simulated robots' *true* poses (their traces, mapped from
 //! their odometry frames into the world): the footprints keep their clearance, every robot
-//! ends at its goal, and during the cut every robot stops within its cmd_vel timeout plus
-//! its braking time while the executor holds the fleet.
+//! ends at its goal, during the cut every robot stops within its cmd_vel timeout plus its
+//! braking time while the executor holds the fleet, and a robot whose bridge or executor is
+//! gone stops.
 //!
-//! The namespace tests need root, iproute2 and nftables (`.ci/run` installs nftables); when
-//! namespaces cannot be made they fail and say why, rather than pass.
+//! The namespace tests need root, iproute2 and nftables, the interop test Python's
+//! `cyclonedds` (`.ci/run` installs both); without them they fail and say why, rather than
+//! pass.
 
 use std::path::Path;
 use std::process::Command;
@@ -325,12 +329,11 @@ fn scenario(name: &str) -> String {
 }
 
 #[test]
-fn demo_ros2_finishes_on_the_paper_experiment_and_four_robots_over_loopback() {
+fn demo_ros2_finishes_on_the_paper_experiment_over_loopback_in_the_domain_of_ros_domain_id() {
     let _serial = serial();
-    for (name, domain_by) in [
-        ("paper-experiment", Domain::Flag),
-        ("intersection-four", Domain::Env),
-    ] {
+    // (The other runs give the domain as a flag; intersection-four runs across a link.)
+    {
+        let (name, domain_by) = ("paper-experiment", Domain::Env);
         let (demo, out) = start(&scenario(name), None, "", domain_by);
         let ran = finish(demo, out);
         check_safe_and_done(&ran, name);
@@ -368,41 +371,37 @@ fn demo_ros2_finishes_on_the_paper_experiment_and_four_robots_over_loopback() {
 }
 
 #[test]
-fn across_a_link_with_loss_a_bandwidth_limit_and_a_delay_the_run_finishes_apart() {
+fn across_a_link_with_loss_a_delay_a_burst_and_a_cut_the_fleet_holds_and_finishes_apart() {
     let _serial = serial();
     let link = link();
+    // Throughout: 1% loss each way, 4 Mbit/s (four robots send about 1.9), 50 ms each way.
     link.loss(1).expect("1% loss");
     link.bandwidth("4mbit").expect("a bandwidth limit");
-    let (demo, out) = start(
+    let delay = 0.05;
+    let (mut demo, out) = start(
         &scenario("intersection-four"),
         Some(&link),
-        "--delay 0.05",
+        &format!("--delay {delay}"),
         Domain::Flag,
     );
-    let ran = finish(demo, out);
-    check_safe_and_done(&ran, "intersection-four, 1% loss, 4 Mbit/s, 50 ms each way");
-}
-
-#[test]
-fn across_a_link_a_burst_of_loss_and_a_cut_hold_the_fleet_and_the_run_resumes() {
-    let _serial = serial();
-    let link = link();
-    let (mut demo, out) = start(&scenario("paper-experiment"), Some(&link), "", Domain::Flag);
     let moving = wait_for_motion(out.path(), &mut demo, 0.05);
-    // A 30% burst of loss for 3 s, 2 s of a clean link, then the link cut for 2 s.
+    // A 30% burst of loss for 3 s, 2 s at 1%, then the link cut for 2 s.
     std::thread::sleep(Duration::from_secs(2));
     link.loss(30).expect("30% loss");
     std::thread::sleep(Duration::from_secs(3));
-    link.clear().expect("a clean link");
+    link.loss(1).expect("1% loss");
     std::thread::sleep(Duration::from_secs(2));
     let cut_at = monotonic_ns();
     link.cut().expect("a cut");
     std::thread::sleep(Duration::from_secs(2));
-    link.clear().expect("a clean link");
+    link.loss(1).expect("1% loss");
     let cut_end = monotonic_ns();
     assert!(cut_at > moving);
     let ran = finish(demo, out);
-    check_safe_and_done(&ran, "paper-experiment, a 30% burst and a 2 s cut");
+    check_safe_and_done(
+        &ran,
+        "intersection-four, 1% loss, 4 Mbit/s, 50 ms each way, a 30% burst and a 2 s cut",
+    );
     // During the cut every robot stopped within its cmd_vel timeout and its braking time,
     // and stood until the link returned.
     // Each simulated robot's braking limit, as its summary has it.
@@ -418,7 +417,8 @@ fn across_a_link_a_burst_of_loss_and_a_cut_hold_the_fleet_and_the_run_resumes() 
             .iter()
             .find(|s| s.t_ns >= cut_at)
             .unwrap_or_else(|| panic!("{}: no trace at the cut", r.name));
-        let bound = CMD_TIMEOUT + at_cut.v.abs() / decel(&r.name) + 3.0 * LAG + 0.1;
+        // (Commands already in the robot's delay stage still arrive after the cut.)
+        let bound = delay + CMD_TIMEOUT + at_cut.v.abs() / decel(&r.name) + 3.0 * LAG + 0.1;
         let stopped_by = cut_at + (bound * 1e9) as u64;
         let moving_late: Vec<&TrueState> = states
             .iter()
@@ -467,7 +467,14 @@ struct Chain {
 }
 
 impl Chain {
-    fn start() -> Chain {
+    /// Every robot publishing `pose_type` (a `--pose-type` value), the bridge reading it.
+    fn start(pose_type: &str) -> Chain {
+        Chain::start_with(&[], pose_type)
+    }
+
+    /// With the robots named in `cyclone` on Cyclone DDS (tests/interop/cyclone_robot.py,
+    /// which publishes Odometry) instead of paracord-ros2-sim.
+    fn start_with(cyclone: &[&str], pose_type: &str) -> Chain {
         ros2_bins();
         let dir = paracord_tests::plan("config/paper-experiment.toml");
         let sched = read_schedule(&dir.path().join("schedule.json"));
@@ -482,7 +489,16 @@ impl Chain {
             .iter()
             .map(|r| {
                 let start = r.rebuild_path().pose(0.0);
-                let mut cmd = Command::new(ros2_bins().join("paracord-ros2-sim"));
+                let on_cyclone = cyclone.contains(&r.name.as_str());
+                let mut cmd = if on_cyclone {
+                    let mut c = Command::new("python3");
+                    c.arg(workspace().join("tests/interop/cyclone_robot.py"));
+                    c
+                } else {
+                    let mut c = Command::new(ros2_bins().join("paracord-ros2-sim"));
+                    c.args(["--pose-type", pose_type]);
+                    c
+                };
                 cmd.args(["--robot", &r.name, "--domain-id", &domain])
                     .args(["--max-speed", &r.max_speed.to_string(), "--accel", "0.3"])
                     .arg(format!("--x={}", start.position.x))
@@ -490,11 +506,17 @@ impl Chain {
                     .arg(format!("--yaw={}", start.heading))
                     .arg("--trace")
                     .arg(dir.path().join("ros2").join(format!("{}.csv", r.name)));
-                Proc::spawn(&format!("paracord-ros2-sim {}", r.name), cmd)
+                let what = if on_cyclone {
+                    "cyclone_robot.py"
+                } else {
+                    "paracord-ros2-sim"
+                };
+                Proc::spawn(&format!("{what} {}", r.name), cmd)
             })
             .collect();
         let mut cmd = Command::new(ros2_bins().join("paracord-ros2"));
-        cmd.args(["--fleet", &fleet, "--domain-id", &domain]);
+        cmd.args(["--fleet", &fleet, "--domain-id", &domain])
+            .args(["--pose-type", pose_type]);
         let bridge = Proc::spawn("paracord-ros2", cmd);
         let exec = Proc::exec("paracord-exec", &["--fleet", &fleet]);
         Chain {
@@ -589,7 +611,9 @@ fn wait_all_moving(chain: &mut Chain, v: f64) {
 #[test]
 fn when_the_executor_dies_the_bridge_commands_zero_at_its_rate_and_keeps_doing_so() {
     let _serial = serial();
-    let mut chain = Chain::start();
+    // The robots publish only their poses (a localisation's PoseStamped): the bridge
+    // estimates their speeds.
+    let mut chain = Chain::start("pose-stamped");
     wait_all_moving(&mut chain, 0.05);
     // The traces are written in blocks: let a second pass so the kill lands mid-motion.
     std::thread::sleep(Duration::from_secs(1));
@@ -640,7 +664,8 @@ fn when_the_executor_dies_the_bridge_commands_zero_at_its_rate_and_keeps_doing_s
 #[test]
 fn when_the_bridge_dies_each_robot_stops_by_its_own_timeout_and_the_executor_holds() {
     let _serial = serial();
-    let mut chain = Chain::start();
+    // Poses as AMCL publishes them.
+    let mut chain = Chain::start("pose-with-covariance-stamped");
     wait_all_moving(&mut chain, 0.05);
     std::thread::sleep(Duration::from_secs(1));
     let killed = monotonic_ns();
@@ -687,5 +712,58 @@ fn when_the_bridge_dies_each_robot_stops_by_its_own_timeout_and_the_executor_hol
         out.contains("too old") && !out.contains("run Finished"),
         "the executor did not hold on the lost reports:\n{out}\n{}",
         chain.stderr()
+    );
+}
+
+/// True when this machine's Python has Cyclone DDS.
+fn cyclone_available() -> Result<(), String> {
+    let out = Command::new("python3")
+        .args(["-c", "import cyclonedds.domain"])
+        .output()
+        .map_err(|e| format!("python3: {e}"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).trim().to_string())
+    }
+}
+
+#[test]
+fn a_robot_on_cyclone_dds_is_driven_through_the_bridge_to_its_goal() {
+    let _serial = serial();
+    if let Err(e) = cyclone_available() {
+        panic!(
+            "this test drives a robot on Eclipse Cyclone DDS: it needs Python's binding (pip install cyclonedds; .ci/run installs it): {e}"
+        );
+    }
+    // A1 on Cyclone DDS (another DDS, ROS 2's wire format written by hand), A2 on RustDDS.
+    let mut chain = Chain::start_with(&["A1"], "odometry");
+    let status = chain.exec.expect_exit(Duration::from_secs(120));
+    chain.exec.drain();
+    let out = chain.exec.stdout();
+    assert!(
+        status.success() && out.contains("run Finished"),
+        "the run did not finish with A1 on Cyclone DDS:\n{out}\n{}",
+        chain.stderr()
+    );
+    let rows = chain.robot_rows();
+    for (r, rows) in chain.sched.robots.iter().zip(&rows) {
+        let path = r.rebuild_path();
+        let goal = path.pose(path.length()).position;
+        let last = rows
+            .last()
+            .unwrap_or_else(|| panic!("{}: no trace", r.name));
+        let off = (last.0.pose.position - goal).norm();
+        assert!(off < 0.05, "{}: ended {off:.3} m from its goal", r.name);
+        assert!(last.2 > 100, "{}: took only {} commands", r.name, last.2);
+    }
+    let ran_states: Vec<Vec<TrueState>> = rows
+        .iter()
+        .map(|r| r.iter().map(|x| x.0).collect())
+        .collect();
+    let (least, at) = least_clearance(&chain.sched, &ran_states);
+    assert!(
+        least >= chain.sched.planner.margin,
+        "the footprints came within {least:.4} m ({at})"
     );
 }

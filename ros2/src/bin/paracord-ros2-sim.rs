@@ -14,7 +14,7 @@ use paracord_executor::exit::Exit;
 use paracord_executor::runner::{stop_on_signals, stop_requested};
 use paracord_executor::settings::flag_in;
 use paracord_executor::sim::{ranges, unicycle::Limits, SimParams};
-use paracord_ros2::config::CmdType;
+use paracord_ros2::config::{CmdType, PoseType};
 use paracord_ros2::msgs::{
     ros_now_ns, Header, Odometry, Pose, PoseWithCovariance, Time, Twist, TwistWithCovariance,
 };
@@ -57,6 +57,10 @@ struct Args {
     /// Odometry topic, relative to the namespace.
     #[arg(long, default_value = "odom")]
     odom_topic: String,
+    /// What it publishes on the odometry topic: Odometry, or only the pose (PoseStamped,
+    /// PoseWithCovarianceStamped) as a localisation would.
+    #[arg(long, value_enum, default_value_t = PoseType::Odometry)]
+    pose_type: PoseType,
     /// Odometry rate, Hz, in [1, 1000] (diff_drive_controller publishes at 50).
     #[arg(long, default_value_t = 50.0, value_parser = flag_in(limits::RATE_HZ, "Hz"))]
     rate: f64,
@@ -199,7 +203,7 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
     let domain = node::domain_id(args.domain_id)?;
     let mut ros = RosNode::start(domain, &namespace, "sim_base")?;
     let sub = ros.command_subscription(&namespace, &args.cmd_topic, args.cmd_type)?;
-    let odom = ros.odometry_publisher(&namespace, &args.odom_topic)?;
+    let odom = ros.pose_publisher(&namespace, &args.odom_topic, args.pose_type)?;
     let commands = receiver(sub, stop);
     let mut trace = match &args.trace {
         Some(p) => Some(std::io::BufWriter::new(
@@ -211,8 +215,14 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
         writeln!(t, "t_ns,x,y,yaw,v,omega,timed_out,cmd_v,cmd_omega,commands")?;
     }
     eprintln!(
-        "paracord-ros2-sim {}: {namespace}/{} ({:?}) -> {namespace}/{} at {} Hz, domain {domain}, cmd_vel timeout {} s",
-        args.robot, args.cmd_topic, args.cmd_type, args.odom_topic, args.rate, args.cmd_timeout
+        "paracord-ros2-sim {}: {namespace}/{} ({:?}) -> {namespace}/{} ({:?}) at {} Hz, domain {domain}, cmd_vel timeout {} s",
+        args.robot,
+        args.cmd_topic,
+        args.cmd_type,
+        args.odom_topic,
+        args.pose_type,
+        args.rate,
+        args.cmd_timeout
     );
     let clock = MonotonicClock;
     let mut base = CmdBase::new(args.x, args.y, args.yaw, limits, args.cmd_timeout);
@@ -273,7 +283,7 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
         }
         while outgoing.front().is_some_and(|(due, _)| *due <= now) {
             if let Some((_, m)) = outgoing.pop_front() {
-                if odom.publish(m).is_ok() {
+                if odom.publish(m) {
                     published += 1;
                 }
             }
