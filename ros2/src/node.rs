@@ -134,6 +134,40 @@ impl RosNode {
             })
     }
 
+    /// A publisher of `M` (ROS 2 type `type_name`) on `namespace`/`topic` with `qos`.
+    fn publisher<M: serde::Serialize>(
+        &mut self,
+        namespace: &str,
+        topic: &str,
+        type_name: MessageTypeName,
+        qos: &QosProfile,
+    ) -> Result<Publisher<M>, NodeError> {
+        let t = self.topic(namespace, topic, type_name, qos)?;
+        self.node
+            .create_publisher(&t, None)
+            .map_err(|e| NodeError::Create {
+                what: format!("a publisher on {namespace}/{topic}"),
+                why: format!("{e:?}"),
+            })
+    }
+
+    /// A subscription to `M` (ROS 2 type `type_name`) on `namespace`/`topic` with `qos`.
+    fn subscription<M: 'static>(
+        &mut self,
+        namespace: &str,
+        topic: &str,
+        type_name: MessageTypeName,
+        qos: QosProfile,
+    ) -> Result<Subscription<M>, NodeError> {
+        let t = self.topic(namespace, topic, type_name, &qos)?;
+        self.node
+            .create_subscription(&t, Some(qos))
+            .map_err(|e| NodeError::Create {
+                what: format!("a subscription to {namespace}/{topic}"),
+                why: format!("{e:?}"),
+            })
+    }
+
     /// A publisher of commands on `namespace`/`topic`.
     pub fn command_publisher(
         &mut self,
@@ -143,22 +177,14 @@ impl RosNode {
         frame_id: &str,
     ) -> Result<CmdPublisher, NodeError> {
         let qos = command_qos();
-        let fail = |e: &dyn std::fmt::Debug| NodeError::Create {
-            what: format!("a publisher on {namespace}/{topic}"),
-            why: format!("{e:?}"),
-        };
         Ok(match kind {
             CmdType::Twist => {
-                let t = self.topic(namespace, topic, msgs::twist_type(), &qos)?;
-                CmdPublisher::Twist(self.node.create_publisher(&t, None).map_err(|e| fail(&e))?)
+                CmdPublisher::Twist(self.publisher(namespace, topic, msgs::twist_type(), &qos)?)
             }
-            CmdType::TwistStamped => {
-                let t = self.topic(namespace, topic, msgs::twist_stamped_type(), &qos)?;
-                CmdPublisher::Stamped(
-                    self.node.create_publisher(&t, None).map_err(|e| fail(&e))?,
-                    frame_id.to_string(),
-                )
-            }
+            CmdType::TwistStamped => CmdPublisher::Stamped(
+                self.publisher(namespace, topic, msgs::twist_stamped_type(), &qos)?,
+                frame_id.to_string(),
+            ),
         })
     }
 
@@ -170,39 +196,26 @@ impl RosNode {
         kind: PoseType,
     ) -> Result<PoseSubscription, NodeError> {
         let qos = pose_qos();
-        let fail = |e: &dyn std::fmt::Debug| NodeError::Create {
-            what: format!("a subscription to {namespace}/{topic}"),
-            why: format!("{e:?}"),
-        };
         Ok(match kind {
-            PoseType::Odometry => {
-                let t = self.topic(namespace, topic, msgs::odometry_type(), &qos)?;
-                PoseSubscription::Odometry(
-                    self.node
-                        .create_subscription(&t, Some(qos))
-                        .map_err(|e| fail(&e))?,
-                )
-            }
-            PoseType::PoseStamped => {
-                let t = self.topic(namespace, topic, msgs::pose_stamped_type(), &qos)?;
-                PoseSubscription::Stamped(
-                    self.node
-                        .create_subscription(&t, Some(qos))
-                        .map_err(|e| fail(&e))?,
-                )
-            }
+            PoseType::Odometry => PoseSubscription::Odometry(self.subscription(
+                namespace,
+                topic,
+                msgs::odometry_type(),
+                qos,
+            )?),
+            PoseType::PoseStamped => PoseSubscription::Stamped(self.subscription(
+                namespace,
+                topic,
+                msgs::pose_stamped_type(),
+                qos,
+            )?),
             PoseType::PoseWithCovarianceStamped => {
-                let t = self.topic(
+                PoseSubscription::WithCovariance(self.subscription(
                     namespace,
                     topic,
                     msgs::pose_with_covariance_stamped_type(),
-                    &qos,
-                )?;
-                PoseSubscription::WithCovariance(
-                    self.node
-                        .create_subscription(&t, Some(qos))
-                        .map_err(|e| fail(&e))?,
-                )
+                    qos,
+                )?)
             }
         })
     }
@@ -215,27 +228,19 @@ impl RosNode {
         kind: CmdType,
     ) -> Result<CmdSubscription, NodeError> {
         let qos = command_qos();
-        let fail = |e: &dyn std::fmt::Debug| NodeError::Create {
-            what: format!("a subscription to {namespace}/{topic}"),
-            why: format!("{e:?}"),
-        };
         Ok(match kind {
-            CmdType::Twist => {
-                let t = self.topic(namespace, topic, msgs::twist_type(), &qos)?;
-                CmdSubscription::Twist(
-                    self.node
-                        .create_subscription(&t, Some(qos))
-                        .map_err(|e| fail(&e))?,
-                )
-            }
-            CmdType::TwistStamped => {
-                let t = self.topic(namespace, topic, msgs::twist_stamped_type(), &qos)?;
-                CmdSubscription::Stamped(
-                    self.node
-                        .create_subscription(&t, Some(qos))
-                        .map_err(|e| fail(&e))?,
-                )
-            }
+            CmdType::Twist => CmdSubscription::Twist(self.subscription(
+                namespace,
+                topic,
+                msgs::twist_type(),
+                qos,
+            )?),
+            CmdType::TwistStamped => CmdSubscription::Stamped(self.subscription(
+                namespace,
+                topic,
+                msgs::twist_stamped_type(),
+                qos,
+            )?),
         })
     }
 
@@ -249,30 +254,25 @@ impl RosNode {
         kind: PoseType,
     ) -> Result<PosePublisher, NodeError> {
         let qos = command_qos();
-        let fail = |e: &dyn std::fmt::Debug| NodeError::Create {
-            what: format!("a publisher on {namespace}/{topic}"),
-            why: format!("{e:?}"),
-        };
         Ok(match kind {
-            PoseType::Odometry => {
-                let t = self.topic(namespace, topic, msgs::odometry_type(), &qos)?;
-                PosePublisher::Odometry(self.node.create_publisher(&t, None).map_err(|e| fail(&e))?)
-            }
-            PoseType::PoseStamped => {
-                let t = self.topic(namespace, topic, msgs::pose_stamped_type(), &qos)?;
-                PosePublisher::Stamped(self.node.create_publisher(&t, None).map_err(|e| fail(&e))?)
-            }
-            PoseType::PoseWithCovarianceStamped => {
-                let t = self.topic(
-                    namespace,
-                    topic,
-                    msgs::pose_with_covariance_stamped_type(),
-                    &qos,
-                )?;
-                PosePublisher::WithCovariance(
-                    self.node.create_publisher(&t, None).map_err(|e| fail(&e))?,
-                )
-            }
+            PoseType::Odometry => PosePublisher::Odometry(self.publisher(
+                namespace,
+                topic,
+                msgs::odometry_type(),
+                &qos,
+            )?),
+            PoseType::PoseStamped => PosePublisher::Stamped(self.publisher(
+                namespace,
+                topic,
+                msgs::pose_stamped_type(),
+                &qos,
+            )?),
+            PoseType::PoseWithCovarianceStamped => PosePublisher::WithCovariance(self.publisher(
+                namespace,
+                topic,
+                msgs::pose_with_covariance_stamped_type(),
+                &qos,
+            )?),
         })
     }
 }
