@@ -145,13 +145,6 @@ impl BridgeConfig {
         t
     }
 
-    /// Sets robot `name`'s odometry frame (keeping its other settings).
-    pub fn set_frame(&mut self, name: &str, frame: Frame) {
-        let mut t = self.topics(name);
-        t.odom_to_world = frame;
-        self.robots.insert(name.to_string(), t);
-    }
-
     /// Refuses a `[robot.NAME]` table of a robot the schedule does not have (`known`).
     pub fn check_robots(&self, known: &[String]) -> Result<(), ParseError> {
         for name in self.robots.keys() {
