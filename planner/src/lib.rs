@@ -25,7 +25,8 @@
 //!    their ramped profiles)
 //! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
 //!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
-//!    [`Space`] of a checked scenario, [`Space::new`])
+//!    [`Space`] of a checked scenario, [`Space::new`]); [`orders`] (passing orders at
+//!    the conflicts, timed exactly; its tests check the plans with [`verify`])
 //! 7. [`export`], [`bench`](mod@bench)
 //! 8. [`saved`]
 //! 9. [`outputs`] (the files of `paracord plan`)
@@ -44,6 +45,7 @@ pub mod generate;
 pub mod grid;
 pub mod meter;
 pub mod need;
+pub mod orders;
 pub mod outputs;
 pub mod pairs;
 pub mod ramp;
@@ -407,5 +409,149 @@ pub fn plan_grid(
             cut_short: Vec::new(),
         },
         points,
+    ))
+}
+
+/// Why `--method orders` found no plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Deadlocked {
+    /// The robots whose conflicts could not be ordered.
+    pub robots: Vec<String>,
+}
+
+impl fmt::Display for Deadlocked {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "no order of passing works for {}: every order deadlocks (a robot's start or goal \
+             lies in another's way); change a path, or try --method prm",
+            self.robots.join(", ")
+        )
+    }
+}
+
+impl std::error::Error for Deadlocked {}
+
+/// The potential thresholds [`plan_orders`] tries, as fractions of `u_max`: the planner's
+/// own obstacle and obstacles grown to lower potentials, down to keeping out of every
+/// potential.
+pub const SAFETY_LADDER: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.03, 0.0];
+
+/// Plans a checked scenario by passing orders ([`orders`]), minimising `objective` over
+/// the orders. The search runs on the planner's obstacle and, when `mu > 0` or the robots
+/// have acceleration limits, on obstacles grown to the lower potentials of
+/// [`SAFETY_LADDER`]; each result's paths (every shape of [`orders::CRAWL`] within limits,
+/// the first without), as found and shortcut, are re-timed within the limits. The
+/// time-only plan is the candidate with the least makespan, the time + safety plan the one
+/// with the least `makespan + mu * safety cost`. The report is the planner's obstacle's.
+/// The returned roadmap is empty.
+pub fn plan_orders(
+    sc: &Scenario,
+    objective: orders::Objective,
+    budget: &Budget,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(Outcome, orders::Report), Deadlocked> {
+    let space = Space::new(sc).with_tables();
+    let p = &sc.params;
+    let limits = sc.accel_limits();
+    let settings = orders::Settings::planner(objective, p.seed);
+    let u_max = sc.params.safety.u_max;
+    let names = |r: &[usize]| r.iter().map(|&i| sc.robots[i].name.clone()).collect();
+    let t0 = Instant::now();
+    let mut pool: Vec<Solution> = Vec::new();
+    let mut report: Option<orders::Report> = None;
+    let ladder = if p.mu > 0.0 || !limits.is_none() {
+        &SAFETY_LADDER[..]
+    } else {
+        &SAFETY_LADDER[..1]
+    };
+    for (k, share) in ladder.iter().enumerate() {
+        if k > 0 && budget.over() {
+            budget.note("fewer potential thresholds were tried");
+            break;
+        }
+        let threshold = share * u_max;
+        let found = orders::plan(
+            &space,
+            threshold,
+            orders::Shape::Staircase,
+            &settings,
+            budget,
+        );
+        let (plans, rep) = match found {
+            Ok(found) => found,
+            // The planner's own obstacle decides whether there is a plan at all.
+            Err(d) if k == 0 => {
+                return Err(Deadlocked {
+                    robots: names(&d.robots),
+                })
+            }
+            Err(_) => continue,
+        };
+        progress(&format!(
+            "U_rep > {share} u_max: {} conflicts, {} orders evaluated ({}), last arrival {:.3} s",
+            rep.conflicts,
+            rep.evaluated,
+            rep.how,
+            rep.arrivals.iter().copied().fold(0.0, f64::max)
+        ));
+        // The time-only candidates are shortcut for time alone, the others for time + safety.
+        let mu = if k == 0 { 0.0 } else { p.mu };
+        let shapes = if limits.is_none() { 1 } else { plans.len() };
+        for plan in plans.into_iter().take(shapes) {
+            let found: Vec<Vec<f64>> = (0..plan.len()).map(|k| plan.knot(k).to_vec()).collect();
+            let cut = shortcut::shortcut(&space, found, mu, p.seed, budget);
+            let states: Vec<&[f64]> = cut.iter().map(|x| x.as_slice()).collect();
+            for plan in [plan, Plan::timed(&space, &states)] {
+                let (profile, metrics) =
+                    ramp::timed(&space, &plan, &limits, schedule::evaluate(&space, &plan));
+                pool.push(Solution {
+                    mu: 0.0,
+                    plan,
+                    profile,
+                    metrics,
+                    search_time: t0.elapsed(),
+                    expanded: rep.evaluated,
+                });
+            }
+        }
+        report.get_or_insert(rep);
+    }
+    let report = report.expect("the planner's obstacle was searched");
+    let pick = |cost: &dyn Fn(&Solution) -> f64| -> Solution {
+        let mut best = &pool[0];
+        for s in &pool[1..] {
+            if cost(s) < cost(best) {
+                best = s;
+            }
+        }
+        Solution {
+            search_time: t0.elapsed(),
+            ..best.clone()
+        }
+    };
+    let time_only = pick(&|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost);
+    let time_safety = Solution {
+        mu: p.mu,
+        ..pick(&|s| s.metrics.makespan + p.mu * s.metrics.safety_cost)
+    };
+    let roadmap = Roadmap::unchecked(
+        space.dim(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        false,
+        Default::default(),
+    );
+    Ok((
+        Outcome {
+            space,
+            roadmap,
+            roadmap_time: std::time::Duration::ZERO,
+            time_only,
+            time_safety,
+            cut_short: budget.notes(),
+        },
+        report,
     ))
 }

@@ -19,6 +19,7 @@
 //! within `h = step / 2` of a checked grid point for every robot at once, which is what the
 //! inflation of [`crate::space`] covers.
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
@@ -289,6 +290,39 @@ impl PairTables {
         let (a, b) = if pair.i == i { (ki, kj) } else { (kj, ki) };
         let v = self.cell(pair, a, b);
         v != COLLIDES && self.safety.potential(f32::from_bits(v) as f64) <= self.safety.u_max
+    }
+
+    /// The last grid index of robot `i` (its goal).
+    pub fn last(&self, i: usize) -> usize {
+        self.last[i]
+    }
+
+    /// The grid index ranges `(of i, of j)` of the blocks of the table of robots `i < j`
+    /// that can hold a collision or a potential, row of blocks by row of blocks: every cell
+    /// outside them is free with no potential.
+    pub fn near_blocks(&self, i: usize, j: usize) -> Vec<(Range<usize>, Range<usize>)> {
+        let m = self.robots.len();
+        let pair = &self.pairs[self.index[i * m + j]];
+        debug_assert!(pair.i == i && pair.j == j, "near_blocks takes i < j");
+        let span = |k: usize, robot: usize| k * BLOCK..((k + 1) * BLOCK).min(self.last[robot] + 1);
+        pair.blocks
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.is_some())
+            .map(|(k, _)| (span(k / pair.chunks_j, i), span(k % pair.chunks_j, j)))
+            .collect()
+    }
+
+    /// `U_rep` of robots `i < j` alone at grid indices `(ki, kj)`, or `None` when they
+    /// collide under the inflated test (computed on first use and kept, as for the edge
+    /// checks).
+    #[inline]
+    pub fn pair_potential(&self, i: usize, j: usize, ki: usize, kj: usize) -> Option<f64> {
+        let m = self.robots.len();
+        let pair = &self.pairs[self.index[i * m + j]];
+        let (a, b) = if pair.i == i { (ki, kj) } else { (kj, ki) };
+        let v = self.cell(pair, a, b);
+        (v != COLLIDES).then(|| self.safety.potential(f32::from_bits(v) as f64))
     }
 
     /// The robots that robot `i` can meet somewhere on the paths (all others may be

@@ -89,6 +89,7 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
     }
     let plan_args = PlanArgs {
         method: Method::Prm,
+        objective: Default::default(),
         scenario: args.scenario.clone(),
         out: args.out.clone(),
         mu: None,

@@ -16,18 +16,29 @@ use crate::Outcome;
 pub(crate) enum Method {
     /// Probabilistic roadmap and A* (sections 4 and 5 of the paper).
     Prm,
-    /// Exact dynamic programming on a lattice (a reference for the optimality gap).
+    /// Dynamic programming on a lattice whose moves are {0, 1}^m steps of v_max * dt: an
+    /// upper bound of the optimum, not the optimum (a reference).
     Grid,
+    /// Passing orders at the conflicts, each order timed exactly (the earliest arrival of
+    /// every robot), searched exhaustively for few conflicts, else greedily and by local
+    /// search.
+    Orders,
 }
 
 #[derive(Args)]
 pub(crate) struct PlanArgs {
     /// The scenario file (TOML), e.g. config/paper-experiment.toml.
     pub(crate) scenario: PathBuf,
-    /// prm: the paper's roadmap method; grid: the exact lattice reference (dynamic
-    /// programming with steps v_max * dt; at most 4 robots and 100 M lattice points, about 13 bytes each).
+    /// prm: the paper's roadmap method; grid: the lattice reference (dynamic programming
+    /// with steps v_max * dt, an upper bound of the optimum; at most 4 robots and 100 M
+    /// lattice points, about 13 bytes each); orders: passing orders at the conflicts.
     #[arg(long, value_enum, default_value = "prm")]
     pub(crate) method: Method,
+    /// What --method orders minimises: makespan (the last arrival) or total (the sum of
+    /// arrival times). Each order is timed so that every robot arrives as early as it can;
+    /// the objective chooses among the orders.
+    #[arg(long, value_enum, default_value = "makespan")]
+    pub(crate) objective: paracord_planner::orders::Objective,
     /// Output directory (created if missing).
     #[arg(long, short, default_value = "out")]
     pub(crate) out: PathBuf,
@@ -83,8 +94,8 @@ fn load(args: &PlanArgs) -> anyhow::Result<Scenario> {
     if let Some(t) = args.time_limit {
         in_range("time-limit", t, limits::WAIT, " s")?;
         anyhow::ensure!(
-            matches!(args.method, Method::Prm),
-            "--time-limit is for --method prm; the lattice of --method grid is bounded by its size"
+            !matches!(args.method, Method::Grid),
+            "--time-limit is for --method prm and orders; the lattice of --method grid is bounded by its size"
         );
     }
     let mut sc = Scenario::load(&args.scenario)?;
@@ -254,6 +265,25 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
             println!(
                 "grid reference: lattice of {points} points at dt = {} s",
                 sc.dt
+            );
+            o
+        }
+        Method::Orders => {
+            let (o, report) =
+                paracord_planner::plan_orders(&sc, args.objective, &budget, &mut progress)
+                    .map_err(|e| {
+                        spinner.finish_and_clear();
+                        (Exit::NoPlan, anyhow::Error::new(e))
+                    })?;
+            let total: f64 = report.arrivals.iter().sum();
+            println!(
+                "passing orders ({}): {} conflicts, {} orders evaluated in {:.1} ms after {:.1} ms \
+                 reading the tables; sum of arrival times {total:.3} s",
+                report.how,
+                report.conflicts,
+                report.evaluated,
+                report.search_time * 1e3,
+                report.build_time * 1e3,
             );
             o
         }

@@ -1,0 +1,1273 @@
+//! Passing orders: coordination as a choice of who goes first at each conflict, timed
+//! exactly.
+//!
+//! Robots collide pairwise, so the obstacle of the coordination space is a union of
+//! cylinders over the pairs' two-dimensional obstacles. Cut each pair's obstacle (the cells
+//! of its table in [`crate::pairs`] that collide under the inflated test or pass a
+//! potential threshold) into connected pieces: the *conflicts*. A collision-free plan passes
+//! every conflict of robots `i` and `j` on one side: `i` first or `j` first.
+//!
+//! **Fixed orders are easy.** Let `T_r[k]` be the time robot `r` reaches grid point `k` of
+//! its path (for `k = 0`: the time it leaves its start). With `i` first, `j` may not reach
+//! grid point `b - 1` before `i` has reached grid point `F(b)`, for every row `b` of the
+//! conflict, where `F(b)` is the largest index of `i` among the conflict's cells in rows up
+//! to `b` (a staircase: only the rows where `F` grows give a constraint). Every constraint
+//! is a lower bound of one robot's passing time by another's, and top speeds are lower
+//! bounds of the time between a robot's own grid points, so the set of feasible passing
+//! times is closed under the minimum: its least element, the longest path in a small graph,
+//! is the earliest arrival of *every* robot at once. For fixed orders it is optimal for the
+//! makespan and the sum of arrival times alike (Pareto-optimal), and exact up to the grid.
+//! A cycle in the graph is a deadlock: those orders have no plan.
+//!
+//! **Why it is safe.** Map a position `x` to the grid point just past it, `c(x) = k + 1`
+//! for `g_k <= x < g_(k+1)` (`c(0) = 0`, and `c(L) = last`): it is within `h` of `x`, so a
+//! state whose pairs' points `(c(x_i), c(x_j))` are free cells keeps the margin (the
+//! inflation of [`crate::space`] covers `h`). Every robot passes its grid points at their
+//! times, monotonically. When `c(x_j) = b` is a row of a conflict that `i` passes first,
+//! `j` has reached `b - 1`, so `i` has reached `F(b)` and `c(x_i) > F(b)`: the cell is not
+//! in the conflict, nor in any other conflict of the pair by the same argument, so it is
+//! free. (A wait until `F(b) = 0` waits until `i` has reached grid point 1; a side that
+//! would need a robot beyond its goal, or `j` to wait before its start, is impossible.)
+//!
+//! **Choosing the orders** ([`search`]): exhaustively when there are few conflicts
+//! ([`EXHAUSTIVE`]), else conflict by conflict in the order the robots reach them (the
+//! better of the two sides, judged on the robots decided so far), then local search: flip
+//! one conflict whose constraint binds (only those can gain), keep the flip when the
+//! objective improves, and perturb the best orders at random (seeded) between rounds.
+//!
+//! The first-come-first-served baseline ([`Rule::Fcfs`] with [`Shape::Box`]) is what fleet
+//! managers commonly do: each conflict zone is reserved, as a whole, by the robot that
+//! reaches it first, and the other waits before the zone until it has left it.
+
+use std::time::Instant;
+
+use crate::budget::Budget;
+use crate::pairs::PairTables;
+use crate::roadmap::Sampler;
+use crate::schedule::Plan;
+use crate::space::Space;
+
+/// At most this many conflicts with two possible sides are searched exhaustively.
+pub const EXHAUSTIVE: usize = 14;
+
+/// What the order search minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Objective {
+    /// The time until the last robot arrives.
+    #[default]
+    Makespan,
+    /// The sum of the robots' arrival times.
+    Total,
+}
+
+impl Objective {
+    /// The objective's name, as the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Makespan => "makespan",
+            Objective::Total => "total",
+        }
+    }
+
+    /// The value to minimise of `arrivals`, and the other objective's (to break ties).
+    fn key(self, arrivals: &[f64]) -> (f64, f64) {
+        let makespan = arrivals.iter().copied().fold(0.0, f64::max);
+        let total: f64 = arrivals.iter().sum();
+        match self {
+            Objective::Makespan => (makespan, total),
+            Objective::Total => (total, makespan),
+        }
+    }
+}
+
+/// Whether `a` is better than `b` by more than rounding.
+fn better(a: (f64, f64), b: (f64, f64)) -> bool {
+    const TOL: f64 = 1e-9;
+    a.0 < b.0 - TOL || (a.0 <= b.0 + TOL && a.1 < b.1 - TOL)
+}
+
+/// The shape of the constraint a side of a conflict makes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// The staircase: the robot that goes second follows the first through the conflict as
+    /// closely as the cells allow (exact up to the grid).
+    Staircase,
+    /// The zone: the robot that goes second waits before the conflict's bounding box until
+    /// the first has left it (a crossing reserved as a whole).
+    Box,
+}
+
+/// How the conflict-by-conflict pass picks a side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// The robot that reaches the conflict first goes first.
+    Fcfs,
+    /// The side that gives the better objective with the sides decided so far.
+    Greedy,
+}
+
+/// One connected piece of one pair's obstacle.
+#[derive(Clone, Debug)]
+pub struct Conflict {
+    /// The robots, `i < j`.
+    pub i: usize,
+    /// The second robot.
+    pub j: usize,
+    /// Grid index ranges of the cells, inclusive: `i` from `a.0` to `a.1`, `j` from `b.0`
+    /// to `b.1`.
+    pub a: (usize, usize),
+    /// `j`'s range.
+    pub b: (usize, usize),
+    /// Cells in the conflict.
+    pub cells: usize,
+    /// Per side (0: `i` first, 1: `j` first), the constraints `(waits, until)` as nodes of
+    /// the graph, or `None` when that side is impossible (a robot's start or goal lies in
+    /// the conflict).
+    sides: [Option<Vec<(u32, u32)>>; 2],
+    /// Per side, the node of the robot that waits at the conflict's entry (for the order of
+    /// arrival).
+    entry: [u32; 2],
+}
+
+impl Conflict {
+    /// Whether side `s` (0: `i` first, 1: `j` first) can be taken at all.
+    pub fn possible(&self, s: usize) -> bool {
+        self.sides[s].is_some()
+    }
+}
+
+/// A run of obstacle cells in one row of a pair's table: robot `i` at `row`, `j` from `lo`
+/// to `hi`.
+#[derive(Clone, Copy, Debug)]
+struct Run {
+    row: usize,
+    lo: usize,
+    hi: usize,
+}
+
+/// The obstacle runs of the pair `i < j`: cells that collide or whose potential passes
+/// `threshold`, row by row.
+fn runs(t: &PairTables, i: usize, j: usize, threshold: f64) -> Vec<Run> {
+    let mut blocks = t.near_blocks(i, j);
+    blocks.sort_by_key(|(a, b)| (a.start, b.start));
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < blocks.len() {
+        // The blocks of one row of blocks, left to right.
+        let rows = blocks[k].0.clone();
+        let end = k + blocks[k..]
+            .iter()
+            .take_while(|(a, _)| a.start == rows.start)
+            .count();
+        for a in rows {
+            let mut open: Option<Run> = None;
+            for (_, cols) in &blocks[k..end] {
+                for b in cols.clone() {
+                    let bad = t.pair_potential(i, j, a, b).is_none_or(|u| u > threshold);
+                    match (&mut open, bad) {
+                        (Some(r), true) if r.hi + 1 == b => r.hi = b,
+                        (_, true) => {
+                            if let Some(r) = open.take() {
+                                out.push(r);
+                            }
+                            open = Some(Run {
+                                row: a,
+                                lo: b,
+                                hi: b,
+                            });
+                        }
+                        (_, false) => {
+                            if let Some(r) = open.take() {
+                                out.push(r);
+                            }
+                        }
+                    }
+                }
+            }
+            out.extend(open);
+        }
+        k = end;
+    }
+    out.sort_by_key(|r| (r.row, r.lo));
+    out
+}
+
+fn find(parent: &mut [usize], mut x: usize) -> usize {
+    while parent[x] != x {
+        parent[x] = parent[parent[x]];
+        x = parent[x];
+    }
+    x
+}
+
+/// Groups runs (sorted by row, then `lo`) into 8-connected pieces.
+fn pieces(runs: &[Run]) -> Vec<Vec<Run>> {
+    let n = runs.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    // Runs of each row start at row_start[..]; compare each row with the next.
+    let mut start = 0;
+    let mut prev: Option<(usize, usize)> = None;
+    while start < n {
+        let row = runs[start].row;
+        let end = start + runs[start..].iter().take_while(|r| r.row == row).count();
+        if let Some((ps, pe)) = prev.filter(|&(ps, _)| runs[ps].row + 1 == row) {
+            let (mut x, mut y) = (ps, start);
+            while x < pe && y < end {
+                let (p, q) = (runs[x], runs[y]);
+                if p.lo <= q.hi + 1 && q.lo <= p.hi + 1 {
+                    let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
+                    parent[rx.max(ry)] = rx.min(ry);
+                }
+                if p.hi < q.hi {
+                    x += 1;
+                } else {
+                    y += 1;
+                }
+            }
+        }
+        prev = Some((start, end));
+        start = end;
+    }
+    let mut groups: Vec<Vec<Run>> = Vec::new();
+    let mut label = vec![usize::MAX; n];
+    for (k, run) in runs.iter().enumerate() {
+        let r = find(&mut parent, k);
+        if label[r] == usize::MAX {
+            label[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[label[r]].push(*run);
+    }
+    groups
+}
+
+/// The constraint corners of one side of a piece, as grid indices `(waiter's index, other's
+/// index)`: the waiter may not pass the first before the other reaches the second. With `i`
+/// first, `j` waits: for each row `b` where `F(b)` (the largest `i` index in rows up to
+/// `b`) grows, `(b - 1, F(b) + 1)`. Indices are signed: out of range means impossible.
+fn corners(piece: &[Run], i_first: bool, shape: Shape) -> Vec<(i64, i64)> {
+    let (a0, a1) = (
+        piece.iter().map(|r| r.row).min().unwrap_or(0),
+        piece.iter().map(|r| r.row).max().unwrap_or(0),
+    );
+    let (b0, b1) = (
+        piece.iter().map(|r| r.lo).min().unwrap_or(0),
+        piece.iter().map(|r| r.hi).max().unwrap_or(0),
+    );
+    if shape == Shape::Box {
+        return if i_first {
+            vec![(b0 as i64 - 1, a1 as i64)]
+        } else {
+            vec![(a0 as i64 - 1, b1 as i64)]
+        };
+    }
+    // (where the waiter's coordinate starts, the other's extent there)
+    let mut steps: Vec<(usize, usize)> = if i_first {
+        piece.iter().map(|r| (r.lo, r.row)).collect()
+    } else {
+        piece.iter().map(|r| (r.row, r.hi)).collect()
+    };
+    steps.sort();
+    let mut out = Vec::new();
+    let mut reach: Option<usize> = None;
+    let mut k = 0;
+    while k < steps.len() {
+        let at = steps[k].0;
+        let mut top = reach.unwrap_or(0);
+        while k < steps.len() && steps[k].0 == at {
+            top = top.max(steps[k].1);
+            k += 1;
+        }
+        if reach.is_none_or(|r| top > r) {
+            out.push((at as i64 - 1, top as i64));
+            reach = Some(top);
+        }
+    }
+    out
+}
+
+/// A conflict as found: its robots `i < j`, its runs, and the corners of its two sides.
+type Piece = (usize, usize, Vec<Run>, [Vec<(i64, i64)>; 2]);
+
+/// The order problem of a space: its conflicts and the graph of passing times.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    /// The conflicts, pair by pair.
+    pub conflicts: Vec<Conflict>,
+    /// Per robot, the grid indices that are nodes, ascending (the start and the goal
+    /// always).
+    events: Vec<Vec<usize>>,
+    /// Node id of each robot's first event.
+    offset: Vec<usize>,
+    /// Per node, the time from it to the robot's next node at top speed (0 at a goal).
+    chain: Vec<f64>,
+    /// Per node, whether it is its robot's goal.
+    goal: Vec<bool>,
+    /// Per node, its robot and grid index.
+    owner: Vec<(u32, u32)>,
+    /// Grid spacing and lengths, to place nodes on the paths.
+    positions: Vec<Vec<f64>>,
+    speeds: Vec<f64>,
+}
+
+/// Passing times: one per node of a [`Problem`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Times {
+    /// Time each node is passed, s.
+    pub at: Vec<f64>,
+    /// Each robot's arrival at its goal, s.
+    pub arrivals: Vec<f64>,
+}
+
+impl Problem {
+    /// The conflicts of `space` (which must have tables) with the obstacle of cells that
+    /// collide under the inflated test or whose potential passes `threshold` (`u_max` for
+    /// the planner's own obstacle, lower to keep further away), each side shaped as `shape`.
+    pub fn new(space: &Space, threshold: f64, shape: Shape) -> Problem {
+        use rayon::prelude::*;
+        let t = space
+            .tables
+            .as_ref()
+            .expect("the order problem needs the pairwise tables");
+        let m = space.dim();
+        let pairs: Vec<(usize, usize)> = (0..m)
+            .flat_map(|i| {
+                t.meets(i)
+                    .iter()
+                    .filter(move |&&j| j > i)
+                    .map(move |&j| (i, j))
+            })
+            .collect();
+        // Per pair, its pieces with their corners (grid indices), in pair order.
+        let found: Vec<Vec<Piece>> = pairs
+            .par_iter()
+            .map(|&(i, j)| {
+                pieces(&runs(t, i, j, threshold))
+                    .into_iter()
+                    .map(|p| {
+                        let c = [corners(&p, true, shape), corners(&p, false, shape)];
+                        (i, j, p, c)
+                    })
+                    .collect()
+            })
+            .collect();
+        let found: Vec<_> = found.into_iter().flatten().collect();
+        let last: Vec<usize> = (0..m).map(|i| t.last(i)).collect();
+        // The nodes: every in-range index a corner names, plus starts, goals and entries.
+        let mut events: Vec<Vec<usize>> = (0..m).map(|i| vec![0, last[i]]).collect();
+        // A wait at index -1 (a start in the conflict) or until the other's goal (a goal in
+        // it) is impossible; a wait until index 0 waits until the other has left its start.
+        let ok = |waiter: usize, w: i64, other: usize, o: i64| {
+            w >= 0 && (w as usize) <= last[waiter] && o >= 0 && (o as usize) < last[other]
+        };
+        let until = |o: i64| (o as usize).max(1);
+        for (i, j, p, c) in &found {
+            let (a0, b0) = (
+                p.iter().map(|r| r.row).min().unwrap_or(0),
+                p.iter().map(|r| r.lo).min().unwrap_or(0),
+            );
+            events[*i].push(a0.saturating_sub(1));
+            events[*j].push(b0.saturating_sub(1));
+            for (s, side) in c.iter().enumerate() {
+                let (waiter, other) = if s == 0 { (*j, *i) } else { (*i, *j) };
+                if side.iter().all(|&(w, o)| ok(waiter, w, other, o)) {
+                    for &(w, o) in side {
+                        events[waiter].push(w as usize);
+                        events[other].push(until(o));
+                    }
+                }
+            }
+        }
+        let mut offset = Vec::with_capacity(m);
+        let (mut chain, mut goal, mut owner, mut positions) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (i, ev) in events.iter_mut().enumerate() {
+            ev.sort_unstable();
+            ev.dedup();
+            offset.push(chain.len());
+            let pos: Vec<f64> = ev.iter().map(|&k| t.at(i, k)).collect();
+            for k in 0..ev.len() {
+                let next = pos
+                    .get(k + 1)
+                    .map_or(0.0, |p| (p - pos[k]) / space.max_speeds[i]);
+                chain.push(next);
+                goal.push(k + 1 == ev.len());
+                owner.push((i as u32, ev[k] as u32));
+            }
+            positions.push(pos);
+        }
+        let node = |robot: usize, k: usize| -> u32 {
+            (offset[robot] + events[robot].binary_search(&k).expect("an event")) as u32
+        };
+        let conflicts = found
+            .into_iter()
+            .map(|(i, j, p, c)| {
+                let a = (
+                    p.iter().map(|r| r.row).min().unwrap_or(0),
+                    p.iter().map(|r| r.row).max().unwrap_or(0),
+                );
+                let b = (
+                    p.iter().map(|r| r.lo).min().unwrap_or(0),
+                    p.iter().map(|r| r.hi).max().unwrap_or(0),
+                );
+                let mut sides: [Option<Vec<(u32, u32)>>; 2] = [None, None];
+                for (s, side) in c.iter().enumerate() {
+                    let (waiter, other) = if s == 0 { (j, i) } else { (i, j) };
+                    if side.iter().all(|&(w, o)| ok(waiter, w, other, o)) {
+                        sides[s] = Some(
+                            side.iter()
+                                .map(|&(w, o)| (node(waiter, w as usize), node(other, until(o))))
+                                .collect(),
+                        );
+                    }
+                }
+                Conflict {
+                    i,
+                    j,
+                    a,
+                    b,
+                    cells: p.iter().map(|r| r.hi - r.lo + 1).sum(),
+                    sides,
+                    entry: [
+                        node(i, a.0.saturating_sub(1)),
+                        node(j, b.0.saturating_sub(1)),
+                    ],
+                }
+            })
+            .collect();
+        Problem {
+            conflicts,
+            events,
+            offset,
+            chain,
+            goal,
+            owner,
+            positions,
+            speeds: space.max_speeds.clone(),
+        }
+    }
+
+    /// Number of robots.
+    pub fn robots(&self) -> usize {
+        self.offset.len()
+    }
+
+    /// Number of nodes of the graph.
+    pub fn nodes(&self) -> usize {
+        self.chain.len()
+    }
+
+    /// The least passing times with side `sides[c]` of each conflict (`None`: ignored), or
+    /// `None` on a deadlock (a cycle of waits).
+    pub fn times(&self, sides: &[Option<u8>], scratch: &mut Scratch) -> Option<Times> {
+        let n = self.nodes();
+        let Scratch {
+            indeg,
+            start,
+            edges,
+            queue,
+            at,
+        } = scratch;
+        indeg.clear();
+        indeg.resize(n, 0);
+        start.clear();
+        start.resize(n + 1, 0);
+        at.clear();
+        at.resize(n, 0.0);
+        // Active waits, by the node waited for (counting sort).
+        for (c, side) in self.conflicts.iter().zip(sides) {
+            if let Some(s) = side {
+                for &(w, o) in c.sides[*s as usize].as_deref().unwrap_or(&[]) {
+                    start[o as usize + 1] += 1;
+                    indeg[w as usize] += 1;
+                }
+            }
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        edges.clear();
+        edges.resize(start[n] as usize, 0);
+        let mut fill: Vec<u32> = start[..n].to_vec();
+        for (c, side) in self.conflicts.iter().zip(sides) {
+            if let Some(s) = side {
+                for &(w, o) in c.sides[*s as usize].as_deref().unwrap_or(&[]) {
+                    edges[fill[o as usize] as usize] = w;
+                    fill[o as usize] += 1;
+                }
+            }
+        }
+        queue.clear();
+        for r in 0..self.robots() {
+            if indeg[self.offset[r]] == 0 {
+                queue.push(self.offset[r] as u32);
+            }
+        }
+        for k in 0..n {
+            if !self.goal[k] {
+                indeg[k + 1] += 1;
+            }
+        }
+        // Kahn's order; a node's time is final when it leaves the queue.
+        let mut head = 0;
+        while head < queue.len() {
+            let v = queue[head] as usize;
+            head += 1;
+            let tv = at[v];
+            if !self.goal[v] {
+                let next = v + 1;
+                at[next] = at[next].max(tv + self.chain[v]);
+                indeg[next] -= 1;
+                if indeg[next] == 0 {
+                    queue.push(next as u32);
+                }
+            }
+            for &w in &edges[start[v] as usize..start[v + 1] as usize] {
+                let w = w as usize;
+                at[w] = at[w].max(tv);
+                indeg[w] -= 1;
+                if indeg[w] == 0 {
+                    queue.push(w as u32);
+                }
+            }
+        }
+        if queue.len() < n {
+            return None;
+        }
+        let arrivals = (0..self.robots())
+            .map(|r| at[self.offset[r] + self.events[r].len() - 1])
+            .collect();
+        Some(Times {
+            at: at.clone(),
+            arrivals,
+        })
+    }
+
+    /// Whether side `s` of conflict `c` holds at `times` (its waits are kept), and whether
+    /// one of them binds (holds with equality).
+    fn holds(&self, c: usize, s: usize, times: &Times) -> (bool, bool) {
+        let Some(side) = &self.conflicts[c].sides[s] else {
+            return (false, false);
+        };
+        let mut binds = false;
+        for &(w, o) in side {
+            let (tw, to) = (times.at[w as usize], times.at[o as usize]);
+            if tw < to - 1e-9 {
+                return (false, false);
+            }
+            binds |= tw <= to + 1e-9;
+        }
+        (true, binds)
+    }
+
+    /// The coordination path of `times`: every robot passes each of its nodes at its time,
+    /// waiting at a node and then driving at top speed to the next when it would otherwise
+    /// drive slower than `crawl` times its top speed (0: never wait, 1: always wait), else
+    /// at the constant speed that arrives on time; a knot wherever some robot changes
+    /// speed. Consecutive equal states are merged.
+    pub fn path(&self, times: &Times, crawl: f64) -> Vec<Vec<f64>> {
+        let m = self.robots();
+        // Per robot, its (time, position) breakpoints.
+        let mut tracks: Vec<Vec<(f64, f64)>> = Vec::with_capacity(m);
+        for r in 0..m {
+            let pos = &self.positions[r];
+            let base = self.offset[r];
+            let mut track = vec![(0.0, 0.0)];
+            for (k, &s1) in pos.iter().enumerate() {
+                let t1 = times.at[base + k];
+                let &(t0, s0) = track.last().expect("a first breakpoint");
+                let drive = (s1 - s0) / self.speeds[r];
+                // Wait, then drive, rather than crawl.
+                if crawl > 0.0 && (t1 - t0) * crawl > drive + 1e-9 {
+                    track.push((t1 - drive, s0));
+                }
+                if t1 > track.last().map_or(0.0, |b| b.0) + 1e-12 || s1 > s0 {
+                    track.push((t1, s1));
+                }
+            }
+            // Drop breakpoints where the speed does not change.
+            let mut kept: Vec<(f64, f64)> = vec![track[0]];
+            for k in 1..track.len() {
+                let (t, s) = track[k];
+                if let (Some(&(t0, s0)), Some(&(t2, s2))) = (kept.last(), track.get(k + 1)) {
+                    let (v1, v2) = (
+                        (s - s0) / (t - t0).max(1e-12),
+                        (s2 - s) / (t2 - t).max(1e-12),
+                    );
+                    if (v1 - v2).abs() <= 1e-9 * (1.0 + v1.abs()) {
+                        continue;
+                    }
+                }
+                kept.push((t, s));
+            }
+            tracks.push(kept);
+        }
+        let mut knots: Vec<f64> = tracks.iter().flatten().map(|&(t, _)| t).collect();
+        knots.sort_by(f64::total_cmp);
+        knots.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let at = |track: &[(f64, f64)], t: f64| -> f64 {
+            let k = track.partition_point(|&(tk, _)| tk <= t);
+            if k == 0 {
+                return track[0].1;
+            }
+            if k == track.len() {
+                return track[k - 1].1;
+            }
+            let ((t0, s0), (t1, s1)) = (track[k - 1], track[k]);
+            s0 + (s1 - s0) * ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+        };
+        let mut path: Vec<Vec<f64>> = knots
+            .iter()
+            .map(|&t| (0..m).map(|r| at(&tracks[r], t)).collect())
+            .collect();
+        // Exactly the start and the goal at the ends.
+        if let Some(first) = path.first_mut() {
+            first.iter_mut().for_each(|x| *x = 0.0);
+        }
+        if let Some(last) = path.last_mut() {
+            for (r, x) in last.iter_mut().enumerate() {
+                *x = *self.positions[r].last().expect("a goal");
+            }
+        }
+        path.dedup();
+        if path.len() == 1 {
+            path.push(path[0].clone());
+        }
+        path
+    }
+
+    /// The grid index and robot of node `n`.
+    pub fn node(&self, n: usize) -> (usize, usize) {
+        let (r, k) = self.owner[n];
+        (r as usize, k as usize)
+    }
+}
+
+/// Buffers reused between evaluations.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    indeg: Vec<u32>,
+    start: Vec<u32>,
+    edges: Vec<u32>,
+    queue: Vec<u32>,
+    at: Vec<f64>,
+}
+
+/// Orders found and their times.
+#[derive(Clone, Debug)]
+pub struct Found {
+    /// The side of each conflict (0: its `i` first, 1: its `j` first).
+    pub sides: Vec<u8>,
+    /// Their least passing times.
+    pub times: Times,
+    /// Orders evaluated.
+    pub evaluated: usize,
+    /// How the orders were found.
+    pub how: &'static str,
+}
+
+/// Settings of [`search`].
+#[derive(Clone, Copy, Debug)]
+pub struct Settings {
+    /// What to minimise.
+    pub objective: Objective,
+    /// The first pass's rule.
+    pub rule: Rule,
+    /// Local search and perturbation after the first pass (off: the first pass alone, as
+    /// the first-come-first-served baseline).
+    pub improve: bool,
+    /// Rounds of perturbation after the first local optimum.
+    pub rounds: usize,
+    /// Seed of the perturbation.
+    pub seed: u64,
+    /// At most this many conflicts with two possible sides are searched exhaustively.
+    pub exhaustive: usize,
+}
+
+impl Settings {
+    /// The planner's settings: greedy first pass, local search, `rounds` perturbations.
+    pub fn planner(objective: Objective, seed: u64) -> Settings {
+        Settings {
+            objective,
+            rule: Rule::Greedy,
+            improve: true,
+            rounds: 200,
+            seed,
+            exhaustive: EXHAUSTIVE,
+        }
+    }
+
+    /// First come, first served, no improvement.
+    pub fn fcfs() -> Settings {
+        Settings {
+            objective: Objective::Makespan,
+            rule: Rule::Fcfs,
+            improve: false,
+            rounds: 0,
+            seed: 0,
+            exhaustive: 0,
+        }
+    }
+}
+
+/// Why no orders were found.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Deadlock {
+    /// The robots of the conflicts that could not be ordered.
+    pub robots: Vec<usize>,
+}
+
+/// Evaluates orders, counting.
+struct Eval<'a> {
+    problem: &'a Problem,
+    scratch: Scratch,
+    count: usize,
+}
+
+impl Eval<'_> {
+    fn times(&mut self, sides: &[Option<u8>]) -> Option<Times> {
+        self.count += 1;
+        self.problem.times(sides, &mut self.scratch)
+    }
+}
+
+/// The first pass: decide conflicts one at a time, the one whose robots arrive first
+/// first, by `rule`. Conflicts that the times keep anyway stay undecided until the end.
+fn first_pass(
+    ev: &mut Eval<'_>,
+    rule: Rule,
+    objective: Objective,
+) -> Result<(Vec<u8>, Times), Deadlock> {
+    let p = ev.problem;
+    let n = p.conflicts.len();
+    let mut sides: Vec<Option<u8>> = vec![None; n];
+    // Conflicts with one possible side are decided from the start.
+    for (c, conf) in p.conflicts.iter().enumerate() {
+        match (conf.possible(0), conf.possible(1)) {
+            (true, false) => sides[c] = Some(0),
+            (false, true) => sides[c] = Some(1),
+            (false, false) => {
+                return Err(Deadlock {
+                    robots: vec![conf.i, conf.j],
+                })
+            }
+            _ => {}
+        }
+    }
+    let mut times = ev.times(&sides).ok_or_else(|| Deadlock {
+        robots: forced_robots(p, &sides),
+    })?;
+    loop {
+        // The undecided conflict that the times break and that the robots reach first.
+        let mut pick: Option<(f64, usize)> = None;
+        for c in (0..n).filter(|&c| sides[c].is_none()) {
+            if p.holds(c, 0, &times).0 || p.holds(c, 1, &times).0 {
+                continue;
+            }
+            let conf = &p.conflicts[c];
+            let reach = times.at[conf.entry[0] as usize].min(times.at[conf.entry[1] as usize]);
+            if pick.is_none_or(|(t, _)| reach < t) {
+                pick = Some((reach, c));
+            }
+        }
+        let Some((_, c)) = pick else { break };
+        let conf = &p.conflicts[c];
+        let first: u8 = match rule {
+            Rule::Fcfs => {
+                u8::from(times.at[conf.entry[1] as usize] < times.at[conf.entry[0] as usize])
+            }
+            Rule::Greedy => 0,
+        };
+        let mut best: Option<(Times, u8)> = None;
+        for s in [first, 1 - first] {
+            sides[c] = Some(s);
+            if let Some(t) = ev.times(&sides) {
+                let keep = match &best {
+                    None => true,
+                    Some((b, _)) => {
+                        rule == Rule::Greedy
+                            && better(objective.key(&t.arrivals), objective.key(&b.arrivals))
+                    }
+                };
+                if keep {
+                    best = Some((t, s));
+                }
+                if rule == Rule::Fcfs {
+                    break;
+                }
+            }
+        }
+        let Some((t, s)) = best else {
+            return Err(Deadlock {
+                robots: vec![conf.i, conf.j],
+            });
+        };
+        sides[c] = Some(s);
+        times = t;
+    }
+    // The rest are kept by the times as they are: take the side they keep.
+    let sides = sides
+        .iter()
+        .enumerate()
+        .map(|(c, s)| s.unwrap_or_else(|| u8::from(!p.holds(c, 0, &times).0)))
+        .collect();
+    Ok((sides, times))
+}
+
+fn forced_robots(p: &Problem, sides: &[Option<u8>]) -> Vec<usize> {
+    let mut r: Vec<usize> = p
+        .conflicts
+        .iter()
+        .zip(sides)
+        .filter(|(_, s)| s.is_some())
+        .flat_map(|(c, _)| [c.i, c.j])
+        .collect();
+    r.sort_unstable();
+    r.dedup();
+    r
+}
+
+/// Local search from `sides`: flip single binding conflicts while the objective improves.
+fn descend(
+    ev: &mut Eval<'_>,
+    objective: Objective,
+    sides: &mut [Option<u8>],
+    times: &mut Times,
+    budget: &Budget,
+) {
+    let p = ev.problem;
+    loop {
+        let mut improved = false;
+        for c in 0..p.conflicts.len() {
+            if budget.over() {
+                return;
+            }
+            let Some(s) = sides[c] else { continue };
+            let s = s as usize;
+            if !p.conflicts[c].possible(1 - s) || !p.holds(c, s, times).1 {
+                continue;
+            }
+            sides[c] = Some(1 - s as u8);
+            match ev.times(sides) {
+                Some(t) if better(objective.key(&t.arrivals), objective.key(&times.arrivals)) => {
+                    *times = t;
+                    improved = true;
+                }
+                _ => sides[c] = Some(s as u8),
+            }
+        }
+        if !improved {
+            return;
+        }
+    }
+}
+
+/// All combinations of the conflicts with two possible sides.
+fn exhaustive(ev: &mut Eval<'_>, objective: Objective) -> Option<(Vec<u8>, Times)> {
+    let p = ev.problem;
+    let free: Vec<usize> = (0..p.conflicts.len())
+        .filter(|&c| p.conflicts[c].possible(0) && p.conflicts[c].possible(1))
+        .collect();
+    let mut sides: Vec<Option<u8>> = p
+        .conflicts
+        .iter()
+        .map(|c| Some(u8::from(!c.possible(0))))
+        .collect();
+    let mut best: Option<(Vec<u8>, Times)> = None;
+    for bits in 0u32..(1 << free.len()) {
+        for (k, &c) in free.iter().enumerate() {
+            sides[c] = Some(((bits >> k) & 1) as u8);
+        }
+        if let Some(t) = ev.times(&sides) {
+            if best
+                .as_ref()
+                .is_none_or(|(_, b)| better(objective.key(&t.arrivals), objective.key(&b.arrivals)))
+            {
+                best = Some((sides.iter().map(|s| s.unwrap_or(0)).collect(), t));
+            }
+        }
+    }
+    best
+}
+
+/// Chooses the orders of `problem` by `settings` (see the module docs), within `budget`
+/// (checked between evaluations; more time never gives worse orders).
+pub fn search(problem: &Problem, settings: &Settings, budget: &Budget) -> Result<Found, Deadlock> {
+    let mut ev = Eval {
+        problem,
+        scratch: Scratch::default(),
+        count: 0,
+    };
+    let objective = settings.objective;
+    let free = problem
+        .conflicts
+        .iter()
+        .filter(|c| c.possible(0) && c.possible(1))
+        .count();
+    if settings.improve && free <= settings.exhaustive {
+        return exhaustive(&mut ev, objective)
+            .map(|(sides, times)| Found {
+                sides,
+                times,
+                evaluated: ev.count,
+                how: "every combination of orders",
+            })
+            .ok_or(Deadlock {
+                robots: forced_robots(problem, &vec![Some(0); problem.conflicts.len()]),
+            });
+    }
+    let (mut sides, mut times) = first_pass(&mut ev, settings.rule, objective)?;
+    if settings.improve {
+        // Local search from the first-come-first-served orders too: the better start wins,
+        // so the plan is never worse than those orders.
+        if let Ok((s, t)) = first_pass(&mut ev, Rule::Fcfs, objective) {
+            let mut s: Vec<Option<u8>> = s.into_iter().map(Some).collect();
+            let mut t = t;
+            descend(&mut ev, objective, &mut s, &mut t, budget);
+            let mut g: Vec<Option<u8>> = sides.iter().copied().map(Some).collect();
+            descend(&mut ev, objective, &mut g, &mut times, budget);
+            sides = g.iter().map(|x| x.unwrap_or(0)).collect();
+            if better(objective.key(&t.arrivals), objective.key(&times.arrivals)) {
+                sides = s.iter().map(|x| x.unwrap_or(0)).collect();
+                times = t;
+            }
+        }
+    }
+    if !settings.improve {
+        return Ok(Found {
+            sides,
+            times,
+            evaluated: ev.count,
+            how: match settings.rule {
+                Rule::Fcfs => "first come, first served",
+                Rule::Greedy => "greedy, in the order the robots arrive",
+            },
+        });
+    }
+    let mut cur: Vec<Option<u8>> = sides.into_iter().map(Some).collect();
+    let mut cur_t = times;
+    descend(&mut ev, objective, &mut cur, &mut cur_t, budget);
+    let (mut best, mut best_t) = (cur.clone(), cur_t.clone());
+    let mut rng = Sampler::new(settings.seed ^ 0x6f72_6465_7273);
+    for _ in 0..settings.rounds {
+        if budget.over() {
+            break;
+        }
+        // Perturb the best orders: flip two or three binding conflicts at random.
+        let binding: Vec<usize> = (0..problem.conflicts.len())
+            .filter(|&c| {
+                let s = best[c].unwrap_or(0) as usize;
+                problem.conflicts[c].possible(1 - s) && problem.holds(c, s, &best_t).1
+            })
+            .collect();
+        if binding.is_empty() {
+            break;
+        }
+        cur.clone_from(&best);
+        let flips = 2 + rng.below(2);
+        for _ in 0..flips {
+            let c = binding[rng.below(binding.len())];
+            cur[c] = cur[c].map(|s| 1 - s);
+        }
+        let Some(t) = ev.times(&cur) else { continue };
+        cur_t = t;
+        descend(&mut ev, objective, &mut cur, &mut cur_t, budget);
+        if better(
+            objective.key(&cur_t.arrivals),
+            objective.key(&best_t.arrivals),
+        ) {
+            best.clone_from(&cur);
+            best_t = cur_t.clone();
+        }
+    }
+    Ok(Found {
+        sides: best.iter().map(|s| s.unwrap_or(0)).collect(),
+        times: best_t,
+        evaluated: ev.count,
+        how: "greedy, then local search over the binding orders",
+    })
+}
+
+/// Everything [`plan`] found, for reporting.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Conflicts of the problem.
+    pub conflicts: usize,
+    /// Nodes of its graph.
+    pub nodes: usize,
+    /// Orders evaluated.
+    pub evaluated: usize,
+    /// How the orders were found.
+    pub how: &'static str,
+    /// Time to build the problem (reading the tables), s.
+    pub build_time: f64,
+    /// Time to search, s.
+    pub search_time: f64,
+    /// Arrival of each robot in the least times, s.
+    pub arrivals: Vec<f64>,
+}
+
+/// The shapes of the paths [`plan`] returns: the `crawl` of [`Problem::path`].
+pub const CRAWL: [f64; 3] = [0.5, 0.0, 1.0];
+
+/// Plans `space` (with tables) by passing orders: one timed coordination path per shape of
+/// [`CRAWL`] (the same passing times; within acceleration limits they ramp differently),
+/// and a report, or the robots of a deadlock.
+pub fn plan(
+    space: &Space,
+    threshold: f64,
+    shape: Shape,
+    settings: &Settings,
+    budget: &Budget,
+) -> Result<(Vec<Plan>, Report), Deadlock> {
+    let t0 = Instant::now();
+    let problem = Problem::new(space, threshold, shape);
+    let build_time = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let found = search(&problem, settings, budget)?;
+    let search_time = t1.elapsed().as_secs_f64();
+    let plans = CRAWL
+        .iter()
+        .map(|&crawl| {
+            let path = problem.path(&found.times, crawl);
+            let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
+            Plan::timed(space, &states)
+        })
+        .collect();
+    Ok((
+        plans,
+        Report {
+            conflicts: problem.conflicts.len(),
+            nodes: problem.nodes(),
+            evaluated: found.evaluated,
+            how: found.how,
+            build_time,
+            search_time,
+            arrivals: found.times.arrivals,
+        },
+    ))
+}
+
+/// Each robot's arrival in `plan`: the first knot time at which it is at its goal, s.
+pub fn arrivals(space: &Space, plan: &Plan) -> Vec<f64> {
+    (0..space.dim())
+        .map(|i| {
+            (0..plan.len())
+                .find(|&k| plan.knot(k)[i] >= space.lengths[i] - 1e-9)
+                .map_or(plan.makespan(), |k| plan.times[k])
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use paracord_shared::footprint::CIRCLE_SIDES;
+
+    use super::*;
+    use crate::roadmap::Sampler;
+    use crate::space::fixtures::{self, RADIUS, STEP};
+    use crate::verify::verify;
+
+    /// The collision cells alone (no forbidden region).
+    const COLLISIONS: f64 = f64::INFINITY;
+
+    fn unlimited() -> Budget {
+        Budget::unlimited()
+    }
+
+    #[test]
+    fn two_robots_crossing_at_right_angles_take_the_known_delay() {
+        // Both at 1 m/s through the middle of their 10 m paths: the obstacle is a disc of
+        // radius R about (5, 5) (R between the discs' and their 16-gons' corner circles',
+        // plus the inflated need), and the best plan delays one robot by R * sqrt(2), its
+        // line s_b = s_a - delay touching the disc.
+        let space = fixtures::crossing([1.0, 1.0]).with_tables();
+        let problem = Problem::new(&space, COLLISIONS, Shape::Staircase);
+        assert_eq!(problem.conflicts.len(), 1);
+        let settings = Settings::planner(Objective::Makespan, 1);
+        let (plans, report) = plan(
+            &space,
+            COLLISIONS,
+            Shape::Staircase,
+            &settings,
+            &unlimited(),
+        )
+        .unwrap();
+        let need = STEP;
+        let corner = RADIUS / (std::f64::consts::PI / CIRCLE_SIDES as f64).cos();
+        let low = 10.0 + (2.0 * RADIUS + need) * 2f64.sqrt();
+        let high = 10.0 + (2.0 * corner + need) * 2f64.sqrt();
+        let h = STEP / 2.0;
+        for plan in &plans {
+            let makespan = plan.makespan();
+            assert!(
+                makespan >= low - 1e-9 && makespan <= high + 2.0 * h,
+                "{makespan} not in [{low}, {high} + grid]"
+            );
+            verify(&space, plan).unwrap();
+        }
+        // One robot drives through at once: its arrival is its drive alone.
+        let first = report
+            .arrivals
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        assert!((first - 10.0).abs() < 1e-9, "{:?}", report.arrivals);
+    }
+
+    /// `m` robots on straight 8 to 12 m paths through a 6 m square, starts and goals
+    /// outside it, random top speeds.
+    fn random_lines(m: usize, seed: u64) -> Space {
+        let mut rng = Sampler::new(seed);
+        let ends: Vec<([f64; 2], [f64; 2])> = (0..m)
+            .map(|k| {
+                let angle = std::f64::consts::PI * (k as f64 + rng.unit()) / m as f64;
+                let (c, s) = (angle.cos(), angle.sin());
+                let off = 2.0 * rng.unit() - 1.0;
+                let (a, b) = (4.0 + 2.0 * rng.unit(), 4.0 + 2.0 * rng.unit());
+                let flip = if rng.below(2) == 0 { 1.0 } else { -1.0 };
+                (
+                    [-flip * a * c - off * s, -flip * a * s + off * c],
+                    [flip * b * c - off * s, flip * b * s + off * c],
+                )
+            })
+            .collect();
+        let speeds: Vec<f64> = (0..m).map(|_| 0.5 + rng.unit()).collect();
+        fixtures::lines(&ends, &speeds).with_tables()
+    }
+
+    /// The least times: every active wait holds, and every node's time is forced (0 at a
+    /// start, else the robot's previous node at top speed or an active wait).
+    fn least(problem: &Problem, sides: &[u8], times: &Times) {
+        for (c, &s) in sides.iter().enumerate() {
+            assert!(
+                problem.holds(c, s as usize, times).0,
+                "conflict {c} side {s}"
+            );
+        }
+        let mut forced = vec![false; problem.nodes()];
+        for r in 0..problem.robots() {
+            let base = problem.offset[r];
+            forced[base] |= times.at[base] == 0.0;
+            let nodes = base + 1..base + problem.events[r].len();
+            for (k, f) in nodes.clone().zip(&mut forced[nodes]) {
+                let t = times.at[k - 1] + problem.chain[k - 1];
+                assert!(times.at[k] >= t - 1e-9);
+                *f |= times.at[k] <= t + 1e-9;
+            }
+        }
+        for (c, &s) in sides.iter().enumerate() {
+            for &(w, o) in problem.conflicts[c].sides[s as usize].as_ref().unwrap() {
+                forced[w as usize] |= times.at[w as usize] <= times.at[o as usize] + 1e-9;
+            }
+        }
+        assert!(forced.iter().all(|&f| f), "a node later than it must be");
+    }
+
+    #[test]
+    fn fixed_orders_give_the_least_times_and_plans_that_verify() {
+        let (mut checked, mut conflicts) = (0, 0);
+        for seed in 1..=12 {
+            let m = 2 + (seed as usize % 3);
+            let space = random_lines(m, seed);
+            // The collision cells alone, so that the check of the margin is tight.
+            let problem = Problem::new(&space, COLLISIONS, Shape::Staircase);
+            let n = problem.conflicts.len();
+            let mut rng = Sampler::new(seed + 100);
+            let mut scratch = Scratch::default();
+            for _ in 0..8 {
+                let sides: Vec<u8> = problem
+                    .conflicts
+                    .iter()
+                    .map(|c| match (c.possible(0), c.possible(1)) {
+                        (true, true) => rng.below(2) as u8,
+                        (a, _) => u8::from(!a),
+                    })
+                    .collect();
+                let Some(times) = problem.times(
+                    &sides.iter().map(|&s| Some(s)).collect::<Vec<_>>(),
+                    &mut scratch,
+                ) else {
+                    continue;
+                };
+                least(&problem, &sides, &times);
+                for r in 0..m {
+                    let alone = space.lengths[r] / space.max_speeds[r];
+                    assert!(times.arrivals[r] >= alone - 1e-9);
+                }
+                for crawl in CRAWL {
+                    let path = problem.path(&times, crawl);
+                    let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
+                    let plan = Plan::timed(&space, &states);
+                    verify(&space, &plan).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+                    // Re-timing never makes a robot later than its least time.
+                    let arrive = arrivals(&space, &plan);
+                    for (a, least) in arrive.iter().zip(&times.arrivals) {
+                        assert!(a <= &(least + 1e-6), "seed {seed}");
+                    }
+                }
+                checked += 1;
+            }
+            conflicts += n;
+        }
+        assert!(
+            checked >= 40 && conflicts >= 20,
+            "{checked} order sets, {conflicts} conflicts"
+        );
+    }
+
+    #[test]
+    fn the_search_beats_first_come_first_served_and_is_repeatable() {
+        for seed in 1..=6 {
+            let space = random_lines(5, seed);
+            let problem = Problem::new(&space, space.safety.u_max, Shape::Staircase);
+            for objective in [Objective::Makespan, Objective::Total] {
+                let best =
+                    search(&problem, &Settings::planner(objective, 7), &unlimited()).unwrap();
+                let again =
+                    search(&problem, &Settings::planner(objective, 7), &unlimited()).unwrap();
+                assert_eq!(best.sides, again.sides, "same seed, same orders");
+                let fcfs = search(&problem, &Settings::fcfs(), &unlimited()).unwrap();
+                let key = |f: &Found| objective.key(&f.times.arrivals);
+                assert!(!better(key(&fcfs), key(&best)), "seed {seed}");
+                // Local search alone against every combination, on few conflicts.
+                let mut local = Settings::planner(objective, 7);
+                local.exhaustive = 0;
+                let local = search(&problem, &local, &unlimited()).unwrap();
+                let mut all = Settings::planner(objective, 7);
+                all.exhaustive = 20;
+                if let Ok(exact) = search(&problem, &all, &unlimited()) {
+                    if exact.how == "every combination of orders" {
+                        assert!(!better(key(&local), key(&exact)), "seed {seed}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_zone_reserved_as_a_whole_waits_at_least_as_long() {
+        for seed in 1..=6 {
+            let space = random_lines(4, seed);
+            let stair = Problem::new(&space, space.safety.u_max, Shape::Staircase);
+            let zone = Problem::new(&space, space.safety.u_max, Shape::Box);
+            assert_eq!(stair.conflicts.len(), zone.conflicts.len());
+            let mut scratch = Scratch::default();
+            let sides: Vec<Option<u8>> = search(&zone, &Settings::fcfs(), &unlimited())
+                .unwrap()
+                .sides
+                .into_iter()
+                .map(Some)
+                .collect();
+            let z = zone.times(&sides, &mut scratch).unwrap();
+            let s = stair.times(&sides, &mut scratch).unwrap();
+            for r in 0..4 {
+                assert!(
+                    s.arrivals[r] <= z.arrivals[r] + 1e-9,
+                    "seed {seed} robot {r}"
+                );
+            }
+        }
+    }
+}
