@@ -1,7 +1,9 @@
 //! Generated scenarios: they load as ordinary scenario files, keep every start and goal off
 //! the other robots' paths, and plan, up to 32 robots, into plans that pass the independent
 //! check at ten times the planner's resolution and the schedule checker of `paracord publish`
-//! and `paracord-exec`. The same seed gives the same file.
+//! and `paracord-exec`. The same seed gives the same file. The layouts where coordination
+//! is hard (star, crossing corridors, dense warehouse) are checked over seeds 1 to 3 and
+//! planned up to 8 robots.
 
 use std::path::Path;
 
@@ -21,7 +23,9 @@ fn load(text: &str, name: &str) -> Scenario {
 }
 
 /// Every robot at its start or its goal is clear of every other robot anywhere on its
-/// path, which is what makes the one-at-a-time plan, and so some plan, exist.
+/// path, which is what makes the one-at-a-time plan, and so some plan, exist. The states
+/// are usable by the planner, too: collision-free under its inflation and not forbidden by
+/// the potential (what the delay plan needs).
 fn starts_and_goals_are_clear(sc: &Scenario) {
     let space = Space::new(sc);
     let m = space.dim();
@@ -39,11 +43,42 @@ fn starts_and_goals_are_clear(sc: &Scenario) {
                         "{}: robot {j} at s = {s} meets robot {i} at s = {end}",
                         sc.name
                     );
+                    assert!(
+                        pair.usable(&[end, s]).is_some(),
+                        "{}: robot {j} at s = {s} and robot {i} at s = {end}: not usable",
+                        sc.name
+                    );
                     s += 0.05;
                 }
             }
         }
     }
+}
+
+/// Plans `sc` and checks both plans: the independent check, the schedule checker of
+/// publish and paracord-exec, and no plan faster than the slowest robot alone.
+fn plans_and_verifies(sc: &Scenario, what: &str) {
+    let out = paracord_planner::plan(sc, &mut |_| {}).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    for sol in [&out.time_only, &out.time_safety] {
+        verify(&out.space, &sol.plan).unwrap_or_else(|e| panic!("{what}: {e}"));
+        // The schedule checker of publish and paracord-exec accepts it too.
+        let bytes =
+            schedule_wire(&names, &out.space, &sc.accel_limits(), &sol.profile, sc.dt).unwrap();
+        let mut s = Schedule::boxed();
+        s.decode_from(&bytes).unwrap();
+        let checked = check(&s).unwrap_or_else(|e| panic!("{what}: the checker refuses: {e}"));
+        eprintln!("{what}: {checked:?}");
+    }
+    // No plan is faster than the slowest robot driving alone at top speed.
+    let lower = out
+        .space
+        .lengths
+        .iter()
+        .zip(&out.space.max_speeds)
+        .map(|(l, v)| l / v)
+        .fold(0.0, f64::max);
+    assert!(out.time_only.metrics.makespan >= lower - 1e-9);
 }
 
 #[test]
@@ -66,35 +101,62 @@ fn generated_scenarios_plan_and_verify_up_to_32_robots() {
             if m <= 8 {
                 starts_and_goals_are_clear(&sc);
             }
-            let out = paracord_planner::plan(&sc, &mut |_| {})
-                .unwrap_or_else(|e| panic!("{} with {m} robots: {e}", layout.name()));
-            let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-            for sol in [&out.time_only, &out.time_safety] {
-                verify(&out.space, &sol.plan)
-                    .unwrap_or_else(|e| panic!("{} with {m} robots: {e}", layout.name()));
-                // The schedule checker of publish and paracord-exec accepts it too.
-                let bytes =
-                    schedule_wire(&names, &out.space, &sc.accel_limits(), &sol.profile, sc.dt)
-                        .unwrap();
-                let mut s = Schedule::boxed();
-                s.decode_from(&bytes).unwrap();
-                let checked = check(&s).unwrap_or_else(|e| {
-                    panic!(
-                        "{} with {m} robots: the checker refuses: {e}",
-                        layout.name()
-                    )
-                });
-                eprintln!("{} with {m} robots: {checked:?}", layout.name());
+            plans_and_verifies(&sc, &format!("{} with {m} robots", layout.name()));
+        }
+    }
+}
+
+const HARD: [Layout; 3] = [
+    Layout::Star,
+    Layout::CrossingCorridors,
+    Layout::DenseWarehouse,
+];
+
+/// The layouts where coordination is hard: seeded, they load with the robots asked for,
+/// every start and goal is clear (checked up to 16 robots: the check walks every path for
+/// every pair), and fleets of up to 8 plan (with at most 100 samples, to keep the test
+/// short) into plans that pass every check.
+#[test]
+fn hard_layouts_are_seeded_clear_and_plan() {
+    for layout in HARD {
+        for m in [2, 4, 8, 16, 32] {
+            for seed in 1..=3 {
+                let what = format!("{} with {m} robots, seed {seed}", layout.name());
+                let text = scenario(layout, m, seed).unwrap();
+                assert_eq!(
+                    text,
+                    scenario(layout, m, seed).unwrap(),
+                    "{what}: same seed"
+                );
+                assert_ne!(
+                    text,
+                    scenario(layout, m, seed + 100).unwrap(),
+                    "{what}: another seed, another file"
+                );
+                let mut sc = load(&text, layout.name());
+                assert_eq!(sc.robots.len(), m, "{what}");
+                assert_eq!(sc.name, format!("{}-{m}", layout.name()));
+                if m <= 16 {
+                    starts_and_goals_are_clear(&sc);
+                }
+                if m <= 8 {
+                    sc.params.samples = sc.params.samples.min(100);
+                    plans_and_verifies(&sc, &what);
+                }
             }
-            // No plan is faster than the slowest robot driving alone at top speed.
-            let lower = out
-                .space
-                .lengths
-                .iter()
-                .zip(&out.space.max_speeds)
-                .map(|(l, v)| l / v)
-                .fold(0.0, f64::max);
-            assert!(out.time_only.metrics.makespan >= lower - 1e-9);
+        }
+    }
+}
+
+/// The edge cases of the geometry: two robots and as many as a scenario holds load, and
+/// every start and goal is clear.
+#[test]
+fn hard_layouts_with_two_robots_and_the_most_are_clear() {
+    for layout in HARD {
+        for m in [2, paracord_shared::MAX_ROBOTS] {
+            let sc = load(&scenario(layout, m, 1).unwrap(), layout.name());
+            assert_eq!(sc.robots.len(), m);
+            starts_and_goals_are_clear(&sc);
         }
     }
 }

@@ -17,7 +17,8 @@ pub(crate) struct GenArgs {
     /// Number of robots, 2 to 32.
     #[arg(long, short = 'm', default_value_t = 8)]
     robots: usize,
-    /// Seed of the staggering, speeds and footprints: any integer from 0 to 2^64 - 1.
+    /// Seed of the layout's staggering, speeds, footprints and routes: any integer from 0
+    /// to 2^64 - 1.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// The scenario file to write (default: standard output).

@@ -86,13 +86,21 @@ enum Command {
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
-    /// Write a generated scenario: a warehouse grid or a row of crossroads, 2 to 32 robots.
+    /// Write a generated scenario: a warehouse grid, a row of crossroads, a star of lines,
+    /// crossing corridors or a dense warehouse, 2 to 32 robots.
     ///
     /// warehouse: half the robots drive east along aisles 2.5 m apart, the others north
     /// along cross aisles, every east-bound robot crossing every north-bound one.
     /// intersection: four-way crossroads 40 m apart, up to four robots each (east, west,
-    /// north, south). Starts are staggered and speeds and footprints vary with the seed;
-    /// every start and goal lies off the other paths, so a plan always exists.
+    /// north, south). The next three make coordination hard. star: every robot on its own
+    /// straight line through one central area, each reaching the centre 0.5 to 1.5 s after
+    /// the one before. crossing-corridors: narrow two-way corridors 6 m apart (lanes 0.9 m
+    /// apart); each robot leaves a parking bay, turns at a crossing into another corridor
+    /// and parks off it; a larger AGV (0.9 x 0.6 m) among the footprints.
+    /// dense-warehouse: aisles 1.6 m apart, starts timed so that the two robots of each
+    /// crossing reach it within about a second of each other. Starts, speeds, footprints
+    /// and routes vary with the seed; every start and goal lies off the other paths, so a
+    /// plan always exists.
     Gen(GenArgs),
 }
 
