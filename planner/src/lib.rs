@@ -27,8 +27,8 @@
 //!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
 //!    [`Space`] of a checked scenario, [`Space::new`]); [`orders`] (passing orders at
 //!    the conflicts, timed exactly; its tests check the plans with [`verify`])
-//! 7. [`export`], [`bench`](mod@bench)
-//! 8. [`saved`]
+//! 7. [`export`], [`bench`](mod@bench), [`bound`] (the lower bound of the best plan)
+//! 8. [`saved`], [`compare`] (the coordination methods side by side, against [`bound`])
 //! 9. [`outputs`] (the files of `paracord plan`)
 //! 10. [`figures`]
 //!
@@ -38,7 +38,9 @@
 //! ([`saved`] makes a space from a schedule file, with no scenario).
 
 pub mod bench;
+pub mod bound;
 pub mod budget;
+pub mod compare;
 pub mod export;
 pub mod figures;
 pub mod generate;
@@ -61,6 +63,8 @@ pub mod space;
 pub mod verify;
 
 use std::fmt;
+
+use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 use budget::Budget;
@@ -432,6 +436,19 @@ impl fmt::Display for Deadlocked {
 
 impl std::error::Error for Deadlocked {}
 
+/// `plan` re-timed within `limits` and evaluated, as a solution of the time-only search.
+fn timed_solution(space: &Space, limits: &ramp::Limits, plan: Plan, expanded: usize) -> Solution {
+    let (profile, metrics) = ramp::timed(space, &plan, limits, schedule::evaluate(space, &plan));
+    Solution {
+        mu: 0.0,
+        plan,
+        profile,
+        metrics,
+        search_time: Duration::ZERO,
+        expanded,
+    }
+}
+
 /// The potential thresholds [`plan_orders`] tries, as fractions of `u_max`: the planner's
 /// own obstacle and obstacles grown to lower potentials, down to keeping out of every
 /// potential.
@@ -471,6 +488,15 @@ pub fn plan_orders(
             break;
         }
         let threshold = share * u_max;
+        // The grown obstacles get a tenth of the perturbation rounds.
+        let settings = orders::Settings {
+            rounds: if k == 0 {
+                settings.rounds
+            } else {
+                settings.rounds / 10
+            },
+            ..settings
+        };
         let found = orders::plan(
             &space,
             threshold,
@@ -495,26 +521,14 @@ pub fn plan_orders(
             rep.how,
             rep.arrivals.iter().copied().fold(0.0, f64::max)
         ));
-        // The time-only candidates are shortcut for time alone, the others for time + safety.
-        let mu = if k == 0 { 0.0 } else { p.mu };
         let shapes = if limits.is_none() { 1 } else { plans.len() };
-        for plan in plans.into_iter().take(shapes) {
-            let found: Vec<Vec<f64>> = (0..plan.len()).map(|k| plan.knot(k).to_vec()).collect();
-            let cut = shortcut::shortcut(&space, found, mu, p.seed, budget);
-            let states: Vec<&[f64]> = cut.iter().map(|x| x.as_slice()).collect();
-            for plan in [plan, Plan::timed(&space, &states)] {
-                let (profile, metrics) =
-                    ramp::timed(&space, &plan, &limits, schedule::evaluate(&space, &plan));
-                pool.push(Solution {
-                    mu: 0.0,
-                    plan,
-                    profile,
-                    metrics,
-                    search_time: t0.elapsed(),
-                    expanded: rep.evaluated,
-                });
-            }
-        }
+        let evaluated = rep.evaluated;
+        let timed: Vec<Solution> = plans
+            .into_par_iter()
+            .take(shapes)
+            .map(|plan| timed_solution(&space, &limits, plan, evaluated))
+            .collect();
+        pool.extend(timed);
         report.get_or_insert(rep);
     }
     let report = report.expect("the planner's obstacle was searched");
@@ -525,15 +539,55 @@ pub fn plan_orders(
                 best = s;
             }
         }
+        best.clone()
+    };
+    // The two picks shortcut (for time alone, and for time + safety), kept when better.
+    let improve = |sol: Solution, mu: f64| -> Solution {
+        let cost = |s: &Solution| s.metrics.makespan + mu.max(1e-9) * s.metrics.safety_cost;
+        let found: Vec<Vec<f64>> = (0..sol.plan.len())
+            .map(|k| sol.plan.knot(k).to_vec())
+            .collect();
+        let cut = shortcut::shortcut(&space, found, mu, p.seed, budget);
+        let states: Vec<&[f64]> = cut.iter().map(|x| x.as_slice()).collect();
+        let alt = timed_solution(&space, &limits, Plan::timed(&space, &states), sol.expanded);
+        let best = if cost(&alt) < cost(&sol) { alt } else { sol };
         Solution {
+            mu,
             search_time: t0.elapsed(),
-            ..best.clone()
+            ..best
         }
     };
-    let time_only = pick(&|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost);
-    let time_safety = Solution {
-        mu: p.mu,
-        ..pick(&|s| s.metrics.makespan + p.mu * s.metrics.safety_cost)
+    let (time_only, time_safety) = rayon::join(
+        || {
+            improve(
+                pick(&|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost),
+                0.0,
+            )
+        },
+        || {
+            improve(
+                pick(&|s| s.metrics.makespan + p.mu * s.metrics.safety_cost),
+                p.mu,
+            )
+        },
+    );
+    // As for the roadmap: the faster plan is the time-only plan, the cheaper one by time +
+    // mu * safety the time + safety plan.
+    let joint = |s: &Solution| s.metrics.makespan + p.mu * s.metrics.safety_cost;
+    let (time_only, time_safety) = if time_safety.metrics.makespan < time_only.metrics.makespan {
+        let t = Solution {
+            mu: 0.0,
+            ..time_safety.clone()
+        };
+        (t, time_safety)
+    } else if joint(&time_only) < joint(&time_safety) {
+        let s = Solution {
+            mu: p.mu,
+            ..time_only.clone()
+        };
+        (time_only, s)
+    } else {
+        (time_only, time_safety)
     };
     let roadmap = Roadmap::unchecked(
         space.dim(),

@@ -96,6 +96,10 @@ pub enum Shape {
     /// The zone: the robot that goes second waits before the conflict's bounding box until
     /// the first has left it (a crossing reserved as a whole).
     Box,
+    /// The staircase without the grid's padding: `j` may not reach `b` before `i` reaches
+    /// `F(b)`. Necessary for any plan that passes cells that truly collide in this order,
+    /// not sufficient: the relaxation of [`crate::bound`].
+    Relaxed,
 }
 
 /// How the conflict-by-conflict pass picks a side.
@@ -140,10 +144,13 @@ impl Conflict {
 /// A run of obstacle cells in one row of a pair's table: robot `i` at `row`, `j` from `lo`
 /// to `hi`.
 #[derive(Clone, Copy, Debug)]
-struct Run {
-    row: usize,
-    lo: usize,
-    hi: usize,
+pub(crate) struct Run {
+    /// `i`'s grid index.
+    pub(crate) row: usize,
+    /// `j`'s first.
+    pub(crate) lo: usize,
+    /// `j`'s last.
+    pub(crate) hi: usize,
 }
 
 /// The obstacle runs of the pair `i < j`: cells that collide or whose potential passes
@@ -201,8 +208,16 @@ fn find(parent: &mut [usize], mut x: usize) -> usize {
     x
 }
 
-/// Groups runs (sorted by row, then `lo`) into 8-connected pieces.
-fn pieces(runs: &[Run]) -> Vec<Vec<Run>> {
+/// Groups runs (sorted by row, then `lo`) into pieces: runs of neighbouring rows join when
+/// they touch, diagonally too with `diagonal`, and `join(row, b)` holds for some `b` they
+/// share (the cells `(row, b)` and `(row + 1, b)` are joined; diagonal touches need no
+/// such check).
+pub(crate) fn pieces(
+    runs: &[Run],
+    diagonal: bool,
+    join: &dyn Fn(usize, usize) -> bool,
+) -> Vec<Vec<Run>> {
+    let reach = usize::from(diagonal);
     let n = runs.len();
     let mut parent: Vec<usize> = (0..n).collect();
     // Runs of each row start at row_start[..]; compare each row with the next.
@@ -215,7 +230,9 @@ fn pieces(runs: &[Run]) -> Vec<Vec<Run>> {
             let (mut x, mut y) = (ps, start);
             while x < pe && y < end {
                 let (p, q) = (runs[x], runs[y]);
-                if p.lo <= q.hi + 1 && q.lo <= p.hi + 1 {
+                let touch = p.lo <= q.hi + reach && q.lo <= p.hi + reach;
+                let joined = diagonal || (p.lo.max(q.lo)..=p.hi.min(q.hi)).any(|b| join(p.row, b));
+                if touch && joined {
                     let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
                     parent[rx.max(ry)] = rx.min(ry);
                 }
@@ -242,10 +259,10 @@ fn pieces(runs: &[Run]) -> Vec<Vec<Run>> {
     groups
 }
 
-/// The constraint corners of one side of a piece, as grid indices `(waiter's index, other's
-/// index)`: the waiter may not pass the first before the other reaches the second. With `i`
-/// first, `j` waits: for each row `b` where `F(b)` (the largest `i` index in rows up to
-/// `b`) grows, `(b - 1, F(b) + 1)`. Indices are signed: out of range means impossible.
+/// The constraint corners of one side of a piece, as grid indices `(waiter's row, other's
+/// extent)`: with `i` first, `j` waits, and for each row `b` where `F(b)` (the largest `i`
+/// index in rows up to `b`) grows, `(b, F(b))` (for a box, one corner: the first row and
+/// the largest index).
 fn corners(piece: &[Run], i_first: bool, shape: Shape) -> Vec<(i64, i64)> {
     let (a0, a1) = (
         piece.iter().map(|r| r.row).min().unwrap_or(0),
@@ -257,9 +274,9 @@ fn corners(piece: &[Run], i_first: bool, shape: Shape) -> Vec<(i64, i64)> {
     );
     if shape == Shape::Box {
         return if i_first {
-            vec![(b0 as i64 - 1, a1 as i64)]
+            vec![(b0 as i64, a1 as i64)]
         } else {
-            vec![(a0 as i64 - 1, b1 as i64)]
+            vec![(a0 as i64, b1 as i64)]
         };
     }
     // (where the waiter's coordinate starts, the other's extent there)
@@ -280,7 +297,7 @@ fn corners(piece: &[Run], i_first: bool, shape: Shape) -> Vec<(i64, i64)> {
             k += 1;
         }
         if reach.is_none_or(|r| top > r) {
-            out.push((at as i64 - 1, top as i64));
+            out.push((at as i64, top as i64));
             reach = Some(top);
         }
     }
@@ -339,29 +356,68 @@ impl Problem {
                     .map(move |&j| (i, j))
             })
             .collect();
-        // Per pair, its pieces with their corners (grid indices), in pair order.
-        let found: Vec<Vec<Piece>> = pairs
+        // Per pair, its pieces, in pair order.
+        let found: Vec<Vec<(usize, usize, Vec<Run>)>> = pairs
             .par_iter()
             .map(|&(i, j)| {
-                pieces(&runs(t, i, j, threshold))
+                pieces(&runs(t, i, j, threshold), true, &|_, _| true)
                     .into_iter()
-                    .map(|p| {
-                        let c = [corners(&p, true, shape), corners(&p, false, shape)];
-                        (i, j, p, c)
-                    })
+                    .map(|p| (i, j, p))
                     .collect()
             })
             .collect();
-        let found: Vec<_> = found.into_iter().flatten().collect();
-        let last: Vec<usize> = (0..m).map(|i| t.last(i)).collect();
+        let grids: Vec<Vec<f64>> = (0..m)
+            .map(|i| (0..=t.last(i)).map(|k| t.at(i, k)).collect())
+            .collect();
+        Problem::build(
+            &grids,
+            &space.max_speeds,
+            found.into_iter().flatten().collect(),
+            shape,
+        )
+    }
+
+    /// The problem of robots on the grid points `grids` (each from 0 to its length) at top
+    /// speeds `speeds`, with the pieces `(i, j, runs)` of their pairs' obstacles.
+    pub(crate) fn build(
+        grids: &[Vec<f64>],
+        speeds: &[f64],
+        found: Vec<(usize, usize, Vec<Run>)>,
+        shape: Shape,
+    ) -> Problem {
+        let m = grids.len();
+        let found: Vec<Piece> = found
+            .into_iter()
+            .map(|(i, j, p)| {
+                let c = [corners(&p, true, shape), corners(&p, false, shape)];
+                (i, j, p, c)
+            })
+            .collect();
+        let last: Vec<usize> = grids.iter().map(|g| g.len() - 1).collect();
         // The nodes: every in-range index a corner names, plus starts, goals and entries.
         let mut events: Vec<Vec<usize>> = (0..m).map(|i| vec![0, last[i]]).collect();
-        // A wait at index -1 (a start in the conflict) or until the other's goal (a goal in
-        // it) is impossible; a wait until index 0 waits until the other has left its start.
+        // Corner (b, F) of a plan: the waiter may not reach b - 1 before the other reaches
+        // F; a wait at index -1 (a start in the conflict) or until the other's goal (a goal
+        // in it) is impossible, and a wait until index 0 waits until the other has reached
+        // grid point 1. Of the relaxation: the waiter may not reach b before the other
+        // reaches F; impossible only for a start in the conflict (the waiter is at b = 0
+        // from the start).
+        let relaxed = shape == Shape::Relaxed;
         let ok = |waiter: usize, w: i64, other: usize, o: i64| {
-            w >= 0 && (w as usize) <= last[waiter] && o >= 0 && (o as usize) < last[other]
+            if relaxed {
+                w >= 1 && (w as usize) <= last[waiter] && o >= 0 && (o as usize) <= last[other]
+            } else {
+                w >= 1 && (w as usize) <= last[waiter] + 1 && o >= 0 && (o as usize) < last[other]
+            }
         };
-        let until = |o: i64| (o as usize).max(1);
+        let wait = |w: i64| if relaxed { w as usize } else { w as usize - 1 };
+        let until = |o: i64| {
+            if relaxed {
+                o as usize
+            } else {
+                (o as usize).max(1)
+            }
+        };
         for (i, j, p, c) in &found {
             let (a0, b0) = (
                 p.iter().map(|r| r.row).min().unwrap_or(0),
@@ -373,7 +429,7 @@ impl Problem {
                 let (waiter, other) = if s == 0 { (*j, *i) } else { (*i, *j) };
                 if side.iter().all(|&(w, o)| ok(waiter, w, other, o)) {
                     for &(w, o) in side {
-                        events[waiter].push(w as usize);
+                        events[waiter].push(wait(w));
                         events[other].push(until(o));
                     }
                 }
@@ -386,11 +442,9 @@ impl Problem {
             ev.sort_unstable();
             ev.dedup();
             offset.push(chain.len());
-            let pos: Vec<f64> = ev.iter().map(|&k| t.at(i, k)).collect();
+            let pos: Vec<f64> = ev.iter().map(|&k| grids[i][k]).collect();
             for k in 0..ev.len() {
-                let next = pos
-                    .get(k + 1)
-                    .map_or(0.0, |p| (p - pos[k]) / space.max_speeds[i]);
+                let next = pos.get(k + 1).map_or(0.0, |p| (p - pos[k]) / speeds[i]);
                 chain.push(next);
                 goal.push(k + 1 == ev.len());
                 owner.push((i as u32, ev[k] as u32));
@@ -415,9 +469,11 @@ impl Problem {
                 for (s, side) in c.iter().enumerate() {
                     let (waiter, other) = if s == 0 { (j, i) } else { (i, j) };
                     if side.iter().all(|&(w, o)| ok(waiter, w, other, o)) {
+                        // (In the relaxation a wait until the other's start is no wait.)
                         sides[s] = Some(
                             side.iter()
-                                .map(|&(w, o)| (node(waiter, w as usize), node(other, until(o))))
+                                .filter(|&&(_, o)| !relaxed || o > 0)
+                                .map(|&(w, o)| (node(waiter, wait(w)), node(other, until(o))))
                                 .collect(),
                         );
                     }
@@ -444,7 +500,7 @@ impl Problem {
             goal,
             owner,
             positions,
-            speeds: space.max_speeds.clone(),
+            speeds: speeds.to_vec(),
         }
     }
 

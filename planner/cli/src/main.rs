@@ -114,6 +114,17 @@ enum BenchCommand {
     /// roadmap size, peak heap) and writes every run to a JSON file. The lattice at dt/2 of
     /// a three-robot scenario takes about a minute and a gigabyte.
     Planner(BenchPlannerArgs),
+    /// Every coordination method side by side against a lower bound: the delay plan
+    /// (longest drive first), first come first served reservation of each conflict zone,
+    /// the paper's roadmap (prm), passing orders minimising the makespan and the sum of
+    /// arrival times, and passing orders with ten times the effort.
+    ///
+    /// On scenario files and on generated scenarios over layout seeds 1 to N (`--gen
+    /// star:6,dense-warehouse:16`). Prints every run (makespan and sum of arrival times at
+    /// top speeds, their gaps to the lower bound and to the best plan any method found,
+    /// planning time, the independent check) and the medians over the seeds, and writes
+    /// every run to a JSON file.
+    Methods(bench::methods::BenchMethodsArgs),
     /// How planning time and memory grow with the fleet: generated warehouse and
     /// intersection scenarios (see `paracord gen`) of 4 to 32 robots at several sample
     /// counts, every plan checked at ten times the planner's resolution.
@@ -171,6 +182,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => demo::run(args),
         Command::Hil(args) => hil::run(args),
         Command::Bench(BenchCommand::Planner(args)) => bench::planner::run(args),
+        Command::Bench(BenchCommand::Methods(args)) => bench::methods::run(args),
         Command::Bench(BenchCommand::Scale(args)) => bench::scale::run(args),
         Command::Bench(BenchCommand::Tracking(args)) => bench::tracking::run(args),
         Command::Bench(BenchCommand::Latency(args)) => bench::latency::run(args),

@@ -1,6 +1,7 @@
 //! `paracord bench`: the benchmarks, one module each.
 
 pub mod latency;
+pub mod methods;
 pub mod planner;
 pub mod ros2;
 pub mod scale;

@@ -1,0 +1,144 @@
+//! The coordination methods side by side on one scenario, against the lower bound of
+//! [`crate::bound`]: what `paracord bench methods` measures.
+//!
+//! Every method is judged on its plan at top speeds (speeds that jump, before re-timing
+//! within acceleration limits), which is what the bound bounds: its makespan and its sum of
+//! arrival times, and whether it passes the independent check ([`crate::verify`]).
+//!
+//! - `delay`: the prioritised plan of [`crate::seed`] (longest drive first, each robot
+//!   waits at its start until it can drive through).
+//! - `fcfs`: first come, first served reservation of each conflict zone as a whole
+//!   ([`orders::Rule::Fcfs`] on [`orders::Shape::Box`]), what fleet managers commonly do.
+//! - `prm`: the paper's roadmap method, the scenario's own settings.
+//! - `orders`: passing orders, minimising the makespan; `orders-total` minimising the sum
+//!   of arrival times.
+//! - `orders-x10`: passing orders with ten times the perturbation rounds, the best plan
+//!   measured with ten times the effort (a reference, not a method to use).
+
+use std::time::Instant;
+
+use crate::bound::{lower_bound, Bound};
+use crate::budget::Budget;
+use crate::orders::{self, arrivals, Objective, Settings, Shape};
+use crate::scenario::Scenario;
+use crate::schedule::Plan;
+use crate::space::Space;
+use crate::verify::verify;
+
+/// One method's plan.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Result {
+    /// The method's name.
+    pub method: &'static str,
+    /// Time until the last robot arrives, s (`None`: no plan).
+    pub makespan: Option<f64>,
+    /// Sum of the robots' arrival times, s.
+    pub total: Option<f64>,
+    /// Planning time, ms.
+    pub ms: f64,
+    /// Whether the plan passes the independent check.
+    pub verified: bool,
+}
+
+/// Every method on one scenario.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Comparison {
+    /// The scenario's name.
+    pub scenario: String,
+    /// Robots.
+    pub robots: usize,
+    /// Conflicts on the planner's obstacle.
+    pub conflicts: usize,
+    /// The lower bound of the makespan, s.
+    pub bound_makespan: f64,
+    /// The lower bound of the sum of arrival times, s.
+    pub bound_total: f64,
+    /// The bound's time, ms.
+    pub bound_ms: f64,
+    /// The methods, in the order of [`METHODS`].
+    pub results: Vec<Result>,
+}
+
+/// The methods, in order.
+pub const METHODS: [&str; 6] = [
+    "delay",
+    "fcfs",
+    "prm",
+    "orders",
+    "orders-total",
+    "orders-x10",
+];
+
+fn judged(space: &Space, method: &'static str, plan: Option<Plan>, t: Instant) -> Result {
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    match plan {
+        Some(plan) => Result {
+            method,
+            makespan: Some(plan.makespan()),
+            total: Some(arrivals(space, &plan).iter().sum()),
+            ms,
+            verified: verify(space, &plan).is_ok(),
+        },
+        None => Result {
+            method,
+            makespan: None,
+            total: None,
+            ms,
+            verified: false,
+        },
+    }
+}
+
+/// Runs every method of `methods` (names of [`METHODS`]) on `sc`.
+pub fn compare(sc: &Scenario, methods: &[&str]) -> Comparison {
+    let space = Space::new(sc).with_tables();
+    let t = Instant::now();
+    let bound: Bound = lower_bound(&space);
+    let bound_ms = t.elapsed().as_secs_f64() * 1e3;
+    let u_max = sc.params.safety.u_max;
+    let conflicts = orders::Problem::new(&space, u_max, Shape::Staircase)
+        .conflicts
+        .len();
+    let unlimited = Budget::unlimited();
+    let by_orders = |shape: Shape, settings: Settings| {
+        orders::plan(&space, u_max, shape, &settings, &unlimited)
+            .ok()
+            .map(|(mut plans, _)| plans.swap_remove(0))
+    };
+    let mut results = Vec::new();
+    for &name in METHODS.iter().filter(|m| methods.contains(m)) {
+        let t = Instant::now();
+        let plan = match name {
+            "delay" => crate::seed::delay_plan(&space, &unlimited).map(|path| {
+                let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
+                Plan::timed(&space, &states)
+            }),
+            "fcfs" => by_orders(Shape::Box, Settings::fcfs()),
+            "prm" => crate::plan(sc, &mut |_| {}).ok().map(|o| o.time_only.plan),
+            "orders" => by_orders(
+                Shape::Staircase,
+                Settings::planner(Objective::Makespan, sc.params.seed),
+            ),
+            "orders-total" => by_orders(
+                Shape::Staircase,
+                Settings::planner(Objective::Total, sc.params.seed),
+            ),
+            "orders-x10" => {
+                let mut s = Settings::planner(Objective::Makespan, sc.params.seed);
+                s.rounds *= 10;
+                by_orders(Shape::Staircase, s)
+            }
+            _ => continue,
+        };
+        results.push(judged(&space, name, plan, t));
+    }
+    Comparison {
+        scenario: sc.name.clone(),
+        robots: space.dim(),
+        conflicts,
+        bound_makespan: bound.makespan,
+        bound_total: bound.total,
+        bound_ms,
+        results,
+    }
+}
