@@ -1303,6 +1303,43 @@ mod tests {
     }
 
     #[test]
+    fn more_rounds_never_give_worse_orders() {
+        // What a longer --time-limit buys: more rounds of the same seeded sequence, the best
+        // kept, so the objective never grows.
+        let mut searched = 0;
+        for seed in 1..=5 {
+            let space = random_lines(7, seed);
+            let problem = Problem::new(&space, space.safety.u_max, Shape::Staircase);
+            for objective in [Objective::Makespan, Objective::Total] {
+                let mut last: Option<(f64, f64)> = None;
+                for rounds in [0, 5, 20, 80] {
+                    let mut s = Settings::planner(objective, seed);
+                    (s.rounds, s.exhaustive) = (rounds, 0);
+                    let Ok(found) = search(&problem, &s, &unlimited()) else {
+                        // Random lines may overlap from a start to a goal: no plan at all.
+                        let stuck = problem
+                            .conflicts
+                            .iter()
+                            .any(|c| !c.possible(0) && !c.possible(1));
+                        assert!(
+                            stuck,
+                            "seed {seed}: a deadlock with every conflict passable"
+                        );
+                        continue;
+                    };
+                    let key = objective.key(&found.times.arrivals);
+                    if let Some(prev) = last {
+                        assert!(!better(prev, key), "seed {seed}: {rounds} rounds worse");
+                    }
+                    last = Some(key);
+                    searched += 1;
+                }
+            }
+        }
+        assert!(searched >= 24, "{searched} searches");
+    }
+
+    #[test]
     fn a_zone_reserved_as_a_whole_waits_at_least_as_long() {
         for seed in 1..=6 {
             let space = random_lines(4, seed);

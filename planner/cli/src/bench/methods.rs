@@ -184,7 +184,12 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
                 pct(r.total, c.bound_total),
                 pct(r.total, bt),
                 format!("{:.0}", r.ms),
-                if r.verified { "yes" } else { "NO" }.to_string(),
+                match (r.makespan, r.verified) {
+                    (None, _) => "no plan",
+                    (_, true) => "yes",
+                    (_, false) => "NO",
+                }
+                .to_string(),
             ]);
         }
         rows.push(vec![
