@@ -521,7 +521,13 @@ pub fn plan_orders(
             rep.how,
             rep.arrivals.iter().copied().fold(0.0, f64::max)
         ));
-        let shapes = if limits.is_none() { 1 } else { plans.len() };
+        // One shape without limits, or once the time is up (re-timing a large plan within
+        // the limits takes a while).
+        let shapes = if limits.is_none() || budget.over() {
+            1
+        } else {
+            plans.len()
+        };
         let evaluated = rep.evaluated;
         let timed: Vec<Solution> = plans
             .into_par_iter()
@@ -543,6 +549,14 @@ pub fn plan_orders(
     };
     // The two picks shortcut (for time alone, and for time + safety), kept when better.
     let improve = |sol: Solution, mu: f64| -> Solution {
+        if budget.over() {
+            budget.note(format!("the plan for mu = {mu} was not shortcut"));
+            return Solution {
+                mu,
+                search_time: t0.elapsed(),
+                ..sol
+            };
+        }
         let cost = |s: &Solution| s.metrics.makespan + mu.max(1e-9) * s.metrics.safety_cost;
         let found: Vec<Vec<f64>> = (0..sol.plan.len())
             .map(|k| sol.plan.knot(k).to_vec())
