@@ -12,7 +12,7 @@
 //! - `prm`: the paper's roadmap method, the scenario's own settings.
 //! - `orders`: passing orders, minimising the makespan; `orders-total` minimising the sum
 //!   of arrival times.
-//! - `orders-x10`: passing orders with ten times the perturbation rounds, the best plan
+//! - `orders-x10`: passing orders with ten times the perturbation rounds (and work), the best plan
 //!   measured with ten times the effort (a reference, not a method to use).
 
 use std::time::Instant;
@@ -126,6 +126,7 @@ pub fn compare(sc: &Scenario, methods: &[&str]) -> Comparison {
             "orders-x10" => {
                 let mut s = Settings::planner(Objective::Makespan, sc.params.seed);
                 s.rounds *= 10;
+                s.work *= 10;
                 by_orders(Shape::Staircase, s)
             }
             _ => continue,

@@ -50,6 +50,10 @@ use crate::space::Space;
 /// At most this many conflicts with two possible sides are searched exhaustively.
 pub const EXHAUSTIVE: usize = 14;
 
+/// The planner's cap on the work of the local search ([`Settings::work`]): about 10 s
+/// here, which 16 robots do not reach (dense-warehouse-16 takes a tenth of it).
+pub const WORK: u64 = 1_000_000_000;
+
 /// What the order search minimises.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -325,6 +329,8 @@ pub struct Problem {
     owner: Vec<(u32, u32)>,
     /// Grid spacing and lengths, to place nodes on the paths.
     positions: Vec<Vec<f64>>,
+    /// Constraints of both sides of every conflict.
+    constraints: usize,
     speeds: Vec<f64>,
 }
 
@@ -454,7 +460,7 @@ impl Problem {
         let node = |robot: usize, k: usize| -> u32 {
             (offset[robot] + events[robot].binary_search(&k).expect("an event")) as u32
         };
-        let conflicts = found
+        let conflicts: Vec<Conflict> = found
             .into_iter()
             .map(|(i, j, p, c)| {
                 let a = (
@@ -492,6 +498,10 @@ impl Problem {
                 }
             })
             .collect();
+        let constraints = conflicts
+            .iter()
+            .map(|c: &Conflict| c.sides.iter().flatten().map(Vec::len).sum::<usize>())
+            .sum();
         Problem {
             conflicts,
             events,
@@ -500,6 +510,7 @@ impl Problem {
             goal,
             owner,
             positions,
+            constraints,
             speeds: speeds.to_vec(),
         }
     }
@@ -739,6 +750,10 @@ pub struct Settings {
     pub seed: u64,
     /// At most this many conflicts with two possible sides are searched exhaustively.
     pub exhaustive: usize,
+    /// Local search and perturbation stop once the evaluations of orders have visited
+    /// this many nodes and constraints in all (a count, not a time, so that the plan is
+    /// the same on every machine; about 10 ns each here).
+    pub work: u64,
 }
 
 impl Settings {
@@ -751,6 +766,7 @@ impl Settings {
             rounds: 200,
             seed,
             exhaustive: EXHAUSTIVE,
+            work: WORK,
         }
     }
 
@@ -763,6 +779,7 @@ impl Settings {
             rounds: 0,
             seed: 0,
             exhaustive: 0,
+            work: 0,
         }
     }
 }
@@ -779,11 +796,21 @@ struct Eval<'a> {
     problem: &'a Problem,
     scratch: Scratch,
     count: usize,
+    /// Nodes and constraints visited by the evaluations so far.
+    work: u64,
+    /// The improvement stops once `work` reaches this.
+    cap: u64,
 }
 
 impl Eval<'_> {
+    /// Whether the improvement must stop: the budget is spent or the cap reached.
+    fn spent(&self, budget: &Budget) -> bool {
+        self.work >= self.cap || budget.over()
+    }
+
     fn times(&mut self, sides: &[Option<u8>]) -> Option<Times> {
         self.count += 1;
+        self.work += (self.problem.nodes() + self.problem.constraints) as u64;
         self.problem.times(sides, &mut self.scratch)
     }
 }
@@ -896,7 +923,7 @@ fn descend(
     loop {
         let mut improved = false;
         for c in 0..p.conflicts.len() {
-            if budget.over() {
+            if ev.spent(budget) {
                 return;
             }
             let Some(s) = sides[c] else { continue };
@@ -954,6 +981,8 @@ pub fn search(problem: &Problem, settings: &Settings, budget: &Budget) -> Result
         problem,
         scratch: Scratch::default(),
         count: 0,
+        work: 0,
+        cap: settings.work,
     };
     let objective = settings.objective;
     let free = problem
@@ -1007,7 +1036,7 @@ pub fn search(problem: &Problem, settings: &Settings, budget: &Budget) -> Result
     let (mut best, mut best_t) = (cur.clone(), cur_t.clone());
     let mut rng = Sampler::new(settings.seed ^ 0x6f72_6465_7273);
     for _ in 0..settings.rounds {
-        if budget.over() {
+        if ev.spent(budget) {
             break;
         }
         // Perturb the best orders: flip two or three binding conflicts at random.
