@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use paracord_shared::footprint::{collides, Placed};
 
-use crate::orders::{pieces, Problem, Run, Scratch, Shape};
+use crate::orders::{grids, meeting_pairs, pieces, Problem, Run, Scratch, Shape};
 use crate::space::Space;
 
 /// Pairs with more pieces than this are bounded by their robots alone (every combination
@@ -166,9 +166,7 @@ pub fn lower_bound(space: &Space) -> Bound {
     let alone: Vec<f64> = (0..m)
         .map(|i| space.lengths[i] / space.max_speeds[i])
         .collect();
-    let grids: Vec<Vec<f64>> = (0..m)
-        .map(|i| (0..=t.last(i)).map(|k| t.at(i, k)).collect())
-        .collect();
+    let grids = grids(t, m);
     let places: Vec<(Vec<Placed>, Vec<Placed>)> = (0..m)
         .into_par_iter()
         .map(|i| {
@@ -179,14 +177,7 @@ pub fn lower_bound(space: &Space) -> Bound {
             }
         })
         .collect();
-    let pairs: Vec<(usize, usize)> = (0..m)
-        .flat_map(|i| {
-            t.meets(i)
-                .iter()
-                .filter(move |&&j| j > i)
-                .map(move |&j| (i, j))
-        })
-        .collect();
+    let pairs = meeting_pairs(t);
     let bounds: Vec<Option<(f64, f64)>> = pairs
         .par_iter()
         .map(|&(i, j)| pair_bound(space, &grids, &places, i, j))

@@ -273,6 +273,28 @@ fn solve(
     Some(best)
 }
 
+/// The two plans swapped in where one is better at the other's objective: should the time +
+/// safety plan be the faster one, it is also the better time-only plan, and should the
+/// time-only plan cost less time + `mu` * safety, it is also the better time + safety plan.
+fn settle(time_only: Solution, time_safety: Solution, mu: f64) -> (Solution, Solution) {
+    let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
+    if time_safety.metrics.makespan < time_only.metrics.makespan {
+        let t = Solution {
+            mu: 0.0,
+            ..time_safety.clone()
+        };
+        (t, time_safety)
+    } else if joint(&time_only) < joint(&time_safety) {
+        let s = Solution {
+            mu,
+            ..time_only.clone()
+        };
+        (time_only, s)
+    } else {
+        (time_only, time_safety)
+    }
+}
+
 /// Plans a checked scenario: builds one roadmap and searches it twice. `progress`
 /// receives a line per stage.
 pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(&str)) -> Result<Outcome, NoPath> {
@@ -339,22 +361,7 @@ pub fn plan_within(
     // should the time + safety plan be the faster one, it is also the better time-only plan,
     // and should the time-only plan cost less time + mu * safety, it is also the better
     // time + safety plan.
-    let joint = |s: &Solution| s.metrics.makespan + p.mu * s.metrics.safety_cost;
-    let (time_only, time_safety) = if time_safety.metrics.makespan < time_only.metrics.makespan {
-        let t = Solution {
-            mu: 0.0,
-            ..time_safety.clone()
-        };
-        (t, time_safety)
-    } else if joint(&time_only) < joint(&time_safety) {
-        let s = Solution {
-            mu: p.mu,
-            ..time_only.clone()
-        };
-        (time_only, s)
-    } else {
-        (time_only, time_safety)
-    };
+    let (time_only, time_safety) = settle(time_only, time_safety, p.mu);
     Ok(Outcome {
         space,
         roadmap,
@@ -365,8 +372,34 @@ pub fn plan_within(
     })
 }
 
-/// Plans a scenario on the exact lattice reference ([`grid`]) at period `dt`, both
-/// objectives. The returned roadmap is empty; `lattice_points` says how large the lattice was.
+/// The outcome of a method without a roadmap (its roadmap is empty).
+fn without_roadmap(
+    space: Space,
+    time_only: Solution,
+    time_safety: Solution,
+    cut_short: Vec<String>,
+) -> Outcome {
+    let roadmap = Roadmap::unchecked(
+        space.dim(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        false,
+        Default::default(),
+    );
+    Outcome {
+        space,
+        roadmap,
+        roadmap_time: std::time::Duration::ZERO,
+        time_only,
+        time_safety,
+        cut_short,
+    }
+}
+
+/// Plans a scenario on the lattice reference ([`grid`], an upper bound of the optimum) at
+/// period `dt`, both objectives. The returned roadmap is empty; `lattice_points` says how
+/// large the lattice was.
 pub fn plan_grid(
     sc: &Scenario,
     dt: f64,
@@ -395,23 +428,8 @@ pub fn plan_grid(
     };
     let time_only = solve(0.0, progress)?;
     let time_safety = solve(sc.params.mu, progress)?;
-    let roadmap = Roadmap::unchecked(
-        space.dim(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        false,
-        Default::default(),
-    );
     Ok((
-        Outcome {
-            space,
-            roadmap,
-            roadmap_time: std::time::Duration::ZERO,
-            time_only,
-            time_safety,
-            cut_short: Vec::new(),
-        },
+        without_roadmap(space, time_only, time_safety, Vec::new()),
         points,
     ))
 }
@@ -587,39 +605,9 @@ pub fn plan_orders(
     );
     // As for the roadmap: the faster plan is the time-only plan, the cheaper one by time +
     // mu * safety the time + safety plan.
-    let joint = |s: &Solution| s.metrics.makespan + p.mu * s.metrics.safety_cost;
-    let (time_only, time_safety) = if time_safety.metrics.makespan < time_only.metrics.makespan {
-        let t = Solution {
-            mu: 0.0,
-            ..time_safety.clone()
-        };
-        (t, time_safety)
-    } else if joint(&time_only) < joint(&time_safety) {
-        let s = Solution {
-            mu: p.mu,
-            ..time_only.clone()
-        };
-        (time_only, s)
-    } else {
-        (time_only, time_safety)
-    };
-    let roadmap = Roadmap::unchecked(
-        space.dim(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        false,
-        Default::default(),
-    );
+    let (time_only, time_safety) = settle(time_only, time_safety, p.mu);
     Ok((
-        Outcome {
-            space,
-            roadmap,
-            roadmap_time: std::time::Duration::ZERO,
-            time_only,
-            time_safety,
-            cut_short: budget.notes(),
-        },
+        without_roadmap(space, time_only, time_safety, budget.notes()),
         report,
     ))
 }

@@ -308,6 +308,26 @@ fn corners(piece: &[Run], i_first: bool, shape: Shape) -> Vec<(i64, i64)> {
     out
 }
 
+/// The pairs `(i, j)`, `i < j`, of robots that meet somewhere, by `i` then `j`.
+pub(crate) fn meeting_pairs(t: &PairTables) -> Vec<(usize, usize)> {
+    let m = t.robots();
+    (0..m)
+        .flat_map(|i| {
+            t.meets(i)
+                .iter()
+                .filter(move |&&j| j > i)
+                .map(move |&j| (i, j))
+        })
+        .collect()
+}
+
+/// Each of the `m` robots' grid points, from its start to its goal, m.
+pub(crate) fn grids(t: &PairTables, m: usize) -> Vec<Vec<f64>> {
+    (0..m)
+        .map(|i| (0..=t.last(i)).map(|k| t.at(i, k)).collect())
+        .collect()
+}
+
 /// A conflict as found: its robots `i < j`, its runs, and the corners of its two sides.
 type Piece = (usize, usize, Vec<Run>, [Vec<(i64, i64)>; 2]);
 
@@ -354,14 +374,7 @@ impl Problem {
             .as_ref()
             .expect("the order problem needs the pairwise tables");
         let m = space.dim();
-        let pairs: Vec<(usize, usize)> = (0..m)
-            .flat_map(|i| {
-                t.meets(i)
-                    .iter()
-                    .filter(move |&&j| j > i)
-                    .map(move |&j| (i, j))
-            })
-            .collect();
+        let pairs = meeting_pairs(t);
         // Per pair, its pieces, in pair order.
         let found: Vec<Vec<(usize, usize, Vec<Run>)>> = pairs
             .par_iter()
@@ -372,9 +385,7 @@ impl Problem {
                     .collect()
             })
             .collect();
-        let grids: Vec<Vec<f64>> = (0..m)
-            .map(|i| (0..=t.last(i)).map(|k| t.at(i, k)).collect())
-            .collect();
+        let grids = grids(t, m);
         Problem::build(
             &grids,
             &space.max_speeds,

@@ -292,6 +292,11 @@ impl PairTables {
         v != COLLIDES && self.safety.potential(f32::from_bits(v) as f64) <= self.safety.u_max
     }
 
+    /// Number of robots.
+    pub fn robots(&self) -> usize {
+        self.robots.len()
+    }
+
     /// The last grid index of robot `i` (its goal).
     pub fn last(&self, i: usize) -> usize {
         self.last[i]
