@@ -50,7 +50,7 @@ use crate::space::Space;
 /// At most this many conflicts with two possible sides are searched exhaustively.
 pub const EXHAUSTIVE: usize = 14;
 
-/// The planner's cap on the work of the local search ([`Settings::work`]): about 10 s
+/// The planner's cap on the work of the local search ([`Settings::work`]): 10 to 30 s
 /// here, which 16 robots do not reach (dense-warehouse-16 takes a tenth of it).
 pub const WORK: u64 = 1_000_000_000;
 
@@ -133,8 +133,7 @@ pub struct Conflict {
     /// the graph, or `None` when that side is impossible (a robot's start or goal lies in
     /// the conflict).
     sides: [Option<Vec<(u32, u32)>>; 2],
-    /// Per side, the node of the robot that waits at the conflict's entry (for the order of
-    /// arrival).
+    /// The nodes where `i` and `j` reach the conflict (for the order of arrival).
     entry: [u32; 2],
 }
 
@@ -347,7 +346,7 @@ pub struct Problem {
     goal: Vec<bool>,
     /// Per node, its robot and grid index.
     owner: Vec<(u32, u32)>,
-    /// Grid spacing and lengths, to place nodes on the paths.
+    /// Per robot, the positions of its nodes on its path, m.
     positions: Vec<Vec<f64>>,
     /// Constraints of both sides of every conflict.
     constraints: usize,
@@ -553,10 +552,11 @@ impl Problem {
         start.resize(n + 1, 0);
         at.clear();
         at.resize(n, 0.0);
-        // Active waits, by the node waited for (counting sort).
+        // Active waits, by the node waited for (counting sort). An impossible side has no
+        // plan at all: it is never read as no wait.
         for (c, side) in self.conflicts.iter().zip(sides) {
             if let Some(s) = side {
-                for &(w, o) in c.sides[*s as usize].as_deref().unwrap_or(&[]) {
+                for &(w, o) in c.sides[*s as usize].as_deref()? {
                     start[o as usize + 1] += 1;
                     indeg[w as usize] += 1;
                 }
@@ -570,7 +570,7 @@ impl Problem {
         let mut fill: Vec<u32> = start[..n].to_vec();
         for (c, side) in self.conflicts.iter().zip(sides) {
             if let Some(s) = side {
-                for &(w, o) in c.sides[*s as usize].as_deref().unwrap_or(&[]) {
+                for &(w, o) in c.sides[*s as usize].as_deref()? {
                     edges[fill[o as usize] as usize] = w;
                     fill[o as usize] += 1;
                 }
@@ -715,7 +715,7 @@ impl Problem {
         path
     }
 
-    /// The grid index and robot of node `n`.
+    /// The robot and grid index of node `n`.
     pub fn node(&self, n: usize) -> (usize, usize) {
         let (r, k) = self.owner[n];
         (r as usize, k as usize)
@@ -958,7 +958,11 @@ fn descend(
 }
 
 /// All combinations of the conflicts with two possible sides.
-fn exhaustive(ev: &mut Eval<'_>, objective: Objective) -> Option<(Vec<u8>, Times)> {
+fn exhaustive(
+    ev: &mut Eval<'_>,
+    objective: Objective,
+    budget: &Budget,
+) -> Option<(Vec<u8>, Times)> {
     let p = ev.problem;
     let free: Vec<usize> = (0..p.conflicts.len())
         .filter(|&c| p.conflicts[c].possible(0) && p.conflicts[c].possible(1))
@@ -969,7 +973,11 @@ fn exhaustive(ev: &mut Eval<'_>, objective: Objective) -> Option<(Vec<u8>, Times
         .map(|c| Some(u8::from(!c.possible(0))))
         .collect();
     let mut best: Option<(Vec<u8>, Times)> = None;
-    for bits in 0u32..(1 << free.len()) {
+    for bits in 0u64..(1u64 << free.len().min(32)) {
+        // Under a time limit, the best combination so far.
+        if budget.over() && best.is_some() {
+            break;
+        }
         for (k, &c) in free.iter().enumerate() {
             sides[c] = Some(((bits >> k) & 1) as u8);
         }
@@ -996,13 +1004,24 @@ pub fn search(problem: &Problem, settings: &Settings, budget: &Budget) -> Result
         cap: settings.work,
     };
     let objective = settings.objective;
+    // A conflict that neither robot can pass first (each one's start or goal in it): no
+    // plan at all, whatever the other orders.
+    if let Some(c) = problem
+        .conflicts
+        .iter()
+        .find(|c| !c.possible(0) && !c.possible(1))
+    {
+        return Err(Deadlock {
+            robots: vec![c.i, c.j],
+        });
+    }
     let free = problem
         .conflicts
         .iter()
         .filter(|c| c.possible(0) && c.possible(1))
         .count();
     if settings.improve && free <= settings.exhaustive {
-        return exhaustive(&mut ev, objective)
+        return exhaustive(&mut ev, objective, budget)
             .map(|(sides, times)| Found {
                 sides,
                 times,
@@ -1339,6 +1358,32 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn robots_that_swap_ends_on_one_line_have_no_plan() {
+        // Each robot's goal is the other's start: the one conflict holds both goals, so
+        // neither can go first. Every search must refuse, the exhaustive one included.
+        let space = fixtures::lines(
+            &[([0.0, 0.0], [10.0, 0.0]), ([10.0, 0.0], [0.0, 0.0])],
+            &[1.0, 1.0],
+        )
+        .with_tables();
+        let problem = Problem::new(&space, COLLISIONS, Shape::Staircase);
+        assert!(problem
+            .conflicts
+            .iter()
+            .any(|c| !c.possible(0) && !c.possible(1)));
+        for settings in [Settings::planner(Objective::Makespan, 1), Settings::fcfs()] {
+            let err = search(&problem, &settings, &unlimited()).unwrap_err();
+            assert_eq!(err.robots, vec![0, 1]);
+        }
+        // Nor is an impossible side ever read as no wait.
+        let mut scratch = Scratch::default();
+        for s in [0, 1] {
+            let sides = vec![Some(s); problem.conflicts.len()];
+            assert_eq!(problem.times(&sides, &mut scratch), None);
         }
     }
 
