@@ -40,7 +40,8 @@ pub fn row_bytes(rows: f64) -> f64 {
 pub struct Need {
     /// Grid points of the pairwise tables, over all robots.
     pub grid_points: f64,
-    /// The pairwise tables' per-robot samples and block slots.
+    /// The pairwise tables' per-robot samples and, after [`Need::with_layout`], their rows
+    /// and slots of near blocks.
     pub tables: f64,
     /// Roadmap vertices (samples, start, goal and the delay plan's knots).
     pub vertices: f64,
@@ -83,17 +84,9 @@ impl Need {
             (size_of::<Placed>() + size_of::<EstimatedPath>() + size_of::<Vec2>()) as f64;
         let points: Vec<f64> = lengths.iter().map(|l| (l / h).ceil() + 1.0).collect();
         let chunks: Vec<f64> = points.iter().map(|p| (p / BLOCK as f64).ceil()).collect();
-        let slot = size_of::<Option<std::sync::OnceLock<Box<[u32]>>>>() as f64;
-        let mut slots = 0.0;
-        for i in 0..chunks.len() {
-            for j in i + 1..chunks.len() {
-                slots += chunks[i] * chunks[j];
-            }
-        }
         let grid_points: f64 = points.iter().sum();
-        let tables = grid_points * per_point
-            + chunks.iter().sum::<f64>() * size_of::<(Vec2, f64)>() as f64
-            + slots * slot;
+        let tables =
+            grid_points * per_point + chunks.iter().sum::<f64>() * size_of::<(Vec2, f64)>() as f64;
         // The delay plan adds a knot where a robot sets off or arrives.
         let vertices = samples as f64 + 2.0 + 2.0 * m;
         let candidates = vertices * 2.0 * neighbours as f64;
@@ -113,6 +106,14 @@ impl Need {
             rows,
             trajectory: row_bytes(rows),
         }
+    }
+
+    /// The same estimate with the pairwise tables' rows and slots of near blocks, `bytes`
+    /// ([`crate::pairs::layout_bytes`], which needs the paths; worth computing only when the
+    /// rest fits).
+    pub fn with_layout(mut self, bytes: f64) -> Need {
+        self.tables += bytes;
+        self
     }
 
     /// Everything, bytes.

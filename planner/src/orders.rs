@@ -159,7 +159,7 @@ pub(crate) struct Run {
 /// The obstacle runs of the pair `i < j`: cells that collide or whose potential passes
 /// `threshold`, row by row.
 fn runs(t: &PairTables, i: usize, j: usize, threshold: f64) -> Vec<Run> {
-    let mut blocks = t.near_blocks(i, j);
+    let mut blocks = t.obstacle_blocks(i, j, threshold);
     blocks.sort_by_key(|(a, b)| (a.start, b.start));
     let mut out = Vec::new();
     let mut k = 0;
@@ -174,7 +174,7 @@ fn runs(t: &PairTables, i: usize, j: usize, threshold: f64) -> Vec<Run> {
             let mut open: Option<Run> = None;
             for (_, cols) in &blocks[k..end] {
                 for b in cols.clone() {
-                    let bad = t.pair_potential(i, j, a, b).is_none_or(|u| u > threshold);
+                    let bad = t.in_obstacle(i, j, a, b, threshold);
                     match (&mut open, bad) {
                         (Some(r), true) if r.hi + 1 == b => r.hi = b,
                         (_, true) => {

@@ -12,7 +12,11 @@
 //! are so far apart that no state in it can collide or have a potential (the bounding
 //! circles of the chunks, grown by the footprints, are more than `max(d*, margin +
 //! inflation)` apart; `d_eij` is never shorter than the straight distance) is never stored:
-//! most pairs of a large fleet meet nowhere, and so cost nothing.
+//! most pairs of a large fleet meet nowhere, and so cost nothing. Nor is its slot: each row
+//! of blocks (one chunk of robot `i`) lays out slots only from its first to its last near
+//! block, so a pair takes memory in proportion to where its paths come near, not to the
+//! product of their lengths (100 robots on long lines through one area: 5.5 GB of dense
+//! slots, a few MB of rows).
 //!
 //! Safety with snapping: an edge is checked at points at most `h` apart in every coordinate,
 //! and each check point is rounded to its nearest grid point, so every state on the edge is
@@ -22,6 +26,8 @@
 use std::ops::Range;
 use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
 use std::sync::OnceLock;
+
+use rayon::prelude::*;
 
 use paracord_shared::fleet::Fleet;
 use paracord_shared::footprint::{collides, Placed};
@@ -44,6 +50,20 @@ struct Samples {
     chunks: Vec<(Vec2, f64)>,
 }
 
+/// The slot of one block: `None` for a block that can hold neither a collision nor a
+/// potential.
+type Slot = Option<OnceLock<Box<[AtomicU32]>>>;
+
+/// One row of blocks of a pair's table (one chunk of robot `i`): the chunks `lo..hi` of
+/// robot `j` have slots, from `start` in [`Pair::slots`]; every other block of the row is
+/// far.
+#[derive(Clone, Copy, Debug, Default)]
+struct Row {
+    lo: u32,
+    hi: u32,
+    start: u32,
+}
+
 /// One pair's table.
 struct Pair {
     i: usize,
@@ -52,9 +72,149 @@ struct Pair {
     need: f64,
     /// Beyond this distance between the robots' positions a cell is free with no potential.
     reach: f64,
-    chunks_j: usize,
-    /// `None` for blocks that can hold neither a collision nor a potential.
-    blocks: Vec<Option<OnceLock<Box<[AtomicU32]>>>>,
+    /// From this distance between the robots' positions on a cell cannot collide (the
+    /// circumscribed circles, `need` apart).
+    touch: f64,
+    /// Per chunk of robot `i`, its span of slots (empty when the pair meets nowhere).
+    rows: Box<[Row]>,
+    slots: Box<[Slot]>,
+}
+
+impl Pair {
+    /// The slot of the block of chunks `(a, b)`, or `None` when it is far.
+    #[inline]
+    fn slot(&self, a: usize, b: usize) -> Option<&OnceLock<Box<[AtomicU32]>>> {
+        let row = self.rows.get(a)?;
+        let b = b as u32;
+        if b < row.lo || b >= row.hi {
+            return None;
+        }
+        self.slots[(row.start + b - row.lo) as usize].as_ref()
+    }
+
+    /// The near blocks, as chunk indices `(a, b)`.
+    fn near(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.rows.iter().enumerate().flat_map(move |(a, row)| {
+            (row.lo..row.hi)
+                .filter(move |&b| self.slots[(row.start + b - row.lo) as usize].is_some())
+                .map(move |b| (a, b as usize))
+        })
+    }
+}
+
+/// Whether chunks `a` and `b` (bounding circles) can hold a state within `reach`.
+fn near(a: &(Vec2, f64), b: &(Vec2, f64), reach: f64) -> bool {
+    (a.0 - b.0).norm() - a.1 - b.1 <= reach
+}
+
+/// The rows and slot count of a pair whose robots' chunks are `ci` and `cj` (see
+/// [`Row`]); no rows when no block is near.
+fn layout(ci: &[(Vec2, f64)], cj: &[(Vec2, f64)], reach: f64) -> (Vec<Row>, usize) {
+    let whole = |c: &[(Vec2, f64)]| {
+        let centres: Vec<Vec2> = c.iter().map(|x| x.0).collect();
+        let (centre, r) = bounding_circle(&centres);
+        (centre, r + c.iter().map(|x| x.1).fold(0.0, f64::max))
+    };
+    if ci.is_empty() || cj.is_empty() || !near(&whole(ci), &whole(cj), reach) {
+        return (Vec::new(), 0);
+    }
+    let mut rows = Vec::with_capacity(ci.len());
+    let mut count = 0usize;
+    for a in ci {
+        let mut lo = u32::MAX;
+        let mut hi = 0u32;
+        for (b, c) in cj.iter().enumerate() {
+            if near(a, c, reach) {
+                lo = lo.min(b as u32);
+                hi = b as u32 + 1;
+            }
+        }
+        let row = if hi == 0 {
+            Row::default()
+        } else {
+            Row {
+                lo,
+                hi,
+                start: count as u32,
+            }
+        };
+        count += (row.hi - row.lo) as usize;
+        rows.push(row);
+    }
+    if count == 0 {
+        rows.clear();
+    }
+    (rows, count)
+}
+
+/// Bounding circles of the positions of one robot, per chunk of [`BLOCK`] grid points.
+fn chunk_circles(positions: &[Vec2]) -> Vec<(Vec2, f64)> {
+    positions.chunks(BLOCK).map(bounding_circle).collect()
+}
+
+/// The bytes of the rows and slots [`PairTables::new`] lays out up front for `fleet` with
+/// these parameters (the per-robot samples and the blocks filled later come on top): what
+/// [`crate::need`] adds to its estimate. Samples the paths chunk by chunk, so it holds no
+/// more than the chunks' circles.
+pub fn layout_bytes(
+    fleet: Fleet<'_>,
+    inflation: &[f64],
+    margin: f64,
+    safety: SafetyParams,
+    step: f64,
+) -> f64 {
+    let h = step / 2.0;
+    let chunks: Vec<Vec<(Vec2, f64)>> = fleet
+        .paths
+        .iter()
+        .map(|path| {
+            let l = path.length();
+            let count = (l / h).ceil() as usize + 1;
+            let mut buf = [Vec2::zeros(); BLOCK];
+            (0..count.div_ceil(BLOCK))
+                .map(|c| {
+                    let n = BLOCK.min(count - c * BLOCK);
+                    for (k, p) in buf[..n].iter_mut().enumerate() {
+                        let s = ((c * BLOCK + k) as f64 * h).min(l);
+                        *p = path.pose_and_curvature(s).0.position;
+                    }
+                    bounding_circle(&buf[..n])
+                })
+                .collect()
+        })
+        .collect();
+    let m = chunks.len();
+    let per_robot: Vec<f64> = (0..m)
+        .into_par_iter()
+        .map(|i| {
+            (i + 1..m)
+                .map(|j| {
+                    let reach = reach(fleet, inflation, margin, safety, i, j);
+                    let (rows, slots) = layout(&chunks[i], &chunks[j], reach);
+                    (rows.len() * size_of::<Row>() + slots * size_of::<Slot>() + size_of::<Pair>())
+                        as f64
+                })
+                .sum()
+        })
+        .collect();
+    per_robot.iter().sum()
+}
+
+/// Bytes of one robot's sample at one grid point.
+const SAMPLE_BYTES: usize = size_of::<Placed>() + size_of::<EstimatedPath>() + size_of::<Vec2>();
+
+/// The collision need and the reach of robots `i` and `j` (see [`Pair`]).
+fn reach(
+    fleet: Fleet<'_>,
+    inflation: &[f64],
+    margin: f64,
+    safety: SafetyParams,
+    i: usize,
+    j: usize,
+) -> f64 {
+    let need = margin + inflation[i] + inflation[j];
+    let radii = fleet.footprints[i].radius() + fleet.footprints[j].radius();
+    safety.d_star.max(radii + need)
 }
 
 /// The pairwise tables of a space (see the module docs).
@@ -70,6 +230,8 @@ pub struct PairTables {
     last: Vec<usize>,
     robots: Vec<Samples>,
     pairs: Vec<Pair>,
+    /// The pairs that meet somewhere (the others are free with no potential everywhere).
+    near_pairs: Vec<usize>,
     safety: SafetyParams,
     stored_blocks: AtomicUsize,
     computed_cells: AtomicUsize,
@@ -142,39 +304,48 @@ impl PairTables {
                     s.estimated.push(EstimatedPath::at(&pose, kappa));
                     s.positions.push(pose.position);
                 }
-                s.chunks = s.positions.chunks(BLOCK).map(bounding_circle).collect();
+                s.chunks = chunk_circles(&s.positions);
                 s
             })
             .collect();
         let m = robots.len();
-        let mut pairs = Vec::with_capacity(m * m.saturating_sub(1) / 2);
-        for i in 0..m {
-            for j in i + 1..m {
-                let need = margin + inflation[i] + inflation[j];
-                let radii = fleet.footprints[i].radius() + fleet.footprints[j].radius();
-                let reach = safety.d_star.max(radii + need);
-                let (ci, cj) = (&robots[i].chunks, &robots[j].chunks);
-                let blocks = ci
-                    .iter()
-                    .flat_map(|a| cj.iter().map(move |b| (a, b)))
-                    .map(|(a, b)| ((a.0 - b.0).norm() - a.1 - b.1 <= reach).then(OnceLock::new))
-                    .collect();
-                pairs.push(Pair {
-                    i,
-                    j,
-                    need,
-                    reach,
-                    chunks_j: cj.len(),
-                    blocks,
-                });
-            }
-        }
+        // Laid out in parallel, robot by robot; the order of the pairs stays (0, 1), (0, 2), ...
+        let pairs: Vec<Pair> = (0..m)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                let robots = &robots;
+                (i + 1..m).map(move |j| {
+                    let need = margin + inflation[i] + inflation[j];
+                    let reach = reach(fleet, inflation, margin, safety, i, j);
+                    let (ci, cj) = (&robots[i].chunks, &robots[j].chunks);
+                    let (rows, _) = layout(ci, cj, reach);
+                    let slots = rows
+                        .iter()
+                        .enumerate()
+                        .flat_map(|(a, row)| (row.lo..row.hi).map(move |b| (a, b as usize)))
+                        .map(|(a, b)| near(&ci[a], &cj[b], reach).then(OnceLock::new))
+                        .collect();
+                    let radii = fleet.footprints[i].radius() + fleet.footprints[j].radius();
+                    Pair {
+                        i,
+                        j,
+                        need,
+                        reach,
+                        touch: radii + need,
+                        rows: rows.into_boxed_slice(),
+                        slots,
+                    }
+                })
+            })
+            .collect();
         let mut index = vec![usize::MAX; m * m];
         let mut meets = vec![Vec::new(); m];
+        let mut near_pairs = Vec::new();
         for (k, p) in pairs.iter().enumerate() {
             index[p.i * m + p.j] = k;
             index[p.j * m + p.i] = k;
-            if p.blocks.iter().any(Option::is_some) {
+            if !p.rows.is_empty() {
+                near_pairs.push(k);
                 meets[p.i].push(p.j);
                 meets[p.j].push(p.i);
             }
@@ -188,6 +359,7 @@ impl PairTables {
             last: robots.iter().map(|r| r.positions.len() - 1).collect(),
             robots,
             pairs,
+            near_pairs,
             safety,
             stored_blocks: AtomicUsize::new(0),
             computed_cells: AtomicUsize::new(0),
@@ -236,7 +408,7 @@ impl PairTables {
     /// The cell of `pair` at grid indices `(ki, kj)`, computed on first use.
     #[inline]
     fn cell(&self, pair: &Pair, ki: usize, kj: usize) -> u32 {
-        let Some(block) = &pair.blocks[(ki / BLOCK) * pair.chunks_j + kj / BLOCK] else {
+        let Some(block) = pair.slot(ki / BLOCK, kj / BLOCK) else {
             return f32::INFINITY.to_bits();
         };
         let block = block.get_or_init(|| {
@@ -270,7 +442,8 @@ impl PairTables {
     #[inline]
     pub fn usable(&self, k: &[usize]) -> Option<f64> {
         let mut d = f64::INFINITY;
-        for pair in &self.pairs {
+        for &p in &self.near_pairs {
+            let pair = &self.pairs[p];
             let v = self.cell(pair, k[pair.i], k[pair.j]);
             if v == COLLIDES {
                 return None;
@@ -310,12 +483,7 @@ impl PairTables {
         let pair = &self.pairs[self.index[i * m + j]];
         debug_assert!(pair.i == i && pair.j == j, "near_blocks takes i < j");
         let span = |k: usize, robot: usize| k * BLOCK..((k + 1) * BLOCK).min(self.last[robot] + 1);
-        pair.blocks
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| b.is_some())
-            .map(|(k, _)| (span(k / pair.chunks_j, i), span(k % pair.chunks_j, j)))
-            .collect()
+        pair.near().map(|(a, b)| (span(a, i), span(b, j))).collect()
     }
 
     /// `U_rep` of robots `i < j` alone at grid indices `(ki, kj)`, or `None` when they
@@ -330,6 +498,58 @@ impl PairTables {
         (v != COLLIDES).then(|| self.safety.potential(f32::from_bits(v) as f64))
     }
 
+    /// Whether robots `i < j` at grid indices `(ki, kj)` are in the obstacle of
+    /// `threshold`: they collide under the inflated test or `U_rep` passes `threshold`.
+    /// Cells whose positions are further apart than both the collision test's reach and the
+    /// distance at which the potential falls to `threshold` are answered from the positions
+    /// alone (`d_eij` is never shorter than the straight distance), without computing or
+    /// storing them.
+    #[inline]
+    pub fn in_obstacle(&self, i: usize, j: usize, ki: usize, kj: usize, threshold: f64) -> bool {
+        let m = self.robots.len();
+        let pair = &self.pairs[self.index[i * m + j]];
+        debug_assert!(pair.i == i && pair.j == j, "in_obstacle takes i < j");
+        let d = (self.robots[i].positions[ki] - self.robots[j].positions[kj]).norm();
+        // Some slack for the f32 cells and the rounding of the bound.
+        if d > self.obstacle_reach(pair, threshold) * (1.0 + 1e-6) + 1e-9 {
+            return false;
+        }
+        self.pair_potential(i, j, ki, kj)
+            .is_none_or(|u| u > threshold)
+    }
+
+    /// The distance between the positions of `pair` from which on no cell is in the
+    /// obstacle of `threshold` (see [`PairTables::in_obstacle`]).
+    fn obstacle_reach(&self, pair: &Pair, threshold: f64) -> f64 {
+        let s = &self.safety;
+        let potential = if threshold > 0.0 {
+            1.0 / ((2.0 * threshold / s.eta).sqrt() + 1.0 / s.d_star)
+        } else {
+            s.d_star
+        };
+        pair.touch.max(potential).min(pair.reach)
+    }
+
+    /// The near blocks of robots `i < j` (as [`PairTables::near_blocks`]) that can hold a
+    /// cell of the obstacle of `threshold` (see [`PairTables::in_obstacle`]).
+    pub fn obstacle_blocks(
+        &self,
+        i: usize,
+        j: usize,
+        threshold: f64,
+    ) -> Vec<(Range<usize>, Range<usize>)> {
+        let m = self.robots.len();
+        let pair = &self.pairs[self.index[i * m + j]];
+        debug_assert!(pair.i == i && pair.j == j, "obstacle_blocks takes i < j");
+        let r = self.obstacle_reach(pair, threshold) * (1.0 + 1e-6) + 1e-9;
+        let (ci, cj) = (&self.robots[i].chunks, &self.robots[j].chunks);
+        let span = |k: usize, robot: usize| k * BLOCK..((k + 1) * BLOCK).min(self.last[robot] + 1);
+        pair.near()
+            .filter(|&(a, b)| near(&ci[a], &cj[b], r))
+            .map(|(a, b)| (span(a, i), span(b, j)))
+            .collect()
+    }
+
     /// The robots that robot `i` can meet somewhere on the paths (all others may be
     /// ignored when checking it).
     pub fn meets(&self, i: usize) -> &[usize] {
@@ -341,29 +561,24 @@ impl PairTables {
         let samples: usize = self
             .robots
             .iter()
-            .map(|r| {
-                r.positions.len()
-                    * (size_of::<Placed>() + size_of::<EstimatedPath>() + size_of::<Vec2>())
-            })
+            .map(|r| r.positions.len() * SAMPLE_BYTES)
             .sum();
         let stored = self.stored_blocks.load(Ordering::Relaxed);
-        let slots: usize = self.pairs.iter().map(|p| p.blocks.len()).sum();
+        let layout: usize = self
+            .pairs
+            .iter()
+            .map(|p| {
+                p.rows.len() * size_of::<Row>()
+                    + p.slots.len() * size_of::<Slot>()
+                    + size_of::<Pair>()
+            })
+            .sum();
         TableStats {
-            near_pairs: self
-                .pairs
-                .iter()
-                .filter(|p| p.blocks.iter().any(Option::is_some))
-                .count(),
-            near_blocks: self
-                .pairs
-                .iter()
-                .map(|p| p.blocks.iter().filter(|b| b.is_some()).count())
-                .sum(),
+            near_pairs: self.pairs.iter().filter(|p| !p.rows.is_empty()).count(),
+            near_blocks: self.pairs.iter().map(|p| p.near().count()).sum(),
             stored_blocks: stored,
             computed_cells: self.computed_cells.load(Ordering::Relaxed),
-            bytes: samples
-                + slots * size_of::<Option<OnceLock<Box<[AtomicU32]>>>>()
-                + stored * BLOCK * BLOCK * 4,
+            bytes: samples + layout + stored * BLOCK * BLOCK * 4,
         }
     }
 }
@@ -490,6 +705,83 @@ mod tests {
         let stats = t.stats();
         assert_eq!((stats.near_pairs, stats.near_blocks), (0, 0));
         assert_eq!((stats.stored_blocks, stats.computed_cells), (0, 0));
+    }
+
+    #[test]
+    fn the_sparse_layout_and_the_obstacle_shortcut_lose_no_cell() {
+        // Long lines through one area at small angles (near along much of their length),
+        // one far away, one crossing: every cell the rows leave out is free with no
+        // potential, `in_obstacle` answers as the cell itself at several thresholds, and
+        // the estimate is what is laid out.
+        let (paths, fps, inflation) = robots(&[
+            ([-20.0, -1.0], [20.0, 1.0]),
+            ([-20.0, 1.0], [20.0, -1.0]),
+            ([-20.0, 0.5], [20.0, 0.0]),
+            ([0.0, -20.0], [0.5, 20.0]),
+            ([-20.0, 50.0], [20.0, 50.0]),
+        ]);
+        let margin = 0.05;
+        let safety = SafetyParams::new(1.0, 1.5, 2.0).unwrap();
+        let t = tables(&paths, &fps, &inflation, margin, safety);
+        let fleet = Fleet {
+            paths: &paths,
+            footprints: &fps,
+        };
+        let (mut skipped, mut obstacle) = (0usize, 0usize);
+        for i in 0..5 {
+            for j in i + 1..5 {
+                let blocks = t.near_blocks(i, j);
+                let near = |a: usize, b: usize| {
+                    blocks
+                        .iter()
+                        .any(|(ra, rb)| ra.contains(&a) && rb.contains(&b))
+                };
+                let thresholds = [0.0, 0.1, 1.0, safety.u_max];
+                let kept: Vec<_> = thresholds
+                    .iter()
+                    .map(|&u| t.obstacle_blocks(i, j, u))
+                    .collect();
+                for a in (0..=t.last[i]).step_by(7) {
+                    for b in (0..=t.last[j]).step_by(7) {
+                        if !near(a, b) {
+                            skipped += 1;
+                            let s = [t.at(i, a), t.at(j, b)];
+                            let (pa, pb) = (paths[i].pose(s[0]), paths[j].pose(s[1]));
+                            assert!(
+                                (pa.position - pb.position).norm()
+                                    > t.pairs[t.index[i * 5 + j]].reach,
+                                "a far cell ({i} {a}, {j} {b}) is within reach"
+                            );
+                            assert_eq!(t.pair_potential(i, j, a, b), Some(0.0));
+                        }
+                        for (k, &threshold) in thresholds.iter().enumerate() {
+                            let want = t.pair_potential(i, j, a, b).is_none_or(|u| u > threshold);
+                            assert_eq!(t.in_obstacle(i, j, a, b, threshold), want);
+                            if want {
+                                obstacle += 1;
+                                let inside = kept[k]
+                                    .iter()
+                                    .any(|(ra, rb)| ra.contains(&a) && rb.contains(&b));
+                                assert!(inside, "({i} {a}, {j} {b}) at {threshold}: no block");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(skipped > 1000 && obstacle > 100, "{skipped} {obstacle}");
+        assert!(t.meets(4).is_empty());
+        assert_eq!(
+            layout_bytes(fleet, &inflation, margin, safety, STEP) as usize
+                + t.robots
+                    .iter()
+                    .map(|r| r.positions.len() * SAMPLE_BYTES)
+                    .sum::<usize>(),
+            {
+                let fresh = tables(&paths, &fps, &inflation, margin, safety);
+                fresh.stats().bytes
+            }
+        );
     }
 
     #[test]

@@ -293,14 +293,31 @@ impl Scenario {
     /// The memory planning this scenario with its parameters and `dt` needs, estimated
     /// before anything is allocated ([`crate::need`]).
     pub fn need(&self) -> Need {
-        Need::of(
+        let need = Need::of(
             &self.lengths(),
             self.params.step,
             self.params.samples,
             self.params.neighbours,
             self.dt,
             self.longest_drive(),
-        )
+        );
+        if need.check().is_err() {
+            return need;
+        }
+        // Where the paths come near (which the lengths alone cannot tell).
+        let paths: Vec<_> = self.robots.iter().map(|r| r.path.clone()).collect();
+        let footprints: Vec<_> = self.robots.iter().map(|r| r.footprint.clone()).collect();
+        let inflation = crate::space::inflation(&paths, &footprints, self.params.step);
+        need.with_layout(crate::pairs::layout_bytes(
+            paracord_shared::fleet::Fleet {
+                paths: &paths,
+                footprints: &footprints,
+            },
+            &inflation,
+            self.params.margin,
+            self.params.safety,
+            self.params.step,
+        ))
     }
 }
 

@@ -133,12 +133,14 @@ fn million_metre_path_is_refused() {
 
 #[test]
 fn scenario_needing_too_much_memory_is_refused_with_what_it_needs() {
-    // Every number in range, but 1000 m paths checked every millimetre: the pairwise
-    // tables alone would need over a hundred gigabytes.
+    // Every number in range, but four 1000 m paths checked every millimetre: the pairwise
+    // tables' samples alone would need about five gigabytes.
     let text = format!(
-        "[planner]\nstep = 0.001\n\n{}{}",
+        "[planner]\nstep = 0.001\n\n{}{}{}{}",
         robot("A", DISC, "{ waypoints = [[0.0, 0.0], [1000.0, 0.0]] }"),
         robot("B", DISC, "{ waypoints = [[0.0, 5.0], [1000.0, 5.0]] }"),
+        robot("C", DISC, "{ waypoints = [[0.0, 10.0], [1000.0, 10.0]] }"),
+        robot("D", DISC, "{ waypoints = [[0.0, 15.0], [1000.0, 15.0]] }"),
     );
     let case = Case::new(&text);
     let stderr = case.expect_input_error();

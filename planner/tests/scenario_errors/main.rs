@@ -208,16 +208,16 @@ fn values_of_the_wrong_type_name_their_key() {
 }
 
 #[test]
-fn the_robots_must_be_two_to_thirty_two() {
+fn the_robots_must_be_two_to_a_hundred_and_twenty_eight() {
     // None at all: about the whole file, so no line.
     let e = refused("name = \"empty\"\n");
     assert_eq!((e.line, e.key.as_str()), (0, "robots"), "{e}");
     assert!(e.message.contains("no [[robots]]"), "{e}");
     let one = robot("A", DISC, LINE_A);
     refused_at(&one, "[[robots]]", "robots", "at least two robots");
-    // 33 robots on parallel lines 10 m apart.
+    // 129 robots on parallel lines 10 m apart.
     let mut text = String::from("name = \"crowd\"\n\n");
-    for i in 0..33 {
+    for i in 0..129 {
         let y = 10.0 * i as f64;
         text += &robot(
             &format!("R{i}"),
@@ -229,11 +229,11 @@ fn the_robots_must_be_two_to_thirty_two() {
         &text,
         "[[robots]]",
         "robots",
-        "33 robots given; paracord coordinates at most 32",
+        "129 robots given; paracord coordinates at most 128",
     );
-    // 32 are fine.
-    let cut = text.match_indices("[[robots]]").nth(32).unwrap().0;
-    assert_eq!(parse(&text[..cut]).expect("32 robots").robots.len(), 32);
+    // 128 are fine.
+    let cut = text.match_indices("[[robots]]").nth(128).unwrap().0;
+    assert_eq!(parse(&text[..cut]).expect("128 robots").robots.len(), 128);
 }
 
 #[test]
@@ -471,9 +471,13 @@ fn robots_that_collide_or_are_forbidden_at_their_ends_are_refused() {
 #[test]
 fn a_scenario_needing_too_much_memory_is_refused_at_the_key_that_sets_it() {
     let text = format!(
-        "[planner]\nstep = 0.001\n\n{}{}",
+        "[planner]\nstep = 0.001\n\n{}{}{}{}",
+        // Four 1000 m paths checked every millimetre, 2e6 grid points a robot: the samples
+        // alone (the tables are laid out only where paths come near) pass the limit.
         robot("A", DISC, "{ waypoints = [[0.0, 0.0], [1000.0, 0.0]] }"),
         robot("B", DISC, "{ waypoints = [[0.0, 5.0], [1000.0, 5.0]] }"),
+        robot("C", DISC, "{ waypoints = [[0.0, 10.0], [1000.0, 10.0]] }"),
+        robot("D", DISC, "{ waypoints = [[0.0, 15.0], [1000.0, 15.0]] }"),
     );
     let e = refused_at(
         &text,
