@@ -15,9 +15,11 @@
 //! in [`crate::scenario`], which depends on this module and not the other way round.
 
 use paracord_shared::fleet::Fleet;
-use paracord_shared::footprint::Footprint;
+use paracord_shared::footprint::{collides, Footprint};
+use paracord_shared::geometry::Pose;
 use paracord_shared::path::Path;
 use paracord_shared::safety::SafetyParams;
+use paracord_shared::safety::{pair_distance, EstimatedPath};
 use paracord_shared::MAX_ROBOTS;
 
 use std::sync::Arc;
@@ -170,24 +172,110 @@ impl Space {
 
     /// `U_rep` at a state.
     pub fn potential(&self, s: &[f64]) -> f64 {
-        self.fleet().risk(s, &self.safety).potential
+        self.safety.potential(self.scan(s, false, true).1)
     }
 
     /// True when no pair collides under the inflated test.
     pub fn collision_free(&self, s: &[f64]) -> bool {
-        self.fleet()
-            .first_collision(s, self.margin, &self.inflation)
-            .is_none()
+        !self.scan(s, true, false).0
     }
 
     /// A state usable by the planner: collision-free and not forbidden. Returns its
     /// potential when usable.
     pub fn usable(&self, s: &[f64]) -> Option<f64> {
-        if !self.collision_free(s) {
+        let (collides, d) = self.scan(s, true, true);
+        if collides {
             return None;
         }
-        let u = self.potential(s);
+        let u = self.safety.potential(d);
         (u <= self.safety.u_max).then_some(u)
+    }
+
+    /// The exact tests of a state, pair by pair, but only of the pairs that can matter:
+    /// whether some pair collides under the inflated test (with `collisions`), and the
+    /// smallest `d_eij` of the pairs whose positions are within `d*` (with `potential`;
+    /// infinite when there is none). The answers are those of [`Fleet::first_collision`]
+    /// and of [`Fleet::risk`]'s potential (a pair farther apart than `d*` has none:
+    /// `d_eij` is never shorter than the straight distance), but pairs are found by a sweep
+    /// along x, so a large fleet costs about its size rather than its number of pairs.
+    fn scan(&self, s: &[f64], collisions: bool, potential: bool) -> (bool, f64) {
+        let m = self.dim().min(s.len()).min(MAX_ROBOTS);
+        let mut poses: heapless::Vec<(Pose, f64), MAX_ROBOTS> = heapless::Vec::new();
+        let mut radius = 0.0f64;
+        let mut inflation = 0.0f64;
+        for (((path, fp), infl), &si) in self
+            .paths
+            .iter()
+            .zip(&self.footprints)
+            .zip(&self.inflation)
+            .zip(s)
+            .take(m)
+        {
+            // m <= MAX_ROBOTS: the push cannot fail.
+            let _ = poses.push(path.pose_and_curvature(si));
+            radius = radius.max(fp.radius());
+            inflation = inflation.max(*infl);
+        }
+        let mut reach = 0.0f64;
+        if collisions {
+            reach = reach.max(2.0 * (radius + inflation) + self.margin);
+        }
+        if potential {
+            reach = reach.max(self.safety.d_star);
+        }
+        // Slack for rounding: a pair is skipped only when clearly out of reach.
+        let reach = reach * (1.0 + 1e-9) + 1e-12;
+        let mut order = [0u8; MAX_ROBOTS];
+        for (k, o) in order[..m].iter_mut().enumerate() {
+            *o = k as u8;
+        }
+        let x = |k: u8| poses[k as usize].0.position.x;
+        order[..m].sort_unstable_by(|&a, &b| x(a).total_cmp(&x(b)));
+        let mut d_min = f64::INFINITY;
+        for a in 0..m {
+            let i = order[a] as usize;
+            let (pi, ki) = &poses[i];
+            for &o in &order[a + 1..m] {
+                let j = o as usize;
+                let (pj, kj) = &poses[j];
+                if pj.position.x - pi.position.x > reach {
+                    break;
+                }
+                let (i, j, pi, ki, pj, kj) = if i < j {
+                    (i, j, pi, ki, pj, kj)
+                } else {
+                    (j, i, pj, kj, pi, ki)
+                };
+                let straight = (pi.position - pj.position).norm();
+                if collisions {
+                    let need = self.margin + self.inflation[i] + self.inflation[j];
+                    let bound =
+                        straight - self.footprints[i].radius() - self.footprints[j].radius();
+                    if bound < need
+                        && collides(
+                            &self.footprints[i].place(pi),
+                            &self.footprints[j].place(pj),
+                            need,
+                        )
+                    {
+                        return (true, d_min);
+                    }
+                }
+                if potential
+                    && straight <= self.safety.d_star * (1.0 + 1e-9)
+                    && straight < d_min * (1.0 + 1e-9)
+                {
+                    let d = pair_distance(
+                        &EstimatedPath::at(pi, *ki),
+                        pi.position,
+                        &EstimatedPath::at(pj, *kj),
+                        pj.position,
+                    );
+                    d_min = d_min.min(d);
+                }
+            }
+        }
+        (false, d_min)
     }
 
     /// For sampling: with tables, moves `x` to its nearest grid state and answers from the
@@ -397,6 +485,65 @@ mod tests {
     /// The distance between the robots' centres in the crossing space at `s`.
     fn centres(s: &[f64]) -> f64 {
         (s[0] - 5.0).hypot(s[1] - 5.0)
+    }
+
+    #[test]
+    fn the_sweep_answers_as_every_pair_does() {
+        // Crowded fleets of mixed footprints on lines and arcs (inflation from curvature),
+        // at random states: the sweep over x must give exactly the answers of the fleet's
+        // all-pairs tests, collisions and potentials both.
+        use rand_core::{Rng, SeedableRng};
+        let mut gen = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut rng = || (gen.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut collisions = 0;
+        let mut potentials = 0;
+        for m in [2, 5, 17, 40] {
+            let mut paths = Vec::new();
+            let mut footprints = Vec::new();
+            for k in 0..m {
+                let (x, y) = (6.0 * rng() - 3.0, 6.0 * rng() - 3.0);
+                let heading = 6.3 * rng();
+                let mut b = PathBuilder::new(vec2(x, y), heading)
+                    .line(1.0 + 3.0 * rng())
+                    .unwrap();
+                if k % 2 == 0 {
+                    b = b.arc(0.5 + rng(), 1.5 * rng() - 0.75).unwrap();
+                }
+                paths.push(b.build().unwrap());
+                footprints.push(if k % 3 == 0 {
+                    Footprint::rectangle(0.5 + 0.4 * rng(), 0.4).unwrap()
+                } else {
+                    Footprint::circle(0.1 + 0.3 * rng()).unwrap()
+                });
+            }
+            let space = Space::from_parts(
+                paths,
+                footprints,
+                vec![1.0; m],
+                0.05,
+                SafetyParams::new(1.0, 1.5, 2.0).unwrap(),
+                STEP,
+            );
+            let fleet = space.fleet();
+            for _ in 0..400 {
+                let s: Vec<f64> = (0..m).map(|i| space.lengths[i] * rng()).collect();
+                let free = fleet
+                    .first_collision(&s, space.margin, &space.inflation)
+                    .is_none();
+                let u = fleet.risk(&s, &space.safety).potential;
+                assert_eq!(space.collision_free(&s), free, "{s:?}");
+                assert_eq!(space.potential(&s), u, "{s:?}");
+                let usable = (free && u <= space.safety.u_max).then_some(u);
+                assert_eq!(space.usable(&s), usable, "{s:?}");
+                collisions += usize::from(!free);
+                potentials += usize::from(u > 0.0 && free);
+            }
+        }
+        // The states reached both branches.
+        assert!(
+            collisions > 100 && potentials > 100,
+            "{collisions} {potentials}"
+        );
     }
 
     #[test]

@@ -203,6 +203,13 @@ impl<'a> Fleet<'a> {
         };
         for i in 0..n {
             for j in i + 1..n {
+                // `d_eij` is never shorter than the straight distance (the triangle
+                // inequality; arcs are longer than chords), so a pair already farther
+                // apart than the best cannot be nearer (the slack covers rounding).
+                let straight = (poses[i].position - poses[j].position).norm();
+                if straight > best.distance * (1.0 + 1e-9) {
+                    continue;
+                }
                 let d = pair_distance(&est[i], poses[i].position, &est[j], poses[j].position);
                 if d < best.distance {
                     best.distance = d;
