@@ -608,27 +608,40 @@ const MAX_SIMPLIFY: usize = 2_000;
 /// when the straight leg between its neighbours is usable, shortest legs first; the legs
 /// are timed as the plan's are (the slowest robot to arrive at top speed).
 fn simplify(space: &Space, plan: &Plan, limits: &Limits) -> Plan {
-    let mut pts: Vec<&[f64]> = (0..plan.len()).map(|k| plan.knot(k)).collect();
+    // Knots by their index in the plan, so that a chord is known by its two ends.
+    let mut pts: Vec<usize> = (0..plan.len()).collect();
     if pts.len() > MAX_SIMPLIFY {
         return plan.clone();
     }
+    let at = |k: usize| plan.knot(k);
+    // Chords found unusable: they stay so (same ends, same test), so each is checked once
+    // rather than on every round (which made long plans quadratic in checks).
+    let mut unusable: std::collections::HashSet<(usize, usize)> = Default::default();
     loop {
         let mut candidates: Vec<(f64, usize)> = (1..pts.len().saturating_sub(1))
             .filter_map(|k| {
-                let (a, b, c) = (pts[k - 1], pts[k], pts[k + 1]);
+                let (a, b, c) = (at(pts[k - 1]), at(pts[k]), at(pts[k + 1]));
                 let shorter = space.motion_cost(a, b).min(space.motion_cost(b, c));
                 (shorter < corner_blend(space, limits, a, b, c)).then_some((shorter, k))
             })
             .collect();
         candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        let Some(&(_, k)) = candidates
-            .iter()
-            .find(|&&(_, k)| chord_usable(space, pts[k - 1], pts[k + 1]))
-        else {
+        let Some(&(_, k)) = candidates.iter().find(|&&(_, k)| {
+            let ends = (pts[k - 1], pts[k + 1]);
+            if unusable.contains(&ends) {
+                return false;
+            }
+            let ok = chord_usable(space, at(ends.0), at(ends.1));
+            if !ok {
+                unusable.insert(ends);
+            }
+            ok
+        }) else {
             break;
         };
         pts.remove(k);
     }
+    let pts: Vec<&[f64]> = pts.into_iter().map(at).collect();
     Plan::timed(space, &pts)
 }
 
