@@ -619,8 +619,8 @@ mod tests {
                 "f.toml:4:12: fault[0]: duration = 1000000 is out of range [0, 86400] s",
             ),
             (
-                "kind = \"stall\"\nrobot = 32\nduration = 1",
-                "f.toml:3:9: fault[0]: robot = 32 must be an index 0 to 31",
+                "kind = \"stall\"\nrobot = 128\nduration = 1",
+                "f.toml:3:9: fault[0]: robot = 128 must be an index 0 to 127",
             ),
             (
                 "kind = \"stall\"\nrobot = -1\nduration = 1",
@@ -656,7 +656,7 @@ mod tests {
             assert!(e.contains(expected), "{body}: {e}\nwanted {expected}");
         }
         assert_eq!(
-            one("kind = \"stall\"\nrobot = 31\nduration = 86400\nat_position = 1000"),
+            one("kind = \"stall\"\nrobot = 127\nduration = 86400\nat_position = 1000"),
             Ok(Kind::Stall { duration: 86400.0 })
         );
     }

@@ -2,7 +2,8 @@
 //! global allocator watches 10,000 cycles of `Loop::cycle` (read feedback, decide, send
 //! setpoints and status) with 8 robots driven by simulated drivers on another thread, and
 //! must see zero allocations, reallocations and frees. Over iceoryx2, and over the UDP and
-//! Unix socket links the latency benchmark compares it with.
+//! Unix socket links the latency benchmark compares it with; and a fleet of
+//! [`MAX_ROBOTS`] robots over iceoryx2, the largest the executor takes.
 //!
 //! Its own test binary, because a `#[global_allocator]` replaces the allocator of the whole
 //! binary. Only the thread that sets `COUNTING` is counted, so the driver thread (which
@@ -23,6 +24,7 @@ use paracord_executor::runner::Loop;
 use paracord_executor::sim::{SimParams, SimRobot};
 use paracord_executor::sockets::{Endpoint, SocketDriver, SocketExecutor};
 use paracord_executor::transport::{DriverPorts, ExecutorPorts};
+use paracord_shared::MAX_ROBOTS;
 
 /// The identity of the (pretend) schedule both ends follow.
 const SCHEDULE_ID: u64 = 0x5eed;
@@ -171,11 +173,11 @@ fn drive(
     }
 }
 
-/// The executor's iceoryx2 ports of a fleet of `ROBOTS` robots (named `tag-PID`), and how to
+/// The executor's iceoryx2 ports of a fleet of `robots` robots (named `tag-PID`), and how to
 /// open its drivers' ports.
-fn iceoryx2_fleet(tag: &str) -> (ExecutorPorts, OpenDrivers) {
+fn iceoryx2_fleet(tag: &str, robots: usize) -> (ExecutorPorts, OpenDrivers) {
     let fleet = format!("{tag}-{}", std::process::id());
-    let names: Vec<String> = (0..ROBOTS).map(|i| format!("R{i}")).collect();
+    let names: Vec<String> = (0..robots).map(|i| format!("R{i}")).collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
     let ports = ExecutorPorts::open(&fleet, &refs, SCHEDULE_ID).expect("executor ports");
     let open: OpenDrivers = Box::new(move || {
@@ -205,7 +207,25 @@ fn socket_fleet(ep: Endpoint) -> (SocketExecutor, OpenDrivers) {
     (link, open)
 }
 
-/// The test fleet: an executor of `ROBOTS` robots at 1 kHz, and their simulated drivers on
+/// `m` robots on parallel lines 1 m apart, all driving their 10 m at once at `speed`: as
+/// many robots as a crossing through one point cannot hold (their starts would overlap),
+/// every pair of them watched by the monitor.
+fn side_by_side(m: usize, speed: f64) -> Box<paracord_shared::wire::Schedule> {
+    let starts: Vec<([f64; 2], f64)> = (0..m).map(|i| ([0.0, i as f64], 0.0)).collect();
+    let knots = [(0.0, vec![0.0; m]), (10.0 / speed, vec![10.0; m])];
+    common::lines(
+        &starts,
+        speed,
+        &knots,
+        common::Limits {
+            margin: 0.02,
+            u_max: 1e6,
+            d_star: 1.0,
+        },
+    )
+}
+
+/// The test fleet: an executor of `robots` robots at 1 kHz, and their simulated drivers on
 /// another thread (see [`drive`]).
 struct Fleet {
     exec: Executor,
@@ -215,9 +235,13 @@ struct Fleet {
 }
 
 impl Fleet {
-    fn start(open: OpenDrivers, faults: bool) -> Fleet {
-        let sch = common::crossing_one_by_one(ROBOTS, 1.0);
-        let sims: Vec<SimRobot> = (0..ROBOTS)
+    fn start(open: OpenDrivers, robots: usize, faults: bool) -> Fleet {
+        let sch = if robots <= ROBOTS {
+            common::crossing_one_by_one(robots, 1.0)
+        } else {
+            side_by_side(robots, 1.0)
+        };
+        let sims: Vec<SimRobot> = (0..robots)
             .map(|i| {
                 SimRobot::new(
                     i as u32,
@@ -234,7 +258,7 @@ impl Fleet {
         let exec = Executor::new(sch, config).expect("executor");
         let stop = Arc::new(AtomicBool::new(false));
         let s_bits: Arc<Vec<AtomicU64>> =
-            Arc::new((0..ROBOTS).map(|_| AtomicU64::new(0)).collect());
+            Arc::new((0..robots).map(|_| AtomicU64::new(0)).collect());
         let driver = {
             let (stop, s_bits) = (stop.clone(), s_bits.clone());
             std::thread::spawn(move || drive(open, sims, stop, s_bits, faults))
@@ -263,8 +287,15 @@ impl Fleet {
 
 #[test]
 fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
-    let (mut ports, open) = iceoryx2_fleet("noalloc");
-    counted_run("iceoryx2", &mut ports, open);
+    let (mut ports, open) = iceoryx2_fleet("noalloc", ROBOTS);
+    counted_run("iceoryx2", &mut ports, open, ROBOTS, COUNTED_CYCLES);
+}
+
+#[test]
+fn a_fleet_of_the_most_robots_allocates_nothing() {
+    // Every robot's services, the monitor over all their pairs, the status of all of them.
+    let (mut ports, open) = iceoryx2_fleet("noalloc-max", MAX_ROBOTS);
+    counted_run("iceoryx2", &mut ports, open, MAX_ROBOTS, COUNTED_CYCLES / 5);
 }
 
 /// A UDP base port of this process's own: the two UDP tests use `base` and `base + 40`, and
@@ -276,7 +307,7 @@ fn udp_base() -> u16 {
 
 fn socket_run(label: &str, ep: Endpoint) {
     let (mut link, open) = socket_fleet(ep);
-    counted_run(label, &mut link, open);
+    counted_run(label, &mut link, open, ROBOTS, COUNTED_CYCLES);
 }
 
 #[test]
@@ -290,16 +321,22 @@ fn the_unix_socket_link_allocates_nothing_either() {
     socket_run("unix", Endpoint::Unix(dir.path().to_path_buf()));
 }
 
-/// 10,000 counted cycles of the loop over `ports`, the drivers opened by `open` on another
-/// thread.
-fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
+/// `counted` counted cycles of the loop over `ports` with `robots` robots, the drivers
+/// opened by `open` on another thread.
+fn counted_run(
+    label: &str,
+    ports: &mut dyn ExecutorLink,
+    open: OpenDrivers,
+    robots: usize,
+    counted: usize,
+) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     prove_the_counter_is_active();
 
     // Start-up: everything here may allocate.
-    let mut fleet = Fleet::start(open, false);
+    let mut fleet = Fleet::start(open, robots, false);
     // Recording as `--trace` and `--record` do: rows preallocated here, filled by the loop.
-    let rows = 4 * (WARMUP_CYCLES + 10_000);
+    let rows = 4 * (WARMUP_CYCLES + counted);
     let mut lp = Loop::new().with_trace(paracord_executor::trace::Trace::new(
         fleet.exec.schedule().dim(),
         rows,
@@ -336,7 +373,7 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     // Counted: the real-time loop.
     reset_counts();
     set_counting(true);
-    for _ in 0..COUNTED_CYCLES {
+    for _ in 0..counted {
         lp.cycle(&mut fleet.exec, ports, &clock);
         std::thread::sleep(pause);
     }
@@ -350,12 +387,12 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     fleet.stop_drivers();
     let s1 = fleet.s0();
     println!(
-        "no_alloc over {label}: {cycles} cycles with {ROBOTS} robots: {allocs} allocations, \
+        "no_alloc over {label}: {cycles} cycles with {robots} robots: {allocs} allocations, \
          {reallocs} reallocations, {frees} frees ({bytes} bytes); plan time {tau0:.3} -> \
          {tau1:.3} s, robot 0 s {s0:.3} -> {s1:.3} m, holds begun {holds}"
     );
 
-    assert_eq!(cycles, COUNTED_CYCLES as u64);
+    assert_eq!(cycles, counted as u64);
     assert_eq!(
         hold, None,
         "the fleet was holding at the end of the counted run"
@@ -364,7 +401,7 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     assert!(s1 > s0 + 0.1, "robot 0 did not move: s {s0} -> {s1}");
     assert!(
         allocs == 0 && reallocs == 0 && frees == 0,
-        "the control loop over {label} touched the heap in {COUNTED_CYCLES} cycles: {allocs} allocations, \
+        "the control loop over {label} touched the heap in {counted} cycles: {allocs} allocations, \
          {reallocs} reallocations, {frees} frees ({bytes} bytes)"
     );
 }
@@ -374,7 +411,7 @@ fn counted_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
 /// end allocate nothing either. Over iceoryx2 and both socket links.
 #[test]
 fn the_running_loop_and_its_alarm_cycles_allocate_nothing() {
-    let (mut ports, open) = iceoryx2_fleet("noalloc-alarm");
+    let (mut ports, open) = iceoryx2_fleet("noalloc-alarm", ROBOTS);
     alarm_run("iceoryx2", &mut ports, open);
 }
 
@@ -394,7 +431,7 @@ fn the_running_loop_with_alarms_over_sockets_allocates_nothing() {
 fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     prove_the_counter_is_active();
-    let mut fleet = Fleet::start(open, true);
+    let mut fleet = Fleet::start(open, ROBOTS, true);
     let mut lp = Loop::new();
     let clock = MonotonicClock;
 
@@ -449,7 +486,6 @@ fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
 fn the_monitor_paths_allocate_nothing() {
     use paracord_executor::control::HoldKind;
     use paracord_shared::msg::{Feedback, Setpoint};
-    use paracord_shared::MAX_ROBOTS;
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     prove_the_counter_is_active();
     let sch = common::crossing_one_by_one(2, 1.0);

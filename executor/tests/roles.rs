@@ -116,7 +116,7 @@ fn a_feedback_service_with_room_for_two_publishers_is_refused() {
         .publish_subscribe::<Feedback>()
         .max_publishers(2)
         .max_subscribers(8)
-        .max_nodes(48)
+        .max_nodes(paracord_shared::MAX_ROBOTS + 16)
         .subscriber_max_buffer_size(4)
         .history_size(1)
         .enable_safe_overflow(true)

@@ -97,7 +97,7 @@ impl Layout {
 /// Why no scenario was generated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GenerateError {
-    /// Fewer than 2 or more than 32 robots.
+    /// Fewer than 2 or more than 128 robots.
     Robots(usize),
 }
 

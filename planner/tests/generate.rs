@@ -162,10 +162,10 @@ fn hard_layouts_with_two_robots_and_the_most_are_clear() {
 }
 
 #[test]
-fn robot_counts_outside_2_to_32_are_refused() {
-    for m in [0, 1, 33] {
+fn robot_counts_outside_2_to_128_are_refused() {
+    for m in [0, 1, 129] {
         let e = scenario(Layout::Warehouse, m, 1).unwrap_err();
-        assert!(e.to_string().contains("2 to 32"), "{e}");
+        assert!(e.to_string().contains("2 to 128"), "{e}");
     }
 }
 

@@ -364,7 +364,7 @@ fn robot_and_knot_counts_out_of_range_are_rejected() {
         *good,
         "split and re-encode must give the same bytes"
     );
-    for robots in [0u16, 1, 33, u16::MAX] {
+    for robots in [0u16, 1, 129, u16::MAX] {
         let mut p = Parts::split(good);
         p.header.robots = robots;
         let want = WireError::RobotCount {

@@ -32,7 +32,7 @@ pub mod text;
 pub mod wire;
 
 /// Largest fleet paracord coordinates. Scenarios with more robots are rejected.
-pub const MAX_ROBOTS: usize = 32;
+pub const MAX_ROBOTS: usize = 128;
 /// Largest number of line/arc segments in one robot's path.
 pub const MAX_SEGMENTS: usize = 64;
 /// Largest number of vertices of a footprint polygon.

@@ -30,7 +30,7 @@ pub const VERSION: u16 = 3;
 /// Bytes of the checksum trailer.
 pub const CHECKSUM_LEN: usize = 4;
 /// Largest number of knots in a schedule.
-pub const MAX_KNOTS: usize = 1024;
+pub const MAX_KNOTS: usize = 4096;
 /// Longest robot name, bytes.
 pub const MAX_NAME: usize = 32;
 /// Largest encoded schedule, bytes (a bound for shared-memory slices).
@@ -298,28 +298,42 @@ fn take<'a, T: Deserialize<'a>>(bytes: &'a [u8]) -> Result<(T, &'a [u8]), WireEr
 
 #[cfg(any(feature = "alloc", test))]
 impl Schedule {
-    /// An empty schedule made in place on the heap. `Schedule::boxed()` builds its
-    /// megabyte on the stack first (twice in a debug build), more than a thread's 2 MB.
+    /// An empty schedule made in place on the heap. `Box::new(Schedule::new())` builds its
+    /// megabytes on the stack first (twice in a debug build), far more than a thread's
+    /// 2 MB, and so would writing an empty `heapless::Vec` of knots into place (its
+    /// storage is inline: about 12 MB at [`MAX_KNOTS`] knots of [`MAX_ROBOTS`] robots).
+    /// So the memory comes zeroed (untouched pages of a fresh mapping, which costs
+    /// nothing) and only the numbers are written: a `heapless::Vec` is its length and
+    /// uninitialised storage, so zero bytes are an empty one (checked below and by a test).
     pub fn boxed() -> alloc::boxed::Box<Schedule> {
-        let mut b = alloc::boxed::Box::<Schedule>::new_uninit();
-        let p = b.as_mut_ptr();
+        let layout = core::alloc::Layout::new::<Schedule>();
+        // SAFETY: the layout is a Schedule's (not zero-sized).
+        let p = unsafe { alloc::alloc::alloc_zeroed(layout) }.cast::<Schedule>();
+        if p.is_null() {
+            alloc::alloc::handle_alloc_error(layout);
+        }
         let empty = Schedule::new_params();
-        // SAFETY: `p` points to memory for a Schedule; every field is written once, in
-        // place, before `assume_init`.
-        unsafe {
+        // SAFETY: `p` is a fresh, zeroed allocation of a Schedule's layout from the global
+        // allocator, so a Box may own it. The four number fields are written here; every
+        // other field is a `heapless::Vec` (a length and storage of `MaybeUninit`), for
+        // which zero bytes are a valid, empty value.
+        let b = unsafe {
             (&raw mut (*p).dt).write(empty.0);
             (&raw mut (*p).safety).write(empty.1);
             (&raw mut (*p).margin).write(empty.2);
             (&raw mut (*p).step).write(empty.3);
-            (&raw mut (*p).names).write(heapless::Vec::new());
-            (&raw mut (*p).max_speeds).write(heapless::Vec::new());
-            (&raw mut (*p).max_accels).write(heapless::Vec::new());
-            (&raw mut (*p).max_decels).write(heapless::Vec::new());
-            (&raw mut (*p).paths).write(heapless::Vec::new());
-            (&raw mut (*p).footprints).write(heapless::Vec::new());
-            (&raw mut (*p).knots).write(heapless::Vec::new());
-            b.assume_init()
-        }
+            alloc::boxed::Box::from_raw(p)
+        };
+        debug_assert!(
+            b.names.is_empty()
+                && b.max_speeds.is_empty()
+                && b.max_accels.is_empty()
+                && b.max_decels.is_empty()
+                && b.paths.is_empty()
+                && b.footprints.is_empty()
+                && b.knots.is_empty()
+        );
+        b
     }
 
     /// A copy of `self` on the heap, made in place (see [`Schedule::boxed`]).
@@ -347,7 +361,7 @@ impl Schedule {
         (0.0, safety, 0.0, 0.0)
     }
 
-    /// An empty schedule (about a megabyte: with `alloc`, [`Schedule::boxed`] makes one on
+    /// An empty schedule (about 13 MB: with `alloc`, [`Schedule::boxed`] makes one on
     /// the heap without passing it over the stack).
     pub fn new() -> Schedule {
         let (dt, safety, margin, step) = Schedule::new_params();
@@ -801,3 +815,40 @@ fn put<T: Serialize>(item: &T, buf: &mut [u8], used: &mut usize) -> Result<(), W
 }
 
 impl core::error::Error for WireError {}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+
+    use super::*;
+
+    #[test]
+    fn a_boxed_schedule_is_empty_and_fills_to_capacity_off_the_stack() {
+        // On a thread with a small stack, far smaller than a schedule: nothing may pass over it.
+        let filled = std::thread::Builder::new()
+            .stack_size(256 * 1024)
+            .spawn(|| {
+                let mut b = Schedule::boxed();
+                assert!(b.names.is_empty() && b.paths.is_empty() && b.knots.is_empty());
+                assert_eq!((b.dt, b.margin, b.step), (0.0, 0.0, 0.0));
+                let knot = Knot {
+                    t: 0.0,
+                    s: [0.0; MAX_ROBOTS],
+                    v: [0.0; MAX_ROBOTS],
+                    a: [0.0; MAX_ROBOTS],
+                };
+                // Every slot of the zeroed storage is writable; one more is handed back.
+                for k in 0..MAX_KNOTS {
+                    let mut at = knot;
+                    at.t = k as f64;
+                    assert!(b.knots.push(at).is_ok());
+                }
+                assert!(b.knots.push(knot).is_err());
+                b.knots.len()
+            })
+            .unwrap()
+            .join()
+            .unwrap();
+        assert_eq!(filled, MAX_KNOTS);
+    }
+}

@@ -188,7 +188,7 @@ fn fault_scripts_out_of_range_are_refused_naming_file_line_and_key() {
         ),
         (
             "[[fault]]\nkind = \"stall\"\nrobot = 4000000000\nduration = 1\n",
-            ":3:9: fault[0]: robot = 4000000000 must be an index 0 to 31",
+            ":3:9: fault[0]: robot = 4000000000 must be an index 0 to 127",
         ),
         (
             "[[fault]]\nkind = \"slow\"\nrobot = 1\nat_plan_time = 1e300\nfactor = 0.5\n",

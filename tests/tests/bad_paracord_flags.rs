@@ -96,7 +96,7 @@ fn other_subcommand_flags_out_of_range_are_refused() {
     let json = json.to_str().unwrap();
     for (args, what) in [
         (vec!["gen", "warehouse", "--robots", "1"], "--robots"),
-        (vec!["gen", "warehouse", "--robots", "33"], "--robots"),
+        (vec!["gen", "warehouse", "--robots", "129"], "--robots"),
         (
             vec!["hil", "config/paper-experiment.toml", "--rate", "0.01"],
             "--rate must be a finite number in [1, 1000] Hz",
@@ -129,8 +129,8 @@ fn other_subcommand_flags_out_of_range_are_refused() {
             "--samples must be an integer from 1 to 1000000",
         ),
         (
-            vec!["bench", "scale", "--robots", "64", "--json", json],
-            "--robots must be an integer from 2 to 32",
+            vec!["bench", "scale", "--robots", "129", "--json", json],
+            "--robots must be an integer from 2 to 128",
         ),
         (
             vec!["bench", "latency", "--rates", "0.01", "--json", json],

@@ -184,9 +184,9 @@ fn path_shorter_than_step() {
 
 #[test]
 fn too_many_robots() {
-    // 33 robots on parallel lines 10 m apart; the robots start on line 3.
+    // 129 robots on parallel lines 10 m apart; the robots start on line 3.
     let mut text = String::from("name = \"crowd\"\n\n");
-    for i in 0..33 {
+    for i in 0..129 {
         let y = 10.0 * i as f64;
         text += &robot(
             &format!("R{i}"),
@@ -198,7 +198,10 @@ fn too_many_robots() {
     let stderr = case.expect_input_error();
     assert_has(&stderr, &case.at(case.line_of("[[robots]]", 0)));
     assert_has(&stderr, ": robots: ");
-    assert_has(&stderr, "33 robots given; paracord coordinates at most 32");
+    assert_has(
+        &stderr,
+        "129 robots given; paracord coordinates at most 128",
+    );
 }
 
 #[test]

@@ -463,7 +463,7 @@ fn generated_scenario_plans_from_the_command_line_with_a_time_limit() {
     assert!(stdout.contains("cut short by --time-limit"), "{stdout}");
     assert!(dir.path().join("out/schedule.json").exists());
     for bad in [
-        vec!["gen", "intersection", "--robots", "33"],
+        vec!["gen", "intersection", "--robots", "129"],
         vec!["plan", f, "--out", o, "--time-limit", "0"],
     ] {
         let out = paracord(&bad);

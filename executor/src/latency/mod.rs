@@ -6,7 +6,7 @@
 //!   peer busy-polling or woken by an event through a WaitSet; the one-way time is the
 //!   peer's receive stamp minus the send stamp (one monotonic clock for all processes).
 //! - **delivery**: the executor's own loop ([`crate::runner::Loop`]) at 100 Hz
-//!   or 1 kHz on a planned schedule of 2 to 32 robots, over iceoryx2, UDP on loopback or
+//!   or 1 kHz on a planned schedule of 2 to 128 robots, over iceoryx2, UDP on loopback or
 //!   Unix datagram sockets ([`crate::link`]). One process hosts every robot's
 //!   driver end and busy-polls them; the latency of a setpoint is its receive time minus
 //!   the stamp the executor put on it when it began sending the cycle's setpoints.

@@ -66,8 +66,9 @@ use errors::{open, port};
 
 /// Subscribers per service (the executor, a monitor, tests).
 const MAX_SUBSCRIBERS: usize = 8;
-/// Nodes per service: the executor, every driver, monitors.
-const MAX_NODES: usize = 48;
+/// Nodes per service: the executor, every driver (up to [`paracord_shared::MAX_ROBOTS`]),
+/// monitors and tests.
+const MAX_NODES: usize = paracord_shared::MAX_ROBOTS + 16;
 
 fn service_name(fleet: &str, tail: &str) -> Result<ServiceName, TransportError> {
     let name = format!("paracord/{fleet}/{tail}");

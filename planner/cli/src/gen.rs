@@ -14,7 +14,7 @@ pub(crate) struct GenArgs {
     /// The layout.
     #[arg(value_enum)]
     layout: Layout,
-    /// Number of robots, 2 to 32.
+    /// Number of robots, 2 to 128.
     #[arg(long, short = 'm', default_value_t = 8)]
     robots: usize,
     /// Seed of the layout's staggering, speeds, footprints and routes: any integer from 0

@@ -87,7 +87,7 @@ enum Command {
     #[command(subcommand)]
     Bench(BenchCommand),
     /// Write a generated scenario: a warehouse grid, a row of crossroads, a star of lines,
-    /// crossing corridors or a dense warehouse, 2 to 32 robots.
+    /// crossing corridors or a dense warehouse, 2 to 128 robots.
     ///
     /// warehouse: half the robots drive east along aisles 2.5 m apart, the others north
     /// along cross aisles, every east-bound robot crossing every north-bound one.

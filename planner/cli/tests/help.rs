@@ -77,7 +77,7 @@ fn bench_methods_runs_side_by_side_and_refuses_what_it_cannot_run() {
     for (args, what) in [
         (vec!["--gen", "nope:4"], "no layout"),
         (vec!["--gen", "star"], "LAYOUT:ROBOTS"),
-        (vec!["--gen", "star:99"], "2 to 32"),
+        (vec!["--gen", "star:129"], "2 to 128"),
         (vec!["--methods", "fastest"], "no method"),
         (vec!["--seeds", "0"], "seeds"),
     ] {

@@ -20,7 +20,7 @@ pub(crate) struct BenchLatencyArgs {
     /// Runs of every configuration, 1 to 100.
     #[arg(long, default_value_t = 3)]
     runs: usize,
-    /// Fleet sizes, comma-separated, each 2 to 32.
+    /// Fleet sizes, comma-separated, each 2 to 128.
     #[arg(long, value_delimiter = ',', default_value = "2,8,16,32")]
     robots: Vec<usize>,
     /// Control rates, Hz, comma-separated, each 1 to 1000.

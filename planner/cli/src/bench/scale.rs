@@ -12,7 +12,7 @@ use crate::Outcome;
 
 #[derive(Args)]
 pub(crate) struct BenchScaleArgs {
-    /// Fleet sizes, comma-separated, each 2 to 32.
+    /// Fleet sizes, comma-separated, each 2 to 128.
     #[arg(long, value_delimiter = ',', default_value = "4,8,16,32")]
     robots: Vec<usize>,
     /// Sample counts, comma-separated, each 1 to 1000000.
