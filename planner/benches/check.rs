@@ -14,7 +14,7 @@ use std::time::Instant;
 use paracord_planner::bench::median;
 use paracord_planner::export::schedule_wire;
 use paracord_planner::scenario::Scenario;
-use paracord_shared::check::{check, MAX_CHECKS};
+use paracord_shared::check::{check, MAX_CHECKS, MAX_STATES};
 use paracord_shared::wire::{
     encode, Schedule, WireHeader, WireKnot, WireRobot, WireSegment, MAGIC, MAX_ENCODED, VERSION,
 };
@@ -128,7 +128,9 @@ fn main() {
     let sc = Scenario::parse(&text, std::path::Path::new("warehouse-32.toml"))
         .expect("the generated scenario loads");
     bench("generated warehouse-32", &planned(&sc), runs.div_ceil(10));
-    println!("worst case: the walk runs into MAX_CHECKS = {MAX_CHECKS}");
+    println!(
+        "worst case: the walk runs into MAX_STATES = {MAX_STATES} or MAX_CHECKS = {MAX_CHECKS}"
+    );
     bench("32 side by side", &worst_case(32), 1);
     bench("2 side by side", &worst_case(2), 1);
 }

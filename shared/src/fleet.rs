@@ -103,6 +103,14 @@ impl<'a> Fleet<'a> {
     /// The smallest footprint clearance over all pairs with the robots at `poses` (which
     /// need not lie on their paths).
     pub fn closest_at(&self, poses: &[Pose]) -> Closest {
+        self.closest_counted(poses).0
+    }
+
+    /// [`Fleet::closest_at`], and how many pairs needed the exact clearance of their
+    /// footprints (the others were settled by their bounding circles): the work a checker
+    /// counts.
+    pub fn closest_counted(&self, poses: &[Pose]) -> (Closest, usize) {
+        let mut exact = 0;
         let n = poses.len().min(self.len());
         let mut best = Closest {
             clearance: f64::INFINITY,
@@ -115,6 +123,7 @@ impl<'a> Fleet<'a> {
                 if self.bound(poses, i, j) >= best.clearance {
                     continue;
                 }
+                exact += 1;
                 let c = clearance(&self.place(i, &poses[i]), &self.place(j, &poses[j]));
                 if c < best.clearance {
                     best = Closest {
@@ -124,7 +133,7 @@ impl<'a> Fleet<'a> {
                 }
             }
         }
-        best
+        (best, exact)
     }
 
     /// The smallest footprint clearance between robot `k` at `poses[k]` and every other

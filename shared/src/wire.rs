@@ -30,7 +30,7 @@ pub const VERSION: u16 = 3;
 /// Bytes of the checksum trailer.
 pub const CHECKSUM_LEN: usize = 4;
 /// Largest number of knots in a schedule.
-pub const MAX_KNOTS: usize = 4096;
+pub const MAX_KNOTS: usize = 8192;
 /// Longest robot name, bytes.
 pub const MAX_NAME: usize = 32;
 /// Largest encoded schedule, bytes (a bound for shared-memory slices).
@@ -301,7 +301,7 @@ impl Schedule {
     /// An empty schedule made in place on the heap. `Box::new(Schedule::new())` builds its
     /// megabytes on the stack first (twice in a debug build), far more than a thread's
     /// 2 MB, and so would writing an empty `heapless::Vec` of knots into place (its
-    /// storage is inline: about 12 MB at [`MAX_KNOTS`] knots of [`MAX_ROBOTS`] robots).
+    /// storage is inline: about 25 MB at [`MAX_KNOTS`] knots of [`MAX_ROBOTS`] robots).
     /// So the memory comes zeroed (untouched pages of a fresh mapping, which costs
     /// nothing) and only the numbers are written: a `heapless::Vec` is its length and
     /// uninitialised storage, so zero bytes are an empty one (checked below and by a test).
@@ -361,7 +361,7 @@ impl Schedule {
         (0.0, safety, 0.0, 0.0)
     }
 
-    /// An empty schedule (about 13 MB: with `alloc`, [`Schedule::boxed`] makes one on
+    /// An empty schedule (about 25 MB: with `alloc`, [`Schedule::boxed`] makes one on
     /// the heap without passing it over the stack).
     pub fn new() -> Schedule {
         let (dt, safety, margin, step) = Schedule::new_params();

@@ -1,7 +1,7 @@
 //! The collision walk along the continuous schedule (see the module docs of
 //! [`crate::check`]).
 
-use super::{CheckError, Checked, CLEARANCE_TOLERANCE, MAX_CHECKS};
+use super::{CheckError, Checked, CLEARANCE_TOLERANCE, MAX_CHECKS, MAX_STATES};
 use crate::wire::Schedule;
 use crate::MAX_ROBOTS;
 
@@ -23,14 +23,20 @@ pub(super) fn check_collisions(s: &Schedule) -> Result<Checked, CheckError> {
         min_clearance: f64::INFINITY,
     };
     let mut x = [0.0f64; MAX_ROBOTS];
+    let mut exact = 0usize;
     // Checks the state `x` at time `t` of the leg from knot `k`; returns its clearance.
-    let pairs = m * (m - 1) / 2;
-    let at = |x: &[f64], k: usize, t: f64, out: &mut Checked| -> Result<f64, CheckError> {
-        if (out.checks + 1).saturating_mul(pairs) > MAX_CHECKS {
+    let mut at = |x: &[f64], k: usize, t: f64, out: &mut Checked| -> Result<f64, CheckError> {
+        if out.checks + 1 > MAX_STATES || exact > MAX_CHECKS {
             return Err(CheckError::TooMuchWork { knot: k });
         }
         out.checks += 1;
-        let c = fleet.closest(x);
+        let mut poses: heapless::Vec<crate::geometry::Pose, MAX_ROBOTS> = heapless::Vec::new();
+        for (path, &si) in s.paths.iter().zip(x) {
+            // At most MAX_ROBOTS robots: the push cannot fail.
+            let _ = poses.push(path.pose(si));
+        }
+        let (c, n) = fleet.closest_counted(&poses);
+        exact += n;
         out.min_clearance = out.min_clearance.min(c.clearance);
         if c.clearance <= 0.0 || c.clearance < margin - CLEARANCE_TOLERANCE {
             let (i, j) = c.pair.unwrap_or((0, 1));

@@ -2,7 +2,7 @@
 
 use core::fmt;
 
-use super::{Name, MAX_CHECKS};
+use super::{Name, MAX_CHECKS, MAX_STATES};
 use crate::limits::Range;
 use crate::wire::MAX_KNOTS;
 use crate::MAX_ROBOTS;
@@ -186,7 +186,8 @@ pub enum CheckError {
         /// The schedule's margin, m.
         margin: f64,
     },
-    /// Checking the collisions would take more than [`MAX_CHECKS`] pair checks.
+    /// Checking the collisions would take more than [`MAX_STATES`] states or
+    /// [`MAX_CHECKS`] exact pair clearances.
     TooMuchWork {
         /// The knot whose leg the budget ran out on.
         knot: usize,
@@ -382,8 +383,8 @@ impl fmt::Display for CheckError {
             }
             CheckError::TooMuchWork { knot } => write!(
                 f,
-                "checking the collisions needs more than {MAX_CHECKS} pair checks (states \
-                 times pairs of robots; ran out on the leg from knot {knot})"
+                "checking the collisions needs more than {MAX_STATES} states or {MAX_CHECKS} \
+                 exact pair clearances (ran out on the leg from knot {knot})"
             ),
         }
     }

@@ -28,7 +28,7 @@
 //! curvature is at most `K` moves at most `(1 + R K)` metres per metre of path, so a state
 //! with clearance `c > margin` keeps the margin for every state whose motions `δ_i` satisfy
 //! `(1 + R_i K_i) δ_i + (1 + R_j K_j) δ_j <= c - margin` for every pair. The work is
-//! bounded: at most [`MAX_CHECKS`] pair checks (states times pairs of robots), and a
+//! bounded: at most [`MAX_STATES`] states and [`MAX_CHECKS`] exact pair clearances, and a
 //! schedule that would need more is refused ([`CheckError::TooMuchWork`]).
 //!
 //! The planner keeps the margin along the whole continuous schedule (its check points keep
@@ -55,11 +55,14 @@ pub use knots::limit_of;
 
 use crate::wire::{Schedule, MAX_NAME};
 
-/// Largest number of pair checks of the collision walk: states checked times pairs of
-/// robots (a state of a 32-robot fleet counts 496). The shipped and generated plans need a
-/// few hundred states; a walk that needs more than this is refused, and the budget bounds
-/// the time of a refusal to about a second.
-pub const MAX_CHECKS: usize = 2_000_000;
+/// Largest number of exact pair clearances of the collision walk (pairs whose bounding
+/// circles do not settle them). The shipped plans need a few thousand, plans of 100 robots
+/// a few hundred thousand; a walk that needs more is refused, and with [`MAX_STATES`] the
+/// budget bounds the time of a refusal to some seconds.
+pub const MAX_CHECKS: usize = 20_000_000;
+/// Largest number of states the collision walk visits (each costs a bounding-circle test
+/// per pair of robots). Plans of 100 robots need some ten thousand.
+pub const MAX_STATES: usize = 200_000;
 /// Tolerance on positions at the start and the end of the paths, m (the decoded paths are
 /// rebuilt from their segments and may differ from the planner's in the last bits).
 pub const POSITION_TOLERANCE: f64 = 1e-6;

@@ -150,10 +150,7 @@ fn a_walk_that_needs_too_many_checks_is_refused() {
     let s = schedule(&robots, &knots, 0.001, 0.5);
     let e = check(&s).unwrap_err();
     assert_eq!(e, CheckError::TooMuchWork { knot: 0 });
-    assert!(
-        e.to_string().contains("more than 2000000 pair checks"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("more than 200000 states"), "{e}");
     // With the margin 0.4 m below the clearance the strides are proven and long.
     let ok = check(&schedule(&robots, &knots, 0.001, 0.1)).unwrap();
     assert!(ok.checks < 10_000, "{ok:?}");
