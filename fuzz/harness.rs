@@ -100,7 +100,7 @@ pub fn wire_schedule(data: &[u8]) -> bool {
 
 fn decode_and_check(bytes: &[u8]) -> bool {
     thread_local! {
-        // About a megabyte: made once, not per input.
+        // About 25 MB: made once, not per input.
         static SCHEDULE: std::cell::RefCell<Box<Schedule>> =
             std::cell::RefCell::new(Schedule::boxed());
     }

@@ -5,8 +5,8 @@
 //! of every shipped scenario and of a generated 32-robot warehouse RUNS times (default 200)
 //! and prints the median and the largest time and the states checked; then the worst case
 //! the budget allows: 32 robots side by side for 1000 m, 1e-7 m beyond the margin with the
-//! finest step, so that no stride is proven and the walk runs into `MAX_CHECKS`, and the same
-//! with 2 robots.
+//! finest step, so that no stride is proven and the walk runs into its budget (`MAX_STATES`
+//! states), and the same with 2 robots.
 
 use std::path::PathBuf;
 use std::time::Instant;

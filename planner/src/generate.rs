@@ -8,10 +8,9 @@
 //! better than that the planner does is what the scenarios are for. The layouts keep this
 //! by construction up to 128 robots (the unit tests check it with each footprint's
 //! circumscribed circle, the margin and 0.1 m to spare, which covers the planner's
-//! inflation), and their paths stay well under 1000 m. (At 128 robots the two warehouses
-//! and the star are above the planner's memory estimate of 4 GB, which lays out a slot of
-//! the pairwise tables for every two blocks of every two paths; crossing-corridors needs
-//! under 1 GB.)
+//! inflation), and their paths stay well under 1000 m. (The pairwise tables are laid out
+//! only where paths come near, so the dense layouts of 100 robots plan in 0.6 to 1.4 GB;
+//! see BENCHMARKS.md.)
 //!
 //! - **warehouse**: `ceil(m / 2)` robots drive east along aisles 2.5 m apart and the others
 //!   north along cross aisles 2.5 m apart, so every east-bound robot crosses every

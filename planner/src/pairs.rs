@@ -10,8 +10,8 @@
 //!
 //! Tables are cut into blocks of [`BLOCK`] x [`BLOCK`] cells. A block whose two path chunks
 //! are so far apart that no state in it can collide or have a potential (the bounding
-//! circles of the chunks, grown by the footprints, are more than `max(d*, margin +
-//! inflation)` apart; `d_eij` is never shorter than the straight distance) is never stored:
+//! circles of the chunks' positions are more than `max(d*, radii + margin + inflation)`
+//! apart; `d_eij` is never shorter than the straight distance) is never stored:
 //! most pairs of a large fleet meet nowhere, and so cost nothing. Nor is its slot: each row
 //! of blocks (one chunk of robot `i`) lays out slots only from its first to its last near
 //! block, so a pair takes memory in proportion to where its paths come near, not to the
@@ -135,7 +135,7 @@ fn layout(ci: &[(Vec2, f64)], cj: &[(Vec2, f64)], reach: f64) -> (Vec<Row>, usiz
             Row {
                 lo,
                 hi,
-                start: count as u32,
+                start: u32::try_from(count).expect("fewer than 2^32 slots a pair"),
             }
         };
         count += (row.hi - row.lo) as usize;
@@ -743,19 +743,30 @@ mod tests {
                     .collect();
                 for a in (0..=t.last[i]).step_by(7) {
                     for b in (0..=t.last[j]).step_by(7) {
+                        // The truth at the poses, apart from the tables.
+                        let (pa, ka) = paths[i].pose_and_curvature(t.at(i, a));
+                        let (pb, kb) = paths[j].pose_and_curvature(t.at(j, b));
+                        let need = margin + inflation[i] + inflation[j];
+                        let collide = collides(&fps[i].place(&pa), &fps[j].place(&pb), need);
+                        let u = safety.potential(pair_distance(
+                            &EstimatedPath::at(&pa, ka),
+                            pa.position,
+                            &EstimatedPath::at(&pb, kb),
+                            pb.position,
+                        ));
                         if !near(a, b) {
                             skipped += 1;
-                            let s = [t.at(i, a), t.at(j, b)];
-                            let (pa, pb) = (paths[i].pose(s[0]), paths[j].pose(s[1]));
                             assert!(
-                                (pa.position - pb.position).norm()
-                                    > t.pairs[t.index[i * 5 + j]].reach,
-                                "a far cell ({i} {a}, {j} {b}) is within reach"
+                                !collide && u == 0.0,
+                                "a left-out cell ({i} {a}, {j} {b}) collides or has U = {u}"
                             );
-                            assert_eq!(t.pair_potential(i, j, a, b), Some(0.0));
                         }
                         for (k, &threshold) in thresholds.iter().enumerate() {
-                            let want = t.pair_potential(i, j, a, b).is_none_or(|u| u > threshold);
+                            // The cells hold d_eij as f32: skip states right at a threshold.
+                            if !collide && (u - threshold).abs() <= 1e-5 * (1.0 + u) {
+                                continue;
+                            }
+                            let want = collide || u > threshold;
                             assert_eq!(t.in_obstacle(i, j, a, b, threshold), want);
                             if want {
                                 obstacle += 1;

@@ -225,6 +225,7 @@ impl Space {
         }
         // Slack for rounding: a pair is skipped only when clearly out of reach.
         let reach = reach * (1.0 + 1e-9) + 1e-12;
+        const _: () = assert!(MAX_ROBOTS <= 256, "robot indices are sorted as u8");
         let mut order = [0u8; MAX_ROBOTS];
         for (k, o) in order[..m].iter_mut().enumerate() {
             *o = k as u8;

@@ -260,7 +260,7 @@ impl Knot {
     }
 }
 
-/// A decoded schedule in fixed-capacity storage (about a megabyte: keep it boxed). It is
+/// A decoded schedule in fixed-capacity storage (about 25 MB: keep it boxed). It is
 /// not `Clone`, since a clone passes over the stack: [`Schedule::copy_from`] and
 /// [`Schedule::boxed_copy`] copy in place.
 #[derive(Debug)]
@@ -324,7 +324,8 @@ impl Schedule {
             (&raw mut (*p).step).write(empty.3);
             alloc::boxed::Box::from_raw(p)
         };
-        debug_assert!(
+        // Cheap next to the allocation, and it guards the layout assumption.
+        assert!(
             b.names.is_empty()
                 && b.max_speeds.is_empty()
                 && b.max_accels.is_empty()

@@ -56,9 +56,11 @@ pub use knots::limit_of;
 use crate::wire::{Schedule, MAX_NAME};
 
 /// Largest number of exact pair clearances of the collision walk (pairs whose bounding
-/// circles do not settle them). The shipped plans need a few thousand, plans of 100 robots
-/// a few hundred thousand; a walk that needs more is refused, and with [`MAX_STATES`] the
-/// budget bounds the time of a refusal to some seconds.
+/// circles do not settle them). The 100-robot plans measured pass well within it (their
+/// whole check takes 0.6 to 1.2 s); a walk that needs more is refused. With
+/// [`MAX_STATES`] the budget bounds the time of any check, but loosely: an exact clearance
+/// of two 32-gons costs some microseconds, so a crafted schedule just under both limits
+/// could take minutes (a budget in units of vertex work would be tighter).
 pub const MAX_CHECKS: usize = 20_000_000;
 /// Largest number of states the collision walk visits (each costs a bounding-circle test
 /// per pair of robots). Plans of 100 robots need some ten thousand.
