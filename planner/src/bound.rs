@@ -243,7 +243,7 @@ mod tests {
         assert_eq!((b.by, b.pairs, b.skipped), (Some((0, 1)), 1, 0));
         assert!((b.total - (b.makespan + 10.0)).abs() < 1e-9, "{b:?}");
         // And the plan by passing orders lies above it.
-        let (plans, _) = orders::plan(
+        let (plans, _, _) = orders::plan(
             &space,
             space.safety.u_max,
             orders::Shape::Staircase,

@@ -67,6 +67,15 @@ impl Budget {
         self.limit.is_some()
     }
 
+    /// True when less than `time` of the budget is left (never without a limit): a stage
+    /// that takes about `time` would overrun it.
+    pub fn short_of(&self, time: Duration) -> bool {
+        match (self.start, self.limit) {
+            (Some(s), Some(l)) => s.elapsed() + time > l,
+            _ => false,
+        }
+    }
+
     /// True once the whole budget is spent.
     pub fn over(&self) -> bool {
         self.spent(1.0)

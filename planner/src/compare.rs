@@ -103,7 +103,7 @@ pub fn compare(sc: &Scenario, methods: &[&str]) -> Comparison {
     let by_orders = |shape: Shape, settings: Settings| {
         orders::plan(&space, u_max, shape, &settings, &unlimited)
             .ok()
-            .map(|(mut plans, _)| plans.swap_remove(0))
+            .map(|(mut plans, _, _)| plans.swap_remove(0))
     };
     let mut results = Vec::new();
     for &name in METHODS.iter().filter(|m| methods.contains(m)) {

@@ -49,6 +49,7 @@ pub mod meter;
 pub mod need;
 pub mod orders;
 pub mod outputs;
+pub mod pace;
 pub mod pairs;
 pub mod ramp;
 pub mod roadmap;
@@ -467,6 +468,66 @@ fn timed_solution(space: &Space, limits: &ramp::Limits, plan: Plan, expanded: us
     }
 }
 
+/// A profile of [`pace`] for `plan` (the orders' plan at top speed) as a solution: its
+/// makespan and clearance, and the motion and safety costs of the path it follows.
+fn paced_solution(space: &Space, plan: Plan, profile: ramp::Profile, expanded: usize) -> Solution {
+    let followed = followed_path(space, &profile);
+    let metrics = Metrics {
+        makespan: profile.makespan(),
+        jump_makespan: plan.makespan(),
+        min_clearance: ramp::min_clearance(space, &profile),
+        ..schedule::evaluate_costs(space, &followed)
+    };
+    Solution {
+        mu: 0.0,
+        plan,
+        profile,
+        metrics,
+        search_time: Duration::ZERO,
+        expanded,
+    }
+}
+
+/// The coordination path `p` follows, as a polyline through points where the fastest
+/// robot has moved at most the planner's step (its chords then stray from the curve by
+/// a fraction of a millimetre).
+fn followed_path(space: &Space, p: &ramp::Profile) -> Plan {
+    let mut times = Vec::new();
+    let mut states = Vec::new();
+    let mut s = vec![0.0; p.dim];
+    for k in 0..p.len() {
+        let Some(&next) = p.times.get(k + 1) else {
+            times.push(p.times[k]);
+            states.extend_from_slice(p.knot(k));
+            break;
+        };
+        let dt = next - p.times[k];
+        let fastest = (0..p.dim)
+            .map(|i| {
+                let v = p.velocity(k)[i];
+                v.abs().max((v + p.acceleration(k, i) * dt).abs())
+            })
+            .fold(0.0, f64::max);
+        let n = ((fastest * dt) / space.step).ceil().max(1.0) as usize;
+        for j in 0..n {
+            let t = p.times[k] + dt * j as f64 / n as f64;
+            p.state_at(t, &mut s);
+            times.push(t);
+            states.extend_from_slice(&s);
+        }
+    }
+    Plan {
+        dim: p.dim,
+        times,
+        states,
+    }
+}
+
+/// Fleets of more robots than this that [`pace`] times robot by robot are not also
+/// ramped as one ([`ramp`]): at 100 robots a ramp takes about 15 s and comes out 90 to
+/// 340% slower.
+pub const RAMP_ROBOTS: usize = 32;
+
 /// The potential thresholds [`plan_orders`] tries, as fractions of `u_max`: the planner's
 /// own obstacle and obstacles grown to lower potentials, down to keeping out of every
 /// potential.
@@ -475,8 +536,11 @@ pub const SAFETY_LADDER: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.03, 0.0];
 /// Plans a checked scenario by passing orders ([`orders`]), minimising `objective` over
 /// the orders. The search runs on the planner's obstacle and, when `mu > 0` or the robots
 /// have acceleration limits, on obstacles grown to the lower potentials of
-/// [`SAFETY_LADDER`]; each result's paths (every shape of [`orders::CRAWL`] within limits,
-/// the first without), as found and shortcut, are re-timed within the limits. The
+/// [`SAFETY_LADDER`] (a threshold is started only while the last one's time is left of
+/// the budget); each result is timed robot by robot within each one's limits ([`pace`])
+/// and, for fleets of at most [`RAMP_ROBOTS`] or where pacing does not settle, its paths
+/// (every shape of [`orders::CRAWL`] within limits, the first without), as found and
+/// shortcut, are re-timed within the limits with the fleet as one ([`ramp`]). The
 /// time-only plan is the candidate with the least makespan, the time + safety plan the one
 /// with the least `makespan + mu * safety cost`. The report is the planner's obstacle's.
 /// The returned roadmap is empty.
@@ -494,17 +558,22 @@ pub fn plan_orders(
     let names = |r: &[usize]| r.iter().map(|&i| sc.robots[i].name.clone()).collect();
     let t0 = Instant::now();
     let mut pool: Vec<Solution> = Vec::new();
+    // Whether each of the pool was paced robot by robot.
+    let mut paced: Vec<bool> = Vec::new();
     let mut report: Option<orders::Report> = None;
     let ladder = if p.mu > 0.0 || !limits.is_none() {
         &SAFETY_LADDER[..]
     } else {
         &SAFETY_LADDER[..1]
     };
+    // How long the last threshold took: the next one starts only if that much is left.
+    let mut last = Duration::ZERO;
     for (k, share) in ladder.iter().enumerate() {
-        if k > 0 && budget.over() {
+        if k > 0 && (budget.over() || budget.short_of(last)) {
             budget.note("fewer potential thresholds were tried");
             break;
         }
+        let started = Instant::now();
         let threshold = share * u_max;
         // The grown obstacles get a tenth of the perturbation rounds.
         let settings = orders::Settings {
@@ -522,7 +591,7 @@ pub fn plan_orders(
             &settings,
             budget,
         );
-        let (plans, rep) = match found {
+        let (plans, rep, waits) = match found {
             Ok(found) => found,
             // The planner's own obstacle decides whether there is a plan at all.
             Err(d) if k == 0 => {
@@ -539,34 +608,68 @@ pub fn plan_orders(
             rep.how,
             rep.arrivals.iter().copied().fold(0.0, f64::max)
         ));
-        // One shape without limits, or once the time is up (re-timing a large plan within
-        // the limits takes a while).
-        let shapes = if limits.is_none() || budget.over() {
+        let evaluated = rep.evaluated;
+        // Each robot within its own limits: the waits of the orders are all they keep.
+        let mut each = false;
+        if !limits.is_none() {
+            match waits
+                .as_ref()
+                .and_then(|w| pace::pace(w, &limits, paracord_shared::wire::MAX_KNOTS))
+            {
+                Some(profile) => {
+                    let at_top = plans.last().expect("a plan per shape").clone();
+                    let sol = paced_solution(&space, at_top, profile, evaluated);
+                    progress(&format!(
+                        "  each robot within its own limits: last arrival {:.3} s",
+                        sol.metrics.makespan,
+                    ));
+                    pool.push(sol);
+                    paced.push(true);
+                    each = true;
+                }
+                None => progress("  each robot within its own limits: not settled"),
+            }
+        }
+        // The fleet ramped as one along each shape: one shape without limits or once the
+        // time is up, none for a large fleet paced robot by robot (its ramps take long and
+        // lose far more).
+        let shapes = if each && space.dim() > RAMP_ROBOTS {
+            0
+        } else if limits.is_none() || budget.over() {
             1
         } else {
             plans.len()
         };
-        let evaluated = rep.evaluated;
         let timed: Vec<Solution> = plans
             .into_par_iter()
             .take(shapes)
             .map(|plan| timed_solution(&space, &limits, plan, evaluated))
             .collect();
+        paced.extend(timed.iter().map(|_| false));
         pool.extend(timed);
         report.get_or_insert(rep);
+        last = started.elapsed();
     }
     let report = report.expect("the planner's obstacle was searched");
-    let pick = |cost: &dyn Fn(&Solution) -> f64| -> Solution {
-        let mut best = &pool[0];
-        for s in &pool[1..] {
-            if cost(s) < cost(best) {
-                best = s;
+    let pick = |cost: &dyn Fn(&Solution) -> f64| -> (Solution, bool) {
+        let mut best = 0;
+        for k in 1..pool.len() {
+            if cost(&pool[k]) < cost(&pool[best]) {
+                best = k;
             }
         }
-        best.clone()
+        (pool[best].clone(), paced[best])
     };
-    // The two picks shortcut (for time alone, and for time + safety), kept when better.
-    let improve = |sol: Solution, mu: f64| -> Solution {
+    // The two picks shortcut (for time alone, and for time + safety), kept when better;
+    // not a large fleet's paced pick (the shortcut plan would ramp as one).
+    let improve = |(sol, each): (Solution, bool), mu: f64| -> Solution {
+        if each && space.dim() > RAMP_ROBOTS {
+            return Solution {
+                mu,
+                search_time: t0.elapsed(),
+                ..sol
+            };
+        }
         if budget.over() {
             budget.note(format!("the plan for mu = {mu} was not shortcut"));
             return Solution {

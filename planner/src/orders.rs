@@ -715,6 +715,21 @@ impl Problem {
         path
     }
 
+    /// The waits of `found`'s orders and what else [`crate::pace`] needs to time each
+    /// robot within its own limits, or `None` if a side is impossible.
+    pub fn waits(&self, found: &Found) -> Option<crate::pace::Waits> {
+        let mut waits = Vec::with_capacity(self.constraints);
+        for (c, &s) in self.conflicts.iter().zip(&found.sides) {
+            waits.extend_from_slice(c.sides[s as usize].as_deref()?);
+        }
+        Some(crate::pace::Waits {
+            positions: self.positions.clone(),
+            waits,
+            speeds: self.speeds.clone(),
+            least: found.times.at.clone(),
+        })
+    }
+
     /// The robot and grid index of node `n`.
     pub fn node(&self, n: usize) -> (usize, usize) {
         let (r, k) = self.owner[n];
@@ -1128,20 +1143,21 @@ pub const CRAWL: [f64; 3] = [0.5, 0.0, 1.0];
 
 /// Plans `space` (with tables) by passing orders: one timed coordination path per shape of
 /// [`CRAWL`] (the same passing times; within acceleration limits they ramp differently),
-/// and a report, or the robots of a deadlock.
+/// a report, and the orders' waits (for [`crate::pace`]); or the robots of a deadlock.
 pub fn plan(
     space: &Space,
     threshold: f64,
     shape: Shape,
     settings: &Settings,
     budget: &Budget,
-) -> Result<(Vec<Plan>, Report), Deadlock> {
+) -> Result<(Vec<Plan>, Report, Option<crate::pace::Waits>), Deadlock> {
     let t0 = Instant::now();
     let problem = Problem::new(space, threshold, shape);
     let build_time = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let found = search(&problem, settings, budget)?;
     let search_time = t1.elapsed().as_secs_f64();
+    let waits = problem.waits(&found);
     let plans = CRAWL
         .iter()
         .map(|&crawl| {
@@ -1161,6 +1177,7 @@ pub fn plan(
             search_time,
             arrivals: found.times.arrivals,
         },
+        waits,
     ))
 }
 
@@ -1201,7 +1218,7 @@ mod tests {
         let problem = Problem::new(&space, COLLISIONS, Shape::Staircase);
         assert_eq!(problem.conflicts.len(), 1);
         let settings = Settings::planner(Objective::Makespan, 1);
-        let (plans, report) = plan(
+        let (plans, report, _) = plan(
             &space,
             COLLISIONS,
             Shape::Staircase,

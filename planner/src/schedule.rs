@@ -118,6 +118,16 @@ fn unknown() -> f64 {
 
 /// Evaluates a plan at the planner's check points, and its clearance ten times finer.
 pub fn evaluate(space: &Space, plan: &Plan) -> Metrics {
+    evaluate_with(space, plan, true)
+}
+
+/// [`evaluate`] without the clearance (left infinite): the costs and the largest potential
+/// alone.
+pub fn evaluate_costs(space: &Space, plan: &Plan) -> Metrics {
+    evaluate_with(space, plan, false)
+}
+
+fn evaluate_with(space: &Space, plan: &Plan, clearance: bool) -> Metrics {
     let mut m = Metrics {
         makespan: plan.makespan(),
         jump_makespan: plan.makespan(),
@@ -139,6 +149,9 @@ pub fn evaluate(space: &Space, plan: &Plan) -> Metrics {
         m.motion_cost += c.motion;
         m.safety_cost += c.safety_forward;
         m.max_potential = m.max_potential.max(c.max_potential);
+        if !clearance {
+            continue;
+        }
         let n = space.pieces(a, b, fine);
         for j in 0..=n {
             let f = j as f64 / n as f64;

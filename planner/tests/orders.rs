@@ -8,8 +8,11 @@ use std::path::Path;
 use paracord_planner::budget::Budget;
 use paracord_planner::compare::{compare, METHODS};
 use paracord_planner::generate::{scenario, Layout};
-use paracord_planner::orders::Objective;
+use paracord_planner::orders::{self, Objective, Settings, Shape};
+use paracord_planner::pace::pace;
+use paracord_planner::ramp::alone;
 use paracord_planner::scenario::Scenario;
+use paracord_planner::space::Space;
 use paracord_planner::verify::{verify, verify_profile};
 
 fn generated(layout: Layout, m: usize, seed: u64) -> Scenario {
@@ -88,4 +91,90 @@ fn plans_by_passing_orders_verify_and_repeat() {
             assert!(a.time_safety.metrics.safety_cost <= a.time_only.metrics.safety_cost + 1e-9);
         }
     }
+}
+
+/// Each robot timed within its own limits ([`pace`]) on fresh seeds of the hard layouts,
+/// on the planner's obstacle and a grown one: the profile passes the independent check
+/// (exact footprints keep the margin, every limit kept, speeds continuous, some robot at a
+/// limit on every piece), no robot arrives before its least time at top speed or its
+/// trapezoid alone, and the drives reach both ways of keeping a wait (a robot at rest on
+/// its path, a robot that brakes and speeds up again without stopping).
+#[test]
+fn robots_paced_each_within_its_own_limits_keep_the_margin_and_the_limits() {
+    let (mut rests, mut dips, mut checked, mut coarser) = (0, 0, 0, 0);
+    for (layout, m, seed) in [
+        (Layout::Star, 6, 101),
+        (Layout::CrossingCorridors, 8, 103),
+        (Layout::DenseWarehouse, 8, 107),
+        (Layout::Star, 9, 109),
+        (Layout::CrossingCorridors, 5, 113),
+    ] {
+        let sc = generated(layout, m, seed);
+        let space = Space::new(&sc).with_tables();
+        let limits = sc.accel_limits();
+        for share in [1.0, 0.25] {
+            let settings = Settings::planner(Objective::Makespan, seed);
+            let threshold = share * sc.params.safety.u_max;
+            let (_, report, waits) = orders::plan(
+                &space,
+                threshold,
+                Shape::Staircase,
+                &settings,
+                &Budget::unlimited(),
+            )
+            .unwrap();
+            let waits = waits.expect("every side possible");
+            let p = pace(&waits, &limits, usize::MAX)
+                .unwrap_or_else(|| panic!("{layout:?}-{m} {seed}: the drives do not settle"));
+            verify_profile(&space, &p, &limits)
+                .unwrap_or_else(|e| panic!("{layout:?}-{m} {seed} at {share} u_max: {e}"));
+            // With fewer knots allowed, bounds held as one: still checked, and no longer.
+            if let Some(fewer) = pace(&waits, &limits, p.len() * 2 / 3) {
+                assert!(fewer.len() <= p.len() * 2 / 3);
+                verify_profile(&space, &fewer, &limits)
+                    .unwrap_or_else(|e| panic!("{layout:?}-{m} {seed}, fewer knots: {e}"));
+                coarser += 1;
+            }
+            for i in 0..m {
+                let length = space.lengths[i];
+                let arrival = (0..p.len())
+                    .find(|&k| p.knot(k)[i] >= length - 1e-9)
+                    .map(|k| p.times[k])
+                    .expect("arrives");
+                let trapezoid = alone(
+                    length,
+                    space.max_speeds[i],
+                    limits.accel[i],
+                    limits.decel[i],
+                );
+                assert!(
+                    arrival >= report.arrivals[i] - 1e-6 && arrival >= trapezoid - 1e-6,
+                    "{layout:?}-{m} {seed}: robot {i} at {arrival} s, before {} or {trapezoid}",
+                    report.arrivals[i]
+                );
+                // A piece at rest between the start and the goal; a start left late.
+                rests += (0..p.len() - 1)
+                    .filter(|&k| {
+                        let s = p.knot(k)[i];
+                        p.velocity(k)[i] == 0.0
+                            && p.acceleration(k, i) == 0.0
+                            && s > 0.0
+                            && s < length - 1e-6
+                    })
+                    .count();
+                // Braking, then speeding up again without a rest: a bound passed while
+                // moving.
+                dips += (0..p.len() - 2)
+                    .filter(|&k| p.acceleration(k, i) < 0.0 && p.acceleration(k + 1, i) > 0.0)
+                    .count();
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 10);
+    assert!(coarser >= 3, "{coarser} profiles with fewer knots");
+    assert!(
+        rests >= 3 && dips >= 3,
+        "{rests} rests on the way, {dips} bounds passed moving"
+    );
 }

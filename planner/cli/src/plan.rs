@@ -140,18 +140,18 @@ fn row(label: &str, s: &Solution, roadmap_ms: f64, involved_safety: bool) -> Vec
         format!("{:.4}", m.max_potential),
         format!("{:.4}", m.min_clearance),
         format!("{:.1}", roadmap_ms + s.search_time.as_secs_f64() * 1e3),
-        s.plan.len().to_string(),
+        s.profile.len().to_string(),
     ]
 }
 
-fn print_table(sc: &Scenario, o: &Planned) {
+fn print_table(sc: &Scenario, o: &Planned, method: Method) {
     let ms = o.roadmap_time.as_secs_f64() * 1e3;
     if o.roadmap.is_empty() {
-        println!(
-            "scenario {}: {} robots; exact lattice reference (method grid)",
-            sc.name,
-            sc.robots.len()
-        );
+        let how = match method {
+            Method::Orders => "passing orders (method orders)",
+            _ => "lattice reference, an upper bound of the optimum (method grid)",
+        };
+        println!("scenario {}: {} robots; {how}", sc.name, sc.robots.len());
     } else {
         let p = &sc.params;
         println!(
@@ -289,7 +289,7 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
         }
     };
     spinner.finish_and_clear();
-    print_table(&sc, &outcome);
+    print_table(&sc, &outcome, args.method);
     if !outcome.cut_short.is_empty() {
         let line = format!(
             "cut short by --time-limit: {}; these are the best plans found in time",
@@ -308,6 +308,19 @@ pub(crate) fn run(args: PlanArgs) -> Outcome {
         },
     )?;
     print_ramped(&sc, &outcome);
+    for (label, sol) in [
+        ("time-only", &outcome.time_only),
+        ("time+safety", &outcome.time_safety),
+    ] {
+        let knots = sol.profile.len();
+        if knots > paracord_shared::wire::MAX_KNOTS {
+            eprintln!(
+                "warning: the {label} schedule has {knots} knots; the executor takes at most {} \
+                 (paracord publish will refuse it): split the fleet or the paths",
+                paracord_shared::wire::MAX_KNOTS
+            );
+        }
+    }
     progress(&format!(
         "wrote {}/schedule.json, schedule-time-only.json, trajectory.csv, trajectory-time-only.csv{}",
         args.out.display(),

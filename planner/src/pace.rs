@@ -1,0 +1,567 @@
+//! Each robot timed within its own acceleration limits, for a plan by passing orders.
+//!
+//! [`crate::ramp`] gives the whole fleet one speed factor along the coordination path, so
+//! every robot that sets off after a wait slows all the others through its blend. A plan by
+//! passing orders needs far less. By the safety argument of [`crate::orders`], *any*
+//! motions in which every robot moves forward and passes each of its nodes no earlier than
+//! the nodes it waits for keep every conflict on its side: with `T_r(p)` the first time
+//! robot `r` reaches position `p` (at its start: the time it leaves), the waits are
+//! `T_w >= T_o`. So each robot is timed on its own:
+//!
+//! - **Latest braking.** A robot speeds up at its acceleration limit to its top speed and
+//!   cruises as long as braking at its deceleration limit from there would still keep
+//!   every bound ahead (reach the node no earlier than its bound, or stop short of it) and
+//!   stop by its goal; else it brakes. Braking from a state that keeps the bounds keeps
+//!   them (it is the slowest way on), so a robot never passes a node early: it passes it
+//!   just at its bound when the bound binds while it moves, or comes to rest just short of
+//!   it and leaves when the bound has passed. The switching instants are bisected to
+//!   [`INSTANT`], always on the side that keeps the bounds.
+//! - **The bounds are the times of the nodes waited for**, which depend on the others'
+//!   drives. Starting from the least passing times at top speed (which bound every timing
+//!   within limits from below), a robot is driven again whenever a node it waits for moves,
+//!   until nothing moves. If that does not settle within [`MAX_DRIVES`] drives per robot,
+//!   [`pace`] gives up (and the fleet-wide ramp remains).
+//!   (They settle after 1.1 to 4 drives per robot on the shipped and generated scenarios.)
+//! - **Checked**: every wait is re-read on the final drives (`T_w >= T_o`, to a nanosecond)
+//!   before the drives are merged into one [`Profile`], with a knot wherever some robot's
+//!   acceleration changes.
+//! - **Knots.** A robot that follows another through a staircase of bounds brakes and
+//!   speeds up again at every step, two pieces each: 100 robots in crossing corridors give
+//!   20,000 knots, more than a schedule holds. Then the bounds within a window are held as
+//!   one (see [`WINDOWS`]), which costs time and can deadlock (a robot then waits for a
+//!   node that another reaches only after it): the drives do not settle, and the next
+//!   window is tried.
+//!
+//! Every robot is at all times at rest, at its top speed, or speeding up or braking at its
+//! limit; a robot waits only for a node another reaches while it moves, so some robot is at
+//! a limit on every piece. The policy is not optimal: arriving at a node just at its bound
+//! with the most speed can mean braking earlier, and a waiting robot leaves from rest.
+//!
+//! Robots without limits keep their plan's jumps: a fleet with one is not paced.
+
+use std::collections::VecDeque;
+
+use crate::ramp::{Limits, Profile};
+
+/// Switching instants are found to this many seconds, on the side that keeps the bounds.
+pub const INSTANT: f64 = 1e-9;
+
+/// A robot at rest this close short of a node whose bound has not passed waits for it, m.
+const SHORT: f64 = 1e-6;
+
+/// Drives per robot, at most, before the bounds must have settled.
+pub const MAX_DRIVES: usize = 20;
+
+/// Knot times closer than this are one knot, s.
+const MERGE: f64 = 1e-12;
+
+/// A plan by passing orders, as [`pace`] reads it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Waits {
+    /// Per robot, the positions of its nodes on its path, ascending from its start (0) to
+    /// its goal (its length), m. Nodes are numbered robot by robot, in this order.
+    pub positions: Vec<Vec<f64>>,
+    /// The waits `(w, o)`: node `w` may not be passed before node `o`.
+    pub waits: Vec<(u32, u32)>,
+    /// Top speeds, m/s.
+    pub speeds: Vec<f64>,
+    /// The least passing time of every node at top speed, s (where the bounds start).
+    pub least: Vec<f64>,
+}
+
+/// A piece of one robot's drive: from `(t0, s0, v0)` at constant acceleration `acc` for
+/// `dur`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Piece {
+    t0: f64,
+    s0: f64,
+    v0: f64,
+    acc: f64,
+    dur: f64,
+}
+
+impl Piece {
+    /// Position and velocity `tau` into the piece.
+    fn at(&self, tau: f64) -> (f64, f64) {
+        (
+            self.s0 + self.v0 * tau + 0.5 * self.acc * tau * tau,
+            self.v0 + self.acc * tau,
+        )
+    }
+
+    fn end_time(&self) -> f64 {
+        self.t0 + self.dur
+    }
+}
+
+/// Time from `s0` at speed `v0` and constant acceleration `acc` until position `p`
+/// (`p > s0`), or infinity if it never gets there.
+fn time_to(s0: f64, v0: f64, acc: f64, p: f64) -> f64 {
+    let d = p - s0;
+    let disc = v0 * v0 + 2.0 * acc * d;
+    if disc < 0.0 || (v0 <= 0.0 && acc <= 0.0) {
+        return f64::INFINITY;
+    }
+    // The stable root of s0 + v0 tau + acc tau^2 / 2 = p.
+    2.0 * d / (v0 + disc.sqrt())
+}
+
+/// One robot and its limits.
+#[derive(Clone, Copy, Debug)]
+struct Robot {
+    vmax: f64,
+    accel: f64,
+    decel: f64,
+    length: f64,
+}
+
+impl Robot {
+    /// Where braking from `(s, v)` comes to rest.
+    fn stop(&self, s: f64, v: f64) -> f64 {
+        s + v * v / (2.0 * self.decel)
+    }
+
+    /// Whether braking from `(t, s, v)` keeps every bound `(p, not before)` ahead and stops
+    /// by the goal.
+    fn keeps(&self, t: f64, s: f64, v: f64, bounds: &[(f64, f64)]) -> bool {
+        let stop = self.stop(s, v);
+        if stop > self.length {
+            return false;
+        }
+        let from = bounds.partition_point(|b| b.0 <= s);
+        for &(p, l) in &bounds[from..] {
+            if p > stop {
+                break;
+            }
+            if l > t && t + time_to(s, v, -self.decel, p) < l {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The latest-braking drive from rest at the start, leaving at `depart`, passing no
+    /// node `(p, l)` of `bounds` (ascending, `p > 0`) before `l`, to rest at the goal; or
+    /// `None` if it does not get there in a bounded number of pieces.
+    fn drive(&self, depart: f64, bounds: &[(f64, f64)]) -> Option<Vec<Piece>> {
+        let mut out = Vec::new();
+        let (mut t, mut s, mut v) = (0.0, 0.0, 0.0);
+        if self.length <= 0.0 {
+            return Some(out);
+        }
+        if depart > 0.0 {
+            out.push(Piece {
+                t0: 0.0,
+                s0: 0.0,
+                v0: 0.0,
+                acc: 0.0,
+                dur: depart,
+            });
+            t = depart;
+        }
+        for _ in 0..16 * (bounds.len() + 4) {
+            if v <= 0.0 {
+                if s >= self.length - SHORT {
+                    return Some(out);
+                }
+                // At rest just short of a node whose bound has not passed: wait for it.
+                let from = bounds.partition_point(|b| b.0 <= s);
+                let hold = bounds[from..]
+                    .iter()
+                    .take_while(|b| b.0 <= s + SHORT)
+                    .map(|b| b.1)
+                    .fold(t, f64::max);
+                if hold > t {
+                    out.push(Piece {
+                        t0: t,
+                        s0: s,
+                        v0: 0.0,
+                        acc: 0.0,
+                        dur: hold - t,
+                    });
+                    t = hold;
+                }
+            }
+            // Speed up, or cruise, for as long as braking afterwards keeps the bounds.
+            let (acc, end) = if v < self.vmax {
+                (self.accel, (self.vmax - v) / self.accel)
+            } else {
+                (0.0, (self.length - s) / v)
+            };
+            let after = |tau: f64| {
+                let (s1, v1) = Piece {
+                    t0: t,
+                    s0: s,
+                    v0: v,
+                    acc,
+                    dur: tau,
+                }
+                .at(tau);
+                (t + tau, s1, v1.min(self.vmax))
+            };
+            // The bounds passed on the way must have passed too.
+            let fits = |tau: f64| {
+                let (t1, s1, v1) = after(tau);
+                let from = bounds.partition_point(|b| b.0 <= s);
+                let early = bounds[from..]
+                    .iter()
+                    .take_while(|b| b.0 <= s1)
+                    .any(|&(p, l)| l > t && t + time_to(s, v, acc, p) < l);
+                !early && self.keeps(t1, s1, v1, bounds)
+            };
+            let whole = fits(end);
+            let tau = if whole {
+                end
+            } else {
+                let (mut lo, mut hi) = (0.0, end);
+                while hi - lo > INSTANT {
+                    let mid = 0.5 * (lo + hi);
+                    if fits(mid) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                lo
+            };
+            if tau > 0.0 {
+                out.push(Piece {
+                    t0: t,
+                    s0: s,
+                    v0: v,
+                    acc,
+                    dur: tau,
+                });
+                (t, s, v) = after(tau);
+                if whole && acc > 0.0 {
+                    v = self.vmax;
+                }
+            }
+            if whole {
+                continue;
+            }
+            // Brake: to rest, or to the first node ahead whose bound has not passed (and
+            // look again there).
+            let stop = self.stop(s, v);
+            let from = bounds.partition_point(|b| b.0 <= s);
+            let land = bounds[from..]
+                .iter()
+                .take_while(|b| b.0 < stop)
+                .find(|b| b.1 > t)
+                .map(|b| b.0);
+            let piece = |dur: f64| Piece {
+                t0: t,
+                s0: s,
+                v0: v,
+                acc: -self.decel,
+                dur,
+            };
+            match land {
+                Some(p) => {
+                    let dur = time_to(s, v, -self.decel, p);
+                    if dur > 0.0 && dur.is_finite() {
+                        out.push(piece(dur));
+                        v = piece(dur).at(dur).1.max(0.0);
+                        t += dur;
+                    }
+                    s = p;
+                }
+                None if stop >= self.length - SHORT
+                    && v > 0.0
+                    && !bounds[from..].iter().any(|b| b.0 >= stop && b.1 > t) =>
+                {
+                    // The last stop lands on the goal exactly (a hair softer than the
+                    // limit: the stop was kept within the goal).
+                    let dur = 2.0 * (self.length - s) / v;
+                    out.push(Piece {
+                        acc: -v / dur,
+                        ..piece(dur)
+                    });
+                    (t, s, v) = (t + dur, self.length, 0.0);
+                }
+                None => {
+                    let dur = v / self.decel;
+                    if dur > 0.0 {
+                        out.push(piece(dur));
+                    }
+                    (t, s, v) = (t + dur, stop, 0.0);
+                }
+            }
+        }
+        None
+    }
+}
+
+/// When a drive first reaches `p` (its start: when it leaves; a drive without pieces never
+/// leaves), s.
+fn first_reach(drive: &[Piece], p: f64) -> f64 {
+    if p <= 0.0 {
+        return drive
+            .iter()
+            .find(|q| q.v0 > 0.0 || q.acc > 0.0)
+            .map_or(0.0, |q| q.t0);
+    }
+    for q in drive {
+        let (s1, _) = q.at(q.dur);
+        if s1 >= p {
+            return q.t0 + time_to(q.s0, q.v0, q.acc, p).clamp(0.0, q.dur);
+        }
+    }
+    drive.last().map_or(0.0, Piece::end_time)
+}
+
+/// Windows of [`pace`]'s tries, m: each robot's bounds closer than this to the first of
+/// their group are held as one, at the group's first node and its latest bound (stricter:
+/// a robot reaches the group's nodes after its first). A robot that follows another
+/// through a staircase of bounds brakes and speeds up again at every one; held as one,
+/// the profile has fewer pieces and the robots wait a little longer.
+pub const WINDOWS: [f64; 7] = [0.0, 0.05, 0.2, 0.5, 1.0, 2.0, 5.0];
+
+/// Each robot of `w` timed within its own limits (see the module docs) with at most
+/// `max_knots` knots (the bounds held as one within the first of [`WINDOWS`] that fits),
+/// or `None` when a robot has no limits, a drive does not reach its goal, the bounds do
+/// not settle, a wait is not kept, or no window fits.
+pub fn pace(w: &Waits, limits: &Limits, max_knots: usize) -> Option<Profile> {
+    WINDOWS
+        .iter()
+        .find_map(|&window| pace_within(w, limits, window).filter(|p| p.len() <= max_knots))
+}
+
+/// [`pace`] with bounds closer than `window` held as one.
+fn pace_within(w: &Waits, limits: &Limits, window: f64) -> Option<Profile> {
+    let m = w.positions.len();
+    let limited = (0..m).all(|i| {
+        let (a, d) = (limits.accel[i], limits.decel[i]);
+        a.is_finite() && d.is_finite() && a > 0.0 && d > 0.0
+    });
+    if m == 0 || !limited {
+        return None;
+    }
+    let robots: Vec<Robot> = (0..m)
+        .map(|i| Robot {
+            vmax: w.speeds[i],
+            accel: limits.accel[i],
+            decel: limits.decel[i],
+            length: *w.positions[i].last().unwrap_or(&0.0),
+        })
+        .collect();
+    let mut offset = Vec::with_capacity(m + 1);
+    offset.push(0);
+    for p in &w.positions {
+        offset.push(offset.last().copied().unwrap_or(0) + p.len());
+    }
+    let nodes = offset[m];
+    let owner: Vec<usize> = (0..m)
+        .flat_map(|r| std::iter::repeat_n(r, w.positions[r].len()))
+        .collect();
+    if w.least.len() != nodes || w.waits.iter().any(|&(a, b)| a.max(b) as usize >= nodes) {
+        return None;
+    }
+    // Per node, the nodes it waits for; per node, the robots waiting for it.
+    let mut waits_for: Vec<Vec<u32>> = vec![Vec::new(); nodes];
+    let mut waited_by: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+    for &(wn, o) in &w.waits {
+        waits_for[wn as usize].push(o);
+        waited_by[o as usize].push(owner[wn as usize]);
+    }
+    for by in &mut waited_by {
+        by.sort_unstable();
+        by.dedup();
+    }
+    let mut at = w.least.clone();
+    let mut drives: Vec<Vec<Piece>> = vec![Vec::new(); m];
+    let mut queue: VecDeque<usize> = (0..m).collect();
+    let mut queued = vec![true; m];
+    let mut left = MAX_DRIVES * m;
+    let mut bounds: Vec<(f64, f64)> = Vec::new();
+    while let Some(r) = queue.pop_front() {
+        queued[r] = false;
+        left = left.checked_sub(1)?;
+        let bound = |n: usize, at: &[f64]| -> Option<f64> {
+            waits_for[n]
+                .iter()
+                .map(|&o| at[o as usize])
+                .reduce(f64::max)
+        };
+        let depart = bound(offset[r], &at).unwrap_or(0.0);
+        bounds.clear();
+        for (k, &p) in w.positions[r].iter().enumerate().skip(1) {
+            if let Some(l) = bound(offset[r] + k, &at) {
+                match bounds.last_mut() {
+                    Some((first, latest)) if p - *first < window => *latest = latest.max(l),
+                    _ => bounds.push((p, l)),
+                }
+            }
+        }
+        let drive = robots[r].drive(depart, &bounds)?;
+        for (k, &p) in w.positions[r].iter().enumerate() {
+            let n = offset[r] + k;
+            let t = first_reach(&drive, p);
+            if t != at[n] {
+                at[n] = t;
+                for &q in &waited_by[n] {
+                    if !queued[q] {
+                        queued[q] = true;
+                        queue.push_back(q);
+                    }
+                }
+            }
+        }
+        drives[r] = drive;
+    }
+    if w.waits
+        .iter()
+        .any(|&(wn, o)| at[wn as usize] < at[o as usize] - INSTANT)
+    {
+        return None;
+    }
+    Some(merge(&drives, &robots))
+}
+
+/// One profile of the robots' drives: a knot wherever a piece of some robot starts.
+fn merge(drives: &[Vec<Piece>], robots: &[Robot]) -> Profile {
+    let m = drives.len();
+    let mut times: Vec<f64> = drives
+        .iter()
+        .flat_map(|d| d.iter().flat_map(|q| [q.t0, q.end_time()]))
+        .chain([0.0])
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup_by(|b, a| *b - *a < MERGE);
+    let n = times.len().max(2);
+    if times.len() < 2 {
+        times.push(MERGE.max(1e-9));
+    }
+    let mut p = Profile {
+        dim: m,
+        times: times.clone(),
+        states: Vec::with_capacity(n * m),
+        velocities: Vec::with_capacity(n * m),
+        accelerations: Vec::with_capacity(n * m),
+    };
+    let mut next = vec![0usize; m];
+    for k in 0..n {
+        for r in 0..m {
+            let (s, v, a) = if k + 1 == n {
+                (robots[r].length, 0.0, 0.0)
+            } else {
+                // The piece holding the middle of this knot's interval.
+                let mid = 0.5 * (times[k] + times[k + 1]);
+                let d = &drives[r];
+                while next[r] < d.len() && d[next[r]].end_time() <= mid {
+                    next[r] += 1;
+                }
+                match d.get(next[r]) {
+                    Some(q) => {
+                        let (s, v) = q.at(times[k] - q.t0);
+                        (s, v.max(0.0), q.acc)
+                    }
+                    None => (robots[r].length, 0.0, 0.0),
+                }
+            };
+            p.states.push(s);
+            p.velocities.push(v);
+            p.accelerations.push(a);
+        }
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot(length: f64) -> Robot {
+        Robot {
+            vmax: 1.0,
+            accel: 0.5,
+            decel: 0.5,
+            length,
+        }
+    }
+
+    #[test]
+    fn a_robot_without_waits_drives_its_trapezoid() {
+        for length in [0.5, 2.0, 10.0] {
+            let d = robot(length).drive(0.0, &[]).expect("a drive");
+            let end = d.last().expect("pieces");
+            let t = crate::ramp::alone(length, 1.0, 0.5, 0.5);
+            assert!(
+                (end.end_time() - t).abs() < 1e-6,
+                "{length}: {end:?} vs {t}"
+            );
+            assert!((end.at(end.dur).0 - length).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_bound_that_binds_while_moving_is_passed_just_at_it() {
+        // Alone the robot would pass 6 m at 7 s (2 s up to speed, 1 m, then 5 s); held to
+        // 7.5 s it brakes late, for sqrt(2) s (half a second lost against cruising, at
+        // d / 4 tau^2), and passes just then at 1 - sqrt(2) / 2 m/s.
+        let r = robot(20.0);
+        let d = r.drive(0.0, &[(6.0, 7.5)]).expect("a drive");
+        let t = first_reach(&d, 6.0);
+        assert!((t - 7.5).abs() < 1e-6, "passes 6 m at {t}");
+        let v = d
+            .iter()
+            .find(|q| (q.end_time() - t).abs() < 1e-6)
+            .map(|q| q.at(q.dur).1)
+            .expect("a piece ends there");
+        assert!(
+            (v - (1.0 - 0.5f64.sqrt())).abs() < 1e-6,
+            "still moving: {v}"
+        );
+        // Never faster than its top speed, never reversing, accelerations within limits.
+        for q in &d {
+            let (_, v1) = q.at(q.dur);
+            assert!(q.v0 >= -1e-12 && v1 >= -1e-12 && q.v0 <= 1.0 + 1e-12 && v1 <= 1.0 + 1e-12);
+            assert!(q.acc.abs() <= 0.5 + 1e-12, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn a_robot_held_long_rests_short_of_the_node_and_leaves_at_its_bound() {
+        let r = robot(20.0);
+        let d = r.drive(0.0, &[(6.0, 30.0)]).expect("a drive");
+        let rest = d
+            .iter()
+            .find(|q| q.v0 == 0.0 && q.acc == 0.0 && q.t0 > 0.0)
+            .expect("a wait");
+        assert!(rest.s0 < 6.0 && rest.s0 > 6.0 - SHORT, "{rest:?}");
+        assert!((rest.end_time() - 30.0).abs() < 1e-9);
+        let t = first_reach(&d, 6.0);
+        assert!((30.0..30.01).contains(&t), "{t}");
+        // From there on, the robot alone from rest over the last 14 m.
+        let end = d.last().expect("pieces").end_time();
+        assert!((end - 30.0 - crate::ramp::alone(14.0, 1.0, 0.5, 0.5)).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_wait_at_the_start_delays_the_departure() {
+        let w = Waits {
+            positions: vec![vec![0.0, 3.0, 10.0], vec![0.0, 10.0]],
+            waits: vec![(3, 1)],
+            speeds: vec![1.0, 1.0],
+            least: vec![0.0, 3.0, 10.0, 3.0, 13.0],
+        };
+        let limits = Limits {
+            accel: vec![0.5; 2],
+            decel: vec![0.5; 2],
+        };
+        let p = pace(&w, &limits, 100).expect("a profile");
+        // Robot 0 reaches 3 m at 4 s (2 s and 1 m to speed, 2 m at speed), robot 1 leaves
+        // then.
+        let mut s = [0.0; 2];
+        p.state_at(3.999, &mut s);
+        assert_eq!(s[1], 0.0);
+        p.state_at(4.001, &mut s);
+        assert!(s[1] > 0.0);
+        let alone = crate::ramp::alone(10.0, 1.0, 0.5, 0.5);
+        assert!(
+            (p.makespan() - 4.0 - alone).abs() < 1e-6,
+            "{}",
+            p.makespan()
+        );
+    }
+}
