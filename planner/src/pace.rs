@@ -21,7 +21,8 @@
 //!   within limits from below), a robot is driven again whenever a node it waits for moves,
 //!   until nothing moves. If that does not settle within [`MAX_DRIVES`] drives per robot,
 //!   [`pace`] gives up (and the fleet-wide ramp remains).
-//!   (They settle after 1.1 to 4 drives per robot on the shipped and generated scenarios.)
+//!   (They settle after 1.1 to 4 drives per robot on the shipped and generated scenarios,
+//!   29 on star-100.)
 //! - **Checked**: every wait is re-read on the final drives (`T_w >= T_o`, to a nanosecond)
 //!   before the drives are merged into one [`Profile`], with a knot wherever some robot's
 //!   acceleration changes.
@@ -29,8 +30,8 @@
 //!   speeds up again at every step, two pieces each: 100 robots in crossing corridors give
 //!   20,000 knots, more than a schedule holds. Then the bounds within a window are held as
 //!   one (see [`WINDOWS`]), which costs time and can deadlock (a robot then waits for a
-//!   node that another reaches only after it): the drives do not settle, and the next
-//!   window is tried.
+//!   node that another reaches only after it): the drives do not settle, and wider
+//!   windows, which hold more, are not tried.
 //!
 //! Every robot is at all times at rest, at its top speed, or speeding up or braking at its
 //! limit; a robot waits only for a node another reaches while it moves, so some robot is at
@@ -50,7 +51,7 @@ pub const INSTANT: f64 = 1e-9;
 const SHORT: f64 = 1e-6;
 
 /// Drives per robot, at most, before the bounds must have settled.
-pub const MAX_DRIVES: usize = 20;
+pub const MAX_DRIVES: usize = 100;
 
 /// Knot times closer than this are one knot, s.
 const MERGE: f64 = 1e-12;
@@ -320,11 +321,17 @@ pub const WINDOWS: [f64; 7] = [0.0, 0.05, 0.2, 0.5, 1.0, 2.0, 5.0];
 /// Each robot of `w` timed within its own limits (see the module docs) with at most
 /// `max_knots` knots (the bounds held as one within the first of [`WINDOWS`] that fits),
 /// or `None` when a robot has no limits, a drive does not reach its goal, the bounds do
-/// not settle, a wait is not kept, or no window fits.
+/// not settle (in the first window too wide for the knots to be kept down), a wait is not
+/// kept, or no window fits.
 pub fn pace(w: &Waits, limits: &Limits, max_knots: usize) -> Option<Profile> {
-    WINDOWS
-        .iter()
-        .find_map(|&window| pace_within(w, limits, window).filter(|p| p.len() <= max_knots))
+    for window in WINDOWS {
+        // A window that does not settle is held as deadlocked: wider ones hold more.
+        let p = pace_within(w, limits, window)?;
+        if p.len() <= max_knots {
+            return Some(p);
+        }
+    }
+    None
 }
 
 /// [`pace`] with bounds closer than `window` held as one.
