@@ -22,7 +22,8 @@
 //!    [`ramp`] (acceleration-limited re-timing)
 //! 5. [`search`], [`shortcut`], [`generate`], [`need`] (the memory estimate, from the sizes
 //!    of the tables, edges and roadmap), [`verify`] (the independent check of plans and of
-//!    their ramped profiles)
+//!    their ramped profiles), [`pace`] (each robot timed within its own limits, for the
+//!    waits of passing orders)
 //! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
 //!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
 //!    [`Space`] of a checked scenario, [`Space::new`]); [`orders`] (passing orders at
@@ -651,14 +652,15 @@ pub fn plan_orders(
         last = started.elapsed();
     }
     let report = report.expect("the planner's obstacle was searched");
-    let pick = |cost: &dyn Fn(&Solution) -> f64| -> (Solution, bool) {
-        let mut best = 0;
-        for k in 1..pool.len() {
-            if cost(&pool[k]) < cost(&pool[best]) {
-                best = k;
+    // The best candidate by `cost` (of those the fleet ramped as one, with `ramped`).
+    let pick = |cost: &dyn Fn(&Solution) -> f64, ramped: bool| -> Option<(Solution, bool)> {
+        let mut best: Option<usize> = None;
+        for k in 0..pool.len() {
+            if !(ramped && paced[k]) && best.is_none_or(|b| cost(&pool[k]) < cost(&pool[b])) {
+                best = Some(k);
             }
         }
-        (pool[best].clone(), paced[best])
+        best.map(|b| (pool[b].clone(), paced[b]))
     };
     // The two picks shortcut (for time alone, and for time + safety), kept when better;
     // not a large fleet's paced pick (the shortcut plan would ramp as one).
@@ -692,19 +694,27 @@ pub fn plan_orders(
             ..best
         }
     };
+    // The best pick improved; when it is paced, in a small fleet, the best ramped one too
+    // (its shortcut plan may ramp better than the paced pick's).
+    let best = |cost: &dyn Fn(&Solution) -> f64, mu: f64| -> Solution {
+        let first = pick(cost, false).expect("a candidate per threshold searched");
+        let each = first.1;
+        let a = improve(first, mu);
+        match pick(cost, true) {
+            Some(ramped) if each && space.dim() <= RAMP_ROBOTS => {
+                let b = improve(ramped, mu);
+                if cost(&b) < cost(&a) {
+                    b
+                } else {
+                    a
+                }
+            }
+            _ => a,
+        }
+    };
     let (time_only, time_safety) = rayon::join(
-        || {
-            improve(
-                pick(&|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost),
-                0.0,
-            )
-        },
-        || {
-            improve(
-                pick(&|s| s.metrics.makespan + p.mu * s.metrics.safety_cost),
-                p.mu,
-            )
-        },
+        || best(&|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost, 0.0),
+        || best(&|s| s.metrics.makespan + p.mu * s.metrics.safety_cost, p.mu),
     );
     // As for the roadmap: the faster plan is the time-only plan, the cheaper one by time +
     // mu * safety the time + safety plan.
