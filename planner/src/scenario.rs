@@ -117,6 +117,16 @@ pub mod defaults {
     pub const ALLOW_REVERSE: bool = false;
     /// Period of the trajectory samples, seconds (the paper's command period).
     pub const DT: f64 = 0.1;
+    /// The paper's safety range of front-avoid (`reactive.d_avoid`), m.
+    pub const D_AVOID: f64 = 0.6;
+    /// The paper's turn of front-avoid (`reactive.delta_theta`): 15 degrees, rad.
+    pub const DELTA_THETA: f64 = 15.0 * std::f64::consts::PI / 180.0;
+    /// The paper's speed of front-avoid at the safety range (`reactive.v_avoid`), m/s.
+    pub const V_AVOID: f64 = 0.08;
+    /// The front sector's half-angle (`reactive.sector`): 45 degrees, rad (an assumption:
+    /// the paper does not give it; the Pioneer 3-DX's forward-facing sonars span about 90
+    /// degrees).
+    pub const SECTOR: f64 = 45.0 * std::f64::consts::PI / 180.0;
 }
 
 /// A configuration error: where it is and what is wrong.
@@ -236,6 +246,22 @@ pub struct Scenario {
     pub params: PlannerParams,
     /// The simulated robots' limits.
     pub sim: SimLimits,
+    /// The reactive robots of `paracord experiment`.
+    pub reactive: Reactive,
+}
+
+/// The front-avoid behaviour of the reactive robots of `paracord experiment` (`[reactive]`,
+/// eq. 19 of the paper; the planner ignores it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reactive {
+    /// Safety range: a robot in front closer than this is avoided, m.
+    pub d_avoid: f64,
+    /// Turn away from it at each command, rad.
+    pub delta_theta: f64,
+    /// Speed at the safety range (falling linearly to 0 at half of it), m/s.
+    pub v_avoid: f64,
+    /// Half-angle of the front sector a robot sees, rad.
+    pub sector: f64,
 }
 
 impl Scenario {

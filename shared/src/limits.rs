@@ -113,6 +113,16 @@ pub const TURN_RATE: Range = Range::above(0.0, 100.0);
 /// A simulated unicycle's angular acceleration limit (`[sim] turn_accel`), rad/s².
 pub const TURN_ACCEL: Range = Range::above(0.0, 1_000.0);
 
+/// The front-avoid behaviour of `paracord experiment` (`[reactive]`, eq. 19 of the paper):
+/// its safety range `d_avoid`, m.
+pub const D_AVOID: Range = Range::above(0.0, 100.0);
+/// Its turn away from the robot in front at each command, `delta_theta`, rad.
+pub const AVOID_TURN: Range = Range::above(0.0, core::f64::consts::PI);
+/// Its speed at the safety range, `v_avoid`, m/s.
+pub const V_AVOID: Range = Range::above(0.0, 100.0);
+/// The half-angle of the front sector it sees, `sector`, rad.
+pub const SECTOR: Range = Range::above(0.0, core::f64::consts::PI);
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,6 +17,7 @@
 //! seed.
 
 pub mod follower;
+pub mod reactive;
 pub mod rng;
 pub mod unicycle;
 
@@ -155,6 +156,21 @@ impl Default for SimParams {
 }
 
 impl SimParams {
+    /// The base limits of a robot with top speed `max_speed` under these parameters: the
+    /// acceleration limit (default: top speed in `accel_time`), the braking limit (default:
+    /// the acceleration limit), the turn limits and the lag.
+    pub fn base_limits(&self, max_speed: f64) -> Limits {
+        let accel = self.accel.unwrap_or(max_speed / self.accel_time.max(1e-6));
+        Limits {
+            max_speed,
+            accel,
+            decel: self.decel.unwrap_or(accel),
+            max_turn_rate: self.max_turn_rate,
+            turn_accel: self.turn_accel,
+            lag: self.lag,
+        }
+    }
+
     /// The defaults with the unicycle model (what `paracord hil`, `paracord demo` and
     /// `paracord-sim` use unless told otherwise).
     pub fn unicycle() -> SimParams {
@@ -468,6 +484,12 @@ impl SimRobot {
         self.last_setpoint_seq = sp.seq;
     }
 
+    /// The limits of the robot's base (its top speed, and the parameters' acceleration,
+    /// braking, turn and lag).
+    pub fn base_limits(&self) -> Limits {
+        self.params.base_limits(self.max_speed)
+    }
+
     /// The time the robot needs to stop from its top speed at its deceleration limit, s.
     pub fn stop_time(&self) -> f64 {
         let p = &self.params;
@@ -498,8 +520,8 @@ impl SimRobot {
             || (p.stall_duration > 0.0
                 && t >= p.stall_start
                 && t < p.stall_start + p.stall_duration);
-        let accel = p.accel.unwrap_or(self.max_speed / p.accel_time.max(1e-6));
-        let decel = p.decel.unwrap_or(accel);
+        let limits = p.base_limits(self.max_speed);
+        let (accel, decel) = (limits.accel, limits.decel);
         let before = self.true_pose().position;
         match &mut self.body {
             Body::Path { s, v } => {
@@ -518,14 +540,6 @@ impl SimRobot {
                 }
             }
             Body::Unicycle(u) => {
-                let limits = Limits {
-                    max_speed: self.max_speed,
-                    accel,
-                    decel,
-                    max_turn_rate: p.max_turn_rate,
-                    turn_accel: p.turn_accel,
-                    lag: p.lag,
-                };
                 let disturbance = Disturbance {
                     drift: p.drift,
                     offset: p.follow_offset,

@@ -45,21 +45,15 @@ pub(crate) struct HilArgs {
     record: Option<PathBuf>,
 }
 
-pub(crate) fn run(args: HilArgs) -> Outcome {
-    use paracord_executor::faults::{self, FaultScript};
+/// The robots' names, the encoded schedule and the schedule decoded.
+pub(crate) type Planned = (Vec<String>, Vec<u8>, Box<paracord_shared::wire::Schedule>);
+
+/// The scenario's time + safety plan as the executor reads it: the robots' names, the
+/// encoded schedule and the schedule decoded. Exit 3 without a plan, 1 if it does not
+/// encode.
+pub(crate) fn planned_schedule(sc: &Scenario) -> Result<Planned, (Exit, anyhow::Error)> {
     let input = |e: anyhow::Error| (Exit::Input, e);
-    in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
-    let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
-    let script = match &args.faults {
-        Some(f) => faults::load(f).map_err(|e| input(e.into()))?,
-        None => FaultScript::none(),
-    };
-    let config = paracord_executor::control::Config {
-        rate_hz: args.rate,
-        ..Default::default()
-    };
-    config.validate().map_err(|e| input(e.into()))?;
-    let outcome = paracord_planner::plan(&sc, &mut |_| {})
+    let outcome = paracord_planner::plan(sc, &mut |_| {})
         .map_err(|e| (Exit::NoPlan, anyhow::Error::new(e)))?;
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
     let bytes = export::schedule_wire(
@@ -74,6 +68,24 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
     schedule
         .decode_from(&bytes)
         .map_err(|e| input(anyhow::anyhow!("the encoded schedule is invalid: {e}")))?;
+    Ok((names, bytes, schedule))
+}
+
+pub(crate) fn run(args: HilArgs) -> Outcome {
+    use paracord_executor::faults::{self, FaultScript};
+    let input = |e: anyhow::Error| (Exit::Input, e);
+    in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
+    let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
+    let script = match &args.faults {
+        Some(f) => faults::load(f).map_err(|e| input(e.into()))?,
+        None => FaultScript::none(),
+    };
+    let config = paracord_executor::control::Config {
+        rate_hz: args.rate,
+        ..Default::default()
+    };
+    config.validate().map_err(|e| input(e.into()))?;
+    let (names, bytes, schedule) = planned_schedule(&sc)?;
     let sim = sim_params(&sc.sim, args.model);
     for f in script.inapplicable(args.model) {
         println!(

@@ -5,6 +5,7 @@
 
 mod bench;
 mod demo;
+mod experiment;
 mod flags;
 mod gen;
 mod hil;
@@ -83,6 +84,17 @@ enum Command {
     /// the simulated true poses, the trace hash) and every property the run broke. Exit
     /// code 0: all properties held; 4: some did not.
     Hil(HilArgs),
+    /// The paper's experiment (section 7): the plan against reactive robots, in simulation.
+    ///
+    /// Case 1, planned: the time + safety plan executed in lockstep by the executor and
+    /// simulated unicycle drivers. Case 2, reactive: no plan; the first robot drives
+    /// straight to its goal at top speed, every other one follows its path and avoids the
+    /// robots in front of it with ARIA's front-avoid behaviour (eq. 19, the scenario's
+    /// reactive keys), leaving its path and coming back. Prints each robot's arrival and
+    /// distance driven, the smallest distance between two footprints and the ratio of the
+    /// two cases' times, and draws OUT/experiment-NAME.svg/png. Deterministic. Exit code 1:
+    /// bad input; 3: no plan; 4: the planned case broke a property.
+    Experiment(experiment::ExperimentArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -181,6 +193,7 @@ fn main() -> ExitCode {
         Command::Publish(args) => publish::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Hil(args) => hil::run(args),
+        Command::Experiment(args) => experiment::run(args),
         Command::Bench(BenchCommand::Planner(args)) => bench::planner::run(args),
         Command::Bench(BenchCommand::Methods(args)) => bench::methods::run(args),
         Command::Bench(BenchCommand::Scale(args)) => bench::scale::run(args),

@@ -22,7 +22,16 @@ fn run(args: &[&str]) -> (i32, String, String) {
 fn help_lists_every_subcommand_and_benchmark() {
     let (code, out, _) = run(&["--help"]);
     assert_eq!(code, 0);
-    for w in ["plan", "report", "publish", "demo", "hil", "gen", "bench"] {
+    for w in [
+        "plan",
+        "report",
+        "publish",
+        "demo",
+        "hil",
+        "experiment",
+        "gen",
+        "bench",
+    ] {
         assert!(out.contains(w), "--help lacks {w}:\n{out}");
     }
     let (code, out, _) = run(&["bench", "--help"]);

@@ -6,6 +6,7 @@
 
 pub mod animation;
 pub mod coordination;
+pub mod experiment;
 pub mod scaling;
 pub mod style;
 pub mod velocity;

@@ -15,8 +15,8 @@ use toml::Spanned;
 
 use super::parse::{Ctx, RawFootprint, RawPath, RawRobot, RawScenario};
 use super::{
-    bad_robot_name, defaults, number, ranges, unprintable, FootprintSpec, PlannerParams, Robot,
-    Scenario, ScenarioError, SimLimits,
+    bad_robot_name, defaults, number, ranges, unprintable, FootprintSpec, PlannerParams, Reactive,
+    Robot, Scenario, ScenarioError, SimLimits,
 };
 
 /// "must be a finite number in RANGE UNIT, got X".
@@ -221,6 +221,31 @@ impl Ctx<'_> {
                 "rad/s²",
             )?,
         };
+        let r = &raw.reactive;
+        let or = |v: Option<f64>, default: f64| v.unwrap_or(default);
+        let reactive = Reactive {
+            d_avoid: or(
+                sim_opt(&r.d_avoid, "reactive.d_avoid", limits::D_AVOID, "m")?,
+                defaults::D_AVOID,
+            ),
+            delta_theta: or(
+                sim_opt(
+                    &r.delta_theta,
+                    "reactive.delta_theta",
+                    limits::AVOID_TURN,
+                    "rad",
+                )?,
+                defaults::DELTA_THETA,
+            ),
+            v_avoid: or(
+                sim_opt(&r.v_avoid, "reactive.v_avoid", limits::V_AVOID, "m/s")?,
+                defaults::V_AVOID,
+            ),
+            sector: or(
+                sim_opt(&r.sector, "reactive.sector", limits::SECTOR, "rad")?,
+                defaults::SECTOR,
+            ),
+        };
         let safety = SafetyParams { eta, d_star, u_max };
         let params = PlannerParams {
             samples,
@@ -280,6 +305,7 @@ impl Ctx<'_> {
             robots,
             params,
             sim,
+            reactive,
         };
         // Memory before anything large is allocated; blamed on the key that sets the
         // largest part.

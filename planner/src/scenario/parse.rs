@@ -46,6 +46,8 @@ pub(super) struct RawScenario {
     pub(super) planner: RawPlanner,
     #[serde(default)]
     pub(super) sim: RawSim,
+    #[serde(default)]
+    pub(super) reactive: RawReactive,
     pub(super) robots: Option<Spanned<Vec<Spanned<RawRobot>>>>,
 }
 
@@ -55,6 +57,15 @@ pub(super) struct RawSim {
     pub(super) accel: Option<Spanned<f64>>,
     pub(super) max_turn_rate: Option<Spanned<f64>>,
     pub(super) turn_accel: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawReactive {
+    pub(super) d_avoid: Option<Spanned<f64>>,
+    pub(super) delta_theta: Option<Spanned<f64>>,
+    pub(super) v_avoid: Option<Spanned<f64>>,
+    pub(super) sector: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize, Default)]
