@@ -620,13 +620,30 @@ pub fn plan_orders(
                 Some(profile) => {
                     let at_top = plans.last().expect("a plan per shape").clone();
                     let sol = paced_solution(&space, at_top, profile, evaluated);
-                    progress(&format!(
-                        "  each robot within its own limits: last arrival {:.3} s",
-                        sol.metrics.makespan,
-                    ));
-                    pool.push(sol);
-                    paced.push(true);
-                    each = true;
+                    // Checked as every plan is, before it may be picked: the motion, and the
+                    // margin on the clearance the metrics sampled.
+                    let checked = verify::verify_motion(&space, &sol.profile, &limits)
+                        .map_err(|e| e.to_string())
+                        .and_then(|()| {
+                            let c = sol.metrics.min_clearance;
+                            (c >= space.margin - 1e-9).then_some(()).ok_or_else(|| {
+                                format!("clearance {c:.4} m under the margin {} m", space.margin)
+                            })
+                        });
+                    match checked {
+                        Ok(()) => {
+                            progress(&format!(
+                                "  each robot within its own limits: last arrival {:.3} s",
+                                sol.metrics.makespan,
+                            ));
+                            pool.push(sol);
+                            paced.push(true);
+                            each = true;
+                        }
+                        Err(e) => progress(&format!(
+                            "  each robot within its own limits: rejected by the check ({e})"
+                        )),
+                    }
                 }
                 None => progress("  each robot within its own limits: not settled"),
             }
@@ -694,14 +711,16 @@ pub fn plan_orders(
             ..best
         }
     };
-    // The best pick improved; when it is paced, in a small fleet, the best ramped one too
-    // (its shortcut plan may ramp better than the paced pick's).
+    // The best pick improved; when it is paced, the best ramped one too (its shortcut plan
+    // may ramp better than the paced pick's; and with less time, when no threshold was
+    // paced, it would have been the pick and been improved, so more time never gives a
+    // worse plan). A large fleet has ramped candidates only where pacing failed.
     let best = |cost: &dyn Fn(&Solution) -> f64, mu: f64| -> Solution {
         let first = pick(cost, false).expect("a candidate per threshold searched");
         let each = first.1;
         let a = improve(first, mu);
         match pick(cost, true) {
-            Some(ramped) if each && space.dim() <= RAMP_ROBOTS => {
+            Some(ramped) if each => {
                 let b = improve(ramped, mu);
                 if cost(&b) < cost(&a) {
                     b

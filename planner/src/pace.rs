@@ -19,8 +19,8 @@
 //! - **The bounds are the times of the nodes waited for**, which depend on the others'
 //!   drives. Starting from the least passing times at top speed (which bound every timing
 //!   within limits from below), a robot is driven again whenever a node it waits for moves,
-//!   until nothing moves. If that does not settle within [`MAX_DRIVES`] drives per robot,
-//!   [`pace`] gives up (and the fleet-wide ramp remains).
+//!   until nothing moves. If that does not settle within [`MAX_DRIVES`] drives per robot
+//!   on average (the fleet's total), [`pace`] gives up (and the fleet-wide ramp remains).
 //!   (They settle after 1.1 to 4 drives per robot on the shipped and generated scenarios,
 //!   29 on star-100.)
 //! - **Checked**: every wait is re-read on the final drives (`T_w >= T_o`, to a nanosecond)
@@ -50,7 +50,8 @@ pub const INSTANT: f64 = 1e-9;
 /// A robot at rest this close short of a node whose bound has not passed waits for it, m.
 const SHORT: f64 = 1e-6;
 
-/// Drives per robot, at most, before the bounds must have settled.
+/// Drives per robot on average (the fleet has this many times its robots in all) before
+/// the bounds must have settled.
 pub const MAX_DRIVES: usize = 100;
 
 /// Knot times closer than this are one knot, s.
@@ -96,16 +97,24 @@ impl Piece {
 }
 
 /// Time from `s0` at speed `v0` and constant acceleration `acc` until position `p`
-/// (`p > s0`), or infinity if it never gets there.
+/// (`p > s0`), or infinity if it never gets there. Braking to rest within a rounding error
+/// of `p` counts as getting there (at rest), so that a stop on a node is never read as
+/// stopping short of it.
 fn time_to(s0: f64, v0: f64, acc: f64, p: f64) -> f64 {
     let d = p - s0;
-    let disc = v0 * v0 + 2.0 * acc * d;
+    let mut disc = v0 * v0 + 2.0 * acc * d;
+    if disc < 0.0 && disc > -ROUNDING * v0 * v0 {
+        disc = 0.0;
+    }
     if disc < 0.0 || (v0 <= 0.0 && acc <= 0.0) {
         return f64::INFINITY;
     }
     // The stable root of s0 + v0 tau + acc tau^2 / 2 = p.
     2.0 * d / (v0 + disc.sqrt())
 }
+
+/// Relative rounding of `v^2 + 2 a d` within which a braking robot stops on a node.
+const ROUNDING: f64 = 1e-12;
 
 /// One robot and its limits.
 #[derive(Clone, Copy, Debug)]
@@ -141,6 +150,35 @@ impl Robot {
         true
     }
 
+    /// From rest at `s`, at most [`SHORT`] short of the goal, from time `t` to rest on
+    /// the goal (speeding up and braking at the limits, a few milliseconds): a robot's
+    /// drive always ends exactly at its goal.
+    fn creep(&self, t: f64, s: f64, out: &mut Vec<Piece>) {
+        let d = self.length - s;
+        if d <= 0.0 {
+            return;
+        }
+        // v^2 / 2 accel + v^2 / 2 decel = d.
+        let v = (2.0 * d / (1.0 / self.accel + 1.0 / self.decel)).sqrt();
+        let up = v / self.accel;
+        out.push(Piece {
+            t0: t,
+            s0: s,
+            v0: 0.0,
+            acc: self.accel,
+            dur: up,
+        });
+        let mid = s + 0.5 * v * up;
+        out.push(Piece {
+            t0: t + up,
+            s0: mid,
+            v0: v,
+            // Lands on the goal exactly (the limit, to rounding).
+            acc: -v * v / (2.0 * (self.length - mid)),
+            dur: 2.0 * (self.length - mid) / v,
+        });
+    }
+
     /// The latest-braking drive from rest at the start, leaving at `depart`, passing no
     /// node `(p, l)` of `bounds` (ascending, `p > 0`) before `l`, to rest at the goal; or
     /// `None` if it does not get there in a bounded number of pieces.
@@ -162,10 +200,8 @@ impl Robot {
         }
         for _ in 0..16 * (bounds.len() + 4) {
             if v <= 0.0 {
-                if s >= self.length - SHORT {
-                    return Some(out);
-                }
-                // At rest just short of a node whose bound has not passed: wait for it.
+                // At rest just short of a node whose bound has not passed (the goal's
+                // too): wait for it.
                 let from = bounds.partition_point(|b| b.0 <= s);
                 let hold = bounds[from..]
                     .iter()
@@ -181,6 +217,10 @@ impl Robot {
                         dur: hold - t,
                     });
                     t = hold;
+                }
+                if s >= self.length - SHORT {
+                    self.creep(t, s, &mut out);
+                    return Some(out);
                 }
             }
             // Speed up, or cruise, for as long as braking afterwards keeps the bounds.
@@ -337,11 +377,19 @@ pub fn pace(w: &Waits, limits: &Limits, max_knots: usize) -> Option<Profile> {
 /// [`pace`] with bounds closer than `window` held as one.
 fn pace_within(w: &Waits, limits: &Limits, window: f64) -> Option<Profile> {
     let m = w.positions.len();
-    let limited = (0..m).all(|i| {
-        let (a, d) = (limits.accel[i], limits.decel[i]);
-        a.is_finite() && d.is_finite() && a > 0.0 && d > 0.0
-    });
-    if m == 0 || !limited {
+    // Every robot has a node at its start and at its goal, a top speed and limits.
+    let shaped = w.speeds.len() == m
+        && limits.accel.len() >= m
+        && limits.decel.len() >= m
+        && w.positions.iter().all(|p| !p.is_empty())
+        && w.speeds.iter().all(|v| v.is_finite() && *v > 0.0);
+    let limited = || {
+        (0..m).all(|i| {
+            let (a, d) = (limits.accel[i], limits.decel[i]);
+            a.is_finite() && d.is_finite() && a > 0.0 && d > 0.0
+        })
+    };
+    if m == 0 || !shaped || !limited() {
         return None;
     }
     let robots: Vec<Robot> = (0..m)
@@ -416,10 +464,12 @@ fn pace_within(w: &Waits, limits: &Limits, window: f64) -> Option<Profile> {
         }
         drives[r] = drive;
     }
-    if w.waits
-        .iter()
-        .any(|&(wn, o)| at[wn as usize] < at[o as usize] - INSTANT)
-    {
+    // (A NaN time fails. The tolerance is the bisection's, a nanosecond: a robot moves a
+    // few nanometres in it, against a margin of centimetres.)
+    if w.waits.iter().any(|&(wn, o)| {
+        let (tw, to) = (at[wn as usize], at[o as usize]);
+        tw.is_nan() || to.is_nan() || tw < to - INSTANT
+    }) {
         return None;
     }
     Some(merge(&drives, &robots))
@@ -542,6 +592,88 @@ mod tests {
         // From there on, the robot alone from rest over the last 14 m.
         let end = d.last().expect("pieces").end_time();
         assert!((end - 30.0 - crate::ramp::alone(14.0, 1.0, 0.5, 0.5)).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_bound_on_the_goal_holds_the_robot_short_of_it_and_it_still_ends_there() {
+        // Alone it would be at its goal (6 m) at 8 s; held to 20 s it rests just short
+        // of it, and ends on it exactly, at rest.
+        let r = robot(6.0);
+        let d = r.drive(0.0, &[(6.0, 20.0)]).expect("a drive");
+        let t = first_reach(&d, 6.0);
+        assert!((20.0..20.01).contains(&t), "reaches its goal at {t}");
+        let end = d.last().expect("pieces");
+        let (s, v) = end.at(end.dur);
+        assert!((s - 6.0).abs() < 1e-12 && v.abs() < 1e-9, "{end:?}");
+        for q in &d {
+            assert!(q.acc.abs() <= 0.5 * (1.0 + 1e-9), "{q:?}");
+            assert!(q.v0 >= 0.0 && q.at(q.dur).1 >= -1e-12, "{q:?}");
+        }
+        // And within a fleet: the wait of robot 1's goal for robot 0's is kept.
+        let w = Waits {
+            positions: vec![vec![0.0, 10.0], vec![0.0, 2.0]],
+            waits: vec![(3, 1)],
+            speeds: vec![1.0, 1.0],
+            least: vec![0.0, 10.0, 0.0, 2.0],
+        };
+        let limits = Limits {
+            accel: vec![0.5; 2],
+            decel: vec![0.5; 2],
+        };
+        let p = pace(&w, &limits, 100).expect("a profile");
+        let alone = crate::ramp::alone(10.0, 1.0, 0.5, 0.5);
+        let mut x = [0.0; 2];
+        p.state_at(alone - 1e-3, &mut x);
+        assert!(
+            x[1] < 2.0,
+            "robot 1 is on its goal before robot 0 is on its: {x:?}"
+        );
+        assert!((p.makespan() - alone).abs() < 0.01, "{}", p.makespan());
+    }
+
+    #[test]
+    fn a_stop_on_a_node_within_rounding_is_read_as_reaching_it() {
+        // From 1 m/s braking at 0.5 m/s^2 a robot stops 1 m on: a node there is reached,
+        // at rest, after 2 s, however the rounding falls.
+        for p in [1.0, 1.0 - 1e-15, 1.0 + 1e-15] {
+            let t = time_to(0.0, 1.0, -0.5, p);
+            assert!((t - 2.0).abs() < 1e-6, "{p}: {t}");
+        }
+        assert_eq!(time_to(0.0, 1.0, -0.5, 1.001), f64::INFINITY);
+    }
+
+    #[test]
+    fn malformed_waits_give_no_profile_and_no_panic() {
+        let limits = Limits {
+            accel: vec![0.5; 2],
+            decel: vec![0.5; 2],
+        };
+        let good = Waits {
+            positions: vec![vec![0.0, 3.0], vec![0.0, 3.0]],
+            waits: vec![(3, 1)],
+            speeds: vec![1.0, 1.0],
+            least: vec![0.0, 3.0, 0.0, 3.0],
+        };
+        assert!(pace(&good, &limits, 100).is_some());
+        let empty = Waits {
+            positions: vec![vec![0.0, 3.0], vec![]],
+            least: vec![0.0, 3.0],
+            waits: vec![],
+            ..good.clone()
+        };
+        assert!(pace(&empty, &limits, 100).is_none());
+        for v in [0.0, -1.0, f64::NAN] {
+            let slow = Waits {
+                speeds: vec![1.0, v],
+                ..good.clone()
+            };
+            assert!(pace(&slow, &limits, 100).is_none(), "{v}");
+        }
+        let out_of_range = Waits {
+            waits: vec![(9, 1)],
+            ..good.clone()
+        };
+        assert!(pace(&out_of_range, &limits, 100).is_none());
     }
 
     #[test]

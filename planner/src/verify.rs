@@ -251,6 +251,23 @@ const CONTINUITY: f64 = 1e-9;
 /// brakes at its limit; and every pair keeps the margin (exact footprints) at points where
 /// the fastest robot has moved `step / 10`, along the curve.
 pub fn verify_profile(space: &Space, p: &Profile, limits: &Limits) -> Result<(), VerifyError> {
+    check_profile(space, p, limits, true)
+}
+
+/// [`verify_profile`] without the margin: the motion alone (ends, continuity, speeds,
+/// limits, some robot at a limit on every piece). For a caller that has sampled the
+/// clearance along the profile itself (as [`crate::ramp::min_clearance`] does, at the
+/// same points).
+pub fn verify_motion(space: &Space, p: &Profile, limits: &Limits) -> Result<(), VerifyError> {
+    check_profile(space, p, limits, false)
+}
+
+fn check_profile(
+    space: &Space,
+    p: &Profile,
+    limits: &Limits,
+    margin: bool,
+) -> Result<(), VerifyError> {
     let m = space.dim();
     let n = p.len();
     ends(space, p.knot(0), p.knot(n - 1))?;
@@ -335,6 +352,9 @@ pub fn verify_profile(space: &Space, p: &Profile, limits: &Limits) -> Result<(),
         }
         if !at_limit {
             return Err(VerifyError::NoneAtALimit { piece: k });
+        }
+        if !margin {
+            continue;
         }
         let pieces = ((fastest * dt) / fine).ceil().max(1.0) as usize;
         for j in 0..=pieces {

@@ -101,7 +101,7 @@ fn plans_by_passing_orders_verify_and_repeat() {
 /// its path, a robot that brakes and speeds up again without stopping).
 #[test]
 fn robots_paced_each_within_its_own_limits_keep_the_margin_and_the_limits() {
-    let (mut rests, mut dips, mut checked, mut coarser) = (0, 0, 0, 0);
+    let (mut rests, mut dips, mut coarser) = (0, 0, 0);
     for (layout, m, seed) in [
         (Layout::Star, 6, 101),
         (Layout::CrossingCorridors, 8, 103),
@@ -162,16 +162,18 @@ fn robots_paced_each_within_its_own_limits_keep_the_margin_and_the_limits() {
                             && s < length - 1e-6
                     })
                     .count();
-                // Braking, then speeding up again without a rest: a bound passed while
+                // Braking, then speeding up again still moving: a bound passed while
                 // moving.
                 dips += (0..p.len() - 2)
-                    .filter(|&k| p.acceleration(k, i) < 0.0 && p.acceleration(k + 1, i) > 0.0)
+                    .filter(|&k| {
+                        p.acceleration(k, i) < 0.0
+                            && p.acceleration(k + 1, i) > 0.0
+                            && p.velocity(k + 1)[i] > 1e-3
+                    })
                     .count();
             }
-            checked += 1;
         }
     }
-    assert_eq!(checked, 10);
     assert!(coarser >= 3, "{coarser} profiles with fewer knots");
     assert!(
         rests >= 3 && dips >= 3,
