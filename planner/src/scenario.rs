@@ -123,10 +123,9 @@ pub mod defaults {
     pub const DELTA_THETA: f64 = 15.0 * std::f64::consts::PI / 180.0;
     /// The paper's speed of front-avoid at the safety range (`reactive.v_avoid`), m/s.
     pub const V_AVOID: f64 = 0.08;
-    /// The front sector's half-angle (`reactive.sector`): 45 degrees, rad (an assumption:
-    /// the paper does not give it; the Pioneer 3-DX's forward-facing sonars span about 90
-    /// degrees).
-    pub const SECTOR: f64 = 45.0 * std::f64::consts::PI / 180.0;
+    /// The front sector's half-angle (`reactive.sector`): ARIA's front-avoid reads its
+    /// range devices from -70 to 70 degrees (the paper does not give it), rad.
+    pub const SECTOR: f64 = 70.0 * std::f64::consts::PI / 180.0;
 }
 
 /// A configuration error: where it is and what is wrong.

@@ -123,6 +123,9 @@ pub struct Outcome {
     pub tracking_errors: Vec<f64>,
     /// Cycles in which the executor slowed or stopped plan time because robots lagged.
     pub lag_cycles: u64,
+    /// The simulated robots' true poses at every cycle, with its time (s since the start);
+    /// only [`run_recording`] keeps them (empty otherwise).
+    pub true_poses: Vec<(f64, Vec<Pose>)>,
 }
 
 /// The properties a lockstep run checks, by the tag its violations carry, with what each
@@ -375,6 +378,7 @@ fn run_inner(
         onsets: Vec::new(),
         tracking_errors: Vec::new(),
         lag_cycles: 0,
+        true_poses: Vec::new(),
     };
     let mut planned = [0.0f64; MAX_ROBOTS];
     let mut exec = match Executor::new(schedule.boxed_copy(), config) {
@@ -466,6 +470,9 @@ fn run_inner(
             .potential;
         outcome.min_clearance = outcome.min_clearance.min(c);
         outcome.max_u = outcome.max_u.max(u);
+        if record.is_some() {
+            outcome.true_poses.push((t, poses.clone()));
+        }
         if c <= 0.0 {
             note(format!(
                 "[contact] footprints touch at t = {t:.2} s (true positions {truth:?})"

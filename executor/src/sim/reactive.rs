@@ -3,12 +3,19 @@
 //! in front of it as moving obstacles with ARIA's front-avoid behaviour (eq. 19): with
 //! `d_ro` the distance to the closest robot in its front sector, it drives
 //! `v_avoid d_ro / d_avoid` when `d_avoid / 2 < d_ro <= d_avoid`, stops when
-//! `d_ro <= d_avoid / 2`, and either way turns by `delta_theta` from its heading, away
-//! from that robot; with nothing in front within `d_avoid` it follows its path at top
-//! speed (the Stanley follower of [`super::follower`], which also brings it back to its
-//! path after a detour). Commands are renewed every control period (0.1 s, the paper's),
-//! the bases ([`Base`]) move in smaller steps under their limits. Pure and deterministic:
-//! no noise, time is the step count.
+//! `d_ro <= d_avoid / 2`, and either way asks for a heading `delta_theta` away from its
+//! current one, away from that robot; with nothing in front within `d_avoid` it follows
+//! its path at top speed (the Stanley follower of [`super::follower`], which also brings
+//! it back to its path after a detour).
+//!
+//! As ARIA's `ArActionAvoidFront` does: the front sector is the range devices' reading
+//! from -70 to 70 degrees, the side to turn to is chosen when the avoiding starts (away
+//! from the robot in front: left when it is on the right) and kept until nothing is
+//! within `d_avoid`, and the heading asked for is relative to the current one at every
+//! command (`setDeltaHeading`), so the base turns at its turn-rate limit while it
+//! avoids (on the paper's Pioneers, 100 deg/s: 10 deg a command). Commands are renewed
+//! every control period (0.1 s, the paper's), the bases ([`Base`]) move in smaller steps
+//! under their limits. Pure and deterministic: no noise, time is the step count.
 
 use paracord_shared::fleet::Fleet;
 use paracord_shared::footprint::{clearance, Footprint};
@@ -24,24 +31,23 @@ use super::unicycle::{Base, Limits, TRACK_WINDOW};
 pub struct FrontAvoid {
     /// Safety range: closer robots in front are avoided, m.
     pub d_avoid: f64,
-    /// Turn away from the robot in front at each command, rad.
+    /// Heading asked for away from the robot in front, relative to the current one at
+    /// each command, rad.
     pub delta_theta: f64,
     /// Speed at `d_avoid`, falling linearly to 0 at half of it, m/s.
     pub v_avoid: f64,
-    /// Half-angle of the front sector a robot sees, rad (the sonar's; the paper does not
-    /// give it).
+    /// Half-angle of the front sector a robot sees, rad.
     pub sector: f64,
 }
 
 impl FrontAvoid {
     /// The paper's values for A2 (d_avoid 0.6 m, delta_theta 15 degrees, v_avoid 0.08 m/s)
-    /// and a front sector of 45 degrees either side (an assumption: the Pioneer 3-DX's
-    /// front sonar ring spans 180 degrees, its forward-facing discs about 90).
+    /// and ARIA's front sector, 70 degrees either side (the paper does not give it).
     pub const PAPER: FrontAvoid = FrontAvoid {
         d_avoid: 0.6,
         delta_theta: 15.0 * std::f64::consts::PI / 180.0,
         v_avoid: 0.08,
-        sector: 45.0 * std::f64::consts::PI / 180.0,
+        sector: 70.0 * std::f64::consts::PI / 180.0,
     };
 
     /// The speed of eq. 19 at distance `d` to the closest robot in front, or `None` beyond
@@ -84,20 +90,25 @@ pub struct Steps {
 /// What a reactive run did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
-    /// Physics step, s.
-    pub dt: f64,
-    /// Every robot's true pose at every step, from time 0.
+    /// Times of the samples of `poses` and `clearances`, s: every physics step, or every
+    /// few when the step is shorter than 10 ms (a long run at a fine step would hold every
+    /// pose of every step), and the last step.
+    pub times: Vec<f64>,
+    /// Every robot's true pose at every sample, from time 0 (and at the end).
     pub poses: Vec<Vec<Pose>>,
-    /// Smallest distance between two footprints at every step, m.
+    /// Smallest distance between two footprints at every sample, m.
     pub clearances: Vec<f64>,
     /// When each robot came to rest at its goal, s (`None`: not within the time limit).
     pub arrivals: Vec<Option<f64>>,
     /// Distance each robot drove, m.
     pub driven: Vec<f64>,
-    /// Smallest distance between two footprints over the run, m (0: they touched).
+    /// Smallest distance between two footprints over the run, at every step, m (0: they
+    /// touched).
     pub min_clearance: f64,
     /// Steps at which some reactive robot avoided (a robot in front within `d_avoid`).
     pub avoiding: usize,
+    /// When two footprints first touched, and which two (`None`: never).
+    pub first_contact: Option<(f64, usize, usize)>,
 }
 
 impl Run {
@@ -109,13 +120,18 @@ impl Run {
     }
 }
 
-/// A base, where it is on its path, and whether it has arrived.
+/// A base, where it is on its path, whether it has arrived, and the side it turns to
+/// while it avoids (+1 left, -1 right, 0 not avoiding).
 struct Tracked {
     base: Base,
     at: Projection,
     done: bool,
     command: (f64, f64),
+    turning: f64,
 }
+
+/// Poses are kept about this often, s (every step when the step is longer).
+const SAMPLE: f64 = 0.01;
 
 /// The distance from robot `i` at `poses` to the closest other robot whose centre lies in
 /// its front sector, and that robot's bearing from its heading (left positive).
@@ -156,27 +172,38 @@ pub fn run(robots: &[Robot], footprints: &[Footprint], avoid: &FrontAvoid, steps
                 at: r.path.project(&pose, Some((0.0, TRACK_WINDOW))),
                 done: r.path.length() <= 0.0,
                 command: (0.0, 0.0),
+                turning: 0.0,
             }
         })
         .collect();
+    let stride = ((SAMPLE / steps.dt).round() as usize).max(1);
     let mut out = Run {
-        dt: steps.dt,
+        times: Vec::new(),
         poses: Vec::new(),
         clearances: Vec::new(),
         arrivals: state.iter().map(|s| s.done.then_some(0.0)).collect(),
         driven: vec![0.0; m],
         min_clearance: f64::INFINITY,
         avoiding: 0,
+        first_contact: None,
     };
     let n = (steps.time_limit / steps.dt).ceil() as usize;
     let period = steps.dt * steps.per_command.max(1) as f64;
     for k in 0..=n {
         let poses: Vec<Pose> = state.iter().map(|s| s.base.pose()).collect();
-        let c = fleet.closest_at(&poses).clearance;
+        let closest = fleet.closest_at(&poses);
+        let c = closest.clearance;
         out.min_clearance = out.min_clearance.min(c);
-        out.clearances.push(c);
-        out.poses.push(poses.clone());
-        if state.iter().all(|s| s.done) || k == n {
+        if let (true, None, Some((a, b))) = (c <= 0.0, out.first_contact, closest.pair) {
+            out.first_contact = Some((k as f64 * steps.dt, a, b));
+        }
+        let last = state.iter().all(|s| s.done) || k == n;
+        if k % stride == 0 || last {
+            out.times.push(k as f64 * steps.dt);
+            out.clearances.push(c);
+            out.poses.push(poses.clone());
+        }
+        if last {
             break;
         }
         if k % steps.per_command.max(1) == 0 {
@@ -195,11 +222,15 @@ pub fn run(robots: &[Robot], footprints: &[Footprint], avoid: &FrontAvoid, steps
                 s.command = match front.and_then(|(d, b)| avoid.speed(d).map(|v| (v, b))) {
                     Some((v, bearing)) => {
                         avoided = true;
-                        // Turn away from the robot in front, by delta_theta this period.
-                        let away = if bearing > 0.0 { -1.0 } else { 1.0 };
-                        (v, away * avoid.delta_theta / period)
+                        // Away from the robot in front, chosen once, and a heading
+                        // delta_theta from the current one: at the base's turn limit.
+                        if s.turning == 0.0 {
+                            s.turning = if bearing > 0.0 { -1.0 } else { 1.0 };
+                        }
+                        (v, s.turning * avoid.delta_theta / period)
                     }
                     None => {
+                        s.turning = 0.0;
                         let d = follower::follow(r.path, &s.at, s.base.v, r.max_speed, 0.0);
                         (d.v, d.omega)
                     }
@@ -308,10 +339,11 @@ mod tests {
 
     #[test]
     fn a_reactive_robot_meeting_another_head_on_turns_away_and_gets_past() {
-        // Two robots on one line towards each other: the first drives blindly, the second
-        // avoids, leaves its path and comes back to it.
+        // Two robots on lines 0.4 m apart towards each other (discs of 0.3 m): the first
+        // drives blindly, the second avoids, turns away (north: the other passes on its
+        // left), leaves its path and comes back to it, and they never touch.
         let a = line(vec2(0.0, 0.0), vec2(6.0, 0.0));
-        let b = line(vec2(6.0, 0.3), vec2(0.0, 0.3));
+        let b = line(vec2(6.0, 0.4), vec2(0.0, 0.4));
         let robots = [
             Robot {
                 path: &a,
@@ -332,13 +364,19 @@ mod tests {
         assert!(r.arrivals.iter().all(Option::is_some), "{:?}", r.arrivals);
         // The detour is longer than the path and moved the robot off it.
         assert!(r.driven[1] > b.length() + 0.05, "{}", r.driven[1]);
-        let off = r
-            .poses
-            .iter()
-            .map(|p| (p[1].position.y - 0.3).abs())
-            .fold(0.0, f64::max);
-        assert!(off > 0.1, "left its path by {off} m");
+        let ys = r.poses.iter().map(|p| p[1].position.y);
+        let (low, high) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), y| {
+            (l.min(y), h.max(y))
+        });
+        assert!(
+            high > 0.5,
+            "left its path away from the other by {} m",
+            high - 0.4
+        );
+        assert!(low > 0.4 - 0.02, "never towards the other: {low}");
+        assert!(r.min_clearance > 0.0, "touched: {}", r.min_clearance);
+        assert_eq!(r.first_contact, None);
         let last = r.poses.last().unwrap()[1];
-        assert!((last.position - vec2(0.0, 0.3)).norm() < 0.05);
+        assert!((last.position - vec2(0.0, 0.4)).norm() < 0.05);
     }
 }

@@ -12,7 +12,7 @@ use paracord_executor::faults::FaultScript;
 use paracord_executor::sim::reactive::{self, FrontAvoid, Steps};
 use paracord_executor::sim::Model;
 use paracord_planner::scenario::Scenario;
-use paracord_shared::geometry::{vec2, Pose};
+use paracord_shared::geometry::Pose;
 use paracord_shared::limits;
 
 use crate::flags::{in_range, table};
@@ -34,10 +34,14 @@ pub(crate) struct ExperimentArgs {
     /// [10, 1000] (the reactive robots renew their commands every 0.1 s, as the paper's).
     #[arg(long, default_value_t = 100.0)]
     rate: f64,
-    /// Longest simulated time of the reactive case, s (default: 5 times the planned
-    /// makespan, at least 120 s); a robot not at its goal by then did not arrive.
+    /// Longest simulated time of the reactive case, s, in (0, 3600] (default: 5 times the
+    /// planned makespan, at least 120 s); a robot not at its goal by then did not arrive.
     #[arg(long)]
     time_limit: Option<f64>,
+    /// Make the first robot reactive too (the paper's first robot drives blind: with more
+    /// than two robots it runs into those that stop in its way).
+    #[arg(long)]
+    all_reactive: bool,
 }
 
 /// One case as run: per robot its arrival and the distance it drove, the smallest
@@ -53,6 +57,8 @@ pub(crate) struct Case {
     pub(crate) poses: Vec<Vec<Pose>>,
     /// The smallest distance between two footprints at each sample, m.
     pub(crate) clearances: Vec<f64>,
+    /// When two footprints first touched, and which two.
+    pub(crate) first_contact: Option<(f64, usize, usize)>,
 }
 
 impl Case {
@@ -67,6 +73,32 @@ impl Case {
                 .zip(&self.times)
                 .find(|(p, _)| (p[i].position - goal).norm() <= tolerance)
                 .map(|(_, &t)| t);
+        }
+    }
+
+    /// The farthest robot `i` strayed from its path, m.
+    fn off_path(&self, sc: &Scenario, i: usize) -> f64 {
+        let path = &sc.robots[i].path;
+        self.poses
+            .iter()
+            .map(|p| path.project(&p[i], None).lateral.abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// How far robot `i` ended from its goal, m.
+    fn miss(&self, sc: &Scenario, i: usize) -> f64 {
+        let r = &sc.robots[i];
+        let goal = r.path.pose(r.path.length()).position;
+        self.poses
+            .last()
+            .map_or(f64::INFINITY, |p| (p[i].position - goal).norm())
+    }
+
+    /// Robot `i`'s arrival for the table, or how far from its goal it ended.
+    fn at_goal(&self, sc: &Scenario, i: usize) -> String {
+        match self.arrivals[i] {
+            Some(t) => format!("{t:.2}"),
+            None => format!("not there ({:.3} m off)", self.miss(sc, i)),
         }
     }
 
@@ -88,7 +120,7 @@ fn planned(sc: &Scenario, rate: f64) -> Result<Case, (Exit, anyhow::Error)> {
     };
     config.validate().map_err(|e| input(e.into()))?;
     let sim = sim_params(&sc.sim, Model::Unicycle);
-    let (out, trace) =
+    let (out, _) =
         paracord_executor::lockstep::run_recording(&schedule, &FaultScript::none(), config, sim, 1);
     if !out.violations.is_empty() {
         return Err((
@@ -105,30 +137,29 @@ fn planned(sc: &Scenario, rate: f64) -> Result<Case, (Exit, anyhow::Error)> {
         times: Vec::new(),
         poses: Vec::new(),
         clearances: Vec::new(),
+        // (A contact is a violation: the case would have failed above.)
+        first_contact: None,
     };
+    // The simulated robots' true poses (what the reactive case records too), not what
+    // they reported.
     let fleet = schedule.fleet();
-    for row in trace.iter() {
-        let poses: Vec<Pose> = (0..m)
-            .map(|i| {
-                let [x, y, theta] = row.robot(i).pose;
-                Pose::new(vec2(x, y), theta)
-            })
-            .collect();
+    for (t, poses) in out.true_poses {
         for i in 0..m {
             if let Some(last) = case.poses.last() {
                 case.driven[i] += (poses[i].position - last[i].position).norm();
             }
         }
         case.clearances.push(fleet.closest_at(&poses).clearance);
-        case.times.push(row.t);
+        case.times.push(t);
         case.poses.push(poses);
     }
     case.arrive(sc, config.goal_tolerance);
     Ok(case)
 }
 
-/// Case 2: the first robot straight to its goal, the others reactive.
-fn reacting(sc: &Scenario, rate: f64, time_limit: f64) -> Case {
+/// Case 2: the first robot straight to its goal (or reactive too, with `all`), the others
+/// reactive.
+fn reacting(sc: &Scenario, rate: f64, time_limit: f64, all: bool) -> Case {
     let sim = sim_params(&sc.sim, Model::Unicycle);
     let robots: Vec<reactive::Robot> = sc
         .robots
@@ -138,7 +169,7 @@ fn reacting(sc: &Scenario, rate: f64, time_limit: f64) -> Case {
             path: &r.path,
             max_speed: r.max_speed,
             limits: sim.base_limits(r.max_speed),
-            reactive: i > 0,
+            reactive: all || i > 0,
         })
         .collect();
     let footprints: Vec<_> = sc.robots.iter().map(|r| r.footprint.clone()).collect();
@@ -161,9 +192,10 @@ fn reacting(sc: &Scenario, rate: f64, time_limit: f64) -> Case {
         arrivals: run.arrivals.clone(),
         driven: run.driven.clone(),
         min_clearance: run.min_clearance,
-        times: (0..run.poses.len()).map(|k| k as f64 * dt).collect(),
+        times: run.times,
         poses: run.poses,
         clearances: run.clearances,
+        first_contact: run.first_contact,
     };
     case.arrive(
         sc,
@@ -186,29 +218,40 @@ pub(crate) fn run(args: ExperimentArgs) -> Outcome {
     )
     .map_err(input)?;
     if let Some(t) = args.time_limit {
-        in_range("time-limit", t, limits::Range::above(0.0, 86_400.0), " s").map_err(input)?;
+        in_range("time-limit", t, limits::Range::above(0.0, 3_600.0), " s").map_err(input)?;
     }
     let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
     let plan = planned(&sc, args.rate)?;
     let limit = args
         .time_limit
         .unwrap_or_else(|| (5.0 * plan.makespan().unwrap_or(0.0)).max(120.0));
-    let react = reacting(&sc, args.rate, limit);
+    let react = reacting(&sc, args.rate, limit, args.all_reactive);
     println!(
         "experiment {} ({} robots): planned (the time + safety plan, executor and simulated \
-         unicycles in lockstep at {} Hz) against reactive (the first robot straight to its \
-         goal at top speed, the others front-avoid: d_avoid {} m, delta_theta {:.1} deg, \
-         v_avoid {} m/s, front sector +-{:.0} deg)",
+         unicycles in lockstep at {} Hz) against reactive ({}: d_avoid {} m, delta_theta \
+         {:.1} deg, v_avoid {} m/s, front sector +-{:.0} deg)",
         sc.name,
         sc.robots.len(),
         args.rate,
+        if args.all_reactive {
+            "every robot front-avoids"
+        } else {
+            "the first robot straight to its goal at top speed, the others front-avoid"
+        },
         sc.reactive.d_avoid,
         sc.reactive.delta_theta.to_degrees(),
         sc.reactive.v_avoid,
         sc.reactive.sector.to_degrees(),
     );
     let mut t = table(
-        &["case", "robot", "at goal [s]", "driven [m]", "path [m]"],
+        &[
+            "case",
+            "robot",
+            "at goal [s]",
+            "driven [m]",
+            "path [m]",
+            "off path [m]",
+        ],
         2,
     );
     for case in [&plan, &react] {
@@ -216,28 +259,34 @@ pub(crate) fn run(args: ExperimentArgs) -> Outcome {
             t.add_row(vec![
                 case.label.to_string(),
                 r.name.clone(),
-                fmt_time(case.arrivals[i]),
+                case.at_goal(&sc, i),
                 format!("{:.3}", case.driven[i]),
                 format!("{:.3}", r.path.length()),
+                format!("{:.3}", case.off_path(&sc, i)),
             ]);
         }
     }
     println!("{t}");
     let mut t = table(
-        &["case", "all at goals [s]", "min distance [m]", "touched"],
+        &[
+            "case",
+            "all at goals [s]",
+            "min distance [m]",
+            "first contact",
+        ],
         1,
     );
+    let name = |i: usize| sc.robots[i].name.as_str();
     for case in [&plan, &react] {
         t.add_row(vec![
             case.label.to_string(),
             fmt_time(case.makespan()),
             format!("{:.4}", case.min_clearance),
-            if case.min_clearance <= 0.0 {
-                "yes"
-            } else {
-                "no"
-            }
-            .to_string(),
+            match case.first_contact {
+                Some((t, a, b)) => format!("{t:.2} s, {} and {}", name(a), name(b)),
+                None if case.min_clearance <= 0.0 => "yes".into(),
+                None => "none".into(),
+            },
         ]);
     }
     println!("{t}");
@@ -247,13 +296,22 @@ pub(crate) fn run(args: ExperimentArgs) -> Outcome {
             r / p,
             83.3 / 27.6,
             if react.min_clearance <= 0.0 {
-                "; but reactive robots touched (a collision), so its time is no result"
+                format!(
+                    "; but robots touched (a collision{}), so its time is no result",
+                    if args.all_reactive {
+                        String::new()
+                    } else {
+                        format!("; {} drives blind", name(0))
+                    }
+                )
             } else {
-                ""
+                String::new()
             }
         ),
         (Some(_), None) => println!(
-            "reactive / planned: the reactive robots did not all arrive within {limit:.0} s"
+            "reactive / planned: the reactive robots did not all reach their goals (within \
+             {:.2} m) in {limit:.0} s",
+            paracord_executor::control::Config::default().goal_tolerance
         ),
         _ => println!("reactive / planned: the planned case did not finish"),
     }

@@ -90,10 +90,12 @@ enum Command {
     /// simulated unicycle drivers. Case 2, reactive: no plan; the first robot drives
     /// straight to its goal at top speed, every other one follows its path and avoids the
     /// robots in front of it with ARIA's front-avoid behaviour (eq. 19, the scenario's
-    /// reactive keys), leaving its path and coming back. Prints each robot's arrival and
-    /// distance driven, the smallest distance between two footprints and the ratio of the
-    /// two cases' times, and draws OUT/experiment-NAME.svg/png. Deterministic. Exit code 1:
-    /// bad input; 3: no plan; 4: the planned case broke a property.
+    /// reactive keys), leaving its path and coming back (with --all-reactive the first
+    /// too). Prints each robot's arrival, the distance it drove and how far it strayed from
+    /// its path, the smallest distance between two footprints, the first contact, and the
+    /// ratio of the two cases' times, and draws OUT/experiment-NAME.svg/png (trajectories,
+    /// distance over time). Deterministic. Exit code 1: bad input; 3: no plan; 4: the
+    /// planned case broke a property.
     Experiment(experiment::ExperimentArgs),
     /// Benchmarks.
     #[command(subcommand)]

@@ -56,17 +56,27 @@ fn the_paper_experiment_plans_faster_than_reacting_and_nobody_touches() {
     assert!(tp >= 31.2, "{out}");
     for c in [&planned, &reactive] {
         assert!(number(c, 2) > 0.0, "the footprints touched:\n{out}");
-        assert_eq!(c[3], "no", "{out}");
+        assert_eq!(c[3], "none", "a first contact:\n{out}");
     }
     // A2's detour: it drove farther than its path.
     let a2 = out
         .lines()
         .map(|l| l.split_whitespace().collect::<Vec<_>>())
-        .find(|c| c.len() == 5 && c[0] == "reactive" && c[1] == "A2")
+        .find(|c| c.len() == 6 && c[0] == "reactive" && c[1] == "A2")
         .expect("a reactive A2 row");
     let (driven, path) = (number(&a2, 3), number(&a2, 4));
     assert!(
         driven > path + 0.05,
         "A2 drove {driven} m of a {path} m path\n{out}"
     );
+    assert!(number(&a2, 5) > 0.1, "A2 kept to its path:\n{out}");
+    // The planned robots keep to their paths (the follower's few millimetres).
+    for name in ["A1", "A2"] {
+        let r = out
+            .lines()
+            .map(|l| l.split_whitespace().collect::<Vec<_>>())
+            .find(|c| c.len() == 6 && c[0] == "planned" && c[1] == name)
+            .expect("a planned row");
+        assert!(number(&r, 5) < 0.02, "{name} strayed:\n{out}");
+    }
 }
