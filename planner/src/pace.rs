@@ -16,6 +16,19 @@
 //!   just at its bound when the bound binds while it moves, or comes to rest just short of
 //!   it and leaves when the bound has passed. The switching instants are bisected to
 //!   [`INSTANT`], always on the side that keeps the bounds.
+//! - **Room for the executor to stop.** The executor stops the fleet when it reckons
+//!   that stopping later would bring a pair within the margin: each robot driving on for
+//!   its reaction, then braking. A robot braking at the last moment for a conflict another
+//!   is still crossing, or following another's tail closer than it can stop, would have
+//!   the executor stop the fleet, ever again, and a follower that brakes more softly than
+//!   its leader then closes in on it (crossing corridors on simulated bases: held for good,
+//!   or the margin broken by 3 mm). So until the robots it waits for are committed past
+//!   their nodes (half their own stopping distance beyond them, as the executor's half-way
+//!   check sees them), a robot must also be able to stop short of its node as the executor
+//!   reckons it ([`REACTION`] at the speed it may reach, then braking); every bound is kept
+//!   [`RESERVE`] before its node besides. A robot braked for a node rests about its
+//!   reaction distance short of it. This costs 0 to 10% of the makespan within limits,
+//!   and the plans then run on simulated bases without the executor stopping them.
 //! - **The bounds are the times of the nodes waited for**, which depend on the others'
 //!   drives. Starting from the least passing times at top speed (which bound every timing
 //!   within limits from below), a robot is driven again whenever a node it waits for moves,
@@ -49,6 +62,18 @@ pub const INSTANT: f64 = 1e-9;
 
 /// A robot at rest this close short of a node whose bound has not passed waits for it, m.
 const SHORT: f64 = 1e-6;
+
+/// The executor's reaction the drives leave room for, s: told to stop, a robot is taken
+/// to drive on this long before it brakes (the executor reckons two control periods, its
+/// configured reaction of 0.03 s and the age of the report: 0.05 to 0.06 s at 100 Hz,
+/// 0.09 s at 50 Hz).
+pub const REACTION: f64 = 0.1;
+
+/// Every bound is kept this far before its node, m (at most half the way from the start):
+/// room for the robots' tracking on top of the plan's margin (a follower that passes each
+/// step of its leader's tail just at its time keeps just the margin, which the robots'
+/// few millimetres of tracking error then break).
+pub const RESERVE: f64 = 0.01;
 
 /// Drives per robot on average (the fleet has this many times its robots in all) before
 /// the bounds must have settled.
@@ -125,25 +150,80 @@ struct Robot {
     length: f64,
 }
 
+/// A node of a robot's path it may not pass before time `l` (when the nodes it waits for
+/// are passed), and must be able to stop short of, as the executor reckons
+/// ([`Robot::reach`]), until `c` (when the robots it waits for are committed past their
+/// nodes: half their own stopping distance beyond them, so that an executor that stops the
+/// fleet finds the pair clear now, half way and stopped).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Bound {
+    p: f64,
+    l: f64,
+    c: f64,
+}
+
 impl Robot {
     /// Where braking from `(s, v)` comes to rest.
     fn stop(&self, s: f64, v: f64) -> f64 {
         s + v * v / (2.0 * self.decel)
     }
 
-    /// Whether braking from `(t, s, v)` keeps every bound `(p, not before)` ahead and stops
-    /// by the goal.
-    fn keeps(&self, t: f64, s: f64, v: f64, bounds: &[(f64, f64)]) -> bool {
-        let stop = self.stop(s, v);
+    /// Where the executor reckons the robot at `(s, v)`, accelerating at `acc`, would
+    /// stand if it were told to stop now ([`REACTION`] at the speed it may reach by then,
+    /// then braking at its limit).
+    fn reach(&self, s: f64, v: f64, acc: f64) -> f64 {
+        let peak = if acc > 0.0 {
+            (v + acc * REACTION).min(self.vmax)
+        } else {
+            v
+        };
+        s + peak * REACTION + peak * peak / (2.0 * self.decel)
+    }
+
+    /// Whether the phase from `(t, s, v)` at `acc` for `tau` keeps every bound ahead and
+    /// braking from its end stops by the goal. Every bound: not passed before its time in
+    /// the phase, and braking from the end passes it no earlier; and until `c` ([`Bound`])
+    /// the robot could still stop short of it ([`Robot::reach`]; in a phase of
+    /// speeding up or cruising the reach only grows, so it is checked at the end of the
+    /// phase or at `c`, whichever is first).
+    fn fits(&self, (t, s, v): (f64, f64, f64), acc: f64, tau: f64, bounds: &[Bound]) -> bool {
+        let at = |dt: f64| {
+            let (s1, v1) = Piece {
+                t0: t,
+                s0: s,
+                v0: v,
+                acc,
+                dur: dt,
+            }
+            .at(dt);
+            (s1, v1.min(self.vmax))
+        };
+        let (s1, v1) = at(tau);
+        let (t1, stop) = (t + tau, self.stop(s1, v1));
         if stop > self.length {
             return false;
         }
-        let from = bounds.partition_point(|b| b.0 <= s);
-        for &(p, l) in &bounds[from..] {
-            if p > stop {
+        let furthest = self.reach(s1, v1, acc);
+        let from = bounds.partition_point(|b| b.p <= s);
+        for b in &bounds[from..] {
+            if b.p > furthest {
                 break;
             }
-            if l > t && t + time_to(s, v, -self.decel, p) < l {
+            if b.c > t {
+                let (sc, vc) = if b.c < t1 { at(b.c - t) } else { (s1, v1) };
+                if self.reach(sc, vc, acc) > b.p {
+                    return false;
+                }
+            }
+            if b.l <= t {
+                continue;
+            }
+            let kept = if b.p <= s1 {
+                t + time_to(s, v, acc, b.p) >= b.l
+            } else {
+                b.l <= t1 || b.p > stop || t1 + time_to(s1, v1, -self.decel, b.p) >= b.l
+            };
+            if !kept {
                 return false;
             }
         }
@@ -179,10 +259,10 @@ impl Robot {
         });
     }
 
-    /// The latest-braking drive from rest at the start, leaving at `depart`, passing no
-    /// node `(p, l)` of `bounds` (ascending, `p > 0`) before `l`, to rest at the goal; or
-    /// `None` if it does not get there in a bounded number of pieces.
-    fn drive(&self, depart: f64, bounds: &[(f64, f64)]) -> Option<Vec<Piece>> {
+    /// The latest-braking drive from rest at the start, leaving at `depart`, keeping every
+    /// bound of `bounds` (ascending, `p > 0`), to rest at the goal; or `None` if it does not
+    /// get there in a bounded number of pieces.
+    fn drive(&self, depart: f64, bounds: &[Bound]) -> Option<Vec<Piece>> {
         let mut out = Vec::new();
         let (mut t, mut s, mut v) = (0.0, 0.0, 0.0);
         if self.length <= 0.0 {
@@ -200,13 +280,16 @@ impl Robot {
         }
         for _ in 0..16 * (bounds.len() + 4) {
             if v <= 0.0 {
-                // At rest just short of a node whose bound has not passed (the goal's
-                // too): wait for it.
-                let from = bounds.partition_point(|b| b.0 <= s);
+                // At rest where setting off would soon break a bound that has not passed
+                // (the goal's too): wait for it. (A robot that braked for a bound rests
+                // about its reaction distance short of where it may reach; it does not
+                // creep on by less than that.)
+                let from = bounds.partition_point(|b| b.p <= s);
+                let start = self.reach(s, 0.0, self.accel) + self.vmax * REACTION;
                 let hold = bounds[from..]
                     .iter()
-                    .take_while(|b| b.0 <= s + SHORT)
-                    .map(|b| b.1)
+                    .take_while(|b| b.p <= start + SHORT)
+                    .map(|b| if b.p <= s + SHORT { b.l.max(b.c) } else { b.c })
                     .fold(t, f64::max);
                 if hold > t {
                     out.push(Piece {
@@ -223,33 +306,13 @@ impl Robot {
                     return Some(out);
                 }
             }
-            // Speed up, or cruise, for as long as braking afterwards keeps the bounds.
+            // Speed up, or cruise, for as long as the bounds are kept.
             let (acc, end) = if v < self.vmax {
                 (self.accel, (self.vmax - v) / self.accel)
             } else {
                 (0.0, (self.length - s) / v)
             };
-            let after = |tau: f64| {
-                let (s1, v1) = Piece {
-                    t0: t,
-                    s0: s,
-                    v0: v,
-                    acc,
-                    dur: tau,
-                }
-                .at(tau);
-                (t + tau, s1, v1.min(self.vmax))
-            };
-            // The bounds passed on the way must have passed too.
-            let fits = |tau: f64| {
-                let (t1, s1, v1) = after(tau);
-                let from = bounds.partition_point(|b| b.0 <= s);
-                let early = bounds[from..]
-                    .iter()
-                    .take_while(|b| b.0 <= s1)
-                    .any(|&(p, l)| l > t && t + time_to(s, v, acc, p) < l);
-                !early && self.keeps(t1, s1, v1, bounds)
-            };
+            let fits = |tau: f64| self.fits((t, s, v), acc, tau, bounds);
             let whole = fits(end);
             let tau = if whole {
                 end
@@ -266,14 +329,16 @@ impl Robot {
                 lo
             };
             if tau > 0.0 {
-                out.push(Piece {
+                let q = Piece {
                     t0: t,
                     s0: s,
                     v0: v,
                     acc,
                     dur: tau,
-                });
-                (t, s, v) = after(tau);
+                };
+                out.push(q);
+                let (s1, v1) = q.at(tau);
+                (t, s, v) = (t + tau, s1, v1.min(self.vmax));
                 if whole && acc > 0.0 {
                     v = self.vmax;
                 }
@@ -281,15 +346,42 @@ impl Robot {
             if whole {
                 continue;
             }
-            // Brake: to rest, or to the first node ahead whose bound has not passed (and
-            // look again there).
+            // Brake (which only shrinks the reach): to rest; or to the first node ahead
+            // whose bound has not passed (and look again there); or until the next
+            // commitment within reach of a robot at top speed (and look again then).
             let stop = self.stop(s, v);
-            let from = bounds.partition_point(|b| b.0 <= s);
+            let from = bounds.partition_point(|b| b.p <= s);
+            let horizon = self.reach(s, self.vmax, 0.0);
+            let next = bounds[from..]
+                .iter()
+                .take_while(|b| b.p <= horizon)
+                .flat_map(|b| {
+                    let c = (b.c > t).then_some(b.c);
+                    let l = (v <= 0.0 && b.l > t).then_some(b.l);
+                    c.into_iter().chain(l)
+                })
+                .fold(f64::INFINITY, f64::min);
+            if v <= 0.0 {
+                // At rest and unable to set off: until the next bound passes.
+                if !next.is_finite() {
+                    return None;
+                }
+                out.push(Piece {
+                    t0: t,
+                    s0: s,
+                    v0: 0.0,
+                    acc: 0.0,
+                    dur: next - t,
+                });
+                t = next;
+                continue;
+            }
             let land = bounds[from..]
                 .iter()
-                .take_while(|b| b.0 < stop)
-                .find(|b| b.1 > t)
-                .map(|b| b.0);
+                .take_while(|b| b.p < stop)
+                .find(|b| b.l > t)
+                .map(|b| (b.p, time_to(s, v, -self.decel, b.p)))
+                .filter(|&(_, dur)| dur.is_finite());
             let piece = |dur: f64| Piece {
                 t0: t,
                 s0: s,
@@ -297,10 +389,16 @@ impl Robot {
                 acc: -self.decel,
                 dur,
             };
+            let rest = v / self.decel;
             match land {
-                Some(p) => {
-                    let dur = time_to(s, v, -self.decel, p);
-                    if dur > 0.0 && dur.is_finite() {
+                _ if next < t + rest && land.is_none_or(|(_, dur)| next < t + dur) => {
+                    let q = piece(next - t);
+                    out.push(q);
+                    let (s1, v1) = q.at(q.dur);
+                    (t, s, v) = (next, s1, v1.max(0.0));
+                }
+                Some((p, dur)) => {
+                    if dur > 0.0 {
                         out.push(piece(dur));
                         v = piece(dur).at(dur).1.max(0.0);
                         t += dur;
@@ -309,7 +407,9 @@ impl Robot {
                 }
                 None if stop >= self.length - SHORT
                     && v > 0.0
-                    && !bounds[from..].iter().any(|b| b.0 >= stop && b.1 > t) =>
+                    && !bounds[from..]
+                        .iter()
+                        .any(|b| b.c > t || (b.l > t && b.p >= stop)) =>
                 {
                     // The last stop lands on the goal exactly (a hair softer than the
                     // limit: the stop was kept within the goal).
@@ -321,11 +421,10 @@ impl Robot {
                     (t, s, v) = (t + dur, self.length, 0.0);
                 }
                 None => {
-                    let dur = v / self.decel;
-                    if dur > 0.0 {
-                        out.push(piece(dur));
+                    if rest > 0.0 {
+                        out.push(piece(rest));
                     }
-                    (t, s, v) = (t + dur, stop, 0.0);
+                    (t, s, v) = (t + rest, stop.min(self.length), 0.0);
                 }
             }
         }
@@ -342,13 +441,60 @@ fn first_reach(drive: &[Piece], p: f64) -> f64 {
             .find(|q| q.v0 > 0.0 || q.acc > 0.0)
             .map_or(0.0, |q| q.t0);
     }
-    for q in drive {
-        let (s1, _) = q.at(q.dur);
-        if s1 >= p {
-            return q.t0 + time_to(q.s0, q.v0, q.acc, p).clamp(0.0, q.dur);
+    // (A drive only moves forward: the pieces' ends ascend.)
+    let k = drive.partition_point(|q| q.at(q.dur).0 < p);
+    match drive.get(k) {
+        Some(q) => q.t0 + time_to(q.s0, q.v0, q.acc, p).clamp(0.0, q.dur),
+        None => drive.last().map_or(0.0, Piece::end_time),
+    }
+}
+
+/// When the robot of `drive` is committed past `p` for good: from then on it is at least
+/// half its stopping distance (as [`Robot::reach`] reckons it) beyond
+/// `p`, s. No later than [`first_reach`]; each piece is sampled, and the crossing bisected
+/// to a microsecond.
+fn first_commit(drive: &[Piece], robot: &Robot, p: f64) -> f64 {
+    let reached = first_reach(drive, p);
+    if p <= 0.0 {
+        return reached;
+    }
+    let mid = |q: &Piece, tau: f64| {
+        let (s, v) = q.at(tau);
+        s + 0.5 * (robot.reach(s, v.max(0.0), q.acc) - s)
+    };
+    const SAMPLES: usize = 8;
+    let mut t = reached;
+    let before = drive.partition_point(|q| q.t0 < reached);
+    for q in drive[..before].iter().rev() {
+        let end = (reached - q.t0).min(q.dur);
+        // From the end of the piece back: the last sample short of `p`.
+        let mut hi = end;
+        let mut found = None;
+        for k in (0..SAMPLES).rev() {
+            let tau = end * k as f64 / SAMPLES as f64;
+            if mid(q, tau) < p {
+                found = Some(tau);
+                break;
+            }
+            hi = tau;
+        }
+        match found {
+            Some(mut lo) => {
+                // (A microsecond: the commitment only makes room for the executor.)
+                while hi - lo > 1e-6 {
+                    let m = 0.5 * (lo + hi);
+                    if mid(q, m) < p {
+                        lo = m;
+                    } else {
+                        hi = m;
+                    }
+                }
+                return q.t0 + hi;
+            }
+            None => t = q.t0,
         }
     }
-    drive.last().map_or(0.0, Piece::end_time)
+    t
 }
 
 /// Windows of [`pace`]'s tries, m: each robot's bounds closer than this to the first of
@@ -364,9 +510,20 @@ pub const WINDOWS: [f64; 7] = [0.0, 0.05, 0.2, 0.5, 1.0, 2.0, 5.0];
 /// not settle (in the first window too wide for the knots to be kept down), a wait is not
 /// kept, or no window fits.
 pub fn pace(w: &Waits, limits: &Limits, max_knots: usize) -> Option<Profile> {
+    pace_until(w, limits, max_knots, &|| false)
+}
+
+/// [`pace`], giving up (`None`) once `over` says the time is up (asked every few dozen
+/// drives).
+pub fn pace_until(
+    w: &Waits,
+    limits: &Limits,
+    max_knots: usize,
+    over: &dyn Fn() -> bool,
+) -> Option<Profile> {
     for window in WINDOWS {
         // A window that does not settle is held as deadlocked: wider ones hold more.
-        let p = pace_within(w, limits, window)?;
+        let p = pace_within(w, limits, window, over)?;
         if p.len() <= max_knots {
             return Some(p);
         }
@@ -375,7 +532,12 @@ pub fn pace(w: &Waits, limits: &Limits, max_knots: usize) -> Option<Profile> {
 }
 
 /// [`pace`] with bounds closer than `window` held as one.
-fn pace_within(w: &Waits, limits: &Limits, window: f64) -> Option<Profile> {
+fn pace_within(
+    w: &Waits,
+    limits: &Limits,
+    window: f64,
+    over: &dyn Fn() -> bool,
+) -> Option<Profile> {
     let m = w.positions.len();
     // Every robot has a node at its start and at its goal, a top speed and limits.
     let shaped = w.speeds.len() == m
@@ -423,15 +585,24 @@ fn pace_within(w: &Waits, limits: &Limits, window: f64) -> Option<Profile> {
         by.sort_unstable();
         by.dedup();
     }
+    // Drives that wait ever longer for each other are deadlocked (a window that holds too
+    // much, or waits for each other's commitments): a node this late means so.
+    let late = 4.0 * w.least.iter().copied().fold(0.0, f64::max) + 100.0;
     let mut at = w.least.clone();
+    // When each node's robot is committed past it (how long the robots waiting for it
+    // must be able to stop short of theirs); the least passing times to start with.
+    let mut commit = w.least.clone();
     let mut drives: Vec<Vec<Piece>> = vec![Vec::new(); m];
     let mut queue: VecDeque<usize> = (0..m).collect();
     let mut queued = vec![true; m];
     let mut left = MAX_DRIVES * m;
-    let mut bounds: Vec<(f64, f64)> = Vec::new();
+    let mut bounds: Vec<Bound> = Vec::new();
     while let Some(r) = queue.pop_front() {
         queued[r] = false;
         left = left.checked_sub(1)?;
+        if left.is_multiple_of(64) && over() {
+            return None;
+        }
         let bound = |n: usize, at: &[f64]| -> Option<f64> {
             waits_for[n]
                 .iter()
@@ -440,11 +611,17 @@ fn pace_within(w: &Waits, limits: &Limits, window: f64) -> Option<Profile> {
         };
         let depart = bound(offset[r], &at).unwrap_or(0.0);
         bounds.clear();
-        for (k, &p) in w.positions[r].iter().enumerate().skip(1) {
-            if let Some(l) = bound(offset[r] + k, &at) {
+        for (k, &node) in w.positions[r].iter().enumerate().skip(1) {
+            let n = offset[r] + k;
+            let p = node - RESERVE.min(0.5 * node);
+            if let Some(l) = bound(n, &at) {
+                let c = bound(n, &commit).unwrap_or(l);
                 match bounds.last_mut() {
-                    Some((first, latest)) if p - *first < window => *latest = latest.max(l),
-                    _ => bounds.push((p, l)),
+                    Some(b) if p - b.p < window => {
+                        b.l = b.l.max(l);
+                        b.c = b.c.max(c);
+                    }
+                    _ => bounds.push(Bound { p, l, c }),
                 }
             }
         }
@@ -452,8 +629,17 @@ fn pace_within(w: &Waits, limits: &Limits, window: f64) -> Option<Profile> {
         for (k, &p) in w.positions[r].iter().enumerate() {
             let n = offset[r] + k;
             let t = first_reach(&drive, p);
-            if t != at[n] {
+            let c = if waited_by[n].is_empty() {
+                t
+            } else {
+                first_commit(&drive, &robots[r], p)
+            };
+            if t > late {
+                return None;
+            }
+            if t != at[n] || c != commit[n] {
                 at[n] = t;
+                commit[n] = c;
                 for &q in &waited_by[n] {
                     if !queued[q] {
                         queued[q] = true;
@@ -551,13 +737,26 @@ mod tests {
         }
     }
 
+    /// A bound whose robot commits past its node just as it passes it.
+    fn entry(p: f64, l: f64) -> Bound {
+        Bound { p, l, c: l }
+    }
+
+    /// A bound whose robot was committed past its node from the start: only not passed
+    /// before `l`.
+    fn step(p: f64, l: f64) -> Bound {
+        Bound { p, l, c: 0.0 }
+    }
+
     #[test]
-    fn a_bound_that_binds_while_moving_is_passed_just_at_it() {
+    fn a_committed_bound_that_binds_while_moving_is_passed_just_at_it() {
         // Alone the robot would pass 6 m at 7 s (2 s up to speed, 1 m, then 5 s); held to
-        // 7.5 s it brakes late, for sqrt(2) s (half a second lost against cruising, at
-        // d / 4 tau^2), and passes just then at 1 - sqrt(2) / 2 m/s.
+        // 7.5 s by a robot committed past its node already, it brakes late, for sqrt(2) s
+        // (half a second lost against cruising, at d / 4 tau^2), and passes just then at
+        // 1 - sqrt(2) / 2 m/s.
         let r = robot(20.0);
-        let d = r.drive(0.0, &[(6.0, 7.5)]).expect("a drive");
+        let d = r.drive(0.0, &[step(6.0, 7.5)]).expect("a drive");
+        within_limits(&d, &r);
         let t = first_reach(&d, 6.0);
         assert!((t - 7.5).abs() < 1e-6, "passes 6 m at {t}");
         let v = d
@@ -569,46 +768,116 @@ mod tests {
             (v - (1.0 - 0.5f64.sqrt())).abs() < 1e-6,
             "still moving: {v}"
         );
-        // Never faster than its top speed, never reversing, accelerations within limits.
-        for q in &d {
-            let (_, v1) = q.at(q.dur);
-            assert!(q.v0 >= -1e-12 && v1 >= -1e-12 && q.v0 <= 1.0 + 1e-12 && v1 <= 1.0 + 1e-12);
-            assert!(q.acc.abs() <= 0.5 + 1e-12, "{q:?}");
-        }
     }
 
     #[test]
-    fn a_robot_held_long_rests_short_of_the_node_and_leaves_at_its_bound() {
+    fn a_committed_bound_held_long_is_waited_for_just_short_of_it() {
         let r = robot(20.0);
-        let d = r.drive(0.0, &[(6.0, 30.0)]).expect("a drive");
+        let d = r.drive(0.0, &[step(6.0, 30.0)]).expect("a drive");
+        within_limits(&d, &r);
         let rest = d
             .iter()
             .find(|q| q.v0 == 0.0 && q.acc == 0.0 && q.t0 > 0.0)
             .expect("a wait");
         assert!(rest.s0 < 6.0 && rest.s0 > 6.0 - SHORT, "{rest:?}");
         assert!((rest.end_time() - 30.0).abs() < 1e-9);
+    }
+
+    /// Samples of a drive every millisecond: time, position, speed, acceleration.
+    fn samples(d: &[Piece]) -> Vec<(f64, f64, f64, f64)> {
+        let end = d.last().map_or(0.0, Piece::end_time);
+        let mut out = Vec::new();
+        let mut k = 0;
+        for q in d {
+            while (k as f64) * 1e-3 < q.end_time().min(end) {
+                let t = k as f64 * 1e-3;
+                let (s, v) = q.at(t - q.t0);
+                out.push((t, s, v, q.acc));
+                k += 1;
+            }
+        }
+        out
+    }
+
+    /// Every limit kept: never faster than its top speed, never reversing, accelerations
+    /// within the limits, continuous.
+    fn within_limits(d: &[Piece], r: &Robot) {
+        for w in d.windows(2) {
+            let (s1, v1) = w[0].at(w[0].dur);
+            assert!(
+                (s1 - w[1].s0).abs() < 1e-9 && (v1 - w[1].v0).abs() < 1e-9,
+                "{w:?}"
+            );
+            assert!((w[0].end_time() - w[1].t0).abs() < 1e-9, "{w:?}");
+        }
+        for q in d {
+            let (_, v1) = q.at(q.dur);
+            assert!(q.v0 >= -1e-12 && v1 >= -1e-9, "{q:?}");
+            assert!(q.v0 <= r.vmax + 1e-12 && v1 <= r.vmax + 1e-9, "{q:?}");
+            assert!(q.acc <= r.accel * (1.0 + 1e-9) && q.acc >= -r.decel * (1.0 + 1e-6));
+        }
+    }
+
+    #[test]
+    fn until_the_other_commits_a_robot_could_always_stop_short_of_the_node() {
+        // Alone the robot would pass 6 m at 7 s (2 s up to speed, 1 m, then 5 s). Held to
+        // 7.5 s, until then it must be able to stop short of 6 m as the executor reckons
+        // (its reaction at the speed it may reach, then braking, and the reserve): it
+        // brakes early, passes 6 m after 7.5 s, and never stops.
+        let r = robot(20.0);
+        let d = r.drive(0.0, &[entry(6.0, 7.5)]).expect("a drive");
+        within_limits(&d, &r);
+        let all = samples(&d);
+        for &(t, s, v, acc) in &all {
+            if t < 7.5 {
+                assert!(r.reach(s, v, acc) <= 6.0 + 1e-9, "at {t}: {s} m, {v} m/s");
+            }
+        }
         let t = first_reach(&d, 6.0);
-        assert!((30.0..30.01).contains(&t), "{t}");
-        // From there on, the robot alone from rest over the last 14 m.
+        assert!(t > 7.5 && t < 9.0, "passes 6 m at {t}");
+        assert!(
+            all.iter().all(|&(t, _, v, _)| t < 0.1 || v > 0.0),
+            "it never stops on the way"
+        );
+        let end = d.last().expect("pieces");
+        assert!((end.at(end.dur).0 - 20.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_robot_held_long_rests_short_of_the_node_and_leaves_at_its_bound() {
+        let r = robot(20.0);
+        let d = r.drive(0.0, &[entry(6.0, 30.0)]).expect("a drive");
+        within_limits(&d, &r);
+        let rest = d
+            .iter()
+            .find(|q| q.v0 == 0.0 && q.acc == 0.0 && q.t0 > 0.0)
+            .expect("a wait");
+        // Short of 6 m by the reserve and what setting off would take, within 0.2 m.
+        assert!(
+            r.reach(rest.s0, 0.0, r.accel) <= 6.0 && rest.s0 > 5.8,
+            "{rest:?}"
+        );
+        assert!((rest.end_time() - 30.0).abs() < 1e-9);
+        let t = first_reach(&d, 6.0);
+        assert!(t > 30.0 && t < 31.0, "{t}");
+        // From there on, the robot alone from rest to its goal.
         let end = d.last().expect("pieces").end_time();
-        assert!((end - 30.0 - crate::ramp::alone(14.0, 1.0, 0.5, 0.5)).abs() < 1e-3);
+        let alone = crate::ramp::alone(20.0 - rest.s0, 1.0, 0.5, 0.5);
+        assert!((end - 30.0 - alone).abs() < 1e-3, "{end}");
     }
 
     #[test]
     fn a_bound_on_the_goal_holds_the_robot_short_of_it_and_it_still_ends_there() {
-        // Alone it would be at its goal (6 m) at 8 s; held to 20 s it rests just short
-        // of it, and ends on it exactly, at rest.
+        // Alone it would be at its goal (6 m) at 8 s; held to 20 s it rests short of it,
+        // and ends on it exactly, at rest.
         let r = robot(6.0);
-        let d = r.drive(0.0, &[(6.0, 20.0)]).expect("a drive");
+        let d = r.drive(0.0, &[entry(6.0, 20.0)]).expect("a drive");
+        within_limits(&d, &r);
         let t = first_reach(&d, 6.0);
-        assert!((20.0..20.01).contains(&t), "reaches its goal at {t}");
+        assert!(t > 20.0 && t < 21.5, "reaches its goal at {t}");
         let end = d.last().expect("pieces");
         let (s, v) = end.at(end.dur);
         assert!((s - 6.0).abs() < 1e-12 && v.abs() < 1e-9, "{end:?}");
-        for q in &d {
-            assert!(q.acc.abs() <= 0.5 * (1.0 + 1e-9), "{q:?}");
-            assert!(q.v0 >= 0.0 && q.at(q.dur).1 >= -1e-12, "{q:?}");
-        }
         // And within a fleet: the wait of robot 1's goal for robot 0's is kept.
         let w = Waits {
             positions: vec![vec![0.0, 10.0], vec![0.0, 2.0]],
@@ -628,7 +897,11 @@ mod tests {
             x[1] < 2.0,
             "robot 1 is on its goal before robot 0 is on its: {x:?}"
         );
-        assert!((p.makespan() - alone).abs() < 0.01, "{}", p.makespan());
+        assert!(
+            p.makespan() > alone && p.makespan() < alone + 1.5,
+            "{}",
+            p.makespan()
+        );
     }
 
     #[test]

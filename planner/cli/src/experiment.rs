@@ -113,7 +113,7 @@ impl Case {
 /// Case 1: the plan through the executor and simulated drivers in lockstep.
 fn planned(sc: &Scenario, rate: f64) -> Result<Case, (Exit, anyhow::Error)> {
     let input = |e: anyhow::Error| (Exit::Input, e);
-    let (_, _, schedule) = crate::hil::planned_schedule(sc)?;
+    let (_, _, schedule) = crate::hil::planned_schedule(sc, crate::hil::HilMethod::Prm)?;
     let config = paracord_executor::control::Config {
         rate_hz: rate,
         ..Default::default()

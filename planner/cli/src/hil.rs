@@ -43,6 +43,20 @@ pub(crate) struct HilArgs {
     /// --record`, on the lockstep clock from 0).
     #[arg(long, value_name = "FILE.mcap")]
     record: Option<PathBuf>,
+    /// The planner whose time + safety plan runs: prm (the paper's roadmap, as `paracord
+    /// plan`'s default) or orders (passing orders at the conflicts, each robot timed within
+    /// its own limits; `paracord plan --method orders`).
+    #[arg(long, value_enum, default_value = "prm")]
+    method: HilMethod,
+}
+
+/// The planners `paracord hil` runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum HilMethod {
+    /// The paper's roadmap method.
+    Prm,
+    /// Passing orders at the conflicts.
+    Orders,
 }
 
 /// The robots' names, the encoded schedule and the schedule decoded.
@@ -51,10 +65,27 @@ pub(crate) type Planned = (Vec<String>, Vec<u8>, Box<paracord_shared::wire::Sche
 /// The scenario's time + safety plan as the executor reads it: the robots' names, the
 /// encoded schedule and the schedule decoded. Exit 3 without a plan, 1 if it does not
 /// encode.
-pub(crate) fn planned_schedule(sc: &Scenario) -> Result<Planned, (Exit, anyhow::Error)> {
+pub(crate) fn planned_schedule(
+    sc: &Scenario,
+    method: HilMethod,
+) -> Result<Planned, (Exit, anyhow::Error)> {
     let input = |e: anyhow::Error| (Exit::Input, e);
-    let outcome = paracord_planner::plan(sc, &mut |_| {})
-        .map_err(|e| (Exit::NoPlan, anyhow::Error::new(e)))?;
+    let no_plan = |e: anyhow::Error| (Exit::NoPlan, e);
+    let outcome = match method {
+        HilMethod::Prm => {
+            paracord_planner::plan(sc, &mut |_| {}).map_err(|e| no_plan(anyhow::Error::new(e)))?
+        }
+        HilMethod::Orders => {
+            paracord_planner::plan_orders(
+                sc,
+                paracord_planner::orders::Objective::Makespan,
+                &paracord_planner::budget::Budget::unlimited(),
+                &mut |_| {},
+            )
+            .map_err(|e| no_plan(anyhow::Error::new(e)))?
+            .0
+        }
+    };
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
     let bytes = export::schedule_wire(
         &names,
@@ -85,7 +116,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         ..Default::default()
     };
     config.validate().map_err(|e| input(e.into()))?;
-    let (names, bytes, schedule) = planned_schedule(&sc)?;
+    let (names, bytes, schedule) = planned_schedule(&sc, args.method)?;
     let sim = sim_params(&sc.sim, args.model);
     for f in script.inapplicable(args.model) {
         println!(
@@ -112,10 +143,14 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         }
     };
     println!(
-        "hil {} x {} ({} model): {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
+        "hil {} x {} ({} model, {} plan): {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
         sc.name,
         script.name,
         args.model,
+        match args.method {
+            HilMethod::Prm => "prm",
+            HilMethod::Orders => "orders",
+        },
         out.ending,
         out.elapsed,
         out.makespan,
