@@ -525,7 +525,7 @@ fn followed_path(space: &Space, p: &ramp::Profile) -> Plan {
 }
 
 /// Fleets of more robots than this that [`pace`] times robot by robot are not also
-/// ramped as one ([`ramp`]): at 100 robots a ramp takes about 15 s and comes out 90 to
+/// ramped as one ([`ramp`]): at 100 robots a ramp takes 10 to 15 s and comes out 60 to
 /// 340% slower.
 pub const RAMP_ROBOTS: usize = 32;
 
@@ -539,7 +539,8 @@ pub const SAFETY_LADDER: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.03, 0.0];
 /// have acceleration limits, on obstacles grown to the lower potentials of
 /// [`SAFETY_LADDER`] (a threshold is started only while the last one's time is left of
 /// the budget); each result is timed robot by robot within each one's limits ([`pace`])
-/// and, for fleets of at most [`RAMP_ROBOTS`] or where pacing does not settle, its paths
+/// and, for fleets of at most [`RAMP_ROBOTS`] or while a larger fleet has no candidate yet
+/// (no threshold paced), its paths
 /// (every shape of [`orders::CRAWL`] within limits, the first without), as found and
 /// shortcut, are re-timed within the limits with the fleet as one ([`ramp`]). The
 /// time-only plan is the candidate with the least makespan, the time + safety plan the one
@@ -611,11 +612,13 @@ pub fn plan_orders(
         ));
         let evaluated = rep.evaluated;
         // Each robot within its own limits: the waits of the orders are all they keep.
-        let mut each = false;
         if !limits.is_none() {
+            // Without a candidate yet, the pace runs to its end whatever the time: a large
+            // fleet's ramp would take longer and lose more.
+            let first = pool.is_empty();
             match waits.as_ref().and_then(|w| {
                 pace::pace_until(w, &limits, paracord_shared::wire::MAX_KNOTS, &|| {
-                    budget.over()
+                    !first && budget.over()
                 })
             }) {
                 Some(profile) => {
@@ -639,21 +642,23 @@ pub fn plan_orders(
                             ));
                             pool.push(sol);
                             paced.push(true);
-                            each = true;
                         }
                         Err(e) => progress(&format!(
                             "  each robot within its own limits: rejected by the check ({e})"
                         )),
                     }
                 }
+                None if !first && budget.over() => {
+                    progress("  each robot within its own limits: out of time")
+                }
                 None => progress("  each robot within its own limits: not settled"),
             }
         }
         // The fleet ramped as one along each shape: one shape without limits or once the
         // time is up, none for a large fleet paced robot by robot or with a candidate
-        // already (its ramps take 10 to 15 s and lose 90 to 340%).
+        // already (its ramps take 10 to 15 s and lose 60 to 340%).
         let large = space.dim() > RAMP_ROBOTS;
-        let shapes = if large && (each || !pool.is_empty()) {
+        let shapes = if large && !pool.is_empty() {
             0
         } else if limits.is_none() || budget.over() {
             1

@@ -23,8 +23,8 @@
 //!   the executor stop the fleet, ever again, and a follower that brakes more softly than
 //!   its leader then closes in on it (crossing corridors on simulated bases: held for good,
 //!   or the margin broken by 3 mm). So until the robots it waits for are committed past
-//!   their nodes (half their own stopping distance beyond them, as the executor's half-way
-//!   check sees them), a robot must also be able to stop short of its node as the executor
+//!   their nodes (the midpoint of their stopping, as the executor's half-way check sees
+//!   it, beyond them for good), a robot must also be able to stop short of its node as the executor
 //!   reckons it ([`REACTION`] at the speed it may reach, then braking); every bound is kept
 //!   [`RESERVE`] before its node besides. A robot braked for a node rests about its
 //!   reaction distance short of it. This costs 0 to 10% of the makespan within limits,
@@ -41,7 +41,7 @@
 //!   acceleration changes.
 //! - **Knots.** A robot that follows another through a staircase of bounds brakes and
 //!   speeds up again at every step, two pieces each: 100 robots in crossing corridors give
-//!   20,000 knots, more than a schedule holds. Then the bounds within a window are held as
+//!   (session 12, before the room to stop) 21,093 knots, more than a schedule holds. Then the bounds within a window are held as
 //!   one (see [`WINDOWS`]), which costs time and can deadlock (a robot then waits for a
 //!   node that another reaches only after it): the drives do not settle, and wider
 //!   windows, which hold more, are not tried.
@@ -153,7 +153,7 @@ struct Robot {
 /// A node of a robot's path it may not pass before time `l` (when the nodes it waits for
 /// are passed), and must be able to stop short of, as the executor reckons
 /// ([`Robot::reach`]), until `c` (when the robots it waits for are committed past their
-/// nodes: half their own stopping distance beyond them, so that an executor that stops the
+/// nodes: the midpoint of their stopping beyond them for good, so that an executor that stops the
 /// fleet finds the pair clear now, half way and stopped).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Bound {
@@ -283,7 +283,7 @@ impl Robot {
                 // At rest where setting off would soon break a bound that has not passed
                 // (the goal's too): wait for it. (A robot that braked for a bound rests
                 // about its reaction distance short of where it may reach; it does not
-                // creep on by less than that.)
+                // set off again for less than that.)
                 let from = bounds.partition_point(|b| b.p <= s);
                 let start = self.reach(s, 0.0, self.accel) + self.vmax * REACTION;
                 let hold = bounds[from..]
@@ -470,7 +470,7 @@ fn first_commit(drive: &[Piece], robot: &Robot, p: f64) -> f64 {
         // From the end of the piece back: the last sample short of `p`.
         let mut hi = end;
         let mut found = None;
-        for k in (0..SAMPLES).rev() {
+        for k in (0..=SAMPLES).rev() {
             let tau = end * k as f64 / SAMPLES as f64;
             if mid(q, tau) < p {
                 found = Some(tau);
@@ -587,7 +587,17 @@ fn pace_within(
     }
     // Drives that wait ever longer for each other are deadlocked (a window that holds too
     // much, or waits for each other's commitments): a node this late means so.
-    let late = 4.0 * w.least.iter().copied().fold(0.0, f64::max) + 100.0;
+    let alone = (0..m)
+        .map(|i| {
+            crate::ramp::alone(
+                robots[i].length,
+                robots[i].vmax,
+                robots[i].accel,
+                robots[i].decel,
+            )
+        })
+        .fold(0.0, f64::max);
+    let late = 4.0 * (w.least.iter().copied().fold(0.0, f64::max) + alone) + 100.0;
     let mut at = w.least.clone();
     // When each node's robot is committed past it (how long the robots waiting for it
     // must be able to stop short of theirs); the least passing times to start with.
@@ -775,12 +785,16 @@ mod tests {
         let r = robot(20.0);
         let d = r.drive(0.0, &[step(6.0, 30.0)]).expect("a drive");
         within_limits(&d, &r);
-        let rest = d
-            .iter()
-            .find(|q| q.v0 == 0.0 && q.acc == 0.0 && q.t0 > 0.0)
-            .expect("a wait");
+        let rest = first_wait(&d);
         assert!(rest.s0 < 6.0 && rest.s0 > 6.0 - SHORT, "{rest:?}");
         assert!((rest.end_time() - 30.0).abs() < 1e-9);
+    }
+
+    /// The first piece at rest after the start.
+    fn first_wait(d: &[Piece]) -> Piece {
+        *d.iter()
+            .find(|q| q.v0 == 0.0 && q.acc == 0.0 && q.t0 > 0.0)
+            .expect("a wait")
     }
 
     /// Samples of a drive every millisecond: time, position, speed, acceleration.
@@ -848,10 +862,7 @@ mod tests {
         let r = robot(20.0);
         let d = r.drive(0.0, &[entry(6.0, 30.0)]).expect("a drive");
         within_limits(&d, &r);
-        let rest = d
-            .iter()
-            .find(|q| q.v0 == 0.0 && q.acc == 0.0 && q.t0 > 0.0)
-            .expect("a wait");
+        let rest = first_wait(&d);
         // Short of 6 m by the reserve and what setting off would take, within 0.2 m.
         assert!(
             r.reach(rest.s0, 0.0, r.accel) <= 6.0 && rest.s0 > 5.8,

@@ -1,11 +1,11 @@
 //! Plans by passing orders with each robot timed within its own limits (`planner::pace`),
-//! run by the executor on simulated differential-drive bases in lockstep, on fresh seeds
-//! of the hard generated layouts (the planner was not tuned to them). Without faults every
-//! property holds at the true poses (no contact, the margin kept, every robot at its goal:
-//! the executor never holds the fleet for good, which a robot braking for a conflict at
-//! the last moment makes it do, because it reckons that stopping the fleet then would
-//! bring the pair within the margin); with a robot stalled before a crossing, the fleet
-//! waits for it and every property still holds.
+//! run by the executor on simulated differential-drive bases in lockstep, on seeds of the
+//! hard generated layouts used nowhere else. Without faults every property holds at the
+//! true poses (no contact, the margin kept, every robot at its goal) and the executor never
+//! stops the fleet (a robot braking for a conflict at the last moment makes it do so, for
+//! good, because it reckons that stopping the fleet then would bring the pair within the
+//! margin); with the second robot stalled for 3 s on its way, the fleet waits for it and
+//! every property still holds.
 
 use std::path::{Path, PathBuf};
 
@@ -82,6 +82,14 @@ fn paced_plans_run_on_simulated_bases_keeping_every_property() {
                 script.name,
                 out.violations.join("; ")
             );
+            if script.faults.is_empty() {
+                assert!(
+                    out.holds.is_empty(),
+                    "{layout:?}-{m} {seed}: held\n{report}"
+                );
+            } else {
+                assert!(!out.onsets.is_empty(), "the stall struck\n{report}");
+            }
         }
     }
     eprintln!("{report}");

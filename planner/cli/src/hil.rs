@@ -44,8 +44,8 @@ pub(crate) struct HilArgs {
     #[arg(long, value_name = "FILE.mcap")]
     record: Option<PathBuf>,
     /// The planner whose time + safety plan runs: prm (the paper's roadmap, as `paracord
-    /// plan`'s default) or orders (passing orders at the conflicts, each robot timed within
-    /// its own limits; `paracord plan --method orders`).
+    /// plan`'s default) or orders (passing orders at the conflicts, as `paracord plan
+    /// --method orders` picks it: each robot timed on its own or the fleet ramped as one).
     #[arg(long, value_enum, default_value = "prm")]
     method: HilMethod,
 }
