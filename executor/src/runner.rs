@@ -409,8 +409,8 @@ pub fn summary(exec: &Executor, stats: &LoopStats) -> String {
     );
     let _ = writeln!(
         s,
-        "  holds {} ({} cycles), slowed {} cycles, plan time slowed for lag {} cycles, ahead of plan told to wait {} robot-cycles, recovery moves {} cycles",
-        st.hold_count, st.hold_cycles, st.slow_cycles, st.lag_cycles, st.ahead_cycles, st.recovery_cycles
+        "  holds {} ({} cycles), slowed {} cycles, plan time slowed for lag {} cycles, ahead of plan told to wait {} robot-cycles, braked to stop at a planned rest {} robot-cycles, recovery moves {} cycles",
+        st.hold_count, st.hold_cycles, st.slow_cycles, st.lag_cycles, st.ahead_cycles, st.braked_cycles, st.recovery_cycles
     );
     for h in &st.holds {
         let _ = writeln!(

@@ -681,3 +681,59 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
         "R1 ahead of the plan must wait"
     );
 }
+
+#[test]
+fn a_lagging_robot_is_never_told_to_go_faster_than_it_can_stop_at_its_planned_wait() {
+    // R0 drives to the centre (s = 5 m), waits there 3 s, drives on; R1 waits at its start
+    // until R0 has gone. R0 is reported 0.1 m behind its plan all the way: the correction
+    // would have it catch up at top speed as it reaches the wait, from which it cannot stop
+    // there.
+    let starts = [
+        ([-5.0, 0.0], 0.0),
+        ([0.0, -5.0], std::f64::consts::FRAC_PI_2),
+    ];
+    let knots = [
+        (0.0, vec![0.0, 0.0]),
+        (5.0, vec![5.0, 0.0]),
+        (8.0, vec![5.0, 0.0]),
+        (13.0, vec![10.0, 0.0]),
+        (23.0, vec![10.0, 10.0]),
+    ];
+    let limits = common::Limits {
+        margin: 0.02,
+        u_max: 1e6,
+        d_star: 1.0,
+    };
+    let sch = common::lines(&starts, 1.0, &knots, limits);
+    let mut exec = executor(&sch);
+    let config = Config::default();
+    let decel = 1.0 / config.stop_time;
+    let mut checked = 0;
+    for k in 0..490u64 {
+        let t = 1_000_000_000 + k * PERIOD;
+        let s0 = (k as f64 * 0.01 - 0.1).max(0.0);
+        let fb = [
+            Some(at(&sch, 0, k + 1, t, s0, if s0 > 0.0 { 1.0 } else { 0.0 })),
+            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+        ];
+        exec.cycle(t, &fb);
+        assert_eq!(exec.hold(), None, "cycle {k}");
+        let v = exec.output().setpoints[0].velocity;
+        let room = 5.0 - s0;
+        // It stops within the room left: reacting, then braking at its limit.
+        let stopping = v * config.reaction() + v * v / (2.0 * decel);
+        assert!(
+            stopping <= room + 1e-9,
+            "cycle {k}: told {v:.3} m/s at {s0:.3} m needs {stopping:.3} m to stop, {room:.3} m left"
+        );
+        if room < 0.5 {
+            assert!(
+                v > 0.3,
+                "cycle {k}: still told to go on to the wait, {v:.3} m/s"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 0);
+    assert!(exec.stats().braked_cycles > 0);
+}

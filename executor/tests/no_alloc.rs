@@ -35,6 +35,10 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 const ROBOTS: usize = 8;
 const COUNTED_CYCLES: usize = 10_000;
 const WARMUP_CYCLES: usize = 500;
+/// How long the drivers may take to start and report before the warm-up gives up: a
+/// liveness bound, not a timing check (128 drivers on a loaded 2-core machine took over
+/// 10 s once).
+const WARMUP_LIMIT: Duration = Duration::from_secs(120);
 
 /// Counts heap traffic of the threads that have `COUNTING` set.
 struct CountingAlloc;
@@ -352,11 +356,11 @@ fn counted_run(
         if fleet.exec.hold().is_none() {
             break;
         }
-        if t0.elapsed() > Duration::from_secs(10) {
+        if t0.elapsed() > WARMUP_LIMIT {
             let (hold, silent) = (fleet.exec.hold(), fleet.exec.silent_robots(clock.now_ns()));
             fleet.stop_drivers();
             panic!(
-                "no feedback from every driver after 10 s: still holding ({hold:?}), silent robots {silent:?}"
+                "no feedback from every driver after {WARMUP_LIMIT:?}: still holding ({hold:?}), silent robots {silent:?}"
             );
         }
         std::thread::sleep(pause);
@@ -441,8 +445,8 @@ fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     let (mut alarms, mut cycles) = (0u64, 0u64);
     while alarms < 3 || fleet.exec.hold().is_some() || cycles < WARMUP_CYCLES as u64 {
         assert!(
-            t0.elapsed() < Duration::from_secs(10),
-            "warm-up over {label}: {alarms} alarms, hold {:?} after 10 s",
+            t0.elapsed() < WARMUP_LIMIT,
+            "warm-up over {label}: {alarms} alarms, hold {:?} after {WARMUP_LIMIT:?}",
             fleet.exec.hold()
         );
         if clock.wait_until_or(clock.now_ns() + 200_000, ports.alarm_fd()) && ports.take_alarms() {

@@ -94,3 +94,109 @@ fn paced_plans_run_on_simulated_bases_keeping_every_property() {
     }
     eprintln!("{report}");
 }
+
+/// Where robot `i`'s plan has it at rest mid-path for at least `min` s: (start, end of the
+/// rest, position).
+fn rests(sch: &Schedule, i: usize, min: f64) -> Vec<(f64, f64, f64)> {
+    let mut out: Vec<(f64, f64, f64)> = Vec::new();
+    let (mut s, mut v) = (vec![0.0; sch.dim()], vec![0.0; sch.dim()]);
+    let (step, end) = (0.01, sch.makespan());
+    let mut open: Option<(f64, f64)> = None;
+    let mut t = 0.0;
+    while t <= end {
+        sch.state_at(t, &mut s);
+        sch.velocity_at(t, &mut v);
+        let resting = v[i].abs() <= 1e-6 && s[i] > 0.5 && s[i] < sch.paths[i].length() - 0.5;
+        match (open, resting) {
+            (None, true) => open = Some((t, s[i])),
+            (Some((t0, at)), false) => {
+                if t - t0 >= min {
+                    out.push((t0, t, at));
+                }
+                open = None;
+            }
+            _ => {}
+        }
+        t += step;
+    }
+    out
+}
+
+#[test]
+fn a_robot_catching_up_as_its_plan_brakes_it_into_a_wait_stops_at_the_wait() {
+    // A stall of its own puts a robot behind its plan; released just before the plan brakes
+    // it into a wait for another robot, it is told to catch up (the correction on top of
+    // the planned speed) while the plan already brakes at the robot's own limit. Unless
+    // every command is capped at the speed from which it can still stop at the wait, it
+    // arrives too fast and runs on into the crossing the wait keeps clear (0.38 m in the
+    // 100-robot corridor run that made the executor hold for good). Judged on the true
+    // positions at every cycle in which the plan has the robot at rest: never more than
+    // TOLERANCE past it.
+    const TOLERANCE: f64 = 0.01;
+    let mut report = String::new();
+    let mut tried = 0;
+    for (layout, m, seed) in [
+        (Layout::CrossingCorridors, 6, 233),
+        (Layout::DenseWarehouse, 8, 239),
+    ] {
+        let (sc, sch) = paced(layout, m, seed);
+        let l = &sc.sim;
+        let sim = SimParams::with_limits(Model::Unicycle, l.accel, l.max_turn_rate, l.turn_accel);
+        let Some((robot, (t0, t1, at))) = (0..m)
+            .flat_map(|i| rests(&sch, i, 0.5).into_iter().map(move |r| (i, r)))
+            .next()
+        else {
+            panic!("{layout:?}-{m} {seed}: no robot waits mid-path");
+        };
+        for (before, duration) in [(0.4, 0.5), (0.8, 0.8), (1.2, 1.0), (1.8, 1.5), (2.5, 2.0)] {
+            let trigger = (at - before).max(0.1);
+            let script = FaultScript {
+                name: format!("stall {duration} s at {trigger:.2} m"),
+                description: String::new(),
+                faults: vec![faults::Fault {
+                    kind: faults::Kind::Stall { duration },
+                    robot: Some(faults::RobotRef::Index(robot)),
+                    trigger: faults::Trigger::Position(trigger),
+                }],
+            };
+            let out = lockstep::run(&sch, &script, Config::default(), sim, 1);
+            assert!(
+                !out.onsets.is_empty(),
+                "{}: the stall did not strike",
+                script.name
+            );
+            tried += 1;
+            // Plan time per executor cycle, and the true tracking errors of the same cycles.
+            let taus: Vec<f64> = out
+                .trace
+                .lines()
+                .filter_map(|l| l.split_whitespace().nth(1)?.parse().ok())
+                .collect();
+            let mut v = vec![0.0; m];
+            let mut worst = f64::NEG_INFINITY;
+            for (tau, errors) in taus.iter().zip(out.tracking_errors.chunks(m)) {
+                sch.velocity_at(*tau, &mut v);
+                for k in 0..m {
+                    if v[k].abs() <= 1e-6 {
+                        worst = worst.max(-errors[k]);
+                    }
+                }
+            }
+            report.push_str(&format!(
+                "{layout:?}-{m} {seed}, {} waits at {at:.2} m from {t0:.2} to {t1:.2} s, {}: {} after {:.2} s, at most {worst:.4} m past a planned rest\n",
+                sc.robots[robot].name, script.name, out.ending, out.elapsed
+            ));
+            assert!(
+                worst <= TOLERANCE,
+                "a robot stood {worst:.4} m past where its plan rests it\n{report}"
+            );
+            assert!(
+                out.violations.is_empty(),
+                "{}\n{report}",
+                out.violations.join("; ")
+            );
+        }
+    }
+    assert_eq!(tried, 10);
+    eprintln!("{report}");
+}

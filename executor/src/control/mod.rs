@@ -27,6 +27,7 @@ pub mod monitor;
 mod observe;
 mod pace;
 mod recovery;
+mod rests;
 
 pub use config::{out_of_range, range_of, short, Config, ConfigError, OutOfRange, RANGES};
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
@@ -38,6 +39,7 @@ use paracord_shared::MAX_ROBOTS;
 
 use monitor::{Limits, SlackTable};
 use observe::StandOrder;
+use rests::{stoppable_speed, Rests};
 
 /// What the executor saw over a run.
 #[derive(Clone, Debug)]
@@ -62,6 +64,9 @@ pub struct Stats {
     pub lag_cycles: u64,
     /// Robot-cycles in which a robot ahead of its plan was told to wait.
     pub ahead_cycles: u64,
+    /// Robot-cycles in which a robot's command was lowered so that it can still stop where
+    /// the plan next has it at rest.
+    pub braked_cycles: u64,
     /// Cycles in which a robot was moved to recover from a hold.
     pub recovery_cycles: u64,
     /// Holds in order (the first [`MAX_HOLD_RECORDS`]).
@@ -102,6 +107,7 @@ pub struct Executor {
     config: Config,
     limits: Limits,
     slack: SlackTable,
+    rests: Rests,
     tau: f64,
     last_now: Option<u64>,
     seq: u64,
@@ -142,11 +148,13 @@ impl Executor {
         let status = ExecutorStatus::initial(schedule.dim() as u32);
         let limits = Limits::new(&schedule, &config);
         let slack = SlackTable::new(&schedule, config.slack_horizon);
+        let rests = Rests::new(&schedule);
         Ok(Executor {
             schedule,
             config,
             limits,
             slack,
+            rests,
             tau: 0.0,
             last_now: None,
             seq: 0,
@@ -186,6 +194,7 @@ impl Executor {
                 hold_cycles: 0,
                 lag_cycles: 0,
                 ahead_cycles: 0,
+                braked_cycles: 0,
                 recovery_cycles: 0,
                 holds: heapless::Vec::new(),
                 hold_count: 0,
@@ -553,6 +562,19 @@ impl Executor {
                     // Never reverse unless the plan itself does.
                     if v_plan[i] >= 0.0 {
                         v = v.max(0.0);
+                    }
+                    // Never faster than it can still stop where the plan next rests it
+                    // (catching up while the plan brakes it into a wait would run it on
+                    // into the crossing the wait keeps clear).
+                    let rest = self.rests.next(i, self.tau);
+                    let cap = stoppable_speed(
+                        rest - seen.s[i],
+                        self.limits.decel[i],
+                        self.config.reaction(),
+                    );
+                    if v > cap {
+                        self.stats.braked_cycles += 1;
+                        v = cap;
                     }
                     v.clamp(-vmax, vmax)
                 }
