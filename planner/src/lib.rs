@@ -54,6 +54,7 @@ pub mod pace;
 pub mod pairs;
 pub mod ramp;
 pub mod roadmap;
+pub mod room;
 pub mod saved;
 pub mod scenario;
 pub mod schedule;
@@ -544,7 +545,10 @@ pub const SAFETY_LADDER: [f64; 6] = [1.0, 0.5, 0.25, 0.1, 0.03, 0.0];
 /// (every shape of [`orders::CRAWL`] within limits, the first without), as found and
 /// shortcut, are re-timed within the limits with the fleet as one ([`ramp`]). The
 /// time-only plan is the candidate with the least makespan, the time + safety plan the one
-/// with the least `makespan + mu * safety cost`. The report is the planner's obstacle's.
+/// with the least `makespan + mu * safety cost` of those that leave the executor room to
+/// stop the fleet from any moment without breaking the margin ([`room::stop_clearance`];
+/// judged within acceleration limits for fleets of up to [`RAMP_ROBOTS`]), any candidate
+/// if none does. The report is the planner's obstacle's.
 /// The returned roadmap is empty.
 pub fn plan_orders(
     sc: &Scenario,
@@ -676,33 +680,47 @@ pub fn plan_orders(
         last = started.elapsed();
     }
     let report = report.expect("the planner's obstacle was searched");
-    // The best candidate by `cost` (of those the fleet ramped as one, with `ramped`).
-    let pick = |cost: &dyn Fn(&Solution) -> f64, ramped: bool| -> Option<(Solution, bool)> {
+    // Whether a candidate leaves the executor room to stop the fleet from any moment
+    // without breaking the margin (room.rs): the time + safety plan, the one the executor
+    // runs, prefers those that do. Judged for fleets of up to RAMP_ROBOTS (a larger one's
+    // candidates are paced, which leave the room by construction).
+    let judged = space.dim() <= RAMP_ROBOTS && !limits.is_none();
+    let roomy =
+        |s: &Solution| !judged || room::stop_clearance(&space, &s.profile, &limits) >= space.margin;
+    let room: Vec<bool> = pool.par_iter().map(roomy).collect();
+    // The best candidate by `cost` (of those the fleet ramped as one, with `ramped`), the
+    // roomy ones first with `prefer`; with whether it was paced and is roomy.
+    let pick = |cost: &dyn Fn(&Solution) -> f64,
+                ramped: bool,
+                prefer: bool|
+     -> Option<(Solution, bool, bool)> {
+        let key = |k: usize| (prefer && !room[k], cost(&pool[k]));
         let mut best: Option<usize> = None;
-        for k in 0..pool.len() {
-            if !(ramped && paced[k]) && best.is_none_or(|b| cost(&pool[k]) < cost(&pool[b])) {
+        for (k, &each) in paced.iter().enumerate() {
+            if !(ramped && each) && best.is_none_or(|b| key(k) < key(b)) {
                 best = Some(k);
             }
         }
-        best.map(|b| (pool[b].clone(), paced[b]))
+        best.map(|b| (pool[b].clone(), paced[b], room[b]))
     };
-    // The two picks shortcut (for time alone, and for time + safety), kept when better;
-    // not a large fleet's paced pick (the shortcut plan would ramp as one).
-    let improve = |(sol, each): (Solution, bool), mu: f64| -> Solution {
+    // The two picks shortcut (for time alone, and for time + safety), kept when better
+    // (and, with `prefer`, as roomy); not a large fleet's paced pick (the shortcut plan
+    // would ramp as one).
+    let improve = |(sol, each, roomy_sol): (Solution, bool, bool),
+                   mu: f64,
+                   prefer: bool|
+     -> (Solution, bool) {
+        let stamped = |sol: Solution| Solution {
+            mu,
+            search_time: t0.elapsed(),
+            ..sol
+        };
         if each && space.dim() > RAMP_ROBOTS {
-            return Solution {
-                mu,
-                search_time: t0.elapsed(),
-                ..sol
-            };
+            return (stamped(sol), roomy_sol);
         }
         if budget.over() {
             budget.note(format!("the plan for mu = {mu} was not shortcut"));
-            return Solution {
-                mu,
-                search_time: t0.elapsed(),
-                ..sol
-            };
+            return (stamped(sol), roomy_sol);
         }
         let cost = |s: &Solution| s.metrics.makespan + mu.max(1e-9) * s.metrics.safety_cost;
         let found: Vec<Vec<f64>> = (0..sol.plan.len())
@@ -711,25 +729,27 @@ pub fn plan_orders(
         let cut = shortcut::shortcut(&space, found, mu, p.seed, budget);
         let states: Vec<&[f64]> = cut.iter().map(|x| x.as_slice()).collect();
         let alt = timed_solution(&space, &limits, Plan::timed(&space, &states), sol.expanded);
-        let best = if cost(&alt) < cost(&sol) { alt } else { sol };
-        Solution {
-            mu,
-            search_time: t0.elapsed(),
-            ..best
+        let roomy_alt = !prefer || roomy(&alt);
+        let better = (prefer && !roomy_alt, cost(&alt)) < (prefer && !roomy_sol, cost(&sol));
+        if better {
+            (stamped(alt), roomy_alt)
+        } else {
+            (stamped(sol), roomy_sol)
         }
     };
     // The best pick improved; when it is paced, the best ramped one too (its shortcut plan
     // may ramp better than the paced pick's; and with less time, when no threshold was
     // paced, it would have been the pick and been improved, so more time never gives a
-    // worse plan). A large fleet has ramped candidates only where pacing failed.
-    let best = |cost: &dyn Fn(&Solution) -> f64, mu: f64| -> Solution {
-        let first = pick(cost, false).expect("a candidate per threshold searched");
+    // worse plan, roomy ones first where they are preferred). A large fleet has ramped
+    // candidates only where pacing failed.
+    let best = |cost: &dyn Fn(&Solution) -> f64, mu: f64, prefer: bool| -> (Solution, bool) {
+        let first = pick(cost, false, prefer).expect("a candidate per threshold searched");
         let each = first.1;
-        let a = improve(first, mu);
-        match pick(cost, true) {
+        let a = improve(first, mu, prefer);
+        match pick(cost, true, prefer) {
             Some(ramped) if each => {
-                let b = improve(ramped, mu);
-                if cost(&b) < cost(&a) {
+                let b = improve(ramped, mu, prefer);
+                if (prefer && !b.1, cost(&b.0)) < (prefer && !a.1, cost(&a.0)) {
                     b
                 } else {
                     a
@@ -738,13 +758,31 @@ pub fn plan_orders(
             _ => a,
         }
     };
-    let (time_only, time_safety) = rayon::join(
-        || best(&|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost, 0.0),
-        || best(&|s| s.metrics.makespan + p.mu * s.metrics.safety_cost, p.mu),
+    let ((time_only, _), (time_safety, roomy_ts)) = rayon::join(
+        || {
+            best(
+                &|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost,
+                0.0,
+                false,
+            )
+        },
+        || {
+            best(
+                &|s| s.metrics.makespan + p.mu * s.metrics.safety_cost,
+                p.mu,
+                true,
+            )
+        },
     );
     // As for the roadmap: the faster plan is the time-only plan, the cheaper one by time +
-    // mu * safety the time + safety plan.
-    let (time_only, time_safety) = settle(time_only, time_safety, p.mu);
+    // mu * safety the time + safety plan; but a roomy time + safety plan is not given up
+    // for one that is not.
+    let (time_only, settled) = settle(time_only, time_safety.clone(), p.mu);
+    let time_safety = if roomy_ts && !roomy(&settled) {
+        time_safety
+    } else {
+        settled
+    };
     Ok((
         without_roadmap(space, time_only, time_safety, budget.notes()),
         report,

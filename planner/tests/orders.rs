@@ -180,3 +180,42 @@ fn robots_paced_each_within_its_own_limits_keep_the_margin_and_the_limits() {
         "{rests} rests on the way, {dips} bounds passed moving"
     );
 }
+
+/// The time + safety plan by passing orders, the one the executor runs, leaves it room to
+/// stop the fleet from any moment without breaking the margin (`room::stop_clearance`) where
+/// a candidate does: on crossing-short the cheapest candidate (the fleet ramped as one)
+/// passes A1 and A2 so that stopping would bring them to 0.036 m, and the executor held the
+/// run there for 1 s; and on fresh seeds of the hard layouts.
+#[test]
+fn the_time_and_safety_plan_leaves_the_executor_room_to_stop() {
+    use paracord_planner::room::stop_clearance;
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/crossing-short.toml");
+    let mut cases = vec![("crossing-short".to_string(), Scenario::load(&file).unwrap())];
+    for (layout, m, seed) in [
+        (Layout::CrossingCorridors, 6, 251),
+        (Layout::DenseWarehouse, 10, 257),
+        (Layout::Star, 6, 263),
+    ] {
+        cases.push((format!("{layout:?}-{m} {seed}"), generated(layout, m, seed)));
+    }
+    let mut report = String::new();
+    for (name, sc) in &cases {
+        let (o, _) = paracord_planner::plan_orders(
+            sc,
+            Objective::Makespan,
+            &Budget::unlimited(),
+            &mut |_| {},
+        )
+        .unwrap();
+        let limits = sc.accel_limits();
+        let room = stop_clearance(&o.space, &o.time_safety.profile, &limits);
+        let fastest = stop_clearance(&o.space, &o.time_only.profile, &limits);
+        report.push_str(&format!(
+            "{name}: time + safety {:.3} s leaves {room:.4} m, time only {:.3} s leaves {fastest:.4} m\n",
+            o.time_safety.metrics.makespan, o.time_only.metrics.makespan
+        ));
+        verify_profile(&o.space, &o.time_safety.profile, &limits).unwrap();
+        assert!(room >= o.space.margin, "{report}");
+    }
+    eprintln!("{report}");
+}

@@ -184,6 +184,13 @@ enum BenchCommand {
 }
 
 fn main() -> ExitCode {
+    // Output piped into a reader that stops early (`paracord hil ... | head`) ends the
+    // process quietly, as it does other command-line tools, instead of a panic on the
+    // write. Rust ignores SIGPIPE by default; this restores the default action.
+    // SAFETY: at the very start of main, before any thread exists; SIG_DFL is valid.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     // A bad flag is bad input (1) like any other; clap's own 2 means "stopped" here.
     let cli: Cli = match paracord_executor::runner::parse_args() {
         Ok(cli) => cli,
