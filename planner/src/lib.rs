@@ -685,8 +685,7 @@ pub fn plan_orders(
     // runs, prefers those that do. Judged for fleets of up to RAMP_ROBOTS (a larger one's
     // candidates are paced, which leave the room by construction).
     let judged = space.dim() <= RAMP_ROBOTS && !limits.is_none();
-    let roomy =
-        |s: &Solution| !judged || room::stop_clearance(&space, &s.profile, &limits) >= space.margin;
+    let roomy = |s: &Solution| !judged || room::leaves_room(&space, &s.profile, &limits);
     let room: Vec<bool> = pool.par_iter().map(roomy).collect();
     // The best candidate by `cost` (of those the fleet ramped as one, with `ramped`), the
     // roomy ones first with `prefer`; with whether it was paced and is roomy.
@@ -742,21 +741,30 @@ pub fn plan_orders(
     // paced, it would have been the pick and been improved, so more time never gives a
     // worse plan, roomy ones first where they are preferred). A large fleet has ramped
     // candidates only where pacing failed.
+    // Where roomy ones are preferred, the cheapest of all is improved too: its shortcut
+    // plan may be roomy and cheaper than the roomy pick's (so that a roomy candidate found
+    // with more time does not displace it).
     let best = |cost: &dyn Fn(&Solution) -> f64, mu: f64, prefer: bool| -> (Solution, bool) {
+        let key = |x: &(Solution, bool)| (prefer && !x.1, cost(&x.0));
         let first = pick(cost, false, prefer).expect("a candidate per threshold searched");
         let each = first.1;
-        let a = improve(first, mu, prefer);
-        match pick(cost, true, prefer) {
-            Some(ramped) if each => {
-                let b = improve(ramped, mu, prefer);
-                if (prefer && !b.1, cost(&b.0)) < (prefer && !a.1, cost(&a.0)) {
-                    b
-                } else {
-                    a
-                }
-            }
-            _ => a,
+        let mut picks = vec![first];
+        if let Some(ramped) = pick(cost, true, prefer).filter(|_| each) {
+            picks.push(ramped);
         }
+        if let Some(cheapest) = pick(cost, false, false).filter(|_| prefer) {
+            if picks.iter().all(|x| x.0.plan != cheapest.0.plan) {
+                picks.push(cheapest);
+            }
+        }
+        let mut improved = picks.into_iter().map(|x| improve(x, mu, prefer));
+        let mut best = improved.next().expect("one pick");
+        for x in improved {
+            if key(&x) < key(&best) {
+                best = x;
+            }
+        }
+        best
     };
     let ((time_only, _), (time_safety, roomy_ts)) = rayon::join(
         || {
@@ -778,11 +786,12 @@ pub fn plan_orders(
     // mu * safety the time + safety plan; but a roomy time + safety plan is not given up
     // for one that is not.
     let (time_only, settled) = settle(time_only, time_safety.clone(), p.mu);
-    let time_safety = if roomy_ts && !roomy(&settled) {
+    let time_safety = if roomy_ts && settled.plan != time_safety.plan && !roomy(&settled) {
         time_safety
     } else {
         settled
     };
+
     Ok((
         without_roadmap(space, time_only, time_safety, budget.notes()),
         report,

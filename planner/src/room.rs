@@ -11,42 +11,71 @@
 use crate::pace::REACTION;
 use crate::ramp::{Limits, Profile};
 use crate::space::Space;
+use paracord_shared::geometry::Pose;
 
 /// The smallest clearance, m, between footprints over the plan `p`, now, half way and at
 /// the end of the stopping motion every robot would make if told to stop at that moment
-/// (its planned speed kept for [`REACTION`] s, then braking at its `limits.decel`),
-/// sampled so that no robot moves more than the space's step between samples. Motion
-/// beyond a path's end is taken at the end. Infinite for a robot without a braking limit:
-/// such a plan cannot leave room and is not judged.
+/// (its planned speed kept for [`REACTION`] s, then braking at its `limits.decel`; beyond
+/// a path's end along its end tangent, as the executor predicts it), sampled every
+/// quarter of the space's step of the fastest robot and at every knot. Infinite where a
+/// robot has no braking limit: such a plan is not judged.
 pub fn stop_clearance(space: &Space, p: &Profile, limits: &Limits) -> f64 {
+    scan(space, p, limits, f64::NEG_INFINITY)
+}
+
+/// Whether the plan `p` keeps the margin in [`stop_clearance`] (stops scanning at the
+/// first moment it does not).
+pub fn leaves_room(space: &Space, p: &Profile, limits: &Limits) -> bool {
+    scan(space, p, limits, space.margin) >= space.margin
+}
+
+/// [`stop_clearance`], returning early once below `floor`.
+fn scan(space: &Space, p: &Profile, limits: &Limits, floor: f64) -> f64 {
     let m = space.dim();
-    if m < 2 || p.is_empty() || limits.decel.iter().any(|d| !d.is_finite()) {
+    if m < 2 || p.is_empty() || limits.decel.iter().any(|d| !d.is_finite() || *d <= 0.0) {
         return f64::INFINITY;
     }
     let fastest = space.max_speeds.iter().cloned().fold(0.0f64, f64::max);
-    let step = if fastest > 0.0 {
-        space.step / fastest
-    } else {
+    if fastest <= 0.0 {
         return f64::INFINITY;
-    };
+    }
+    let step = space.step / (4.0 * fastest);
     let fleet = space.fleet();
     let end = p.makespan();
+    // Sample times: the grid and the knots, in order.
+    let n = (end / step).ceil() as usize;
+    let mut times: Vec<f64> = (0..=n).map(|k| (k as f64 * step).min(end)).collect();
+    times.extend_from_slice(&p.times);
+    times.sort_by(f64::total_cmp);
+    times.dedup();
     let (mut s, mut v) = (vec![0.0; m], vec![0.0; m]);
-    let (mut mid, mut stop) = (vec![0.0; m], vec![0.0; m]);
+    let mut poses = [
+        Vec::with_capacity(m),
+        Vec::with_capacity(m),
+        Vec::with_capacity(m),
+    ];
     let mut worst = f64::INFINITY;
-    let samples = (end / step).ceil() as usize;
-    for k in 0..=samples {
-        let t = (k as f64 * step).min(end);
+    for &t in &times {
         p.state_at(t, &mut s);
         p.velocity_at(t, &mut v);
+        for q in poses.iter_mut() {
+            q.clear();
+        }
         for i in 0..m {
             let u = v[i].max(0.0);
             let d = u * REACTION + u * u / (2.0 * limits.decel[i]);
-            mid[i] = (s[i] + d / 2.0).min(space.lengths[i]);
-            stop[i] = (s[i] + d).min(space.lengths[i]);
+            let path = &space.paths[i];
+            for (q, x) in poses.iter_mut().zip([s[i], s[i] + d / 2.0, s[i] + d]) {
+                let c = x.clamp(0.0, path.length());
+                let at = path.pose(c);
+                q.push(Pose::new(at.position + at.tangent * (x - c), at.heading));
+            }
         }
-        for state in [&s, &mid, &stop] {
-            worst = worst.min(fleet.closest(state).clearance);
+        for q in &poses {
+            worst = worst.min(fleet.closest_at(q).clearance);
+        }
+        if worst < floor {
+            break;
         }
     }
     worst
@@ -94,6 +123,19 @@ mod tests {
         let c = stop_clearance(&space, &p, &limits);
         let expected = 0.8 - REACTION * 1.0;
         assert!((c - expected).abs() < 1e-6, "{c} against {expected}");
+        // The same drive with R1's path ending at its rest: the executor continues the
+        // stopping motion along the end tangent, and so does the check.
+        let short = Space::from_parts(
+            vec![line([0.0, 0.0], [4.0, 0.0]), line([10.0, 0.0], [5.0, 0.0])],
+            vec![Footprint::rectangle(0.2, 0.2).unwrap(); 2],
+            vec![1.0, 1.0],
+            0.05,
+            SafetyParams::new(0.01, 1.0, 10.0).unwrap(),
+            0.05,
+        );
+        let c = stop_clearance(&short, &p, &limits);
+        assert!((c - expected).abs() < 1e-6, "{c} against {expected}");
+        assert!(leaves_room(&short, &p, &limits));
         // Without a braking limit there is nothing to judge.
         assert_eq!(stop_clearance(&space, &p, &Limits::none(2)), f64::INFINITY);
     }

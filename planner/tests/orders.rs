@@ -88,7 +88,15 @@ fn plans_by_passing_orders_verify_and_repeat() {
                 verify(&a.space, &x.plan).unwrap();
                 verify_profile(&a.space, &x.profile, &sc.accel_limits()).unwrap();
             }
-            assert!(a.time_safety.metrics.safety_cost <= a.time_only.metrics.safety_cost + 1e-9);
+            // The time + safety plan is the cheaper in safety cost, unless it is the one
+            // of the two that leaves the executor room to stop (preferred to cost).
+            let limits = sc.accel_limits();
+            let room = |p| paracord_planner::room::leaves_room(&a.space, p, &limits);
+            if room(&a.time_safety.profile) == room(&a.time_only.profile) {
+                assert!(
+                    a.time_safety.metrics.safety_cost <= a.time_only.metrics.safety_cost + 1e-9
+                );
+            }
         }
     }
 }

@@ -565,13 +565,15 @@ impl Executor {
                     }
                     // Never faster than it can still stop where the plan next rests it
                     // (catching up while the plan brakes it into a wait would run it on
-                    // into the crossing the wait keeps clear).
+                    // into the crossing the wait keeps clear): from its reported position,
+                    // reacting after the report's age and the reaction time, and a robot
+                    // that makes more of its commands than it is told, told that much less.
                     let rest = self.rests.next(i, self.tau);
                     let cap = stoppable_speed(
                         rest - seen.s[i],
                         self.limits.decel[i],
-                        self.config.reaction(),
-                    );
+                        self.config.reaction() + seen.age[i],
+                    ) / self.achieved[i].max(1.0);
                     if v > cap {
                         self.stats.braked_cycles += 1;
                         v = cap;

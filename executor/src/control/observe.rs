@@ -33,6 +33,8 @@ pub(super) struct Seen {
     pub(super) mids: heapless::Vec<Pose, MAX_ROBOTS>,
     /// Path curvature at each robot's s.
     pub(super) curvature: [f64; MAX_ROBOTS],
+    /// How old each robot's report is, s (0 without one).
+    pub(super) age: [f64; MAX_ROBOTS],
 }
 
 /// `pose` moved on by the displacement of `path` from `s` to `s + d` (beyond the ends:
@@ -201,6 +203,7 @@ impl Executor {
             stops: heapless::Vec::new(),
             mids: heapless::Vec::new(),
             curvature: [0.0; MAX_ROBOTS],
+            age: [0.0; MAX_ROBOTS],
         };
         let reaction = self.config.reaction();
         for i in 0..m {
@@ -221,6 +224,7 @@ impl Executor {
                 None => (path.pose(0.0), 0.0),
             };
             seen.curvature[i] = path.curvature(seen.s[i]);
+            seen.age[i] = age;
             let d = stopping_distance(
                 seen.v[i],
                 self.last_cmd[i],

@@ -15,6 +15,9 @@ use paracord_shared::MAX_ROBOTS;
 
 /// A planned speed at or below this counts as rest, m/s.
 const REST_SPEED: f64 = 1e-6;
+/// A planned acceleration at or below this (with the speed at rest) keeps the robot at
+/// rest for the piece, m/s^2.
+const REST_ACCEL: f64 = 1e-6;
 
 /// Each robot's rest points: (plan time the rest ends, position), in plan-time order, the
 /// robot's goal last (at infinite time).
@@ -41,7 +44,7 @@ impl Rests {
                 // Standing for the whole piece: the rest lasts until the next knot;
                 // otherwise the robot only passes through rest at this knot.
                 let end = match knots.get(k + 1) {
-                    Some(next) if knot.a[i].abs() <= REST_SPEED => next.t,
+                    Some(next) if knot.a[i].abs() <= REST_ACCEL => next.t,
                     _ => knot.t,
                 };
                 let ours = events.len() > own;
