@@ -27,7 +27,8 @@
 //! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
 //!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
 //!    [`Space`] of a checked scenario, [`Space::new`]); [`orders`] (passing orders at
-//!    the conflicts, timed exactly; its tests check the plans with [`verify`])
+//!    the conflicts, timed exactly; its tests check the plans with [`verify`]); [`room`]
+//!    (the room a timed plan leaves the executor to stop, with [`pace`]'s reaction time)
 //! 7. [`export`], [`bench`](mod@bench), [`bound`] (the lower bound of the best plan)
 //! 8. [`saved`], [`compare`] (the coordination methods side by side, against [`bound`])
 //! 9. [`outputs`] (the files of `paracord plan`)

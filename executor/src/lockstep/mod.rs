@@ -126,6 +126,9 @@ pub struct Outcome {
     /// The simulated robots' true poses at every cycle, with its time (s since the start);
     /// only [`run_recording`] keeps them (empty otherwise).
     pub true_poses: Vec<(f64, Vec<Pose>)>,
+    /// The wall time of each executor decision ([`Executor::cycle`] alone), ns: what the
+    /// run's fleet costs the executor per cycle on this machine (not part of the hash).
+    pub cycle_ns: Vec<u64>,
 }
 
 /// The properties a lockstep run checks, by the tag its violations carry, with what each
@@ -378,6 +381,7 @@ fn run_inner(
         onsets: Vec::new(),
         tracking_errors: Vec::new(),
         lag_cycles: 0,
+        cycle_ns: Vec::new(),
         true_poses: Vec::new(),
     };
     let mut planned = [0.0f64; MAX_ROBOTS];
@@ -423,7 +427,9 @@ fn run_inner(
         }
         if died_at.is_none() {
             let now = exec_faults.now(k, period, plan_time);
+            let started = std::time::Instant::now();
             exec.cycle(now, &delivered[..m]);
+            outcome.cycle_ns.push(started.elapsed().as_nanos() as u64);
             let out = exec.output();
             let mode = Mode::from_code(out.status.mode).unwrap_or(Mode::Hold);
             for (i, d) in drivers.iter().enumerate() {

@@ -171,6 +171,18 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
             h.describe(&schedule.names)
         );
     }
+    if !out.cycle_ns.is_empty() {
+        let mut ns = out.cycle_ns.clone();
+        ns.sort_unstable();
+        let at = |q: f64| ns[((ns.len() - 1) as f64 * q).round() as usize] as f64 / 1e3;
+        println!(
+            "  executor decision (Executor::cycle alone, wall time here) p50 {:.1} us, p99 {:.1} us, max {:.1} us (period {:.0} us)",
+            at(0.5),
+            at(0.99),
+            at(1.0),
+            1e6 / args.rate
+        );
+    }
     println!(
         "  trace hash {:016x} ({} lines)",
         out.hash,
