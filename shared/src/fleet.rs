@@ -5,11 +5,14 @@
 //! every query here is a loop over pairs of the same pairwise functions. Nothing allocates;
 //! the planner and the executor call these same functions.
 
-use crate::footprint::{clearance, collides, Footprint, Placed};
+use crate::footprint::{clearance_below, collides, Footprint, Placed};
 use crate::geometry::Pose;
 use crate::path::Path;
 use crate::safety::{pair_distance, EstimatedPath, SafetyParams};
 use crate::MAX_ROBOTS;
+
+/// Relative slack of the pruning tests of [`Fleet::closest_among`].
+const SWEEP_SLACK: f64 = 1e-9;
 
 /// The robots' geometry: one path and one footprint per robot, in robot order.
 #[derive(Clone, Copy, Debug)]
@@ -124,7 +127,11 @@ impl<'a> Fleet<'a> {
                     continue;
                 }
                 exact += 1;
-                let c = clearance(&self.place(i, &poses[i]), &self.place(j, &poses[j]));
+                let c = clearance_below(
+                    &self.place(i, &poses[i]),
+                    &self.place(j, &poses[j]),
+                    best.clearance,
+                );
                 if c < best.clearance {
                     best = Closest {
                         clearance: c,
@@ -152,12 +159,76 @@ impl<'a> Fleet<'a> {
             if self.bound(poses, k, j) >= best.clearance {
                 continue;
             }
-            let c = clearance(&placed, &self.place(j, &poses[j]));
+            let c = clearance_below(&placed, &self.place(j, &poses[j]), best.clearance);
             if c < best.clearance {
                 best = Closest {
                     clearance: c,
                     pair: Some((k.min(j), k.max(j))),
                 };
+            }
+        }
+        best
+    }
+
+    /// The smallest footprint clearance over the pairs with at least one robot `k` for
+    /// which `involved[k]` holds (each pair once), if it is below `below`; `below`
+    /// otherwise. Pairs whose bounding circles are at least `below` (or the smallest
+    /// clearance found so far) apart are not measured, and a sweep along x skips most of
+    /// them without a look, so the work grows with the number of close pairs rather than
+    /// with the square of the fleet: what a caller that only cares about clearances under a
+    /// threshold needs. Allocates nothing. Robots past `involved`'s end are not involved.
+    pub fn closest_among(&self, poses: &[Pose], involved: &[bool], below: f64) -> f64 {
+        let n = poses.len().min(self.len());
+        let is = |k: usize| involved.get(k).copied().unwrap_or(false);
+        if !(0..n).any(is) {
+            return below;
+        }
+        // Sweep and prune: the robots in order of x, each paired only with those after it
+        // whose x is within reach (a pair farther apart in x is farther apart).
+        const _: () = assert!(MAX_ROBOTS <= 256, "robot indices are kept in u8");
+        let mut order = [0u8; MAX_ROBOTS];
+        for (k, o) in order.iter_mut().enumerate().take(n) {
+            *o = k as u8;
+        }
+        let order = &mut order[..n];
+        order.sort_unstable_by(|&a, &b| {
+            poses[a as usize]
+                .position
+                .x
+                .total_cmp(&poses[b as usize].position.x)
+        });
+        let r_max = (0..n)
+            .map(|k| self.footprints[k].radius())
+            .fold(0.0, f64::max);
+        let mut best = below;
+        for (a, &i) in order.iter().enumerate() {
+            if best <= 0.0 {
+                // Touching: no clearance is smaller.
+                break;
+            }
+            let i = i as usize;
+            let ri = self.footprints[i].radius();
+            for &j in &order[a + 1..] {
+                let j = j as usize;
+                // Sorted by x: every later robot is at least this far apart in x.
+                // (The tests of this loop keep a relative slack of SWEEP_SLACK, so that
+                // rounding never drops the pair that attains the minimum.)
+                let dx = poses[j].position.x - poses[i].position.x;
+                if dx > (best + ri + r_max) * (1.0 + SWEEP_SLACK) {
+                    break;
+                }
+                if !(is(i) || is(j)) {
+                    continue;
+                }
+                // The bounding circles settle it when `|p_i - p_j| - r_i - r_j >= best`
+                // (compared squared: no root for the far pairs).
+                let reach = best + ri + self.footprints[j].radius();
+                let d2 = (poses[i].position - poses[j].position).norm_squared();
+                if d2 > reach * reach * (1.0 + SWEEP_SLACK) {
+                    continue;
+                }
+                let c = clearance_below(&self.place(i, &poses[i]), &self.place(j, &poses[j]), best);
+                best = best.min(c);
             }
         }
         best
@@ -234,6 +305,7 @@ impl<'a> Fleet<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::footprint::clearance;
     use crate::path::{point, straight};
 
     #[test]
@@ -265,5 +337,74 @@ mod tests {
         let r = fleet.risk(&[3.0, 4.0], &params);
         assert!((r.distance - 3.0).abs() < 1e-12);
         assert!((r.potential - 0.5 * (1.0 / 3.0 - 0.25f64).powi(2)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn closest_among_is_the_smallest_clearance_of_the_involved_pairs_under_the_threshold() {
+        use crate::geometry::vec2;
+        // Random fleets (a fixed xorshift, no dependency): 12 robots of three shapes at
+        // random poses in an 8 m square, random involvement and thresholds, against every
+        // pair measured exactly.
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 12;
+        let paths: heapless::Vec<Path, 12> = (0..n)
+            .map(|_| straight(point(0.0, 0.0), point(1.0, 0.0)).unwrap())
+            .collect();
+        let shapes = [
+            Footprint::rectangle(0.4, 0.3).unwrap(),
+            Footprint::rectangle(1.2, 0.5).unwrap(),
+            Footprint::rectangle(0.2, 0.2).unwrap(),
+        ];
+        let footprints: heapless::Vec<Footprint, 12> =
+            (0..n).map(|i| shapes[i % 3].clone()).collect();
+        let fleet = Fleet {
+            paths: &paths,
+            footprints: &footprints,
+        };
+        let mut measured_below = 0;
+        for _ in 0..2000 {
+            let poses: heapless::Vec<Pose, 12> = (0..n)
+                .map(|_| {
+                    let h = (next() - 0.5) * 2.0 * core::f64::consts::PI;
+                    Pose {
+                        position: vec2(8.0 * next(), 8.0 * next()),
+                        heading: h,
+                        tangent: vec2(libm::cos(h), libm::sin(h)),
+                    }
+                })
+                .collect();
+            let involved: heapless::Vec<bool, 12> = (0..n).map(|_| next() < 0.3).collect();
+            let below = 0.5 * next();
+            let mut want = below;
+            for i in 0..n {
+                for j in i + 1..n {
+                    if involved[i] || involved[j] {
+                        let c = clearance(
+                            &footprints[i].place(&poses[i]),
+                            &footprints[j].place(&poses[j]),
+                        );
+                        want = want.min(c);
+                    }
+                }
+            }
+            let got = fleet.closest_among(&poses, &involved, below);
+            assert_eq!(got, want);
+            if want < below {
+                measured_below += 1;
+            }
+            // No robot involved: nothing is measured.
+            assert_eq!(fleet.closest_among(&poses, &[false; 12], below), below);
+        }
+        // The cases exercise both outcomes.
+        assert!(
+            measured_below > 200 && measured_below < 1800,
+            "{measured_below}"
+        );
     }
 }

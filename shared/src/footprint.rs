@@ -8,7 +8,7 @@
 use core::f64::consts::PI;
 use core::fmt;
 
-use crate::geometry::{cross, point_segment_distance, vec2, Pose, Vec2};
+use crate::geometry::{cross, point_segment_distance_squared, vec2, Pose, Vec2};
 use crate::MAX_FOOTPRINT_VERTICES;
 
 /// Number of sides of the polygon that stands for a circular footprint.
@@ -148,13 +148,22 @@ impl Footprint {
     /// The footprint placed at `pose` in the world frame.
     pub fn place(&self, pose: &Pose) -> Placed {
         let mut world = Vertices::new();
+        let (mut lo, mut hi) = match self.vertices.first() {
+            Some(v) => (pose.transform(*v), pose.transform(*v)),
+            None => (pose.position, pose.position),
+        };
         for v in &self.vertices {
-            let _ = world.push(pose.transform(*v));
+            let w = pose.transform(*v);
+            lo = lo.inf(&w);
+            hi = hi.sup(&w);
+            let _ = world.push(w);
         }
         Placed {
             vertices: world,
             center: pose.position,
             radius: self.radius,
+            lo,
+            hi,
         }
     }
 }
@@ -165,6 +174,10 @@ pub struct Placed {
     vertices: Vertices,
     center: Vec2,
     radius: f64,
+    /// Lower corner of the axis-aligned box around the vertices.
+    lo: Vec2,
+    /// Upper corner of that box.
+    hi: Vec2,
 }
 
 impl Placed {
@@ -196,17 +209,76 @@ pub fn overlaps(a: &Placed, b: &Placed) -> bool {
         || separated_by_edges_of(&b.vertices, &a.vertices))
 }
 
+/// Smallest distance between the boundaries: over the vertices of each against the edges
+/// of the other, compared squared and rooted once (the root is monotone, so the value is
+/// the same as the smallest root).
 fn boundary_distance(a: &[Vec2], b: &[Vec2]) -> f64 {
     let mut best = f64::INFINITY;
     for (pts, poly) in [(a, b), (b, a)] {
         let n = poly.len();
         for p in pts {
             for i in 0..n {
-                best = best.min(point_segment_distance(*p, poly[i], poly[(i + 1) % n]));
+                best = best.min(point_segment_distance_squared(
+                    *p,
+                    poly[i],
+                    poly[(i + 1) % n],
+                ));
             }
         }
     }
-    best
+    libm::sqrt(best)
+}
+
+/// Relative slack of the box tests of [`clearance_below`]: a box settles a pair only when
+/// it is farther than this beyond the threshold, so that rounding can never drop the pair
+/// that attains the minimum.
+const BOX_SLACK: f64 = 1e-9;
+
+/// Squared distance from `p` to the box `[lo, hi]` (0 inside).
+fn box_distance_squared(p: Vec2, lo: Vec2, hi: Vec2) -> f64 {
+    let dx = (lo.x - p.x).max(p.x - hi.x).max(0.0);
+    let dy = (lo.y - p.y).max(p.y - hi.y).max(0.0);
+    dx * dx + dy * dy
+}
+
+/// [`clearance`] where only values under `below` matter: exactly `clearance(a, b)` when
+/// that is below `below`, else `below`. Cheaper than [`clearance`] for pairs that are not
+/// that close: the two placed boxes settle a pair whose boxes are farther apart, and a
+/// vertex farther from the other's box than the nearest edge found so far is not measured
+/// against its edges (boxes are tested with a relative slack of 1e-9, so the value is the
+/// very one [`clearance`] gives).
+pub fn clearance_below(a: &Placed, b: &Placed, below: f64) -> f64 {
+    if below <= 0.0 {
+        return below;
+    }
+    let gx = (a.lo.x - b.hi.x).max(b.lo.x - a.hi.x).max(0.0);
+    let gy = (a.lo.y - b.hi.y).max(b.lo.y - a.hi.y).max(0.0);
+    let limit = below * below * (1.0 + BOX_SLACK);
+    if gx * gx + gy * gy > limit {
+        return below;
+    }
+    if overlaps(a, b) {
+        return 0.0;
+    }
+    let mut best = f64::INFINITY;
+    for (pts, poly) in [(a, b), (b, a)] {
+        let n = poly.vertices.len();
+        let v = &poly.vertices;
+        for p in pts.vertices.iter() {
+            if box_distance_squared(*p, poly.lo, poly.hi) > best.min(limit) * (1.0 + BOX_SLACK) {
+                continue;
+            }
+            for i in 0..n {
+                best = best.min(point_segment_distance_squared(*p, v[i], v[(i + 1) % n]));
+            }
+        }
+    }
+    let d = libm::sqrt(best);
+    if d < below {
+        d
+    } else {
+        below
+    }
 }
 
 /// Distance between two placed footprints: 0 when they overlap.
@@ -233,6 +305,7 @@ pub fn collides(a: &Placed, b: &Placed, margin: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::point_segment_distance;
 
     fn at(x: f64, y: f64, heading: f64) -> Pose {
         Pose::new(vec2(x, y), heading)
@@ -253,6 +326,49 @@ mod tests {
         assert!(overlaps(&a, &d));
         assert_eq!(clearance(&a, &d), 0.0);
         assert!(collides(&a, &d, 0.0));
+    }
+
+    #[test]
+    fn clearance_below_is_the_clearance_under_the_threshold_and_the_threshold_above() {
+        // Random pairs of three shapes (one a circle polygon) at random poses in a 3 m
+        // square, random thresholds (a fixed xorshift, no dependency).
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let shapes = [
+            Footprint::rectangle(0.4, 0.3).unwrap(),
+            Footprint::circle(0.35).unwrap(),
+            Footprint::rectangle(1.5, 0.2).unwrap(),
+        ];
+        let (mut under, mut over) = (0, 0);
+        for k in 0..20_000 {
+            let mut place =
+                |f: &Footprint| f.place(&at(3.0 * next(), 3.0 * next(), (next() - 0.5) * 2.0 * PI));
+            let a = place(&shapes[k % 3]);
+            let b = place(&shapes[(k / 3) % 3]);
+            let below = 2.0 * next();
+            let c = clearance(&a, &b);
+            let got = clearance_below(&a, &b, below);
+            if c < below {
+                // The very value, not an approximation.
+                assert_eq!(got, c, "pair {k}");
+                under += 1;
+            } else {
+                assert_eq!(got, below, "pair {k}");
+                over += 1;
+            }
+        }
+        assert!(under > 2000 && over > 2000, "{under} / {over}");
+        // Touching pairs and thresholds at or below zero.
+        let f = &shapes[0];
+        let (a, b) = (f.place(&at(0.0, 0.0, 0.0)), f.place(&at(0.3, 0.0, 0.4)));
+        assert_eq!(clearance_below(&a, &b, 0.5), 0.0);
+        assert_eq!(clearance_below(&a, &b, 0.0), 0.0);
+        assert_eq!(clearance_below(&a, &b, -1.0), -1.0);
     }
 
     #[test]

@@ -45,6 +45,12 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 /// Distance from point `p` to the segment `a`-`b`.
 pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    libm::sqrt(point_segment_distance_squared(p, a, b))
+}
+
+/// The square of [`point_segment_distance`] (no root: for minima over many segments,
+/// whose root is taken once).
+pub fn point_segment_distance_squared(p: Vec2, a: Vec2, b: Vec2) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -52,7 +58,7 @@ pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
     } else {
         0.0
     };
-    (a + ab * t - p).norm()
+    (a + ab * t - p).norm_squared()
 }
 
 /// Position and heading of a robot's reference point.

@@ -78,7 +78,18 @@ impl Executor {
             .filter(|&(_, c)| tight(c))
             .count();
         let stride = count.div_ceil(MAX_LAG_CHECKS).max(1);
-        let mut worst = f64::INFINITY;
+        // Only the pairs of a lagging robot leave the plan.
+        let mut lagging = [false; MAX_ROBOTS];
+        for (l, &d) in lagging.iter_mut().zip(&lag[..m]) {
+            *l = d > LAG_FLOOR;
+        }
+        if !lagging[..m].contains(&true) {
+            return 1.0;
+        }
+        // A clearance of margin + LAG_BAND or more leaves the pace at 1: only closer
+        // pairs are measured (the work grows with the close pairs, not with the fleet).
+        let enough = margin + LAG_BAND;
+        let mut worst = enough;
         let mut s = [0.0f64; MAX_ROBOTS];
         let mut poses: heapless::Vec<Pose, MAX_ROBOTS> = heapless::Vec::new();
         for (tau, _) in self
@@ -92,10 +103,14 @@ impl Executor {
             for i in 0..m {
                 let _ = poses.push(self.schedule.paths[i].pose((s[i] - lag[i]).max(0.0)));
             }
-            // Only the pairs of a lagging robot leave the plan.
-            for k in (0..m).filter(|&k| lag[k] > LAG_FLOOR) {
-                worst = worst.min(fleet.closest_to(&poses, k).clearance);
+            worst = fleet.closest_among(&poses, &lagging[..m], worst);
+            if worst <= margin {
+                // Plan time stops: nothing closer can lower it further.
+                return 0.0;
             }
+        }
+        if worst >= enough {
+            return 1.0;
         }
         ((worst - margin) / LAG_BAND).clamp(0.0, 1.0)
     }

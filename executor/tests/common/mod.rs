@@ -44,6 +44,34 @@ pub fn crossing_with(m: usize, speed: f64, margin: f64, u_max: f64, d_star: f64)
     )
 }
 
+/// `m` robots in `lanes` lanes at `heading` (rad): in each lane robots `gap` apart nose to
+/// tail, the lanes `gap` apart side by side, all driving their 10 m at once at `speed`.
+/// The planned clearance is `gap` everywhere: the densest fleet the monitor watches (every
+/// robot has up to four neighbours `gap` away). Margin 0.02 m.
+pub fn convoys(m: usize, lanes: usize, gap: f64, speed: f64, heading: f64) -> Box<Schedule> {
+    let lanes = lanes.max(1);
+    let (c, s) = (heading.cos(), heading.sin());
+    let starts: Vec<([f64; 2], f64)> = (0..m)
+        .map(|i| {
+            let (lane, place) = ((i % lanes) as f64, (i / lanes) as f64);
+            // Along the lane back from the front, across it to the left.
+            let (along, across) = (-place * (0.4 + gap), lane * (0.3 + gap));
+            ([along * c - across * s, along * s + across * c], heading)
+        })
+        .collect();
+    let knots = [(0.0, vec![0.0; m]), (10.0 / speed, vec![10.0; m])];
+    lines(
+        &starts,
+        speed,
+        &knots,
+        Limits {
+            margin: 0.02,
+            u_max: 1e6,
+            d_star: 1.0,
+        },
+    )
+}
+
 /// The safety parameters of a hand-built schedule.
 pub struct Limits {
     /// Clearance margin, m.
