@@ -2,7 +2,8 @@
 //! setpoints) against fleet size, in the monitor's cheap and expensive situations.
 //!
 //! `cargo bench -p paracord-executor --bench cycle [-- CYCLES]` runs CYCLES cycles
-//! (default 20000) per case and prints p50, p99 and max in microseconds.
+//! (default 20000) per case and prints p50, p99 and max in microseconds, and the share of
+//! cycles held, with plan time slowed for lag, and moving a robot to recover.
 //!
 //! Two fleets:
 //! - `crossing` (2 to 32 robots; more would overlap at their starts): the executor's test
@@ -45,8 +46,8 @@ fn main() {
         .unwrap_or(20_000);
     println!("Executor::cycle, {cycles} cycles per case (us)");
     println!(
-        "{:<9} {:>6} {:<11} {:>8} {:>8} {:>8}",
-        "fleet", "robots", "case", "p50", "p99", "max"
+        "{:<9} {:>6} {:<11} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6}",
+        "fleet", "robots", "case", "p50", "p99", "max", "held%", "lag%", "recov%"
     );
     let fleets: [(&str, &[usize], [&str; 3]); 2] = [
         (
@@ -68,12 +69,16 @@ fn main() {
                 common::convoys(m, LANES, 0.025, 1.0, CONVOY_HEADING)
             };
             for case in cases {
-                let h = run(&sch, fleet, case, cycles);
+                let (h, seen) = run(&sch, fleet, case, cycles);
+                let pct = |n: u64| 100.0 * n as f64 / cycles as f64;
                 println!(
-                    "{fleet:<9} {m:>6} {case:<11} {:>8.2} {:>8.2} {:>8.2}",
+                    "{fleet:<9} {m:>6} {case:<11} {:>8.2} {:>8.2} {:>8.2} {:>6.1} {:>6.1} {:>6.1}",
                     h.value_at_quantile(0.5) as f64 / 1e3,
                     h.value_at_quantile(0.99) as f64 / 1e3,
-                    h.max() as f64 / 1e3
+                    h.max() as f64 / 1e3,
+                    pct(seen.held),
+                    pct(seen.lagged),
+                    pct(seen.recovering),
                 );
             }
         }
@@ -85,9 +90,10 @@ fn reported(fleet: &str, case: &str, i: usize, planned: &[f64]) -> f64 {
     match (fleet, case) {
         // Robot 0 drives first: 5 m behind, it stands at its start.
         ("crossing", "lagging") if i == 0 => (planned[0] - 5.0).max(0.0),
-        // Robot 0 just past the centre in front of robot 1, both at rest.
-        ("crossing", "recovering") if i == 0 => 5.36,
-        ("crossing", "recovering") if i == 1 => 4.64,
+        // Robot 1 at the centre, robot 0 just past it with its rear end there (touching
+        // at any angle between their lines), both at rest.
+        ("crossing", "recovering") if i == 0 => 5.2,
+        ("crossing", "recovering") if i == 1 => 5.0,
         ("crossing", "recovering") => 0.0,
         // 2 to 6 mm behind, robot by robot.
         (_, "all-lag") => (planned[i] - 0.002 - 0.0004 * ((i * 7) % 11) as f64).max(0.0),
@@ -98,13 +104,31 @@ fn reported(fleet: &str, case: &str, i: usize, planned: &[f64]) -> f64 {
     }
 }
 
-fn run(sch: &Schedule, fleet: &str, case: &str, cycles: u64) -> Histogram<u64> {
+/// What the executor did over a case's cycles: that the case is the situation it names.
+#[derive(Default)]
+struct Seen {
+    held: u64,
+    lagged: u64,
+    recovering: u64,
+}
+
+impl Seen {
+    fn add(&mut self, exec: &Executor) {
+        let st = exec.stats();
+        self.held += st.hold_cycles;
+        self.lagged += st.lag_cycles;
+        self.recovering += st.recovery_cycles;
+    }
+}
+
+fn run(sch: &Schedule, fleet: &str, case: &str, cycles: u64) -> (Histogram<u64>, Seen) {
     let m = sch.dim();
     let fresh = || Executor::new(sch.boxed_copy(), Config::default()).expect("executor");
     let mut exec = fresh();
     let mut hist = Histogram::<u64>::new_with_bounds(1, 1_000_000_000, 3).expect("histogram");
     let period = exec.config().period_ns();
     let mut planned = [0.0f64; MAX_ROBOTS];
+    let mut seen = Seen::default();
     for k in 0..cycles {
         let now = 1_000_000_000 + k * period;
         let mut fb: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
@@ -120,8 +144,10 @@ fn run(sch: &Schedule, fleet: &str, case: &str, cycles: u64) -> Histogram<u64> {
         exec.cycle(now, &fb[..m]);
         hist.record(t0.elapsed().as_nanos().max(1) as u64).ok();
         if exec.finished() {
+            seen.add(&exec);
             exec = fresh();
         }
     }
-    hist
+    seen.add(&exec);
+    (hist, seen)
 }

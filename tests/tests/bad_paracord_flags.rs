@@ -102,6 +102,14 @@ fn other_subcommand_flags_out_of_range_are_refused() {
             "--rate must be a finite number in [1, 1000] Hz",
         ),
         (
+            vec!["hil", "config/paper-experiment.toml", "--time-limit", "0"],
+            "--time-limit must be a finite number in (0, 86400] s",
+        ),
+        (
+            vec!["hil", "config/paper-experiment.toml", "--time-limit", "NaN"],
+            "--time-limit must be a finite number in (0, 86400] s",
+        ),
+        (
             vec!["demo", "config/paper-experiment.toml", "--rate", "1e-300"],
             "--rate must be a finite number in [1, 1000] Hz",
         ),

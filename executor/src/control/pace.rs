@@ -63,7 +63,10 @@ impl Executor {
     /// far behind its planned position, falling to 0 at the margin. `deviation` (the two
     /// largest lags in metres of footprint motion) skips the check where the plan's own
     /// slack exceeds it by LAG_BAND, and at samples where the planned clearance alone
-    /// rules it out.
+    /// rules it out. At the samples it looks at (up to MAX_LAG_CHECKS) only the pairs of
+    /// a lagging robot within LAG_BAND of the margin are measured
+    /// ([`paracord_shared::fleet::Fleet::closest_among`]), so its cost grows with the close
+    /// pairs, not with the square of the fleet.
     pub(super) fn lag_rate(&self, lag: &[f64; MAX_ROBOTS], deviation: f64) -> f64 {
         let margin = self.schedule.margin;
         if deviation <= 0.0 || self.slack.at(self.tau) - margin >= deviation + LAG_BAND {

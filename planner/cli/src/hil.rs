@@ -7,6 +7,7 @@ use anyhow::Context;
 use clap::Args;
 use paracord_executor::exit::Exit;
 use paracord_executor::sim::Model;
+use paracord_planner::budget::Budget;
 use paracord_planner::export;
 use paracord_planner::scenario::Scenario;
 use paracord_shared::limits;
@@ -48,6 +49,11 @@ pub(crate) struct HilArgs {
     /// --method orders` picks it: each robot timed on its own or the fleet ramped as one).
     #[arg(long, value_enum, default_value = "prm")]
     method: HilMethod,
+    /// Stop planning after this many seconds, in (0, 86400], and run the best plan found
+    /// so far (as `paracord plan --time-limit`; for large fleets). A plan cut short depends
+    /// on the machine's speed, so the run and its trace hash are repeatable only without it.
+    #[arg(long, value_name = "SECONDS")]
+    time_limit: Option<f64>,
 }
 
 /// The planners `paracord hil` runs.
@@ -57,6 +63,16 @@ pub(crate) enum HilMethod {
     Prm,
     /// Passing orders at the conflicts.
     Orders,
+}
+
+impl HilMethod {
+    /// The method's name on the command line.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            HilMethod::Prm => "prm",
+            HilMethod::Orders => "orders",
+        }
+    }
 }
 
 /// The robots' names, the encoded schedule and the schedule decoded.
@@ -69,17 +85,26 @@ pub(crate) fn planned_schedule(
     sc: &Scenario,
     method: HilMethod,
 ) -> Result<Planned, (Exit, anyhow::Error)> {
+    planned_within(sc, method, &Budget::unlimited()).map(|(planned, _)| planned)
+}
+
+/// [`planned_schedule`] within `budget`, and what the budget cut short (empty when
+/// nothing).
+fn planned_within(
+    sc: &Scenario,
+    method: HilMethod,
+    budget: &Budget,
+) -> Result<(Planned, Vec<String>), (Exit, anyhow::Error)> {
     let input = |e: anyhow::Error| (Exit::Input, e);
     let no_plan = |e: anyhow::Error| (Exit::NoPlan, e);
     let outcome = match method {
-        HilMethod::Prm => {
-            paracord_planner::plan(sc, &mut |_| {}).map_err(|e| no_plan(anyhow::Error::new(e)))?
-        }
+        HilMethod::Prm => paracord_planner::plan_within(sc, budget, &mut |_| {})
+            .map_err(|e| no_plan(anyhow::Error::new(e)))?,
         HilMethod::Orders => {
             paracord_planner::plan_orders(
                 sc,
                 paracord_planner::orders::Objective::Makespan,
-                &paracord_planner::budget::Budget::unlimited(),
+                budget,
                 &mut |_| {},
             )
             .map_err(|e| no_plan(anyhow::Error::new(e)))?
@@ -99,13 +124,20 @@ pub(crate) fn planned_schedule(
     schedule
         .decode_from(&bytes)
         .map_err(|e| input(anyhow::anyhow!("the encoded schedule is invalid: {e}")))?;
-    Ok((names, bytes, schedule))
+    Ok(((names, bytes, schedule), outcome.cut_short))
 }
 
 pub(crate) fn run(args: HilArgs) -> Outcome {
     use paracord_executor::faults::{self, FaultScript};
     let input = |e: anyhow::Error| (Exit::Input, e);
     in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
+    let budget = match args.time_limit {
+        None => Budget::unlimited(),
+        Some(t) => {
+            in_range("time-limit", t, limits::WAIT, " s").map_err(input)?;
+            Budget::of(std::time::Duration::from_secs_f64(t))
+        }
+    };
     let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
     let script = match &args.faults {
         Some(f) => faults::load(f).map_err(|e| input(e.into()))?,
@@ -116,7 +148,29 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         ..Default::default()
     };
     config.validate().map_err(|e| input(e.into()))?;
-    let (names, bytes, schedule) = planned_schedule(&sc, args.method)?;
+    let planning = Instant::now();
+    eprintln!(
+        "planning {} ({} robots, {}) ...",
+        sc.name,
+        sc.robots.len(),
+        args.method.name()
+    );
+    let ((names, bytes, schedule), cut_short) = planned_within(&sc, args.method, &budget)?;
+    println!(
+        "planned {} ({} robots, {}) in {:.1} s{}",
+        sc.name,
+        sc.robots.len(),
+        args.method.name(),
+        planning.elapsed().as_secs_f64(),
+        if cut_short.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; cut short by --time-limit: {} (the best plan found in time runs)",
+                cut_short.join("; ")
+            )
+        }
+    );
     let sim = sim_params(&sc.sim, args.model);
     for f in script.inapplicable(args.model) {
         println!(
@@ -147,10 +201,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         sc.name,
         script.name,
         args.model,
-        match args.method {
-            HilMethod::Prm => "prm",
-            HilMethod::Orders => "orders",
-        },
+        args.method.name(),
         out.ending,
         out.elapsed,
         out.makespan,

@@ -1,0 +1,41 @@
+//! `paracord hil --time-limit`: a plan found within the limit runs, and when the limit cut
+//! nothing short it is the very plan of a run without it (the same trace hash).
+
+use paracord_tests::paracord;
+
+/// The run's stdout, after checking that it exited 0.
+fn hil(extra: &[&str]) -> String {
+    let mut args = vec!["hil", "config/crossing-short.toml", "--method", "orders"];
+    args.extend_from_slice(extra);
+    let out = paracord(&args);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+fn trace_hash(stdout: &str) -> &str {
+    stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("trace hash "))
+        .unwrap_or_else(|| panic!("no trace hash in\n{stdout}"))
+}
+
+#[test]
+fn a_time_limit_that_cuts_nothing_runs_the_same_plan() {
+    let free = hil(&[]);
+    // Two robots plan in well under a second: 600 s cuts nothing on any machine.
+    let limited = hil(&["--time-limit", "600"]);
+    for out in [&free, &limited] {
+        assert!(
+            out.contains("planned crossing-short (2 robots, orders) in "),
+            "{out}"
+        );
+        assert!(out.contains("all properties held"), "{out}");
+    }
+    assert!(!limited.contains("cut short"), "{limited}");
+    assert_eq!(trace_hash(&free), trace_hash(&limited));
+}
