@@ -342,16 +342,10 @@ mod tests {
     #[test]
     fn closest_among_is_the_smallest_clearance_of_the_involved_pairs_under_the_threshold() {
         use crate::geometry::vec2;
-        // Random fleets (a fixed xorshift, no dependency): 12 robots of three shapes at
+        // Random fleets (crate::test_rng): 12 robots of three shapes at
         // random poses in an 8 m square, random involvement and thresholds, against every
         // pair measured exactly.
-        let mut x = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::test_rng::uniform(0x9E37_79B9_7F4A_7C15u64);
         let n = 12;
         let paths: heapless::Vec<Path, 12> = (0..n)
             .map(|_| straight(point(0.0, 0.0), point(1.0, 0.0)).unwrap())

@@ -331,14 +331,8 @@ mod tests {
     #[test]
     fn clearance_below_is_the_clearance_under_the_threshold_and_the_threshold_above() {
         // Random pairs of three shapes (one a circle polygon) at random poses in a 3 m
-        // square, random thresholds (a fixed xorshift, no dependency).
-        let mut x = 0x2545_F491_4F6C_DD1Du64;
-        let mut next = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        // square, random thresholds (crate::test_rng).
+        let mut next = crate::test_rng::uniform(0x2545_F491_4F6C_DD1Du64);
         let shapes = [
             Footprint::rectangle(0.4, 0.3).unwrap(),
             Footprint::circle(0.35).unwrap(),

@@ -31,6 +31,9 @@ pub mod stats;
 pub mod text;
 pub mod wire;
 
+#[cfg(test)]
+mod test_rng;
+
 /// Largest fleet paracord coordinates. Scenarios with more robots are rejected.
 pub const MAX_ROBOTS: usize = 128;
 /// Largest number of line/arc segments in one robot's path.
