@@ -143,6 +143,42 @@ impl<'a> Fleet<'a> {
         (best, exact)
     }
 
+    /// The smallest clearance less its uncertainty over all pairs:
+    /// `min over i < j of c_ij - k * sqrt(sigma_i^2 + sigma_j^2)`, with `c_ij` the footprint
+    /// clearance at `poses` and `sigma_i` the standard deviation of robot `i`'s position
+    /// on each axis (robots past `sigma`'s end have none). What the monitor compares
+    /// with the margin, so that a pair within `k` standard deviations of it counts as
+    /// within it. May be negative.
+    pub fn closest_uncertain(&self, poses: &[Pose], sigma: &[f64], k: f64) -> Closest {
+        let n = poses.len().min(self.len());
+        let sd = |i: usize| sigma.get(i).copied().unwrap_or(0.0);
+        let mut best = Closest {
+            clearance: f64::INFINITY,
+            pair: None,
+        };
+        for i in 0..n {
+            for j in i + 1..n {
+                let u = k * libm::sqrt(sd(i) * sd(i) + sd(j) * sd(j));
+                if self.bound(poses, i, j) - u >= best.clearance {
+                    continue;
+                }
+                let below = best.clearance + u;
+                let raw =
+                    clearance_below(&self.place(i, &poses[i]), &self.place(j, &poses[j]), below);
+                // (`below` back means not below it; compared before subtracting, so that
+                // rounding cannot name a pair that was not measured.)
+                let c = raw - u;
+                if raw < below && c < best.clearance {
+                    best = Closest {
+                        clearance: c,
+                        pair: Some((i, j)),
+                    };
+                }
+            }
+        }
+        best
+    }
+
     /// The smallest footprint clearance between robot `k` at `poses[k]` and every other
     /// robot at its pose: what moving robot `k` alone can change.
     pub fn closest_to(&self, poses: &[Pose], k: usize) -> Closest {
@@ -400,5 +436,79 @@ mod tests {
             measured_below > 200 && measured_below < 1800,
             "{measured_below}"
         );
+    }
+
+    #[test]
+    fn closest_uncertain_is_the_smallest_clearance_less_each_pairs_uncertainty() {
+        use crate::geometry::vec2;
+        let mut next = crate::test_rng::uniform(0x2545_F491_4F6C_DD1Du64);
+        let n = 10;
+        let paths: heapless::Vec<Path, 10> = (0..n)
+            .map(|_| straight(point(0.0, 0.0), point(1.0, 0.0)).unwrap())
+            .collect();
+        let shapes = [
+            Footprint::rectangle(0.4, 0.3).unwrap(),
+            Footprint::rectangle(1.2, 0.5).unwrap(),
+        ];
+        let footprints: heapless::Vec<Footprint, 10> =
+            (0..n).map(|i| shapes[i % 2].clone()).collect();
+        let fleet = Fleet {
+            paths: &paths,
+            footprints: &footprints,
+        };
+        let mut not_closest = 0;
+        for _ in 0..1000 {
+            let poses: heapless::Vec<Pose, 10> = (0..n)
+                .map(|_| {
+                    let h = (next() - 0.5) * 2.0 * core::f64::consts::PI;
+                    Pose {
+                        position: vec2(6.0 * next(), 6.0 * next()),
+                        heading: h,
+                        tangent: vec2(libm::cos(h), libm::sin(h)),
+                    }
+                })
+                .collect();
+            // Mostly small sigmas, some large: the pair that decides is then not always
+            // the closest one.
+            let sigma: heapless::Vec<f64, 10> = (0..n)
+                .map(|_| {
+                    if next() < 0.2 {
+                        0.3 * next()
+                    } else {
+                        0.02 * next()
+                    }
+                })
+                .collect();
+            let of = |i: usize, j: usize| {
+                clearance(
+                    &footprints[i].place(&poses[i]),
+                    &footprints[j].place(&poses[j]),
+                ) - 3.0 * libm::sqrt(sigma[i] * sigma[i] + sigma[j] * sigma[j])
+            };
+            let mut want = f64::INFINITY;
+            for i in 0..n {
+                for j in i + 1..n {
+                    want = want.min(of(i, j));
+                }
+            }
+            let got = fleet.closest_uncertain(&poses, &sigma, 3.0);
+            assert!(
+                (got.clearance - want).abs() < 1e-12,
+                "{} {want}",
+                got.clearance
+            );
+            // The pair named is one that attains it (to rounding: two pairs may tie).
+            let (i, j) = got.pair.unwrap();
+            assert!((of(i, j) - want).abs() < 1e-12);
+            if got.pair != fleet.closest_at(&poses).pair {
+                not_closest += 1;
+            }
+            // Without uncertainty it is the closest pair.
+            assert_eq!(
+                fleet.closest_uncertain(&poses, &[], 3.0),
+                fleet.closest_at(&poses)
+            );
+        }
+        assert!(not_closest > 20, "{not_closest}");
     }
 }

@@ -19,6 +19,7 @@
 extern crate alloc;
 
 pub mod check;
+pub mod estimate;
 pub mod fleet;
 pub mod footprint;
 pub mod geometry;
