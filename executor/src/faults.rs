@@ -39,10 +39,20 @@ pub enum Kind {
         /// s.
         duration: f64,
     },
-    /// Gaussian noise of standard deviation `sigma` on the reported position.
+    /// Gaussian noise of standard deviation `sigma` on the reported position: white
+    /// (`tau` 0), or a first-order Gauss-Markov process with time constant `tau` s (the
+    /// slowly wandering error of a scan matcher).
     Noise {
         /// m.
         sigma: f64,
+        /// s (0: white).
+        tau: f64,
+    },
+    /// The robot's driver reports at `hz` (its localisation's rate) instead of every
+    /// control period.
+    ReportRate {
+        /// Hz.
+        hz: f64,
     },
     /// The robot achieves only `factor` of the commanded speed.
     Slow {
@@ -80,13 +90,16 @@ pub enum Kind {
         /// m/s.
         rate: f64,
     },
-    /// The reported position jumps by (`dx`, `dy`) (world frame) once and stays offset:
-    /// a relocalisation error. The true pose is unchanged.
+    /// The reported position jumps by (`dx`, `dy`) (world frame) once and stays offset
+    /// (a relocalisation to a wrong place), for `duration` s if given (then it jumps back:
+    /// corrected). The true pose is unchanged.
     PoseJump {
         /// m.
         dx: f64,
         /// m.
         dy: f64,
+        /// s (`None`: to the end of the run).
+        duration: Option<f64>,
     },
     /// The reported pose drifts from the true one by `fraction` of the distance driven
     /// since the trigger, along the direction of travel (a mis-calibrated wheel radius).
@@ -97,13 +110,13 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// True for faults after which the run cannot finish: a dead process, or a jump of a
-    /// robot's reported pose (the executor no longer trusts its localisation and holds
-    /// the fleet for the rest of the run).
+    /// True for faults after which the run need not finish: a dead process, or a jump of
+    /// a robot's reported pose that is never corrected (the executor takes the robot to be
+    /// where it reports, which it is not).
     pub fn is_permanent(&self) -> bool {
         matches!(
             self,
-            Kind::KillDriver | Kind::KillExecutor | Kind::PoseJump { .. }
+            Kind::KillDriver | Kind::KillExecutor | Kind::PoseJump { duration: None, .. }
         )
     }
 
@@ -123,6 +136,7 @@ impl Kind {
             Kind::Drift { .. } => "drift",
             Kind::PoseJump { .. } => "pose-jump",
             Kind::OdometryBias { .. } => "odometry-bias",
+            Kind::ReportRate { .. } => "report-rate",
         }
     }
 
@@ -138,6 +152,7 @@ impl Kind {
             Kind::Stall { duration }
             | Kind::Dropout { duration }
             | Kind::IgnoreHold { duration } => Some(duration),
+            Kind::PoseJump { duration, .. } => duration,
             _ => None,
         }
     }
@@ -237,6 +252,8 @@ struct RawFault {
     dx: Num,
     dy: Num,
     fraction: Num,
+    tau: Num,
+    hz: Num,
 }
 
 /// The range of every number of a fault script, with its unit (`config/faults/README.md`
@@ -259,7 +276,13 @@ pub mod ranges {
     /// `seconds` of a `jitter`.
     pub const JITTER: Range = Range::within(0.0, 1.0);
     /// `sigma` of a `noise`, m.
-    pub const SIGMA: Range = Range::within(0.0, 0.1);
+    pub const SIGMA: Range = Range::within(0.0, 0.3);
+    /// `tau` of a `noise`, s.
+    pub const TAU: Range = Range::within(0.0, 60.0);
+    /// `hz` of a `report-rate`.
+    pub const REPORT_HZ: Range = Range::within(1.0, 1000.0);
+    /// `duration` of a `pose-jump`, s.
+    pub const JUMP_DURATION: Range = Range::within(0.0, limits::WAIT.max);
     /// `factor` of a `slow`.
     pub const SLOW: Range = Range::within(0.0, 1.0);
     /// `factor` of an `overspeed`.
@@ -343,6 +366,13 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
             },
             "noise" => Kind::Noise {
                 sigma: need(&f.sigma, "sigma", SIGMA, "m")?,
+                tau: match f.tau {
+                    Some(_) => need(&f.tau, "tau", TAU, "s")?,
+                    None => 0.0,
+                },
+            },
+            "report-rate" => Kind::ReportRate {
+                hz: need(&f.hz, "hz", REPORT_HZ, "Hz")?,
             },
             "slow" => Kind::Slow {
                 factor: need(&f.factor, "factor", SLOW, "")?,
@@ -377,6 +407,10 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
             "pose-jump" => Kind::PoseJump {
                 dx: need(&f.dx, "dx", JUMP, "m")?,
                 dy: need(&f.dy, "dy", JUMP, "m")?,
+                duration: match f.duration {
+                    Some(_) => Some(need(&f.duration, "duration", JUMP_DURATION, "s")?),
+                    None => None,
+                },
             },
             "odometry-bias" => Kind::OdometryBias {
                 fraction: need(&f.fraction, "fraction", ODOMETRY_BIAS, "")?,
@@ -393,14 +427,17 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
             ("dx", &f.dx),
             ("dy", &f.dy),
             ("fraction", &f.fraction),
+            ("tau", &f.tau),
+            ("hz", &f.hz),
         ];
         let takes: &[&str] = match kind {
             Kind::Stall { .. } | Kind::Dropout { .. } | Kind::IgnoreHold { .. } => &["duration"],
             Kind::Delay { .. } | Kind::Jitter { .. } => &["seconds"],
-            Kind::Noise { .. } => &["sigma"],
+            Kind::Noise { .. } => &["sigma", "tau"],
+            Kind::ReportRate { .. } => &["hz"],
             Kind::Slow { .. } | Kind::Overspeed { .. } => &["factor"],
             Kind::Drift { .. } => &["offset", "rate"],
-            Kind::PoseJump { .. } => &["dx", "dy"],
+            Kind::PoseJump { .. } => &["dx", "dy", "duration"],
             Kind::OdometryBias { .. } => &["fraction"],
             Kind::KillDriver | Kind::KillExecutor => &[],
         };
@@ -530,7 +567,30 @@ mod tests {
         );
         assert_eq!(
             one("kind = \"pose-jump\"\ndx = 0.3\ndy = -0.1"),
-            Ok(Kind::PoseJump { dx: 0.3, dy: -0.1 })
+            Ok(Kind::PoseJump {
+                dx: 0.3,
+                dy: -0.1,
+                duration: None
+            })
+        );
+        assert_eq!(
+            one("kind = \"pose-jump\"\ndx = 0.3\ndy = 0\nduration = 2"),
+            Ok(Kind::PoseJump {
+                dx: 0.3,
+                dy: 0.0,
+                duration: Some(2.0)
+            })
+        );
+        assert_eq!(
+            one("kind = \"noise\"\nsigma = 0.3\ntau = 0.5"),
+            Ok(Kind::Noise {
+                sigma: 0.3,
+                tau: 0.5
+            })
+        );
+        assert_eq!(
+            one("kind = \"report-rate\"\nhz = 10"),
+            Ok(Kind::ReportRate { hz: 10.0 })
         );
         assert_eq!(
             one("kind = \"odometry-bias\"\nfraction = 0.02"),
@@ -573,7 +633,17 @@ mod tests {
                 "kind = \"odometry-bias\"\nfraction = 0.2",
                 "out of range [0, 0.1]",
             ),
-            ("kind = \"noise\"\nsigma = 0.2", "out of range [0, 0.1]"),
+            ("kind = \"noise\"\nsigma = 0.31", "out of range [0, 0.3]"),
+            (
+                "kind = \"noise\"\nsigma = 0.01\ntau = -1",
+                "tau = -1 is out of range [0, 60]",
+            ),
+            (
+                "kind = \"report-rate\"\nhz = 0.5",
+                "hz = 0.5 is out of range [1, 1000] Hz",
+            ),
+            ("kind = \"report-rate\"", "needs hz"),
+            ("kind = \"stall\"\nrobot = 0\nduration = 1\ntau = 1", "tau"),
             (
                 "kind = \"noise\"\nsigma = 0.01\nfactor = 2",
                 "takes no factor",
@@ -612,7 +682,7 @@ mod tests {
             ),
             (
                 "kind = \"noise\"\nsigma = nan",
-                "f.toml:3:9: fault[0]: sigma = NaN is out of range [0, 0.1] m",
+                "f.toml:3:9: fault[0]: sigma = NaN is out of range [0, 0.3] m",
             ),
             (
                 "kind = \"stall\"\nrobot = 1\nduration = 1e6",
@@ -668,7 +738,12 @@ mod tests {
             rate: 0.02,
         };
         assert!(!drift.applies_to(Model::Path) && drift.applies_to(Model::Unicycle));
-        assert!(Kind::PoseJump { dx: 0.3, dy: 0.0 }.applies_to(Model::Path));
+        assert!(Kind::PoseJump {
+            dx: 0.3,
+            dy: 0.0,
+            duration: None
+        }
+        .applies_to(Model::Path));
     }
 
     #[test]

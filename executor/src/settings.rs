@@ -40,8 +40,12 @@ struct File {
     lateral_tolerance: Num,
     heading_tolerance: Num,
     ahead_tolerance: Num,
-    jump_tolerance: Num,
     disobey_tolerance: Num,
+    pose_sigma: Num,
+    heading_sigma: Num,
+    uncertainty_k: Num,
+    odometry_slip: Num,
+    relocalisation_hold: Num,
     #[serde(default)]
     realtime: Realtime,
 }
@@ -98,11 +102,19 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
             d.heading_tolerance,
         )?,
         ahead_tolerance: get(&f.ahead_tolerance, "ahead_tolerance", d.ahead_tolerance)?,
-        jump_tolerance: get(&f.jump_tolerance, "jump_tolerance", d.jump_tolerance)?,
         disobey_tolerance: get(
             &f.disobey_tolerance,
             "disobey_tolerance",
             d.disobey_tolerance,
+        )?,
+        pose_sigma: get(&f.pose_sigma, "pose_sigma", d.pose_sigma)?,
+        heading_sigma: get(&f.heading_sigma, "heading_sigma", d.heading_sigma)?,
+        uncertainty_k: get(&f.uncertainty_k, "uncertainty_k", d.uncertainty_k)?,
+        odometry_slip: get(&f.odometry_slip, "odometry_slip", d.odometry_slip)?,
+        relocalisation_hold: get(
+            &f.relocalisation_hold,
+            "relocalisation_hold",
+            d.relocalisation_hold,
         )?,
     };
     config

@@ -243,7 +243,15 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
             sch.boxed_copy(),
             script(
                 "jump",
-                vec![(Kind::PoseJump { dx: 0.5, dy: 0.0 }, 0, Trigger::Time(1.0))],
+                vec![(
+                    Kind::PoseJump {
+                        dx: 0.5,
+                        dy: 0.0,
+                        duration: None,
+                    },
+                    0,
+                    Trigger::Time(1.0),
+                )],
             ),
             config,
             uni,

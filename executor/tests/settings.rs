@@ -28,7 +28,8 @@ fn bad_runtime_files_name_file_line_and_key() {
         ("rate_hz = \n", ":1:"),
         ("stop_time = 0\n", "stop_time"),
         ("lateral_tolerance = -1\n", "lateral_tolerance"),
-        ("jump_tolerance = inf\n", "jump_tolerance"),
+        ("pose_sigma = 0\n", "pose_sigma"),
+        ("uncertainty_k = -1\n", "uncertainty_k"),
     ] {
         let path = dir.path().join("exec.toml");
         std::fs::write(&path, text).unwrap();

@@ -8,8 +8,8 @@
 //! for both: the reported position's noise is isotropic (`sigma` on each of x and y), and
 //! so is the process noise, so the covariance stays a multiple of the identity.
 //!
-//! Between reports the estimate moves on by the reported speed (odometry: the mean of the
-//! last two reports' speeds over the interval) and its variance grows by
+//! Between reports the estimate moves on by the reported speed along the path and across
+//! it (odometry: the mean of the last two reports' speeds over the interval) and its variance grows by
 //! `(slip * |v| * dt)^2 + (accel * dt^2 / 8)^2`: odometry that is wrong by `slip` of the
 //! distance driven (one standard deviation), and a speed that changed at up to `accel`
 //! within the interval; past the newest report, to the cycle's time, the speed is held
@@ -64,6 +64,9 @@ pub struct Report {
     pub d: f64,
     /// Reported speed along the path, m/s.
     pub v: f64,
+    /// Lateral speed, m/s (the speed along the path times the tangent of the reported
+    /// heading error).
+    pub w: f64,
     /// Standard deviation of the reported position on each axis, m.
     pub sigma: f64,
     /// When the position was measured, s (on the estimator's clock).
@@ -134,6 +137,7 @@ pub struct Estimate {
     d: f64,
     var: f64,
     v: f64,
+    w: f64,
     t: f64,
     started: bool,
     lost: bool,
@@ -168,6 +172,7 @@ impl Estimate {
             d: 0.0,
             var: 0.0,
             v: 0.0,
+            w: 0.0,
             t: 0.0,
             started: false,
             lost: false,
@@ -206,7 +211,7 @@ impl Estimate {
         let dt = (t - self.t).max(0.0);
         Predicted {
             s: self.s + self.v * dt,
-            d: self.d,
+            d: self.d + self.w * dt,
             sigma: libm::sqrt(self.var + motion.process_variance(self.v, dt, true)),
         }
     }
@@ -216,6 +221,7 @@ impl Estimate {
         self.d = r.d;
         self.var = sigma * sigma;
         self.v = r.v;
+        self.w = r.w;
         self.t = r.t;
         self.started = true;
         self.lost = false;
@@ -241,7 +247,7 @@ impl Estimate {
         // Odometry: the mean of the two reported speeds over the interval.
         let v_mean = 0.5 * (self.v + r.v);
         let s_p = self.s + v_mean * dt;
-        let d_p = self.d;
+        let d_p = self.d + 0.5 * (self.w + r.w) * dt;
         let var_p = self.var + motion.process_variance(self.v.abs().max(r.v.abs()), dt, false);
         let noise = sigma * sigma;
         let (ys, yd) = (r.s - s_p, r.d - d_p);
@@ -252,6 +258,7 @@ impl Estimate {
         self.d = d_p;
         self.var = var_p;
         self.v = r.v;
+        self.w = r.w;
         self.t = r.t;
         if !self.lost && nis <= GATE_CHI2 {
             let k = var_p / (var_p + noise);
@@ -316,7 +323,14 @@ mod tests {
     };
 
     fn report(s: f64, d: f64, v: f64, sigma: f64, t: f64) -> Report {
-        Report { s, d, v, sigma, t }
+        Report {
+            s,
+            d,
+            v,
+            w: 0.0,
+            sigma,
+            t,
+        }
     }
 
     /// A robot at 1 m/s reported at 100 Hz with white noise `noise`, stated as `stated`.

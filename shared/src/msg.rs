@@ -99,9 +99,10 @@ pub enum HoldCause {
     Clearance(usize, usize),
     /// Stopped on request (a signal).
     Stopped,
-    /// The robot's reports moved further than its top speed allows (a jump of s or of
-    /// the pose): its localisation cannot be trusted. Lasts for the rest of the run.
-    Implausible(usize),
+    /// The robot is lost: its reports agree neither with its estimate nor with each
+    /// other (a run of outliers of the estimator's gate, see
+    /// [`crate::estimate::LOST_RUN`]). Lasts until a run of its reports agree again.
+    Lost(usize),
     /// The robot keeps moving while commanded to stand.
     Disobeying(usize),
     /// The robot is further from its path (laterally or in heading) than twice the
@@ -110,6 +111,10 @@ pub enum HoldCause {
     /// The robot's reports come from another driver process than the one the run started
     /// with (a second driver, or one restarted mid-run). Lasts for the rest of the run.
     Replaced(usize),
+    /// The robot's localisation jumped and its reports agree with each other at the new
+    /// place (a relocalisation): its estimate starts again there, and the fleet stands
+    /// for `relocalisation_hold` s.
+    Relocalised(usize),
 }
 
 /// The kind of a [`HoldCause`], without its robots: what [`ExecutorStatus::hold_cause`]
@@ -131,19 +136,21 @@ pub enum HoldKind {
     Clearance = 6,
     /// [`HoldCause::Stopped`].
     Stopped = 7,
-    /// [`HoldCause::Implausible`].
-    Implausible = 8,
+    /// [`HoldCause::Lost`].
+    Lost = 8,
     /// [`HoldCause::Disobeying`].
     Disobeying = 9,
     /// [`HoldCause::OffPath`].
     OffPath = 10,
     /// [`HoldCause::Replaced`].
     Replaced = 11,
+    /// [`HoldCause::Relocalised`].
+    Relocalised = 12,
 }
 
 impl HoldKind {
     /// Every kind, in code order (code 1 first).
-    pub const ALL: [HoldKind; 11] = [
+    pub const ALL: [HoldKind; 12] = [
         HoldKind::NoFeedback,
         HoldKind::StaleFeedback,
         HoldKind::Malformed,
@@ -151,10 +158,11 @@ impl HoldKind {
         HoldKind::Risk,
         HoldKind::Clearance,
         HoldKind::Stopped,
-        HoldKind::Implausible,
+        HoldKind::Lost,
         HoldKind::Disobeying,
         HoldKind::OffPath,
         HoldKind::Replaced,
+        HoldKind::Relocalised,
     ];
 
     /// The kind of a wire code, or `None` for 0 (no hold) and unknown codes.
@@ -184,7 +192,7 @@ impl core::fmt::Display for HoldKind {
 
 impl HoldCause {
     /// Every cause's name, in code order (code 1 first).
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 12] = [
         "no-feedback",
         "stale-feedback",
         "malformed",
@@ -192,10 +200,11 @@ impl HoldCause {
         "risk",
         "clearance",
         "stopped",
-        "implausible",
+        "lost",
         "disobeying",
         "off-path",
         "replaced",
+        "relocalised",
     ];
 
     /// Its kind.
@@ -208,10 +217,11 @@ impl HoldCause {
             HoldCause::Risk(..) => HoldKind::Risk,
             HoldCause::Clearance(..) => HoldKind::Clearance,
             HoldCause::Stopped => HoldKind::Stopped,
-            HoldCause::Implausible(_) => HoldKind::Implausible,
+            HoldCause::Lost(_) => HoldKind::Lost,
             HoldCause::Disobeying(_) => HoldKind::Disobeying,
             HoldCause::OffPath(_) => HoldKind::OffPath,
             HoldCause::Replaced(_) => HoldKind::Replaced,
+            HoldCause::Relocalised(_) => HoldKind::Relocalised,
         }
     }
 
@@ -237,7 +247,8 @@ impl HoldCause {
             | HoldCause::StaleFeedback(i)
             | HoldCause::Malformed(i)
             | HoldCause::DriverFault(i)
-            | HoldCause::Implausible(i)
+            | HoldCause::Lost(i)
+            | HoldCause::Relocalised(i)
             | HoldCause::Disobeying(i)
             | HoldCause::OffPath(i)
             | HoldCause::Replaced(i)
@@ -283,9 +294,14 @@ impl core::fmt::Display for HoldDescription<'_> {
                 n(j)
             ),
             HoldCause::Stopped => f.write_str("stopped on request"),
-            HoldCause::Implausible(i) => write!(
+            HoldCause::Lost(i) => write!(
                 f,
-                "{} reported motion faster than its top speed allows (localisation jump)",
+                "{} is lost: its reported poses agree with no motion it can make",
+                n(i)
+            ),
+            HoldCause::Relocalised(i) => write!(
+                f,
+                "{} relocalised (its reported pose jumped and stayed): standing while its estimate restarts",
                 n(i)
             ),
             HoldCause::Disobeying(i) => {
@@ -348,7 +364,7 @@ impl Setpoint {
 /// A driver's report of its robot.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
-#[type_name("paracord::Feedback")]
+#[type_name("paracord::Feedback.v2")]
 pub struct Feedback {
     /// Increases by one with every report.
     pub seq: u64,
@@ -369,6 +385,13 @@ pub struct Feedback {
     pub lateral: f64,
     /// `theta` minus the path's heading at `s`, rad.
     pub heading_error: f64,
+    /// Standard deviation of the reported x and y (each), m, as the robot's localisation
+    /// states it (a `PoseWithCovarianceStamped`'s covariance); 0: not stated, the
+    /// executor takes its `pose_sigma`.
+    pub pose_sigma: f64,
+    /// Standard deviation of the reported heading, rad; 0: not stated, the executor takes
+    /// its `heading_sigma`.
+    pub heading_sigma: f64,
     /// Sequence number of the last setpoint the driver applied.
     pub setpoint_seq: u64,
     /// [`DriverStatus`] code.
@@ -393,6 +416,8 @@ impl Feedback {
             theta: 0.0,
             lateral: 0.0,
             heading_error: 0.0,
+            pose_sigma: 0.0,
+            heading_sigma: 0.0,
             setpoint_seq: 0,
             status: status as u32,
             robot,
@@ -429,7 +454,8 @@ impl Feedback {
         Pose::new(crate::geometry::vec2(self.x, self.y), self.theta)
     }
 
-    /// True when every number is finite and the status code is known.
+    /// True when every number is finite, the stated standard deviations are not
+    /// negative and the status code is known.
     pub fn is_well_formed(&self) -> bool {
         [
             self.s,
@@ -439,9 +465,13 @@ impl Feedback {
             self.theta,
             self.lateral,
             self.heading_error,
+            self.pose_sigma,
+            self.heading_sigma,
         ]
         .iter()
         .all(|x| x.is_finite())
+            && self.pose_sigma >= 0.0
+            && self.heading_sigma >= 0.0
             && DriverStatus::from_code(self.status).is_some()
     }
 }
@@ -449,7 +479,7 @@ impl Feedback {
 /// The executor's state, published every cycle for monitors and tests.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("paracord::ExecutorStatus")]
+#[type_name("paracord::ExecutorStatus.v2")]
 pub struct ExecutorStatus {
     /// Cycle number.
     pub cycle: u64,
@@ -465,6 +495,9 @@ pub struct ExecutorStatus {
     pub overruns: u64,
     /// Planned minus actual position per robot, m (robots beyond `robots` are 0).
     pub tracking_error: [f64; MAX_ROBOTS],
+    /// Standard deviation of each robot's position estimate (each axis), m: what the
+    /// clearance checks add to the margin, `k` times over (robots beyond `robots` are 0).
+    pub position_sigma: [f64; MAX_ROBOTS],
     /// [`Mode`] code.
     pub mode: u32,
     /// Number of robots.
@@ -488,6 +521,7 @@ impl ExecutorStatus {
             min_clearance: 0.0,
             overruns: 0,
             tracking_error: [0.0; MAX_ROBOTS],
+            position_sigma: [0.0; MAX_ROBOTS],
             mode: Mode::Hold as u32,
             robots,
             hold_robot: -1,
@@ -498,8 +532,8 @@ impl ExecutorStatus {
 }
 
 const _: () = assert!(core::mem::size_of::<Setpoint>() == 64);
-const _: () = assert!(core::mem::size_of::<Feedback>() == 96);
-const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 8 * MAX_ROBOTS + 24);
+const _: () = assert!(core::mem::size_of::<Feedback>() == 112);
+const _: () = assert!(core::mem::size_of::<ExecutorStatus>() == 48 + 16 * MAX_ROBOTS + 24);
 
 #[cfg(test)]
 mod tests {
@@ -510,7 +544,7 @@ mod tests {
     #[test]
     fn hold_codes_round_trip_in_name_order() {
         assert_eq!(HoldKind::from_code(0), None);
-        assert_eq!(HoldKind::from_code(12), None);
+        assert_eq!(HoldKind::from_code(13), None);
         assert_eq!(HoldCause::name_of_code(0), None);
         for (i, kind) in HoldKind::ALL.into_iter().enumerate() {
             assert_eq!(kind.code() as usize, i + 1);
@@ -526,10 +560,11 @@ mod tests {
             HoldCause::Risk(0, 1),
             HoldCause::Clearance(0, 1),
             HoldCause::Stopped,
-            HoldCause::Implausible(0),
+            HoldCause::Lost(0),
             HoldCause::Disobeying(0),
             HoldCause::OffPath(0),
             HoldCause::Replaced(0),
+            HoldCause::Relocalised(0),
         ];
         for (cause, kind) in causes.into_iter().zip(HoldKind::ALL) {
             assert_eq!(cause.kind(), kind);

@@ -41,12 +41,24 @@ pub struct Config {
     pub heading_tolerance: f64,
     /// A robot further ahead of its plan than this is commanded to wait for it, m.
     pub ahead_tolerance: f64,
-    /// A report may move at most `1.5 * max_speed * dt + jump_tolerance` from the one
-    /// before; more is physically implausible and holds the fleet, m.
-    pub jump_tolerance: f64,
     /// A robot commanded to stand that drives this much past its stopping point
     /// disobeys, and every other robot holds, m.
     pub disobey_tolerance: f64,
+    /// Standard deviation of a robot's reported x and y (each) when its driver does not
+    /// state one, m: the noise the position estimate's gate expects.
+    pub pose_sigma: f64,
+    /// Standard deviation of a robot's reported heading when its driver does not state
+    /// one, rad.
+    pub heading_sigma: f64,
+    /// How many standard deviations of the position estimates the clearance checks add
+    /// to the margin: a pair is within the margin when its clearance is below
+    /// `margin + k * sqrt(sigma_i^2 + sigma_j^2)`.
+    pub uncertainty_k: f64,
+    /// Odometry's error, a fraction of the distance driven (one standard deviation): how
+    /// fast the estimate's uncertainty grows as a robot drives.
+    pub odometry_slip: f64,
+    /// How long the fleet stands after a robot relocalised, s.
+    pub relocalisation_hold: f64,
 }
 
 impl Default for Config {
@@ -66,8 +78,12 @@ impl Default for Config {
             lateral_tolerance: 0.1,
             heading_tolerance: 0.5,
             ahead_tolerance: 0.05,
-            jump_tolerance: 0.1,
             disobey_tolerance: 0.05,
+            pose_sigma: 0.05,
+            heading_sigma: 0.05,
+            uncertainty_k: 3.0,
+            odometry_slip: 0.02,
+            relocalisation_hold: 1.0,
         }
     }
 }
@@ -108,7 +124,7 @@ pub enum ConfigError {
 
 /// Every key of [`Config`] with its range and unit, in the order of the runtime file
 /// (`config/runtime/executor.toml` documents them).
-pub const RANGES: [(&str, Range, &str); 16] = [
+pub const RANGES: [(&str, Range, &str); 20] = [
     ("rate_hz", limits::RATE_HZ, "Hz"),
     ("lag_tolerance", limits::TOLERANCE, "m"),
     ("gain", Range::within(0.0, 100.0), "1/s"),
@@ -123,8 +139,12 @@ pub const RANGES: [(&str, Range, &str); 16] = [
     ("lateral_tolerance", limits::TOLERANCE, "m"),
     ("heading_tolerance", Range::above(0.0, 3.0), "rad"),
     ("ahead_tolerance", limits::TOLERANCE, "m"),
-    ("jump_tolerance", limits::TOLERANCE, "m"),
     ("disobey_tolerance", limits::TOLERANCE, "m"),
+    ("pose_sigma", Range::within(0.001, 1.0), "m"),
+    ("heading_sigma", Range::within(0.001, 1.0), "rad"),
+    ("uncertainty_k", Range::within(0.0, 10.0), ""),
+    ("odometry_slip", Range::within(0.0, 0.5), ""),
+    ("relocalisation_hold", Range::within(0.0, 60.0), "s"),
 ];
 
 /// The range and unit of the key `key` of [`Config`], if it is one.
@@ -162,7 +182,7 @@ pub fn short(x: f64) -> String {
 
 impl Config {
     /// Every key's value, in the order of [`RANGES`].
-    pub fn values(&self) -> [f64; 16] {
+    pub fn values(&self) -> [f64; 20] {
         [
             self.rate_hz,
             self.lag_tolerance,
@@ -178,8 +198,12 @@ impl Config {
             self.lateral_tolerance,
             self.heading_tolerance,
             self.ahead_tolerance,
-            self.jump_tolerance,
             self.disobey_tolerance,
+            self.pose_sigma,
+            self.heading_sigma,
+            self.uncertainty_k,
+            self.odometry_slip,
+            self.relocalisation_hold,
         ]
     }
 

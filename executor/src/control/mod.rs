@@ -12,16 +12,19 @@
 //! - tau slows where a robot's lag, kept as it is, would bring the plan within
 //!   `LAG_BAND` of the margin over the slack horizon, and in any case past `lag_tolerance`;
 //!   a robot ahead of its plan is told to wait;
-//! - feedback missing, stale, malformed, faulty, implausible (a jump), or a robot moving
-//!   while told to stand: hold, naming the robot;
+//! - each robot's position is estimated from its reports (a Kalman filter, `estimates`),
+//!   whose gate skips lone outliers: feedback missing, stale, malformed, faulty, a robot
+//!   lost (reports that agree with nothing) or relocalised (for `relocalisation_hold`), or
+//!   moving while told to stand: hold, naming the robot;
 //! - lateral or heading error past its tolerance: slow; past twice it: hold;
-//! - contact, or a clearance below the margin now, half way through stopping or stopped:
-//!   a protective hold; `U_rep` above `U_max`: hold, above `u_warn`: slow;
+//! - contact, or a clearance below the margin plus `uncertainty_k` standard deviations
+//!   of the pair's estimates now, half way through stopping or stopped: a protective hold; `U_rep` above `U_max`: hold, above `u_warn`: slow;
 //! - a clearance, risk or off-path hold with every robot at rest: one robot is moved on
 //!   alone if that opens the gap;
 //! - done when tau has reached the makespan and every robot is at its goal.
 
 mod config;
+mod estimates;
 mod hold;
 pub mod monitor;
 mod observe;
@@ -37,6 +40,7 @@ use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoin
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
+use estimates::Estimates;
 use monitor::{Limits, SlackTable};
 use observe::StandOrder;
 use rests::{stoppable_speed, Rests};
@@ -113,7 +117,7 @@ pub struct Executor {
     seq: u64,
     latest: [Option<Feedback>; MAX_ROBOTS],
     fresh_ns: [u64; MAX_ROBOTS],
-    implausible: [bool; MAX_ROBOTS],
+    estimates: Estimates,
     /// Robots whose reports came from another driver process during the run.
     replaced: [bool; MAX_ROBOTS],
     disobeying: [bool; MAX_ROBOTS],
@@ -121,7 +125,6 @@ pub struct Executor {
     beyond: [u8; MAX_ROBOTS],
     beyond_report: [u32; MAX_ROBOTS],
     reports: [u32; MAX_ROBOTS],
-    last_good: [Option<(Feedback, u64)>; MAX_ROBOTS],
     protective: Option<(usize, usize)>,
     last_cmd: [f64; MAX_ROBOTS],
     steady_since_ns: [u64; MAX_ROBOTS],
@@ -149,6 +152,16 @@ impl Executor {
         let limits = Limits::new(&schedule, &config);
         let slack = SlackTable::new(&schedule, config.slack_horizon);
         let rests = Rests::new(&schedule);
+        let mut accel = [1.0f64; MAX_ROBOTS];
+        for (i, a) in accel.iter_mut().enumerate().take(schedule.dim()) {
+            let own = schedule.max_accels.get(i).copied().unwrap_or(f64::INFINITY);
+            *a = if own.is_finite() {
+                own.max(limits.decel[i])
+            } else {
+                limits.decel[i]
+            };
+        }
+        let estimates = Estimates::new(&accel, &config);
         Ok(Executor {
             schedule,
             config,
@@ -160,14 +173,13 @@ impl Executor {
             seq: 0,
             latest: [None; MAX_ROBOTS],
             fresh_ns: [0; MAX_ROBOTS],
-            implausible: [false; MAX_ROBOTS],
+            estimates,
             replaced: [false; MAX_ROBOTS],
             disobeying: [false; MAX_ROBOTS],
             stand: [None; MAX_ROBOTS],
             beyond: [0; MAX_ROBOTS],
             beyond_report: [0; MAX_ROBOTS],
             reports: [0; MAX_ROBOTS],
-            last_good: [None; MAX_ROBOTS],
             protective: None,
             last_cmd: [0.0; MAX_ROBOTS],
             steady_since_ns: [0; MAX_ROBOTS],
@@ -255,6 +267,13 @@ impl Executor {
         self.stopped = true;
     }
 
+    /// The statistics of robot `i`'s reports against its position estimate: how many
+    /// were fused, skipped as outliers, relocalised or found lost, and their normalised
+    /// innovations.
+    pub fn innovations(&self, i: usize) -> &paracord_shared::estimate::Innovations {
+        self.estimates.innovations(i.min(MAX_ROBOTS - 1))
+    }
+
     /// The newest feedback of robot `i`.
     pub fn latest_feedback(&self, i: usize) -> Option<Feedback> {
         self.latest.get(i).copied().flatten()
@@ -271,7 +290,7 @@ impl Executor {
     pub fn adopt_feedback(&mut self, other: &Executor) {
         self.latest = other.latest;
         self.fresh_ns = other.fresh_ns;
-        self.implausible = other.implausible;
+        self.estimates = other.estimates;
         self.replaced = other.replaced;
         // Setpoint numbers go on from the waiting one's: a driver that orders setpoints by
         // number must not take the run's first ones for stale.
@@ -329,13 +348,10 @@ impl Executor {
         for (i, fb) in feedback.iter().enumerate().take(m) {
             if let Some(fb) = fb {
                 if self.latest[i].is_none_or(|old| old.seq != fb.seq) {
-                    // Against the last well-formed report of this robot, so that a
-                    // malformed one in between cannot hide a jump.
-                    if let Some((old, at)) = self.last_good[i] {
-                        self.check_motion(i, &old, at, fb, now_ns);
-                    }
+                    // Into the robot's estimate (a malformed report is not).
                     if fb.is_well_formed() && fb.robot as usize == i {
-                        self.last_good[i] = Some((*fb, now_ns));
+                        let path = &self.schedule.paths[i];
+                        self.estimates.take(i, fb, path, now_ns, &self.config);
                     }
                     self.fresh_ns[i] = now_ns;
                     self.reports[i] = self.reports[i].wrapping_add(1);
@@ -356,11 +372,13 @@ impl Executor {
         let fleet = self.schedule.fleet();
         let margin = self.schedule.margin;
         let closest = fleet.closest_at(&seen.poses);
-        // The clearance the fleet will have while it stops: now, half way and stopped.
+        // The clearance the fleet will have while it stops: now, half way and stopped,
+        // each pair's less k standard deviations of its two estimates.
+        let (k, sigma) = (self.config.uncertainty_k, &seen.sigma[..m]);
         let at_stop = [
-            fleet.closest_at(&seen.stops),
-            fleet.closest_at(&seen.mids),
-            closest,
+            fleet.closest_uncertain(&seen.stops, sigma, k),
+            fleet.closest_uncertain(&seen.mids, sigma, k),
+            fleet.closest_uncertain(&seen.poses, sigma, k),
         ]
         .into_iter()
         .min_by(|a, b| a.clearance.total_cmp(&b.clearance))
@@ -376,7 +394,10 @@ impl Executor {
         let mut cause = self.feedback_fault(now_ns);
         for i in 0..m {
             self.stats.max_lateral[i] = self.stats.max_lateral[i].max(seen.lateral[i].abs());
-            let (lat, head) = (seen.lateral[i].abs(), seen.heading[i].abs());
+            // The heading as reported, less k of its standard deviation (the lateral
+            // offset is the estimate's).
+            let head = (seen.heading[i].abs() - k * seen.heading_sigma[i]).max(0.0);
+            let lat = seen.lateral[i].abs();
             if lat > lat_tol || head > head_tol {
                 off_path = true;
                 if cause.is_none() && (lat > 2.0 * lat_tol || head > 2.0 * head_tol) {
@@ -621,6 +642,7 @@ impl Executor {
         st.u_rep = u;
         st.min_clearance = clearance;
         st.tracking_error = error;
+        st.position_sigma = seen.sigma;
         st.mode = mode as u32;
         st.hold_robot = cause.map(|c| c.robot()).unwrap_or(-1);
         st.hold_cause = cause.map(|c| c.code()).unwrap_or(0);

@@ -1,9 +1,9 @@
-//! What a cycle sees: the robots' reported states and where each would stand if told to
-//! stop now, and the checks of each report (silent, stale, malformed, implausible,
-//! disobeying).
+//! What a cycle sees: the robots' estimated states and where each would stand if told to
+//! stop now, and the checks of each robot's reports (silent, stale, malformed, lost,
+//! relocalised, disobeying).
 
 use paracord_shared::geometry::Pose;
-use paracord_shared::msg::{DriverStatus, Feedback, HoldCause};
+use paracord_shared::msg::{DriverStatus, HoldCause};
 use paracord_shared::MAX_ROBOTS;
 
 use super::monitor::stopping_distance;
@@ -14,17 +14,21 @@ const DISOBEY_CYCLES: u8 = 3;
 /// A position that moves less than this between two reports stands, m.
 const STILL: f64 = 0.002;
 
-/// What one cycle sees at the robots' reported states.
+/// What one cycle sees at the robots' estimated states.
 pub(super) struct Seen {
     /// Arc length per robot (0 without feedback).
     pub(super) s: [f64; MAX_ROBOTS],
     /// Signed lateral error per robot, m.
     pub(super) lateral: [f64; MAX_ROBOTS],
-    /// Heading error per robot, rad.
+    /// Heading error per robot, as reported, rad.
     pub(super) heading: [f64; MAX_ROBOTS],
+    /// Standard deviation of the reported heading per robot, rad.
+    pub(super) heading_sigma: [f64; MAX_ROBOTS],
+    /// Standard deviation of each robot's position estimate (each axis), m.
+    pub(super) sigma: [f64; MAX_ROBOTS],
     /// Reported speed per robot, m/s.
     pub(super) v: [f64; MAX_ROBOTS],
-    /// Reported poses.
+    /// Estimated poses.
     pub(super) poses: heapless::Vec<Pose, MAX_ROBOTS>,
     /// Poses after each robot's stopping distance.
     pub(super) stops: heapless::Vec<Pose, MAX_ROBOTS>,
@@ -33,7 +37,7 @@ pub(super) struct Seen {
     pub(super) mids: heapless::Vec<Pose, MAX_ROBOTS>,
     /// Path curvature at each robot's s.
     pub(super) curvature: [f64; MAX_ROBOTS],
-    /// How old each robot's report is, s (0 without one).
+    /// How old each robot's estimate is, s: 0, as it is moved on to the cycle's time.
     pub(super) age: [f64; MAX_ROBOTS],
 }
 
@@ -96,8 +100,11 @@ impl Executor {
             if DriverStatus::from_code(fb.status) == Some(DriverStatus::Fault) {
                 return Some(HoldCause::DriverFault(i));
             }
-            if self.implausible[i] {
-                return Some(HoldCause::Implausible(i));
+            if self.estimates.lost(i) {
+                return Some(HoldCause::Lost(i));
+            }
+            if self.estimates.relocalising(i, now_ns) {
+                return Some(HoldCause::Relocalised(i));
             }
             if self.replaced[i] {
                 return Some(HoldCause::Replaced(i));
@@ -106,42 +113,11 @@ impl Executor {
         None
     }
 
-    /// A new report `new` of robot `i` after `old`: implausible when s or the pose moved
-    /// further than 1.5 times the top speed allows in the time between them.
-    pub(super) fn check_motion(
-        &mut self,
-        i: usize,
-        old: &Feedback,
-        old_at: u64,
-        new: &Feedback,
-        now_ns: u64,
-    ) {
-        if !(old.is_well_formed() && new.is_well_formed())
-            || old.robot as usize != i
-            || new.robot as usize != i
-        {
-            return;
-        }
-        // The driver's own time between the two, but never more than they arrived apart
-        // (plus a second): a driver's clock that jumps cannot excuse a jump.
-        let arrived = now_ns.saturating_sub(old_at) as f64 * 1e-9;
-        let dt = if new.time_ns > old.time_ns {
-            ((new.time_ns - old.time_ns) as f64 * 1e-9).min(arrived + 1.0)
-        } else {
-            arrived
-        };
-        let allowed = 1.5 * self.schedule.max_speeds[i] * dt.min(10.0) + self.config.jump_tolerance;
-        let moved = ((new.x - old.x).powi(2) + (new.y - old.y).powi(2)).sqrt();
-        if (new.s - old.s).abs() > allowed || moved > allowed {
-            self.implausible[i] = true;
-        }
-    }
-
     /// Disobedience: a robot told to stand that has gone further than it can take to stop
     /// (plus the tolerance). It is forgiven once it stands still.
     pub(super) fn check_stand(&mut self, i: usize, seen: &Seen) {
         // A jump of the report is not a drive (and is held for already).
-        let Some(order) = self.stand[i].filter(|_| !self.implausible[i]) else {
+        let Some(order) = self.stand[i].filter(|_| !self.estimates.lost(i)) else {
             return;
         };
         // One look per report, not per cycle.
@@ -175,7 +151,8 @@ impl Executor {
             self.config.reaction(),
         )
         .abs()
-            + self.config.disobey_tolerance;
+            + self.config.disobey_tolerance
+            + self.config.uncertainty_k * seen.sigma[i];
         // Past it in DISOBEY_CYCLES reports in a row: one noisy report is no drive.
         if went > allowed {
             self.beyond[i] = self.beyond[i].saturating_add(1);
@@ -191,13 +168,15 @@ impl Executor {
         }
     }
 
-    /// The robots' reported states, and where each would stand if told to stop now.
+    /// The robots' estimated states, and where each would stand if told to stop now.
     pub(super) fn see(&self, now_ns: u64) -> Seen {
         let m = self.schedule.dim();
         let mut seen = Seen {
             s: [0.0; MAX_ROBOTS],
             lateral: [0.0; MAX_ROBOTS],
             heading: [0.0; MAX_ROBOTS],
+            heading_sigma: [0.0; MAX_ROBOTS],
+            sigma: [0.0; MAX_ROBOTS],
             v: [0.0; MAX_ROBOTS],
             poses: heapless::Vec::new(),
             stops: heapless::Vec::new(),
@@ -209,29 +188,28 @@ impl Executor {
         for i in 0..m {
             let path = &self.schedule.paths[i];
             let fb = self.latest[i].filter(|f| f.is_well_formed());
-            let (pose, age) = match fb {
-                Some(f) => {
-                    seen.s[i] = f.s.clamp(0.0, path.length());
-                    seen.lateral[i] = f.lateral;
+            // The estimate, moved on to now (so the measurement's age is in it), at the
+            // newest report's heading and speed.
+            let est = fb.and_then(|f| self.estimates.at(i, path, now_ns, f.heading_error));
+            let pose = match (fb, est) {
+                (Some(f), Some(e)) => {
+                    seen.s[i] = e.s;
+                    seen.lateral[i] = e.lateral;
                     seen.heading[i] = f.heading_error;
+                    seen.heading_sigma[i] = if f.heading_sigma > 0.0 {
+                        f.heading_sigma
+                    } else {
+                        self.config.heading_sigma
+                    };
+                    seen.sigma[i] = e.sigma;
                     seen.v[i] = f.v;
-                    // How old the measurement is: since it arrived, or since it was taken
-                    // when the driver's clock is the executor's (one machine).
-                    let arrived = now_ns.saturating_sub(self.fresh_ns[i]);
-                    let taken = now_ns.saturating_sub(f.time_ns);
-                    (f.pose(), (arrived.max(taken) as f64 * 1e-9).min(1.0))
+                    e.pose
                 }
-                None => (path.pose(0.0), 0.0),
+                _ => path.pose(0.0),
             };
             seen.curvature[i] = path.curvature(seen.s[i]);
-            seen.age[i] = age;
-            let d = stopping_distance(
-                seen.v[i],
-                self.last_cmd[i],
-                self.limits.decel[i],
-                reaction + age,
-            );
-            // Moved on from the reported pose by the path's own displacement, extended
+            let d = stopping_distance(seen.v[i], self.last_cmd[i], self.limits.decel[i], reaction);
+            // Moved on from the estimated pose by the path's own displacement, extended
             // along the end tangents, so that a robot at or past an end of its path still
             // moves on in the prediction.
             let stop = displaced(path, &pose, seen.s[i], d);

@@ -22,6 +22,8 @@ pub struct LockstepDriver {
     pub(super) last_delivery: f64,
     /// The first setpoint that arrived lost or out of order, described.
     pub(super) out_of_order: Option<String>,
+    /// When the next report is due under a `report-rate` fault, s since the start.
+    next_report: Option<f64>,
 }
 
 impl LockstepDriver {
@@ -65,6 +67,7 @@ impl LockstepDriver {
             delivered: None,
             last_delivery: 0.0,
             out_of_order: None,
+            next_report: None,
         }
     }
 
@@ -124,7 +127,8 @@ impl LockstepDriver {
         };
         let b = &self.base;
         let (mut blocked, mut factor, mut noise, mut delay, mut dropped) =
-            (false, b.speed_factor, b.noise, 0.0, false);
+            (false, b.speed_factor, (b.noise, b.noise_tau), 0.0, false);
+        let mut report_hz = None;
         let (mut disobey, mut drift, mut offset, mut jump, mut bias) =
             (false, b.drift, b.follow_offset, (0.0, 0.0), b.odometry_bias);
         for (kind, _, since) in &self.faults {
@@ -134,19 +138,20 @@ impl LockstepDriver {
             match *kind {
                 Kind::Stall { .. } => blocked = true,
                 Kind::Slow { factor: x } | Kind::Overspeed { factor: x } => factor = x,
-                Kind::Noise { sigma } => noise = sigma,
+                Kind::Noise { sigma, tau } => noise = (sigma, tau),
+                Kind::ReportRate { hz } => report_hz = Some(hz),
                 Kind::Delay { seconds } => delay = seconds,
                 Kind::Dropout { .. } => dropped = true,
                 Kind::IgnoreHold { .. } => disobey = true,
                 Kind::Drift { offset: o, rate } => (offset, drift) = (o, rate),
-                Kind::PoseJump { dx, dy } => jump = (jump.0 + dx, jump.1 + dy),
+                Kind::PoseJump { dx, dy, .. } => jump = (jump.0 + dx, jump.1 + dy),
                 Kind::OdometryBias { fraction } => bias = fraction,
                 Kind::KillDriver | Kind::KillExecutor | Kind::Jitter { .. } => {}
             }
         }
         self.sim.set_blocked(blocked);
         self.sim.set_speed_factor(factor);
-        self.sim.set_noise(noise);
+        self.sim.set_noise(noise.0, noise.1);
         self.sim.set_ignore_slowdown(disobey);
         self.sim.set_drift(drift);
         self.sim.set_follow_offset(offset);
@@ -169,9 +174,26 @@ impl LockstepDriver {
         if !self.alive {
             return None;
         }
-        let fb = self.sim.feedback(now);
-        if !dropped {
-            self.queue.push_back((t + delay, fb));
+        // A driver that reports at its localisation's rate: a report when one is due.
+        let due = match report_hz {
+            Some(hz) => {
+                let due = self.next_report.is_none_or(|n| t >= n - 1e-9);
+                if due {
+                    self.next_report =
+                        Some(self.next_report.unwrap_or(t).max(t - 1.0 / hz) + 1.0 / hz);
+                }
+                due
+            }
+            None => {
+                self.next_report = None;
+                true
+            }
+        };
+        if due {
+            let fb = self.sim.feedback(now);
+            if !dropped {
+                self.queue.push_back((t + delay, fb));
+            }
         }
         let mut out = None;
         while self.queue.front().is_some_and(|(due, _)| *due <= t + 1e-12) {

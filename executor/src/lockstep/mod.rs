@@ -27,6 +27,7 @@ use crate::control::{Config, Executor, HoldRecord};
 use crate::faults::{FaultScript, Kind, Trigger};
 use crate::sim::SimParams;
 use crate::trace::Trace;
+use paracord_shared::estimate::Innovations;
 
 mod cross_process;
 mod driver;
@@ -129,6 +130,9 @@ pub struct Outcome {
     /// The wall time of each executor decision ([`Executor::cycle`] alone), ns: what the
     /// run's fleet costs the executor per cycle on this machine (not part of the hash).
     pub cycle_ns: Vec<u64>,
+    /// Each robot's reports against the executor's estimate of it, at the end of the run:
+    /// fused, outliers, relocalisations, lost, normalised innovations.
+    pub innovations: Vec<Innovations>,
 }
 
 /// The properties a lockstep run checks, by the tag its violations carry, with what each
@@ -383,6 +387,7 @@ fn run_inner(
         lag_cycles: 0,
         cycle_ns: Vec::new(),
         true_poses: Vec::new(),
+        innovations: Vec::new(),
     };
     let mut planned = [0.0f64; MAX_ROBOTS];
     let mut exec = match Executor::new(schedule.boxed_copy(), config) {
@@ -560,6 +565,7 @@ fn run_inner(
     outcome.elapsed = k as f64 * dt;
     outcome.cycles = st.cycles;
     outcome.lag_cycles = st.lag_cycles;
+    outcome.innovations = (0..m).map(|i| *exec.innovations(i)).collect();
     outcome.violations = violations;
     outcome.hash = fnv1a(outcome.trace.as_bytes());
     outcome

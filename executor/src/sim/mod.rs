@@ -91,6 +91,10 @@ pub struct SimParams {
     /// Standard deviation of the noise on the reported position, m: on s for the path
     /// model, on each of x and y for the unicycle.
     pub noise: f64,
+    /// Time constant of the position noise, s: 0 for white noise (independent in every
+    /// report), above 0 for a first-order Gauss-Markov process of standard deviation
+    /// `noise` (an error that wanders slowly, as a scan matcher's does).
+    pub noise_tau: f64,
     /// Unicycle: standard deviation of the noise on the reported heading, rad.
     pub heading_noise: f64,
     /// Fraction of the commanded speed the robot really achieves (1 = exact, below 1
@@ -137,6 +141,7 @@ impl Default for SimParams {
             decel: None,
             lag: 0.05,
             noise: 0.0,
+            noise_tau: 0.0,
             heading_noise: 0.0,
             speed_factor: 1.0,
             watchdog: 0.5,
@@ -237,6 +242,7 @@ impl SimParams {
             ("max_turn_rate", self.max_turn_rate, TURN_RATE, "rad/s"),
             ("turn_accel", self.turn_accel, TURN_ACCEL, "rad/s²"),
             ("noise", self.noise, NOISE, "m"),
+            ("noise_tau", self.noise_tau, NOISE_TAU, "s"),
             ("heading_noise", self.heading_noise, HEADING_NOISE, "rad"),
             ("stall_start", self.stall_start, STALL, "s"),
             ("stall_duration", self.stall_duration, STALL, "s"),
@@ -282,8 +288,11 @@ pub mod ranges {
     pub const ACCEL_TIME: Range = Range::above(0.0, 60.0);
     /// Time constant of the velocity lag, s.
     pub const LAG: Range = Range::above(0.0, 10.0);
-    /// Standard deviation of the position noise, m (as a `noise` fault).
-    pub const NOISE: Range = Range::within(0.0, 0.1);
+    /// Standard deviation of the position noise, m (as a `noise` fault): up to a lost
+    /// robot's.
+    pub const NOISE: Range = Range::within(0.0, 0.3);
+    /// Time constant of the position noise, s (as a `noise` fault's `tau`).
+    pub const NOISE_TAU: Range = Range::within(0.0, 60.0);
     /// Standard deviation of the heading noise, rad.
     pub const HEADING_NOISE: Range = Range::within(0.0, PI);
     /// Start and length of a stall, s.
@@ -336,6 +345,9 @@ pub struct SimRobot {
     pose_offset: Vec2,
     bias: Vec2,
     reported: Option<(f64, u64)>,
+    /// The Gauss-Markov noise's state (x, y; x alone for the path model) and when it was
+    /// last drawn.
+    wander: Option<(Vec2, u64)>,
 }
 
 impl SimRobot {
@@ -370,6 +382,7 @@ impl SimRobot {
             pose_offset: vec2(0.0, 0.0),
             bias: vec2(0.0, 0.0),
             reported: None,
+            wander: None,
         }
     }
 
@@ -423,9 +436,37 @@ impl SimRobot {
         self.params.speed_factor = factor;
     }
 
-    /// Sets the noise on the reported position, m.
-    pub fn set_noise(&mut self, sigma: f64) {
+    /// Sets the noise on the reported position, m, with its time constant `tau` s (0:
+    /// white).
+    pub fn set_noise(&mut self, sigma: f64, tau: f64) {
         self.params.noise = sigma;
+        self.params.noise_tau = tau;
+    }
+
+    /// The position noise of a report at `now_ns` (x, y): white, or the Gauss-Markov
+    /// process moved on since the last report.
+    fn position_noise(&mut self, now_ns: u64) -> Vec2 {
+        let sigma = self.params.noise;
+        if sigma <= 0.0 {
+            self.wander = None;
+            return vec2(0.0, 0.0);
+        }
+        let fresh = vec2(sigma * self.rng.sample(), sigma * self.rng.sample());
+        let tau = self.params.noise_tau;
+        if tau <= 0.0 {
+            return fresh;
+        }
+        let next = match self.wander {
+            // Stationary: x' = a x + sqrt(1 - a^2) w, a = exp(-dt / tau).
+            Some((x, at)) => {
+                let dt = now_ns.saturating_sub(at) as f64 * 1e-9;
+                let a = (-dt / tau).exp();
+                x * a + fresh * (1.0 - a * a).sqrt()
+            }
+            None => fresh,
+        };
+        self.wander = Some((next, now_ns));
+        next
     }
 
     /// While set, setpoints slower than the current command are ignored (the robot keeps
@@ -576,15 +617,11 @@ impl SimRobot {
         let mut fb = Feedback::at_start(self.index, DriverStatus::Ok);
         let error = self.pose_offset + self.bias;
         let window = self.report_window(now_ns);
+        let noise = self.position_noise(now_ns);
         let v = match &self.body {
             Body::Path { s, v } => {
                 let (s, v) = (*s, *v);
-                let noise = if self.params.noise > 0.0 {
-                    self.params.noise * self.rng.sample()
-                } else {
-                    0.0
-                };
-                let s = (s + noise).clamp(0.0, self.path.length());
+                let s = (s + noise.x).clamp(0.0, self.path.length());
                 if error == vec2(0.0, 0.0) {
                     fb.set_path_position(&self.path, s);
                 } else {
@@ -596,11 +633,6 @@ impl SimRobot {
             }
             Body::Unicycle(u) => {
                 let (pose, at, v) = (u.pose(), u.projection(), u.v());
-                let mut noise = vec2(0.0, 0.0);
-                if self.params.noise > 0.0 {
-                    noise.x = self.params.noise * self.rng.sample();
-                    noise.y = self.params.noise * self.rng.sample();
-                }
                 let turn = if self.params.heading_noise > 0.0 {
                     self.params.heading_noise * self.rng.sample()
                 } else {

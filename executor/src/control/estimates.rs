@@ -1,0 +1,140 @@
+//! Each robot's position estimate ([`paracord_shared::estimate`]): fed by its reports,
+//! read at every cycle's time. Reports become path coordinates here (their position along
+//! the path, extended past the ends, and their lateral offset, both from the reported
+//! pose), with their measurement time on the executor's clock and the noise the driver
+//! states, or the configured `pose_sigma`. Allocation-free.
+
+use paracord_shared::estimate::{Estimate, Innovations, Motion, Report, Verdict};
+use paracord_shared::geometry::{vec2, Pose};
+use paracord_shared::msg::Feedback;
+use paracord_shared::path::Path;
+use paracord_shared::MAX_ROBOTS;
+
+use super::Config;
+
+/// A report's measurement is taken to be at most this old, s (a driver's clock that is
+/// not the executor's cannot make it older).
+const MAX_AGE: f64 = 1.0;
+/// Largest lateral speed taken from a heading error, as a fraction of the speed along
+/// the path (a heading error of 45 degrees).
+const MAX_SLOPE: f64 = 1.0;
+
+/// The estimate of one robot at a cycle's time.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Seen {
+    /// Position along the path, m, within its ends.
+    pub(super) s: f64,
+    /// Lateral offset, m.
+    pub(super) lateral: f64,
+    /// The estimated pose (past an end: on along the end tangent).
+    pub(super) pose: Pose,
+    /// Standard deviation of the position on each axis, m.
+    pub(super) sigma: f64,
+}
+
+/// Every robot's estimate.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Estimates {
+    estimates: [Estimate; MAX_ROBOTS],
+    motion: [Motion; MAX_ROBOTS],
+    /// Until when (ns) each robot's relocalisation holds the fleet.
+    relocalised_until: [u64; MAX_ROBOTS],
+}
+
+impl Estimates {
+    /// Estimates before any report, for robots that brake and speed up at up to `accel[i]`.
+    pub(super) fn new(accel: &[f64], config: &Config) -> Estimates {
+        let mut motion = [Motion {
+            slip: config.odometry_slip,
+            accel: 1.0,
+        }; MAX_ROBOTS];
+        for (m, &a) in motion.iter_mut().zip(accel) {
+            m.accel = a;
+        }
+        Estimates {
+            estimates: [Estimate::new(); MAX_ROBOTS],
+            motion,
+            relocalised_until: [0; MAX_ROBOTS],
+        }
+    }
+
+    /// Takes robot `i`'s well-formed report `fb` on `path`, arrived at `now_ns`.
+    pub(super) fn take(
+        &mut self,
+        i: usize,
+        fb: &Feedback,
+        path: &Path,
+        now_ns: u64,
+        config: &Config,
+    ) -> Verdict {
+        let len = path.length();
+        let at = fb.s.clamp(0.0, len);
+        let on = path.pose(at);
+        let u = fb.pose().position - on.position;
+        let normal = vec2(-on.tangent.y, on.tangent.x);
+        // How old the measurement is: since it was taken, when the driver's clock is the
+        // executor's (one machine); a later stamp is taken as now.
+        let age = (now_ns.saturating_sub(fb.time_ns) as f64 * 1e-9).min(MAX_AGE);
+        let sigma = if fb.pose_sigma > 0.0 {
+            fb.pose_sigma
+        } else {
+            config.pose_sigma
+        };
+        let slope = fb.heading_error.tan().clamp(-MAX_SLOPE, MAX_SLOPE);
+        let report = Report {
+            s: at + u.dot(&on.tangent),
+            d: u.dot(&normal),
+            v: fb.v,
+            w: fb.v * slope,
+            sigma,
+            t: now_ns as f64 * 1e-9 - age,
+        };
+        let verdict = self.estimates[i].update(&report, &self.motion[i]);
+        if verdict == Verdict::Relocalised {
+            self.relocalised_until[i] = now_ns + (config.relocalisation_hold * 1e9) as u64;
+        }
+        verdict
+    }
+
+    /// Robot `i`'s estimate at `now_ns` on `path`, with the heading error `heading_error`
+    /// reported; `None` before its first report.
+    pub(super) fn at(
+        &self,
+        i: usize,
+        path: &Path,
+        now_ns: u64,
+        heading_error: f64,
+    ) -> Option<Seen> {
+        let e = &self.estimates[i];
+        if !e.started() {
+            return None;
+        }
+        let p = e.at(now_ns as f64 * 1e-9, &self.motion[i]);
+        let len = path.length();
+        let c = p.s.clamp(0.0, len);
+        let on = path.pose(c);
+        let normal = vec2(-on.tangent.y, on.tangent.x);
+        let position = on.position + on.tangent * (p.s - c) + normal * p.d;
+        Some(Seen {
+            s: c,
+            lateral: p.d,
+            pose: Pose::new(position, on.heading + heading_error),
+            sigma: p.sigma,
+        })
+    }
+
+    /// True while robot `i` is lost.
+    pub(super) fn lost(&self, i: usize) -> bool {
+        self.estimates[i].is_lost()
+    }
+
+    /// True while robot `i`'s relocalisation holds the fleet at `now_ns`.
+    pub(super) fn relocalising(&self, i: usize, now_ns: u64) -> bool {
+        now_ns < self.relocalised_until[i]
+    }
+
+    /// Robot `i`'s innovation statistics.
+    pub(super) fn innovations(&self, i: usize) -> &Innovations {
+        self.estimates[i].innovations()
+    }
+}
