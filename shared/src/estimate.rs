@@ -10,9 +10,11 @@
 //!
 //! Between reports the estimate moves on by the reported speed along the path and across
 //! it (odometry: the mean of the last two reports' speeds over the interval) and its variance grows by
-//! `(slip * |v| * dt)^2 + (accel * dt^2 / 8)^2`: odometry that is wrong by `slip` of the
-//! distance driven (one standard deviation), and a speed that changed at up to `accel`
-//! within the interval; past the newest report, to the cycle's time, the speed is held
+//! `(slip * v)^2 * dt * max(dt, SLIP_TIME) + (accel * dt^2 / 8)^2`: odometry that is wrong
+//! by `slip` of the distance driven (one standard deviation; a bias that lasts, such as a
+//! wheel radius that is off, is bounded by a random walk over [`SLIP_TIME`], so that the
+//! filter keeps following the reports instead of trusting its odometry ever more), and a
+//! speed that changed at up to `accel` within the interval; past the newest report, to the cycle's time, the speed is held
 //! and the second term is `(accel * dt^2 / 2)^2`. A report is accepted when its normalised innovation squared
 //! `|y|^2 / (var + sigma^2)` is within [`GATE_CHI2`] (chi-square with 2 degrees of
 //! freedom at 99.9 %). Nothing here allocates.
@@ -28,9 +30,20 @@ pub const AGREE_CHI2: f64 = 9.210340371976184;
 pub const RELOCALISE_RUN: u32 = 8;
 /// Outliers in a row without [`RELOCALISE_RUN`] of them agreeing make a lost robot.
 pub const LOST_RUN: u32 = 12;
+/// A report whose stated noise is above this, m, is a robot whose localiser says itself
+/// that it is lost (no localisation that steers a robot is this unsure).
+pub const LOST_SIGMA: f64 = 0.1;
+/// Reports fused after a start or a relocalisation before [`Innovations::sigma_max`]
+/// counts the estimate's spread (until then it still shrinks from one report's).
+pub const SETTLE: u32 = 20;
 /// The smallest report noise taken, m (a robot that claims none is not trusted to the
 /// nanometre).
 pub const MIN_SIGMA: f64 = 1e-3;
+
+/// Over intervals shorter than this, s, the odometry's error grows as a random walk
+/// (variance in proportion to the interval), over longer ones in proportion to the
+/// distance driven.
+pub const SLIP_TIME: f64 = 1.0;
 
 /// What the estimator knows of a robot's motion.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,16 +55,17 @@ pub struct Motion {
 }
 
 impl Motion {
-    /// The variance the estimate gains over `dt` s at speed `v`, m^2: the odometry's slip,
+    /// The variance the estimate gains over `dt` s at speed `v`, m^2: the odometry's slip
+    /// (see [`SLIP_TIME`]),
     /// and the speed's change. `held`: the speed is taken as constant over `dt` (a
     /// prediction past the last report), which may be wrong by up to `accel * dt^2 / 2`;
     /// otherwise it is the mean of the speeds at both ends, exact for a constant
     /// acceleration and wrong by at most `accel * dt^2 / 4` (speeding up, then braking),
     /// taken as two standard deviations.
     pub fn process_variance(&self, v: f64, dt: f64, held: bool) -> f64 {
-        let slip = self.slip * v.abs() * dt;
+        let slip = self.slip * v;
         let accel = if held { 0.5 } else { 0.125 } * self.accel * dt * dt;
-        slip * slip + accel * accel
+        slip * slip * dt * dt.max(SLIP_TIME) + accel * accel
     }
 }
 
@@ -107,6 +121,10 @@ pub struct Innovations {
     pub nis_sum: f64,
     /// Sum of the accepted reports' squared innovation, m^2.
     pub square_sum: f64,
+    /// The largest standard deviation of the estimate (each axis) before an accepted
+    /// report, m, once [`SETTLE`] reports have been fused since it started or relocalised:
+    /// the monitor's widest allowance for this robot, divided by `uncertainty_k`.
+    pub sigma_max: f64,
 }
 
 impl Innovations {
@@ -144,6 +162,8 @@ pub struct Estimate {
     in_row: u32,
     window: u32,
     window_first: (f64, f64),
+    /// Reports fused since the estimate started or relocalised.
+    settled: u32,
     stats: Innovations,
 }
 
@@ -179,6 +199,7 @@ impl Estimate {
             in_row: 0,
             window: 0,
             window_first: (0.0, 0.0),
+            settled: 0,
             stats: Innovations {
                 accepted: 0,
                 outliers: 0,
@@ -186,6 +207,7 @@ impl Estimate {
                 lost: 0,
                 nis_sum: 0.0,
                 square_sum: 0.0,
+                sigma_max: 0.0,
             },
         }
     }
@@ -225,6 +247,7 @@ impl Estimate {
         self.t = r.t;
         self.started = true;
         self.lost = false;
+        self.settled = 0;
         self.in_row = 0;
         self.window = 0;
     }
@@ -236,8 +259,16 @@ impl Estimate {
         } else {
             MIN_SIGMA
         };
+        // A localiser that states more noise than LOST_SIGMA says itself that it does not
+        // know where the robot is.
+        let unsure = sigma > LOST_SIGMA;
         if !self.started {
             self.start_at(r, sigma);
+            if unsure {
+                self.lost = true;
+                self.stats.lost += 1;
+                return Verdict::Lost;
+            }
             return Verdict::First;
         }
         if r.t < self.t {
@@ -260,7 +291,7 @@ impl Estimate {
         self.v = r.v;
         self.w = r.w;
         self.t = r.t;
-        if !self.lost && nis <= GATE_CHI2 {
+        if !self.lost && !unsure && nis <= GATE_CHI2 {
             let k = var_p / (var_p + noise);
             self.s += k * ys;
             self.d += k * yd;
@@ -270,10 +301,26 @@ impl Estimate {
             self.stats.accepted += 1;
             self.stats.nis_sum += nis;
             self.stats.square_sum += square;
+            // The spread of the estimate before the report, once it has settled: what the
+            // monitor allows for between reports.
+            self.settled = self.settled.saturating_add(1);
+            if self.settled > SETTLE {
+                self.stats.sigma_max = self.stats.sigma_max.max(libm::sqrt(var_p));
+            }
             return Verdict::Accepted;
         }
         self.stats.outliers += 1;
         self.in_row = self.in_row.saturating_add(1);
+        if unsure {
+            // Never part of a relocalisation.
+            self.window = 0;
+            if !self.lost {
+                self.lost = true;
+                self.stats.lost += 1;
+                return Verdict::Lost;
+            }
+            return Verdict::Outlier;
+        }
         // A window of outliers that agree with its first one; a report that does not
         // agree starts a new window.
         let (fs, fd) = self.window_first;
@@ -363,18 +410,45 @@ mod tests {
         for (seed, noise) in [(1, 0.005), (2, 0.02), (3, 0.05)] {
             let (e, worst, verdicts) = drive(noise, noise, seed, 3000);
             let p = e.at(30.0, &MOTION);
-            // The estimate is much better than one report, and its stated sigma is too.
-            assert!(worst < noise, "noise {noise}: worst error {worst}");
-            assert!(p.sigma < 0.5 * noise, "sigma {} for noise {noise}", p.sigma);
-            // NIS of a consistent filter: about 2 (2 degrees of freedom).
+            // The estimate is better than one report, and its error is within what it
+            // states (the worst of 2900 errors: within 4.5 standard deviations).
+            assert!(p.sigma < 0.7 * noise, "sigma {} for noise {noise}", p.sigma);
+            assert!(
+                worst < 4.5 * p.sigma,
+                "noise {noise}: worst error {worst}, sigma {}",
+                p.sigma
+            );
+            // NIS of a consistent filter: about 2 (2 degrees of freedom); a little below,
+            // as the odometry here is exact and the filter allows it 2 % slip.
             let nis = e.innovations().mean_nis();
-            assert!((1.6..2.4).contains(&nis), "mean NIS {nis}");
+            assert!((1.3..2.4).contains(&nis), "mean NIS {nis}");
             // Nothing but a few skipped outliers; never relocalised, never lost.
             assert_eq!(verdicts[Verdict::Relocalised as usize], 0);
             assert_eq!(verdicts[Verdict::Lost as usize], 0);
             assert!(e.innovations().outliers < 15, "{:?}", e.innovations());
             assert!(!e.is_lost());
         }
+    }
+
+    #[test]
+    fn odometry_that_is_biased_by_its_slip_stays_within_the_stated_sigma() {
+        // The robot drives at 1 m/s but reports 1.02 m/s (a wheel radius 2 % off, as
+        // much as the allowed slip), with 2 cm white noise on its position.
+        let mut rng = Gauss::new(7);
+        let mut e = Estimate::new();
+        let mut worst = 0.0f64;
+        for k in 0..3000 {
+            let t = k as f64 * 0.01;
+            let r = report(t + 0.02 * rng.gaussian(), 0.0, 1.02, 0.02, t);
+            e.update(&r, &MOTION);
+            if k > 100 {
+                let p = e.at(t, &MOTION);
+                worst = worst.max((p.s - t).abs() / p.sigma);
+            }
+        }
+        assert!(worst < 4.5, "error up to {worst} sigma");
+        assert_eq!(e.innovations().relocalisations, 0);
+        assert!(e.innovations().outliers < 15, "{:?}", e.innovations());
     }
 
     #[test]
@@ -467,6 +541,39 @@ mod tests {
             e.update(&report(t, 0.0, 1.0, 0.02, t), &MOTION);
         }
         assert!(!e.is_lost());
+    }
+
+    #[test]
+    fn a_localiser_that_states_more_than_lost_sigma_is_lost_at_once_until_sure_again() {
+        let mut e = Estimate::new();
+        for k in 0..50 {
+            let t = k as f64 * 0.01;
+            assert!(e.update(&report(t, 0.0, 1.0, 0.02, t), &MOTION) != Verdict::Lost);
+        }
+        let t = 0.5;
+        assert_eq!(
+            e.update(&report(t, 0.0, 1.0, 0.2, t), &MOTION),
+            Verdict::Lost
+        );
+        // Reports that agree but are that unsure never relocalise it.
+        for k in 51..100 {
+            let t = k as f64 * 0.01;
+            let v = e.update(&report(t, 0.0, 1.0, 0.2, t), &MOTION);
+            assert_eq!(v, Verdict::Outlier, "report {k}");
+        }
+        assert!(e.is_lost());
+        for k in 100..120 {
+            let t = k as f64 * 0.01;
+            e.update(&report(t, 0.0, 1.0, 0.02, t), &MOTION);
+        }
+        assert!(!e.is_lost());
+        assert_eq!(e.innovations().lost, 1);
+        // Unsure from its first report on.
+        let mut e = Estimate::new();
+        assert_eq!(
+            e.update(&report(0.0, 0.0, 0.0, 0.3, 0.0), &MOTION),
+            Verdict::Lost
+        );
     }
 
     #[test]
