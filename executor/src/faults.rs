@@ -41,12 +41,15 @@ pub enum Kind {
     },
     /// Gaussian noise of standard deviation `sigma` on the reported position: white
     /// (`tau` 0), or a first-order Gauss-Markov process with time constant `tau` s (the
-    /// slowly wandering error of a scan matcher).
+    /// slowly wandering error of a scan matcher); the reports state `stated` as their
+    /// noise (default `sigma`: a localiser that knows its noise).
     Noise {
         /// m.
         sigma: f64,
         /// s (0: white).
         tau: f64,
+        /// m; `None`: `sigma`.
+        stated: Option<f64>,
     },
     /// The robot's driver reports at `hz` (its localisation's rate) instead of every
     /// control period.
@@ -109,15 +112,21 @@ pub enum Kind {
     },
 }
 
+/// Position noise above this, m (one standard deviation), is a lost robot: no
+/// localisation that steers a robot is this bad, and the executor holds the fleet for it.
+pub const LOST_NOISE: f64 = 0.1;
+
 impl Kind {
-    /// True for faults after which the run need not finish: a dead process, or a jump of
-    /// a robot's reported pose that is never corrected (the executor takes the robot to be
-    /// where it reports, which it is not).
+    /// True for faults after which the run need not finish: a dead process, a jump of a
+    /// robot's reported pose that is never corrected (the executor takes the robot to be
+    /// where it reports, which it is not), or noise above [`LOST_NOISE`] (a lost robot,
+    /// which holds the fleet).
     pub fn is_permanent(&self) -> bool {
-        matches!(
-            self,
-            Kind::KillDriver | Kind::KillExecutor | Kind::PoseJump { duration: None, .. }
-        )
+        match self {
+            Kind::KillDriver | Kind::KillExecutor | Kind::PoseJump { duration: None, .. } => true,
+            Kind::Noise { sigma, .. } => *sigma > LOST_NOISE,
+            _ => false,
+        }
     }
 
     /// The kind's name in a script.
@@ -254,6 +263,7 @@ struct RawFault {
     fraction: Num,
     tau: Num,
     hz: Num,
+    stated: Num,
 }
 
 /// The range of every number of a fault script, with its unit (`config/faults/README.md`
@@ -275,7 +285,7 @@ pub mod ranges {
     pub const DELAY: Range = Range::within(0.0, 10.0);
     /// `seconds` of a `jitter`.
     pub const JITTER: Range = Range::within(0.0, 1.0);
-    /// `sigma` of a `noise`, m.
+    /// `sigma` and `stated` of a `noise`, m.
     pub const SIGMA: Range = Range::within(0.0, 0.3);
     /// `tau` of a `noise`, s.
     pub const TAU: Range = Range::within(0.0, 60.0);
@@ -370,6 +380,10 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
                     Some(_) => need(&f.tau, "tau", TAU, "s")?,
                     None => 0.0,
                 },
+                stated: match f.stated {
+                    Some(_) => Some(need(&f.stated, "stated", SIGMA, "m")?),
+                    None => None,
+                },
             },
             "report-rate" => Kind::ReportRate {
                 hz: need(&f.hz, "hz", REPORT_HZ, "Hz")?,
@@ -429,11 +443,12 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
             ("fraction", &f.fraction),
             ("tau", &f.tau),
             ("hz", &f.hz),
+            ("stated", &f.stated),
         ];
         let takes: &[&str] = match kind {
             Kind::Stall { .. } | Kind::Dropout { .. } | Kind::IgnoreHold { .. } => &["duration"],
             Kind::Delay { .. } | Kind::Jitter { .. } => &["seconds"],
-            Kind::Noise { .. } => &["sigma", "tau"],
+            Kind::Noise { .. } => &["sigma", "tau", "stated"],
             Kind::ReportRate { .. } => &["hz"],
             Kind::Slow { .. } | Kind::Overspeed { .. } => &["factor"],
             Kind::Drift { .. } => &["offset", "rate"],
@@ -585,7 +600,16 @@ mod tests {
             one("kind = \"noise\"\nsigma = 0.3\ntau = 0.5"),
             Ok(Kind::Noise {
                 sigma: 0.3,
-                tau: 0.5
+                tau: 0.5,
+                stated: None
+            })
+        );
+        assert_eq!(
+            one("kind = \"noise\"\nsigma = 0.3\nstated = 0.02"),
+            Ok(Kind::Noise {
+                sigma: 0.3,
+                tau: 0.0,
+                stated: Some(0.02)
             })
         );
         assert_eq!(
@@ -750,13 +774,15 @@ mod tests {
     fn the_shipped_scripts_load() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/faults");
         let mut n = 0;
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "toml") {
-                load(&p).unwrap();
-                n += 1;
+        for dir in [dir.clone(), dir.join("noise")] {
+            for e in std::fs::read_dir(dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "toml") {
+                    load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                    n += 1;
+                }
             }
         }
-        assert!(n >= 13, "{n} scripts");
+        assert!(n >= 18, "{n} scripts");
     }
 }

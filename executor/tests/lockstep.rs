@@ -84,8 +84,12 @@ fn nominal_run_finishes_near_the_planned_makespan_without_contact() {
     for (i, r) in run.robots.iter().enumerate() {
         assert!(
             (r.s() - 10.0).abs() <= run.exec.config().goal_tolerance,
-            "robot {i} at {}",
-            r.s()
+            "robot {i} at {}, estimated {:?}, reported {:?}",
+            r.s(),
+            run.exec.estimate(i, run.now),
+            run.exec
+                .latest_feedback(i)
+                .map(|f| (f.s, f.v, f.time_ns, run.now))
         );
     }
     assert_eq!(run.exec.stats().hold_count, 0, "a nominal run never holds");

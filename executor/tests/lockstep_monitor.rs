@@ -259,6 +259,23 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
         (
             sch.boxed_copy(),
             script(
+                "lost",
+                vec![(
+                    Kind::Noise {
+                        sigma: 0.3,
+                        tau: 0.0,
+                        stated: Some(0.02),
+                    },
+                    0,
+                    Trigger::Time(1.0),
+                )],
+            ),
+            config,
+            uni,
+        ),
+        (
+            sch.boxed_copy(),
+            script(
                 "disobey",
                 vec![
                     (Kind::Overspeed { factor: 1.3 }, 0, Trigger::Time(0.5)),

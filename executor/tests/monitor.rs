@@ -148,10 +148,13 @@ fn lateral_or_heading_error_slows_and_twice_the_tolerance_holds() {
             Some(HoldCause::OffPath(0)),
             Mode::Hold,
         ),
-        (vec2(-5.0, 0.0), 0.6, None, Mode::Slow),
+        // The heading tolerance (0.5 rad) plus uncertainty_k heading_sigma (3 x 0.05).
+        (vec2(-5.0, 0.0), 0.6, None, Mode::Run),
+        (vec2(-5.0, 0.0), 0.7, None, Mode::Slow),
+        (vec2(-5.0, 0.0), -1.1, None, Mode::Slow),
         (
             vec2(-5.0, 0.0),
-            -1.1,
+            -1.2,
             Some(HoldCause::OffPath(0)),
             Mode::Hold,
         ),
@@ -172,37 +175,98 @@ fn lateral_or_heading_error_slows_and_twice_the_tolerance_holds() {
 }
 
 #[test]
-fn a_jump_further_than_top_speed_allows_holds_for_the_rest_of_the_run() {
+fn a_lone_jump_is_skipped_a_jump_that_stays_relocalises_and_the_fleet_resumes() {
     let sch = common::crossing_one_by_one(2, 1.0);
+    let r1 = |k: u64, t: u64| Some(at(&sch, 1, k + 1, t, 0.0, 0.0));
+    // One report 0.3 m off (six sigma of the default 5 cm) among reports at rest: skipped,
+    // no hold, the estimate stays where the robot is.
     let mut exec = executor(&sch);
-    // 1 m/s for 10 ms allows 0.015 m + 0.1 m: 0.3 m is a jump.
-    let (hold, _) = run(&mut exec, 3, |k, t| {
-        let s = if k == 2 { 0.3 } else { 0.0 };
-        [
-            Some(at(&sch, 0, k + 1, t, s, 0.0)),
-            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
-        ]
+    let (hold, _) = run(&mut exec, 20, |k, t| {
+        let s = if k == 10 { 0.3 } else { 0.0 };
+        [Some(at(&sch, 0, k + 1, t, s, 0.0)), r1(k, t)]
     });
-    assert_eq!(hold, Some(HoldCause::Implausible(0)));
-    assert_eq!(hold.unwrap().name(), "implausible");
-    // Consistent reports after the jump do not clear it.
-    let (hold, _) = run(&mut exec, 50, |k, t| {
-        [
-            Some(at(&sch, 0, k + 10, t + 100 * PERIOD, 0.3, 0.0)),
-            Some(at(&sch, 1, k + 10, t + 100 * PERIOD, 0.0, 0.0)),
-        ]
-    });
-    assert_eq!(hold, Some(HoldCause::Implausible(0)));
-    // A robot driving fast but within its speed is no jump.
+    assert_eq!(hold, None);
+    let seen = exec.innovations(0);
+    assert_eq!((seen.outliers, seen.relocalisations), (1, 0), "{seen:?}");
+    // (The first report starts the estimate.)
+    assert_eq!(seen.accepted, 18);
+    // The robot's position jumps 0.3 m and stays there: after a run of agreeing outliers
+    // the estimate re-initialises and the fleet holds, naming it, for relocalisation_hold.
+    let mut exec = executor(&sch);
+    let mut relocalised_at = None;
+    let mut resumed_at = None;
+    for k in 0..200u64 {
+        let t = 1_000_000_000 + k * PERIOD;
+        let s = if k >= 10 { 0.3 } else { 0.0 };
+        exec.cycle(t, &[Some(at(&sch, 0, k + 1, t, s, 0.0)), r1(k, t)]);
+        match exec.hold() {
+            Some(HoldCause::Relocalised(0)) => {
+                relocalised_at.get_or_insert(k);
+                assert!(exec.output().setpoints[..2]
+                    .iter()
+                    .all(|s| s.velocity == 0.0));
+            }
+            None if relocalised_at.is_some() => {
+                resumed_at.get_or_insert(k);
+            }
+            other => assert_eq!(other, None, "cycle {k}"),
+        }
+    }
+    let relocalised_at = relocalised_at.expect("the jump was never taken as a relocalisation");
+    assert!(
+        (15..=20).contains(&relocalised_at),
+        "at cycle {relocalised_at}"
+    );
+    assert_eq!(HoldCause::Relocalised(0).name(), "relocalised");
+    // relocalisation_hold is 1 s: 100 cycles.
+    let resumed_at = resumed_at.expect("the fleet never resumed after the relocalisation");
+    assert_eq!(resumed_at - relocalised_at, 100);
+    let seen = exec.innovations(0);
+    assert_eq!(seen.relocalisations, 1, "{seen:?}");
+    let (s, _) = exec.estimate(0, 1_000_000_000 + 200 * PERIOD).unwrap();
+    assert!((s - 0.3).abs() < 0.02, "estimated at {s}");
+    // A robot driving fast but within its speed relocalises nothing.
     let mut exec = executor(&sch);
     let (hold, _) = run(&mut exec, 100, |k, t| {
         let s = k as f64 * 0.01;
+        [Some(at(&sch, 0, k + 1, t, s, 1.0)), r1(k, t)]
+    });
+    assert!(
+        !matches!(hold, Some(HoldCause::Relocalised(_) | HoldCause::Lost(_))),
+        "{hold:?}"
+    );
+    assert_eq!(exec.innovations(0).outliers, 0);
+}
+
+#[test]
+fn reports_that_agree_with_no_motion_hold_the_fleet_as_lost_until_they_agree_again() {
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let r1 = |k: u64, t: u64| Some(at(&sch, 1, k + 1, t, 0.0, 0.0));
+    let mut exec = executor(&sch);
+    // Reports alternating between 0.8 and 1.6 m after ten good ones at 0: each is an outlier of the
+    // estimate and none agrees with the one before.
+    let (hold, mode) = run(&mut exec, 40, |k, t| {
+        let s = match k {
+            0..10 => 0.0,
+            _ if k % 2 == 0 => 0.8,
+            _ => 1.6,
+        };
+        [Some(at(&sch, 0, k + 1, t, s, 0.0)), r1(k, t)]
+    });
+    assert_eq!(hold, Some(HoldCause::Lost(0)));
+    assert_eq!(hold.unwrap().name(), "lost");
+    assert_eq!(mode, Mode::Hold);
+    assert_eq!(exec.output().status.hold_robot, 0);
+    assert!(exec.innovations(0).lost >= 1);
+    // Consistent reports again: found, and the fleet resumes once the relocalisation
+    // hold is over.
+    let (hold, _) = run(&mut exec, 300, |k, t| {
         [
-            Some(at(&sch, 0, k + 1, t, s, 1.0)),
-            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+            Some(at(&sch, 0, k + 100, t + 100 * PERIOD, 0.0, 0.0)),
+            r1(k + 100, t + 100 * PERIOD),
         ]
     });
-    assert_ne!(hold, Some(HoldCause::Implausible(0)));
+    assert_eq!(hold, None);
 }
 
 #[test]
@@ -225,7 +289,7 @@ fn a_robot_moving_while_told_to_stand_holds_every_other_robot_and_is_named() {
         );
         assert_eq!(exec.output().setpoints[1].velocity, 0.0);
         if exec.hold() == Some(HoldCause::Disobeying(1)) {
-            named_at.get_or_insert(s1);
+            named_at.get_or_insert((s1, exec.output().status.position_sigma[1]));
             assert!(exec.output().setpoints[..2]
                 .iter()
                 .all(|s| s.velocity == 0.0));
@@ -234,9 +298,14 @@ fn a_robot_moving_while_told_to_stand_holds_every_other_robot_and_is_named() {
         s1 += 0.005;
     }
     // Told to stand at rest (no stopping distance): disobeying once past the 0.05 m
-    // tolerance.
-    let at_s = named_at.expect("the disobedient robot was never named");
-    assert!((0.05..0.07).contains(&at_s), "named at s = {at_s}");
+    // tolerance plus uncertainty_k (3) standard deviations of its position estimate.
+    let (at_s, sigma) = named_at.expect("the disobedient robot was never named");
+    let bound = 0.05 + 3.0 * sigma;
+    assert!(sigma > 0.0 && sigma < 0.03, "sigma {sigma}");
+    assert!(
+        (bound..bound + 0.02).contains(&at_s),
+        "named at s = {at_s}, past {bound}"
+    );
     assert_eq!(HoldCause::Disobeying(1).name(), "disobeying");
     // Once it stands still it is forgiven.
     let (hold, _) = run(&mut exec, 3, |k, t| {
@@ -298,23 +367,31 @@ fn lag_slows_plan_time_only_when_it_would_bring_the_plan_within_the_margin() {
         .fold(f64::INFINITY, f64::min)
         - sch.margin;
     assert!((0.0..0.1).contains(&slack), "the plan's slack is {slack}");
+    // The reports are exact and the driver says so (5 mm): the monitor's allowance for
+    // their noise stays below the plan's slack.
+    let config = Config {
+        pose_sigma: 0.005,
+        ..Config::default()
+    };
     let tau_after = |lagging: usize| {
-        let mut exec = executor(&sch);
+        let mut exec = Executor::new(sch.boxed_copy(), config.clone()).unwrap();
         let mut p = [0.0; 2];
+        let mut before: [Option<f64>; 2] = [None; 2];
         for k in 0..500u64 {
             let t = 1_000_000_000 + k * PERIOD;
             sch.state_at(exec.plan_time(), &mut p);
-            // Both on the plan until 3.5 s of plan time, then one lags 0.08 m.
-            let lag = if exec.plan_time() >= 3.5 { 0.08 } else { 0.0 };
+            // Both on the plan until 3.5 s of plan time, then one falls behind at half its
+            // speed until it lags 0.08 m; each reports the speed it moved at.
+            let lag = ((exec.plan_time() - 3.5) * 0.5).clamp(0.0, 0.08);
             let s = |i: usize| (p[i] - if i == lagging { lag } else { 0.0 }).max(0.0);
-            exec.cycle(
-                t,
-                &[
-                    Some(at(&sch, 0, k + 1, t, s(0), 1.0)),
-                    Some(at(&sch, 1, k + 1, t, s(1), 1.0)),
-                ],
-            );
+            let fb = [0, 1].map(|i| {
+                let v = before[i].map_or(0.0, |b| (s(i) - b) / 0.01);
+                Some(at(&sch, i as u32, k + 1, t, s(i), v))
+            });
+            before = [Some(s(0)), Some(s(1))];
+            exec.cycle(t, &fb);
         }
+        assert_eq!(exec.stats().hold_count, 0, "{:?}", exec.stats().holds);
         (exec.plan_time(), exec.stats().lag_cycles)
     };
     let (tau0, slowed0) = tau_after(0);
@@ -408,7 +485,7 @@ fn every_hold_cause_and_every_mode_is_reached_by_name() {
     fault.status = DriverStatus::Fault as u32;
     exec.cycle(t(32), &[Some(ok(0, 32)), Some(fault)]);
     note(&exec);
-    // off-path, implausible.
+    // off-path.
     let mut exec = executor(&sch);
     exec.cycle(
         t(0),
@@ -418,14 +495,21 @@ fn every_hold_cause_and_every_mode_is_reached_by_name() {
         ],
     );
     note(&exec);
-    exec.cycle(
-        t(1),
-        &[Some(at(&sch, 0, 2, t(1), 2.0, 0.0)), Some(ok(1, 1))],
-    );
-    note(&exec);
+    // relocalised (a jump that stays), lost (reports that agree with nothing).
+    for jump in [[0.3, 0.3], [0.8, 1.6]] {
+        let mut exec = executor(&sch);
+        for k in 0..40 {
+            let s = if k < 10 { 0.0 } else { jump[k as usize % 2] };
+            exec.cycle(
+                t(k),
+                &[Some(at(&sch, 0, k + 1, t(k), s, 0.0)), Some(ok(1, k))],
+            );
+            note(&exec);
+        }
+    }
     // disobeying.
     let mut exec = executor(&sch);
-    for k in 0..20 {
+    for k in 0..60 {
         let v = if k == 0 { 0.0 } else { 0.5 };
         exec.cycle(
             t(k),
@@ -539,7 +623,7 @@ fn the_fraction_of_its_commands_a_robot_achieves_is_learnt_and_a_stalled_robot_t
 }
 
 #[test]
-fn a_malformed_report_between_two_good_ones_does_not_hide_a_jump() {
+fn a_malformed_report_is_not_fused_into_the_estimate() {
     let sch = common::crossing_one_by_one(2, 1.0);
     let mut exec = executor(&sch);
     let t = |k: u64| 1_000_000_000 + k * PERIOD;
@@ -549,9 +633,12 @@ fn a_malformed_report_between_two_good_ones_does_not_hide_a_jump() {
     bad.x = f64::NAN;
     exec.cycle(t(1), &[Some(bad), r1(1)]);
     assert_eq!(exec.hold(), Some(HoldCause::Malformed(0)));
-    // 3 m further 20 ms later: a jump, judged against the last good report.
+    // 3 m further 20 ms later: an outlier of the last good report, skipped.
     exec.cycle(t(2), &[Some(at(&sch, 0, 3, t(2), 4.0, 0.0)), r1(2)]);
-    assert_eq!(exec.hold(), Some(HoldCause::Implausible(0)));
+    let seen = exec.innovations(0);
+    assert_eq!(seen.outliers, 1, "{seen:?}");
+    let (s, _) = exec.estimate(0, t(2)).unwrap();
+    assert!((s - 1.0).abs() < 0.05, "estimated at {s}");
 }
 
 #[test]

@@ -93,9 +93,15 @@ struct Args {
     #[arg(long, default_value_t = SimParams::default().lag, value_parser = flag_in(ranges::LAG, "s"))]
     lag: f64,
     /// Standard deviation of noise on the reported position, m (on s for the path model,
-    /// on each of x and y for the unicycle), in [0, 0.1].
+    /// on each of x and y for the unicycle), in [0, 0.3] (map-based lidar localisation: 1
+    /// to 5 cm; 0.3 m is a robot that is lost).
     #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::NOISE, "m"))]
     noise: f64,
+    /// Time constant of the position noise, s, in [0, 60]: 0 is white noise (independent
+    /// at every report), above 0 a first-order Gauss-Markov process with the same standard
+    /// deviation (the slowly wandering error of a localiser against its map: 0.5 to 5 s).
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::NOISE_TAU, "s"))]
+    noise_tau: f64,
     /// Fraction of the commanded speed actually reached (0.8 = 20% slow, 1.3 = 30%
     /// overspeed), in (0, 2].
     #[arg(long, default_value_t = 1.0, value_parser = flag_in(ranges::SPEED_FACTOR, ""))]
@@ -208,6 +214,7 @@ fn sim_params(args: &Args) -> SimParams {
         decel: args.decel,
         lag: args.lag,
         noise: args.noise,
+        noise_tau: args.noise_tau,
         heading_noise: args.heading_noise,
         speed_factor: args.speed_factor,
         watchdog: args.watchdog,

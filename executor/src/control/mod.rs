@@ -274,6 +274,16 @@ impl Executor {
         self.estimates.innovations(i.min(MAX_ROBOTS - 1))
     }
 
+    /// Robot `i`'s position estimate at `now_ns`: its position along the path (m, within
+    /// the path's ends) and the standard deviation of its position (m); `None` before its
+    /// first report.
+    pub fn estimate(&self, i: usize, now_ns: u64) -> Option<(f64, f64)> {
+        let path = self.schedule.paths.get(i)?;
+        self.estimates
+            .at(i, path, now_ns, 0.0)
+            .map(|seen| (seen.s, seen.sigma))
+    }
+
     /// The newest feedback of robot `i`.
     pub fn latest_feedback(&self, i: usize) -> Option<Feedback> {
         self.latest.get(i).copied().flatten()
@@ -546,8 +556,11 @@ impl Executor {
         self.tau = (self.tau + rate * dt).min(makespan);
         // Arrival.
         if cause.is_none() && self.tau >= makespan {
+            // At its goal by its estimate, and standing (a robot still rolling in has not
+            // arrived, whatever its estimate says).
             let arrived = (0..m).all(|i| {
                 (self.schedule.paths[i].length() - seen.s[i]).abs() <= self.config.goal_tolerance
+                    && seen.v[i].abs() <= AT_REST * self.schedule.max_speeds[i]
             });
             if arrived {
                 self.finished = true;

@@ -126,8 +126,13 @@ impl LockstepDriver {
             since.is_some_and(|s| kind.duration().is_none_or(|d| t < s + d))
         };
         let b = &self.base;
-        let (mut blocked, mut factor, mut noise, mut delay, mut dropped) =
-            (false, b.speed_factor, (b.noise, b.noise_tau), 0.0, false);
+        let (mut blocked, mut factor, mut noise, mut delay, mut dropped) = (
+            false,
+            b.speed_factor,
+            (b.noise, b.noise_tau, None),
+            0.0,
+            false,
+        );
         let mut report_hz = None;
         let (mut disobey, mut drift, mut offset, mut jump, mut bias) =
             (false, b.drift, b.follow_offset, (0.0, 0.0), b.odometry_bias);
@@ -138,7 +143,7 @@ impl LockstepDriver {
             match *kind {
                 Kind::Stall { .. } => blocked = true,
                 Kind::Slow { factor: x } | Kind::Overspeed { factor: x } => factor = x,
-                Kind::Noise { sigma, tau } => noise = (sigma, tau),
+                Kind::Noise { sigma, tau, stated } => noise = (sigma, tau, stated),
                 Kind::ReportRate { hz } => report_hz = Some(hz),
                 Kind::Delay { seconds } => delay = seconds,
                 Kind::Dropout { .. } => dropped = true,
@@ -152,6 +157,7 @@ impl LockstepDriver {
         self.sim.set_blocked(blocked);
         self.sim.set_speed_factor(factor);
         self.sim.set_noise(noise.0, noise.1);
+        self.sim.set_stated_noise(noise.2);
         self.sim.set_ignore_slowdown(disobey);
         self.sim.set_drift(drift);
         self.sim.set_follow_offset(offset);

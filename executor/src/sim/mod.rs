@@ -17,6 +17,7 @@
 //! seed.
 
 pub mod follower;
+pub mod noise;
 pub mod reactive;
 pub mod rng;
 pub mod unicycle;
@@ -29,8 +30,14 @@ use paracord_shared::msg::{DriverStatus, Feedback, Mode, Setpoint};
 use paracord_shared::path::Path;
 use paracord_shared::projection::Projection;
 
+use self::noise::PositionNoise;
 use self::rng::Gaussian;
 use self::unicycle::{Disturbance, Limits, Unicycle};
+
+/// The least noise a simulated robot's reports state, m and rad: its localisation is
+/// exact, and it says so to within a millimetre (the executor's configured `pose_sigma`
+/// is for drivers that state nothing).
+pub const STATED_FLOOR: f64 = 0.001;
 
 /// Arc length searched around the previous report's s for the next one, beyond how far
 /// the robot can have driven since, m (as the driver API's projection window).
@@ -345,9 +352,10 @@ pub struct SimRobot {
     pose_offset: Vec2,
     bias: Vec2,
     reported: Option<(f64, u64)>,
-    /// The Gauss-Markov noise's state (x, y; x alone for the path model) and when it was
-    /// last drawn.
-    wander: Option<(Vec2, u64)>,
+    /// The reported position's noise (x and y; x alone, on s, for the path model).
+    wander: PositionNoise,
+    /// The noise its reports state, when not the noise they carry.
+    stated: Option<f64>,
 }
 
 impl SimRobot {
@@ -382,7 +390,8 @@ impl SimRobot {
             pose_offset: vec2(0.0, 0.0),
             bias: vec2(0.0, 0.0),
             reported: None,
-            wander: None,
+            wander: PositionNoise::default(),
+            stated: None,
         }
     }
 
@@ -443,30 +452,16 @@ impl SimRobot {
         self.params.noise_tau = tau;
     }
 
-    /// The position noise of a report at `now_ns` (x, y): white, or the Gauss-Markov
-    /// process moved on since the last report.
+    /// Sets the noise the reports state (`None`: the noise they carry, as a localiser
+    /// that knows its noise; at least [`STATED_FLOOR`]).
+    pub fn set_stated_noise(&mut self, stated: Option<f64>) {
+        self.stated = stated;
+    }
+
+    /// The position noise of a report at `now_ns` (x, y).
     fn position_noise(&mut self, now_ns: u64) -> Vec2 {
-        let sigma = self.params.noise;
-        if sigma <= 0.0 {
-            self.wander = None;
-            return vec2(0.0, 0.0);
-        }
-        let fresh = vec2(sigma * self.rng.sample(), sigma * self.rng.sample());
-        let tau = self.params.noise_tau;
-        if tau <= 0.0 {
-            return fresh;
-        }
-        let next = match self.wander {
-            // Stationary: x' = a x + sqrt(1 - a^2) w, a = exp(-dt / tau).
-            Some((x, at)) => {
-                let dt = now_ns.saturating_sub(at) as f64 * 1e-9;
-                let a = (-dt / tau).exp();
-                x * a + fresh * (1.0 - a * a).sqrt()
-            }
-            None => fresh,
-        };
-        self.wander = Some((next, now_ns));
-        next
+        let (sigma, tau) = (self.params.noise, self.params.noise_tau);
+        self.wander.sample(&mut self.rng, sigma, tau, now_ns)
     }
 
     /// While set, setpoints slower than the current command are ignored (the robot keeps
@@ -645,6 +640,8 @@ impl SimRobot {
         };
         self.reported = Some((fb.s, now_ns));
         Feedback {
+            pose_sigma: self.stated.unwrap_or(self.params.noise).max(STATED_FLOOR),
+            heading_sigma: self.params.heading_noise.max(STATED_FLOOR),
             seq: self.seq,
             time_ns: now_ns,
             v,
