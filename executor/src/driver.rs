@@ -51,6 +51,36 @@ pub enum DriverError {
     },
 }
 
+/// The noise of a reported pose, as its localiser states it (one standard deviation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PoseSigma {
+    /// Of the position on each of x and y, m (0: unstated).
+    pub position: f64,
+    /// Of the heading, rad (0: unstated).
+    pub heading: f64,
+}
+
+impl PoseSigma {
+    /// The noise of a planar pose from a row-major 6 x 6 covariance of (x, y, z, roll,
+    /// pitch, yaw), as ROS messages carry it: the larger of the x and y deviations, and
+    /// the yaw's. Entries that are negative, not finite or 0 (unknown, by the ROS
+    /// conventions) give 0, unstated.
+    pub fn from_covariance(covariance: &[f64; 36]) -> PoseSigma {
+        let sd = |v: f64| {
+            if v.is_finite() && v > 0.0 {
+                v.sqrt()
+            } else {
+                0.0
+            }
+        };
+        let (x, y) = (sd(covariance[0]), sd(covariance[7]));
+        PoseSigma {
+            position: if x > 0.0 && y > 0.0 { x.max(y) } else { 0.0 },
+            heading: sd(covariance[35]),
+        }
+    }
+}
+
 /// A robot's connection to the executor.
 pub struct Driver {
     ports: DriverPorts,
@@ -180,7 +210,10 @@ impl Driver {
     /// `theta`, rad) and speed `v` (m/s, forward positive); `fault` when the robot cannot
     /// move. The pose is projected onto the robot's path here (near the previous report,
     /// within how far the robot can have driven since), so the executor gets s, the signed
-    /// lateral error and the heading error along with the pose itself.
+    /// lateral error and the heading error along with the pose itself. The executor takes
+    /// the pose's noise to be its configured `pose_sigma` and `heading_sigma`; a
+    /// localiser that knows its own noise reports it with
+    /// [`Driver::report_pose_with_sigma`].
     pub fn report_pose(
         &mut self,
         now_ns: u64,
@@ -188,6 +221,23 @@ impl Driver {
         y: f64,
         theta: f64,
         v: f64,
+        fault: bool,
+    ) -> bool {
+        let pose =
+            paracord_shared::geometry::Pose::new(paracord_shared::geometry::vec2(x, y), theta);
+        self.report_pose_with_sigma(now_ns, &pose, v, None, fault)
+    }
+
+    /// As [`Driver::report_pose`], with the pose's noise when the localiser states it
+    /// (`Some`: the standard deviations of its position on each axis, m, and of its
+    /// heading, rad, such as the square roots of a covariance's diagonal; a value of 0
+    /// is unstated, and the executor's configured one is taken).
+    pub fn report_pose_with_sigma(
+        &mut self,
+        now_ns: u64,
+        pose: &paracord_shared::geometry::Pose,
+        v: f64,
+        sigma: Option<PoseSigma>,
         fault: bool,
     ) -> bool {
         let mut fb = self.next_feedback(now_ns, v, fault);
@@ -198,9 +248,11 @@ impl Driver {
                 PROJECTION_WINDOW + 2.0 * self.max_speed * elapsed.min(10.0),
             )
         });
-        let pose =
-            paracord_shared::geometry::Pose::new(paracord_shared::geometry::vec2(x, y), theta);
-        fb.set_pose(&self.path, &pose, near);
+        fb.set_pose(&self.path, pose, near);
+        if let Some(sigma) = sigma {
+            fb.pose_sigma = sigma.position;
+            fb.heading_sigma = sigma.heading;
+        }
         self.remember(fb);
         self.send(fb)
     }

@@ -11,8 +11,9 @@
 //!   the command zero, published at the command rate for as long as the bridge runs;
 //! - the bridge itself gone: the robot's own `cmd_vel` timeout must stop it (README).
 
-use paracord_executor::driver::Driver;
+use paracord_executor::driver::{Driver, PoseSigma};
 use paracord_executor::sim::follower;
+use paracord_shared::geometry::{vec2, Pose};
 use paracord_shared::msg::Mode;
 use paracord_shared::path::Path;
 use paracord_shared::projection::Projection;
@@ -36,6 +37,8 @@ pub struct Seen {
     pub measured_ns: u64,
     /// When it arrived, ns on the monotonic clock.
     pub arrived_ns: u64,
+    /// Its noise, from the message's covariance.
+    pub sigma: PoseSigma,
 }
 
 /// The measurement time of a message stamped `stamp_ns` (ROS clock) that arrived at
@@ -177,6 +180,7 @@ impl RobotState {
             v: if v.is_finite() { v } else { 0.0 },
             measured_ns,
             arrived_ns,
+            sigma: p.sigma,
         });
     }
 
@@ -207,7 +211,9 @@ impl RobotState {
                         .reported_ns
                         .is_none_or(|t| now_ns.saturating_sub(t) >= period_ns);
                 if due {
-                    driver.report_pose(s.measured_ns, s.x, s.y, s.yaw, s.v, false);
+                    let pose = Pose::new(vec2(s.x, s.y), s.yaw);
+                    let sigma = Some(s.sigma).filter(|g| *g != PoseSigma::default());
+                    driver.report_pose_with_sigma(s.measured_ns, &pose, s.v, sigma, false);
                     self.reported_ns = Some(now_ns);
                 }
             }
@@ -351,6 +357,7 @@ mod tests {
             yaw: 0.0,
             v: None,
             stamp_ns: 0,
+            sigma: Default::default(),
         };
         r.take_pose(&p(0.0), 1_000_000_000, 1_000_000_000);
         r.take_pose(&p(0.05), 1_100_000_000, 1_100_000_000);

@@ -7,6 +7,8 @@ use ros2_client::{Message, MessageTypeName};
 use serde::{Deserialize, Serialize};
 use serde_big_array::BigArray;
 
+use paracord_executor::driver::PoseSigma;
+
 /// `builtin_interfaces/msg/Time`: seconds and nanoseconds (ROS time, the system clock).
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Time {
@@ -224,16 +226,22 @@ pub struct PlanarPose {
     pub v: Option<f64>,
     /// The message's stamp, ns after the Unix epoch.
     pub stamp_ns: u64,
+    /// The pose's noise from the message's covariance (unstated for PoseStamped, and
+    /// where the covariance is 0 or negative).
+    pub sigma: PoseSigma,
 }
 
 impl PlanarPose {
-    fn of(pose: &Pose, v: Option<f64>, stamp: Time) -> PlanarPose {
+    fn of(pose: &Pose, v: Option<f64>, stamp: Time, covariance: Option<&[f64; 36]>) -> PlanarPose {
         PlanarPose {
             x: pose.position.x,
             y: pose.position.y,
             yaw: pose.orientation.yaw(),
             v,
             stamp_ns: stamp.as_ns(),
+            sigma: covariance
+                .map(PoseSigma::from_covariance)
+                .unwrap_or_default(),
         }
     }
 
@@ -248,19 +256,24 @@ impl PlanarPose {
 
 impl From<&Odometry> for PlanarPose {
     fn from(m: &Odometry) -> PlanarPose {
-        PlanarPose::of(&m.pose.pose, Some(m.twist.twist.linear.x), m.header.stamp)
+        PlanarPose::of(
+            &m.pose.pose,
+            Some(m.twist.twist.linear.x),
+            m.header.stamp,
+            Some(&m.pose.covariance),
+        )
     }
 }
 
 impl From<&PoseStamped> for PlanarPose {
     fn from(m: &PoseStamped) -> PlanarPose {
-        PlanarPose::of(&m.pose, None, m.header.stamp)
+        PlanarPose::of(&m.pose, None, m.header.stamp, None)
     }
 }
 
 impl From<&PoseWithCovarianceStamped> for PlanarPose {
     fn from(m: &PoseWithCovarianceStamped) -> PlanarPose {
-        PlanarPose::of(&m.pose.pose, None, m.header.stamp)
+        PlanarPose::of(&m.pose.pose, None, m.header.stamp, Some(&m.pose.covariance))
     }
 }
 
@@ -308,6 +321,40 @@ mod tests {
             let back = Quaternion::from_yaw(yaw).yaw();
             assert!((back - yaw).abs() < 1e-12, "{yaw} came back as {back}");
         }
+    }
+
+    #[test]
+    fn the_pose_covariance_becomes_the_reported_sigma_and_an_unknown_one_none() {
+        let pose = PoseWithCovariance {
+            pose: Pose::planar(1.0, 2.0, 0.3),
+            covariance: {
+                let mut c = [0.0; 36];
+                (c[0], c[7], c[35]) = (0.0004, 0.0009, 0.0025);
+                c
+            },
+        };
+        let m = PoseWithCovarianceStamped {
+            header: Header {
+                stamp: Time::from_ns(5),
+                frame_id: "map".into(),
+            },
+            pose: pose.clone(),
+        };
+        let p = PlanarPose::from(&m);
+        // The larger of the x and y deviations (3 cm), and the yaw's (0.05 rad).
+        assert!((p.sigma.position - 0.03).abs() < 1e-12, "{:?}", p.sigma);
+        assert!((p.sigma.heading - 0.05).abs() < 1e-12, "{:?}", p.sigma);
+        // Unknown by the ROS conventions: zero, or -1 in the first entry.
+        for bad in [0.0, -1.0, f64::NAN] {
+            let mut m = m.clone();
+            m.pose.covariance[0] = bad;
+            assert_eq!(PlanarPose::from(&m).sigma.position, 0.0, "{bad}");
+        }
+        let plain = PoseStamped {
+            header: m.header.clone(),
+            pose: pose.pose,
+        };
+        assert_eq!(PlanarPose::from(&plain).sigma, PoseSigma::default());
     }
 
     fn cdr<T: Serialize>(m: &T) -> Vec<u8> {

@@ -13,6 +13,8 @@ use paracord_executor::clock::{Clock, MonotonicClock};
 use paracord_executor::exit::Exit;
 use paracord_executor::runner::{stop_on_signals, stop_requested};
 use paracord_executor::settings::flag_in;
+use paracord_executor::sim::noise::PositionNoise;
+use paracord_executor::sim::rng::Gaussian;
 use paracord_executor::sim::{ranges, unicycle::Limits, SimParams};
 use paracord_ros2::config::{CmdType, PoseType};
 use paracord_ros2::msgs::{
@@ -20,6 +22,7 @@ use paracord_ros2::msgs::{
 };
 use paracord_ros2::node::{self, CmdSubscription, Command, RosNode};
 use paracord_ros2::robot::{CmdBase, DEFAULT_CMD_TIMEOUT};
+use paracord_shared::geometry::Vec2;
 use paracord_shared::limits;
 
 /// A simulated ROS 2 robot: a node that subscribes to geometry_msgs/msg/Twist (or
@@ -94,6 +97,18 @@ struct Args {
     /// Initial heading in the odometry frame, rad.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = flag_in(paracord_ros2::config::YAW, "rad"))]
     yaw: f64,
+    /// Standard deviation of noise on the published position, m, on each of x and y, in
+    /// [0, 0.3] (map-based lidar localisation: 1 to 5 cm); the message's covariance then
+    /// states it (without noise: 1 cm).
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::NOISE, "m"))]
+    noise: f64,
+    /// Time constant of that noise, s, in [0, 60] (0: white; above 0: Gauss-Markov).
+    #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::NOISE_TAU, "s"))]
+    noise_tau: f64,
+    /// Seed of the noise (default: one from the robot's name, so that robots started
+    /// alike get noise of their own).
+    #[arg(long)]
+    seed: Option<u64>,
     /// Hold every received command and every odometry message this long, s, in [0, 10].
     #[arg(long, default_value_t = 0.0, value_parser = flag_in(ranges::DELAY, "s"))]
     delay: f64,
@@ -154,11 +169,19 @@ fn receiver(
     rx
 }
 
-fn odometry(b: &paracord_executor::sim::unicycle::Base, stamp_ns: u64) -> Odometry {
+/// The odometry message of base `b`, stamped `stamp_ns`, its position off by `noise` (m)
+/// whose standard deviation is `sigma` (0: none, and 1 cm stated).
+fn odometry(
+    b: &paracord_executor::sim::unicycle::Base,
+    stamp_ns: u64,
+    noise: Vec2,
+    sigma: f64,
+) -> Odometry {
     let mut pose_cov = [0.0; 36];
     let mut twist_cov = [0.0; 36];
+    let stated = if sigma > 0.0 { sigma * sigma } else { 1e-4 };
     for k in [0, 7, 35] {
-        pose_cov[k] = 1e-4;
+        pose_cov[k] = if k == 35 { 1e-4 } else { stated };
         twist_cov[k] = 1e-4;
     }
     Odometry {
@@ -168,7 +191,7 @@ fn odometry(b: &paracord_executor::sim::unicycle::Base, stamp_ns: u64) -> Odomet
         },
         child_frame_id: "base_link".into(),
         pose: PoseWithCovariance {
-            pose: Pose::planar(b.position.x, b.position.y, b.theta),
+            pose: Pose::planar(b.position.x + noise.x, b.position.y + noise.y, b.theta),
             covariance: pose_cov,
         },
         twist: TwistWithCovariance {
@@ -236,6 +259,14 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
     let mut last_stamp: Option<u64> = None;
     let (mut received, mut applied, mut published) = (0u64, 0u64, 0u64);
     let mut next_odom = start;
+    let seed = args.seed.unwrap_or_else(|| {
+        // FNV-1a of the name: stable across runs and platforms.
+        args.robot.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        })
+    });
+    let mut rng = Gaussian::new(seed);
+    let mut noise = PositionNoise::default();
     let mut last = start;
     let mut deadline = start;
     while !stop.load(Ordering::Relaxed) && end.is_none_or(|e| last < e) {
@@ -275,7 +306,9 @@ fn run(args: &Args) -> anyhow::Result<Exit> {
             )?;
         }
         if now >= next_odom {
-            outgoing.push_back((now + delay, odometry(base.base(), ros_now_ns())));
+            let off = noise.sample(&mut rng, args.noise, args.noise_tau, now);
+            let m = odometry(base.base(), ros_now_ns(), off, args.noise);
+            outgoing.push_back((now + delay, m));
             next_odom += odom_period;
             if next_odom < now {
                 next_odom = now + odom_period;
