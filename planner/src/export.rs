@@ -230,7 +230,7 @@ impl<'a> WireParts<'a> {
             max_accels: &limits.accel,
             max_decels: &limits.decel,
             safety: space.safety,
-            margin: space.margin,
+            margin: space.margin - space.allowance,
             step: space.step,
             profile,
             dt,

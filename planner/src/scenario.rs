@@ -216,8 +216,18 @@ pub struct PlannerParams {
     pub seed: u64,
     /// Clearance margin, metres.
     pub margin: f64,
+    /// Clearance the plan keeps beyond `margin` without the schedule claiming it, metres:
+    /// room for the executor's allowance for localisation noise.
+    pub clearance_allowance: f64,
     /// Whether edges may move robots backwards.
     pub allow_reverse: bool,
+}
+
+impl PlannerParams {
+    /// The clearance the plan keeps: `margin + clearance_allowance`, metres.
+    pub fn planning_margin(&self) -> f64 {
+        self.margin + self.clearance_allowance
+    }
 }
 
 /// The limits of the simulated robots of hardware-in-the-loop runs (`[sim]`): `None`
@@ -339,7 +349,7 @@ impl Scenario {
                 footprints: &footprints,
             },
             &inflation,
-            self.params.margin,
+            self.params.planning_margin(),
             self.params.safety,
             self.params.step,
         ))
@@ -350,14 +360,16 @@ impl Space {
     /// The space of a checked scenario (here rather than in [`crate::space`], so that the
     /// space does not depend on the scenario that checks against it).
     pub fn new(sc: &Scenario) -> Space {
-        Space::from_parts(
+        let mut space = Space::from_parts(
             sc.robots.iter().map(|r| r.path.clone()).collect(),
             sc.robots.iter().map(|r| r.footprint.clone()).collect(),
             sc.max_speeds(),
-            sc.params.margin,
+            sc.params.planning_margin(),
             sc.params.safety,
             sc.params.step,
-        )
+        );
+        space.allowance = sc.params.clearance_allowance;
+        space
     }
 }
 

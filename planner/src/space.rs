@@ -86,8 +86,12 @@ pub struct Space {
     pub lengths: Vec<f64>,
     /// Per-robot inflation of the collision test, m (see the module docs).
     pub inflation: Vec<f64>,
-    /// Clearance margin, m.
+    /// Clearance margin the plan keeps, m: the scenario's margin plus its
+    /// `clearance_allowance`.
     pub margin: f64,
+    /// The part of `margin` the schedule does not claim (its margin is `margin -
+    /// allowance`), m.
+    pub allowance: f64,
     /// Safety map parameters.
     pub safety: SafetyParams,
     /// Largest motion of one robot between checks, m.
@@ -129,6 +133,7 @@ impl Space {
             footprints,
             inflation,
             margin,
+            allowance: 0.0,
             safety,
             step,
             tables: None,

@@ -189,6 +189,13 @@ impl Ctx<'_> {
             "m",
             defaults::MARGIN,
         )?;
+        let clearance_allowance = opt(
+            &p.clearance_allowance,
+            "planner.clearance_allowance",
+            limits::MARGIN,
+            "m",
+            0.0,
+        )?;
         let samples = match &p.samples {
             Some(v) => self.count(v, "planner.samples", ranges::SAMPLES)?,
             None => defaults::SAMPLES,
@@ -255,6 +262,7 @@ impl Ctx<'_> {
             mu,
             seed,
             margin,
+            clearance_allowance,
             allow_reverse: p.allow_reverse.unwrap_or(defaults::ALLOW_REVERSE),
         };
 
@@ -532,26 +540,29 @@ impl Ctx<'_> {
         let start = vec![0.0; paths.len()];
         let goal: Vec<f64> = paths.iter().map(|p| p.length()).collect();
         for (state, which) in [(&start, "starts"), (&goal, "goals")] {
-            if let Some((i, j)) = fleet.first_collision(state, sc.params.margin, &inflation) {
+            if let Some((i, j)) =
+                fleet.first_collision(state, sc.params.planning_margin(), &inflation)
+            {
                 let clearance = {
                     let a = fps[i].place(&paths[i].pose(state[i]));
                     let b = fps[j].place(&paths[j].pose(state[j]));
                     paracord_shared::footprint::clearance(&a, &b)
                 };
-                let need = sc.params.margin + inflation[i] + inflation[j];
+                let need = sc.params.planning_margin() + inflation[i] + inflation[j];
                 return Err(self.err(
                     Some(raw[j].span()),
                     "robots",
                     format!(
                         "robots {} and {} are too close at their {which}: clearance {clearance:.4} m, \
-                         needed {need:.4} m (margin {} m plus {:.4} m for motion between checks at \
-                         step {} m); no coordination can exist: move their {which} apart{}",
+                         needed {need:.4} m (margin {} m with the clearance allowance, plus {:.4} m \
+                         for motion between checks at step {} m); no coordination can exist: move \
+                         their {which} apart{}",
                         sc.robots[i].name,
                         sc.robots[j].name,
-                        sc.params.margin,
+                        sc.params.planning_margin(),
                         inflation[i] + inflation[j],
                         sc.params.step,
-                        if clearance > sc.params.margin { " or lower planner.step" } else { "" }
+                        if clearance > sc.params.planning_margin() { " or lower planner.step" } else { "" }
                     ),
                 ));
             }

@@ -80,6 +80,7 @@ pub(super) struct RawPlanner {
     pub(super) mu: Option<Spanned<f64>>,
     pub(super) seed: Option<Spanned<i64>>,
     pub(super) margin: Option<Spanned<f64>>,
+    pub(super) clearance_allowance: Option<Spanned<f64>>,
     pub(super) allow_reverse: Option<bool>,
 }
 
