@@ -247,6 +247,8 @@ pub struct CrossProcess<'a> {
     pub seed: u64,
     /// The fault script, if any.
     pub faults: Option<&'a Path>,
+    /// The executor's runtime settings file, if any (`paracord-exec --config`).
+    pub config: Option<&'a Path>,
 }
 
 /// Runs a lockstep case across processes (`paracord-exec --lockstep` and one
@@ -288,6 +290,9 @@ pub fn cross_process(c: &CrossProcess) -> Result<u64, OrchestrateError> {
     let ran = result.and_then(|()| {
         let mut cmd = Command::new(&exec_bin);
         cmd.args(&common).stdout(Stdio::piped());
+        if let Some(f) = c.config {
+            cmd.arg("--config").arg(f);
+        }
         let mut exec = spawn(&mut cmd, &exec_bin)?;
         let stop = crate::runner::stop_on_signals();
         let status = serve_until_done(&offer, &mut exec, Some(stop), Duration::from_millis(2))?;

@@ -26,9 +26,15 @@ pub(crate) struct HilArgs {
     /// Seed of the simulated noise: any integer from 0 to 2^64 - 1.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Control rate, Hz, in [1, 1000] (also the simulated drivers' step).
-    #[arg(long, default_value_t = 100.0)]
-    rate: f64,
+    /// Control rate, Hz, in [1, 1000] (also the simulated drivers' step); default: the
+    /// --config file's rate_hz, else 100.
+    #[arg(long)]
+    rate: Option<f64>,
+    /// The executor's runtime settings (as `paracord-exec --config`; see
+    /// config/runtime/executor.toml for every key and its default): for example a longer
+    /// feedback_timeout for robots that report at 10 Hz.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
     /// Write the trace (a line per cycle) to this file.
     #[arg(long)]
     trace: Option<PathBuf>,
@@ -130,7 +136,19 @@ fn planned_within(
 pub(crate) fn run(args: HilArgs) -> Outcome {
     use paracord_executor::faults::{self, FaultScript};
     let input = |e: anyhow::Error| (Exit::Input, e);
-    in_range("rate", args.rate, limits::RATE_HZ, " Hz").map_err(input)?;
+    let mut config = match &args.config {
+        Some(f) => {
+            paracord_executor::settings::load(f)
+                .map_err(|e| input(e.into()))?
+                .0
+        }
+        None => paracord_executor::control::Config::default(),
+    };
+    if let Some(rate) = args.rate {
+        in_range("rate", rate, limits::RATE_HZ, " Hz").map_err(input)?;
+        config.rate_hz = rate;
+    }
+    let rate = config.rate_hz;
     let budget = match args.time_limit {
         None => Budget::unlimited(),
         Some(t) => {
@@ -142,10 +160,6 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
     let script = match &args.faults {
         Some(f) => faults::load(f).map_err(|e| input(e.into()))?,
         None => FaultScript::none(),
-    };
-    let config = paracord_executor::control::Config {
-        rate_hz: args.rate,
-        ..Default::default()
     };
     config.validate().map_err(|e| input(e.into()))?;
     let planning = Instant::now();
@@ -222,6 +236,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
             h.describe(&schedule.names)
         );
     }
+    print_innovations(&schedule.names, &out.innovations);
     if !out.cycle_ns.is_empty() {
         let mut ns = out.cycle_ns.clone();
         ns.sort_unstable();
@@ -231,7 +246,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
             at(0.5),
             at(0.99),
             at(1.0),
-            1e6 / args.rate
+            1e6 / rate
         );
     }
     println!(
@@ -256,9 +271,10 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
                 schedule: &bytes,
                 robots: &names,
                 sim_args: &sim_flags(args.model, &sc.sim),
-                rate_hz: args.rate,
+                rate_hz: rate,
                 seed: args.seed,
                 faults: args.faults.as_deref(),
+                config: args.config.as_deref(),
             },
         )
         .map_err(|e| {
@@ -305,4 +321,46 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
             anyhow::anyhow!("{} properties violated", out.violations.len()),
         ))
     }
+}
+
+/// Each robot's reports against the executor's estimate of it (all robots up to 16, else
+/// the fleet's totals and the robots that relocalised or were lost).
+fn print_innovations<N: AsRef<str>>(
+    names: &[N],
+    innovations: &[paracord_shared::estimate::Innovations],
+) {
+    println!(
+        "  localisation (each robot's reports against its estimate: fused, outliers, relocalised, lost; mean NIS, about 2 for noise as stated; RMS innovation; the estimate's largest sigma):"
+    );
+    let line = |name: &str, i: &paracord_shared::estimate::Innovations| {
+        println!(
+            "    {name}: {} fused, {} outliers, {} relocalised, {} lost; NIS {:.2}, RMS {:.4} m, sigma up to {:.4} m",
+            i.accepted,
+            i.outliers,
+            i.relocalisations,
+            i.lost,
+            i.mean_nis(),
+            i.rms(),
+            i.sigma_max
+        )
+    };
+    let named = names.iter().map(|n| n.as_ref()).zip(innovations);
+    if innovations.len() <= 16 {
+        named.for_each(|(n, i)| line(n, i));
+        return;
+    }
+    let mut all = paracord_shared::estimate::Innovations::default();
+    for i in innovations {
+        all.accepted += i.accepted;
+        all.outliers += i.outliers;
+        all.relocalisations += i.relocalisations;
+        all.lost += i.lost;
+        all.nis_sum += i.nis_sum;
+        all.square_sum += i.square_sum;
+        all.sigma_max = all.sigma_max.max(i.sigma_max);
+    }
+    line(&format!("all {} robots", innovations.len()), &all);
+    named
+        .filter(|(_, i)| i.relocalisations > 0 || i.lost > 0)
+        .for_each(|(n, i)| line(n, i));
 }
