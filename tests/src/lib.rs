@@ -14,6 +14,8 @@ use paracord_shared::geometry::vec2;
 use paracord_shared::path::{Path, PathBuilder};
 use serde::Deserialize;
 
+pub mod golden;
+
 /// The workspace root.
 pub fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -13,10 +13,9 @@ use paracord_executor::control::Config;
 use paracord_executor::faults::{self, FaultScript, Kind};
 use paracord_executor::lockstep::{self, Ending};
 use paracord_executor::sim::{Model, SimParams};
-use paracord_planner::export::schedule_wire;
-use paracord_planner::scenario::Scenario;
 use paracord_shared::msg::HoldKind;
 use paracord_shared::wire::Schedule;
+use paracord_tests::golden::{bless, schedule_of, sim_of};
 
 fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -30,50 +29,6 @@ fn files(dir: &str) -> Vec<PathBuf> {
         .collect();
     v.sort();
     v
-}
-
-fn bless() -> bool {
-    std::env::var("PARACORD_BLESS").is_ok_and(|v| v == "1")
-}
-
-/// The schedule of a shipped scenario as checked into `tests/golden/schedules/NAME.bin`
-/// (its shared-memory bytes), so that a change of the planner does not move the executor's
-/// goldens. With PARACORD_BLESS=1 the scenario is planned afresh and the file rewritten.
-fn schedule_of(file: &Path) -> (String, Box<Schedule>) {
-    let name = file.file_stem().unwrap().to_string_lossy().into_owned();
-    let bin = workspace().join(format!("tests/golden/schedules/{name}.bin"));
-    if bless() {
-        let sc = Scenario::load(file).unwrap();
-        let out = paracord_planner::plan(&sc, &mut |_| {}).unwrap();
-        let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-        let bytes = schedule_wire(
-            &names,
-            &out.space,
-            &sc.accel_limits(),
-            &out.time_safety.profile,
-            sc.dt,
-        )
-        .unwrap();
-        std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
-        std::fs::write(&bin, bytes).unwrap();
-    }
-    let bytes = std::fs::read(&bin).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e}; PARACORD_BLESS=1 cargo test -p paracord-tests --test hil writes it",
-            bin.display()
-        )
-    });
-    let mut sch = Schedule::boxed();
-    sch.decode_from(&bytes)
-        .unwrap_or_else(|e| panic!("{}: {e}; rewrite it with PARACORD_BLESS=1", bin.display()));
-    paracord_shared::check::check(&sch).unwrap_or_else(|e| panic!("{}: {e}", bin.display()));
-    (name, sch)
-}
-
-/// The simulated robots of `file`'s scenario: `model` with its `[sim]` limits.
-fn sim_of(file: &Path, model: Model) -> SimParams {
-    let l = Scenario::load(file).unwrap().sim;
-    SimParams::with_limits(model, l.accel, l.max_turn_rate, l.turn_accel)
 }
 
 /// What a case must show: the endings it may have, the hold cause the fault must provoke
@@ -107,12 +62,29 @@ fn expect(script: &FaultScript, config: &Config) -> Expect {
         } else if has(|k| matches!(k, Kind::KillDriver)) {
             (&[Held], Some(HoldKind::StaleFeedback), Some(silence), true)
         } else if has(|k| matches!(k, Kind::PoseJump { .. })) {
-            // The jumped report is the next one: held in that cycle, for the rest of the run.
+            // The jumped reports are outliers of the estimate; once RELOCALISE_RUN of them
+            // agree the robot has relocalised and the fleet holds for relocalisation_hold.
+            // A jump that is corrected (a duration) is countered; one that stays misleads
+            // any monitor, as a wrong map would.
+            let corrected = has(|k| {
+                matches!(
+                    k,
+                    Kind::PoseJump {
+                        duration: Some(_),
+                        ..
+                    }
+                )
+            });
+            let run = f64::from(paracord_shared::estimate::RELOCALISE_RUN);
             (
-                &[Held],
-                Some(HoldKind::Implausible),
-                Some(2.0 * period),
-                true,
+                if corrected {
+                    &[Finished]
+                } else {
+                    &[Finished, Held]
+                },
+                Some(HoldKind::Relocalised),
+                Some((run + 2.0) * period),
+                corrected,
             )
         } else if has(|k| matches!(k, Kind::IgnoreHold { .. })) {
             // Not countered: the disobedient robot drives on; the others must hold.
