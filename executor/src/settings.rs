@@ -46,6 +46,7 @@ struct File {
     uncertainty_k: Num,
     odometry_slip: Num,
     relocalisation_hold: Num,
+    pose_tau: Num,
     #[serde(default)]
     realtime: Realtime,
 }
@@ -116,6 +117,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
             "relocalisation_hold",
             d.relocalisation_hold,
         )?,
+        pose_tau: get(&f.pose_tau, "pose_tau", d.pose_tau)?,
     };
     config
         .validate()

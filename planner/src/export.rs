@@ -230,7 +230,7 @@ impl<'a> WireParts<'a> {
             max_accels: &limits.accel,
             max_decels: &limits.decel,
             safety: space.safety,
-            margin: space.margin - space.allowance,
+            margin: space.claimed_margin,
             step: space.step,
             profile,
             dt,

@@ -368,7 +368,7 @@ impl Space {
             sc.params.safety,
             sc.params.step,
         );
-        space.allowance = sc.params.clearance_allowance;
+        space.claimed_margin = sc.params.margin;
         space
     }
 }

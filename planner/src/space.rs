@@ -89,9 +89,9 @@ pub struct Space {
     /// Clearance margin the plan keeps, m: the scenario's margin plus its
     /// `clearance_allowance`.
     pub margin: f64,
-    /// The part of `margin` the schedule does not claim (its margin is `margin -
-    /// allowance`), m.
-    pub allowance: f64,
+    /// The margin the schedule claims, m: `margin` less the scenario's
+    /// `clearance_allowance`.
+    pub claimed_margin: f64,
     /// Safety map parameters.
     pub safety: SafetyParams,
     /// Largest motion of one robot between checks, m.
@@ -133,7 +133,7 @@ impl Space {
             footprints,
             inflation,
             margin,
-            allowance: 0.0,
+            claimed_margin: margin,
             safety,
             step,
             tables: None,

@@ -17,7 +17,10 @@
 //! speed that changed at up to `accel` within the interval; past the newest report, to the cycle's time, the speed is held
 //! and the second term is `(accel * dt^2 / 2)^2`. A report is accepted when its normalised innovation squared
 //! `|y|^2 / (var + sigma^2)` is within [`GATE_CHI2`] (chi-square with 2 degrees of
-//! freedom at 99.9 %). Nothing here allocates.
+//! freedom at 99.9 %). A localiser whose errors are correlated over a time constant
+//! ([`Motion::noise_tau`]) has each report weighed as its share of independent
+//! information, so that the estimate's variance stays true to its error. Nothing here
+//! allocates.
 
 /// The gate on a report's normalised innovation squared: the chi-square quantile of 2
 /// degrees of freedom at 99.9 % (one report in a thousand of a robot whose noise is as
@@ -30,6 +33,8 @@ pub const AGREE_CHI2: f64 = 9.210340371976184;
 pub const RELOCALISE_RUN: u32 = 8;
 /// Outliers in a row without [`RELOCALISE_RUN`] of them agreeing make a lost robot.
 pub const LOST_RUN: u32 = 12;
+/// The least weight of one report of correlated noise (see [`Motion::noise_tau`]).
+pub const MIN_WEIGHT: f64 = 1e-4;
 /// A report whose stated noise is above this, m, is a robot whose localiser says itself
 /// that it is lost (no localisation that steers a robot is this unsure).
 pub const LOST_SIGMA: f64 = 0.1;
@@ -52,6 +57,8 @@ pub struct Motion {
     pub slip: f64,
     /// Largest acceleration or deceleration of the robot, m/s^2.
     pub accel: f64,
+    /// Time over which the reports' position errors are correlated, s (0: independent).
+    pub noise_tau: f64,
 }
 
 impl Motion {
@@ -281,6 +288,16 @@ impl Estimate {
         let d_p = self.d + 0.5 * (self.w + r.w) * dt;
         let var_p = self.var + motion.process_variance(self.v.abs().max(r.v.abs()), dt, false);
         let noise = sigma * sigma;
+        // Correlated errors: a report weighs as much as its share of independent
+        // information, (1 - a) / (1 + a) of one with a = exp(-dt / tau) (a first-order
+        // Gauss-Markov error; the variance of the mean of n such reports is the noise
+        // times (1 + a) / (n (1 - a))). The gate still takes the report's own noise.
+        let weight = if motion.noise_tau > 0.0 {
+            let a = libm::exp(-dt / motion.noise_tau);
+            ((1.0 - a) / (1.0 + a)).max(MIN_WEIGHT)
+        } else {
+            1.0
+        };
         let (ys, yd) = (r.s - s_p, r.d - d_p);
         let square = ys * ys + yd * yd;
         let nis = square / (var_p + noise);
@@ -292,7 +309,7 @@ impl Estimate {
         self.w = r.w;
         self.t = r.t;
         if !self.lost && !unsure && nis <= GATE_CHI2 {
-            let k = var_p / (var_p + noise);
+            let k = var_p / (var_p + noise / weight);
             self.s += k * ys;
             self.d += k * yd;
             self.var = (1.0 - k) * var_p;
@@ -367,6 +384,7 @@ mod tests {
     const MOTION: Motion = Motion {
         slip: 0.02,
         accel: 1.0,
+        noise_tau: 0.0,
     };
 
     fn report(s: f64, d: f64, v: f64, sigma: f64, t: f64) -> Report {
@@ -428,6 +446,42 @@ mod tests {
             assert!(e.innovations().outliers < 15, "{:?}", e.innovations());
             assert!(!e.is_lost());
         }
+    }
+
+    /// The largest error of the estimate, in its own standard deviations, for a robot at
+    /// 1 m/s reported at 10 Hz with 2 cm of Gauss-Markov noise (tau 2 s), with the
+    /// estimator told the correlation time `tau`.
+    fn wandering(tau: f64) -> f64 {
+        let mut rng = Gauss::new(9);
+        let motion = Motion {
+            noise_tau: tau,
+            ..MOTION
+        };
+        let mut e = Estimate::new();
+        let (mut x, mut y) = (0.0, 0.0);
+        let a = (-0.1f64 / 2.0).exp();
+        let mut worst = 0.0f64;
+        for k in 0..3000 {
+            let t = k as f64 * 0.1;
+            x = a * x + (1.0 - a * a).sqrt() * 0.02 * rng.gaussian();
+            y = a * y + (1.0 - a * a).sqrt() * 0.02 * rng.gaussian();
+            e.update(&report(t + x, y, 1.0, 0.02, t), &motion);
+            if k > 100 {
+                let p = e.at(t, &motion);
+                worst = worst.max(((p.s - t).powi(2) + p.d.powi(2)).sqrt() / p.sigma);
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn correlated_noise_is_stated_truly_once_its_time_constant_is_known() {
+        // Taken for white, 300 reports of the same wandering error look like 300
+        // independent ones: the estimate claims far less than its error.
+        let blind = wandering(0.0);
+        assert!(blind > 5.0, "error up to {blind} sigma");
+        let told = wandering(2.0);
+        assert!(told < 4.0, "error up to {told} sigma");
     }
 
     #[test]

@@ -59,6 +59,10 @@ pub struct Config {
     pub odometry_slip: f64,
     /// How long the fleet stands after a robot relocalised, s.
     pub relocalisation_hold: f64,
+    /// Time over which a localiser's position errors are correlated, s (0: independent
+    /// at every report): the estimate takes a run of correlated reports for fewer
+    /// independent ones and states its uncertainty accordingly.
+    pub pose_tau: f64,
 }
 
 impl Default for Config {
@@ -84,6 +88,7 @@ impl Default for Config {
             uncertainty_k: 3.0,
             odometry_slip: 0.02,
             relocalisation_hold: 1.0,
+            pose_tau: 0.0,
         }
     }
 }
@@ -124,7 +129,7 @@ pub enum ConfigError {
 
 /// Every key of [`Config`] with its range and unit, in the order of the runtime file
 /// (`config/runtime/executor.toml` documents them).
-pub const RANGES: [(&str, Range, &str); 20] = [
+pub const RANGES: [(&str, Range, &str); 21] = [
     ("rate_hz", limits::RATE_HZ, "Hz"),
     ("lag_tolerance", limits::TOLERANCE, "m"),
     ("gain", Range::within(0.0, 100.0), "1/s"),
@@ -145,6 +150,7 @@ pub const RANGES: [(&str, Range, &str); 20] = [
     ("uncertainty_k", Range::within(0.0, 10.0), ""),
     ("odometry_slip", Range::within(0.0, 0.5), ""),
     ("relocalisation_hold", Range::within(0.0, 60.0), "s"),
+    ("pose_tau", Range::within(0.0, 60.0), "s"),
 ];
 
 /// The range and unit of the key `key` of [`Config`], if it is one.
@@ -182,7 +188,7 @@ pub fn short(x: f64) -> String {
 
 impl Config {
     /// Every key's value, in the order of [`RANGES`].
-    pub fn values(&self) -> [f64; 20] {
+    pub fn values(&self) -> [f64; 21] {
         [
             self.rate_hz,
             self.lag_tolerance,
@@ -204,6 +210,7 @@ impl Config {
             self.uncertainty_k,
             self.odometry_slip,
             self.relocalisation_hold,
+            self.pose_tau,
         ]
     }
 

@@ -47,6 +47,7 @@ impl Estimates {
         let mut motion = [Motion {
             slip: config.odometry_slip,
             accel: 1.0,
+            noise_tau: config.pose_tau,
         }; MAX_ROBOTS];
         for (m, &a) in motion.iter_mut().zip(accel) {
             m.accel = a;

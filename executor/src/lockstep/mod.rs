@@ -104,6 +104,9 @@ pub struct Outcome {
     pub holds: Vec<HoldRecord>,
     /// Smallest clearance between footprints at the true poses, m.
     pub min_clearance: f64,
+    /// Smallest clearance the executor saw the fleet would have after stopping, at its
+    /// estimates, m (what its stopping check compares with the margin).
+    pub min_stop_clearance: f64,
     /// Largest U_rep at the true state.
     pub max_u: f64,
     /// Every property the run broke (empty: all held).
@@ -376,6 +379,7 @@ fn run_inner(
         cycles: 0,
         holds: Vec::new(),
         min_clearance: f64::INFINITY,
+        min_stop_clearance: f64::INFINITY,
         max_u: 0.0,
         violations: Vec::new(),
         trace: String::new(),
@@ -561,6 +565,7 @@ fn run_inner(
     }
     let st = exec.stats();
     outcome.holds = st.holds.to_vec();
+    outcome.min_stop_clearance = st.min_stop_clearance;
     outcome.ending = ending;
     outcome.elapsed = k as f64 * dt;
     outcome.cycles = st.cycles;
