@@ -363,9 +363,11 @@ fn planned_with_a_clearance_allowance_a_ten_hertz_localiser_holds_less() {
     let (mut failures, mut notes, mut lines) = (Vec::new(), Vec::new(), Vec::new());
     let (mut held_with, mut held_without) = (0, 0);
     for file in scenarios() {
-        let text = std::fs::read_to_string(&file)
-            .unwrap()
-            .replacen("[planner]", &format!("[planner]\nclearance_allowance = {allowance}"), 1);
+        let text = std::fs::read_to_string(&file).unwrap().replacen(
+            "[planner]",
+            &format!("[planner]\nclearance_allowance = {allowance}"),
+            1,
+        );
         let sc = Scenario::parse(&text, &file).unwrap();
         let budget = paracord_planner::budget::Budget::unlimited();
         let objective = paracord_planner::orders::Objective::Makespan;
@@ -413,7 +415,11 @@ fn planned_with_a_clearance_allowance_a_ten_hertz_localiser_holds_less() {
         }
         held_with += held(&c.out);
         held_without += held(&before);
-        lines.push(format!("{} (without the allowance: {} held cycles)", c.line(), held(&before)));
+        lines.push(format!(
+            "{} (without the allowance: {} held cycles)",
+            c.line(),
+            held(&before)
+        ));
     }
     eprintln!("{}", lines.join("\n"));
     if !notes.is_empty() {

@@ -556,11 +556,8 @@ impl Executor {
         self.tau = (self.tau + rate * dt).min(makespan);
         // Arrival.
         if cause.is_none() && self.tau >= makespan {
-            // At its goal by its estimate, and standing (a robot still rolling in has not
-            // arrived, whatever its estimate says).
             let arrived = (0..m).all(|i| {
                 (self.schedule.paths[i].length() - seen.s[i]).abs() <= self.config.goal_tolerance
-                    && seen.v[i].abs() <= AT_REST * self.schedule.max_speeds[i]
             });
             if arrived {
                 self.finished = true;
