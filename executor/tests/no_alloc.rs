@@ -149,8 +149,11 @@ fn prove_the_counter_is_active() {
 type OpenDrivers = Box<dyn FnOnce() -> Vec<Box<dyn DriverLink>> + Send>;
 
 /// Simulated drivers of every robot on one thread, until `stop`; publishes each robot's
-/// true s (f64 bits) to `s_bits`. With `faults`, robot 0 reports a fault for the first 5 ms
-/// of every 50 ms, raising an alarm each time.
+/// true s (f64 bits) to `s_bits`. Every robot reports with 1 cm of white noise, so that
+/// every report goes through its position estimate. With `faults`, robot 0 reports a fault
+/// for the first 5 ms of every 50 ms, raising an alarm each time, and robot 1's report is
+/// 0.3 m off for 30 ms from 0.3 s after the start, every 2 s (outliers, relocalisations
+/// away and back).
 fn drive(
     open: OpenDrivers,
     mut sims: Vec<SimRobot>,
@@ -159,11 +162,21 @@ fn drive(
     faults: bool,
 ) {
     let mut ports = open();
+    let start = monotonic_ns();
     while !stop.load(Ordering::Relaxed) {
         let now = monotonic_ns();
         for (i, (p, sim)) in ports.iter_mut().zip(sims.iter_mut()).enumerate() {
             if let Some(sp) = p.newest_setpoint() {
                 sim.apply(now, &sp);
+            }
+            if faults && i == 1 {
+                let phase = now.saturating_sub(start) % 2_000_000_000;
+                let off = if (300_000_000..330_000_000).contains(&phase) {
+                    0.3
+                } else {
+                    0.0
+                };
+                sim.set_pose_offset(off, 0.0);
             }
             sim.step(now);
             let mut fb = sim.feedback(now);
@@ -251,7 +264,10 @@ impl Fleet {
                     i as u32,
                     sch.paths[i].clone(),
                     sch.max_speeds[i],
-                    SimParams::default(),
+                    SimParams {
+                        noise: 0.01,
+                        ..SimParams::default()
+                    },
                 )
             })
             .collect();
@@ -385,6 +401,7 @@ fn counted_run(
     let (allocs, reallocs, frees, bytes) = counts();
 
     let hold = fleet.exec.hold();
+    let fused: u64 = (0..robots).map(|i| fleet.exec.innovations(i).accepted).sum();
     let tau1 = fleet.exec.plan_time();
     let holds = fleet.exec.stats().hold_count - holds0;
     let cycles = fleet.exec.stats().cycles - cycles0;
@@ -397,6 +414,10 @@ fn counted_run(
     );
 
     assert_eq!(cycles, counted as u64);
+    assert!(
+        fused as usize >= robots * counted / 2,
+        "only {fused} reports reached the estimates"
+    );
     assert_eq!(
         hold, None,
         "the fleet was holding at the end of the counted run"
@@ -465,7 +486,12 @@ fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     set_counting(false);
     let (allocs, reallocs, frees, bytes) = counts();
     let holds = fleet.exec.stats().hold_count - holds0;
+    let jumped = *fleet.exec.innovations(1);
     fleet.stop_drivers();
+    assert!(
+        jumped.outliers > 0 && jumped.relocalisations > 0,
+        "robot 1's jumps never reached its estimate: {jumped:?}"
+    );
     println!(
         "no_alloc of Loop::run with alarms over {label}: {} alarm cycles, {} holds begun, \
          ending {:?}: {allocs} allocations, {reallocs} reallocations, {frees} frees ({bytes} bytes)",
