@@ -374,7 +374,7 @@ fn lag_slows_plan_time_only_when_it_would_bring_the_plan_within_the_margin() {
         ..Config::default()
     };
     let tau_after = |lagging: usize| {
-        let mut exec = Executor::new(sch.boxed_copy(), config.clone()).unwrap();
+        let mut exec = Executor::new(sch.boxed_copy(), config).unwrap();
         let mut p = [0.0; 2];
         let mut before: [Option<f64>; 2] = [None; 2];
         for k in 0..500u64 {

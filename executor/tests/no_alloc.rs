@@ -401,7 +401,9 @@ fn counted_run(
     let (allocs, reallocs, frees, bytes) = counts();
 
     let hold = fleet.exec.hold();
-    let fused: u64 = (0..robots).map(|i| fleet.exec.innovations(i).accepted).sum();
+    let fused: u64 = (0..robots)
+        .map(|i| fleet.exec.innovations(i).accepted)
+        .sum();
     let tau1 = fleet.exec.plan_time();
     let holds = fleet.exec.stats().hold_count - holds0;
     let cycles = fleet.exec.stats().cycles - cycles0;

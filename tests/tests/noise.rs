@@ -177,7 +177,7 @@ fn run_all(cases: Vec<(PathBuf, FaultScript, Config)>) -> Vec<Case> {
                     break;
                 };
                 let ((scenario, sch), sim, slack) = &schedules[file];
-                let out = lockstep::run(sch, script, config.clone(), *sim, 1);
+                let out = lockstep::run(sch, script, *config, *sim, 1);
                 let case = Case {
                     scenario: scenario.clone(),
                     script: script.name.clone(),
@@ -251,7 +251,7 @@ fn a_localiser_at_ten_hertz_a_relocalisation_and_noise_with_a_stall_keep_the_mar
     let ten_hz = settings("config/runtime/localiser-10hz.toml");
     let mut cases = Vec::new();
     for file in scenarios() {
-        cases.push((file.clone(), script("localiser-10hz"), ten_hz.clone()));
+        cases.push((file.clone(), script("localiser-10hz"), ten_hz));
         cases.push((file.clone(), script("a1-relocalised"), Config::default()));
         cases.push((file.clone(), script("a1-noise-a2-stall"), Config::default()));
     }
@@ -392,7 +392,7 @@ fn planned_with_a_clearance_allowance_a_ten_hertz_localiser_holds_less() {
         }
         let sim = sim_of(&file, Model::Unicycle);
         let clean = lockstep::run(&sch, &FaultScript::none(), Config::default(), sim, 1);
-        let run = lockstep::run(&sch, &script, ten_hz.clone(), sim, 1);
+        let run = lockstep::run(&sch, &script, ten_hz, sim, 1);
         let c = Case {
             scenario: sc.name.clone(),
             script: script.name.clone(),
@@ -404,7 +404,7 @@ fn planned_with_a_clearance_allowance_a_ten_hertz_localiser_holds_less() {
         c.note_holds(&mut notes);
         // Against the same localiser on the plan without the allowance: never worse.
         let (_, tight) = schedule_by(&file, Method::Orders);
-        let before = lockstep::run(&tight, &script, ten_hz.clone(), sim, 1);
+        let before = lockstep::run(&tight, &script, ten_hz, sim, 1);
         let held = |o: &Outcome| o.holds.iter().map(|h| h.cycles).sum::<u64>();
         if c.held() > held(&before) as f64 / before.cycles as f64 + 0.005 {
             failures.push(format!(
