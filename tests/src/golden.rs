@@ -64,15 +64,7 @@ pub fn schedule_by(file: &Path, method: Method) -> (String, Box<Schedule>) {
                     .0
             }
         };
-        let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-        let bytes = schedule_wire(
-            &names,
-            &out.space,
-            &sc.accel_limits(),
-            &out.time_safety.profile,
-            sc.dt,
-        )
-        .unwrap();
+        let bytes = wire_of(&sc, &out);
         std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
         std::fs::write(&bin, bytes).unwrap();
     }
@@ -87,6 +79,19 @@ pub fn schedule_by(file: &Path, method: Method) -> (String, Box<Schedule>) {
         .unwrap_or_else(|e| panic!("{}: {e}; rewrite it with PARACORD_BLESS=1", bin.display()));
     paracord_shared::check::check(&sch).unwrap_or_else(|e| panic!("{}: {e}", bin.display()));
     (name, sch)
+}
+
+/// The shared-memory bytes of the time + safety plan `out` of scenario `sc`.
+pub fn wire_of(sc: &Scenario, out: &paracord_planner::Outcome) -> Vec<u8> {
+    let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
+    schedule_wire(
+        &names,
+        &out.space,
+        &sc.accel_limits(),
+        &out.time_safety.profile,
+        sc.dt,
+    )
+    .unwrap()
 }
 
 /// The simulated robots of `file`'s scenario: `model` with its `[sim]` limits.

@@ -180,8 +180,13 @@ pub fn plan(scenario: &str) -> tempfile::TempDir {
 
 /// The scenario files shipped in `config/`.
 pub fn shipped_scenarios() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(workspace().join("config"))
-        .expect("config dir")
+    toml_files("config")
+}
+
+/// The `.toml` files of the workspace folder `dir` (not below it), sorted.
+pub fn toml_files(dir: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(workspace().join(dir))
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();

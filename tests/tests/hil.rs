@@ -16,19 +16,10 @@ use paracord_executor::sim::{Model, SimParams};
 use paracord_shared::msg::HoldKind;
 use paracord_shared::wire::Schedule;
 use paracord_tests::golden::{bless, schedule_of, sim_of};
+use paracord_tests::toml_files;
 
 fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn files(dir: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(workspace().join(dir))
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    v.sort();
-    v
 }
 
 /// What a case must show: the endings it may have, the hold cause the fault must provoke
@@ -277,7 +268,7 @@ fn judge(
 fn every_scenario_keeps_every_property_under_every_fault() {
     let scripts: Vec<FaultScript> = std::iter::once(FaultScript::none())
         .chain(
-            files("config/faults")
+            toml_files("config/faults")
                 .iter()
                 .map(|f| faults::load(f).unwrap()),
         )
@@ -285,7 +276,7 @@ fn every_scenario_keeps_every_property_under_every_fault() {
     assert!(scripts.len() >= 14, "expected the shipped fault scripts");
     let config = Config::default();
     let mut rows = Vec::new();
-    for file in files("config") {
+    for file in toml_files("config") {
         let (name, sch) = schedule_of(&file);
         let sim = unicycle_of(&file);
         for script in &scripts {

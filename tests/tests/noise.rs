@@ -14,25 +14,16 @@ use paracord_executor::control::Config;
 use paracord_executor::faults::{self, FaultScript};
 use paracord_executor::lockstep::{self, Ending, Outcome};
 use paracord_executor::sim::Model;
-use paracord_planner::export::schedule_wire;
 use paracord_planner::scenario::Scenario;
 use paracord_shared::msg::HoldCause;
 use paracord_shared::wire::Schedule;
-use paracord_tests::golden::{schedule_by, sim_of, Method};
-use paracord_tests::workspace;
+use paracord_tests::golden::{schedule_by, sim_of, wire_of, Method};
+use paracord_tests::{toml_files, workspace};
 
 /// Every scenario of `config/` and `config/hard/`.
 fn scenarios() -> Vec<PathBuf> {
-    let mut v = Vec::new();
-    for dir in ["config", "config/hard"] {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(workspace().join(dir))
-            .unwrap()
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        files.sort();
-        v.extend(files);
-    }
+    let mut v = toml_files("config");
+    v.extend(toml_files("config/hard"));
     assert!(v.len() >= 9, "{} scenarios", v.len());
     v
 }
@@ -372,15 +363,7 @@ fn planned_with_a_clearance_allowance_a_ten_hertz_localiser_holds_less() {
         let budget = paracord_planner::budget::Budget::unlimited();
         let objective = paracord_planner::orders::Objective::Makespan;
         let (out, _) = paracord_planner::plan_orders(&sc, objective, &budget, &mut |_| {}).unwrap();
-        let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
-        let bytes = schedule_wire(
-            &names,
-            &out.space,
-            &sc.accel_limits(),
-            &out.time_safety.profile,
-            sc.dt,
-        )
-        .unwrap();
+        let bytes = wire_of(&sc, &out);
         let mut sch = Schedule::boxed();
         sch.decode_from(&bytes).unwrap();
         paracord_shared::check::check(&sch).unwrap();
