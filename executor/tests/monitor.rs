@@ -106,6 +106,39 @@ fn a_robot_that_could_not_stop_before_contact_holds_the_fleet_before_it_gets_clo
 }
 
 #[test]
+fn approaching_the_stopping_bound_slows_the_fleet_before_it_must_hold() {
+    // As above, with exact reports (1 mm stated): the clearance after stopping, less the
+    // estimates' allowance, is about -x - 0.754 m. Within 3 cm above the margin (0.02 m)
+    // the fleet slows; below the margin it holds; above the band it runs.
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let exact = |mut fb: Feedback| {
+        fb.pose_sigma = 0.001;
+        fb
+    };
+    for (x, expected) in [(-0.85, Mode::Run), (-0.79, Mode::Slow), (-0.76, Mode::Hold)] {
+        let mut exec = executor(&sch);
+        let (hold, mode) = run(&mut exec, 2, |k, t| {
+            [
+                Some(exact(at(&sch, 0, k + 1, t, 5.0 + x, 1.0))),
+                Some(exact(at(&sch, 1, k + 1, t, 5.0, 0.0))),
+            ]
+        });
+        let stop = exec.stats().min_stop_clearance;
+        assert_eq!(mode, expected, "x = {x}: clearance after stopping {stop}");
+        assert_eq!(hold.is_some(), expected == Mode::Hold, "x = {x}: {hold:?}");
+        let band = match expected {
+            Mode::Run => 0.05..1.0,
+            Mode::Slow => 0.02..0.05,
+            _ => -1.0..0.02,
+        };
+        assert!(
+            band.contains(&stop),
+            "x = {x}: clearance after stopping {stop}"
+        );
+    }
+}
+
+#[test]
 fn risk_above_u_max_holds_and_above_the_warning_level_slows() {
     // R0 0.4 m before the crossing, R1 0.9 m before it: d_e = 1.3 m, inside d_star = 3 m,
     // footprints 0.55 m apart.

@@ -3,7 +3,10 @@
 //! `config/hard` scenario against white noise of 0.5 to 5 cm on every robot, a localiser
 //! that reports 2 cm of slowly wandering noise at 10 Hz and 0.1 s late, and a 0.3 m
 //! relocalisation of one robot: each finishes and keeps the margin at the true poses, and
-//! up to 3 cm it is held at most 5 % of its cycles. A lost robot (0.3 m of noise) holds
+//! up to 3 cm of white noise it is held at most 5 % of its cycles (at 5 cm, where the plan
+//! has the room for the monitor's allowance for the uncertainty; the 10 Hz localiser's
+//! correlated errors need about 12 cm of it, so its holds are reported, and planned with a
+//! clearance allowance they are less than half). A lost robot (0.3 m of noise) holds
 //! the fleet with the cause naming it and the margin kept; noise on one robot with a stall
 //! of another keeps the margin. In every case the innovation statistics show that the
 //! noise reached the estimator.
@@ -217,7 +220,11 @@ fn white_noise_up_to_five_centimetres_neither_stops_the_fleet_nor_hides_danger()
     let (mut failures, mut notes) = (Vec::new(), Vec::new());
     for (c, sigma) in results.iter().zip(levels.iter().cycle()) {
         finished_safely(c, &mut failures);
-        if *sigma <= 0.03 {
+        // Up to 3 cm at most 5 % of the cycles held, everywhere; at 5 cm where the plan
+        // has the room for the uncertainty.
+        if *sigma <= 0.03 && c.held() > 0.05 {
+            failures.push(format!("{}: held more than 5% of its cycles", c.line()));
+        } else if *sigma > 0.03 {
             c.held_too_long(&Config::default(), c.slack, &mut failures, &mut notes);
         }
         for i in 0..c.sch.dim() {

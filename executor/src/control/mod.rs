@@ -18,7 +18,9 @@
 //!   moving while told to stand: hold, naming the robot;
 //! - lateral or heading error past its tolerance: slow; past twice it: hold;
 //! - contact, or a clearance below the margin plus `uncertainty_k` standard deviations
-//!   of the pair's estimates now, half way through stopping or stopped: a protective hold; `U_rep` above `U_max`: hold, above `u_warn`: slow;
+//!   of the pair's estimates now, half way through stopping or stopped: a protective hold,
+//!   and within `STOP_SLOW_BAND` above that bound: slow (the stopping distances shrink
+//!   before the bound is reached); `U_rep` above `U_max`: hold, above `u_warn`: slow;
 //! - a clearance, risk or off-path hold with every robot at rest: one robot is moved on
 //!   alone if that opens the gap;
 //! - done when tau has reached the makespan and every robot is at its goal.
@@ -98,6 +100,9 @@ const RECOVER_AFTER: f64 = 0.3;
 /// A clearance hold lasts until the clearance after stopping is this far above the
 /// margin, m.
 const CLEARANCE_HYSTERESIS: f64 = 0.01;
+/// The fleet slows when its clearance after stopping, less the uncertainty allowance,
+/// comes within this of the margin, m.
+const STOP_SLOW_BAND: f64 = 0.03;
 /// Plan time slows when the lagged plan comes within this of the margin, m.
 const LAG_BAND: f64 = 0.01;
 /// A command that changes by more than this fraction of top speed is not steady.
@@ -530,8 +535,13 @@ impl Executor {
                 dev2 = dev;
             }
         }
+        // Within STOP_SLOW_BAND of the stopping check's bound the fleet slows, so that its
+        // stopping distances shrink before the bound is reached.
+        let near_bound = at_stop.clearance < margin + STOP_SLOW_BAND;
         let slow = cause.is_none()
-            && (off_path || u > self.config.u_warn_fraction * self.schedule.safety.u_max);
+            && (off_path
+                || near_bound
+                || u > self.config.u_warn_fraction * self.schedule.safety.u_max);
         if slow {
             self.stats.slow_cycles += 1;
         }
