@@ -212,7 +212,18 @@ impl RobotState {
                         .is_none_or(|t| now_ns.saturating_sub(t) >= period_ns);
                 if due {
                     let pose = Pose::new(vec2(s.x, s.y), s.yaw);
-                    let sigma = Some(s.sigma).filter(|g| *g != PoseSigma::default());
+                    // What the message does not state, the robot's table may.
+                    let stated = PoseSigma {
+                        position: Some(s.sigma.position)
+                            .filter(|&p| p > 0.0)
+                            .or(self.topics.pose_sigma)
+                            .unwrap_or(0.0),
+                        heading: Some(s.sigma.heading)
+                            .filter(|&h| h > 0.0)
+                            .or(self.topics.heading_sigma)
+                            .unwrap_or(0.0),
+                    };
+                    let sigma = Some(stated).filter(|g| *g != PoseSigma::default());
                     driver.report_pose_with_sigma(s.measured_ns, &pose, s.v, sigma, false);
                     self.reported_ns = Some(now_ns);
                 }

@@ -45,6 +45,8 @@ pub enum PoseType {
 pub const DOMAIN_ID: Range = Range::within(0.0, 232.0);
 /// How old the newest pose may be before the robot counts as unseen, s.
 pub const POSE_TIMEOUT: Range = Range::above(0.0, 10.0);
+/// A robot's `pose_sigma` (m) and `heading_sigma` (rad): as the executor's.
+pub const SIGMA: Range = Range::within(0.001, 1.0);
 /// A heading, rad.
 pub const YAW: Range = Range::within(-2.0 * std::f64::consts::PI, 2.0 * std::f64::consts::PI);
 
@@ -65,6 +67,11 @@ pub struct RobotTopics {
     pub odom_to_world: Frame,
     /// `header.frame_id` of a TwistStamped (`base_link`).
     pub base_frame: String,
+    /// The noise of its pose on each of x and y, m, where its messages state none
+    /// (PoseStamped, or a covariance of 0 or -1); `None`: the executor's `pose_sigma`.
+    pub pose_sigma: Option<f64>,
+    /// The noise of its heading, rad, where its messages state none.
+    pub heading_sigma: Option<f64>,
 }
 
 impl RobotTopics {
@@ -79,6 +86,8 @@ impl RobotTopics {
             pose_type: PoseType::Odometry,
             odom_to_world: Frame::IDENTITY,
             base_frame: "base_link".into(),
+            pose_sigma: None,
+            heading_sigma: None,
         }
     }
 }
@@ -196,6 +205,8 @@ struct RobotFile {
     pose_type: Option<PoseType>,
     odom_to_world: Option<Spanned<[f64; 3]>>,
     base_frame: Option<Spanned<String>>,
+    pose_sigma: Option<Spanned<f64>>,
+    heading_sigma: Option<Spanned<f64>>,
 }
 
 /// Why the bridge's file could not be used.
@@ -355,6 +366,15 @@ pub fn parse(text: &str, path: &Path) -> Result<BridgeConfig, ParseError> {
             check("odom_to_world yaw", yaw, YAW, "rad")?;
             t.odom_to_world = Frame::at(x, y, yaw);
         }
+        let sigma = |v: &Option<Spanned<f64>>, k: &'static str, unit: &'static str| {
+            let Some(v) = v else { return Ok(None) };
+            match out_of_range(k, *v.get_ref(), SIGMA, unit) {
+                Some(e) => Err(at(v.span(), Problem::OutOfRange(e), &key(k))),
+                None => Ok(Some(*v.get_ref())),
+            }
+        };
+        t.pose_sigma = sigma(&r.pose_sigma, "pose_sigma", "m")?.or(t.pose_sigma);
+        t.heading_sigma = sigma(&r.heading_sigma, "heading_sigma", "rad")?.or(t.heading_sigma);
         c.robots.insert(name.clone(), t);
     }
     Ok(c)
@@ -403,6 +423,20 @@ mod tests {
             )
         );
         assert!(c.robots.is_empty());
+    }
+
+    #[test]
+    fn a_robot_table_states_the_noise_of_its_pose_and_a_value_out_of_range_is_named() {
+        let c = parse_str("[robot.A1]\npose_sigma = 0.03\nheading_sigma = 0.02\n").unwrap();
+        let t = c.topics("A1");
+        assert_eq!((t.pose_sigma, t.heading_sigma), (Some(0.03), Some(0.02)));
+        assert_eq!(c.topics("A2").pose_sigma, None);
+        let e = parse_str("[robot.A1]\npose_sigma = 0\n").unwrap_err();
+        assert!(
+            e.contains("bridge.toml:2") && e.contains("robot.A1.pose_sigma"),
+            "{e}"
+        );
+        assert!(e.contains("[0.001, 1]"), "{e}");
     }
 
     #[test]
