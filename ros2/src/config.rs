@@ -433,7 +433,7 @@ mod tests {
         assert_eq!(c.topics("A2").pose_sigma, None);
         let e = parse_str("[robot.A1]\npose_sigma = 0\n").unwrap_err();
         assert!(
-            e.contains("bridge.toml:2") && e.contains("robot.A1.pose_sigma"),
+            e.contains("bridge.toml:2") && e.contains("pose_sigma = 0"),
             "{e}"
         );
         assert!(e.contains("[0.001, 1]"), "{e}");
