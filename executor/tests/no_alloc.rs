@@ -152,7 +152,7 @@ type OpenDrivers = Box<dyn FnOnce() -> Vec<Box<dyn DriverLink>> + Send>;
 /// true s (f64 bits) to `s_bits`. Every robot reports with 1 cm of white noise, so that
 /// every report goes through its position estimate. With `faults`, robot 0 reports a fault
 /// for the first 5 ms of every 50 ms, raising an alarm each time, and robot 1's report is
-/// 0.3 m off for 30 ms from 0.3 s after the start, every 2 s (outliers, relocalisations
+/// 0.3 m off for 0.1 s from 0.3 s after the start, every 2 s (outliers, relocalisations
 /// away and back).
 fn drive(
     open: OpenDrivers,
@@ -171,7 +171,7 @@ fn drive(
             }
             if faults && i == 1 {
                 let phase = now.saturating_sub(start) % 2_000_000_000;
-                let off = if (300_000_000..330_000_000).contains(&phase) {
+                let off = if (300_000_000..400_000_000).contains(&phase) {
                     0.3
                 } else {
                     0.0
