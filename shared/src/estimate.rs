@@ -245,6 +245,11 @@ impl Estimate {
         }
     }
 
+    /// When the newest report was measured, s.
+    pub fn measured_at(&self) -> f64 {
+        self.t
+    }
+
     fn start_at(&mut self, r: &Report, sigma: f64) {
         self.s = r.s;
         self.d = r.d;

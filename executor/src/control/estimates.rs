@@ -124,6 +124,18 @@ impl Estimates {
         })
     }
 
+    /// Robot `i`'s standard deviation once its newest report is twice as old as at
+    /// `now_ns` (about when the next one is due), m; 0 before its first report.
+    pub(super) fn sigma_ahead(&self, i: usize, now_ns: u64) -> f64 {
+        let e = &self.estimates[i];
+        if !e.started() {
+            return 0.0;
+        }
+        let now = now_ns as f64 * 1e-9;
+        let later = now + (now - e.measured_at()).max(0.0);
+        e.at(later, &self.motion[i]).sigma
+    }
+
     /// True while robot `i` is lost.
     pub(super) fn lost(&self, i: usize) -> bool {
         self.estimates[i].is_lost()

@@ -425,10 +425,18 @@ impl Executor {
         // pair has come to rest (but for a robot moved to recover), so that a robot
         // released at the edge or braking harder than assumed is not released and held
         // again cycle after cycle.
-        let hysteresis = if self.protective.is_some() {
-            CLEARANCE_HYSTERESIS
-        } else {
-            0.0
+        // (Plus how much the pair's allowance grows until their next reports: released
+        // just above a bound that then rises, a pair would be held again at once.)
+        let hysteresis = match self.protective {
+            Some((i, j)) => {
+                let ahead = self
+                    .estimates
+                    .sigma_ahead(i, now_ns)
+                    .hypot(self.estimates.sigma_ahead(j, now_ns));
+                let swing = k * (ahead - seen.sigma[i].hypot(seen.sigma[j])).max(0.0);
+                CLEARANCE_HYSTERESIS + swing
+            }
+            None => 0.0,
         };
         // Clearance and risk are judged whatever else holds the fleet, and outrank an
         // off-path hold (whose robot may be creeping back).
