@@ -290,6 +290,15 @@ fn a_localiser_at_ten_hertz_a_relocalisation_and_noise_with_a_stall_keep_the_mar
                 if inn[1..].iter().any(|r| r.relocalisations > 0) {
                     failures.push(format!("{}: another robot relocalised", c.line()));
                 }
+                // The robot never moved: its estimate's jump is no drive.
+                if let Some(h) = c
+                    .out
+                    .holds
+                    .iter()
+                    .find(|h| matches!(h.cause, HoldCause::Disobeying(_)))
+                {
+                    failures.push(format!("{}: {:?}", c.line(), h.cause));
+                }
             }
             _ => {
                 if !c.noise_reached(0, 0.03) || !c.out.onsets.iter().any(|o| o.robot == Some(1)) {

@@ -366,7 +366,13 @@ impl Executor {
                     // Into the robot's estimate (a malformed report is not).
                     if fb.is_well_formed() && fb.robot as usize == i {
                         let path = &self.schedule.paths[i];
-                        self.estimates.take(i, fb, path, now_ns, &self.config);
+                        let verdict = self.estimates.take(i, fb, path, now_ns, &self.config);
+                        if verdict == paracord_shared::estimate::Verdict::Relocalised {
+                            // Its estimate jumped, not the robot: a standing order is
+                            // measured afresh from where it now is.
+                            self.stand[i] = None;
+                            self.beyond[i] = 0;
+                        }
                     }
                     self.fresh_ns[i] = now_ns;
                     self.reports[i] = self.reports[i].wrapping_add(1);
