@@ -9,13 +9,14 @@
 //! so is the process noise, so the covariance stays a multiple of the identity.
 //!
 //! Between reports the estimate moves on by the reported speed along the path and across
-//! it (odometry: the mean of the last two reports' speeds over the interval) and its variance grows by
-//! `(slip * v)^2 * dt * max(dt, SLIP_TIME) + (accel * dt^2 / 8)^2`: odometry that is wrong
-//! by `slip` of the distance driven (one standard deviation; a bias that lasts, such as a
-//! wheel radius that is off, is bounded by a random walk over [`SLIP_TIME`], so that the
-//! filter keeps following the reports instead of trusting its odometry ever more), and a
-//! speed that changed at up to `accel` within the interval; past the newest report, to the cycle's time, the speed is held
-//! and the second term is `(accel * dt^2 / 2)^2`. A report is accepted when its normalised innovation squared
+//! it (odometry: the mean of the last two reports' speeds over the interval) and its
+//! variance grows by `(slip * v)^2 * dt * max(dt, SLIP_TIME) + (accel * dt^2 / 8)^2`:
+//! odometry that is wrong by `slip` of the distance driven (one standard deviation; a
+//! bias that lasts, such as a wheel radius that is off, is bounded by a random walk over
+//! [`SLIP_TIME`], so that the filter keeps following the reports instead of trusting its
+//! odometry ever more), and a speed that changed at up to `accel` within the interval;
+//! past the newest report, to the cycle's time, the speed is held and the second term is
+//! `(accel * dt^2 / 2)^2`. A report is accepted when its normalised innovation squared
 //! `|y|^2 / (var + sigma^2)` is within [`GATE_CHI2`] (chi-square with 2 degrees of
 //! freedom at 99.9 %). A localiser whose errors are correlated over a time constant
 //! ([`Motion::noise_tau`]) has each report weighed as its share of independent
@@ -63,8 +64,7 @@ pub struct Motion {
 
 impl Motion {
     /// The variance the estimate gains over `dt` s at speed `v`, m^2: the odometry's slip
-    /// (see [`SLIP_TIME`]),
-    /// and the speed's change. `held`: the speed is taken as constant over `dt` (a
+    /// (see [`SLIP_TIME`]) and the speed's change. `held`: the speed is taken as constant over `dt` (a
     /// prediction past the last report), which may be wrong by up to `accel * dt^2 / 2`;
     /// otherwise it is the mean of the speeds at both ends, exact for a constant
     /// acceleration and wrong by at most `accel * dt^2 / 4` (speeding up, then braking),

@@ -8,8 +8,10 @@ use paracord_shared::estimate::{Estimate, Innovations, Motion, Report, Verdict};
 use paracord_shared::geometry::{vec2, Pose};
 use paracord_shared::msg::Feedback;
 use paracord_shared::path::Path;
+use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
+use super::monitor::Limits;
 use super::Config;
 
 /// A report's measurement is taken to be at most this old, s (a driver's clock that is
@@ -18,6 +20,15 @@ const MAX_AGE: f64 = 1.0;
 /// Largest lateral speed taken from a heading error, as a fraction of the speed along
 /// the path (a heading error of 45 degrees).
 const MAX_SLOPE: f64 = 1.0;
+
+/// A noise a report states, or `configured` where it states none (0).
+pub(super) fn stated_or(stated: f64, configured: f64) -> f64 {
+    if stated > 0.0 {
+        stated
+    } else {
+        configured
+    }
+}
 
 /// The estimate of one robot at a cycle's time.
 #[derive(Clone, Copy, Debug)]
@@ -42,15 +53,22 @@ pub(super) struct Estimates {
 }
 
 impl Estimates {
-    /// Estimates before any report, for robots that brake and speed up at up to `accel[i]`.
-    pub(super) fn new(accel: &[f64], config: &Config) -> Estimates {
+    /// Estimates before any report of `schedule`'s robots, each speeding up at its
+    /// schedule's `max_accel` and braking at the monitor's `limits` (the larger of the two
+    /// bounds how far its speed can change).
+    pub(super) fn new(schedule: &Schedule, limits: &Limits, config: &Config) -> Estimates {
         let mut motion = [Motion {
             slip: config.odometry_slip,
             accel: 1.0,
             noise_tau: config.pose_tau,
         }; MAX_ROBOTS];
-        for (m, &a) in motion.iter_mut().zip(accel) {
-            m.accel = a;
+        for (i, m) in motion.iter_mut().enumerate().take(schedule.dim()) {
+            let own = schedule.max_accels.get(i).copied().unwrap_or(f64::INFINITY);
+            m.accel = if own.is_finite() {
+                own.max(limits.decel[i])
+            } else {
+                limits.decel[i]
+            };
         }
         Estimates {
             estimates: [Estimate::new(); MAX_ROBOTS],
@@ -76,11 +94,7 @@ impl Estimates {
         // How old the measurement is: since it was taken, when the driver's clock is the
         // executor's (one machine); a later stamp is taken as now.
         let age = (now_ns.saturating_sub(fb.time_ns) as f64 * 1e-9).min(MAX_AGE);
-        let sigma = if fb.pose_sigma > 0.0 {
-            fb.pose_sigma
-        } else {
-            config.pose_sigma
-        };
+        let sigma = stated_or(fb.pose_sigma, config.pose_sigma);
         let slope = fb.heading_error.tan().clamp(-MAX_SLOPE, MAX_SLOPE);
         let report = Report {
             s: at + u.dot(&on.tangent),

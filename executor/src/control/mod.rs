@@ -157,16 +157,7 @@ impl Executor {
         let limits = Limits::new(&schedule, &config);
         let slack = SlackTable::new(&schedule, config.slack_horizon);
         let rests = Rests::new(&schedule);
-        let mut accel = [1.0f64; MAX_ROBOTS];
-        for (i, a) in accel.iter_mut().enumerate().take(schedule.dim()) {
-            let own = schedule.max_accels.get(i).copied().unwrap_or(f64::INFINITY);
-            *a = if own.is_finite() {
-                own.max(limits.decel[i])
-            } else {
-                limits.decel[i]
-            };
-        }
-        let estimates = Estimates::new(&accel, &config);
+        let estimates = Estimates::new(&schedule, &limits, &config);
         Ok(Executor {
             schedule,
             config,
@@ -620,14 +611,14 @@ impl Executor {
                     }
                     // Never faster than it can still stop where the plan next rests it
                     // (catching up while the plan brakes it into a wait would run it on
-                    // into the crossing the wait keeps clear): from its reported position,
-                    // reacting after the report's age and the reaction time, and a robot
+                    // into the crossing the wait keeps clear): from its estimated position
+                    // (moved on to now), reacting after the reaction time, and a robot
                     // that makes more of its commands than it is told, told that much less.
                     let rest = self.rests.next(i, self.tau);
                     let cap = stoppable_speed(
                         rest - seen.s[i],
                         self.limits.decel[i],
-                        self.config.reaction() + seen.age[i],
+                        self.config.reaction(),
                     ) / self.achieved[i].max(1.0);
                     if v > cap {
                         self.stats.braked_cycles += 1;

@@ -6,6 +6,7 @@ use paracord_shared::geometry::Pose;
 use paracord_shared::msg::{DriverStatus, HoldCause};
 use paracord_shared::MAX_ROBOTS;
 
+use super::estimates::stated_or;
 use super::monitor::stopping_distance;
 use super::{Executor, AT_REST};
 
@@ -37,8 +38,6 @@ pub(super) struct Seen {
     pub(super) mids: heapless::Vec<Pose, MAX_ROBOTS>,
     /// Path curvature at each robot's s.
     pub(super) curvature: [f64; MAX_ROBOTS],
-    /// How old each robot's estimate is, s: 0, as it is moved on to the cycle's time.
-    pub(super) age: [f64; MAX_ROBOTS],
 }
 
 /// `pose` moved on by the displacement of `path` from `s` to `s + d` (beyond the ends:
@@ -182,7 +181,6 @@ impl Executor {
             stops: heapless::Vec::new(),
             mids: heapless::Vec::new(),
             curvature: [0.0; MAX_ROBOTS],
-            age: [0.0; MAX_ROBOTS],
         };
         let reaction = self.config.reaction();
         for i in 0..m {
@@ -196,11 +194,7 @@ impl Executor {
                     seen.s[i] = e.s;
                     seen.lateral[i] = e.lateral;
                     seen.heading[i] = f.heading_error;
-                    seen.heading_sigma[i] = if f.heading_sigma > 0.0 {
-                        f.heading_sigma
-                    } else {
-                        self.config.heading_sigma
-                    };
+                    seen.heading_sigma[i] = stated_or(f.heading_sigma, self.config.heading_sigma);
                     seen.sigma[i] = e.sigma;
                     seen.v[i] = f.v;
                     e.pose
