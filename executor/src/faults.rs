@@ -113,8 +113,9 @@ pub enum Kind {
 }
 
 /// Position noise above this, m (one standard deviation), is a lost robot: no
-/// localisation that steers a robot is this bad, and the executor holds the fleet for it.
-pub const LOST_NOISE: f64 = 0.1;
+/// localisation that steers a robot is this bad, and the executor holds the fleet for it
+/// (the estimator's own bound on a report's stated noise).
+pub const LOST_NOISE: f64 = paracord_shared::estimate::LOST_SIGMA;
 
 impl Kind {
     /// True for faults after which the run need not finish: a dead process, a jump of a
@@ -363,6 +364,10 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
                 .of_key(key)),
             }
         };
+        // An optional key: checked as `need` checks it when given.
+        let maybe = |v: &Num, key: &'static str, range: Range, unit: &'static str| {
+            v.as_ref().map(|_| need(v, key, range, unit)).transpose()
+        };
         use ranges::*;
         let kind = match f.kind.as_str() {
             "stall" => Kind::Stall {
@@ -376,14 +381,8 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
             },
             "noise" => Kind::Noise {
                 sigma: need(&f.sigma, "sigma", SIGMA, "m")?,
-                tau: match f.tau {
-                    Some(_) => need(&f.tau, "tau", TAU, "s")?,
-                    None => 0.0,
-                },
-                stated: match f.stated {
-                    Some(_) => Some(need(&f.stated, "stated", SIGMA, "m")?),
-                    None => None,
-                },
+                tau: maybe(&f.tau, "tau", TAU, "s")?.unwrap_or(0.0),
+                stated: maybe(&f.stated, "stated", SIGMA, "m")?,
             },
             "report-rate" => Kind::ReportRate {
                 hz: need(&f.hz, "hz", REPORT_HZ, "Hz")?,
@@ -421,10 +420,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
             "pose-jump" => Kind::PoseJump {
                 dx: need(&f.dx, "dx", JUMP, "m")?,
                 dy: need(&f.dy, "dy", JUMP, "m")?,
-                duration: match f.duration {
-                    Some(_) => Some(need(&f.duration, "duration", JUMP_DURATION, "s")?),
-                    None => None,
-                },
+                duration: maybe(&f.duration, "duration", JUMP_DURATION, "s")?,
             },
             "odometry-bias" => Kind::OdometryBias {
                 fraction: need(&f.fraction, "fraction", ODOMETRY_BIAS, "")?,

@@ -156,8 +156,7 @@ impl LockstepDriver {
         }
         self.sim.set_blocked(blocked);
         self.sim.set_speed_factor(factor);
-        self.sim.set_noise(noise.0, noise.1);
-        self.sim.set_stated_noise(noise.2);
+        self.sim.set_noise(noise.0, noise.1, noise.2);
         self.sim.set_ignore_slowdown(disobey);
         self.sim.set_drift(drift);
         self.sim.set_follow_offset(offset);

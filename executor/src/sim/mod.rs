@@ -446,15 +446,11 @@ impl SimRobot {
     }
 
     /// Sets the noise on the reported position, m, with its time constant `tau` s (0:
-    /// white).
-    pub fn set_noise(&mut self, sigma: f64, tau: f64) {
+    /// white), and the noise the reports state (`None`: the noise they carry, as a
+    /// localiser that knows its noise; at least [`STATED_FLOOR`]).
+    pub fn set_noise(&mut self, sigma: f64, tau: f64, stated: Option<f64>) {
         self.params.noise = sigma;
         self.params.noise_tau = tau;
-    }
-
-    /// Sets the noise the reports state (`None`: the noise they carry, as a localiser
-    /// that knows its noise; at least [`STATED_FLOOR`]).
-    pub fn set_stated_noise(&mut self, stated: Option<f64>) {
         self.stated = stated;
     }
 
