@@ -375,9 +375,19 @@ mod tests {
         assert!((r.potential - 0.5 * (1.0 / 3.0 - 0.25f64).powi(2)).abs() < 1e-12);
     }
 
+    /// A pose at a uniformly random position in a `side` m square, heading any way.
+    fn random_pose(next: &mut impl FnMut() -> f64, side: f64) -> Pose {
+        let h = (next() - 0.5) * 2.0 * core::f64::consts::PI;
+        let (x, y) = (side * next(), side * next());
+        Pose {
+            position: crate::geometry::vec2(x, y),
+            heading: h,
+            tangent: crate::geometry::vec2(libm::cos(h), libm::sin(h)),
+        }
+    }
+
     #[test]
     fn closest_among_is_the_smallest_clearance_of_the_involved_pairs_under_the_threshold() {
-        use crate::geometry::vec2;
         // Random fleets (crate::test_rng): 12 robots of three shapes at
         // random poses in an 8 m square, random involvement and thresholds, against every
         // pair measured exactly.
@@ -399,16 +409,8 @@ mod tests {
         };
         let mut measured_below = 0;
         for _ in 0..2000 {
-            let poses: heapless::Vec<Pose, 12> = (0..n)
-                .map(|_| {
-                    let h = (next() - 0.5) * 2.0 * core::f64::consts::PI;
-                    Pose {
-                        position: vec2(8.0 * next(), 8.0 * next()),
-                        heading: h,
-                        tangent: vec2(libm::cos(h), libm::sin(h)),
-                    }
-                })
-                .collect();
+            let poses: heapless::Vec<Pose, 12> =
+                (0..n).map(|_| random_pose(&mut next, 8.0)).collect();
             let involved: heapless::Vec<bool, 12> = (0..n).map(|_| next() < 0.3).collect();
             let below = 0.5 * next();
             let mut want = below;
@@ -440,7 +442,6 @@ mod tests {
 
     #[test]
     fn closest_uncertain_is_the_smallest_clearance_less_each_pairs_uncertainty() {
-        use crate::geometry::vec2;
         let mut next = crate::test_rng::uniform(0x2545_F491_4F6C_DD1Du64);
         let n = 10;
         let paths: heapless::Vec<Path, 10> = (0..n)
@@ -458,16 +459,8 @@ mod tests {
         };
         let mut not_closest = 0;
         for _ in 0..1000 {
-            let poses: heapless::Vec<Pose, 10> = (0..n)
-                .map(|_| {
-                    let h = (next() - 0.5) * 2.0 * core::f64::consts::PI;
-                    Pose {
-                        position: vec2(6.0 * next(), 6.0 * next()),
-                        heading: h,
-                        tangent: vec2(libm::cos(h), libm::sin(h)),
-                    }
-                })
-                .collect();
+            let poses: heapless::Vec<Pose, 10> =
+                (0..n).map(|_| random_pose(&mut next, 6.0)).collect();
             // Mostly small sigmas, some large: the pair that decides is then not always
             // the closest one.
             let sigma: heapless::Vec<f64, 10> = (0..n)
