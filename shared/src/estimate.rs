@@ -16,12 +16,17 @@
 //! [`SLIP_TIME`], so that the filter keeps following the reports instead of trusting its
 //! odometry ever more), and a speed that changed at up to `accel` within the interval;
 //! past the newest report, to the cycle's time, the speed is held and the second term is
-//! `(accel * dt^2 / 2)^2`. A report is accepted when its normalised innovation squared
-//! `|y|^2 / (var + sigma^2)` is within [`GATE_CHI2`] (chi-square with 2 degrees of
-//! freedom at 99.9 %). A localiser whose errors are correlated over a time constant
-//! ([`Motion::noise_tau`]) has each report weighed as its share of independent
-//! information, so that the estimate's variance stays true to its error. Nothing here
-//! allocates.
+//! `(accel * dt^2 / 2)^2`.
+//!
+//! A report is the position plus the localiser's error, which is a state of the filter
+//! too (on each axis): white when the localiser's errors are independent, first-order
+//! Gauss-Markov with a time constant when they wander ([`Motion::noise_tau`], a scan
+//! matcher's error against its map: `b' = a b + w`, `a = exp(-dt / tau)`, `b`'s variance
+//! the report's stated `sigma^2`). So a run of reports with the same error is known for
+//! one, and the estimate's variance stays true to its error. A report is accepted when its
+//! normalised innovation squared `|y|^2 / S` is within [`GATE_CHI2`] (chi-square with 2
+//! degrees of freedom at 99.9 %), `S` the innovation's variance (for white errors the
+//! estimate's variance plus `sigma^2`). Nothing here allocates.
 
 /// The gate on a report's normalised innovation squared: the chi-square quantile of 2
 /// degrees of freedom at 99.9 % (one report in a thousand of a robot whose noise is as
@@ -34,8 +39,6 @@ pub const AGREE_CHI2: f64 = 9.210340371976184;
 pub const RELOCALISE_RUN: u32 = 8;
 /// Outliers in a row without [`RELOCALISE_RUN`] of them agreeing make a lost robot.
 pub const LOST_RUN: u32 = 12;
-/// The least weight of one report of correlated noise (see [`Motion::noise_tau`]).
-pub const MIN_WEIGHT: f64 = 1e-4;
 /// A report whose stated noise is above this, m, is a robot whose localiser says itself
 /// that it is lost (no localisation that steers a robot is this unsure).
 pub const LOST_SIGMA: f64 = 0.1;
@@ -160,7 +163,14 @@ impl Innovations {
 pub struct Estimate {
     s: f64,
     d: f64,
+    /// The localiser's error on each axis as estimated (non-zero only when it wanders).
+    bs: f64,
+    bd: f64,
+    /// Covariance of the position and the localiser's error, the same on each axis:
+    /// position, position with error, error.
     var: f64,
+    cov: f64,
+    var_b: f64,
     v: f64,
     w: f64,
     t: f64,
@@ -197,7 +207,11 @@ impl Estimate {
         Estimate {
             s: 0.0,
             d: 0.0,
+            bs: 0.0,
+            bd: 0.0,
             var: 0.0,
+            cov: 0.0,
+            var_b: 0.0,
             v: 0.0,
             w: 0.0,
             t: 0.0,
@@ -251,9 +265,15 @@ impl Estimate {
     }
 
     fn start_at(&mut self, r: &Report, sigma: f64) {
+        // The report is the position plus the localiser's error: the estimate's error is
+        // minus that error.
         self.s = r.s;
         self.d = r.d;
+        self.bs = 0.0;
+        self.bd = 0.0;
         self.var = sigma * sigma;
+        self.cov = -sigma * sigma;
+        self.var_b = sigma * sigma;
         self.v = r.v;
         self.w = r.w;
         self.t = r.t;
@@ -293,31 +313,41 @@ impl Estimate {
         let d_p = self.d + 0.5 * (self.w + r.w) * dt;
         let var_p = self.var + motion.process_variance(self.v.abs().max(r.v.abs()), dt, false);
         let noise = sigma * sigma;
-        // Correlated errors: a report weighs as much as its share of independent
-        // information, (1 - a) / (1 + a) of one with a = exp(-dt / tau) (a first-order
-        // Gauss-Markov error; the variance of the mean of n such reports is the noise
-        // times (1 + a) / (n (1 - a))). The gate still takes the report's own noise.
-        let weight = if motion.noise_tau > 0.0 {
-            let a = libm::exp(-dt / motion.noise_tau);
-            ((1.0 - a) / (1.0 + a)).max(MIN_WEIGHT)
+        // The localiser's error: independent of the last one (a = 0), or wandering back to
+        // zero over noise_tau, its variance the report's stated noise.
+        let a = if motion.noise_tau > 0.0 {
+            libm::exp(-dt / motion.noise_tau)
         } else {
-            1.0
+            0.0
         };
-        let (ys, yd) = (r.s - s_p, r.d - d_p);
+        let (bs_p, bd_p) = (a * self.bs, a * self.bd);
+        let cov_p = a * self.cov;
+        let var_b_p = a * a * self.var_b + (1.0 - a * a) * noise;
+        let (ys, yd) = (r.s - s_p - bs_p, r.d - d_p - bd_p);
         let square = ys * ys + yd * yd;
-        let nis = square / (var_p + noise);
+        let innovation = (var_p + 2.0 * cov_p + var_b_p).max(1e-18);
+        let nis = square / innovation;
         // The estimate moves on by odometry whatever the report says.
         self.s = s_p;
         self.d = d_p;
+        self.bs = bs_p;
+        self.bd = bd_p;
         self.var = var_p;
+        self.cov = cov_p;
+        self.var_b = var_b_p;
         self.v = r.v;
         self.w = r.w;
         self.t = r.t;
         if !self.lost && !unsure && nis <= GATE_CHI2 {
-            let k = var_p / (var_p + noise / weight);
-            self.s += k * ys;
-            self.d += k * yd;
-            self.var = (1.0 - k) * var_p;
+            let (hx, hb) = (var_p + cov_p, cov_p + var_b_p);
+            let (kx, kb) = (hx / innovation, hb / innovation);
+            self.s += kx * ys;
+            self.d += kx * yd;
+            self.bs += kb * ys;
+            self.bd += kb * yd;
+            self.var = (var_p - kx * hx).max(0.0);
+            self.cov = cov_p - kx * hb;
+            self.var_b = (var_b_p - kb * hb).max(0.0);
             self.in_row = 0;
             self.window = 0;
             self.stats.accepted += 1;
@@ -453,10 +483,11 @@ mod tests {
         }
     }
 
-    /// The largest error of the estimate, in its own standard deviations, for a robot at
-    /// 1 m/s reported at 10 Hz with 2 cm of Gauss-Markov noise (tau 2 s), with the
-    /// estimator told the correlation time `tau`.
-    fn wandering(tau: f64) -> f64 {
+    /// For a robot at 1 m/s reported at 10 Hz with 2 cm of Gauss-Markov noise (tau 2 s),
+    /// with the estimator told the correlation time `tau`: the largest error of the
+    /// estimate in its own standard deviations, its largest standard deviation once
+    /// settled, and the estimate.
+    fn wandering(tau: f64) -> (f64, f64, Estimate) {
         let mut rng = Gauss::new(9);
         let motion = Motion {
             noise_tau: tau,
@@ -465,7 +496,7 @@ mod tests {
         let mut e = Estimate::new();
         let (mut x, mut y) = (0.0, 0.0);
         let a = (-0.1f64 / 2.0).exp();
-        let mut worst = 0.0f64;
+        let (mut worst, mut widest) = (0.0f64, 0.0f64);
         for k in 0..3000 {
             let t = k as f64 * 0.1;
             x = a * x + (1.0 - a * a).sqrt() * 0.02 * rng.gaussian();
@@ -474,19 +505,29 @@ mod tests {
             if k > 100 {
                 let p = e.at(t, &motion);
                 worst = worst.max(((p.s - t).powi(2) + p.d.powi(2)).sqrt() / p.sigma);
+                widest = widest.max(p.sigma);
             }
         }
-        worst
+        (worst, widest, e)
     }
 
     #[test]
     fn correlated_noise_is_stated_truly_once_its_time_constant_is_known() {
         // Taken for white, 300 reports of the same wandering error look like 300
         // independent ones: the estimate claims far less than its error.
-        let blind = wandering(0.0);
+        let (blind, _, _) = wandering(0.0);
         assert!(blind > 5.0, "error up to {blind} sigma");
-        let told = wandering(2.0);
+        // Told, the filter knows the error wanders: its error stays within its sigma
+        // (both axes together, 3000 reports: within 4 sigma); its innovations are no
+        // larger than it expects (NIS about 1, not 2: the odometry here is exact, and the
+        // 2 % slip the filter allows is most of what it expects); and it claims little
+        // more than the localiser's 2 cm.
+        let (told, widest, e) = wandering(2.0);
         assert!(told < 4.0, "error up to {told} sigma");
+        let nis = e.innovations().mean_nis();
+        assert!((0.7..2.5).contains(&nis), "mean NIS {nis}");
+        assert!((0.015..0.024).contains(&widest), "sigma up to {widest}");
+        assert_eq!(e.innovations().relocalisations + e.innovations().lost, 0);
     }
 
     #[test]

@@ -60,8 +60,8 @@ pub struct Config {
     /// How long the fleet stands after a robot relocalised, s.
     pub relocalisation_hold: f64,
     /// Time over which a localiser's position errors are correlated, s (0: independent
-    /// at every report): the estimate takes a run of correlated reports for fewer
-    /// independent ones and states its uncertainty accordingly.
+    /// at every report): the estimator follows the localiser's error as a Gauss-Markov
+    /// state with this time constant and states its uncertainty accordingly.
     pub pose_tau: f64,
 }
 
