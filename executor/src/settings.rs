@@ -80,7 +80,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
             None => Ok(*v.get_ref()),
         }
     };
-    let config = Config {
+    let mut config = Config {
         rate_hz: get(&f.rate_hz, "rate_hz", d.rate_hz)?,
         lag_tolerance: get(&f.lag_tolerance, "lag_tolerance", d.lag_tolerance)?,
         gain: get(&f.gain, "gain", d.gain)?,
@@ -119,9 +119,23 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
         )?,
         pose_tau: get(&f.pose_tau, "pose_tau", d.pose_tau)?,
     };
-    config
-        .validate()
-        .map_err(|e| ParseError::at(path, text, None, Problem::Config(e)))?;
+    // Left out, the timeout is its default or two control periods, whichever is longer.
+    if f.feedback_timeout.is_none() {
+        let rate = config.rate_hz;
+        config.set_rate(rate);
+    }
+    config.validate().map_err(|e| {
+        let span = match (&e, &f.feedback_timeout) {
+            (crate::control::ConfigError::TimeoutBelowPeriods { .. }, Some(v)) => Some(v.span()),
+            _ => None,
+        };
+        let located = ParseError::at(path, text, span.as_ref().map(|s| s.start), Problem::Config(e));
+        if span.is_some() {
+            located.of_key("feedback_timeout")
+        } else {
+            located
+        }
+    })?;
     let priority = match &f.realtime.priority {
         Some(p) if PRIORITY.contains(p.get_ref()) => Some(*p.get_ref() as i32),
         Some(p) => {

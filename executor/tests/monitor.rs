@@ -590,6 +590,11 @@ fn every_hold_cause_and_every_mode_is_reached_by_name() {
     exec.stop();
     exec.cycle(t(0), &[Some(ok(0, 0)), Some(ok(1, 0))]);
     note(&exec);
+    // starting.
+    let mut exec = executor(&sch);
+    exec.hold_until_start();
+    exec.cycle(t(0), &[Some(ok(0, 0)), Some(ok(1, 0))]);
+    note(&exec);
     let all: BTreeSet<&str> = HoldCause::NAMES.into_iter().collect();
     assert_eq!(causes, all);
     let all_modes: BTreeSet<&str> = [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop]
@@ -856,4 +861,71 @@ fn a_lagging_robot_is_never_told_to_go_faster_than_it_can_stop_at_its_planned_wa
     }
     assert!(checked > 0);
     assert!(exec.stats().braked_cycles > 0);
+}
+
+#[test]
+fn before_the_run_starts_every_robot_is_told_to_stand_even_when_all_report() {
+    // Both robots report fresh every cycle, ready to go: an executor waiting for its
+    // drivers still holds them (cause starting), never moves plan time and never moves
+    // a robot to recover, however long the wait. Without the start gate the same cycles
+    // drive R0 down its path.
+    let sch = common::crossing_with(2, 1.0, 0.05, 1e6, 1.0);
+    let report = |k: u64, t: u64| {
+        [
+            Some(at(&sch, 0, k + 1, t, 0.0, 0.0)),
+            Some(at(&sch, 1, k + 1, t, 0.0, 0.0)),
+        ]
+    };
+    let mut free = executor(&sch);
+    run(&mut free, 50, report);
+    assert!(free.plan_time() > 0.0 && free.output().setpoints[0].velocity > 0.0);
+    let mut waiting = executor(&sch);
+    waiting.hold_until_start();
+    for k in 0..500 {
+        let t = 1_000_000_000 + k * PERIOD;
+        waiting.cycle(t, &report(k, t));
+        assert!(waiting.ready(), "cycle {k}: every robot reported this cycle");
+        assert_eq!(waiting.hold(), Some(HoldCause::Starting), "cycle {k}");
+        assert_eq!(
+            Mode::from_code(waiting.output().status.mode),
+            Some(Mode::Hold)
+        );
+        assert!(waiting.output().setpoints[..2]
+            .iter()
+            .all(|s| s.velocity == 0.0));
+    }
+    assert_eq!(waiting.plan_time(), 0.0);
+    assert_eq!(HoldCause::Starting.name(), "starting");
+    // A robot that has not reported is named instead, and the gate is not ready.
+    let mut waiting = executor(&sch);
+    waiting.hold_until_start();
+    waiting.cycle(1_000_000_000, &[Some(at(&sch, 0, 1, 1_000_000_000, 0.0, 0.0)), None]);
+    assert_eq!(waiting.hold(), Some(HoldCause::NoFeedback(1)));
+    assert!(!waiting.ready());
+}
+
+#[test]
+fn a_feedback_timeout_below_two_control_periods_is_refused_with_the_reason() {
+    let mut config = Config::default();
+    config.feedback_timeout = 0.01;
+    let e = config.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("feedback_timeout = 0.01 s is below 2 control periods at 100 Hz (0.02 s)"),
+        "{e}"
+    );
+    config.feedback_timeout = 0.02;
+    config.validate().unwrap();
+    // Below any rate's two periods: out of the key's range.
+    config.feedback_timeout = 1e-6;
+    let e = config.validate().unwrap_err().to_string();
+    assert!(e.contains("feedback_timeout = 1e-6 is out of range [0.002, 10] s"), "{e}");
+    // At a lower rate the default grows to two periods; a timeout given stays as given.
+    let mut config = Config::default();
+    config.set_rate(1.0);
+    assert_eq!(config.feedback_timeout, 2.0);
+    config.validate().unwrap();
+    let mut config = Config::default();
+    config.feedback_timeout = 0.5;
+    config.set_rate(1.0);
+    assert!(config.validate().is_err());
 }

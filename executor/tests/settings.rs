@@ -16,6 +16,16 @@ fn shipped_executor_toml_holds_the_defaults() {
 }
 
 #[test]
+fn left_out_the_feedback_timeout_is_at_least_two_control_periods() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exec.toml");
+    std::fs::write(&path, "rate_hz = 5\n").unwrap();
+    assert_eq!(load(&path).unwrap().0.feedback_timeout, 0.4);
+    std::fs::write(&path, "rate_hz = 50\n").unwrap();
+    assert_eq!(load(&path).unwrap().0.feedback_timeout, 0.1);
+}
+
+#[test]
 fn bad_runtime_files_name_file_line_and_key() {
     let dir = tempfile::tempdir().unwrap();
     for (text, want) in [
@@ -30,6 +40,15 @@ fn bad_runtime_files_name_file_line_and_key() {
         ("lateral_tolerance = -1\n", "lateral_tolerance"),
         ("pose_sigma = 0\n", "pose_sigma"),
         ("uncertainty_k = -1\n", "uncertainty_k"),
+        // In range, but below two control periods: refused, with the reason.
+        (
+            "rate_hz = 100\nfeedback_timeout = 0.01\n",
+            ":2:20: executor configuration: feedback_timeout = 0.01 s is below 2 control periods at 100 Hz (0.02 s)",
+        ),
+        (
+            "feedback_timeout = 0.1\nrate_hz = 10\n",
+            ":1:20: executor configuration: feedback_timeout = 0.1 s is below 2 control periods at 10 Hz (0.2 s)",
+        ),
     ] {
         let path = dir.path().join("exec.toml");
         std::fs::write(&path, text).unwrap();
@@ -111,8 +130,14 @@ fn the_edges_of_every_range_load() {
         } else {
             range.min + 1e-9
         };
+        // The timeout's least value is two periods at the highest rate.
+        let rate = if key == "feedback_timeout" {
+            "rate_hz = 1000.0\n"
+        } else {
+            ""
+        };
         for x in [lo, range.max] {
-            std::fs::write(&path, format!("{key} = {x:?}\n")).unwrap();
+            std::fs::write(&path, format!("{rate}{key} = {x:?}\n")).unwrap();
             load(&path).unwrap_or_else(|e| panic!("{key} = {x}: {e}"));
         }
     }

@@ -102,8 +102,10 @@ pub const WAIT: Range = Range::above(0.0, 86_400.0);
 pub const WATCHDOG: Range = Range::above(0.0, 5.0);
 /// A distance tolerance of the monitor, m.
 pub const TOLERANCE: Range = Range::above(0.0, 10.0);
-/// The age of a robot's newest feedback at which the executor holds the fleet, s.
-pub const FEEDBACK_TIMEOUT: Range = Range::above(0.0, 10.0);
+/// The age of a robot's newest feedback at which the executor holds the fleet, s: from
+/// two control periods at the highest rate (and at least two periods at the rate set,
+/// checked with it).
+pub const FEEDBACK_TIMEOUT: Range = Range::within(0.002, 10.0);
 
 /// A simulated robot's linear acceleration limit (`[sim] accel`, `paracord-sim --accel`),
 /// m/s².

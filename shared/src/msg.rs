@@ -115,6 +115,9 @@ pub enum HoldCause {
     /// place (a relocalisation): its estimate starts again there, and the fleet stands
     /// for `relocalisation_hold` s.
     Relocalised(usize),
+    /// The run has not started: not every driver has reported within its timeout at the
+    /// same moment yet. Every robot is told to stand.
+    Starting,
 }
 
 /// The kind of a [`HoldCause`], without its robots: what [`ExecutorStatus::hold_cause`]
@@ -146,11 +149,13 @@ pub enum HoldKind {
     Replaced = 11,
     /// [`HoldCause::Relocalised`].
     Relocalised = 12,
+    /// [`HoldCause::Starting`].
+    Starting = 13,
 }
 
 impl HoldKind {
     /// Every kind, in code order (code 1 first).
-    pub const ALL: [HoldKind; 12] = [
+    pub const ALL: [HoldKind; 13] = [
         HoldKind::NoFeedback,
         HoldKind::StaleFeedback,
         HoldKind::Malformed,
@@ -163,6 +168,7 @@ impl HoldKind {
         HoldKind::OffPath,
         HoldKind::Replaced,
         HoldKind::Relocalised,
+        HoldKind::Starting,
     ];
 
     /// The kind of a wire code, or `None` for 0 (no hold) and unknown codes.
@@ -192,7 +198,7 @@ impl core::fmt::Display for HoldKind {
 
 impl HoldCause {
     /// Every cause's name, in code order (code 1 first).
-    pub const NAMES: [&'static str; 12] = [
+    pub const NAMES: [&'static str; 13] = [
         "no-feedback",
         "stale-feedback",
         "malformed",
@@ -205,6 +211,7 @@ impl HoldCause {
         "off-path",
         "replaced",
         "relocalised",
+        "starting",
     ];
 
     /// Its kind.
@@ -222,6 +229,7 @@ impl HoldCause {
             HoldCause::OffPath(_) => HoldKind::OffPath,
             HoldCause::Replaced(_) => HoldKind::Replaced,
             HoldCause::Relocalised(_) => HoldKind::Relocalised,
+            HoldCause::Starting => HoldKind::Starting,
         }
     }
 
@@ -254,7 +262,7 @@ impl HoldCause {
             | HoldCause::Replaced(i)
             | HoldCause::Risk(i, _)
             | HoldCause::Clearance(i, _) => i as i32,
-            HoldCause::Stopped => -1,
+            HoldCause::Stopped | HoldCause::Starting => -1,
         }
     }
 
@@ -294,6 +302,9 @@ impl core::fmt::Display for HoldDescription<'_> {
                 n(j)
             ),
             HoldCause::Stopped => f.write_str("stopped on request"),
+            HoldCause::Starting => {
+                f.write_str("waiting for every driver to report before the run starts")
+            }
             HoldCause::Lost(i) => write!(
                 f,
                 "{} is lost: its reported poses agree with no motion it can make",
@@ -565,6 +576,7 @@ mod tests {
             HoldCause::OffPath(0),
             HoldCause::Replaced(0),
             HoldCause::Relocalised(0),
+            HoldCause::Starting,
         ];
         for (cause, kind) in causes.into_iter().zip(HoldKind::ALL) {
             assert_eq!(cause.kind(), kind);

@@ -49,7 +49,7 @@ fn paracord_exec_refuses_flags_out_of_range() {
         ),
         (
             &["--feedback-timeout", "1e308"],
-            &["--feedback-timeout", "(0, 10] s"],
+            &["--feedback-timeout", "[0.002, 10] s"],
         ),
         (
             &["--driver-timeout", "1e308"],

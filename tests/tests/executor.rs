@@ -679,6 +679,49 @@ fn a_malformed_schedule_is_rejected_and_no_robot_moves() {
 }
 
 #[test]
+fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop() {
+    // A1's driver runs, A2's never starts: while the executor waits every setpoint is a
+    // hold (A1 never moves), and when it gives up it sends stop setpoints first, so A1's
+    // driver ends as at the end of a run (exit 0), not on its watchdog.
+    let _serial = serial();
+    build();
+    let dir = plan("config/paper-experiment.toml");
+    let name = fleet("one-driver");
+    let monitor = StatusMonitor::open(&name, &["A1", "A2"]).expect("open a status monitor");
+    let _publish = Proc::paracord(
+        "paracord publish",
+        &["publish", s(dir.path()), "--fleet", &name],
+    );
+    let mut sim = Proc::sim("paracord-sim A1", &["--fleet", &name, "--robot", "A1"]);
+    let mut exec = Proc::exec("paracord-exec", &["--fleet", &name, "--driver-timeout", "2"]);
+    let t0 = Instant::now();
+    let (mut reports, mut farthest) = (0u32, 0.0f64);
+    let status = loop {
+        if let Some(fb) = monitor.newest_feedback(0) {
+            reports += 1;
+            farthest = farthest.max(fb.s.abs()).max(fb.v.abs());
+        }
+        if let Some(st) = exec.try_wait() {
+            break st;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(20), "paracord-exec still runs");
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    exec.drain();
+    let stderr = exec.stderr();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no feedback from A2") && stderr.contains("told to stop"), "{stderr}");
+    assert!(reports > 0, "no feedback of A1 seen");
+    assert!(farthest < 1e-6, "A1 moved while the executor waited: {farthest}");
+    let sim_status = sim.expect_exit(Duration::from_secs(5));
+    sim.drain();
+    assert_eq!(sim_status.code(), Some(0), "paracord-sim A1:\n{}", sim.stderr());
+    drop(monitor);
+    clean_stale_resources(&name);
+    let _ = paracord_executor::transport::remove_fleet(&name);
+}
+
+#[test]
 fn executor_names_missing_drivers() {
     let _serial = serial();
     build();

@@ -95,7 +95,9 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         Some(path) => paracord_executor::settings::load(path)?,
         None => (Config::default(), RtSettings::default()),
     };
-    config.rate_hz = args.rate.unwrap_or(config.rate_hz);
+    if let Some(rate) = args.rate {
+        config.set_rate(rate);
+    }
     config.lag_tolerance = args.lag_tolerance.unwrap_or(config.lag_tolerance);
     config.feedback_timeout = args.feedback_timeout.unwrap_or(config.feedback_timeout);
     rt.lock_memory |= args.mlock;
@@ -149,36 +151,53 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         bail!("--lockstep needs paracord-executor's feature `harness` (on by default)");
     }
     let clock = MonotonicClock;
-    // Hold every robot until every driver has reported.
+    // Hold every robot until every driver has reported within feedback_timeout at the
+    // same cycle: nothing moves before the run starts.
     let mut waiting = Executor::new(schedule.boxed_copy(), config)?;
+    waiting.hold_until_start();
     let mut lp = Loop::new();
     let t0 = Instant::now();
     let period = config.period_ns();
     let mut deadline = clock.now_ns();
     loop {
         lp.cycle(&mut waiting, &mut ports, &clock);
-        // Every driver has reported on this run (whatever else holds the fleet then).
-        if waiting.silent_robots(clock.now_ns()).is_empty() {
+        if waiting.ready() {
             break;
         }
-        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+        let stopping = stop.load(std::sync::atomic::Ordering::Relaxed);
+        let given_up = t0.elapsed().as_secs_f64() > args.driver_timeout;
+        if stopping || given_up {
             // Tell the drivers that reported so far that the run is over.
             waiting.stop();
             lp.cycle(&mut waiting, &mut ports, &clock);
-            eprintln!("paracord-exec: stopped by a signal while waiting for the drivers");
-            return Ok(Ending::Stopped);
-        }
-        if t0.elapsed().as_secs_f64() > args.driver_timeout {
-            let missing: Vec<&str> = waiting
-                .silent_robots(clock.now_ns())
-                .iter()
-                .map(|&i| names[i].as_str())
-                .collect();
+            if stopping {
+                eprintln!("paracord-exec: stopped by a signal while waiting for the drivers");
+                return Ok(Ending::Stopped);
+            }
+            let now = clock.now_ns();
+            let silent: Vec<usize> = waiting.silent_robots(now).into_iter().collect();
+            let (missing, late): (Vec<usize>, Vec<usize>) = silent
+                .into_iter()
+                .partition(|&i| waiting.latest_feedback(i).is_none());
+            let list = |v: &[usize]| {
+                v.iter()
+                    .map(|&i| names[i].as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            if !missing.is_empty() {
+                bail!(
+                    "no feedback from {} after {:.1} s: start a driver for each (e.g. paracord-sim --fleet {} --robot NAME); every robot was told to stop",
+                    list(&missing),
+                    args.driver_timeout,
+                    args.fleet
+                );
+            }
             bail!(
-                "no feedback from {} after {:.1} s: start a driver for each (e.g. paracord-sim --fleet {} --robot NAME)",
-                missing.join(", "),
-                args.driver_timeout,
-                args.fleet
+                "the drivers of {} report, but never all within feedback_timeout ({} s) of the same cycle in {:.1} s: raise feedback_timeout to more than their reports' interval; every robot was told to stop",
+                list(&late),
+                config.feedback_timeout,
+                args.driver_timeout
             );
         }
         deadline += period;

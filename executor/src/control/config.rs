@@ -125,7 +125,23 @@ pub enum ConfigError {
     /// A schedule without robots.
     #[error("executor configuration: the schedule is empty")]
     EmptySchedule,
+    /// `feedback_timeout` below [`MIN_TIMEOUT_PERIODS`] control periods.
+    #[error(
+        "executor configuration: feedback_timeout = {} s is below {MIN_TIMEOUT_PERIODS} control periods at {} Hz ({} s): a report is up to a period old when a cycle reads it, so a shorter timeout either holds every robot as stale or lets the fleet run on a report the cycle it arrives and no longer; set feedback_timeout to at least {} s",
+        short(*timeout), short(*rate_hz), short(*floor), short(*floor)
+    )]
+    TimeoutBelowPeriods {
+        /// The timeout given, s.
+        timeout: f64,
+        /// The control rate, Hz.
+        rate_hz: f64,
+        /// The least timeout at that rate, s.
+        floor: f64,
+    },
 }
+
+/// The least `feedback_timeout`, in control periods.
+pub const MIN_TIMEOUT_PERIODS: f64 = 2.0;
 
 /// Every key of [`Config`] with its range and unit, in the order of the runtime file
 /// (`config/runtime/executor.toml` documents them).
@@ -215,14 +231,38 @@ impl Config {
     }
 
     /// Checks every value against its range ([`RANGES`]); the error names the first key
-    /// out of range, its value and the range.
+    /// out of range, its value and the range. And `feedback_timeout` must be at least
+    /// [`MIN_TIMEOUT_PERIODS`] control periods.
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (&(key, range, unit), value) in RANGES.iter().zip(self.values()) {
             if let Some(e) = out_of_range(key, value, range, unit) {
                 return Err(ConfigError::OutOfRange(e));
             }
         }
+        let floor = self.timeout_floor();
+        if self.feedback_timeout < floor {
+            return Err(ConfigError::TimeoutBelowPeriods {
+                timeout: self.feedback_timeout,
+                rate_hz: self.rate_hz,
+                floor,
+            });
+        }
         Ok(())
+    }
+
+    /// The least `feedback_timeout` at this rate, s: [`MIN_TIMEOUT_PERIODS`] periods.
+    pub fn timeout_floor(&self) -> f64 {
+        MIN_TIMEOUT_PERIODS / self.rate_hz
+    }
+
+    /// Sets the control rate; a `feedback_timeout` at its default (0.1 s) that is shorter
+    /// than [`MIN_TIMEOUT_PERIODS`] periods at the new rate becomes that (the default is
+    /// 0.1 s or two periods, whichever is longer: 2 s at 1 Hz).
+    pub fn set_rate(&mut self, rate_hz: f64) {
+        self.rate_hz = rate_hz;
+        if self.feedback_timeout == Config::default().feedback_timeout && rate_hz > 0.0 {
+            self.feedback_timeout = self.feedback_timeout.max(self.timeout_floor());
+        }
     }
 
     /// The control period, ns.

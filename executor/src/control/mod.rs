@@ -141,6 +141,8 @@ pub struct Executor {
     hold: Option<HoldCause>,
     finished: bool,
     stopped: bool,
+    /// Before the run starts (see [`Executor::hold_until_start`]).
+    starting: bool,
     output: Output,
     stats: Stats,
 }
@@ -187,6 +189,7 @@ impl Executor {
             hold: None,
             finished: false,
             stopped: false,
+            starting: false,
             output: Output {
                 setpoints: [ZERO_SETPOINT; MAX_ROBOTS],
                 status,
@@ -261,6 +264,20 @@ impl Executor {
     /// From now on every setpoint is zero with mode stop (on SIGINT or SIGTERM).
     pub fn stop(&mut self) {
         self.stopped = true;
+    }
+
+    /// Holds every robot from now on (cause [`HoldCause::Starting`], or the feedback fault
+    /// that names a robot) and never moves one to recover: an executor that waits for its
+    /// drivers before the run, until [`Executor::ready`].
+    pub fn hold_until_start(&mut self) {
+        self.starting = true;
+    }
+
+    /// True when at the last cycle every robot's newest report was within
+    /// `feedback_timeout`: all at the same moment, the condition for a run to start.
+    pub fn ready(&self) -> bool {
+        self.last_now
+            .is_some_and(|now| self.silent_robots(now).is_empty())
     }
 
     /// The statistics of robot `i`'s reports against its position estimate: how many
@@ -463,6 +480,9 @@ impl Executor {
         if cause.is_none() {
             cause = self.protective.map(|(i, j)| HoldCause::Clearance(i, j));
         }
+        if self.starting && cause.is_none() {
+            cause = Some(HoldCause::Starting);
+        }
         if self.stopped {
             cause = Some(HoldCause::Stopped);
         }
@@ -496,7 +516,7 @@ impl Executor {
             let long = now_ns.saturating_sub(since) as f64 * 1e-9 >= RECOVER_AFTER;
             // A search that found no robot to move is tried again only after RECOVER_RETRY:
             // a failed walk is the most expensive thing a cycle can do.
-            let due = self.mover.is_some() || now_ns >= self.retry_ns;
+            let due = !self.starting && (self.mover.is_some() || now_ns >= self.retry_ns);
             self.mover = if (at_rest && long || self.mover.is_some()) && due {
                 let k = self.choose_mover(c, &seen);
                 if k.is_none() {

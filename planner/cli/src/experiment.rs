@@ -114,10 +114,8 @@ impl Case {
 fn planned(sc: &Scenario, rate: f64) -> Result<Case, (Exit, anyhow::Error)> {
     let input = |e: anyhow::Error| (Exit::Input, e);
     let (_, _, schedule) = crate::hil::planned_schedule(sc, crate::hil::HilMethod::Prm)?;
-    let config = paracord_executor::control::Config {
-        rate_hz: rate,
-        ..Default::default()
-    };
+    let mut config = paracord_executor::control::Config::default();
+    config.set_rate(rate);
     config.validate().map_err(|e| input(e.into()))?;
     let sim = sim_params(&sc.sim, Model::Unicycle);
     let (out, _) =

@@ -146,7 +146,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
     };
     if let Some(rate) = args.rate {
         in_range("rate", rate, limits::RATE_HZ, " Hz").map_err(input)?;
-        config.rate_hz = rate;
+        config.set_rate(rate);
     }
     let rate = config.rate_hz;
     let budget = match args.time_limit {
