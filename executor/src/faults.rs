@@ -178,6 +178,15 @@ pub enum RobotRef {
     Name(String),
 }
 
+impl core::fmt::Display for RobotRef {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RobotRef::Index(i) => write!(f, "{i}"),
+            RobotRef::Name(n) => write!(f, "{n:?}"),
+        }
+    }
+}
+
 impl RobotRef {
     /// The robot's index among `names`, if it is there.
     pub fn resolve<S: AsRef<str>>(&self, names: &[S]) -> Option<usize> {
@@ -330,6 +339,16 @@ fn robot_ref(v: &toml::Value) -> Result<RobotRef, Problem> {
 /// Parses fault-script text; `file` names it in errors (`FILE:LINE:COL: message`, the
 /// line of the key at fault).
 pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
+    parse_for(text, file, None)
+}
+
+/// [`parse`], and every robot a fault names must be one of `names` (the schedule's, in
+/// order), else the error names the file, the line and the key.
+pub fn parse_for(
+    text: &str,
+    file: &Path,
+    names: Option<&[&str]>,
+) -> Result<FaultScript, ParseError> {
     let raw: RawScript = toml::from_str(text).map_err(|e| ParseError::toml(file, text, e))?;
     let mut faults = Vec::new();
     for (i, f) in raw.fault.iter().enumerate() {
@@ -499,7 +518,19 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
             _ => return Err(at(Problem::Triggers)),
         };
         let robot = match &f.robot {
-            Some(r) => Some(robot_ref(r.get_ref()).map_err(|e| at_key(r.span(), "robot", e))?),
+            Some(r) => {
+                let robot = robot_ref(r.get_ref()).map_err(|e| at_key(r.span(), "robot", e))?;
+                if let Some(names) = names {
+                    if robot.resolve(names).is_none() {
+                        let problem = Problem::UnknownRobot {
+                            robot: robot.to_string(),
+                            names: names.join(", "),
+                        };
+                        return Err(at_key(r.span(), "robot", problem));
+                    }
+                }
+                Some(robot)
+            }
             None => None,
         };
         if robot.is_none()
@@ -539,6 +570,13 @@ pub fn parse(text: &str, file: &Path) -> Result<FaultScript, ParseError> {
 /// Reads a fault script file.
 pub fn load(file: &Path) -> Result<FaultScript, LoadError> {
     Ok(parse(&input::read(file)?, file)?)
+}
+
+/// Reads a fault script file for a run of the robots `names` (the schedule's, in order):
+/// a fault aimed at a robot that is not one of them is an error naming the file, the
+/// line and the key, not a fault that silently does nothing.
+pub fn load_for(file: &Path, names: &[&str]) -> Result<FaultScript, LoadError> {
+    Ok(parse_for(&input::read(file)?, file, Some(names))?)
 }
 
 #[cfg(test)]

@@ -57,6 +57,13 @@ pub enum Problem {
     Triggers,
     /// `robot` is neither an index below [`paracord_shared::MAX_ROBOTS`] nor a name.
     Robot(String),
+    /// `robot` names no robot of the run's schedule.
+    UnknownRobot {
+        /// The robot as written.
+        robot: String,
+        /// The schedule's robots, listed.
+        names: String,
+    },
     /// A value the key cannot take, and why (used by files of other crates, such as the
     /// ROS 2 bridge's, whose keys have rules of their own).
     Invalid {
@@ -191,6 +198,11 @@ impl fmt::Display for ParseError {
                 "robot = {value} must be an index 0 to {} or a robot's name (1 to {} bytes, no control characters)",
                 paracord_shared::MAX_ROBOTS - 1,
                 paracord_shared::wire::MAX_NAME
+            )?,
+            Problem::UnknownRobot { robot, names } => write!(
+                f,
+                "robot = {robot} is no robot of this schedule: its robots are {names} (or an index 0 to {})",
+                names.split(", ").count().saturating_sub(1)
             )?,
             Problem::Invalid { key, why } => write!(f, "{key}: {why}")?,
         }

@@ -129,7 +129,12 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
             (crate::control::ConfigError::TimeoutBelowPeriods { .. }, Some(v)) => Some(v.span()),
             _ => None,
         };
-        let located = ParseError::at(path, text, span.as_ref().map(|s| s.start), Problem::Config(e));
+        let located = ParseError::at(
+            path,
+            text,
+            span.as_ref().map(|s| s.start),
+            Problem::Config(e),
+        );
         if span.is_some() {
             located.of_key("feedback_timeout")
         } else {

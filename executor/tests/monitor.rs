@@ -884,7 +884,10 @@ fn before_the_run_starts_every_robot_is_told_to_stand_even_when_all_report() {
     for k in 0..500 {
         let t = 1_000_000_000 + k * PERIOD;
         waiting.cycle(t, &report(k, t));
-        assert!(waiting.ready(), "cycle {k}: every robot reported this cycle");
+        assert!(
+            waiting.ready(),
+            "cycle {k}: every robot reported this cycle"
+        );
         assert_eq!(waiting.hold(), Some(HoldCause::Starting), "cycle {k}");
         assert_eq!(
             Mode::from_code(waiting.output().status.mode),
@@ -899,7 +902,10 @@ fn before_the_run_starts_every_robot_is_told_to_stand_even_when_all_report() {
     // A robot that has not reported is named instead, and the gate is not ready.
     let mut waiting = executor(&sch);
     waiting.hold_until_start();
-    waiting.cycle(1_000_000_000, &[Some(at(&sch, 0, 1, 1_000_000_000, 0.0, 0.0)), None]);
+    waiting.cycle(
+        1_000_000_000,
+        &[Some(at(&sch, 0, 1, 1_000_000_000, 0.0, 0.0)), None],
+    );
     assert_eq!(waiting.hold(), Some(HoldCause::NoFeedback(1)));
     assert!(!waiting.ready());
 }
@@ -918,7 +924,10 @@ fn a_feedback_timeout_below_two_control_periods_is_refused_with_the_reason() {
     // Below any rate's two periods: out of the key's range.
     config.feedback_timeout = 1e-6;
     let e = config.validate().unwrap_err().to_string();
-    assert!(e.contains("feedback_timeout = 1e-6 is out of range [0.002, 10] s"), "{e}");
+    assert!(
+        e.contains("feedback_timeout = 1e-6 is out of range [0.002, 10] s"),
+        "{e}"
+    );
     // At a lower rate the default grows to two periods; a timeout given stays as given.
     let mut config = Config::default();
     config.set_rate(1.0);

@@ -693,7 +693,10 @@ fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop(
         &["publish", s(dir.path()), "--fleet", &name],
     );
     let mut sim = Proc::sim("paracord-sim A1", &["--fleet", &name, "--robot", "A1"]);
-    let mut exec = Proc::exec("paracord-exec", &["--fleet", &name, "--driver-timeout", "2"]);
+    let mut exec = Proc::exec(
+        "paracord-exec",
+        &["--fleet", &name, "--driver-timeout", "2"],
+    );
     let t0 = Instant::now();
     let (mut reports, mut farthest) = (0u32, 0.0f64);
     let status = loop {
@@ -704,18 +707,32 @@ fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop(
         if let Some(st) = exec.try_wait() {
             break st;
         }
-        assert!(t0.elapsed() < Duration::from_secs(20), "paracord-exec still runs");
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "paracord-exec still runs"
+        );
         std::thread::sleep(Duration::from_millis(2));
     };
     exec.drain();
     let stderr = exec.stderr();
     assert_eq!(status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("no feedback from A2") && stderr.contains("told to stop"), "{stderr}");
+    assert!(
+        stderr.contains("no feedback from A2") && stderr.contains("told to stop"),
+        "{stderr}"
+    );
     assert!(reports > 0, "no feedback of A1 seen");
-    assert!(farthest < 1e-6, "A1 moved while the executor waited: {farthest}");
+    assert!(
+        farthest < 1e-6,
+        "A1 moved while the executor waited: {farthest}"
+    );
     let sim_status = sim.expect_exit(Duration::from_secs(5));
     sim.drain();
-    assert_eq!(sim_status.code(), Some(0), "paracord-sim A1:\n{}", sim.stderr());
+    assert_eq!(
+        sim_status.code(),
+        Some(0),
+        "paracord-sim A1:\n{}",
+        sim.stderr()
+    );
     drop(monitor);
     clean_stale_resources(&name);
     let _ = paracord_executor::transport::remove_fleet(&name);

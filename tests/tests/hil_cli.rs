@@ -39,3 +39,33 @@ fn a_time_limit_that_cuts_nothing_runs_the_same_plan() {
     assert!(!limited.contains("cut short"), "{limited}");
     assert_eq!(trace_hash(&free), trace_hash(&limited));
 }
+
+/// A fault aimed at a robot the scenario does not have did nothing, and hil printed "all
+/// properties held": it is refused, naming the file, the line, the key and the robots.
+#[test]
+fn a_fault_aimed_at_no_robot_of_the_scenario_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (robot, shown) in [
+        ("99", "robot = 99"),
+        ("\"ZZ\"", "robot = \"ZZ\""),
+        ("2", "robot = 2"),
+    ] {
+        let path = dir.path().join("f.toml");
+        std::fs::write(
+            &path,
+            format!("name = \"x\"\n[[fault]]\nkind = \"stall\"\nrobot = {robot}\nduration = 3\n"),
+        )
+        .unwrap();
+        let out = paracord(&[
+            "hil",
+            "config/crossing-short.toml",
+            "--faults",
+            path.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "robot = {robot}: {stderr}");
+        let want =
+            format!("f.toml:4:9: fault[0]: {shown} is no robot of this schedule: its robots are");
+        assert!(stderr.contains(&want), "robot = {robot}: {stderr}");
+    }
+}

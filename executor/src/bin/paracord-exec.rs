@@ -277,7 +277,7 @@ fn lockstep(
     names: &[&str],
 ) -> anyhow::Result<Ending> {
     let script = match &args.faults {
-        Some(f) => paracord_executor::faults::load(f)?,
+        Some(f) => paracord_executor::faults::load_for(f, names)?,
         None => paracord_executor::faults::FaultScript::none(),
     };
     let mut exec = Executor::new(schedule, config)?;

@@ -140,10 +140,6 @@ fn lockstep(args: &Args, params: SimParams) -> anyhow::Result<f64> {
     use paracord_executor::lockstep::LockstepDriver;
     use paracord_executor::transport::{receive_schedule, DriverPorts};
     let stop = stop_on_signals();
-    let script = match &args.faults {
-        Some(f) => paracord_executor::faults::load(f)?,
-        None => paracord_executor::faults::FaultScript::none(),
-    };
     let bytes = receive_schedule(
         &args.fleet,
         &format!("sim-{}", args.robot),
@@ -159,6 +155,11 @@ fn lockstep(args: &Args, params: SimParams) -> anyhow::Result<f64> {
         .iter()
         .position(|n| n.as_str() == args.robot)
         .ok_or_else(|| anyhow!("robot {:?} is not in the schedule", args.robot))?;
+    let names: Vec<&str> = schedule.names.iter().map(|n| n.as_str()).collect();
+    let script = match &args.faults {
+        Some(f) => paracord_executor::faults::load_for(f, &names)?,
+        None => paracord_executor::faults::FaultScript::none(),
+    };
     let mut ports = DriverPorts::open(
         &args.fleet,
         &args.robot,

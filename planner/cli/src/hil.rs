@@ -157,8 +157,9 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         }
     };
     let sc = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
+    let robots: Vec<&str> = sc.robots.iter().map(|r| r.name.as_str()).collect();
     let script = match &args.faults {
-        Some(f) => faults::load(f).map_err(|e| input(e.into()))?,
+        Some(f) => faults::load_for(f, &robots).map_err(|e| input(e.into()))?,
         None => FaultScript::none(),
     };
     config.validate().map_err(|e| input(e.into()))?;
