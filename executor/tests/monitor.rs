@@ -912,8 +912,10 @@ fn before_the_run_starts_every_robot_is_told_to_stand_even_when_all_report() {
 
 #[test]
 fn a_feedback_timeout_below_two_control_periods_is_refused_with_the_reason() {
-    let mut config = Config::default();
-    config.feedback_timeout = 0.01;
+    let mut config = Config {
+        feedback_timeout: 0.01,
+        ..Config::default()
+    };
     let e = config.validate().unwrap_err().to_string();
     assert!(
         e.contains("feedback_timeout = 0.01 s is below 2 control periods at 100 Hz (0.02 s)"),
@@ -933,8 +935,10 @@ fn a_feedback_timeout_below_two_control_periods_is_refused_with_the_reason() {
     config.set_rate(1.0);
     assert_eq!(config.feedback_timeout, 2.0);
     config.validate().unwrap();
-    let mut config = Config::default();
-    config.feedback_timeout = 0.5;
+    let mut config = Config {
+        feedback_timeout: 0.5,
+        ..Config::default()
+    };
     config.set_rate(1.0);
     assert!(config.validate().is_err());
 }
