@@ -293,9 +293,11 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
     }
     // `replaced` is the link's verdict on a second driver process; lockstep runs have one
     // in-process driver per robot. It is reached in tests/monitor.rs and tests/roles.rs.
+    // `starting` is paracord-exec's wait for drivers on the real clock; lockstep drivers
+    // report in step from the first cycle (tests/monitor.rs and tests/executor.rs).
     let all: BTreeSet<HoldKind> = HoldKind::ALL
         .into_iter()
-        .filter(|k| *k != HoldKind::Replaced)
+        .filter(|k| !matches!(k, HoldKind::Replaced | HoldKind::Starting))
         .collect();
     assert_eq!(causes, all);
     let all_modes: BTreeSet<&str> = [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop]

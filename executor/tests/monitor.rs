@@ -310,6 +310,7 @@ fn a_robot_moving_while_told_to_stand_holds_every_other_robot_and_is_named() {
     // drives at 0.5 m/s.
     let mut s1 = 0.0;
     let mut named_at = None;
+    let mut told_sigma = 0.0;
     for k in 0..100u64 {
         let t = 1_000_000_000 + k * PERIOD;
         let s0 = (k as f64 * 0.01).min(0.5);
@@ -321,6 +322,9 @@ fn a_robot_moving_while_told_to_stand_holds_every_other_robot_and_is_named() {
             ],
         );
         assert_eq!(exec.output().setpoints[1].velocity, 0.0);
+        if k == 0 {
+            told_sigma = exec.output().status.position_sigma[1];
+        }
         if exec.hold() == Some(HoldCause::Disobeying(1)) {
             named_at.get_or_insert((s1, exec.output().status.position_sigma[1]));
             assert!(exec.output().setpoints[..2]
@@ -331,10 +335,13 @@ fn a_robot_moving_while_told_to_stand_holds_every_other_robot_and_is_named() {
         s1 += 0.005;
     }
     // Told to stand at rest (no stopping distance): disobeying once past the 0.05 m
-    // tolerance plus uncertainty_k (3) standard deviations of its position estimate.
+    // tolerance plus uncertainty_k (3) standard deviations of the difference of two
+    // estimates, where it stood when told (its first report: 5 cm, the configured
+    // pose_sigma) and where it is.
     let (at_s, sigma) = named_at.expect("the disobedient robot was never named");
-    let bound = 0.05 + 3.0 * sigma;
+    let bound = 0.05 + 3.0 * sigma.hypot(told_sigma);
     assert!(sigma > 0.0 && sigma < 0.03, "sigma {sigma}");
+    assert!((told_sigma - 0.05).abs() < 1e-9, "sigma when told {told_sigma}");
     assert!(
         (bound..bound + 0.02).contains(&at_s),
         "named at s = {at_s}, past {bound}"

@@ -198,6 +198,34 @@ fn finished_safely(c: &Case, failures: &mut Vec<String>) {
     }
 }
 
+/// Every hold that names one robot as its cause (disobeying, lost, relocalised, off path,
+/// a feedback fault) names one of `culprits`: noise on healthy robots must not blame them.
+/// (The start's no-feedback hold, before a late localiser's first report, and clearance
+/// holds, which name the pair that is close, are not blame.)
+fn blames_only(c: &Case, culprits: &[usize], failures: &mut Vec<String>) {
+    for h in &c.out.holds {
+        let blamed = match h.cause {
+            HoldCause::Disobeying(i)
+            | HoldCause::Lost(i)
+            | HoldCause::Relocalised(i)
+            | HoldCause::OffPath(i)
+            | HoldCause::Malformed(i)
+            | HoldCause::StaleFeedback(i)
+            | HoldCause::DriverFault(i)
+            | HoldCause::Replaced(i) => Some(i),
+            _ => None,
+        };
+        if let Some(i) = blamed.filter(|i| !culprits.contains(i)) {
+            failures.push(format!(
+                "{}: robot {i} blamed: {:?} at plan time {:.2} s",
+                c.line(),
+                h.cause,
+                h.plan_time
+            ));
+        }
+    }
+}
+
 fn report(cases: &[Case], failures: &[String], notes: &[String]) {
     let lines: Vec<String> = cases.iter().map(Case::line).collect();
     eprintln!("{}", lines.join("\n"));
@@ -220,6 +248,7 @@ fn white_noise_up_to_five_centimetres_neither_stops_the_fleet_nor_hides_danger()
     let (mut failures, mut notes) = (Vec::new(), Vec::new());
     for (c, sigma) in results.iter().zip(levels.iter().cycle()) {
         finished_safely(c, &mut failures);
+        blames_only(c, &[], &mut failures);
         // Up to 3 cm at most 5 % of the cycles held, everywhere; at 5 cm where the plan
         // has the room for the uncertainty.
         if *sigma <= 0.03 && c.held() > 0.05 {
@@ -247,21 +276,39 @@ fn white_noise_up_to_five_centimetres_neither_stops_the_fleet_nor_hides_danger()
 #[test]
 fn a_localiser_at_ten_hertz_a_relocalisation_and_noise_with_a_stall_keep_the_margin() {
     let ten_hz = settings("config/runtime/localiser-10hz.toml");
+    // 3 cm on every robot while the second stalls: the others stand at their holds and
+    // waits with noisy estimates, and none of them is blamed for it.
+    let every_noisy_a2_stall = faults::parse(
+        "name = \"all-noise-a2-stall\"\n[[fault]]\nkind = \"noise\"\nsigma = 0.03\n[[fault]]\nkind = \"stall\"\nrobot = 1\nat_position = 0.5\nduration = 3.0\n",
+        Path::new("all-noise-a2-stall.toml"),
+    )
+    .unwrap();
     let mut cases = Vec::new();
     for file in scenarios() {
         cases.push((file.clone(), script("localiser-10hz"), ten_hz));
         cases.push((file.clone(), script("a1-relocalised"), Config::default()));
         cases.push((file.clone(), script("a1-noise-a2-stall"), Config::default()));
+        cases.push((
+            file.clone(),
+            every_noisy_a2_stall.clone(),
+            Config::default(),
+        ));
     }
     let results = run_all(cases);
     let (mut failures, mut notes) = (Vec::new(), Vec::new());
     for c in &results {
         finished_safely(c, &mut failures);
+        let culprits: &[usize] = if c.script == "a1-relocalised" {
+            &[0]
+        } else {
+            &[]
+        };
+        blames_only(c, culprits, &mut failures);
         let inn = &c.out.innovations;
         match c.script.as_str() {
             "localiser-10hz" => {
-                // Correlated 2 cm errors leave each estimate about 3 cm of sigma, so the
-                // monitor allows about 13 cm: where the plan has less room it holds
+                // Correlated 2 cm errors leave each estimate about 2 cm of sigma, so the
+                // monitor allows about 8.5 cm: where the plan has less room it holds
                 // (noted; planned with a clearance allowance it seldom does, below).
                 c.note_holds(&mut notes);
                 // Reports at 10 Hz: about a tenth of the cycles.
@@ -301,7 +348,14 @@ fn a_localiser_at_ten_hertz_a_relocalisation_and_noise_with_a_stall_keep_the_mar
                 }
             }
             _ => {
-                if !c.noise_reached(0, 0.03) || !c.out.onsets.iter().any(|o| o.robot == Some(1)) {
+                let noisy = if c.script == "a1-noise-a2-stall" {
+                    1
+                } else {
+                    c.sch.dim()
+                };
+                if !(0..noisy).all(|i| c.noise_reached(i, 0.03))
+                    || !c.out.onsets.iter().any(|o| o.robot == Some(1))
+                {
                     failures.push(format!("{}: the faults did not strike", c.line()));
                 }
             }

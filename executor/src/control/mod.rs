@@ -656,7 +656,12 @@ impl Executor {
             if v == 0.0 {
                 if self.stand[i].is_none() {
                     let speed = seen.v[i].abs().max(self.last_cmd[i].abs());
-                    self.stand[i] = Some(StandOrder::at(seen.s[i], seen.poses[i].position, speed));
+                    self.stand[i] = Some(StandOrder::at(
+                        seen.s[i],
+                        seen.poses[i].position,
+                        speed,
+                        seen.sigma[i],
+                    ));
                 }
             } else {
                 self.stand[i] = None;

@@ -61,17 +61,25 @@ pub(super) struct StandOrder {
     pub(super) x: f64,
     pub(super) y: f64,
     pub(super) speed: f64,
+    /// The standard deviation of the estimate it was measured from, m.
+    pub(super) sigma: f64,
     pub(super) last_x: f64,
     pub(super) last_y: f64,
 }
 
 impl StandOrder {
-    pub(super) fn at(s: f64, p: paracord_shared::geometry::Vec2, speed: f64) -> StandOrder {
+    pub(super) fn at(
+        s: f64,
+        p: paracord_shared::geometry::Vec2,
+        speed: f64,
+        sigma: f64,
+    ) -> StandOrder {
         StandOrder {
             s,
             x: p.x,
             y: p.y,
             speed,
+            sigma,
             last_x: p.x,
             last_y: p.y,
         }
@@ -136,7 +144,7 @@ impl Executor {
             if seen.v[i].abs() < AT_REST * vmax && still {
                 self.disobeying[i] = false;
                 self.beyond[i] = 0;
-                self.stand[i] = Some(StandOrder::at(seen.s[i], p, 0.0));
+                self.stand[i] = Some(StandOrder::at(seen.s[i], p, 0.0, seen.sigma[i]));
             } else if let Some(o) = self.stand[i].as_mut() {
                 o.last_x = p.x;
                 o.last_y = p.y;
@@ -151,7 +159,9 @@ impl Executor {
         )
         .abs()
             + self.config.disobey_tolerance
-            + self.config.uncertainty_k * seen.sigma[i];
+            // Both ends are estimates: where it stood when told (at the start one report's
+            // noise) and where it is now.
+            + self.config.uncertainty_k * order.sigma.hypot(seen.sigma[i]);
         // Past it in DISOBEY_CYCLES reports in a row: one noisy report is no drive.
         if went > allowed {
             self.beyond[i] = self.beyond[i].saturating_add(1);
