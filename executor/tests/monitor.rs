@@ -341,7 +341,10 @@ fn a_robot_moving_while_told_to_stand_holds_every_other_robot_and_is_named() {
     let (at_s, sigma) = named_at.expect("the disobedient robot was never named");
     let bound = 0.05 + 3.0 * sigma.hypot(told_sigma);
     assert!(sigma > 0.0 && sigma < 0.03, "sigma {sigma}");
-    assert!((told_sigma - 0.05).abs() < 1e-9, "sigma when told {told_sigma}");
+    assert!(
+        (told_sigma - 0.05).abs() < 1e-9,
+        "sigma when told {told_sigma}"
+    );
     assert!(
         (bound..bound + 0.02).contains(&at_s),
         "named at s = {at_s}, past {bound}"

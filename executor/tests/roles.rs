@@ -338,3 +338,47 @@ fn a_stray_blackboard_of_another_schedule_does_not_command_the_drivers() {
     drop(entry);
     drop(writer);
 }
+
+#[test]
+fn a_setpoint_board_written_without_the_executor_role_is_not_obeyed() {
+    let fleet = fleet("roleless-board");
+    // A stray program writes a board of the fleet's naming with the driver's schedule
+    // digest and a run setpoint, before any executor runs.
+    let stray = node(&fleet, "stray").expect("node");
+    let name = ServiceName::new(&format!("paracord/{fleet}/setpoints/00000000000000aa")).unwrap();
+    let drive = Setpoint {
+        seq: 1,
+        velocity: 0.5,
+        mode: Mode::Run as u32,
+        run_id: 0xaa,
+        schedule_id: SCHEDULE_ID,
+        ..Setpoint::hold(0)
+    };
+    let board = stray
+        .service_builder(&name)
+        .blackboard_creator::<u64>()
+        .max_readers(paracord_shared::MAX_ROBOTS + 16)
+        .max_nodes(paracord_shared::MAX_ROBOTS + 16)
+        .add::<Setpoint>(0, drive)
+        .create()
+        .expect("the stray board");
+    let _writer = board.writer_builder().create().expect("the stray writer");
+    let mut driver = DriverPorts::open(&fleet, "R0", 0, SCHEDULE_ID).expect("driver");
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < Duration::from_secs_f64(2.5 * REJOIN_QUIET.max(0.5)) {
+        assert!(
+            driver.newest_setpoint().is_none(),
+            "obeyed a board whose writer does not hold the executor role"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert_eq!(driver.run_id(), None);
+    // The real executor takes the role: its setpoints are obeyed.
+    let mut exec = executor(&fleet, 1, SCHEDULE_ID);
+    let sp = eventually(|| {
+        send(&mut exec, 1, 1);
+        driver.newest_setpoint()
+    })
+    .expect("the executor's setpoint");
+    assert_eq!(sp.run_id, exec.run_id());
+}

@@ -140,6 +140,11 @@ fn lockstep(args: &Args, params: SimParams) -> anyhow::Result<f64> {
     use paracord_executor::lockstep::LockstepDriver;
     use paracord_executor::transport::{receive_schedule, DriverPorts};
     let stop = stop_on_signals();
+    // Its keys and ranges at once (a bad script fails before any wait); its robots once
+    // the schedule names them.
+    if let Some(f) = &args.faults {
+        paracord_executor::faults::load(f)?;
+    }
     let bytes = receive_schedule(
         &args.fleet,
         &format!("sim-{}", args.robot),

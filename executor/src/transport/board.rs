@@ -5,7 +5,8 @@ use std::time::Instant;
 use iceoryx2::prelude::*;
 
 use super::{
-    clean_stale_resources, fleet_config, service_name, TransportError, MAX_NODES, SCAN_PERIOD,
+    clean_stale_resources, fleet_config, holder, service_name, TransportError, MAX_NODES,
+    MAX_SUBSCRIBERS, SCAN_PERIOD,
 };
 
 pub(super) type Board = iceoryx2::service::port_factory::blackboard::PortFactory<ipc::Service, u64>;
@@ -71,6 +72,39 @@ fn open_board(
     Some((board, reader))
 }
 
+/// The node that holds `fleet`'s executor role (the one publisher of its role service),
+/// if a process holds it.
+fn role_holder(
+    node: &Node<ipc::Service>,
+    fleet: &str,
+) -> Option<iceoryx2::identifiers::UniqueNodeId> {
+    let name = service_name(fleet, "executor").ok()?;
+    let factory = node
+        .service_builder(&name)
+        .publish_subscribe::<u64>()
+        .max_publishers(1)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
+        .open()
+        .ok()?;
+    let mut id = None;
+    factory.dynamic_config().list_publishers(|p| {
+        id = Some(p.node_id);
+        CallbackProgression::Stop
+    });
+    id
+}
+
+/// The node of `board`'s writer, if it has one.
+fn writer_of(board: &Board) -> Option<iceoryx2::identifiers::UniqueNodeId> {
+    let mut id = None;
+    board.dynamic_config().list_writers(|w| {
+        id = Some(w.node_id);
+        CallbackProgression::Stop
+    });
+    id
+}
+
 /// Reads one entry of the fleet's setpoint blackboard: the one of the running executor,
 /// found when it appears, and another one's when that executor is gone.
 pub(super) struct BoardEntry<T: Copy + ZeroCopySend + 'static> {
@@ -81,6 +115,9 @@ pub(super) struct BoardEntry<T: Copy + ZeroCopySend + 'static> {
     name: Option<String>,
     key: u64,
     last_scan: Option<Instant>,
+    /// Blackboards refused because their writer does not hold the executor role (each
+    /// said once).
+    refused: Vec<String>,
 }
 
 impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
@@ -92,6 +129,7 @@ impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
             name: None,
             key,
             last_scan: None,
+            refused: Vec::new(),
         }
     }
 
@@ -138,6 +176,20 @@ impl<T: Copy + ZeroCopySend + std::fmt::Debug + 'static> BoardEntry<T> {
                 continue;
             };
             if board.dynamic_config().number_of_writers() == 0 {
+                continue;
+            }
+            // Only the executor role's holder drives robots: a board written by any other
+            // process (a stray program, a test tool) is refused, and its writer named.
+            let writer = writer_of(&board);
+            if writer.is_none() || writer != role_holder(node, fleet) {
+                if !self.refused.contains(&name) {
+                    let who = writer.map(|w| holder(&w).to_string());
+                    eprintln!(
+                        "paracord: refusing the setpoint board {name}: its writer ({}) does not hold the executor role of fleet {fleet}",
+                        who.as_deref().unwrap_or("unknown")
+                    );
+                    self.refused.push(name);
+                }
                 continue;
             }
             let Ok(entry) = reader.entry::<T>(&self.key) else {

@@ -65,7 +65,7 @@ use crate::isolation;
 use errors::{open, port};
 
 /// Subscribers per service (the executor, a monitor, tests).
-const MAX_SUBSCRIBERS: usize = 8;
+pub(super) const MAX_SUBSCRIBERS: usize = 8;
 /// Nodes per service: the executor, every driver (up to [`paracord_shared::MAX_ROBOTS`]),
 /// monitors and tests.
 const MAX_NODES: usize = paracord_shared::MAX_ROBOTS + 16;
@@ -126,7 +126,7 @@ pub fn node(fleet: &str, name: &str) -> Result<Node<ipc::Service>, TransportErro
 }
 
 /// The process that created the node `id`, for error messages.
-fn holder(id: &iceoryx2::identifiers::UniqueNodeId) -> Holder {
+pub(super) fn holder(id: &iceoryx2::identifiers::UniqueNodeId) -> Holder {
     Holder(
         id.pid::<ipc::Service>()
             .ok()
