@@ -99,9 +99,46 @@ pub struct Driver {
 /// robot can have driven at twice its top speed, m.
 pub const PROJECTION_WINDOW: f64 = 0.5;
 
+/// What a robot is, as its driver declares it when it connects: the executor refuses a
+/// schedule whose footprint does not contain this one or whose top speed or
+/// acceleration limits are above these, and judges clearance with this footprint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotBody {
+    /// The footprint in the body frame (x forward, y left), m.
+    pub footprint: paracord_shared::footprint::Footprint,
+    /// Top speed, m/s.
+    pub max_speed: f64,
+    /// Largest acceleration, m/s² (`f64::INFINITY`: not stated).
+    pub max_accel: f64,
+    /// Largest deceleration, m/s² (`f64::INFINITY`: not stated).
+    pub max_decel: f64,
+}
+
 impl Driver {
-    /// Waits up to `timeout` for the fleet's schedule, finds `robot` in it and connects.
+    /// Waits up to `timeout` for the fleet's schedule, finds `robot` in it and connects,
+    /// declaring the robot's body to be the schedule's: the executor cannot then tell a
+    /// schedule planned for another robot. A driver of a real robot declares what it is
+    /// with [`Driver::connect_as`].
     pub fn connect(fleet: &str, robot: &str, timeout: Duration) -> Result<Driver, DriverError> {
+        Driver::connect_with(fleet, robot, None, timeout)
+    }
+
+    /// [`Driver::connect`], declaring the robot's `body`.
+    pub fn connect_as(
+        fleet: &str,
+        robot: &str,
+        body: &RobotBody,
+        timeout: Duration,
+    ) -> Result<Driver, DriverError> {
+        Driver::connect_with(fleet, robot, Some(body), timeout)
+    }
+
+    fn connect_with(
+        fleet: &str,
+        robot: &str,
+        body: Option<&RobotBody>,
+        timeout: Duration,
+    ) -> Result<Driver, DriverError> {
         let bytes = receive_schedule(fleet, &format!("driver-{robot}"), timeout)?;
         let mut schedule = Schedule::boxed();
         schedule.decode_from(&bytes).map_err(DriverError::Decode)?;
@@ -119,6 +156,26 @@ impl Driver {
             index as u32,
             paracord_shared::wire::digest(&bytes),
         )?;
+        let declared = match body {
+            Some(b) => paracord_shared::body::Body::new(
+                index as u32,
+                &b.footprint,
+                b.max_speed,
+                b.max_accel,
+                b.max_decel,
+            ),
+            None => match paracord_shared::body::Body::of_schedule(&schedule, index) {
+                Some(b) => b,
+                None => {
+                    return Err(DriverError::UnknownRobot {
+                        robot: robot.to_string(),
+                        known: schedule.names.iter().map(|n| n.to_string()).collect(),
+                    })
+                }
+            },
+        };
+        let mut ports = ports;
+        ports.declare(declared)?;
         Ok(Driver {
             ports,
             index: index as u32,

@@ -18,6 +18,7 @@
 #[cfg(any(feature = "alloc", test))]
 extern crate alloc;
 
+pub mod body;
 pub mod check;
 pub mod estimate;
 pub mod fleet;

@@ -738,6 +738,122 @@ fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop(
     let _ = paracord_executor::transport::remove_fleet(&name);
 }
 
+/// Runs crossing-short's plan, with its schedule.json edited by `edit`, against drivers
+/// that declare the scenario's real bodies (0.4 x 0.3 m, 0.5 and 0.4 m/s, 0.3 m/s² up and
+/// 0.5 down): the executor
+/// must refuse before anything moves, naming the robot and the field `want`.
+fn refused_for_the_real_bodies(case: &str, edit: impl Fn(&mut serde_json::Value), want: &str) {
+    let dir = plan("config/crossing-short.toml");
+    let file = dir.path().join("schedule.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    edit(&mut json);
+    std::fs::write(&file, json.to_string()).unwrap();
+    let name = fleet(case);
+    let monitor = StatusMonitor::open(&name, &["A1", "A2"]).expect("open a status monitor");
+    // The edited schedule passes the shared checker: publish offers it.
+    let _publish = Proc::paracord(
+        "paracord publish",
+        &["publish", s(dir.path()), "--fleet", &name],
+    );
+    let mut sims: Vec<Proc> = [("A1", "0.5"), ("A2", "0.4")]
+        .iter()
+        .map(|(r, v)| {
+            Proc::sim(
+                &format!("paracord-sim {r}"),
+                &[
+                    "--fleet",
+                    &name,
+                    "--robot",
+                    r,
+                    "--footprint",
+                    "0.4x0.3",
+                    "--max-speed",
+                    v,
+                    "--accel",
+                    "0.3",
+                    "--decel",
+                    "0.5",
+                ],
+            )
+        })
+        .collect();
+    let mut exec = Proc::exec(
+        "paracord-exec",
+        &["--fleet", &name, "--driver-timeout", "10"],
+    );
+    let t0 = Instant::now();
+    let mut farthest = 0.0f64;
+    let status = loop {
+        for i in 0..2 {
+            if let Some(fb) = monitor.newest_feedback(i) {
+                farthest = farthest.max(fb.s.abs()).max(fb.v.abs());
+            }
+        }
+        if let Some(st) = exec.try_wait() {
+            break st;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "{case}: paracord-exec still runs"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    exec.drain();
+    let stderr = exec.stderr();
+    eprintln!("{case}: {}", stderr.lines().last().unwrap_or(""));
+    assert_eq!(status.code(), Some(1), "{case}: {stderr}");
+    assert!(
+        stderr.contains("does not fit robot A") && stderr.contains(want),
+        "{case}: {stderr}"
+    );
+    assert!(farthest < 1e-6, "{case}: a robot moved: {farthest}");
+    for sim in &mut sims {
+        let st = sim.expect_exit(Duration::from_secs(5));
+        assert_eq!(st.code(), Some(0), "{}: {}", sim.name(), sim.stderr());
+    }
+    drop(monitor);
+    clean_stale_resources(&name);
+    let _ = paracord_executor::transport::remove_fleet(&name);
+}
+
+#[test]
+fn a_schedule_planned_for_smaller_or_faster_robots_is_refused_before_anything_moves() {
+    let _serial = serial();
+    build();
+    // Every footprint shrunk to a 2 cm square (the plan then passes the checker).
+    refused_for_the_real_bodies(
+        "shrunk",
+        |j| {
+            for r in j["robots"].as_array_mut().unwrap() {
+                r["footprint"] =
+                    serde_json::json!([[-0.01, -0.01], [0.01, -0.01], [0.01, 0.01], [-0.01, 0.01]]);
+            }
+        },
+        "footprint: the schedule's footprint is smaller than the robot's",
+    );
+    // Top speeds raised to 10 m/s.
+    refused_for_the_real_bodies(
+        "faster",
+        |j| {
+            for r in j["robots"].as_array_mut().unwrap() {
+                r["max_speed"] = serde_json::json!(10.0);
+            }
+        },
+        "max_speed: the schedule's 10 m/s is above the robot's",
+    );
+    // Acceleration limits raised.
+    refused_for_the_real_bodies(
+        "harder",
+        |j| {
+            for r in j["robots"].as_array_mut().unwrap() {
+                r["max_accel"] = serde_json::json!(5.0);
+            }
+        },
+        "max_accel: the schedule's 5 m/s² is above the robot's 0.3 m/s²",
+    );
+}
+
 #[test]
 fn executor_names_missing_drivers() {
     let _serial = serial();

@@ -159,17 +159,35 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     let t0 = Instant::now();
     let period = config.period_ns();
     let mut deadline = clock.now_ns();
+    let mut bodies = vec![None; names.len()];
     loop {
         lp.cycle(&mut waiting, &mut ports, &clock);
-        if waiting.ready() {
+        // Every robot's declared body must fit the schedule before anything moves.
+        ports.read_bodies(&mut bodies);
+        let misfit = bodies.iter().enumerate().find_map(|(i, b)| {
+            let b: &paracord_shared::body::Body = b.as_ref()?;
+            let fits = if b.robot as usize == i {
+                b.admits(&schedule)
+            } else {
+                Err(paracord_shared::body::Mismatch::Malformed)
+            };
+            fits.err().map(|e| (i, e))
+        });
+        if let Some((i, why)) = misfit {
+            tell_stop(&mut waiting, &mut lp, &mut ports, &clock);
+            bail!(
+                "the schedule does not fit robot {} as its driver declares it: {why}; no robot was moved (plan for the robots' real bodies and limits)",
+                names[i]
+            );
+        }
+        if waiting.ready() && bodies.iter().all(Option::is_some) {
             break;
         }
         let stopping = stop.load(std::sync::atomic::Ordering::Relaxed);
         let given_up = t0.elapsed().as_secs_f64() > args.driver_timeout;
         if stopping || given_up {
             // Tell the drivers that reported so far that the run is over.
-            waiting.stop();
-            lp.cycle(&mut waiting, &mut ports, &clock);
+            tell_stop(&mut waiting, &mut lp, &mut ports, &clock);
             if stopping {
                 eprintln!("paracord-exec: stopped by a signal while waiting for the drivers");
                 return Ok(Ending::Stopped);
@@ -185,6 +203,15 @@ fn run(args: Args) -> anyhow::Result<Ending> {
                     .collect::<Vec<_>>()
                     .join(", ")
             };
+            let undeclared: Vec<usize> = (0..names.len())
+                .filter(|&i| bodies[i].is_none() && !missing.contains(&i))
+                .collect();
+            if missing.is_empty() && late.is_empty() && !undeclared.is_empty() {
+                bail!(
+                    "the drivers of {} report but declared no body (footprint, top speed): a driver built on paracord_executor::driver declares one when it connects; every robot was told to stop",
+                    list(&undeclared)
+                );
+            }
             if !missing.is_empty() {
                 bail!(
                     "no feedback from {} after {:.1} s: start a driver for each (e.g. paracord-sim --fleet {} --robot NAME); every robot was told to stop",
@@ -209,6 +236,15 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         t0.elapsed().as_secs_f64()
     );
     ports.begin_run();
+    // The monitor judges clearance with the bodies the drivers declared (inside the
+    // schedule's, as checked).
+    let mut schedule = schedule;
+    for (i, body) in bodies.iter().enumerate() {
+        let Some(b) = body else { continue };
+        if let (Ok(footprint), Some(slot)) = (b.footprint(), schedule.footprints.get_mut(i)) {
+            *slot = footprint;
+        }
+    }
     let mut exec = Executor::new(schedule, config)?;
     exec.adopt_feedback(&waiting);
     // After a crash of an earlier executor the robots stand part way: resume there.
@@ -339,6 +375,25 @@ fn lockstep(
         // exec_loop never rejects (that is the in-process run's ending for a bad schedule).
         Lockstep::Rejected => anyhow::bail!("the lockstep run rejected the schedule"),
     })
+}
+
+/// Sends stop setpoints for long enough that every driver has found this run's
+/// blackboard and read one (a driver looks for a new run after [`REJOIN_QUIET`] without
+/// setpoints, then every [`SCAN_PERIOD`]), before the executor exits before its run.
+fn tell_stop(
+    waiting: &mut Executor,
+    lp: &mut Loop,
+    ports: &mut ExecutorPorts,
+    clock: &MonotonicClock,
+) {
+    use paracord_executor::transport::{REJOIN_QUIET, SCAN_PERIOD};
+    waiting.stop();
+    let until = Instant::now() + Duration::from_secs_f64(REJOIN_QUIET + 3.0 * SCAN_PERIOD);
+    let period = Duration::from_nanos(waiting.config().period_ns());
+    while Instant::now() < until {
+        lp.cycle(waiting, ports, clock);
+        std::thread::sleep(period);
+    }
 }
 
 fn main() -> ExitCode {

@@ -118,6 +118,16 @@ struct Args {
     /// Stop the robot when setpoints are older than this, s, in (0, 5].
     #[arg(long, default_value_t = SimParams::default().watchdog, value_parser = flag_in(ranges::WATCHDOG, "s"))]
     watchdog: f64,
+    /// The robot's footprint, declared to the executor (which refuses a schedule whose
+    /// footprint does not contain it, and judges clearance with it): LENGTHxWIDTH (a
+    /// rectangle centred on the path point, m) or a convex polygon X,Y X,Y X,Y ... in the
+    /// body frame (x forward, y left, m). Default: the schedule's.
+    #[arg(long, allow_hyphen_values = true, value_parser = footprint_flag)]
+    footprint: Option<paracord_shared::footprint::Footprint>,
+    /// The robot's top speed, m/s, in (0, 10], declared to the executor (which refuses a
+    /// faster schedule) and simulated. Default: the schedule's.
+    #[arg(long, value_parser = flag_in(limits::MAX_SPEED, "m/s"))]
+    max_speed: Option<f64>,
     /// Seed of the noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -275,32 +285,33 @@ fn main() -> ExitCode {
         };
     }
     let stop = stop_on_signals();
-    let mut driver = match Driver::connect(
-        &args.fleet,
-        &args.robot,
-        Duration::from_secs_f64(args.timeout),
-    ) {
+    let wait = Duration::from_secs_f64(args.timeout);
+    let connected = if args.footprint.is_some() || args.max_speed.is_some() {
+        declared(&args).and_then(|body| {
+            Driver::connect_as(&args.fleet, &args.robot, &body, wait).map_err(Into::into)
+        })
+    } else {
+        Driver::connect(&args.fleet, &args.robot, wait).map_err(Into::into)
+    };
+    let mut driver = match connected {
         Ok(d) => d,
         Err(e) if stop_requested() => {
-            eprintln!("paracord-sim {}: {:#}", args.robot, anyhow::Error::new(e));
+            eprintln!("paracord-sim {}: {e:#}", args.robot);
             return ExitCode::from(Exit::Stopped);
         }
         Err(e) => {
-            eprintln!(
-                "paracord-sim {}: error: {:#}",
-                args.robot,
-                anyhow::Error::new(e)
-            );
+            eprintln!("paracord-sim {}: error: {e:#}", args.robot);
             return ExitCode::from(Exit::Input);
         }
     };
     driver.set_watchdog(args.watchdog);
     let (accel, decel) = driver.accel_limits();
     let params = sim_params(&args).with_schedule_limits(accel, decel);
+    // The robot as declared: no faster than its own top speed, whatever the schedule says.
     let mut sim = SimRobot::new(
         driver.index(),
         driver.path().clone(),
-        driver.max_speed(),
+        args.max_speed.unwrap_or(driver.max_speed()),
         params,
     );
     let clock = MonotonicClock;
@@ -376,4 +387,52 @@ fn main() -> ExitCode {
         sim.s()
     );
     ExitCode::SUCCESS
+}
+
+/// Parses `--footprint`: LENGTHxWIDTH, or X,Y X,Y X,Y ... (a convex polygon).
+fn footprint_flag(s: &str) -> Result<paracord_shared::footprint::Footprint, String> {
+    use paracord_shared::footprint::Footprint;
+    let number = |x: &str| -> Result<f64, String> {
+        x.trim()
+            .parse::<f64>()
+            .map_err(|e| format!("{x:?} is not a number ({e})"))
+    };
+    let footprint = if let Some((l, w)) = s.split_once(['x', 'X']).filter(|_| !s.contains(',')) {
+        Footprint::rectangle(number(l)?, number(w)?)
+    } else {
+        let mut points = Vec::new();
+        for p in s.split_whitespace() {
+            let (x, y) = p
+                .split_once(',')
+                .ok_or_else(|| format!("{p:?} is not a vertex X,Y"))?;
+            points.push(paracord_shared::geometry::vec2(number(x)?, number(y)?));
+        }
+        Footprint::polygon(&points)
+    };
+    let footprint = footprint.map_err(|e| e.to_string())?;
+    if footprint.radius() > limits::FOOTPRINT_EXTENT.max {
+        return Err(format!(
+            "a footprint reaches at most {} m from the path point",
+            limits::FOOTPRINT_EXTENT.max
+        ));
+    }
+    Ok(footprint)
+}
+
+/// The body given by `--footprint`, `--max-speed`, `--accel` and `--decel`; what they
+/// leave out is the schedule's (read by the driver when it connects, so taken here as
+/// the loosest: no check on it).
+fn declared(args: &Args) -> anyhow::Result<paracord_executor::driver::RobotBody> {
+    let Some(footprint) = args.footprint.clone() else {
+        anyhow::bail!("--max-speed needs --footprint too: the robot's body is both");
+    };
+    let Some(max_speed) = args.max_speed else {
+        anyhow::bail!("--footprint needs --max-speed too: the robot's body is both");
+    };
+    Ok(paracord_executor::driver::RobotBody {
+        footprint,
+        max_speed,
+        max_accel: args.accel.unwrap_or(f64::INFINITY),
+        max_decel: args.decel.or(args.accel).unwrap_or(f64::INFINITY),
+    })
 }

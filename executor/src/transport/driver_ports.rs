@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use iceoryx2::prelude::*;
+use paracord_shared::body::Body;
 use paracord_shared::msg::{Feedback, Setpoint};
 
 use super::board::BoardEntry;
@@ -26,9 +27,16 @@ pub struct DriverPorts {
     alarm: iceoryx2::port::notifier::Notifier<ipc::Service>,
     _alarm_service: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
     faulted: std::cell::Cell<crate::link::FaultEdge>,
+    /// The robot's declared body, its publisher and when it was last sent.
+    body: Option<(Pub<Body>, Body, std::cell::Cell<Instant>)>,
+    robot: String,
     fleet: String,
     node: Node<ipc::Service>,
 }
+
+/// How often a driver sends its declared body again, s (an executor that starts later
+/// hears it within this).
+pub const BODY_PERIOD: f64 = 0.25;
 
 impl DriverPorts {
     /// Opens the feedback service of robot `index` (`robot`) in `fleet`, for the schedule
@@ -64,9 +72,26 @@ impl DriverPorts {
             alarm,
             _alarm_service: alarm_service,
             faulted: std::cell::Cell::default(),
+            body: None,
+            robot: robot.to_string(),
             fleet: fleet.to_string(),
             node,
         })
+    }
+
+    /// Declares the robot's body (footprint, top speed, acceleration limits) to the
+    /// executor, which refuses a schedule that does not fit it; sent now and every
+    /// [`BODY_PERIOD`] with the feedback.
+    pub fn declare(&mut self, body: Body) -> Result<(), TransportError> {
+        let robot = &self.robot;
+        let publisher = publisher::<Body>(
+            &self.node,
+            &service_name(&self.fleet, &format!("{robot}/body"))?,
+            &format!("the driver of robot {robot} in fleet {}", self.fleet),
+        )?;
+        send(&publisher, body);
+        self.body = Some((publisher, body, std::cell::Cell::new(Instant::now())));
+        Ok(())
     }
 
     /// The run this driver follows (`None` before it has seen an executor).
@@ -109,6 +134,12 @@ impl DriverPorts {
     /// alarm, so the executor holds at once.
     pub fn send_feedback(&self, mut fb: Feedback) -> bool {
         fb.run_id = self.run.unwrap_or(0);
+        if let Some((publisher, body, at)) = &self.body {
+            if at.get().elapsed().as_secs_f64() >= BODY_PERIOD {
+                send(publisher, *body);
+                at.set(Instant::now());
+            }
+        }
         let sent = send(&self.feedback, fb);
         // The alarm points at the feedback, so it goes out only after the feedback did.
         let mut edge = self.faulted.get();

@@ -34,6 +34,11 @@ pub struct ExecutorPorts {
     _board: Board,
     _lock: Pub<u64>,
     feedback: Vec<Sub<Feedback>>,
+    /// Each robot's declared body, and the newest seen.
+    bodies: Vec<(
+        Sub<paracord_shared::body::Body>,
+        Option<paracord_shared::body::Body>,
+    )>,
     /// The publisher each robot's reports of this run came from first.
     sources: Vec<Option<UniquePublisherId>>,
     /// Robots whose reports came from a second publisher during this run.
@@ -121,6 +126,14 @@ impl ExecutorPorts {
                 &service_name(fleet, &format!("{r}/feedback"))?,
             )?);
         }
+        let mut bodies = Vec::with_capacity(robots.len());
+        for r in robots {
+            let sub = subscriber::<paracord_shared::body::Body>(
+                &node,
+                &service_name(fleet, &format!("{r}/body"))?,
+            )?;
+            bodies.push((sub, None));
+        }
         let alarm_service = alarm_service(&node, fleet)?;
         let alarm = alarm_service
             .listener_builder()
@@ -135,6 +148,7 @@ impl ExecutorPorts {
             sources: vec![None; robots.len()],
             replaced: vec![false; robots.len()],
             feedback,
+            bodies,
             alarm,
             _alarm_service: alarm_service,
             _node: node,
@@ -167,6 +181,16 @@ impl ExecutorPorts {
     /// Consumes every pending alarm; true when there was at least one.
     pub fn take_alarms(&mut self) -> bool {
         matches!(self.alarm.try_wait(|_| {}), Ok(n) if n > 0)
+    }
+
+    /// The body each robot's driver declared (`None`: not heard yet), the newest of each.
+    pub fn read_bodies(&mut self, out: &mut [Option<paracord_shared::body::Body>]) {
+        for (o, (sub, newest)) in out.iter_mut().zip(self.bodies.iter_mut()) {
+            if let Some(b) = super::newest(sub) {
+                *newest = Some(b);
+            }
+            *o = *newest;
+        }
     }
 
     /// The newest feedback of each robot about this run since the last call (`None`:

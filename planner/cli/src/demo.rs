@@ -103,9 +103,8 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
         time_limit: None,
     };
     crate::plan::run(plan_args)?;
-    let limits = Scenario::load(&args.scenario)
-        .map_err(|e| input(e.into()))?
-        .sim;
+    let scenario = Scenario::load(&args.scenario).map_err(|e| input(e.into()))?;
+    let limits = scenario.sim;
     let bytes = crate::publish::wire_of(&args.out).map_err(input)?;
     let saved = read_schedule(&args.out.join("schedule.json")).map_err(|e| input(e.into()))?;
     let fleet = args
@@ -127,7 +126,13 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
     } else {
         let mut sim_args = sim_flags(args.model, &limits);
         sim_args.extend(args.sim_args.split_whitespace().map(String::from));
-        DriverProcess::sims(&fleet, &saved.names, &sim_args)
+        let mut sims = DriverProcess::sims(&fleet, &saved.names, &sim_args);
+        // Each simulated robot declares the scenario's body, not the schedule's: a
+        // schedule that does not fit it is refused before anything moves.
+        for (sim, robot) in sims.iter_mut().zip(&scenario.robots) {
+            sim.args.extend(body_flags(robot));
+        }
+        sims
     };
     let trace = args.out.join("trace.csv");
     let record = args.out.join("run.mcap");
@@ -152,4 +157,26 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
         Exit::Success => Ok(()),
         other => Err((other, anyhow::anyhow!("the executor ended: {other}"))),
     }
+}
+
+/// `paracord-sim`'s flags declaring `robot`'s body as the scenario has it.
+pub(crate) fn body_flags(robot: &paracord_planner::scenario::Robot) -> Vec<String> {
+    let polygon: Vec<String> = robot
+        .footprint
+        .vertices()
+        .iter()
+        .map(|v| format!("{:?},{:?}", v.x, v.y))
+        .collect();
+    let mut flags = vec![
+        format!("--footprint={}", polygon.join(" ")),
+        "--max-speed".to_string(),
+        format!("{:?}", robot.max_speed),
+    ];
+    if let Some(a) = robot.max_accel {
+        flags.extend(["--accel".to_string(), format!("{a:?}")]);
+    }
+    if let Some(d) = robot.max_decel {
+        flags.extend(["--decel".to_string(), format!("{d:?}")]);
+    }
+    flags
 }
