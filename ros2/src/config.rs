@@ -72,6 +72,10 @@ pub struct RobotTopics {
     pub pose_sigma: Option<f64>,
     /// The noise of its heading, rad, where its messages state none.
     pub heading_sigma: Option<f64>,
+    /// The robot's body (footprint, top speed, acceleration limits), declared to the
+    /// executor, which refuses a schedule that does not fit it; `None`: the schedule's
+    /// is declared (and cannot be checked).
+    pub body: Option<paracord_executor::driver::RobotBody>,
 }
 
 impl RobotTopics {
@@ -88,6 +92,7 @@ impl RobotTopics {
             base_frame: "base_link".into(),
             pose_sigma: None,
             heading_sigma: None,
+            body: None,
         }
     }
 }
@@ -207,6 +212,12 @@ struct RobotFile {
     base_frame: Option<Spanned<String>>,
     pose_sigma: Option<Spanned<f64>>,
     heading_sigma: Option<Spanned<f64>>,
+    length: Option<Spanned<f64>>,
+    width: Option<Spanned<f64>>,
+    footprint: Option<Spanned<Vec<[f64; 2]>>>,
+    max_speed: Option<Spanned<f64>>,
+    max_accel: Option<Spanned<f64>>,
+    max_decel: Option<Spanned<f64>>,
 }
 
 /// Why the bridge's file could not be used.
@@ -375,9 +386,93 @@ pub fn parse(text: &str, path: &Path) -> Result<BridgeConfig, ParseError> {
         };
         t.pose_sigma = sigma(&r.pose_sigma, "pose_sigma", "m")?.or(t.pose_sigma);
         t.heading_sigma = sigma(&r.heading_sigma, "heading_sigma", "rad")?.or(t.heading_sigma);
+        t.body = body(r, &key, &at)?;
         c.robots.insert(name.clone(), t);
     }
     Ok(c)
+}
+
+/// A robot table's body: `length` and `width` (a rectangle centred on the path point) or
+/// `footprint` (a convex polygon, body frame), with `max_speed`, and optionally
+/// `max_accel` and `max_decel`; none of them: `None`.
+fn body(
+    r: &RobotFile,
+    key: &dyn Fn(&str) -> String,
+    at: &dyn Fn(std::ops::Range<usize>, Problem, &str) -> ParseError,
+) -> Result<Option<paracord_executor::driver::RobotBody>, ParseError> {
+    use paracord_shared::footprint::Footprint;
+    let value = |v: &Option<Spanned<f64>>, k: &'static str, range: Range, unit: &'static str| {
+        let Some(v) = v else { return Ok(None) };
+        match out_of_range(k, *v.get_ref(), range, unit) {
+            Some(e) => Err(at(v.span(), Problem::OutOfRange(e), &key(k))),
+            None => Ok(Some(*v.get_ref())),
+        }
+    };
+    let length = value(&r.length, "length", limits::FOOTPRINT_EXTENT, "m")?;
+    let width = value(&r.width, "width", limits::FOOTPRINT_EXTENT, "m")?;
+    let max_speed = value(&r.max_speed, "max_speed", limits::MAX_SPEED, "m/s")?;
+    let max_accel = value(&r.max_accel, "max_accel", limits::ACCEL, "m/s²")?;
+    let max_decel = value(&r.max_decel, "max_decel", limits::ACCEL, "m/s²")?;
+    let given = [
+        r.length.as_ref().map(|v| v.span()),
+        r.width.as_ref().map(|v| v.span()),
+        r.footprint.as_ref().map(|v| v.span()),
+        r.max_speed.as_ref().map(|v| v.span()),
+        r.max_accel.as_ref().map(|v| v.span()),
+        r.max_decel.as_ref().map(|v| v.span()),
+    ];
+    let Some(first) = given.iter().flatten().next().cloned() else {
+        return Ok(None);
+    };
+    let invalid = |span: std::ops::Range<usize>, k: &str, why: &str| {
+        at(
+            span,
+            Problem::Invalid {
+                key: key(k),
+                why: why.to_string(),
+            },
+            &key(k),
+        )
+    };
+    let footprint = match (&r.footprint, length, width) {
+        (Some(f), None, None) => {
+            let points: Vec<_> = f
+                .get_ref()
+                .iter()
+                .map(|p| paracord_shared::geometry::vec2(p[0], p[1]))
+                .collect();
+            let too_far = points
+                .iter()
+                .any(|p| !limits::FOOTPRINT_EXTENT.contains(p.x.abs().max(p.y.abs()).max(1e-9)));
+            if too_far {
+                return Err(invalid(f.span(), "footprint", "a vertex beyond 10 m"));
+            }
+            Footprint::polygon(&points)
+                .map_err(|e| invalid(f.span(), "footprint", &e.to_string()))?
+        }
+        (None, Some(l), Some(w)) => Footprint::rectangle(l, w)
+            .map_err(|e| invalid(first.clone(), "length", &e.to_string()))?,
+        _ => {
+            return Err(invalid(
+                first,
+                "footprint",
+                "a robot's body is length and width, or footprint (a polygon), with max_speed",
+            ))
+        }
+    };
+    let Some(max_speed) = max_speed else {
+        return Err(invalid(
+            first,
+            "max_speed",
+            "a robot's body needs its max_speed (m/s)",
+        ));
+    };
+    Ok(Some(paracord_executor::driver::RobotBody {
+        footprint,
+        max_speed,
+        max_accel: max_accel.unwrap_or(f64::INFINITY),
+        max_decel: max_decel.or(max_accel).unwrap_or(f64::INFINITY),
+    }))
 }
 
 #[cfg(test)]
@@ -386,6 +481,43 @@ mod tests {
 
     fn parse_str(text: &str) -> Result<BridgeConfig, String> {
         parse(text, Path::new("bridge.toml")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_robot_table_declares_its_body_or_says_what_is_missing() {
+        let c =
+            parse_str("[robot.A1]\nlength = 0.4\nwidth = 0.3\nmax_speed = 0.5\nmax_accel = 0.3\n")
+                .unwrap();
+        let b = c.topics("A1").body.expect("a body");
+        assert_eq!(b.footprint.vertices().len(), 4);
+        assert_eq!((b.max_speed, b.max_accel, b.max_decel), (0.5, 0.3, 0.3));
+        assert_eq!(c.topics("A2").body, None);
+        let c = parse_str(
+            "[robot.A1]\nfootprint = [[0.3, 0.0], [-0.2, 0.2], [-0.2, -0.2]]\nmax_speed = 1\n",
+        )
+        .unwrap();
+        assert_eq!(c.topics("A1").body.unwrap().footprint.vertices().len(), 3);
+        for (text, want) in [
+            (
+                "[robot.A1]\nlength = 0.4\nmax_speed = 1\n",
+                "bridge.toml:2:10: robot.A1.footprint",
+            ),
+            (
+                "[robot.A1]\nlength = 0.4\nwidth = 0.3\n",
+                "robot.A1.max_speed: a robot's body needs",
+            ),
+            (
+                "[robot.A1]\nlength = 0.4\nwidth = 0.3\nmax_speed = 11\n",
+                "max_speed = 11 is out of range",
+            ),
+            (
+                "[robot.A1]\nfootprint = [[0, 0], [1, 1], [2, 2]]\nmax_speed = 1\n",
+                "robot.A1.footprint",
+            ),
+        ] {
+            let e = parse_str(text).unwrap_err();
+            assert!(e.contains(want), "{text:?}: {e}");
+        }
     }
 
     #[test]

@@ -116,6 +116,7 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
             fleet: &fleet,
             wire: &bytes,
             limits: &limits,
+            robots: &scenario.robots,
             out: &args.out,
             domain_id: args.domain_id,
             robot_netns: args.robot_netns.as_deref(),

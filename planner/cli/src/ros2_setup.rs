@@ -1,5 +1,5 @@
 //! The ROS 2 chain of `paracord demo --ros2`: the bridge's file (each robot's odometry
-//! frame at its start in the world) and the driver processes: one `paracord-ros2` bridge
+//! frame at its start in the world, and its body from the scenario) and the driver processes: one `paracord-ros2` bridge
 //! for the fleet and one `paracord-ros2-sim` per robot, with the robot's top speed and
 //! limits from the schedule (the scenario's `[sim]` limits where the schedule has none).
 
@@ -20,6 +20,8 @@ pub(crate) struct Chain<'a> {
     pub wire: &'a [u8],
     /// The scenario's simulated limits.
     pub limits: &'a SimLimits,
+    /// The scenario's robots, whose bodies the bridge declares.
+    pub robots: &'a [paracord_planner::scenario::Robot],
     /// Where the bridge's file and the robots' traces go.
     pub out: &'a Path,
     /// The DDS domain (`None`: every process reads ROS_DOMAIN_ID).
@@ -34,7 +36,10 @@ pub(crate) struct Chain<'a> {
 
 /// The bridge's file for `schedule`: every robot's odometry frame at the start of its
 /// path (where a robot switched on there has its odometry origin).
-pub(crate) fn bridge_file(schedule: &Schedule) -> String {
+pub(crate) fn bridge_file(
+    schedule: &Schedule,
+    robots: &[paracord_planner::scenario::Robot],
+) -> String {
     let mut text = String::from(
         "# Written by `paracord demo --ros2`: each simulated ROS 2 robot's odometry starts at\n\
          # its own origin, which is the start of its path in the world frame.\n",
@@ -46,6 +51,27 @@ pub(crate) fn bridge_file(schedule: &Schedule) -> String {
             "\n[robot.{name}]\nodom_to_world = [{:?}, {:?}, {:?}]\n",
             start.position.x, start.position.y, start.heading
         );
+        // Its body as the scenario has it: the executor checks the schedule against it.
+        if let Some(r) = robots.iter().find(|r| r.name == name.as_str()) {
+            let vertices: Vec<String> = r
+                .footprint
+                .vertices()
+                .iter()
+                .map(|v| format!("[{:?}, {:?}]", v.x, v.y))
+                .collect();
+            let _ = writeln!(
+                text,
+                "footprint = [{}]\nmax_speed = {:?}",
+                vertices.join(", "),
+                r.max_speed
+            );
+            if let Some(a) = r.max_accel {
+                let _ = writeln!(text, "max_accel = {a:?}");
+            }
+            if let Some(d) = r.max_decel {
+                let _ = writeln!(text, "max_decel = {d:?}");
+            }
+        }
     }
     text
 }
@@ -57,7 +83,7 @@ pub(crate) fn drivers(c: &Chain) -> anyhow::Result<Vec<DriverProcess>> {
         .decode_from(c.wire)
         .context("the plan's schedule does not decode")?;
     let config = c.out.join("bridge.toml");
-    std::fs::write(&config, bridge_file(&schedule))
+    std::fs::write(&config, bridge_file(&schedule, c.robots))
         .with_context(|| format!("cannot write {}", config.display()))?;
     let robots_dir = c.out.join("ros2");
     std::fs::create_dir_all(&robots_dir)

@@ -137,9 +137,13 @@ fn connect(args: &Args, c: &BridgeConfig) -> anyhow::Result<(RosNode, Vec<Link>)
     let mut ros = RosNode::start(domain, "/", "paracord_bridge")?;
     let mut links = Vec::new();
     for name in &names {
-        let driver = Driver::connect(&args.fleet, name, wait)
-            .with_context(|| format!("cannot connect robot {name}"))?;
         let t = c.topics(name);
+        // The robot's body as its table states it, else the schedule's (unchecked).
+        let driver = match &t.body {
+            Some(body) => Driver::connect_as(&args.fleet, name, body, wait),
+            None => Driver::connect(&args.fleet, name, wait),
+        }
+        .with_context(|| format!("cannot connect robot {name}"))?;
         let cmd = ros.command_publisher(&t.namespace, &t.cmd_topic, t.cmd_type, &t.base_frame)?;
         let pose = ros.pose_subscription(&t.namespace, &t.pose_topic, t.pose_type)?;
         eprintln!(
