@@ -20,6 +20,8 @@ pub struct Budget {
     start: Option<Instant>,
     limit: Option<Duration>,
     notes: Mutex<Vec<String>>,
+    /// The longest a plan's timing and evaluation took so far (see [`Budget::reserve`]).
+    finishing: Mutex<Duration>,
 }
 
 impl Budget {
@@ -34,6 +36,7 @@ impl Budget {
             start: Some(Instant::now()),
             limit: Some(limit),
             notes: Mutex::new(Vec::new()),
+            finishing: Mutex::new(Duration::ZERO),
         }
     }
 
@@ -43,6 +46,7 @@ impl Budget {
             start: Some(start),
             limit: Some(limit),
             notes: Mutex::new(Vec::new()),
+            finishing: Mutex::new(Duration::ZERO),
         }
     }
 
@@ -79,6 +83,20 @@ impl Budget {
     /// True once the whole budget is spent.
     pub fn over(&self) -> bool {
         self.spent(1.0)
+    }
+
+    /// Records that timing and evaluating a plan took `took`: the stages before it (the
+    /// shortcutting) stop early enough to leave that much for each plan still to finish.
+    pub fn reserve(&self, took: Duration) {
+        if let Ok(mut f) = self.finishing.lock() {
+            *f = (*f).max(took);
+        }
+    }
+
+    /// The longest a plan's timing and evaluation took so far ([`Duration::ZERO`] before
+    /// the first).
+    pub fn reserved(&self) -> Duration {
+        self.finishing.lock().map(|f| *f).unwrap_or_default()
     }
 
     /// Records that a stage was cut short (each distinct note once).

@@ -221,9 +221,11 @@ fn finish(
     } else {
         shortcut::shortcut(space, path, mu, seed, budget)
     };
+    let timing = Instant::now();
     let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
     let plan = Plan::timed(space, &states);
     let (profile, metrics) = ramp::timed(space, &plan, limits, schedule::evaluate(space, &plan));
+    budget.reserve(timing.elapsed());
     Solution {
         mu,
         plan,
@@ -244,13 +246,13 @@ fn solve(
     budget: &Budget,
 ) -> Option<Solution> {
     let t0 = Instant::now();
-    let found = match search::astar_within(space, rm, adj, mu, budget) {
-        Some(found) => found,
+    let (found, is_delay) = match search::astar_within(space, rm, adj, mu, budget) {
+        Some(found) => (found, false),
         // Out of time: the delay plan, when there is one, is the best plan found so far.
         None if budget.over() => {
             let found = delay_found(space, rm)?;
             budget.note(format!("the plan for mu = {mu} is the delay plan"));
-            found
+            (found, true)
         }
         None => return None,
     };
@@ -259,10 +261,14 @@ fn solve(
     // corners may be faster once every corner costs a blend. The delay plan (a few long
     // legs), as it is and shortcut, is the other candidate, so that more planning never
     // writes a slower schedule than the delay plan's (what a run cut short writes).
-    if !limits.is_none() {
+    // (Out of time, the delay plan is not shortcut, so its one candidate is as found; and
+    // none when it is the plan already: each evaluation of a large fleet takes seconds.)
+    if !limits.is_none() && !is_delay {
         if let Some(delay) = delay_found(space, rm) {
             let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
-            for as_found in [true, false] {
+            let short = budget.short_of(budget.reserved() * 2);
+            let variants: &[bool] = if short { &[true] } else { &[true, false] };
+            for &as_found in variants {
                 let alt = finish(space, rm, &delay, mu, seed, limits, budget, as_found);
                 if joint(&alt) < joint(&best) {
                     best = Solution {

@@ -137,6 +137,13 @@ pub fn astar_within(
             if closed[w] {
                 continue;
             }
+            // And before each edge: with a hundred robots one check can take a second.
+            if budget.over() {
+                budget.note(format!(
+                    "the search (mu = {mu}) stopped after {expanded} vertices"
+                ));
+                return None;
+            }
             let Some(c) = rm.edge(space, k as usize) else {
                 continue;
             };

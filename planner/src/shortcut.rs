@@ -138,7 +138,8 @@ pub fn shortcut(
         if idle >= patience {
             break;
         }
-        if attempt % 16 == 0 && budget.over() {
+        // Leaving time to time and evaluate this plan and the delay plan's alternative.
+        if budget.over() || budget.short_of(budget.reserved() * 2) {
             budget.note(format!(
                 "shortcutting (mu = {mu}) stopped after {attempt} attempts"
             ));
