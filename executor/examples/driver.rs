@@ -1,12 +1,16 @@
 //! A minimal robot driver: connect, follow setpoints, report the measured pose.
 //!
 //! Replace `Robot` with your hardware. Run with a schedule on offer:
-//! `cargo run -p paracord-executor --example driver -- FLEET ROBOT`.
+//! `cargo run -p paracord-executor --example driver -- FLEET ROBOT [LENGTH WIDTH MAX_SPEED]`.
+//! With the robot's size (m) and top speed (m/s) it declares them, and the executor
+//! refuses a schedule planned for a smaller or faster robot; without, it declares the
+//! schedule's own.
 
 use std::time::Duration;
 
 use paracord_executor::clock::monotonic_ns;
-use paracord_executor::driver::Driver;
+use paracord_executor::driver::{Driver, RobotBody};
+use paracord_shared::footprint::Footprint;
 
 /// Stands in for a real robot: drives exactly along its path at the commanded speed and
 /// localises itself perfectly (a real one reads its localisation here).
@@ -25,8 +29,22 @@ impl Robot {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let fleet = args.next().unwrap_or_else(|| "paracord".into());
-    let name = args.next().ok_or("usage: driver FLEET ROBOT")?;
-    let mut driver = Driver::connect(&fleet, &name, Duration::from_secs(10))?;
+    let name = args.next().ok_or("usage: driver FLEET ROBOT [LENGTH WIDTH MAX_SPEED]")?;
+    let numbers: Vec<f64> = args.map(|a| a.parse()).collect::<Result<_, _>>()?;
+    let wait = Duration::from_secs(10);
+    let mut driver = match numbers[..] {
+        [length, width, max_speed] => {
+            let body = RobotBody {
+                footprint: Footprint::rectangle(length, width)?,
+                max_speed,
+                max_accel: f64::INFINITY,
+                max_decel: f64::INFINITY,
+            };
+            Driver::connect_as(&fleet, &name, &body, wait)?
+        }
+        [] => Driver::connect(&fleet, &name, wait)?,
+        _ => return Err("give LENGTH WIDTH MAX_SPEED, all three or none".into()),
+    };
     let mut robot = Robot { s: 0.0, v: 0.0 };
     let period = Duration::from_millis(10);
     loop {
