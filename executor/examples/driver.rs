@@ -29,7 +29,9 @@ impl Robot {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let fleet = args.next().unwrap_or_else(|| "paracord".into());
-    let name = args.next().ok_or("usage: driver FLEET ROBOT [LENGTH WIDTH MAX_SPEED]")?;
+    let name = args
+        .next()
+        .ok_or("usage: driver FLEET ROBOT [LENGTH WIDTH MAX_SPEED]")?;
     let numbers: Vec<f64> = args.map(|a| a.parse()).collect::<Result<_, _>>()?;
     let wait = Duration::from_secs(10);
     let mut driver = match numbers[..] {
