@@ -378,8 +378,9 @@ fn lockstep(
 }
 
 /// Sends stop setpoints for long enough that every driver has found this run's
-/// blackboard and read one (a driver looks for a new run after [`REJOIN_QUIET`] without
-/// setpoints, then every [`SCAN_PERIOD`]), before the executor exits before its run.
+/// blackboard and read one (a driver looks for a new run after
+/// [`paracord_executor::transport::REJOIN_QUIET`] without setpoints, then every
+/// [`paracord_executor::transport::SCAN_PERIOD`]), before the executor exits before its run.
 fn tell_stop(
     waiting: &mut Executor,
     lp: &mut Loop,

@@ -34,7 +34,9 @@ mod pace;
 mod recovery;
 mod rests;
 
-pub use config::{out_of_range, range_of, short, Config, ConfigError, OutOfRange, RANGES};
+pub use config::{
+    out_of_range, range_of, short, Config, ConfigError, OutOfRange, MIN_TIMEOUT_PERIODS, RANGES,
+};
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
 pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
 

@@ -49,7 +49,7 @@ mod executor_ports;
 mod monitor;
 mod schedule;
 
-pub use driver_ports::DriverPorts;
+pub use driver_ports::{DriverPorts, BODY_PERIOD};
 pub use errors::{Holder, Iceoryx2Error, TransportError};
 pub use executor_ports::ExecutorPorts;
 pub use monitor::StatusMonitor;
