@@ -184,6 +184,16 @@ impl std::error::Error for NoPath {}
 
 /// The delay plan of `rm` as a found path, its legs checked (they are candidate edges the
 /// search may not have reached); `None` without one or when a leg fails.
+/// The delay plan as a found path, its legs checked once for both searches (each check of
+/// a long leg of a large fleet takes seconds): `once` holds it.
+fn delay_found_once(
+    space: &Space,
+    rm: &Roadmap,
+    once: &std::sync::OnceLock<Option<search::Found>>,
+) -> Option<search::Found> {
+    once.get_or_init(|| delay_found(space, rm)).clone()
+}
+
 fn delay_found(space: &Space, rm: &Roadmap) -> Option<search::Found> {
     let vertices = rm.delay_plan.clone()?;
     for w in vertices.windows(2) {
@@ -236,6 +246,7 @@ fn finish(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn solve(
     space: &Space,
     rm: &Roadmap,
@@ -244,13 +255,14 @@ fn solve(
     seed: u64,
     limits: &ramp::Limits,
     budget: &Budget,
+    delay: &std::sync::OnceLock<Option<search::Found>>,
 ) -> Option<Solution> {
     let t0 = Instant::now();
     let (found, is_delay) = match search::astar_within(space, rm, adj, mu, budget) {
         Some(found) => (found, false),
         // Out of time: the delay plan, when there is one, is the best plan found so far.
         None if budget.over() => {
-            let found = delay_found(space, rm)?;
+            let found = delay_found_once(space, rm, delay)?;
             budget.note(format!("the plan for mu = {mu} is the delay plan"));
             (found, true)
         }
@@ -264,7 +276,7 @@ fn solve(
     // (Out of time, the delay plan is not shortcut, so its one candidate is as found; and
     // none when it is the plan already: each evaluation of a large fleet takes seconds.)
     if !limits.is_none() && !is_delay {
-        if let Some(delay) = delay_found(space, rm) {
+        if let Some(delay) = delay_found_once(space, rm, delay) {
             let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
             let short = budget.short_of(budget.reserved() * 2);
             let variants: &[bool] = if short { &[true] } else { &[true, false] };
@@ -358,9 +370,14 @@ pub fn plan_within(
     // the same result whichever search makes it, so the plans do not depend on the timing.
     progress("searching: time only and time + safety, side by side");
     let limits = sc.accel_limits();
+    let delay = std::sync::OnceLock::new();
     let (time_only, time_safety) = rayon::join(
-        || solve(&space, &roadmap, &adj, 0.0, p.seed, &limits, budget),
-        || solve(&space, &roadmap, &adj, p.mu, p.seed, &limits, budget),
+        || solve(&space, &roadmap, &adj, 0.0, p.seed, &limits, budget, &delay),
+        || {
+            solve(
+                &space, &roadmap, &adj, p.mu, p.seed, &limits, budget, &delay,
+            )
+        },
     );
     let (Some(time_only), Some(time_safety)) = (time_only, time_safety) else {
         return Err(no_path(&mut roadmap));

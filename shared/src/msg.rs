@@ -555,7 +555,7 @@ mod tests {
     #[test]
     fn hold_codes_round_trip_in_name_order() {
         assert_eq!(HoldKind::from_code(0), None);
-        assert_eq!(HoldKind::from_code(13), None);
+        assert_eq!(HoldKind::from_code(14), None);
         assert_eq!(HoldCause::name_of_code(0), None);
         for (i, kind) in HoldKind::ALL.into_iter().enumerate() {
             assert_eq!(kind.code() as usize, i + 1);
