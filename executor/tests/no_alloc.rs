@@ -192,8 +192,10 @@ fn drive(
 
 /// The executor's iceoryx2 ports of a fleet of `robots` robots (named `tag-PID`), and how to
 /// open its drivers' ports.
-fn iceoryx2_fleet(tag: &str, robots: usize) -> (ExecutorPorts, OpenDrivers) {
-    let fleet = format!("{tag}-{}", std::process::id());
+fn iceoryx2_fleet(tag: &str, robots: usize) -> (common::FleetName, ExecutorPorts, OpenDrivers) {
+    // Removed when the guard drops, after the ports (declared before them).
+    let guard = common::FleetName::new("noalloc", tag);
+    let fleet = guard.to_string();
     let names: Vec<String> = (0..robots).map(|i| format!("R{i}")).collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
     let ports = ExecutorPorts::open(&fleet, &refs, SCHEDULE_ID).expect("executor ports");
@@ -207,7 +209,7 @@ fn iceoryx2_fleet(tag: &str, robots: usize) -> (ExecutorPorts, OpenDrivers) {
             })
             .collect()
     });
-    (ports, open)
+    (guard, ports, open)
 }
 
 /// The executor's socket at `ep` for `ROBOTS` robots, and how to open its drivers' sockets.
@@ -307,14 +309,14 @@ impl Fleet {
 
 #[test]
 fn ten_thousand_cycles_with_eight_robots_allocate_nothing() {
-    let (mut ports, open) = iceoryx2_fleet("noalloc", ROBOTS);
+    let (_fleet, mut ports, open) = iceoryx2_fleet("eight", ROBOTS);
     counted_run("iceoryx2", &mut ports, open, ROBOTS, COUNTED_CYCLES);
 }
 
 #[test]
 fn a_fleet_of_the_most_robots_allocates_nothing() {
     // Every robot's services, the monitor over all their pairs, the status of all of them.
-    let (mut ports, open) = iceoryx2_fleet("noalloc-max", MAX_ROBOTS);
+    let (_fleet, mut ports, open) = iceoryx2_fleet("max", MAX_ROBOTS);
     counted_run("iceoryx2", &mut ports, open, MAX_ROBOTS, COUNTED_CYCLES / 5);
 }
 
@@ -438,7 +440,7 @@ fn counted_run(
 /// end allocate nothing either. Over iceoryx2 and both socket links.
 #[test]
 fn the_running_loop_and_its_alarm_cycles_allocate_nothing() {
-    let (mut ports, open) = iceoryx2_fleet("noalloc-alarm", ROBOTS);
+    let (_fleet, mut ports, open) = iceoryx2_fleet("alarm", ROBOTS);
     alarm_run("iceoryx2", &mut ports, open);
 }
 
