@@ -123,11 +123,22 @@ impl Seen {
 
 fn run(sch: &Schedule, fleet: &str, case: &str, cycles: u64) -> (Histogram<u64>, Seen) {
     let m = sch.dim();
-    let fresh = || Executor::new(sch.boxed_copy(), Config::default()).expect("executor");
+    // Exact positions, and no allowance for their uncertainty: the convoys pass 5 mm
+    // above the margin, less than 3 sigma of even 1 mm estimates (the allowance costs the
+    // same to compute whatever k is).
+    let config = Config {
+        uncertainty_k: 0.0,
+        ..Config::default()
+    };
+    let fresh = || Executor::new(sch.boxed_copy(), config).expect("executor");
     let mut exec = fresh();
     let mut hist = Histogram::<u64>::new_with_bounds(1, 1_000_000_000, 3).expect("histogram");
     let period = exec.config().period_ns();
     let mut planned = [0.0f64; MAX_ROBOTS];
+    // Each robot's last reported position: its speed is what it moved since (a report
+    // that stands while its position moves on disagrees with its own odometry, and the
+    // estimator relocalises it).
+    let mut last: [Option<f64>; MAX_ROBOTS] = [None; MAX_ROBOTS];
     let mut seen = Seen::default();
     for k in 0..cycles {
         let now = 1_000_000_000 + k * period;
@@ -137,7 +148,15 @@ fn run(sch: &Schedule, fleet: &str, case: &str, cycles: u64) -> (Histogram<u64>,
             let mut f = Feedback::at_start(i as u32, DriverStatus::Ok);
             f.seq = k + 1;
             f.time_ns = now;
-            f.set_path_position(&sch.paths[i], reported(fleet, case, i, &planned[..m]));
+            let s = reported(fleet, case, i, &planned[..m]);
+            f.set_path_position(&sch.paths[i], s);
+            f.v = last[i].map_or(0.0, |p| (s - p) * 1e9 / period as f64);
+            last[i] = Some(s);
+            // The positions are exact: stated as 1 mm, as the simulated robots state theirs
+            // (unstated, the executor would take the configured 5 cm, and the convoys, 2.5
+            // cm apart, would be held throughout).
+            f.pose_sigma = 0.001;
+            f.heading_sigma = 0.001;
             *slot = Some(f);
         }
         let t0 = Instant::now();
@@ -146,6 +165,7 @@ fn run(sch: &Schedule, fleet: &str, case: &str, cycles: u64) -> (Histogram<u64>,
         if exec.finished() {
             seen.add(&exec);
             exec = fresh();
+            last = [None; MAX_ROBOTS];
         }
     }
     seen.add(&exec);
