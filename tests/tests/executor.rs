@@ -678,6 +678,35 @@ fn a_malformed_schedule_is_rejected_and_no_robot_moves() {
     paracord_executor::transport::clean_all_stale_resources();
 }
 
+/// Watches the first `robots` robots' feedback until `exec` exits (at most 20 s): its exit
+/// status, how many reports were seen, and the farthest any robot was from the start of
+/// its path or the fastest it moved (m or m/s).
+fn until_exit(
+    exec: &mut Proc,
+    monitor: &StatusMonitor,
+    robots: usize,
+) -> (std::process::ExitStatus, u32, f64) {
+    let t0 = Instant::now();
+    let (mut reports, mut farthest) = (0u32, 0.0f64);
+    loop {
+        for i in 0..robots {
+            if let Some(fb) = monitor.newest_feedback(i) {
+                reports += 1;
+                farthest = farthest.max(fb.s.abs()).max(fb.v.abs());
+            }
+        }
+        if let Some(st) = exec.try_wait() {
+            return (st, reports, farthest);
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "{} still runs",
+            exec.name()
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
 #[test]
 fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop() {
     // A1's driver runs, A2's never starts: while the executor waits every setpoint is a
@@ -697,22 +726,7 @@ fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop(
         "paracord-exec",
         &["--fleet", &name, "--driver-timeout", "2"],
     );
-    let t0 = Instant::now();
-    let (mut reports, mut farthest) = (0u32, 0.0f64);
-    let status = loop {
-        if let Some(fb) = monitor.newest_feedback(0) {
-            reports += 1;
-            farthest = farthest.max(fb.s.abs()).max(fb.v.abs());
-        }
-        if let Some(st) = exec.try_wait() {
-            break st;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "paracord-exec still runs"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    };
+    let (status, reports, farthest) = until_exit(&mut exec, &monitor, 1);
     exec.drain();
     let stderr = exec.stderr();
     assert_eq!(status.code(), Some(1), "{stderr}");
@@ -782,23 +796,7 @@ fn refused_for_the_real_bodies(case: &str, edit: impl Fn(&mut serde_json::Value)
         "paracord-exec",
         &["--fleet", &name, "--driver-timeout", "10"],
     );
-    let t0 = Instant::now();
-    let mut farthest = 0.0f64;
-    let status = loop {
-        for i in 0..2 {
-            if let Some(fb) = monitor.newest_feedback(i) {
-                farthest = farthest.max(fb.s.abs()).max(fb.v.abs());
-            }
-        }
-        if let Some(st) = exec.try_wait() {
-            break st;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "{case}: paracord-exec still runs"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    };
+    let (status, _, farthest) = until_exit(&mut exec, &monitor, 2);
     exec.drain();
     let stderr = exec.stderr();
     eprintln!("{case}: {}", stderr.lines().last().unwrap_or(""));
