@@ -211,6 +211,21 @@ impl Body {
     }
 }
 
+/// The first robot whose declared body `schedule` does not fit, and why (`bodies[i]` is
+/// robot i's declaration, `None` while it has not declared one; a declaration that names
+/// another robot is malformed).
+pub fn first_misfit(bodies: &[Option<Body>], schedule: &Schedule) -> Option<(usize, Mismatch)> {
+    bodies.iter().enumerate().find_map(|(i, b)| {
+        let b = b.as_ref()?;
+        let fits = if b.robot as usize == i {
+            b.admits(schedule)
+        } else {
+            Err(Mismatch::Malformed)
+        };
+        fits.err().map(|e| (i, e))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,5 +307,20 @@ mod tests {
             bad.admits(&schedule(0.4, 0.3, 1.0, 1.0)),
             Err(Mismatch::Malformed)
         );
+        // Over the fleet: undeclared robots wait, a declaration for another robot is refused.
+        let sch = schedule(0.4, 0.3, 1.0, 1.0);
+        assert_eq!(first_misfit(&[None], &sch), None);
+        assert_eq!(first_misfit(&[Some(r)], &sch), None);
+        let mut other = r;
+        other.robot = 1;
+        assert_eq!(
+            first_misfit(&[Some(other)], &sch),
+            Some((0, Mismatch::Malformed))
+        );
+        let slow = robot(0.4, 0.3, 0.5, 1.0);
+        assert!(matches!(
+            first_misfit(&[Some(slow)], &sch),
+            Some((0, Mismatch::MaxSpeed { .. }))
+        ));
     }
 }

@@ -752,16 +752,19 @@ fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop(
     let _ = paracord_executor::transport::remove_fleet(&name);
 }
 
-/// Runs crossing-short's plan, with its schedule.json edited by `edit`, against drivers
+/// Runs crossing-short's plan, with `key` of every robot in its schedule.json set to
+/// `value`, against drivers
 /// that declare the scenario's real bodies (0.4 x 0.3 m, 0.5 and 0.4 m/s, 0.3 m/s² up and
 /// 0.5 down): the executor
 /// must refuse before anything moves, naming the robot and the field `want`.
-fn refused_for_the_real_bodies(case: &str, edit: impl Fn(&mut serde_json::Value), want: &str) {
+fn refused_for_the_real_bodies(case: &str, key: &str, value: serde_json::Value, want: &str) {
     let dir = plan("config/crossing-short.toml");
     let file = dir.path().join("schedule.json");
     let mut json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
-    edit(&mut json);
+    for r in json["robots"].as_array_mut().unwrap() {
+        r[key] = value.clone();
+    }
     std::fs::write(&file, json.to_string()).unwrap();
     let name = fleet(case);
     let monitor = StatusMonitor::open(&name, &["A1", "A2"]).expect("open a status monitor");
@@ -820,34 +823,25 @@ fn a_schedule_planned_for_smaller_or_faster_robots_is_refused_before_anything_mo
     let _serial = serial();
     build();
     // Every footprint shrunk to a 2 cm square (the plan then passes the checker).
+    let square = [[-0.01, -0.01], [0.01, -0.01], [0.01, 0.01], [-0.01, 0.01]];
     refused_for_the_real_bodies(
         "shrunk",
-        |j| {
-            for r in j["robots"].as_array_mut().unwrap() {
-                r["footprint"] =
-                    serde_json::json!([[-0.01, -0.01], [0.01, -0.01], [0.01, 0.01], [-0.01, 0.01]]);
-            }
-        },
+        "footprint",
+        serde_json::json!(square),
         "footprint: the schedule's footprint is smaller than the robot's",
     );
     // Top speeds raised to 10 m/s.
     refused_for_the_real_bodies(
         "faster",
-        |j| {
-            for r in j["robots"].as_array_mut().unwrap() {
-                r["max_speed"] = serde_json::json!(10.0);
-            }
-        },
+        "max_speed",
+        serde_json::json!(10.0),
         "max_speed: the schedule's 10 m/s is above the robot's",
     );
     // Acceleration limits raised.
     refused_for_the_real_bodies(
         "harder",
-        |j| {
-            for r in j["robots"].as_array_mut().unwrap() {
-                r["max_accel"] = serde_json::json!(5.0);
-            }
-        },
+        "max_accel",
+        serde_json::json!(5.0),
         "max_accel: the schedule's 5 m/s² is above the robot's 0.3 m/s²",
     );
 }

@@ -164,16 +164,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         lp.cycle(&mut waiting, &mut ports, &clock);
         // Every robot's declared body must fit the schedule before anything moves.
         ports.read_bodies(&mut bodies);
-        let misfit = bodies.iter().enumerate().find_map(|(i, b)| {
-            let b: &paracord_shared::body::Body = b.as_ref()?;
-            let fits = if b.robot as usize == i {
-                b.admits(&schedule)
-            } else {
-                Err(paracord_shared::body::Mismatch::Malformed)
-            };
-            fits.err().map(|e| (i, e))
-        });
-        if let Some((i, why)) = misfit {
+        if let Some((i, why)) = paracord_shared::body::first_misfit(&bodies, &schedule) {
             tell_stop(&mut waiting, &mut lp, &mut ports, &clock);
             bail!(
                 "the schedule does not fit robot {} as its driver declares it: {why}; no robot was moved (plan for the robots' real bodies and limits)",
