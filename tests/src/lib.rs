@@ -583,3 +583,52 @@ impl Drop for Proc {
         }
     }
 }
+
+/// Runs `cmd` quietly; true when it succeeded.
+fn quietly(cmd: &mut Command) -> bool {
+    cmd.stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Installs nftables when `nft` is missing (the ROS 2 tests across network namespaces
+/// impair their link with it), as `apt-get` does on a fresh Debian or Ubuntu machine run
+/// as root, once per test process. Returns whether `nft` is there now.
+pub fn provision_nftables() -> bool {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    *DONE.get_or_init(|| {
+        let present = || quietly(Command::new("nft").arg("--version"));
+        if present() {
+            return true;
+        }
+        eprintln!("nft is missing: installing nftables (apt-get)");
+        let install =
+            || quietly(Command::new("apt-get").args(["install", "-y", "-qq", "nftables"]));
+        let _ =
+            install() || (quietly(Command::new("apt-get").args(["update", "-qq"])) && install());
+        present()
+    })
+}
+
+/// Installs Python's Eclipse Cyclone DDS binding when `import cyclonedds.domain` fails (the
+/// interop test drives a robot on it), with pip, once per test process. Returns whether it
+/// imports now.
+pub fn provision_cyclonedds() -> bool {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    *DONE.get_or_init(|| {
+        let present = || quietly(Command::new("python3").args(["-c", "import cyclonedds.domain"]));
+        if present() {
+            return true;
+        }
+        eprintln!("Python's cyclonedds is missing: installing it (pip)");
+        let _ = quietly(Command::new("python3").args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "cyclonedds",
+        ]));
+        present()
+    })
+}

@@ -14,8 +14,8 @@
 //! gone stops.
 //!
 //! The namespace tests need root, iproute2 and nftables, the interop test Python's
-//! `cyclonedds` (`.ci/run` installs both); without them they fail and say why, rather than
-//! pass.
+//! `cyclonedds` (each installs what is missing: apt-get, pip); without them they fail and
+//! say why, rather than pass.
 
 use std::path::Path;
 use std::process::Command;
@@ -51,9 +51,11 @@ fn unique() -> u32 {
 /// Two namespaces joined by a veth pair; fails the test, saying why, when they cannot be
 /// made.
 fn link() -> NetnsPair {
+    // Installed when missing (paracord_tests::provision_nftables).
+    paracord_tests::provision_nftables();
     NetnsPair::new(unique()).unwrap_or_else(|e| {
         panic!(
-            "cannot make the network namespaces of this test (it needs root, iproute2 and nftables: apt-get install nftables; .ci/run installs it): {e}"
+            "cannot make the network namespaces of this test (it needs root, iproute2 and nftables, which it installs with apt-get when missing): {e}"
         )
     })
 }
@@ -731,9 +733,10 @@ fn cyclone_available() -> Result<(), String> {
 #[test]
 fn a_robot_on_cyclone_dds_is_driven_through_the_bridge_to_its_goal() {
     let _serial = serial();
+    paracord_tests::provision_cyclonedds();
     if let Err(e) = cyclone_available() {
         panic!(
-            "this test drives a robot on Eclipse Cyclone DDS: it needs Python's binding (pip install cyclonedds; .ci/run installs it): {e}"
+            "this test drives a robot on Eclipse Cyclone DDS: it needs Python's binding, which it installs with pip when missing (pip install cyclonedds): {e}"
         );
     }
     // A1 on Cyclone DDS (another DDS, ROS 2's wire format written by hand), A2 on RustDDS.
