@@ -249,6 +249,8 @@ pub struct CrossProcess<'a> {
     pub faults: Option<&'a Path>,
     /// The executor's runtime settings file, if any (`paracord-exec --config`).
     pub config: Option<&'a Path>,
+    /// How plan time runs (`paracord-exec --execution`), if not the settings' own.
+    pub execution: Option<crate::control::Execution>,
 }
 
 /// Runs a lockstep case across processes (`paracord-exec --lockstep` and one
@@ -292,6 +294,9 @@ pub fn cross_process(c: &CrossProcess) -> Result<u64, OrchestrateError> {
         cmd.args(&common).stdout(Stdio::piped());
         if let Some(f) = c.config {
             cmd.arg("--config").arg(f);
+        }
+        if let Some(e) = c.execution {
+            cmd.arg("--execution").arg(e.name());
         }
         let mut exec = spawn(&mut cmd, &exec_bin)?;
         let stop = crate::runner::stop_on_signals();

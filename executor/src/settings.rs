@@ -47,6 +47,7 @@ struct File {
     odometry_slip: Num,
     relocalisation_hold: Num,
     pose_tau: Num,
+    execution: Option<crate::control::Execution>,
     #[serde(default)]
     realtime: Realtime,
 }
@@ -118,6 +119,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
             d.relocalisation_hold,
         )?,
         pose_tau: get(&f.pose_tau, "pose_tau", d.pose_tau)?,
+        execution: f.execution.unwrap_or(d.execution),
     };
     // Left out, the timeout is its default or two control periods, whichever is longer.
     if f.feedback_timeout.is_none() {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use paracord_executor::control::{Config, Executor, HoldCause};
+use paracord_executor::control::{Config, Execution, Executor, HoldCause};
 use paracord_executor::sim::{SimParams, SimRobot};
 use paracord_shared::msg::{DriverStatus, Feedback, Mode};
 use paracord_shared::MAX_ROBOTS;
@@ -16,6 +16,10 @@ struct Run {
 
 impl Run {
     fn new(m: usize, params: &[SimParams]) -> Run {
+        Run::with(m, params, Config::default())
+    }
+
+    fn with(m: usize, params: &[SimParams], config: Config) -> Run {
         let sch = common::crossing_one_by_one(m, 1.0);
         let robots = (0..m)
             .map(|i| {
@@ -27,7 +31,7 @@ impl Run {
                 )
             })
             .collect();
-        let exec = Executor::new(sch, Config::default()).unwrap();
+        let exec = Executor::new(sch, config).unwrap();
         let period = exec.config().period_ns();
         Run {
             exec,
@@ -96,14 +100,22 @@ fn nominal_run_finishes_near_the_planned_makespan_without_contact() {
 }
 
 #[test]
-fn a_stalled_robot_stops_plan_time_and_the_others_wait() {
+fn with_one_clock_a_stalled_robot_stops_plan_time_and_the_others_wait() {
     // Robot 1 stalls for 3 s just as its turn begins (robot 0 finishes at 10 s).
     let stall = SimParams {
         stall_start: 10.5,
         stall_duration: 3.0,
         ..SimParams::default()
     };
-    let mut run = Run::new(3, &[SimParams::default(), stall, SimParams::default()]);
+    let one_clock = Config {
+        execution: Execution::Clock,
+        ..Config::default()
+    };
+    let mut run = Run::with(
+        3,
+        &[SimParams::default(), stall, SimParams::default()],
+        one_clock,
+    );
     let mut max_tau_gap = 0.0f64;
     let mut steps = 0;
     while !run.exec.finished() && steps < 100_000 {
@@ -128,6 +140,98 @@ fn a_stalled_robot_stops_plan_time_and_the_others_wait() {
         "the stall did not delay the run ({elapsed} s)"
     );
     assert!(run.exec.stats().max_error[1] <= 2.0 * run.exec.config().lag_tolerance + 0.1);
+}
+
+#[test]
+fn with_passing_orders_a_stalled_robot_delays_only_the_robot_that_lets_it_pass() {
+    // Robot 1 stalls for 3 s at 0.5 m, before the centre every path crosses; robot 2's
+    // plan starts it at 20 s, when robot 1 should have left the centre long ago.
+    let stall = SimParams {
+        stall_start: 10.5,
+        stall_duration: 3.0,
+        ..SimParams::default()
+    };
+    let mut run = Run::new(3, &[SimParams::default(), stall, SimParams::default()]);
+    let margin = run.exec.schedule().margin;
+    let (mut steps, mut two_started, mut one_passed) = (0u64, None, None);
+    let mut waited_for_one = false;
+    while !run.exec.finished() && steps < 100_000 {
+        run.step(&|_, _| false);
+        let t = steps as f64 * run.period as f64 * 1e-9;
+        assert!(
+            run.clearance() >= margin,
+            "clearance {} at {t:.2} s",
+            run.clearance()
+        );
+        if run.robots[2].s() > 0.01 && two_started.is_none() {
+            two_started = Some(t);
+        }
+        if run.robots[1].s() > 6.0 && one_passed.is_none() {
+            one_passed = Some(t);
+        }
+        waited_for_one |= run.exec.waits_for(2) == Some(1);
+        steps += 1;
+    }
+    assert!(run.exec.finished());
+    let elapsed = steps as f64 * run.period as f64 * 1e-9;
+    let makespan = run.exec.schedule().makespan();
+    // Robot 2 starts at its planned 20 s, not 3 s later: robot 1 is 3 s late, but far
+    // past the centre by then.
+    let started = two_started.unwrap();
+    assert!(
+        (20.0..20.3).contains(&started),
+        "robot 2 started at {started} s"
+    );
+    assert!(one_passed.unwrap() < started, "{one_passed:?}");
+    assert!(
+        !waited_for_one,
+        "robot 2 never needed to wait for robot 1 here"
+    );
+    // Robot 1 itself is the one that arrives 3 s late; the run ends with robot 2, on time:
+    // as the run without the stall does.
+    let mut nominal = Run::new(3, &[SimParams::default()]);
+    let mut nominal_steps = 0u64;
+    while !nominal.exec.finished() && nominal_steps < 100_000 {
+        nominal.step(&|_, _| false);
+        nominal_steps += 1;
+    }
+    assert!(
+        steps <= nominal_steps + 2,
+        "{elapsed} s for a {makespan} s plan, {} s without the stall: the stall delayed robot 2",
+        nominal_steps as f64 * run.period as f64 * 1e-9
+    );
+}
+
+#[test]
+fn with_passing_orders_a_robot_waits_at_the_conflict_for_a_stalled_one() {
+    // Robot 1 stalls 12 s at 0.5 m: robot 2's plan reaches the centre while robot 1 has
+    // not crossed it yet, so robot 2 must wait before the centre, and only there.
+    let stall = SimParams {
+        stall_start: 10.5,
+        stall_duration: 12.0,
+        ..SimParams::default()
+    };
+    let mut run = Run::new(3, &[SimParams::default(), stall, SimParams::default()]);
+    let margin = run.exec.schedule().margin;
+    let (mut steps, mut furthest_waiting) = (0u64, 0.0f64);
+    let mut waited = false;
+    while !run.exec.finished() && steps < 100_000 {
+        run.step(&|_, _| false);
+        assert!(run.clearance() >= margin, "clearance {}", run.clearance());
+        if run.robots[1].s() < 4.0 {
+            furthest_waiting = furthest_waiting.max(run.robots[2].s());
+        }
+        waited |= run.exec.waits_for(2) == Some(1);
+        steps += 1;
+    }
+    assert!(run.exec.finished());
+    assert!(waited, "robot 2 never waited for robot 1");
+    // It drove on its own plan up to the crossing (its centre at 5 m, the footprints'
+    // reach and the margin before it), not stood at its start for robot 1.
+    assert!(
+        (3.0..5.0).contains(&furthest_waiting),
+        "robot 2 got to {furthest_waiting} m while robot 1 was before the centre"
+    );
 }
 
 #[test]

@@ -7,7 +7,7 @@ mod common;
 
 use std::collections::BTreeSet;
 
-use paracord_executor::control::{Config, Executor, HoldKind};
+use paracord_executor::control::{Config, Execution, Executor, HoldKind};
 use paracord_executor::faults::{Fault, FaultScript, Kind, RobotRef, Trigger};
 use paracord_executor::lockstep::{self, Ending, LockstepDriver};
 use paracord_executor::sim::SimParams;
@@ -41,8 +41,8 @@ fn modes(out: &lockstep::Outcome) -> BTreeSet<String> {
 #[test]
 fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_recovers() {
     // R0 stalls for 12 s right in the crossing (s = 5 m); the plan sends R1 through it at
-    // t = 10 s. With plan time never slowed for lag, nothing but the hold on the clearance
-    // after stopping stands between R1 and R0.
+    // t = 10 s. With one plan clock never slowed for lag, nothing but the hold on the
+    // clearance after stopping stands between R1 and R0.
     let sch = common::crossing_one_by_one(2, 1.0);
     let faults = script(
         "r0-stall-in-crossing",
@@ -51,6 +51,7 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
     let config = Config {
         lag_tolerance: 10.0,
         slack_horizon: 0.01,
+        execution: Execution::Clock,
         ..Config::default()
     };
     let out = lockstep::run(&sch, &faults, config, SimParams::unicycle(), 1);
@@ -77,13 +78,32 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
         "{:?}",
         out.holds
     );
-    // The same case with the lag rule on waits without a hold.
-    let waited = lockstep::run(&sch, &faults, Config::default(), SimParams::unicycle(), 1);
-    assert!(waited.violations.is_empty(), "{:?}", waited.violations);
-    assert!(waited
-        .hold_starts
-        .iter()
-        .all(|h| h.cause.kind() != HoldKind::Clearance));
+    // The same case with the lag rule on waits without a hold, and so does each robot on
+    // its own clock with the lag rule off: R1 waits for R0 at the crossing by its passing
+    // order, not by a hold.
+    let clock = Config {
+        execution: Execution::Clock,
+        ..Config::default()
+    };
+    let orders = Config {
+        execution: Execution::Orders,
+        ..config
+    };
+    for c in [clock, orders] {
+        let waited = lockstep::run(&sch, &faults, c, SimParams::unicycle(), 1);
+        assert!(waited.violations.is_empty(), "{:?}", waited.violations);
+        assert!(
+            waited.min_clearance >= sch.margin,
+            "{}",
+            waited.min_clearance
+        );
+        assert!(
+            waited.hold_starts.is_empty(),
+            "{:?}: {:?}",
+            c.execution,
+            waited.hold_starts
+        );
+    }
 }
 
 #[test]
@@ -202,6 +222,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
             Config {
                 lag_tolerance: 10.0,
                 slack_horizon: 0.01,
+                execution: Execution::Clock,
                 ..config
             },
             uni,

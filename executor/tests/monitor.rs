@@ -7,7 +7,7 @@ mod common;
 
 use std::collections::BTreeSet;
 
-use paracord_executor::control::{Config, Executor, HoldCause};
+use paracord_executor::control::{Config, Execution, Executor, HoldCause};
 use paracord_shared::geometry::{vec2, Pose};
 use paracord_shared::msg::{DriverStatus, Feedback, Mode};
 use paracord_shared::wire::Schedule;
@@ -51,6 +51,15 @@ fn run(
 
 fn executor(sch: &Schedule) -> Executor {
     Executor::new(sch.boxed_copy(), Config::default()).unwrap()
+}
+
+/// An executor on one plan clock for the fleet.
+fn one_clock(sch: &Schedule) -> Executor {
+    let config = Config {
+        execution: Execution::Clock,
+        ..Config::default()
+    };
+    Executor::new(sch.boxed_copy(), config).unwrap()
 }
 
 #[test]
@@ -414,6 +423,7 @@ fn lag_slows_plan_time_only_when_it_would_bring_the_plan_within_the_margin() {
     // their noise stays below the plan's slack.
     let config = Config {
         pose_sigma: 0.005,
+        execution: Execution::Clock,
         ..Config::default()
     };
     let tau_after = |lagging: usize| {
@@ -746,12 +756,12 @@ fn a_robot_whose_reports_came_from_another_driver_holds_the_fleet_for_the_rest_o
 }
 
 #[test]
-fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one_is() {
+fn on_one_clock_an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one_is() {
     // R0 drives 0 to 10 s while R1 waits; R1 then drives.
     let sch = common::crossing_one_by_one(2, 1.0);
     let t0 = 1_000_000_000;
     // At the start: plan time 0.
-    let mut waiting = executor(&sch);
+    let mut waiting = one_clock(&sch);
     waiting.cycle(
         t0,
         &[
@@ -759,7 +769,7 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
             Some(at(&sch, 1, 1, t0, 0.0, 0.0)),
         ],
     );
-    let mut exec = executor(&sch);
+    let mut exec = one_clock(&sch);
     exec.adopt_feedback(&waiting);
     exec.start_where_robots_are();
     assert_eq!(exec.plan_time(), 0.0);
@@ -769,7 +779,7 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
     assert_eq!(first, waited + 1);
     // R0 at 4 m (the plan has it there at 4 s), R1 still at its start: R1 has waited
     // there since 0 s, so the plan resumes at 0 and R0 waits for it to catch up.
-    let mut waiting = executor(&sch);
+    let mut waiting = one_clock(&sch);
     waiting.cycle(
         t0,
         &[
@@ -777,7 +787,7 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
             Some(at(&sch, 1, 1, t0, 0.0, 0.0)),
         ],
     );
-    let mut exec = executor(&sch);
+    let mut exec = one_clock(&sch);
     exec.adopt_feedback(&waiting);
     exec.start_where_robots_are();
     assert_eq!(exec.plan_time(), 0.0);
@@ -788,7 +798,7 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
     let expected = sch.time_reaching(0, length0 - tol);
     assert!(expected < sch.time_reaching(1, 2.0 - tol));
     assert!((9.9..10.0).contains(&expected), "{expected}");
-    let mut waiting = executor(&sch);
+    let mut waiting = one_clock(&sch);
     waiting.cycle(
         t0,
         &[
@@ -796,7 +806,7 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
             Some(at(&sch, 1, 1, t0, 2.0, 0.0)),
         ],
     );
-    let mut exec = executor(&sch);
+    let mut exec = one_clock(&sch);
     exec.adopt_feedback(&waiting);
     exec.start_where_robots_are();
     assert!(
@@ -815,6 +825,45 @@ fn an_executor_started_with_robots_part_way_resumes_where_the_least_advanced_one
         out.setpoints[1].velocity, 0.0,
         "R1 ahead of the plan must wait"
     );
+}
+
+#[test]
+fn with_passing_orders_an_executor_started_with_robots_part_way_resumes_each_where_it_is() {
+    // R0 at its goal and R1 2 m along: each robot's plan time resumes where the plan has
+    // it (R0's at about 10 s, R1's at about 12 s), and R1 drives on: R0, which it lets
+    // pass first at the crossing, is long past it.
+    let sch = common::crossing_one_by_one(2, 1.0);
+    let t0 = 1_000_000_000;
+    let tol = Config::default().goal_tolerance;
+    let length0 = sch.paths[0].length();
+    let mut waiting = executor(&sch);
+    waiting.cycle(
+        t0,
+        &[
+            Some(at(&sch, 0, 1, t0, length0, 0.0)),
+            Some(at(&sch, 1, 1, t0, 2.0, 0.0)),
+        ],
+    );
+    let mut exec = executor(&sch);
+    exec.adopt_feedback(&waiting);
+    exec.start_where_robots_are();
+    let own = |i: usize, s: f64| sch.time_reaching(i, s - tol);
+    assert!((exec.plan_time_of(0) - own(0, length0)).abs() < 1e-9);
+    assert!((exec.plan_time_of(1) - own(1, 2.0)).abs() < 1e-9);
+    let mut v = 0.0;
+    for k in 0..20u64 {
+        let t = t0 + (k + 1) * PERIOD;
+        let out = exec.cycle(
+            t,
+            &[
+                Some(at(&sch, 0, k + 2, t, length0, 0.0)),
+                Some(at(&sch, 1, k + 2, t, 2.0, v)),
+            ],
+        );
+        v = out.setpoints[1].velocity;
+    }
+    assert_eq!(exec.hold(), None);
+    assert!(v > 0.5, "R1 told {v} m/s: it should drive on");
 }
 
 #[test]

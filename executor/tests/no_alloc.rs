@@ -511,24 +511,44 @@ fn alarm_run(label: &str, ports: &mut dyn ExecutorLink, open: OpenDrivers) {
     );
 }
 
-/// The monitor's own paths allocate nothing either: a lockstep case in which plan time is
-/// slowed by the direction-aware lag check, a clearance hold fires on the stopping
-/// distance, a recovery walk chooses a robot and moves it, and a robot disobeys and is
-/// held for; only the executor's cycles are counted (the simulated robots allocate
-/// nothing either, but are not under test).
+/// The monitor's own paths allocate nothing either: a lockstep case in which, with one
+/// plan clock, plan time is slowed by the direction-aware lag check, a clearance hold fires
+/// on the stopping distance, a recovery walk chooses a robot and moves it, and a robot
+/// disobeys and is held for; with passing orders the same case in which a robot waits
+/// for another at its bound. Only the executor's cycles are counted (the simulated robots
+/// allocate nothing either, but are not under test).
 #[test]
 fn the_monitor_paths_allocate_nothing() {
-    use paracord_executor::control::HoldKind;
-    use paracord_shared::msg::{Feedback, Setpoint};
+    use paracord_executor::control::{Execution, HoldKind};
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     prove_the_counter_is_active();
-    let sch = common::crossing_one_by_one(2, 1.0);
     // The lag rule off, so that the stopping-distance hold and recovery are reached.
     let config = Config {
         lag_tolerance: 10.0,
         slack_horizon: 0.01,
+        execution: Execution::Clock,
         ..Config::default()
     };
+    let (causes, recovering, blocked) = monitor_case(config);
+    assert!(causes.contains(&HoldKind::Clearance), "{causes:?}");
+    assert!(causes.contains(&HoldKind::Disobeying), "{causes:?}");
+    assert!(recovering, "no recovery was tried");
+    assert_eq!(blocked, 0);
+    let orders = Config {
+        execution: Execution::Orders,
+        ..config
+    };
+    let (causes, _, blocked) = monitor_case(orders);
+    assert!(causes.contains(&HoldKind::Disobeying), "{causes:?}");
+    assert!(blocked > 0, "no robot waited at its passing order");
+}
+
+/// The case of [`the_monitor_paths_allocate_nothing`] under `config`: the hold kinds
+/// reached, whether a robot was moved to recover, and the robot-cycles blocked by a
+/// passing order. Panics if a cycle touched the heap.
+fn monitor_case(config: Config) -> (Vec<paracord_executor::control::HoldKind>, bool, u64) {
+    use paracord_shared::msg::{Feedback, Setpoint};
+    let sch = common::crossing_one_by_one(2, 1.0);
     let mut exec = Executor::new(sch.boxed_copy(), config).unwrap();
     let period = exec.config().period_ns();
     let mut robots: Vec<SimRobot> = (0..2)
@@ -571,8 +591,10 @@ fn the_monitor_paths_allocate_nothing() {
             break;
         }
     }
-    assert_eq!(counted, 0, "the monitor's cycles touched the heap");
-    assert!(causes.contains(&HoldKind::Clearance), "{causes:?}");
-    assert!(causes.contains(&HoldKind::Disobeying), "{causes:?}");
-    assert!(recovering, "no recovery was tried");
+    assert_eq!(
+        counted, 0,
+        "the monitor's cycles touched the heap ({:?})",
+        config.execution
+    );
+    (causes, recovering, exec.stats().blocked_cycles)
 }

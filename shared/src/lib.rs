@@ -27,6 +27,8 @@ pub mod geometry;
 pub mod limits;
 pub mod msg;
 pub mod path;
+#[cfg(any(feature = "alloc", test))]
+pub mod precedence;
 pub mod projection;
 pub mod safety;
 pub mod stats;

@@ -626,6 +626,27 @@ impl Schedule {
         Some((a, (t - a.t).max(0.0)))
     }
 
+    /// Robot `i`'s planned position at time `t` (clamped to the plan), m.
+    pub fn position_at(&self, i: usize, t: f64) -> f64 {
+        match self.piece(t) {
+            Some((a, tau)) => a.position(i, tau),
+            None => self.knots.last().map(|k| k.s[i]).unwrap_or(0.0),
+        }
+    }
+
+    /// Robot `i`'s planned velocity at time `t` (leaving a knot at `t`; zero at and after
+    /// the end), m/s.
+    pub fn velocity_of(&self, i: usize, t: f64) -> f64 {
+        self.piece(t)
+            .map(|(a, tau)| a.velocity(i, tau))
+            .unwrap_or(0.0)
+    }
+
+    /// Robot `i`'s planned acceleration at time `t` (zero at and after the end), m/s².
+    pub fn acceleration_of(&self, i: usize, t: f64) -> f64 {
+        self.piece(t).map(|(a, _)| a.a[i]).unwrap_or(0.0)
+    }
+
     /// The planned state at time `t` (clamped to the plan) into `out[..dim]`.
     pub fn state_at(&self, t: f64, out: &mut [f64]) {
         let m = self.dim().min(out.len());

@@ -52,6 +52,11 @@ struct Args {
     /// [default 0.1].
     #[arg(long, value_parser = flag_in(limits::TOLERANCE, "m"))]
     lag_tolerance: Option<f64>,
+    /// How plan time runs: orders (each robot on its own plan time, waiting only where the
+    /// plan has it let another pass first) or clock (one plan time for the fleet: any
+    /// robot's lag slows all) [default: the --config file's execution, else orders].
+    #[arg(long, value_enum)]
+    execution: Option<paracord_executor::control::Execution>,
     /// Feedback older than this holds the fleet, s, in (0, 10] [default 0.1].
     #[arg(long, value_parser = flag_in(limits::FEEDBACK_TIMEOUT, "s"))]
     feedback_timeout: Option<f64>,
@@ -100,6 +105,7 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     }
     config.lag_tolerance = args.lag_tolerance.unwrap_or(config.lag_tolerance);
     config.feedback_timeout = args.feedback_timeout.unwrap_or(config.feedback_timeout);
+    config.execution = args.execution.unwrap_or(config.execution);
     rt.lock_memory |= args.mlock;
     rt.priority = args.priority.or(rt.priority);
     rt.cpu = args.cpu.or(rt.cpu);

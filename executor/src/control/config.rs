@@ -63,6 +63,39 @@ pub struct Config {
     /// at every report): the estimator follows the localiser's error as a Gauss-Markov
     /// state with this time constant and states its uncertainty accordingly.
     pub pose_tau: f64,
+    /// How plan time runs: one clock for the fleet, or one per robot bound by who passes
+    /// whom first ([`Execution`]).
+    pub execution: Execution,
+}
+
+/// How plan time runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Execution {
+    /// One plan time for the fleet: when any robot lags, the plan slows or stops for all.
+    Clock,
+    /// Each robot on its own plan time, waiting only where the plan has it let another
+    /// pass first, up to that one's reported progress
+    /// ([`paracord_shared::precedence`]).
+    #[default]
+    Orders,
+}
+
+impl Execution {
+    /// The mode's name, as the command line and the runtime file spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Execution::Clock => "clock",
+            Execution::Orders => "orders",
+        }
+    }
+
+    /// The mode named `name`.
+    pub fn from_name(name: &str) -> Option<Execution> {
+        [Execution::Clock, Execution::Orders]
+            .into_iter()
+            .find(|e| e.name() == name)
+    }
 }
 
 impl Default for Config {
@@ -89,6 +122,7 @@ impl Default for Config {
             odometry_slip: 0.02,
             relocalisation_hold: 1.0,
             pose_tau: 0.0,
+            execution: Execution::default(),
         }
     }
 }
@@ -138,6 +172,10 @@ pub enum ConfigError {
         /// The least timeout at that rate, s.
         floor: f64,
     },
+    /// `execution = orders` with a schedule whose passing orders cannot be derived or do
+    /// not keep the margin.
+    #[error("executor configuration: execution = orders: {0}")]
+    Orders(paracord_shared::precedence::PrecedenceError),
 }
 
 /// The least `feedback_timeout`, in control periods.

@@ -25,6 +25,7 @@
 //!   alone if that opens the gap;
 //! - done when tau has reached the makespan and every robot is at its goal.
 
+mod clocks;
 mod config;
 mod estimates;
 mod hold;
@@ -35,15 +36,18 @@ mod recovery;
 mod rests;
 
 pub use config::{
-    out_of_range, range_of, short, Config, ConfigError, OutOfRange, MIN_TIMEOUT_PERIODS, RANGES,
+    out_of_range, range_of, short, Config, ConfigError, Execution, OutOfRange, MIN_TIMEOUT_PERIODS,
+    RANGES,
 };
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
 pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
 
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
+use paracord_shared::precedence::{Derivation, Precedence};
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
+use clocks::Clocks;
 use estimates::Estimates;
 use monitor::{Limits, SlackTable};
 use observe::StandOrder;
@@ -77,6 +81,9 @@ pub struct Stats {
     pub braked_cycles: u64,
     /// Cycles in which a robot was moved to recover from a hold.
     pub recovery_cycles: u64,
+    /// Robot-cycles in which a robot's plan time was held by a passing order (it waited
+    /// for a robot that passes first).
+    pub blocked_cycles: u64,
     /// Holds in order (the first [`MAX_HOLD_RECORDS`]).
     pub holds: heapless::Vec<HoldRecord, MAX_HOLD_RECORDS>,
     /// Holds that began, including those not recorded.
@@ -120,6 +127,7 @@ pub struct Executor {
     slack: SlackTable,
     rests: Rests,
     tau: f64,
+    clocks: Clocks,
     last_now: Option<u64>,
     seq: u64,
     latest: [Option<Feedback>; MAX_ROBOTS],
@@ -162,6 +170,16 @@ impl Executor {
         let slack = SlackTable::new(&schedule, config.slack_horizon);
         let rests = Rests::new(&schedule);
         let estimates = Estimates::new(&schedule, &limits, &config);
+        let precedence = match config.execution {
+            Execution::Clock => None,
+            Execution::Orders => {
+                let p = Precedence::derive(&schedule, Derivation::default())
+                    .map_err(ConfigError::Orders)?;
+                p.check(&schedule).map_err(ConfigError::Orders)?;
+                Some(p)
+            }
+        };
+        let clocks = Clocks::new(&schedule, precedence);
         Ok(Executor {
             schedule,
             config,
@@ -169,6 +187,7 @@ impl Executor {
             slack,
             rests,
             tau: 0.0,
+            clocks,
             last_now: None,
             seq: 0,
             latest: [None; MAX_ROBOTS],
@@ -209,6 +228,7 @@ impl Executor {
                 ahead_cycles: 0,
                 braked_cycles: 0,
                 recovery_cycles: 0,
+                blocked_cycles: 0,
                 holds: heapless::Vec::new(),
                 hold_count: 0,
             },
@@ -328,18 +348,25 @@ impl Executor {
     /// after a crash, with robots stopped part way, resumes the plan there. Call it before
     /// the first cycle, after [`Executor::adopt_feedback`].
     pub fn start_where_robots_are(&mut self) {
+        let m = self.schedule.dim();
         let mut tau = self.schedule.makespan();
-        for i in 0..self.schedule.dim() {
+        for i in 0..m {
             let s = self.latest[i]
                 .filter(|fb| fb.is_well_formed())
                 .map(|fb| fb.s)
                 .unwrap_or(0.0);
-            tau = tau.min(
-                self.schedule
-                    .time_reaching(i, s - self.config.goal_tolerance),
-            );
+            let own = self
+                .schedule
+                .time_reaching(i, s - self.config.goal_tolerance)
+                .max(0.0);
+            // With passing orders each robot resumes its own plan where it stands.
+            self.clocks.tau[i] = own;
+            tau = tau.min(own);
         }
         self.tau = tau.max(0.0);
+        if self.config.execution == Execution::Clock {
+            self.clocks.tau[..m].fill(self.tau);
+        }
     }
 
     /// Robots with no feedback, or none newer than the timeout, at `now_ns`.
@@ -422,8 +449,9 @@ impl Executor {
         self.stats.min_stop_clearance = self.stats.min_stop_clearance.min(at_stop.clearance);
         let (lat_tol, head_tol) = (self.config.lateral_tolerance, self.config.heading_tolerance);
         let mut off_path = false;
+        let mut off = [false; MAX_ROBOTS];
         let mut cause = self.feedback_fault(now_ns);
-        for i in 0..m {
+        for (i, off_i) in off.iter_mut().enumerate().take(m) {
             self.stats.max_lateral[i] = self.stats.max_lateral[i].max(seen.lateral[i].abs());
             // The heading as reported, less k of its standard deviation (the lateral
             // offset is the estimate's).
@@ -431,6 +459,7 @@ impl Executor {
             let lat = seen.lateral[i].abs();
             if lat > lat_tol || head > head_tol {
                 off_path = true;
+                *off_i = true;
                 if cause.is_none() && (lat > 2.0 * lat_tol || head > 2.0 * head_tol) {
                     cause = Some(HoldCause::OffPath(i));
                 }
@@ -539,8 +568,11 @@ impl Executor {
             }
         }
         self.learn_achieved(now_ns, dt, &seen);
+        let orders = self.config.execution == Execution::Orders;
         let mut planned = [0.0f64; MAX_ROBOTS];
-        self.schedule.state_at(self.tau, &mut planned[..m]);
+        for (i, p) in planned.iter_mut().enumerate().take(m) {
+            *p = self.schedule.position_at(i, self.clocks.tau[i]);
+        }
         let mut error = [0.0f64; MAX_ROBOTS];
         let mut lag = [0.0f64; MAX_ROBOTS];
         let mut worst_lag = 0.0f64;
@@ -565,32 +597,51 @@ impl Executor {
         // Within STOP_SLOW_BAND of the stopping check's bound the fleet slows, so that its
         // stopping distances shrink before the bound is reached.
         let near_bound = at_stop.clearance < margin + STOP_SLOW_BAND;
-        let slow = cause.is_none()
-            && (off_path
-                || near_bound
-                || u > self.config.u_warn_fraction * self.schedule.safety.u_max);
+        let warn = u > self.config.u_warn_fraction * self.schedule.safety.u_max;
+        let slow = cause.is_none() && (off_path || near_bound || warn);
+        // Who slows: the fleet with one clock; with passing orders the robots the cause
+        // is about.
+        let mut slowed = [false; MAX_ROBOTS];
         if slow {
             self.stats.slow_cycles += 1;
+            let about = |pair: Option<(usize, usize)>, i: usize| {
+                pair.is_some_and(|(a, b)| a == i || b == i)
+            };
+            for (i, sl) in slowed.iter_mut().enumerate().take(m) {
+                *sl = !orders
+                    || off[i]
+                    || near_bound && about(at_stop.pair, i)
+                    || warn && about(risk.pair, i);
+            }
         }
-        // Plan time slows when the robots' lags, kept as they are, would bring the plan
-        // ahead within LAG_BAND of the margin, and stops at the margin (see lag_rate);
-        // and in any case past lag_tolerance (stopped at twice it).
+        // Plan time slows past lag_tolerance (stopped at twice it): with one clock the
+        // worst lag slows it for all, as does a lag that would bring the plan ahead within
+        // LAG_BAND of the margin (see lag_rate); with passing orders each robot's own lag
+        // slows its own plan time, and the orders keep the pairs apart.
         let tol = self.config.lag_tolerance;
-        let slack_rate = self.lag_rate(&lag, dev1 + dev2);
-        let mut rate = (1.0 - (worst_lag - tol) / tol)
-            .clamp(0.0, 1.0)
-            .min(slack_rate);
-        if rate < 1.0 - 1e-9 && cause.is_none() {
+        let pace = |lag: f64| (1.0 - (lag - tol) / tol).clamp(0.0, 1.0);
+        let mut rate = [1.0f64; MAX_ROBOTS];
+        if orders {
+            for i in 0..m {
+                rate[i] = pace(lag[i]);
+            }
+        } else {
+            let slack_rate = self.lag_rate(&lag, dev1 + dev2);
+            rate[..m].fill(pace(worst_lag).min(slack_rate));
+        }
+        if rate[..m].iter().any(|&r| r < 1.0 - 1e-9) && cause.is_none() {
             self.stats.lag_cycles += 1;
         }
-        if slow {
-            rate = rate.min(self.config.slow_factor);
+        for i in 0..m {
+            if slowed[i] {
+                rate[i] = rate[i].min(self.config.slow_factor);
+            }
+            if cause.is_some() {
+                rate[i] = 0.0;
+            }
         }
-        if cause.is_some() {
-            rate = 0.0;
-        }
+        self.advance_clocks(&rate, dt, &seen);
         let makespan = self.schedule.makespan();
-        self.tau = (self.tau + rate * dt).min(makespan);
         // Arrival.
         if cause.is_none() && self.tau >= makespan {
             let arrived = (0..m).all(|i| {
@@ -600,9 +651,11 @@ impl Executor {
                 self.finished = true;
             }
         }
-        self.schedule.state_at(self.tau, &mut planned[..m]);
         let mut v_plan = [0.0f64; MAX_ROBOTS];
-        self.schedule.velocity_at(self.tau, &mut v_plan[..m]);
+        for i in 0..m {
+            planned[i] = self.schedule.position_at(i, self.clocks.tau[i]);
+            v_plan[i] = self.schedule.velocity_of(i, self.clocks.tau[i]);
+        }
         let mode = if self.finished || self.stopped {
             Mode::Stop
         } else if cause.is_some() {
@@ -615,7 +668,11 @@ impl Executor {
         self.seq += 1;
         for i in 0..m {
             let vmax = self.schedule.max_speeds[i];
-            let mut robot_mode = mode;
+            let mut robot_mode = if mode == Mode::Slow && !slowed[i] {
+                Mode::Run
+            } else {
+                mode
+            };
             let v = if matches!(mode, Mode::Run | Mode::Slow) {
                 let e = planned[i] - seen.s[i];
                 if e < -self.config.ahead_tolerance {
@@ -625,7 +682,7 @@ impl Executor {
                 } else {
                     let c = self.config.max_correction * vmax;
                     // Feed-forward divided by what the robot makes of its commands.
-                    let ff = rate * v_plan[i] / self.achieved[i];
+                    let ff = self.clocks.rate[i] * v_plan[i] / self.achieved[i];
                     let mut v = ff + (self.config.gain * e).clamp(-c, c);
                     // Never reverse unless the plan itself does.
                     if v_plan[i] >= 0.0 {
@@ -636,9 +693,11 @@ impl Executor {
                     // into the crossing the wait keeps clear): from its estimated position
                     // (moved on to now), reacting after the reaction time, and a robot
                     // that makes more of its commands than it is told, told that much less.
-                    let rest = self.rests.next(i, self.tau);
+                    // And it can stop short of where its passing orders let it go.
+                    let rest = self.rests.next(i, self.clocks.tau[i]);
+                    let stop_by = rest.min(self.clocks.bound[i]);
                     let cap = stoppable_speed(
-                        rest - seen.s[i],
+                        stop_by - seen.s[i],
                         self.limits.decel[i],
                         self.config.reaction(),
                     ) / self.achieved[i].max(1.0);
@@ -675,7 +734,7 @@ impl Executor {
             self.last_cmd[i] = v;
             self.output.setpoints[i] = Setpoint {
                 seq: self.seq,
-                plan_time: self.tau,
+                plan_time: self.clocks.tau[i],
                 send_time_ns: 0,
                 velocity: v,
                 reference_s: planned[i],

@@ -29,11 +29,8 @@ impl Executor {
     pub(super) fn learn_achieved(&mut self, now_ns: u64, dt: f64, seen: &Seen) {
         // A robot on a ramp of the plan lags its changing command (first-order lag) and
         // would teach a bias: only pieces of constant planned speed teach.
-        let mut accel = [0.0f64; MAX_ROBOTS];
-        self.schedule
-            .acceleration_at(self.tau, &mut accel[..self.schedule.dim()]);
-        for (i, &planned) in accel.iter().enumerate().take(self.schedule.dim()) {
-            if planned != 0.0 {
+        for i in 0..self.schedule.dim() {
+            if self.schedule.acceleration_of(i, self.clocks.tau[i]) != 0.0 {
                 continue;
             }
             let vmax = self.schedule.max_speeds[i];

@@ -136,6 +136,24 @@ pub struct Outcome {
     /// Each robot's reports against the executor's estimate of it, at the end of the run:
     /// fused, outliers, relocalisations, lost, normalised innovations.
     pub innovations: Vec<Innovations>,
+    /// When each robot arrived (s since the start): the first cycle at which its true
+    /// position was within the goal tolerance of its path's end (infinite: never).
+    pub arrivals: Vec<f64>,
+    /// When the plan has each robot arrive there, s.
+    pub planned_arrivals: Vec<f64>,
+}
+
+impl Outcome {
+    /// Robot-seconds lost against the plan: the sum over robots of how much later than
+    /// planned each arrived (a robot early counts 0; one that never arrived counts the
+    /// run's time after its planned arrival).
+    pub fn robot_seconds_lost(&self) -> f64 {
+        self.arrivals
+            .iter()
+            .zip(&self.planned_arrivals)
+            .map(|(&a, &p)| (a.min(self.elapsed) - p).max(0.0))
+            .sum()
+    }
 }
 
 /// The properties a lockstep run checks, by the tag its violations carry, with what each
@@ -392,6 +410,13 @@ fn run_inner(
         cycle_ns: Vec::new(),
         true_poses: Vec::new(),
         innovations: Vec::new(),
+        arrivals: vec![f64::INFINITY; m],
+        planned_arrivals: (0..m)
+            .map(|i| {
+                let goal = schedule.paths[i].length() - config.goal_tolerance;
+                schedule.time_reaching(i, goal)
+            })
+            .collect(),
     };
     let mut planned = [0.0f64; MAX_ROBOTS];
     let mut exec = match Executor::new(schedule.boxed_copy(), config) {
@@ -429,7 +454,9 @@ fn run_inner(
         let plan_time = exec.plan_time();
         let mut delivered: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
         for (i, d) in drivers.iter_mut().enumerate() {
-            delivered[i] = d.step(k, period, plan_time, inflight[i].take());
+            // A robot's fault at a plan time strikes at its own plan time (the one its
+            // last setpoint carried: as a driver across processes sees it).
+            delivered[i] = d.step(k, period, exec.plan_time_of(i), inflight[i].take());
         }
         if died_at.is_none() && exec_faults.killed(t, plan_time) {
             died_at = Some(t);
@@ -473,6 +500,12 @@ fn run_inner(
         }
         // Independent checks at the true poses (the simulated robots' own, in 2-D).
         let truth: Vec<f64> = drivers.iter().map(|d| d.sim().s()).collect();
+        for (i, &s) in truth.iter().enumerate() {
+            let goal = schedule.paths[i].length() - config.goal_tolerance;
+            if outcome.arrivals[i].is_infinite() && s >= goal {
+                outcome.arrivals[i] = t;
+            }
+        }
         let poses: Vec<Pose> = drivers.iter().map(|d| d.sim().true_pose()).collect();
         let curvature: Vec<f64> = drivers
             .iter()
@@ -504,7 +537,9 @@ fn run_inner(
             ));
         }
         if died_at.is_none() {
-            schedule.state_at(exec.plan_time(), &mut planned[..m]);
+            for (i, p) in planned.iter_mut().enumerate().take(m) {
+                *p = schedule.position_at(i, exec.plan_time_of(i));
+            }
             for (p, s) in planned.iter().zip(&truth) {
                 outcome.tracking_errors.push(p - s);
             }

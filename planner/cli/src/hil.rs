@@ -60,6 +60,12 @@ pub(crate) struct HilArgs {
     /// on the machine's speed, so the run and its trace hash are repeatable only without it.
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
+    /// How plan time runs: orders (each robot on its own plan time, waiting only where the
+    /// plan has it let another pass first, up to that one's progress) or clock (one plan
+    /// time for the fleet: any robot's lag slows all); default: the --config file's
+    /// execution, else orders.
+    #[arg(long, value_enum)]
+    execution: Option<paracord_executor::control::Execution>,
 }
 
 /// The planners `paracord hil` runs.
@@ -148,6 +154,9 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         in_range("rate", rate, limits::RATE_HZ, " Hz").map_err(input)?;
         config.set_rate(rate);
     }
+    if let Some(e) = args.execution {
+        config.execution = e;
+    }
     let rate = config.rate_hz;
     let budget = match args.time_limit {
         None => Budget::unlimited(),
@@ -212,11 +221,12 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         }
     };
     println!(
-        "hil {} x {} ({} model, {} plan): {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
+        "hil {} x {} ({} model, {} plan, {} execution): {} after {:.2} s (planned makespan {:.2} s, {:+.1}%), {} cycles in {:.2} s of real time",
         sc.name,
         script.name,
         args.model,
         args.method.name(),
+        config.execution.name(),
         out.ending,
         out.elapsed,
         out.makespan,
@@ -228,6 +238,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         "  min clearance at true poses {:.4} m, max U_rep at true state {:.4} (U_max {})",
         out.min_clearance, out.max_u, sc.params.safety.u_max
     );
+    print_arrivals(&schedule.names, &out);
     println!("  holds {}", out.holds.len());
     for h in &out.holds {
         println!(
@@ -276,6 +287,7 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
                 seed: args.seed,
                 faults: args.faults.as_deref(),
                 config: args.config.as_deref(),
+                execution: args.execution,
             },
         )
         .map_err(|e| {
@@ -321,6 +333,50 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
             Exit::Violation,
             anyhow::anyhow!("{} properties violated", out.violations.len()),
         ))
+    }
+}
+
+/// Each robot's arrival against the plan (all robots up to 16, else the latest ones) and
+/// the robot-seconds lost.
+fn print_arrivals<N: AsRef<str>>(names: &[N], out: &paracord_executor::lockstep::Outcome) {
+    let late: Vec<(usize, f64)> = out
+        .arrivals
+        .iter()
+        .zip(&out.planned_arrivals)
+        .map(|(&a, &p)| a - p)
+        .enumerate()
+        .collect();
+    let never = out.arrivals.iter().filter(|a| a.is_infinite()).count();
+    println!(
+        "  robot-seconds lost against the plan {:.1} (over {} robots; {} later than planned by more than 0.1 s{})",
+        out.robot_seconds_lost(),
+        late.len(),
+        late.iter().filter(|(_, d)| *d > 0.1).count(),
+        if never > 0 {
+            format!(", {never} never arrived")
+        } else {
+            String::new()
+        }
+    );
+    let mut shown = late.clone();
+    if shown.len() > 16 {
+        shown.sort_by(|a, b| b.1.total_cmp(&a.1));
+        shown.truncate(8);
+        println!("  the 8 latest arrivals:");
+    }
+    let line: Vec<String> = shown
+        .iter()
+        .map(|&(i, d)| {
+            let name = names.get(i).map(|n| n.as_ref()).unwrap_or("?");
+            if d.is_finite() {
+                format!("{name} {:.2} s ({d:+.2})", out.arrivals[i])
+            } else {
+                format!("{name} never")
+            }
+        })
+        .collect();
+    for chunk in line.chunks(4) {
+        println!("    arrived: {}", chunk.join(", "));
     }
 }
 

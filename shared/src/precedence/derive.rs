@@ -1,0 +1,237 @@
+//! The derivation of the staircases from a schedule (see [`super`]): the pairs' grids, the
+//! obstacle cells near where their paths meet, each cell's side of the plan, and the
+//! cumulative maxima that make the steps.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use super::{first_time_at_or_beyond, Constraint, Precedence, PrecedenceError, Step};
+use crate::footprint::{collides, Placed};
+use crate::geometry::Vec2;
+use crate::wire::Schedule;
+
+/// Grid points per chunk: chunks whose bounding circles are far apart are skipped whole.
+const CHUNK: usize = 16;
+/// Slack of the reverse-motion test, m/s.
+const REVERSE_SLACK: f64 = 1e-9;
+
+/// How the staircases are derived.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Derivation {
+    /// Largest distance between two grid points of a path, m: the finer, the closer a
+    /// following robot may trail, and the longer the derivation takes.
+    pub step: f64,
+    /// Clearance kept above the margin at a staircase's corners, m: room for the monitor's
+    /// own bands, so that a robot waiting at its step does not slow the fleet.
+    pub band: f64,
+}
+
+impl Default for Derivation {
+    fn default() -> Derivation {
+        Derivation {
+            step: 0.02,
+            band: 0.04,
+        }
+    }
+}
+
+/// One robot's grid: its points' positions along the path and in the plane.
+struct Grid {
+    h: f64,
+    n: usize,
+    lipschitz: f64,
+    reach: f64,
+    /// Per chunk: centre and radius of the circle around its points.
+    chunks: Vec<(Vec2, f64)>,
+}
+
+impl Grid {
+    fn new(schedule: &Schedule, i: usize, step: f64) -> Grid {
+        let path = &schedule.paths[i];
+        let len = path.length();
+        let n = (libm::ceil(len / step.max(1e-4)) as usize).max(1) + 1;
+        let h = len / (n - 1) as f64;
+        let radius = schedule.footprints[i].radius();
+        let mut chunks = Vec::with_capacity(n.div_ceil(CHUNK));
+        let mut k = 0;
+        while k < n {
+            let end = (k + CHUNK).min(n);
+            let pts: Vec<Vec2> = (k..end).map(|a| path.pose(a as f64 * h).position).collect();
+            let c = pts.iter().fold(Vec2::zeros(), |acc, p| acc + p) / pts.len() as f64;
+            let r = pts.iter().map(|p| (p - c).norm()).fold(0.0, f64::max);
+            chunks.push((c, r));
+            k = end;
+        }
+        Grid {
+            h,
+            n,
+            lipschitz: 1.0 + path.max_abs_curvature() * radius,
+            reach: radius,
+            chunks,
+        }
+    }
+
+    fn at(&self, a: usize) -> f64 {
+        a as f64 * self.h
+    }
+
+    fn range(&self, chunk: usize) -> core::ops::Range<usize> {
+        chunk * CHUNK..((chunk + 1) * CHUNK).min(self.n)
+    }
+}
+
+/// The schedule's first backward motion, if any.
+fn first_reverse(schedule: &Schedule) -> Option<PrecedenceError> {
+    let knots = &schedule.knots;
+    for (k, w) in knots.windows(2).enumerate() {
+        let dt = w[1].t - w[0].t;
+        for i in 0..schedule.dim() {
+            let (v0, v1) = (w[0].v[i], w[0].velocity(i, dt));
+            if v0 < -REVERSE_SLACK || v1 < -REVERSE_SLACK || w[1].s[i] < w[0].s[i] - 1e-9 {
+                return Some(PrecedenceError::Reverses { robot: i, knot: k });
+            }
+        }
+    }
+    None
+}
+
+/// Per ordered pair, the largest column of a first-robot cell in each row: `(row, col)`.
+struct Cells {
+    f_first: Vec<(usize, usize)>,
+    g_first: Vec<(usize, usize)>,
+}
+
+impl Precedence {
+    /// Derives the constraints of a checked `schedule` (allocates: before the run).
+    pub fn derive(schedule: &Schedule, how: Derivation) -> Result<Precedence, PrecedenceError> {
+        if let Some(e) = first_reverse(schedule) {
+            return Err(e);
+        }
+        let m = schedule.dim();
+        let grids: Vec<Grid> = (0..m).map(|i| Grid::new(schedule, i, how.step)).collect();
+        let mut constraints = Vec::new();
+        let mut steps = Vec::new();
+        for f in 0..m {
+            for g in f + 1..m {
+                let cells = pair_cells(schedule, &grids, f, g, how.band);
+                for (first, second, list) in [(f, g, cells.f_first), (g, f, cells.g_first)] {
+                    let start = steps.len() as u32;
+                    staircase(&grids[first], &grids[second], list, &mut steps);
+                    if steps.len() as u32 > start {
+                        constraints.push(Constraint {
+                            first,
+                            second,
+                            start,
+                            end: steps.len() as u32,
+                        });
+                    }
+                }
+            }
+        }
+        constraints.sort_by_key(|c| (c.second, c.first));
+        let mut waits = vec![(0u32, 0u32); m];
+        for (k, c) in constraints.iter().enumerate() {
+            let w = &mut waits[c.second];
+            if w.1 == 0 {
+                w.0 = k as u32;
+            }
+            w.1 = k as u32 + 1;
+        }
+        Ok(Precedence {
+            constraints,
+            steps,
+            waits,
+        })
+    }
+}
+
+/// The footprints of robot `i` at the grid points of `range`.
+fn placed(
+    schedule: &Schedule,
+    grid: &Grid,
+    i: usize,
+    range: core::ops::Range<usize>,
+) -> Vec<Placed> {
+    range
+        .map(|a| schedule.footprints[i].place(&schedule.paths[i].pose(grid.at(a))))
+        .collect()
+}
+
+/// The obstacle cells of robots `f < g`, each on its side of the plan (a cell the plan's
+/// curve touches on both lists).
+fn pair_cells(schedule: &Schedule, grids: &[Grid], f: usize, g: usize, band: f64) -> Cells {
+    let (gf, gg) = (&grids[f], &grids[g]);
+    let threshold = schedule.margin + band + 0.5 * (gf.lipschitz * gf.h + gg.lipschitz * gg.h);
+    let reach = gf.reach + gg.reach + threshold;
+    let mut out = Cells {
+        f_first: Vec::new(),
+        g_first: Vec::new(),
+    };
+    for (cf, &(center_f, rf)) in gf.chunks.iter().enumerate() {
+        let mut pf: Option<Vec<Placed>> = None;
+        // The plan's g when f first reaches the left edge of each column.
+        let mut q: Option<Vec<f64>> = None;
+        for (cg, &(center_g, rg)) in gg.chunks.iter().enumerate() {
+            if (center_f - center_g).norm() > rf + rg + reach {
+                continue;
+            }
+            let pf = pf.get_or_insert_with(|| placed(schedule, gf, f, gf.range(cf)));
+            let pg = placed(schedule, gg, g, gg.range(cg));
+            let q = q.get_or_insert_with(|| {
+                gf.range(cf)
+                    .map(|a| {
+                        let x = (gf.at(a) - 0.5 * gf.h).max(0.0);
+                        schedule.position_at(g, first_time_at_or_beyond(schedule, f, x))
+                    })
+                    .collect()
+            });
+            // The plan's f when g first reaches the lower edge of each row.
+            let p: Vec<f64> = gg
+                .range(cg)
+                .map(|b| {
+                    let y = (gg.at(b) - 0.5 * gg.h).max(0.0);
+                    schedule.position_at(f, first_time_at_or_beyond(schedule, g, y))
+                })
+                .collect();
+            for (ia, a) in gf.range(cf).enumerate() {
+                for (ib, b) in gg.range(cg).enumerate() {
+                    if !collides(&pf[ia], &pg[ib], threshold) {
+                        continue;
+                    }
+                    // Entirely left of the curve: f passes first; entirely below: g does.
+                    let left = gf.at(a) + 0.5 * gf.h < p[ib];
+                    let below = gg.at(b) + 0.5 * gg.h < q[ia];
+                    if left || !below {
+                        out.f_first.push((b, a));
+                    }
+                    if below || !left {
+                        out.g_first.push((a, b));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Appends the steps of `second` waiting for `first` from its cells `(row of second,
+/// column of first)`: the cumulative maximum of the column over the rows.
+fn staircase(first: &Grid, second: &Grid, mut cells: Vec<(usize, usize)>, out: &mut Vec<Step>) {
+    cells.sort_unstable();
+    let start = out.len();
+    let mut need = f64::NEG_INFINITY;
+    for (row, col) in cells {
+        // Past column `col`: at or beyond its upper edge (rounding to the next column).
+        let n = (col as f64 + 0.5) * first.h;
+        if n <= need {
+            continue;
+        }
+        need = n;
+        let from = ((row as f64 - 0.5) * second.h).max(0.0);
+        let own = out.len() > start;
+        match out.last_mut() {
+            Some(last) if own && last.from == from => last.need = need,
+            _ => out.push(Step { from, need }),
+        }
+    }
+}

@@ -1,0 +1,281 @@
+//! Who lets whom pass first: the precedence constraints of a schedule, so that each robot
+//! can run on its own clock and wait only for the robots it must let pass.
+//!
+//! Take one pair of robots, `f` and `g`, and the plane of their positions `(x_f, x_g)`.
+//! Their *obstacle* is the set of positions where the two footprints come closer than the
+//! margin. The plan is a monotone curve through this plane that avoids the obstacle; every
+//! piece of the obstacle lies on one side of it. A piece on the upper left (the plan has
+//! `f` past it before `g` gets there) is one that `f` passes first.
+//!
+//! **Derivation** ([`Precedence::derive`], before the run): each path is cut into grid
+//! points at most `h` apart ([`Derivation::step`]); a cell `(a, b)` of the pair's grid is
+//! in the obstacle when the footprints at grid points `a` and `b` come closer than
+//! `margin + band + (L_f h_f + L_g h_g) / 2` (`L` = how far a footprint point moves per
+//! metre of path, so every position within half a cell of the grid point keeps
+//! `margin + band`). A cell entirely on the upper left of the plan's curve is one `f`
+//! passes first, one entirely on the lower right one `g` passes first, and a cell the
+//! curve touches counts for both. For every row `b` of `g`'s grid, `G(b)` is the largest
+//! column of an `f`-first cell in the rows up to `b`: `g` may stand in row `b` only once
+//! `f` has left column `G(b)` behind, a staircase of *steps* `(from, need)`: `g` may be at
+//! `from` or beyond only once `f` has reached `need`. A following robot thus trails up to
+//! the obstacle's boundary (plus `band`), not until the other has left the conflict.
+//!
+//! **The rule** ([`Precedence::limit`]): `g` may be at `x_g` when, for every `f`, either
+//! the staircase allows it, or the plan itself had `g` at least that far when `f` was last
+//! at its current position (`x_g <= plan_g(T_f(x_f))`, `T_f(x)` the latest plan time with
+//! `f` at or before `x`). The second lets the plan through where it passes closer than the
+//! band, so the plan always satisfies its own constraints, and robots that keep to their
+//! plan never wait: no deadlock for any verified schedule.
+//!
+//! **Why it is safe.** A position pair closer than the margin rounds to an obstacle cell.
+//! If the cell is `f`-first, the staircase forbids it, and the plan rule puts the pair on
+//! or right of the curve, which the cell lies strictly left of; if `g`-first, the same with
+//! the roles swapped; if it counts for both, both plan rules must hold, which leaves only
+//! points on the curve: a planned state, which keeps the margin. Both rules only loosen as
+//! `f` moves on, so a lower bound of `f`'s position (its estimate less its uncertainty) and
+//! an upper bound of `g`'s (where it stands after braking, plus its uncertainty) keep it.
+//!
+//! Schedules whose robots move backwards (`allow_reverse`) have no monotone curve and are
+//! refused ([`PrecedenceError::Reverses`]); [`Precedence::check`] verifies that every
+//! corner of every staircase keeps the margin (a derivation checked, not trusted).
+
+mod derive;
+#[cfg(test)]
+mod tests;
+
+use core::fmt;
+
+use alloc::vec::Vec;
+
+use crate::wire::Schedule;
+
+pub use derive::Derivation;
+
+/// One step of a staircase: the second robot may be at `from` or beyond only once the
+/// first has reached `need`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    /// Position of the second robot where the step begins, m.
+    pub from: f64,
+    /// Position the first robot must have reached, m.
+    pub need: f64,
+}
+
+/// The constraints of one ordered pair: `second` waits for `first` at their conflicts
+/// that `first` passes first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Constraint {
+    /// The robot that passes first.
+    pub first: usize,
+    /// The robot that waits.
+    pub second: usize,
+    start: u32,
+    end: u32,
+}
+
+/// What binds a robot: how far it may go and because of whom.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limit {
+    /// The furthest position the robot may reach, m (infinite: nothing binds).
+    pub position: f64,
+    /// The robot it waits for, if any binds.
+    pub by: Option<usize>,
+}
+
+/// Why a schedule's constraints cannot be derived or do not hold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PrecedenceError {
+    /// The schedule has robot `robot` move backwards in the piece after knot `knot`.
+    Reverses {
+        /// The robot.
+        robot: usize,
+        /// The knot.
+        knot: usize,
+    },
+    /// A staircase corner of `second` waiting for `first` comes closer than the margin.
+    Unsafe {
+        /// The robot that passes first.
+        first: usize,
+        /// The robot that waits.
+        second: usize,
+        /// The first robot's position, m.
+        at_first: f64,
+        /// The second robot's position, m.
+        at_second: f64,
+        /// Their clearance, m.
+        clearance: f64,
+    },
+}
+
+impl fmt::Display for PrecedenceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            PrecedenceError::Reverses { robot, knot } => write!(
+                f,
+                "robot {robot} moves backwards after knot {knot}: passing orders need every robot to move forwards only (run it with one plan clock)"
+            ),
+            PrecedenceError::Unsafe {
+                first,
+                second,
+                at_first,
+                at_second,
+                clearance,
+            } => write!(
+                f,
+                "robot {second} waiting for robot {first} would be allowed at {at_second:.3} m with robot {first} at {at_first:.3} m, {clearance:.3} m apart: below the margin"
+            ),
+        }
+    }
+}
+
+/// The precedence constraints of a schedule (allocates when derived; queried without
+/// allocating).
+#[derive(Clone, Debug, Default)]
+pub struct Precedence {
+    constraints: Vec<Constraint>,
+    steps: Vec<Step>,
+    /// Per robot, the range of `constraints` in which it waits.
+    waits: Vec<(u32, u32)>,
+}
+
+impl Precedence {
+    /// Every ordered pair's constraints.
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
+
+    /// The steps of constraint `c`, in order of the second robot's position, each `need`
+    /// larger than the one before.
+    pub fn steps(&self, c: &Constraint) -> &[Step] {
+        &self.steps[c.start as usize..c.end as usize]
+    }
+
+    /// The constraints in which robot `g` waits.
+    pub fn waits_of(&self, g: usize) -> &[Constraint] {
+        match self.waits.get(g) {
+            Some(&(a, b)) => &self.constraints[a as usize..b as usize],
+            None => &[],
+        }
+    }
+
+    /// How far robot `g` may go with every other robot `f` at `lower[f]` or beyond
+    /// (`lower` indexed by robot): the smallest bound over its constraints. Allocation-free;
+    /// the plan rule costs a binary search over the knots, and only for a staircase that
+    /// binds.
+    pub fn limit(&self, schedule: &Schedule, g: usize, lower: &[f64]) -> Limit {
+        let mut out = Limit {
+            position: f64::INFINITY,
+            by: None,
+        };
+        for c in self.waits_of(g) {
+            let p = lower.get(c.first).copied().unwrap_or(0.0);
+            let steps = self.steps(c);
+            let k = steps.partition_point(|s| s.need <= p);
+            let Some(step) = steps.get(k) else {
+                continue;
+            };
+            if step.from >= out.position {
+                continue;
+            }
+            // Where the plan had `g` when it last had `f` at `p` or before.
+            let planned = schedule.position_at(g, last_time_at_or_before(schedule, c.first, p));
+            let bound = step.from.max(planned);
+            if bound < out.position {
+                out = Limit {
+                    position: bound,
+                    by: Some(c.first),
+                };
+            }
+        }
+        out
+    }
+
+    /// Checks every corner of every staircase: the first robot at a step's `need`, the
+    /// second at the end of the step (the furthest the staircase lets it go) keep the
+    /// margin. The plan rule needs no check: it allows only what the plan does.
+    pub fn check(&self, schedule: &Schedule) -> Result<(), PrecedenceError> {
+        let fleet = schedule.fleet();
+        for c in &self.constraints {
+            let (lf, lg) = (
+                schedule.paths[c.first].length(),
+                schedule.paths[c.second].length(),
+            );
+            let steps = self.steps(c);
+            for (k, step) in steps.iter().enumerate() {
+                if step.need > lf {
+                    break;
+                }
+                let end = steps.get(k + 1).map(|n| n.from).unwrap_or(lg).min(lg);
+                let (pf, pg) = (
+                    fleet.paths[c.first].pose(step.need),
+                    fleet.paths[c.second].pose(end),
+                );
+                let clearance = crate::footprint::clearance(
+                    &fleet.footprints[c.first].place(&pf),
+                    &fleet.footprints[c.second].place(&pg),
+                );
+                if clearance < schedule.margin - 1e-9 {
+                    return Err(PrecedenceError::Unsafe {
+                        first: c.first,
+                        second: c.second,
+                        at_first: step.need,
+                        at_second: end,
+                        clearance,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The latest plan time at which robot `i` is at `p` or before (infinite when the plan
+/// never passes `p`). Needs a forward-only schedule; allocation-free.
+pub fn last_time_at_or_before(schedule: &Schedule, i: usize, p: f64) -> f64 {
+    let knots = &schedule.knots;
+    let k = knots.partition_point(|k| k.s[i] <= p);
+    if k >= knots.len() {
+        return f64::INFINITY;
+    }
+    if k == 0 {
+        return 0.0;
+    }
+    let a = &knots[k - 1];
+    let dt = knots[k].t - a.t;
+    // In the piece the position rises from <= p to > p: the last time at or before p.
+    let (mut lo, mut hi) = (0.0, dt);
+    for _ in 0..48 {
+        let mid = 0.5 * (lo + hi);
+        if a.position(i, mid) <= p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    a.t + lo
+}
+
+/// The earliest plan time at which robot `i` is at `p` or beyond (the makespan when never).
+/// Needs a forward-only schedule; allocation-free.
+pub fn first_time_at_or_beyond(schedule: &Schedule, i: usize, p: f64) -> f64 {
+    let knots = &schedule.knots;
+    let k = knots.partition_point(|k| k.s[i] < p);
+    if k >= knots.len() {
+        return schedule.makespan();
+    }
+    if k == 0 {
+        return 0.0;
+    }
+    let a = &knots[k - 1];
+    let dt = knots[k].t - a.t;
+    let (mut lo, mut hi) = (0.0, dt);
+    for _ in 0..48 {
+        let mid = 0.5 * (lo + hi);
+        if a.position(i, mid) >= p {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    a.t + hi
+}
