@@ -27,6 +27,7 @@ pub mod input;
 pub mod isolation;
 pub mod link;
 pub mod record;
+pub mod reschedule;
 pub mod runner;
 pub mod settings;
 pub mod sockets;

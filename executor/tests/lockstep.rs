@@ -202,22 +202,34 @@ fn with_passing_orders_a_stalled_robot_delays_only_the_robot_that_lets_it_pass()
     );
 }
 
-#[test]
-fn with_passing_orders_a_robot_waits_at_the_conflict_for_a_stalled_one() {
-    // Robot 1 stalls 12 s at 0.5 m: robot 2's plan reaches the centre while robot 1 has
-    // not crossed it yet, so robot 2 must wait before the centre, and only there.
+/// Robot 1 stalls 12 s at 0.5 m: robot 2's plan reaches the centre while robot 1 has not
+/// crossed it yet. Runs the case under `execution`: the furthest robot 2 got while robot 1
+/// was before the centre, whether robot 2 waited for robot 1, the step at which robot 2
+/// arrived and the reschedules that changed orders.
+fn long_stall(execution: Execution) -> (f64, bool, u64, u64) {
     let stall = SimParams {
         stall_start: 10.5,
         stall_duration: 12.0,
         ..SimParams::default()
     };
-    let mut run = Run::new(3, &[SimParams::default(), stall, SimParams::default()]);
+    let config = Config {
+        execution,
+        ..Config::default()
+    };
+    let mut run = Run::with(
+        3,
+        &[SimParams::default(), stall, SimParams::default()],
+        config,
+    );
     let margin = run.exec.schedule().margin;
-    let (mut steps, mut furthest_waiting) = (0u64, 0.0f64);
+    let (mut steps, mut furthest_waiting, mut arrived) = (0u64, 0.0f64, None);
     let mut waited = false;
     while !run.exec.finished() && steps < 100_000 {
         run.step(&|_, _| false);
         assert!(run.clearance() >= margin, "clearance {}", run.clearance());
+        if run.robots[2].s() >= 9.98 && arrived.is_none() {
+            arrived = Some(steps);
+        }
         if run.robots[1].s() < 4.0 {
             furthest_waiting = furthest_waiting.max(run.robots[2].s());
         }
@@ -225,12 +237,44 @@ fn with_passing_orders_a_robot_waits_at_the_conflict_for_a_stalled_one() {
         steps += 1;
     }
     assert!(run.exec.finished());
+    let st = run.exec.stats();
+    assert_eq!(st.hold_count, 0, "{:?}", st.holds);
+    (
+        furthest_waiting,
+        waited,
+        arrived.unwrap(),
+        st.reschedule_count,
+    )
+}
+
+#[test]
+fn with_passing_orders_a_robot_waits_at_the_conflict_for_a_stalled_one() {
+    // Robot 2 must wait before the centre, and only there.
+    let (furthest, waited, _, reschedules) = long_stall(Execution::Orders);
     assert!(waited, "robot 2 never waited for robot 1");
+    assert_eq!(reschedules, 0);
     // It drove on its own plan up to the crossing (its centre at 5 m, the footprints'
     // reach and the margin before it), not stood at its start for robot 1.
     assert!(
-        (3.0..5.0).contains(&furthest_waiting),
-        "robot 2 got to {furthest_waiting} m while robot 1 was before the centre"
+        (3.0..5.0).contains(&furthest),
+        "robot 2 got to {furthest} m while robot 1 was before the centre"
+    );
+}
+
+#[test]
+fn rescheduling_lets_the_waiting_robot_pass_a_stalled_one_and_finishes_sooner() {
+    let (waited_at, _, kept, _) = long_stall(Execution::Orders);
+    let (furthest, _, arrived, reschedules) = long_stall(Execution::Reschedule);
+    assert!(reschedules >= 1, "the order was never changed");
+    // Robot 2 crossed the centre (5 m) while robot 1 stood before it, instead of waiting
+    // short of it, and arrived sooner (by seconds: it did not wait for robot 1 at all).
+    assert!(
+        furthest > 5.5 && furthest > waited_at + 1.0,
+        "robot 2 got only to {furthest} m (waiting: {waited_at} m)"
+    );
+    assert!(
+        arrived + 200 < kept,
+        "robot 2 arrived at step {arrived}, at {kept} keeping the order"
     );
 }
 

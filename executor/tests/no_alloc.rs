@@ -598,3 +598,57 @@ fn monitor_case(config: Config) -> (Vec<paracord_executor::control::HoldKind>, b
     );
     (causes, recovering, exec.stats().blocked_cycles)
 }
+
+/// Rescheduling allocates nothing in the loop either: asking for a decision (a snapshot
+/// copied into the worker's one-slot channel), waiting for it and applying its flips.
+/// Robot 1 stalls 12 s before the centre every path crosses, so robot 2 is let through
+/// first.
+#[test]
+fn rescheduling_allocates_nothing_in_the_loop() {
+    use paracord_executor::control::Execution;
+    use paracord_shared::msg::{Feedback, Setpoint};
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    prove_the_counter_is_active();
+    let sch = common::crossing_one_by_one(3, 1.0);
+    let config = Config {
+        execution: Execution::Reschedule,
+        ..Config::default()
+    };
+    let mut exec = Executor::new(sch.boxed_copy(), config).unwrap();
+    let period = exec.config().period_ns();
+    let mut robots: Vec<SimRobot> = (0..3)
+        .map(|i| SimRobot::new(i as u32, sch.paths[i].clone(), 1.0, SimParams::unicycle()))
+        .collect();
+    let mut sp: [Option<Setpoint>; MAX_ROBOTS] = [None; MAX_ROBOTS];
+    let mut counted = 0u64;
+    for k in 0..6000u64 {
+        let now = 1_000_000_000 + k * period;
+        let mut fb: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
+        for (i, r) in robots.iter_mut().enumerate() {
+            if let Some(s) = sp[i].take() {
+                r.apply(now, &s);
+            }
+            r.set_blocked(i == 1 && r.s() >= 0.5 && (1000..2250).contains(&k));
+            r.step(now);
+            fb[i] = Some(r.feedback(now));
+        }
+        reset_counts();
+        set_counting(true);
+        exec.cycle(now, &fb[..3]);
+        set_counting(false);
+        let (a, r, f, _) = counts();
+        counted += a + r + f;
+        for (i, slot) in sp.iter_mut().enumerate().take(3) {
+            *slot = Some(exec.output().setpoints[i]);
+        }
+        if exec.finished() {
+            break;
+        }
+    }
+    assert!(exec.finished(), "the run did not finish");
+    assert!(
+        exec.stats().reschedule_count >= 1,
+        "no decision changed an order"
+    );
+    assert_eq!(counted, 0, "rescheduling touched the heap in the loop");
+}

@@ -52,9 +52,11 @@ struct Args {
     /// [default 0.1].
     #[arg(long, value_parser = flag_in(limits::TOLERANCE, "m"))]
     lag_tolerance: Option<f64>,
-    /// How plan time runs: orders (each robot on its own plan time, waiting only where the
-    /// plan has it let another pass first) or clock (one plan time for the fleet: any
-    /// robot's lag slows all) [default: the --config file's execution, else orders].
+    /// How plan time runs: reschedule (each robot on its own plan time, waiting only where
+    /// the plan has it let another pass first; a conflict at which a robot waits for one
+    /// far behind is passed in the other order where that gains), orders (the same
+    /// without changing orders) or clock (one plan time for the fleet: any robot's lag
+    /// slows all) [default: the --config file's execution, else reschedule].
     #[arg(long, value_enum)]
     execution: Option<paracord_executor::control::Execution>,
     /// Feedback older than this holds the fleet, s, in (0, 10] [default 0.1].
@@ -243,6 +245,8 @@ fn run(args: Args) -> anyhow::Result<Ending> {
         }
     }
     let mut exec = Executor::new(schedule, config)?;
+    // On the real clock a rescheduling decision that is late is refused, not waited for.
+    exec.reschedule_in_real_time();
     exec.adopt_feedback(&waiting);
     // After a crash of an earlier executor the robots stand part way: resume there.
     exec.start_where_robots_are();

@@ -27,6 +27,8 @@ pub(super) struct Clocks {
     pub(super) bound: [f64; MAX_ROBOTS],
     /// The robot each robot waits for, if its bound holds its plan time.
     pub(super) waits_for: [Option<usize>; MAX_ROBOTS],
+    /// The conflict at which it waits (an index into the precedence's conflicts).
+    pub(super) waits_at: [Option<usize>; MAX_ROBOTS],
     /// The constraints (with passing orders).
     pub(super) precedence: Option<Precedence>,
     /// The plan time from which each robot's plan keeps it at its goal, s.
@@ -47,6 +49,7 @@ impl Clocks {
             rate: [1.0; MAX_ROBOTS],
             bound: [f64::INFINITY; MAX_ROBOTS],
             waits_for: [None; MAX_ROBOTS],
+            waits_at: [None; MAX_ROBOTS],
             precedence,
         }
     }
@@ -94,6 +97,7 @@ impl Executor {
                 None => paracord_shared::precedence::Limit {
                     position: f64::INFINITY,
                     by: None,
+                    conflict: None,
                 },
             };
             let bound = limit.position - k * seen.sigma[i];
@@ -108,6 +112,7 @@ impl Executor {
             let new = free.min(latest);
             let held = new < free - 1e-12;
             self.clocks.waits_for[i] = if held { limit.by } else { None };
+            self.clocks.waits_at[i] = if held { limit.conflict } else { None };
             if held && pace > 0.0 {
                 self.stats.blocked_cycles += 1;
             }

@@ -77,8 +77,12 @@ pub enum Execution {
     /// Each robot on its own plan time, waiting only where the plan has it let another
     /// pass first, up to that one's reported progress
     /// ([`paracord_shared::precedence`]).
-    #[default]
     Orders,
+    /// As `orders`, and when a robot waits for one far behind at a conflict neither has
+    /// entered, the conflict is passed in the other order where that is predicted to gain
+    /// ([`crate::reschedule`]).
+    #[default]
+    Reschedule,
 }
 
 impl Execution {
@@ -87,12 +91,13 @@ impl Execution {
         match self {
             Execution::Clock => "clock",
             Execution::Orders => "orders",
+            Execution::Reschedule => "reschedule",
         }
     }
 
     /// The mode named `name`.
     pub fn from_name(name: &str) -> Option<Execution> {
-        [Execution::Clock, Execution::Orders]
+        [Execution::Clock, Execution::Orders, Execution::Reschedule]
             .into_iter()
             .find(|e| e.name() == name)
     }

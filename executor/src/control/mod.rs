@@ -33,6 +33,7 @@ pub mod monitor;
 mod observe;
 mod pace;
 mod recovery;
+mod reorder;
 mod rests;
 
 pub use config::{
@@ -41,6 +42,7 @@ pub use config::{
 };
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
 pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
+pub use reorder::{RescheduleRecord, MAX_RESCHEDULE_RECORDS};
 
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
 use paracord_shared::precedence::{Derivation, Precedence};
@@ -51,6 +53,7 @@ use clocks::Clocks;
 use estimates::Estimates;
 use monitor::{Limits, SlackTable};
 use observe::StandOrder;
+use reorder::Reorder;
 use rests::{stoppable_speed, Rests};
 
 /// What the executor saw over a run.
@@ -84,6 +87,12 @@ pub struct Stats {
     /// Robot-cycles in which a robot's plan time was held by a passing order (it waited
     /// for a robot that passes first).
     pub blocked_cycles: u64,
+    /// Decisions of the rescheduler that changed orders.
+    pub reschedule_count: u64,
+    /// The first [`MAX_RESCHEDULE_RECORDS`] of them.
+    pub reschedules: heapless::Vec<RescheduleRecord, MAX_RESCHEDULE_RECORDS>,
+    /// Decisions not ready when they were due (real time only), refused.
+    pub reschedules_refused: u64,
     /// Holds in order (the first [`MAX_HOLD_RECORDS`]).
     pub holds: heapless::Vec<HoldRecord, MAX_HOLD_RECORDS>,
     /// Holds that began, including those not recorded.
@@ -128,6 +137,7 @@ pub struct Executor {
     rests: Rests,
     tau: f64,
     clocks: Clocks,
+    reorder: Reorder,
     last_now: Option<u64>,
     seq: u64,
     latest: [Option<Feedback>; MAX_ROBOTS],
@@ -172,12 +182,16 @@ impl Executor {
         let estimates = Estimates::new(&schedule, &limits, &config);
         let precedence = match config.execution {
             Execution::Clock => None,
-            Execution::Orders => {
+            Execution::Orders | Execution::Reschedule => {
                 let p = Precedence::derive(&schedule, Derivation::default())
                     .map_err(ConfigError::Orders)?;
                 p.check(&schedule).map_err(ConfigError::Orders)?;
                 Some(p)
             }
+        };
+        let worker = match (&precedence, config.execution) {
+            (Some(p), Execution::Reschedule) => crate::reschedule::Worker::start(&schedule, p),
+            _ => None,
         };
         let clocks = Clocks::new(&schedule, precedence);
         Ok(Executor {
@@ -188,6 +202,7 @@ impl Executor {
             rests,
             tau: 0.0,
             clocks,
+            reorder: Reorder::new(worker),
             last_now: None,
             seq: 0,
             latest: [None; MAX_ROBOTS],
@@ -229,6 +244,9 @@ impl Executor {
                 braked_cycles: 0,
                 recovery_cycles: 0,
                 blocked_cycles: 0,
+                reschedule_count: 0,
+                reschedules: heapless::Vec::new(),
+                reschedules_refused: 0,
                 holds: heapless::Vec::new(),
                 hold_count: 0,
             },
@@ -568,7 +586,7 @@ impl Executor {
             }
         }
         self.learn_achieved(now_ns, dt, &seen);
-        let orders = self.config.execution == Execution::Orders;
+        let orders = self.config.execution != Execution::Clock;
         let mut planned = [0.0f64; MAX_ROBOTS];
         for (i, p) in planned.iter_mut().enumerate().take(m) {
             *p = self.schedule.position_at(i, self.clocks.tau[i]);
@@ -641,6 +659,7 @@ impl Executor {
             }
         }
         self.advance_clocks(&rate, dt, &seen);
+        self.reorder(now_ns, &seen, cause.is_some());
         let makespan = self.schedule.makespan();
         // Arrival.
         if cause.is_none() && self.tau >= makespan {

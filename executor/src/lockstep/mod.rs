@@ -141,6 +141,11 @@ pub struct Outcome {
     pub arrivals: Vec<f64>,
     /// When the plan has each robot arrive there, s.
     pub planned_arrivals: Vec<f64>,
+    /// The rescheduler's decisions that changed orders (the first
+    /// [`crate::control::MAX_RESCHEDULE_RECORDS`]), and how many there were.
+    pub reschedules: (Vec<crate::control::RescheduleRecord>, u64),
+    /// Robot-cycles in which a robot waited at a passing order.
+    pub blocked_cycles: u64,
 }
 
 impl Outcome {
@@ -411,6 +416,8 @@ fn run_inner(
         true_poses: Vec::new(),
         innovations: Vec::new(),
         arrivals: vec![f64::INFINITY; m],
+        reschedules: (Vec::new(), 0),
+        blocked_cycles: 0,
         planned_arrivals: (0..m)
             .map(|i| {
                 let goal = schedule.paths[i].length() - config.goal_tolerance;
@@ -605,6 +612,8 @@ fn run_inner(
     outcome.elapsed = k as f64 * dt;
     outcome.cycles = st.cycles;
     outcome.lag_cycles = st.lag_cycles;
+    outcome.blocked_cycles = st.blocked_cycles;
+    outcome.reschedules = (st.reschedules.to_vec(), st.reschedule_count);
     outcome.innovations = (0..m).map(|i| *exec.innovations(i)).collect();
     outcome.violations = violations;
     outcome.hash = fnv1a(outcome.trace.as_bytes());

@@ -60,10 +60,12 @@ pub(crate) struct HilArgs {
     /// on the machine's speed, so the run and its trace hash are repeatable only without it.
     #[arg(long, value_name = "SECONDS")]
     time_limit: Option<f64>,
-    /// How plan time runs: orders (each robot on its own plan time, waiting only where the
-    /// plan has it let another pass first, up to that one's progress) or clock (one plan
+    /// How plan time runs: reschedule (each robot on its own plan time, waiting only where
+    /// the plan has it let another pass first, up to that one's progress; a conflict at
+    /// which a robot waits for one far behind is passed in the other order where that is
+    /// predicted to gain), orders (the same, the plan's orders kept) or clock (one plan
     /// time for the fleet: any robot's lag slows all); default: the --config file's
-    /// execution, else orders.
+    /// execution, else reschedule.
     #[arg(long, value_enum)]
     execution: Option<paracord_executor::control::Execution>,
 }
@@ -239,6 +241,21 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         out.min_clearance, out.max_u, sc.params.safety.u_max
     );
     print_arrivals(&schedule.names, &out);
+    let (records, count) = &out.reschedules;
+    if *count > 0 {
+        println!("  reschedules {count} (conflicts passed in the other order than the plan's)");
+        for r in records {
+            println!(
+                "    at plan time {:.2} s: {} conflict{} flipped, predicted arrivals {:.1} -> {:.1} robot-seconds (gain {:.1})",
+                r.plan_time,
+                r.flips,
+                if r.flips == 1 { "" } else { "s" },
+                r.keep,
+                r.new,
+                r.keep - r.new
+            );
+        }
+    }
     println!("  holds {}", out.holds.len());
     for h in &out.holds {
         println!(

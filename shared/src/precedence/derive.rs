@@ -5,7 +5,7 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use super::{first_time_at_or_beyond, Constraint, Precedence, PrecedenceError, Step};
+use super::{first_time_at_or_beyond, Conflict, Precedence, PrecedenceError, Step};
 use crate::footprint::{collides, Placed};
 use crate::geometry::Vec2;
 use crate::wire::Schedule;
@@ -95,7 +95,9 @@ fn first_reverse(schedule: &Schedule) -> Option<PrecedenceError> {
     None
 }
 
-/// Per ordered pair, the largest column of a first-robot cell in each row: `(row, col)`.
+/// The obstacle cells of one pair `f < g`, each as `(row of the waiting robot, column of
+/// the robot that passes first)`: those `f` passes first (rows of `g`) and those `g`
+/// passes first (rows of `f`).
 struct Cells {
     f_first: Vec<(usize, usize)>,
     g_first: Vec<(usize, usize)>,
@@ -109,40 +111,122 @@ impl Precedence {
         }
         let m = schedule.dim();
         let grids: Vec<Grid> = (0..m).map(|i| Grid::new(schedule, i, how.step)).collect();
-        let mut constraints = Vec::new();
+        let mut conflicts = Vec::new();
         let mut steps = Vec::new();
         for f in 0..m {
             for g in f + 1..m {
                 let cells = pair_cells(schedule, &grids, f, g, how.band);
                 for (first, second, list) in [(f, g, cells.f_first), (g, f, cells.g_first)] {
-                    let start = steps.len() as u32;
-                    staircase(&grids[first], &grids[second], list, &mut steps);
-                    if steps.len() as u32 > start {
-                        constraints.push(Constraint {
-                            first,
-                            second,
-                            start,
-                            end: steps.len() as u32,
-                        });
+                    for piece in pieces(list) {
+                        conflicts.push(conflict(
+                            (first, &grids[first]),
+                            (second, &grids[second]),
+                            piece,
+                            &mut steps,
+                        ));
                     }
                 }
             }
         }
-        constraints.sort_by_key(|c| (c.second, c.first));
-        let mut waits = vec![(0u32, 0u32); m];
-        for (k, c) in constraints.iter().enumerate() {
-            let w = &mut waits[c.second];
-            if w.1 == 0 {
-                w.0 = k as u32;
-            }
-            w.1 = k as u32 + 1;
+        let mut involved = vec![Vec::new(); m];
+        for (k, c) in conflicts.iter().enumerate() {
+            involved[c.first].push(k as u32);
+            involved[c.second].push(k as u32);
+        }
+        let mut by_robot = Vec::new();
+        let mut ranges = Vec::with_capacity(m);
+        for list in involved {
+            let start = by_robot.len() as u32;
+            by_robot.extend(list);
+            ranges.push((start, by_robot.len() as u32));
         }
         Ok(Precedence {
-            constraints,
+            swapped: vec![false; conflicts.len()],
+            conflicts,
             steps,
-            waits,
+            by_robot,
+            ranges,
         })
     }
+}
+
+/// The connected pieces (cells sharing a side or a corner) of a list of cells.
+fn pieces(mut cells: Vec<(usize, usize)>) -> Vec<Vec<(usize, usize)>> {
+    cells.sort_unstable();
+    cells.dedup();
+    let n = cells.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let find = |key: (usize, usize)| cells.binary_search(&key).ok();
+    for (k, &(r, c)) in cells.iter().enumerate() {
+        let mut near = [None; 4];
+        if c > 0 {
+            near[0] = find((r, c - 1));
+        }
+        if r > 0 {
+            for (slot, dc) in near[1..].iter_mut().zip([-1i64, 0, 1]) {
+                let cc = c as i64 + dc;
+                if cc >= 0 {
+                    *slot = find((r - 1, cc as usize));
+                }
+            }
+        }
+        for j in near.into_iter().flatten() {
+            let (a, b) = (root(&mut parent, k), root(&mut parent, j));
+            if a != b {
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut out: Vec<Vec<(usize, usize)>> = Vec::new();
+    let mut index = vec![usize::MAX; n];
+    for (k, &cell) in cells.iter().enumerate() {
+        let r = root(&mut parent, k);
+        if index[r] == usize::MAX {
+            index[r] = out.len();
+            out.push(Vec::new());
+        }
+        out[index[r]].push(cell);
+    }
+    out
+}
+
+/// The conflict of one piece of cells `(row of second, column of first)`: its two
+/// staircases appended to `steps`.
+fn conflict(
+    (first, gf): (usize, &Grid),
+    (second, gs): (usize, &Grid),
+    piece: Vec<(usize, usize)>,
+    steps: &mut Vec<Step>,
+) -> Conflict {
+    let first_from = piece.iter().map(|&(_, c)| c).min().unwrap_or(0);
+    let second_from = piece.iter().map(|&(r, _)| r).min().unwrap_or(0);
+    let start = steps.len() as u32;
+    staircase(gf, gs, piece.clone(), steps);
+    let planned = (start, steps.len() as u32);
+    let start = steps.len() as u32;
+    let transposed: Vec<(usize, usize)> = piece.into_iter().map(|(r, c)| (c, r)).collect();
+    staircase(gs, gf, transposed, steps);
+    let swapped = (start, steps.len() as u32);
+    Conflict {
+        first,
+        second,
+        planned,
+        swapped,
+        first_from: edge(gf, first_from),
+        second_from: edge(gs, second_from),
+    }
+}
+
+/// The lower edge of grid point `k`'s cell, m.
+fn edge(grid: &Grid, k: usize) -> f64 {
+    ((k as f64 - 0.5) * grid.h).max(0.0)
 }
 
 /// The footprints of robot `i` at the grid points of `range`.
@@ -227,7 +311,7 @@ fn staircase(first: &Grid, second: &Grid, mut cells: Vec<(usize, usize)>, out: &
             continue;
         }
         need = n;
-        let from = ((row as f64 - 0.5) * second.h).max(0.0);
+        let from = edge(second, row);
         let own = out.len() > start;
         match out.last_mut() {
             Some(last) if own && last.from == from => last.need = need,

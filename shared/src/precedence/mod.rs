@@ -61,16 +61,20 @@ pub struct Step {
     pub need: f64,
 }
 
-/// The constraints of one ordered pair: `second` waits for `first` at their conflicts
-/// that `first` passes first.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Constraint {
-    /// The robot that passes first.
+/// One conflict: a connected piece of a pair's obstacle that the plan has `first` pass
+/// before `second`, with the staircases of both orders.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Conflict {
+    /// The robot the plan has pass first.
     pub first: usize,
-    /// The robot that waits.
+    /// The robot the plan has wait.
     pub second: usize,
-    start: u32,
-    end: u32,
+    planned: (u32, u32),
+    swapped: (u32, u32),
+    /// Where the conflict begins along the first robot's path, m.
+    pub first_from: f64,
+    /// Where it begins along the second's, m.
+    pub second_from: f64,
 }
 
 /// What binds a robot: how far it may go and because of whom.
@@ -80,6 +84,8 @@ pub struct Limit {
     pub position: f64,
     /// The robot it waits for, if any binds.
     pub by: Option<usize>,
+    /// The conflict at which it waits (an index into [`Precedence::conflicts`]).
+    pub conflict: Option<usize>,
 }
 
 /// Why a schedule's constraints cannot be derived or do not hold.
@@ -128,105 +134,168 @@ impl fmt::Display for PrecedenceError {
     }
 }
 
-/// The precedence constraints of a schedule (allocates when derived; queried without
-/// allocating).
+/// The precedence constraints of a schedule (allocates when derived; queried and its
+/// orders swapped without allocating).
 #[derive(Clone, Debug, Default)]
 pub struct Precedence {
-    constraints: Vec<Constraint>,
+    conflicts: Vec<Conflict>,
     steps: Vec<Step>,
-    /// Per robot, the range of `constraints` in which it waits.
-    waits: Vec<(u32, u32)>,
+    /// The conflicts each robot takes part in: `by_robot[ranges[i]]`.
+    by_robot: Vec<u32>,
+    ranges: Vec<(u32, u32)>,
+    /// Per conflict: passed in the other order than the plan's.
+    swapped: Vec<bool>,
 }
 
 impl Precedence {
-    /// Every ordered pair's constraints.
-    pub fn constraints(&self) -> &[Constraint] {
-        &self.constraints
+    /// Every conflict, in the order of the pairs.
+    pub fn conflicts(&self) -> &[Conflict] {
+        &self.conflicts
     }
 
-    /// The steps of constraint `c`, in order of the second robot's position, each `need`
-    /// larger than the one before.
-    pub fn steps(&self, c: &Constraint) -> &[Step] {
-        &self.steps[c.start as usize..c.end as usize]
+    /// The steps of conflict `c` in the plan's order (`second` waits for `first`), in
+    /// order of the second's position, each `need` larger than the one before.
+    pub fn planned_steps(&self, c: &Conflict) -> &[Step] {
+        &self.steps[c.planned.0 as usize..c.planned.1 as usize]
     }
 
-    /// The constraints in which robot `g` waits.
-    pub fn waits_of(&self, g: usize) -> &[Constraint] {
-        match self.waits.get(g) {
-            Some(&(a, b)) => &self.constraints[a as usize..b as usize],
+    /// The steps of conflict `c` in the other order (`first` waits for `second`).
+    pub fn swapped_steps(&self, c: &Conflict) -> &[Step] {
+        &self.steps[c.swapped.0 as usize..c.swapped.1 as usize]
+    }
+
+    /// The conflicts robot `i` takes part in (indices into [`Precedence::conflicts`]).
+    pub fn conflicts_of(&self, i: usize) -> &[u32] {
+        match self.ranges.get(i) {
+            Some(&(a, b)) => &self.by_robot[a as usize..b as usize],
             None => &[],
         }
     }
 
+    /// True when conflict `k` is passed in the other order than the plan's.
+    pub fn is_swapped(&self, k: usize) -> bool {
+        self.swapped.get(k).copied().unwrap_or(false)
+    }
+
+    /// Passes conflict `k` in the other order than the plan's (`swapped`) or in the plan's.
+    /// A swapped conflict is kept by its staircase alone: the plan's own relation, which
+    /// lets the plan through where it passes closer than the band, holds only for the
+    /// plan's order. Allocation-free.
+    pub fn set_swapped(&mut self, k: usize, swapped: bool) {
+        if let Some(s) = self.swapped.get_mut(k) {
+            *s = swapped;
+        }
+    }
+
+    /// Who waits for whom at conflict `k` as it is now passed: `(passes first, waits)`.
+    pub fn order(&self, k: usize) -> (usize, usize) {
+        let c = &self.conflicts[k];
+        if self.is_swapped(k) {
+            (c.second, c.first)
+        } else {
+            (c.first, c.second)
+        }
+    }
+
+    /// Robot `g`'s bound at conflict `k` with the robot it waits for there at `lower` or
+    /// beyond (infinite when it does not wait there).
+    pub fn bound_at(&self, schedule: &Schedule, k: usize, g: usize, lower: f64) -> f64 {
+        let c = &self.conflicts[k];
+        let swapped = self.is_swapped(k);
+        let (f, steps) = match (swapped, c.second == g, c.first == g) {
+            (false, true, _) => (c.first, self.planned_steps(c)),
+            (true, _, true) => (c.second, self.swapped_steps(c)),
+            _ => return f64::INFINITY,
+        };
+        let i = steps.partition_point(|s| s.need <= lower);
+        let Some(step) = steps.get(i) else {
+            return f64::INFINITY;
+        };
+        if swapped {
+            return step.from;
+        }
+        // Or as far as the plan had `g` when it last had `f` at `lower` or before.
+        let planned = schedule.position_at(g, last_time_at_or_before(schedule, f, lower));
+        step.from.max(planned)
+    }
+
     /// How far robot `g` may go with every other robot `f` at `lower[f]` or beyond
-    /// (`lower` indexed by robot): the smallest bound over its constraints. Allocation-free;
-    /// the plan rule costs a binary search over the knots, and only for a staircase that
-    /// binds.
+    /// (`lower` indexed by robot): the smallest bound over the conflicts in which it waits.
+    /// Allocation-free; the plan's relation costs a binary search over the knots, and only
+    /// for a staircase that binds.
     pub fn limit(&self, schedule: &Schedule, g: usize, lower: &[f64]) -> Limit {
         let mut out = Limit {
             position: f64::INFINITY,
             by: None,
+            conflict: None,
         };
-        for c in self.waits_of(g) {
-            let p = lower.get(c.first).copied().unwrap_or(0.0);
-            let steps = self.steps(c);
-            let k = steps.partition_point(|s| s.need <= p);
-            let Some(step) = steps.get(k) else {
-                continue;
-            };
-            if step.from >= out.position {
+        for &k in self.conflicts_of(g) {
+            let (first, waits) = self.order(k as usize);
+            if waits != g {
                 continue;
             }
-            // Where the plan had `g` when it last had `f` at `p` or before.
-            let planned = schedule.position_at(g, last_time_at_or_before(schedule, c.first, p));
-            let bound = step.from.max(planned);
+            let p = lower.get(first).copied().unwrap_or(0.0);
+            let bound = self.bound_at(schedule, k as usize, g, p);
             if bound < out.position {
                 out = Limit {
                     position: bound,
-                    by: Some(c.first),
+                    by: Some(first),
+                    conflict: Some(k as usize),
                 };
             }
         }
         out
     }
 
-    /// Checks every corner of every staircase: the first robot at a step's `need`, the
-    /// second at the end of the step (the furthest the staircase lets it go) keep the
-    /// margin. The plan rule needs no check: it allows only what the plan does.
+    /// Checks every corner of every staircase of both orders: the robot passing first at
+    /// a step's `need`, the waiting one at the end of the step (the furthest the staircase
+    /// lets it go) keep the margin. The plan's relation needs no check: it allows only
+    /// what the plan does.
     pub fn check(&self, schedule: &Schedule) -> Result<(), PrecedenceError> {
-        let fleet = schedule.fleet();
-        for c in &self.constraints {
-            let (lf, lg) = (
-                schedule.paths[c.first].length(),
-                schedule.paths[c.second].length(),
-            );
-            let steps = self.steps(c);
-            for (k, step) in steps.iter().enumerate() {
-                if step.need > lf {
-                    break;
-                }
-                let end = steps.get(k + 1).map(|n| n.from).unwrap_or(lg).min(lg);
-                let (pf, pg) = (
-                    fleet.paths[c.first].pose(step.need),
-                    fleet.paths[c.second].pose(end),
-                );
-                let clearance = crate::footprint::clearance(
-                    &fleet.footprints[c.first].place(&pf),
-                    &fleet.footprints[c.second].place(&pg),
-                );
-                if clearance < schedule.margin - 1e-9 {
-                    return Err(PrecedenceError::Unsafe {
-                        first: c.first,
-                        second: c.second,
-                        at_first: step.need,
-                        at_second: end,
-                        clearance,
-                    });
-                }
-            }
+        for c in &self.conflicts {
+            check_corners(schedule, c.first, c.second, self.planned_steps(c))?;
+            check_corners(schedule, c.second, c.first, self.swapped_steps(c))?;
         }
         Ok(())
     }
+}
+
+/// The corners of `second` waiting for `first` on `steps` keep the margin.
+fn check_corners(
+    schedule: &Schedule,
+    first: usize,
+    second: usize,
+    steps: &[Step],
+) -> Result<(), PrecedenceError> {
+    let fleet = schedule.fleet();
+    let (lf, lg) = (
+        schedule.paths[first].length(),
+        schedule.paths[second].length(),
+    );
+    for (k, step) in steps.iter().enumerate() {
+        if step.need > lf {
+            break;
+        }
+        let end = steps.get(k + 1).map(|n| n.from).unwrap_or(lg).min(lg);
+        let (pf, pg) = (
+            fleet.paths[first].pose(step.need),
+            fleet.paths[second].pose(end),
+        );
+        let clearance = crate::footprint::clearance(
+            &fleet.footprints[first].place(&pf),
+            &fleet.footprints[second].place(&pg),
+        );
+        if clearance < schedule.margin - 1e-9 {
+            return Err(PrecedenceError::Unsafe {
+                first,
+                second,
+                at_first: step.need,
+                at_second: end,
+                clearance,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The latest plan time at which robot `i` is at `p` or before (infinite when the plan

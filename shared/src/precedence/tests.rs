@@ -126,6 +126,13 @@ fn limit(p: &Precedence, s: &Schedule, g: usize, x: [f64; 2]) -> f64 {
     p.limit(s, g, &x).position
 }
 
+/// The conflicts at which robot `g` waits as they are passed now.
+fn waits(p: &Precedence, g: usize) -> usize {
+    (0..p.conflicts().len())
+        .filter(|&k| p.order(k).1 == g)
+        .count()
+}
+
 #[test]
 fn a_robot_that_crosses_second_waits_for_the_first_at_the_obstacle() {
     let robots = [
@@ -142,8 +149,8 @@ fn a_robot_that_crosses_second_waits_for_the_first_at_the_obstacle() {
     let s = first_come_plan(&robots, 0.25);
     let p = Precedence::derive(&s, Derivation::default()).unwrap();
     p.check(&s).unwrap();
-    assert!(p.waits_of(0).is_empty(), "{:?}", p.constraints());
-    assert_eq!(p.waits_of(1).len(), 1);
+    assert_eq!(waits(&p, 0), 0, "{:?}", p.conflicts());
+    assert_eq!(waits(&p, 1), 1, "{:?}", p.conflicts());
     // A not yet started: B may drive up to the obstacle widened by margin, band and grid:
     // 5 - 0.2 - (0.1 + 0.04 + 0.02) - half a grid step.
     let before = limit(&p, &s, 1, [0.0, 0.0]);
@@ -157,6 +164,14 @@ fn a_robot_that_crosses_second_waits_for_the_first_at_the_obstacle() {
     assert_eq!(limit(&p, &s, 1, [5.4, 0.0]), f64::INFINITY);
     // A half way through: B still waits.
     assert!(limit(&p, &s, 1, [5.0, 0.0]) < 4.7);
+    // Swapped, B goes first: B is free, A waits before the crossing until B is past it.
+    let mut p = p;
+    p.set_swapped(0, true);
+    assert_eq!((waits(&p, 0), waits(&p, 1)), (1, 0));
+    assert_eq!(limit(&p, &s, 1, [0.0, 0.0]), f64::INFINITY);
+    let a = limit(&p, &s, 0, [0.0, 0.0]);
+    assert!((4.6..4.66).contains(&a), "{a}");
+    assert_eq!(limit(&p, &s, 0, [0.0, 5.4]), f64::INFINITY);
 }
 
 #[test]
@@ -170,7 +185,7 @@ fn a_following_robot_trails_up_to_the_obstacle_not_the_plan() {
     crate::check::check(&s).unwrap();
     let p = Precedence::derive(&s, Derivation::default()).unwrap();
     p.check(&s).unwrap();
-    assert!(p.waits_of(0).is_empty(), "{:?}", p.constraints());
+    assert_eq!(waits(&p, 0), 0, "{:?}", p.conflicts());
     // A stopped at 3 m: the plan had B at 3 m then, the obstacle lets it to within
     // 0.2 + 0.16 m of A (B's 3.64 m is x = 2.64), less half a grid step.
     let trail = limit(&p, &s, 1, [3.0, 0.0]);
@@ -214,9 +229,16 @@ fn allowed_states_of_random_crossings_keep_the_margin_and_the_plan_is_allowed() 
                 );
             }
         }
-        // Every allowed state keeps the margin, near the limits most of all.
+        // Every allowed state keeps the margin, near the limits most of all, in the plan's
+        // orders and with random conflicts swapped.
         let fleet = s.fleet();
-        for _ in 0..4000 {
+        let mut p = p;
+        for k in 0..8000 {
+            if k % 1000 == 0 {
+                for c in 0..p.conflicts().len() {
+                    p.set_swapped(c, k > 0 && r() < 0.5);
+                }
+            }
             let a = la * r();
             let lim = limit(&p, &s, 1, [a, 0.0]).min(lb);
             let b = if r() < 0.5 {

@@ -1,0 +1,153 @@
+//! The executor's side of rescheduling ([`crate::reschedule`]): asking for a decision
+//! while a robot waits at a conflict, taking it [`LATENCY`] s later, checking each flip
+//! against the state of that cycle, and keeping a record. Allocation-free.
+
+use paracord_shared::MAX_ROBOTS;
+
+use super::monitor::stopping_distance;
+use super::observe::Seen;
+use super::Executor;
+use crate::reschedule::{may_flip, Snapshot, Worker, LATENCY, MAX_CONFLICTS, PERIOD};
+
+/// Most reschedules kept in [`super::Stats::reschedules`].
+pub const MAX_RESCHEDULE_RECORDS: usize = 32;
+
+/// One decision applied: when, how many conflicts changed order and the predicted gain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RescheduleRecord {
+    /// The fleet's plan time when it was applied, s.
+    pub plan_time: f64,
+    /// Conflicts that changed order.
+    pub flips: usize,
+    /// The predicted sum of arrival times keeping the orders, robot-seconds from the
+    /// snapshot.
+    pub keep: f64,
+    /// The same with the new orders.
+    pub new: f64,
+}
+
+/// The state of rescheduling between cycles.
+#[derive(Debug)]
+pub(super) struct Reorder {
+    pub(super) worker: Option<Worker>,
+    next_ns: u64,
+    pending: Option<(u64, u64)>,
+    seq: u64,
+    /// Wait for each decision (lockstep, repeatable) instead of refusing a late one.
+    pub(super) wait: bool,
+}
+
+impl Reorder {
+    pub(super) fn new(worker: Option<Worker>) -> Reorder {
+        Reorder {
+            worker,
+            next_ns: 0,
+            pending: None,
+            seq: 0,
+            wait: true,
+        }
+    }
+}
+
+impl Executor {
+    /// Refuses a decision not ready when it is due, instead of waiting for it: for an
+    /// executor on the real clock (`paracord-exec` without `--lockstep`).
+    pub fn reschedule_in_real_time(&mut self) {
+        self.reorder.wait = false;
+    }
+
+    /// Where each robot is and would stand at most after braking, its plan time, and the
+    /// orders as they are.
+    fn snapshot(&self, seen: &Seen, seq: u64) -> Snapshot {
+        let m = self.schedule.dim();
+        let k = self.config.uncertainty_k;
+        let mut at = Snapshot {
+            seq,
+            s: [0.0; MAX_ROBOTS],
+            stop: [0.0; MAX_ROBOTS],
+            tau: [0.0; MAX_ROBOTS],
+            swapped: [0; MAX_CONFLICTS / 64],
+        };
+        for i in 0..m {
+            let d = stopping_distance(
+                seen.v[i],
+                self.last_cmd[i],
+                self.limits.decel[i],
+                self.config.reaction(),
+            )
+            .max(0.0);
+            at.s[i] = seen.s[i];
+            at.stop[i] = seen.s[i] + d + k * seen.sigma[i];
+            at.tau[i] = self.clocks.tau[i];
+        }
+        if let Some(p) = &self.clocks.precedence {
+            for c in 0..p.conflicts().len().min(MAX_CONFLICTS) {
+                if p.is_swapped(c) {
+                    at.swapped[c / 64] |= 1 << (c % 64);
+                }
+            }
+        }
+        at
+    }
+
+    /// Asks for a decision every PERIOD s while a robot waits at a conflict and nothing
+    /// holds the fleet; takes a pending one when it is due.
+    pub(super) fn reorder(&mut self, now_ns: u64, seen: &Seen, held: bool) {
+        if self.reorder.worker.is_none() {
+            return;
+        }
+        let wait = self.reorder.wait;
+        if let Some((seq, due)) = self.reorder.pending {
+            if now_ns < due {
+                return;
+            }
+            self.reorder.pending = None;
+            let decision = self.reorder.worker.as_mut().and_then(|w| w.take(seq, wait));
+            let Some(d) = decision else {
+                self.stats.reschedules_refused += 1;
+                return;
+            };
+            if d.flips.is_empty() {
+                return;
+            }
+            // Each flip again against this cycle's state: the robot that is to wait must
+            // still be able to stop short of the conflict.
+            let at = self.snapshot(seen, seq);
+            let mut flipped = 0;
+            if let Some(p) = self.clocks.precedence.as_mut() {
+                for &k in &d.flips {
+                    let k = k as usize;
+                    if may_flip(p, k, &at) {
+                        let was = p.is_swapped(k);
+                        p.set_swapped(k, !was);
+                        flipped += 1;
+                    }
+                }
+            }
+            if flipped > 0 {
+                self.stats.reschedule_count += 1;
+                let _ = self.stats.reschedules.push(RescheduleRecord {
+                    plan_time: self.tau,
+                    flips: flipped,
+                    keep: d.keep,
+                    new: d.new,
+                });
+            }
+            return;
+        }
+        let waiting = self.clocks.waits_at[..self.schedule.dim()]
+            .iter()
+            .any(|w| w.is_some());
+        if held || !waiting || now_ns < self.reorder.next_ns {
+            return;
+        }
+        self.reorder.seq += 1;
+        let seq = self.reorder.seq;
+        let at = self.snapshot(seen, seq);
+        let asked = self.reorder.worker.as_mut().is_some_and(|w| w.ask(&at));
+        self.reorder.next_ns = now_ns + (PERIOD * 1e9) as u64;
+        if asked {
+            self.reorder.pending = Some((seq, now_ns + (LATENCY * 1e9) as u64));
+        }
+    }
+}

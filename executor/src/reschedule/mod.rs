@@ -1,0 +1,75 @@
+//! Rescheduling: when a delay makes the plan's passing orders costly (a robot waits for
+//! one far behind, at a conflict neither has entered), pass such conflicts in the other
+//! order, computed outside the control cycle and handed over without allocating.
+//!
+//! The executor takes a [`Snapshot`] of the fleet (estimated positions, where each robot
+//! would stand after braking, plan times, the orders as they are) every
+//! [`PERIOD`] s while some robot waits at a conflict, and hands it to a [`Worker`]
+//! thread. The worker predicts the fleet from the snapshot under the orders as they are
+//! ([`predict`]: each robot on its own plan time at its plan's pace, stopping where its
+//! orders bind) and, conflict by conflict, under each order the flip of one conflict
+//! gives: only conflicts that hold a robot in the prediction, and only where the robot
+//! that would then wait can still stop before its part of the conflict ([`may_flip`]). A
+//! flip is kept when the prediction's sum of arrival times gains at least
+//! [`search::MIN_GAIN`]; at most [`search::MAX_PREDICTIONS`] predictions per decision. A
+//! flip that deadlocks the prediction is never kept, so rescheduling never makes the
+//! predicted plan worse than keeping the orders.
+//!
+//! The decision is taken over [`LATENCY`] s after its snapshot, in that cycle: in
+//! lockstep the executor waits for it there, so runs stay repeatable; in real time a
+//! decision not ready by then is refused and the orders stay. Each flip is checked again
+//! against the state of that cycle before it is applied.
+
+pub mod predict;
+pub mod search;
+mod worker;
+
+pub use predict::{predict, Prediction};
+pub use search::{decide, may_flip};
+pub use worker::Worker;
+
+use paracord_shared::MAX_ROBOTS;
+
+/// Most conflicts a schedule may have for rescheduling (more: the orders stay as planned).
+pub const MAX_CONFLICTS: usize = 16_384;
+/// Most flips one decision makes.
+pub const MAX_FLIPS: usize = 32;
+/// How often the executor asks for a decision while a robot waits at a conflict, s.
+pub const PERIOD: f64 = 1.0;
+/// How long after its snapshot a decision is taken, s.
+pub const LATENCY: f64 = 0.2;
+
+/// The fleet's state a decision starts from (fixed size: it is copied, not allocated).
+#[derive(Clone, Copy, Debug)]
+pub struct Snapshot {
+    /// Number of the request.
+    pub seq: u64,
+    /// Each robot's estimated position, m.
+    pub s: [f64; MAX_ROBOTS],
+    /// Where each would stand at most after braking now, m.
+    pub stop: [f64; MAX_ROBOTS],
+    /// Each robot's plan time, s.
+    pub tau: [f64; MAX_ROBOTS],
+    /// The conflicts passed in the other order than the plan's, a bit each.
+    pub swapped: [u64; MAX_CONFLICTS / 64],
+}
+
+/// A decision: the conflicts to pass in the other order.
+#[derive(Clone, Debug)]
+pub struct Decision {
+    /// The request it answers.
+    pub seq: u64,
+    /// The conflicts whose order to flip.
+    pub flips: heapless::Vec<u32, MAX_FLIPS>,
+    /// The predicted sum of arrival times keeping the orders, s from the snapshot.
+    pub keep: f64,
+    /// The same with the flips.
+    pub new: f64,
+}
+
+impl Decision {
+    /// The predicted gain, robot-seconds.
+    pub fn gain(&self) -> f64 {
+        self.keep - self.new
+    }
+}

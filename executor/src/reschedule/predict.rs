@@ -1,0 +1,103 @@
+//! What the fleet would do from a state under a set of passing orders: each robot on its
+//! own plan time, at its plan's pace, stopping where its orders bind, positions exact.
+
+use paracord_shared::precedence::{first_time_at_or_beyond, last_time_at_or_before, Precedence};
+use paracord_shared::wire::Schedule;
+use paracord_shared::MAX_ROBOTS;
+
+use super::Snapshot;
+
+/// Step of the prediction, s.
+pub const STEP: f64 = 0.05;
+
+/// A prediction: when each robot arrives, and how long each conflict held its waiting
+/// robot.
+#[derive(Clone, Debug)]
+pub struct Prediction {
+    /// Arrival times from the snapshot on, s.
+    pub arrivals: [f64; MAX_ROBOTS],
+    /// The sum of the arrivals, robot-seconds: what rescheduling minimises.
+    pub cost: f64,
+    /// Seconds each conflict held its waiting robot (indexed by conflict).
+    pub waits: Vec<f64>,
+}
+
+/// Plan time of robot `i` at position `s` nearest to `tau` (the plan may have it stand
+/// there for a while).
+fn plan_time_at(schedule: &Schedule, i: usize, s: f64, tau: f64) -> f64 {
+    let earliest = first_time_at_or_beyond(schedule, i, s);
+    let latest = last_time_at_or_before(schedule, i, s).min(schedule.makespan());
+    tau.clamp(earliest, latest.max(earliest))
+}
+
+/// Predicts the fleet from `at` under `precedence`'s orders, for at most `horizon` s;
+/// `None` when it deadlocks (no robot can move and some have not arrived) or does not
+/// arrive within the horizon.
+pub fn predict(
+    schedule: &Schedule,
+    precedence: &Precedence,
+    done_at: &[f64],
+    at: &Snapshot,
+    horizon: f64,
+) -> Option<Prediction> {
+    let m = schedule.dim();
+    let mut pos = [0.0f64; MAX_ROBOTS];
+    let mut theta = [0.0f64; MAX_ROBOTS];
+    let mut arrivals = [f64::INFINITY; MAX_ROBOTS];
+    let mut waits = vec![0.0; precedence.conflicts().len()];
+    for i in 0..m {
+        pos[i] = at.s[i];
+        theta[i] = plan_time_at(schedule, i, at.s[i], at.tau[i]);
+    }
+    let mut t = 0.0;
+    let mut left = m;
+    for (i, a) in arrivals.iter_mut().enumerate().take(m) {
+        if theta[i] >= done_at[i] {
+            *a = 0.0;
+            left -= 1;
+        }
+    }
+    while left > 0 {
+        if t > horizon {
+            return None;
+        }
+        t += STEP;
+        let mut moved = false;
+        let mut next = pos;
+        for i in 0..m {
+            if arrivals[i].is_finite() {
+                continue;
+            }
+            let limit = precedence.limit(schedule, i, &pos[..m]);
+            let free = theta[i] + STEP;
+            let new = if limit.position.is_finite() {
+                let latest = first_time_at_or_beyond(schedule, i, limit.position).max(theta[i]);
+                if latest < free {
+                    if let Some(k) = limit.conflict {
+                        waits[k] += STEP;
+                    }
+                }
+                free.min(latest)
+            } else {
+                free
+            };
+            moved |= new > theta[i] + 1e-12;
+            theta[i] = new;
+            next[i] = schedule.position_at(i, new).max(pos[i]);
+            if new >= done_at[i] {
+                arrivals[i] = t;
+                left -= 1;
+            }
+        }
+        pos = next;
+        if !moved {
+            return None;
+        }
+    }
+    let cost = arrivals[..m].iter().sum();
+    Some(Prediction {
+        arrivals,
+        cost,
+        waits,
+    })
+}
