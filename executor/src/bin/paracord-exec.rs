@@ -250,9 +250,18 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     exec.adopt_feedback(&waiting);
     // After a crash of an earlier executor the robots stand part way: resume there.
     exec.start_where_robots_are();
-    if exec.plan_time() > 0.0 {
+    let m = exec.schedule().dim();
+    if (0..m).any(|i| exec.plan_time_of(i) > 0.0) {
+        let own = if config.execution == paracord_executor::control::Execution::Clock {
+            String::new()
+        } else {
+            let each: Vec<String> = (0..m)
+                .map(|i| format!("{} {:.2} s", exec.schedule().names[i], exec.plan_time_of(i)))
+                .collect();
+            format!(" (each robot on its own: {})", each.join(", "))
+        };
         eprintln!(
-            "paracord-exec: robots stand part way through the plan: resuming at plan time {:.2} s",
+            "paracord-exec: robots stand part way through the plan: resuming at plan time {:.2} s{own}",
             exec.plan_time()
         );
     }

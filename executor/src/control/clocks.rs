@@ -90,29 +90,49 @@ impl Executor {
                 *low = seen.s[f] - k * seen.sigma[f];
             }
         }
-        let mut least = makespan;
+        // Each robot's bound and the plan time its pace would take it to.
+        let mut latest = [makespan; MAX_ROBOTS];
+        let mut free = [makespan; MAX_ROBOTS];
         for (i, &pace) in rate.iter().enumerate().take(m) {
-            let limit = match &self.clocks.precedence {
-                Some(p) => p.limit(&self.schedule, i, &lower[..m]),
-                None => paracord_shared::precedence::Limit {
-                    position: f64::INFINITY,
-                    by: None,
-                    conflict: None,
-                },
-            };
-            let bound = limit.position - k * seen.sigma[i];
-            self.clocks.bound[i] = bound;
+            let limit = self.limit_of(i, &lower[..m], &[]);
             let old = self.clocks.tau[i];
-            let free = (old + pace * dt).min(makespan);
-            let latest = if bound.is_finite() {
-                first_time_at_or_beyond(&self.schedule, i, bound).max(old)
-            } else {
-                makespan
-            };
-            let new = free.min(latest);
-            let held = new < free - 1e-12;
+            free[i] = (old + pace * dt).min(makespan);
+            latest[i] = self.latest_for(i, limit.position - k * seen.sigma[i]);
+            let held = latest[i] < free[i] - 1e-12;
             self.clocks.waits_for[i] = if held { limit.by } else { None };
             self.clocks.waits_at[i] = if held { limit.conflict } else { None };
+        }
+        // Robots that wait for each other in a ring (where the plan moves them together
+        // through a tight spot, each a little behind its plan is held by the other) advance
+        // together on one plan time, the slowest's pace, as the whole fleet does with one
+        // clock, bound only by the robots outside the ring.
+        let mut ring = [false; MAX_ROBOTS];
+        for start in 0..m {
+            if self.ring_through(start, &mut ring[..m]) {
+                let mut common = f64::INFINITY;
+                let mut pace = 1.0f64;
+                for i in (0..m).filter(|&i| ring[i]) {
+                    common = common.min(self.clocks.tau[i]);
+                    pace = pace.min(rate[i]);
+                }
+                let common = (common + pace * dt).min(makespan);
+                for i in (0..m).filter(|&i| ring[i]) {
+                    let limit = self.limit_of(i, &lower[..m], &ring[..m]);
+                    let own = self.latest_for(i, limit.position - k * seen.sigma[i]);
+                    free[i] = common.max(self.clocks.tau[i]);
+                    latest[i] = own;
+                    self.clocks.waits_for[i] = None;
+                    self.clocks.waits_at[i] = None;
+                }
+                self.stats.joint_cycles += 1;
+                ring[..m].fill(false);
+            }
+        }
+        let mut least = makespan;
+        for (i, &pace) in rate.iter().enumerate().take(m) {
+            let old = self.clocks.tau[i];
+            let new = free[i].min(latest[i].max(old));
+            let held = new < free[i] - 1e-12;
             if held && pace > 0.0 {
                 self.stats.blocked_cycles += 1;
             }
@@ -122,10 +142,71 @@ impl Executor {
                 pace
             };
             self.clocks.tau[i] = new;
+            self.clocks.bound[i] = self.bound_of(i, latest[i]);
             if new < self.clocks.done_at[i] {
                 least = least.min(new);
             }
         }
         self.tau = least;
+    }
+
+    /// Robot `i`'s limit with the others at `lower`, ignoring those with `ignore` set.
+    fn limit_of(
+        &self,
+        i: usize,
+        lower: &[f64],
+        ignore: &[bool],
+    ) -> paracord_shared::precedence::Limit {
+        match &self.clocks.precedence {
+            Some(p) => p.limit_ignoring(&self.schedule, i, lower, ignore),
+            None => paracord_shared::precedence::Limit {
+                position: f64::INFINITY,
+                by: None,
+                conflict: None,
+            },
+        }
+    }
+
+    /// The latest plan time at which robot `i`'s plan is within `bound` (the makespan
+    /// when unbound).
+    fn latest_for(&self, i: usize, bound: f64) -> f64 {
+        if bound.is_finite() {
+            first_time_at_or_beyond(&self.schedule, i, bound)
+        } else {
+            self.schedule.makespan()
+        }
+    }
+
+    /// The position robot `i` may go to: its plan's at `latest` when that binds.
+    fn bound_of(&self, i: usize, latest: f64) -> f64 {
+        if latest >= self.schedule.makespan() {
+            f64::INFINITY
+        } else {
+            self.schedule.position_at(i, latest)
+        }
+    }
+
+    /// True (and the ring's robots marked in `ring`) when following from `start` the robot
+    /// each one waits for comes back to `start`.
+    fn ring_through(&self, start: usize, ring: &mut [bool]) -> bool {
+        let mut at = start;
+        for _ in 0..ring.len() {
+            match self.clocks.waits_for[at] {
+                Some(next) if next == start => {
+                    let mut i = start;
+                    loop {
+                        ring[i] = true;
+                        match self.clocks.waits_for[i] {
+                            Some(n) if n != start => i = n,
+                            _ => break,
+                        }
+                    }
+                    return true;
+                }
+                Some(next) => at = next,
+                None => return false,
+            }
+        }
+        false
     }
 }

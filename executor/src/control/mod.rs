@@ -87,6 +87,8 @@ pub struct Stats {
     /// Robot-cycles in which a robot's plan time was held by a passing order (it waited
     /// for a robot that passes first).
     pub blocked_cycles: u64,
+    /// Cycles in which robots that wait for each other advanced together on one plan time.
+    pub joint_cycles: u64,
     /// Decisions of the rescheduler that changed orders.
     pub reschedule_count: u64,
     /// The first [`MAX_RESCHEDULE_RECORDS`] of them.
@@ -183,8 +185,13 @@ impl Executor {
         let precedence = match config.execution {
             Execution::Clock => None,
             Execution::Orders | Execution::Reschedule => {
-                let p = Precedence::derive(&schedule, Derivation::default())
-                    .map_err(ConfigError::Orders)?;
+                // Kept out of the slow band of the risk too, so that a robot waiting at
+                // its step slows no one.
+                let how = Derivation {
+                    risk: config.u_warn_fraction,
+                    ..Derivation::default()
+                };
+                let p = Precedence::derive(&schedule, how).map_err(ConfigError::Orders)?;
                 p.check(&schedule).map_err(ConfigError::Orders)?;
                 Some(p)
             }
@@ -244,6 +251,7 @@ impl Executor {
                 braked_cycles: 0,
                 recovery_cycles: 0,
                 blocked_cycles: 0,
+                joint_cycles: 0,
                 reschedule_count: 0,
                 reschedules: heapless::Vec::new(),
                 reschedules_refused: 0,

@@ -7,7 +7,7 @@ use paracord_shared::MAX_ROBOTS;
 use super::monitor::stopping_distance;
 use super::observe::Seen;
 use super::Executor;
-use crate::reschedule::{may_flip, Snapshot, Worker, LATENCY, MAX_CONFLICTS, PERIOD};
+use crate::reschedule::{may_flip, Snapshot, Worker, LATENCY, MAX_CONFLICTS, PERIOD, STALE};
 
 /// Most reschedules kept in [`super::Stats::reschedules`].
 pub const MAX_RESCHEDULE_RECORDS: usize = 32;
@@ -24,6 +24,8 @@ pub struct RescheduleRecord {
     pub keep: f64,
     /// The same with the new orders.
     pub new: f64,
+    /// Wall time the decision took, s (differs from run to run).
+    pub took: f64,
 }
 
 /// The state of rescheduling between cycles.
@@ -33,7 +35,8 @@ pub(super) struct Reorder {
     next_ns: u64,
     pending: Option<(u64, u64)>,
     seq: u64,
-    /// Wait for each decision (lockstep, repeatable) instead of refusing a late one.
+    /// Wait for each decision LATENCY after its snapshot (lockstep, repeatable) instead of
+    /// taking it when it is ready.
     pub(super) wait: bool,
 }
 
@@ -66,6 +69,7 @@ impl Executor {
             s: [0.0; MAX_ROBOTS],
             stop: [0.0; MAX_ROBOTS],
             tau: [0.0; MAX_ROBOTS],
+            waits_at: [u32::MAX; MAX_ROBOTS],
             swapped: [0; MAX_CONFLICTS / 64],
         };
         for i in 0..m {
@@ -79,6 +83,7 @@ impl Executor {
             at.s[i] = seen.s[i];
             at.stop[i] = seen.s[i] + d + k * seen.sigma[i];
             at.tau[i] = self.clocks.tau[i];
+            at.waits_at[i] = self.clocks.waits_at[i].map_or(u32::MAX, |k| k as u32);
         }
         if let Some(p) = &self.clocks.precedence {
             for c in 0..p.conflicts().len().min(MAX_CONFLICTS) {
@@ -97,16 +102,22 @@ impl Executor {
             return;
         }
         let wait = self.reorder.wait;
-        if let Some((seq, due)) = self.reorder.pending {
-            if now_ns < due {
+        if let Some((seq, asked)) = self.reorder.pending {
+            // In lockstep: LATENCY after the snapshot, waiting for it; on the real clock:
+            // as soon as it is ready, until it is STALE.
+            let age = now_ns.saturating_sub(asked) as f64 * 1e-9;
+            if wait && age < LATENCY {
                 return;
             }
-            self.reorder.pending = None;
             let decision = self.reorder.worker.as_mut().and_then(|w| w.take(seq, wait));
             let Some(d) = decision else {
-                self.stats.reschedules_refused += 1;
+                if age >= STALE {
+                    self.reorder.pending = None;
+                    self.stats.reschedules_refused += 1;
+                }
                 return;
             };
+            self.reorder.pending = None;
             if d.flips.is_empty() {
                 return;
             }
@@ -131,6 +142,7 @@ impl Executor {
                     flips: flipped,
                     keep: d.keep,
                     new: d.new,
+                    took: d.took,
                 });
             }
             return;
@@ -147,7 +159,7 @@ impl Executor {
         let asked = self.reorder.worker.as_mut().is_some_and(|w| w.ask(&at));
         self.reorder.next_ns = now_ns + (PERIOD * 1e9) as u64;
         if asked {
-            self.reorder.pending = Some((seq, now_ns + (LATENCY * 1e9) as u64));
+            self.reorder.pending = Some((seq, now_ns));
         }
     }
 }

@@ -6,7 +6,7 @@
 //! would stand after braking, plan times, the orders as they are) every
 //! [`PERIOD`] s while some robot waits at a conflict, and hands it to a [`Worker`]
 //! thread. The worker predicts the fleet from the snapshot under the orders as they are
-//! ([`predict`]: each robot on its own plan time at its plan's pace, stopping where its
+//! ([`predict()`]: each robot on its own plan time at its plan's pace, stopping where its
 //! orders bind) and, conflict by conflict, under each order the flip of one conflict
 //! gives: only conflicts that hold a robot in the prediction, and only where the robot
 //! that would then wait can still stop before its part of the conflict ([`may_flip`]). A
@@ -15,10 +15,11 @@
 //! flip that deadlocks the prediction is never kept, so rescheduling never makes the
 //! predicted plan worse than keeping the orders.
 //!
-//! The decision is taken over [`LATENCY`] s after its snapshot, in that cycle: in
-//! lockstep the executor waits for it there, so runs stay repeatable; in real time a
-//! decision not ready by then is refused and the orders stay. Each flip is checked again
-//! against the state of that cycle before it is applied.
+//! In lockstep the decision is taken [`LATENCY`] s after its snapshot, in that cycle, the
+//! executor waiting for it there, so runs stay repeatable; on the real clock it is taken in
+//! the first cycle it is ready, and refused when it is not ready [`STALE`] s after its
+//! snapshot (the orders stay). Each flip is checked again against the state of the cycle
+//! that takes it before it is applied.
 
 pub mod predict;
 pub mod search;
@@ -36,8 +37,12 @@ pub const MAX_CONFLICTS: usize = 16_384;
 pub const MAX_FLIPS: usize = 32;
 /// How often the executor asks for a decision while a robot waits at a conflict, s.
 pub const PERIOD: f64 = 1.0;
-/// How long after its snapshot a decision is taken, s.
+/// How long after its snapshot a decision is taken in lockstep, s: the cycle then waits
+/// for it, so that runs are repeatable.
 pub const LATENCY: f64 = 0.2;
+/// On the real clock a decision is taken in the first cycle it is ready, and refused when
+/// it is not ready this long after its snapshot, s.
+pub const STALE: f64 = 2.0;
 
 /// The fleet's state a decision starts from (fixed size: it is copied, not allocated).
 #[derive(Clone, Copy, Debug)]
@@ -50,6 +55,8 @@ pub struct Snapshot {
     pub stop: [f64; MAX_ROBOTS],
     /// Each robot's plan time, s.
     pub tau: [f64; MAX_ROBOTS],
+    /// The conflict at which each robot waits now (`u32::MAX`: none).
+    pub waits_at: [u32; MAX_ROBOTS],
     /// The conflicts passed in the other order than the plan's, a bit each.
     pub swapped: [u64; MAX_CONFLICTS / 64],
 }
@@ -65,6 +72,8 @@ pub struct Decision {
     pub keep: f64,
     /// The same with the flips.
     pub new: f64,
+    /// Wall time the decision took, s (differs from run to run: not part of any trace).
+    pub took: f64,
 }
 
 impl Decision {

@@ -8,7 +8,7 @@ use paracord_shared::MAX_ROBOTS;
 use super::Snapshot;
 
 /// Step of the prediction, s.
-pub const STEP: f64 = 0.05;
+pub const STEP: f64 = 0.1;
 
 /// A prediction: when each robot arrives, and how long each conflict held its waiting
 /// robot.

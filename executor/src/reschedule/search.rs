@@ -5,7 +5,7 @@
 use paracord_shared::precedence::Precedence;
 use paracord_shared::wire::Schedule;
 
-use super::predict::predict;
+use super::predict::{self, predict};
 use super::{Decision, Snapshot};
 
 /// A flip is kept when it gains at least this, robot-seconds.
@@ -37,27 +37,37 @@ pub fn decide(
     at: &Snapshot,
     horizon: f64,
 ) -> Decision {
+    let started = std::time::Instant::now();
     let mut decision = Decision {
         seq: at.seq,
         flips: heapless::Vec::new(),
         keep: f64::INFINITY,
         new: f64::INFINITY,
+        took: 0.0,
     };
-    let Some(base) = predict(schedule, precedence, done_at, at, horizon) else {
-        return decision;
-    };
-    decision.keep = base.cost;
-    decision.new = base.cost;
-    // The conflicts that hold a robot longest first.
-    let mut candidates: Vec<(usize, f64)> = base
-        .waits
+    // Keeping the orders: a prediction that deadlocks (robots whose speeds made swapped
+    // orders wait on each other) costs infinitely much, and any flip that resolves it gains.
+    let base = predict(schedule, precedence, done_at, at, horizon);
+    let keep = base.as_ref().map_or(f64::INFINITY, |p| p.cost);
+    decision.keep = keep;
+    decision.new = keep;
+    // The conflicts that hold a robot longest in the prediction first, then those that
+    // hold one now.
+    let mut waits = base.map(|p| p.waits).unwrap_or_default();
+    waits.resize(precedence.conflicts().len(), 0.0);
+    for &k in &at.waits_at[..schedule.dim()] {
+        if let Some(w) = waits.get_mut(k as usize) {
+            *w = w.max(predict::STEP);
+        }
+    }
+    let mut candidates: Vec<(usize, f64)> = waits
         .iter()
         .enumerate()
         .filter(|&(k, &w)| w > 0.0 && may_flip(precedence, k, at))
         .map(|(k, &w)| (k, w))
         .collect();
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    let mut best = base.cost;
+    let mut best = keep;
     for &(k, _) in candidates.iter().take(MAX_PREDICTIONS - 1) {
         if decision.flips.is_full() {
             break;
@@ -73,6 +83,7 @@ pub fn decide(
         }
     }
     decision.new = best;
+    decision.took = started.elapsed().as_secs_f64();
     // Leave the orders as they came: the executor applies the decision.
     for &k in &decision.flips {
         let k = k as usize;

@@ -68,6 +68,7 @@ impl Worker {
             s: [0.0; paracord_shared::MAX_ROBOTS],
             stop: [0.0; paracord_shared::MAX_ROBOTS],
             tau: [0.0; paracord_shared::MAX_ROBOTS],
+            waits_at: [u32::MAX; paracord_shared::MAX_ROBOTS],
             swapped: [0; MAX_CONFLICTS / 64],
         };
         if w.ask(&warm) {

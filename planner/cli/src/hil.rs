@@ -104,7 +104,7 @@ pub(crate) fn planned_schedule(
 
 /// [`planned_schedule`] within `budget`, and what the budget cut short (empty when
 /// nothing).
-fn planned_within(
+pub(crate) fn planned_within(
     sc: &Scenario,
     method: HilMethod,
     budget: &Budget,
@@ -246,13 +246,14 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         println!("  reschedules {count} (conflicts passed in the other order than the plan's)");
         for r in records {
             println!(
-                "    at plan time {:.2} s: {} conflict{} flipped, predicted arrivals {:.1} -> {:.1} robot-seconds (gain {:.1})",
+                "    at plan time {:.2} s: {} conflict{} flipped, predicted arrivals {:.1} -> {:.1} robot-seconds (gain {:.1}), decided in {:.0} ms",
                 r.plan_time,
                 r.flips,
                 if r.flips == 1 { "" } else { "s" },
                 r.keep,
                 r.new,
-                r.keep - r.new
+                r.keep - r.new,
+                r.took * 1e3
             );
         }
     }

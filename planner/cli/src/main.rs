@@ -156,6 +156,18 @@ enum BenchCommand {
     /// maximum over every robot and cycle, holds, the share of cycles the executor slowed
     /// plan time because robots lagged, and the true clearance over the margin.
     Tracking(BenchTrackingArgs),
+    /// What one robot's delay costs the fleet under each way of running plan time: one
+    /// plan clock, passing orders, and rescheduling.
+    ///
+    /// For each scenario the passing-orders plan is made once; the robot that passes first
+    /// at the most conflicts is delayed: stalls of 5 to 20 s before, in and after its
+    /// first such conflict, half speed, and its reports lost for 3 s (a driver that dies
+    /// and is restarted). Prints, per case and way, the robot-seconds lost against the
+    /// plan (and their share of one clock's), the makespan, holds, reschedules and the true
+    /// clearance over the margin; then each way's total. Exit code 4 if a run broke a
+    /// property. About a minute with the defaults; --generate dense-warehouse:100:1 adds a
+    /// 100-robot fleet (several minutes).
+    Delays(bench::delays::BenchDelaysArgs),
     /// Latency between processes: the raw iceoryx2 floor (busy-poll and WaitSet, back to
     /// back, and busy-poll paced at the control rate), setpoint delivery by the executor's
     /// own loop over iceoryx2, UDP and Unix sockets at 100 Hz and 1 kHz with 2 to 32 robots
@@ -207,6 +219,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Methods(args)) => bench::methods::run(args),
         Command::Bench(BenchCommand::Scale(args)) => bench::scale::run(args),
         Command::Bench(BenchCommand::Tracking(args)) => bench::tracking::run(args),
+        Command::Bench(BenchCommand::Delays(args)) => bench::delays::run(args),
         Command::Bench(BenchCommand::Latency(args)) => bench::latency::run(args),
         Command::Bench(BenchCommand::Ros2(args)) => bench::ros2::run(args),
         Command::Bench(BenchCommand::LatencyPeer(args)) => bench::latency::run_peer(args),

@@ -8,6 +8,7 @@ use alloc::vec::Vec;
 use super::{first_time_at_or_beyond, Conflict, Precedence, PrecedenceError, Step};
 use crate::footprint::{collides, Placed};
 use crate::geometry::Vec2;
+use crate::safety::{pair_distance, EstimatedPath, SafetyParams};
 use crate::wire::Schedule;
 
 /// Grid points per chunk: chunks whose bounding circles are far apart are skipped whole.
@@ -24,6 +25,10 @@ pub struct Derivation {
     /// Clearance kept above the margin at a staircase's corners, m: room for the monitor's
     /// own bands, so that a robot waiting at its step does not slow the fleet.
     pub band: f64,
+    /// A state whose safety potential `U_rep` exceeds this fraction of `U_max` is in the
+    /// obstacle too (the executor's `u_warn_fraction`: a robot waiting at its step is not
+    /// slowed for risk either).
+    pub risk: f64,
 }
 
 impl Default for Derivation {
@@ -31,6 +36,7 @@ impl Default for Derivation {
         Derivation {
             step: 0.02,
             band: 0.04,
+            risk: 0.7,
         }
     }
 }
@@ -115,7 +121,7 @@ impl Precedence {
         let mut steps = Vec::new();
         for f in 0..m {
             for g in f + 1..m {
-                let cells = pair_cells(schedule, &grids, f, g, how.band);
+                let cells = pair_cells(schedule, &grids, f, g, &how);
                 for (first, second, list) in [(f, g, cells.f_first), (g, f, cells.g_first)] {
                     for piece in pieces(list) {
                         conflicts.push(conflict(
@@ -229,6 +235,22 @@ fn edge(grid: &Grid, k: usize) -> f64 {
     ((k as f64 - 0.5) * grid.h).max(0.0)
 }
 
+/// The estimated paths (eq. 8's, on the path) and positions of robot `i` at the grid
+/// points of `range`.
+fn estimated(
+    schedule: &Schedule,
+    grid: &Grid,
+    i: usize,
+    range: core::ops::Range<usize>,
+) -> Vec<(EstimatedPath, Vec2)> {
+    range
+        .map(|a| {
+            let (pose, k) = schedule.paths[i].pose_and_curvature(grid.at(a));
+            (EstimatedPath::at(&pose, k), pose.position)
+        })
+        .collect()
+}
+
 /// The footprints of robot `i` at the grid points of `range`.
 fn placed(
     schedule: &Schedule,
@@ -241,12 +263,26 @@ fn placed(
         .collect()
 }
 
-/// The obstacle cells of robots `f < g`, each on its side of the plan (a cell the plan's
-/// curve touches on both lists).
-fn pair_cells(schedule: &Schedule, grids: &[Grid], f: usize, g: usize, band: f64) -> Cells {
+/// The obstacle cells of robots `f < g`, each on its side of the plan. A cell the plan's
+/// curve touches is on both lists when it is within the margin and the grid's motion of
+/// the other robot (a *core* cell: a state closer than the margin may round to it), and on
+/// neither when only the band puts it in the obstacle: the plan passes there closer than
+/// the band, and a constraint the plan itself just meets would leave robots that are
+/// a little behind their plans waiting for each other.
+fn pair_cells(schedule: &Schedule, grids: &[Grid], f: usize, g: usize, how: &Derivation) -> Cells {
     let (gf, gg) = (&grids[f], &grids[g]);
-    let threshold = schedule.margin + band + 0.5 * (gf.lipschitz * gf.h + gg.lipschitz * gg.h);
-    let reach = gf.reach + gg.reach + threshold;
+    let core = schedule.margin + 0.5 * (gf.lipschitz * gf.h + gg.lipschitz * gg.h);
+    let threshold = core + how.band;
+    // The potential passes `risk * U_max` only nearer than this (`d_e` is never shorter
+    // than the straight distance).
+    let safety = &schedule.safety;
+    let warn = how.risk * safety.u_max;
+    let risky = SafetyParams {
+        u_max: warn,
+        ..*safety
+    }
+    .forbidden_distance();
+    let reach = (gf.reach + gg.reach + threshold).max(risky);
     let mut out = Cells {
         f_first: Vec::new(),
         g_first: Vec::new(),
@@ -261,6 +297,8 @@ fn pair_cells(schedule: &Schedule, grids: &[Grid], f: usize, g: usize, band: f64
             }
             let pf = pf.get_or_insert_with(|| placed(schedule, gf, f, gf.range(cf)));
             let pg = placed(schedule, gg, g, gg.range(cg));
+            let ef = estimated(schedule, gf, f, gf.range(cf));
+            let eg = estimated(schedule, gg, g, gg.range(cg));
             let q = q.get_or_insert_with(|| {
                 gf.range(cf)
                     .map(|a| {
@@ -279,12 +317,23 @@ fn pair_cells(schedule: &Schedule, grids: &[Grid], f: usize, g: usize, band: f64
                 .collect();
             for (ia, a) in gf.range(cf).enumerate() {
                 for (ib, b) in gg.range(cg).enumerate() {
-                    if !collides(&pf[ia], &pg[ib], threshold) {
+                    let near = collides(&pf[ia], &pg[ib], threshold);
+                    let (ua, ub) = (&ef[ia], &eg[ib]);
+                    let potential = if (ua.1 - ub.1).norm() < risky {
+                        safety.potential(pair_distance(&ua.0, ua.1, &ub.0, ub.1))
+                    } else {
+                        0.0
+                    };
+                    if !near && potential <= warn {
                         continue;
                     }
                     // Entirely left of the curve: f passes first; entirely below: g does.
                     let left = gf.at(a) + 0.5 * gf.h < p[ib];
                     let below = gg.at(b) + 0.5 * gg.h < q[ia];
+                    let hard = potential > safety.u_max || collides(&pf[ia], &pg[ib], core);
+                    if !left && !below && !hard {
+                        continue;
+                    }
                     if left || !below {
                         out.f_first.push((b, a));
                     }

@@ -12,9 +12,11 @@
 //! in the obstacle when the footprints at grid points `a` and `b` come closer than
 //! `margin + band + (L_f h_f + L_g h_g) / 2` (`L` = how far a footprint point moves per
 //! metre of path, so every position within half a cell of the grid point keeps
-//! `margin + band`). A cell entirely on the upper left of the plan's curve is one `f`
+//! `margin + band`), or when their safety potential `U_rep` there exceeds
+//! [`Derivation::risk`] of `U_max`. A cell entirely on the upper left of the plan's curve is one `f`
 //! passes first, one entirely on the lower right one `g` passes first, and a cell the
-//! curve touches counts for both. For every row `b` of `g`'s grid, `G(b)` is the largest
+//! curve touches counts for both if it is within the margin (without the band) and for
+//! neither otherwise. For every row `b` of `g`'s grid, `G(b)` is the largest
 //! column of an `f`-first cell in the rows up to `b`: `g` may stand in row `b` only once
 //! `f` has left column `G(b)` behind, a staircase of *steps* `(from, need)`: `g` may be at
 //! `from` or beyond only once `f` has reached `need`. A following robot thus trails up to
@@ -134,6 +136,8 @@ impl fmt::Display for PrecedenceError {
     }
 }
 
+impl core::error::Error for PrecedenceError {}
+
 /// The precedence constraints of a schedule (allocates when derived; queried and its
 /// orders swapped without allocating).
 #[derive(Clone, Debug, Default)]
@@ -224,6 +228,18 @@ impl Precedence {
     /// Allocation-free; the plan's relation costs a binary search over the knots, and only
     /// for a staircase that binds.
     pub fn limit(&self, schedule: &Schedule, g: usize, lower: &[f64]) -> Limit {
+        self.limit_ignoring(schedule, g, lower, &[])
+    }
+
+    /// [`Precedence::limit`] ignoring the conflicts in which `g` waits for a robot `f`
+    /// with `ignore[f]` (robots that advance together with `g` on one plan time).
+    pub fn limit_ignoring(
+        &self,
+        schedule: &Schedule,
+        g: usize,
+        lower: &[f64],
+        ignore: &[bool],
+    ) -> Limit {
         let mut out = Limit {
             position: f64::INFINITY,
             by: None,
@@ -231,7 +247,7 @@ impl Precedence {
         };
         for &k in self.conflicts_of(g) {
             let (first, waits) = self.order(k as usize);
-            if waits != g {
+            if waits != g || ignore.get(first).copied().unwrap_or(false) {
                 continue;
             }
             let p = lower.get(first).copied().unwrap_or(0.0);

@@ -1,5 +1,6 @@
 //! `paracord bench`: the benchmarks, one module each.
 
+pub mod delays;
 pub mod latency;
 pub mod methods;
 pub mod planner;
