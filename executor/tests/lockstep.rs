@@ -151,7 +151,15 @@ fn with_passing_orders_a_stalled_robot_delays_only_the_robot_that_lets_it_pass()
         stall_duration: 3.0,
         ..SimParams::default()
     };
-    let mut run = Run::new(3, &[SimParams::default(), stall, SimParams::default()]);
+    let orders = Config {
+        execution: Execution::Orders,
+        ..Config::default()
+    };
+    let mut run = Run::with(
+        3,
+        &[SimParams::default(), stall, SimParams::default()],
+        orders,
+    );
     let margin = run.exec.schedule().margin;
     let (mut steps, mut two_started, mut one_passed) = (0u64, None, None);
     let mut waited_for_one = false;
@@ -189,7 +197,7 @@ fn with_passing_orders_a_stalled_robot_delays_only_the_robot_that_lets_it_pass()
     );
     // Robot 1 itself is the one that arrives 3 s late; the run ends with robot 2, on time:
     // as the run without the stall does.
-    let mut nominal = Run::new(3, &[SimParams::default()]);
+    let mut nominal = Run::with(3, &[SimParams::default()], orders);
     let mut nominal_steps = 0u64;
     while !nominal.exec.finished() && nominal_steps < 100_000 {
         nominal.step(&|_, _| false);

@@ -836,7 +836,11 @@ fn with_passing_orders_an_executor_started_with_robots_part_way_resumes_each_whe
     let t0 = 1_000_000_000;
     let tol = Config::default().goal_tolerance;
     let length0 = sch.paths[0].length();
-    let mut waiting = executor(&sch);
+    let orders = Config {
+        execution: Execution::Orders,
+        ..Config::default()
+    };
+    let mut waiting = Executor::new(sch.boxed_copy(), orders).unwrap();
     waiting.cycle(
         t0,
         &[
@@ -844,7 +848,7 @@ fn with_passing_orders_an_executor_started_with_robots_part_way_resumes_each_whe
             Some(at(&sch, 1, 1, t0, 2.0, 0.0)),
         ],
     );
-    let mut exec = executor(&sch);
+    let mut exec = Executor::new(sch.boxed_copy(), orders).unwrap();
     exec.adopt_feedback(&waiting);
     exec.start_where_robots_are();
     let own = |i: usize, s: f64| sch.time_reaching(i, s - tol);

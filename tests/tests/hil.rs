@@ -266,6 +266,21 @@ fn judge(
 /// script (the table in BENCHMARKS.md).
 #[test]
 fn every_scenario_keeps_every_property_under_every_fault() {
+    matrix(Config::default());
+}
+
+/// The same matrix with each robot on its own plan time and rescheduling
+/// (`execution = reschedule`): the passing orders and the flips keep every property too.
+#[test]
+fn every_scenario_keeps_every_property_under_every_fault_when_rescheduling() {
+    matrix(Config {
+        execution: paracord_executor::control::Execution::Reschedule,
+        ..Config::default()
+    });
+}
+
+/// Runs the matrix under `config` and fails on any broken property.
+fn matrix(config: Config) {
     let scripts: Vec<FaultScript> = std::iter::once(FaultScript::none())
         .chain(
             toml_files("config/faults")
@@ -274,7 +289,6 @@ fn every_scenario_keeps_every_property_under_every_fault() {
         )
         .collect();
     assert!(scripts.len() >= 14, "expected the shipped fault scripts");
-    let config = Config::default();
     let mut rows = Vec::new();
     for file in toml_files("config") {
         let (name, sch) = schedule_of(&file);
