@@ -314,6 +314,22 @@ fn check_corners(
     Ok(())
 }
 
+/// The boundary within `[0, dt]` between the times at which `before` holds (the earlier
+/// ones) and those at which it does not: (the last that does, the first that does not),
+/// by bisection.
+fn boundary(dt: f64, before: impl Fn(f64) -> bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.0, dt);
+    for _ in 0..48 {
+        let mid = 0.5 * (lo + hi);
+        if before(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo, hi)
+}
+
 /// The latest plan time at which robot `i` is at `p` or before (infinite when the plan
 /// never passes `p`). Needs a forward-only schedule; allocation-free.
 pub fn last_time_at_or_before(schedule: &Schedule, i: usize, p: f64) -> f64 {
@@ -326,18 +342,8 @@ pub fn last_time_at_or_before(schedule: &Schedule, i: usize, p: f64) -> f64 {
         return 0.0;
     }
     let a = &knots[k - 1];
-    let dt = knots[k].t - a.t;
     // In the piece the position rises from <= p to > p: the last time at or before p.
-    let (mut lo, mut hi) = (0.0, dt);
-    for _ in 0..48 {
-        let mid = 0.5 * (lo + hi);
-        if a.position(i, mid) <= p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    a.t + lo
+    a.t + boundary(knots[k].t - a.t, |t| a.position(i, t) <= p).0
 }
 
 /// The earliest plan time at which robot `i` is at `p` or beyond (the makespan when never).
@@ -352,15 +358,5 @@ pub fn first_time_at_or_beyond(schedule: &Schedule, i: usize, p: f64) -> f64 {
         return 0.0;
     }
     let a = &knots[k - 1];
-    let dt = knots[k].t - a.t;
-    let (mut lo, mut hi) = (0.0, dt);
-    for _ in 0..48 {
-        let mid = 0.5 * (lo + hi);
-        if a.position(i, mid) >= p {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    a.t + hi
+    a.t + boundary(knots[k].t - a.t, |t| a.position(i, t) < p).1
 }
