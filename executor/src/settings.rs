@@ -120,6 +120,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
         )?,
         pose_tau: get(&f.pose_tau, "pose_tau", d.pose_tau)?,
         execution: f.execution.unwrap_or(d.execution),
+        clock_caps: d.clock_caps,
     };
     // Left out, the timeout is its default or two control periods, whichever is longer.
     if f.feedback_timeout.is_none() {

@@ -52,6 +52,7 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
         lag_tolerance: 10.0,
         slack_horizon: 0.01,
         execution: Execution::Clock,
+        clock_caps: false,
         ..Config::default()
     };
     let out = lockstep::run(&sch, &faults, config, SimParams::unicycle(), 1);
@@ -87,6 +88,7 @@ fn with_the_lag_rule_off_the_stopping_distance_hold_alone_keeps_the_margin_and_r
     };
     let orders = Config {
         execution: Execution::Orders,
+        clock_caps: true,
         ..config
     };
     for c in [clock, orders] {
@@ -223,6 +225,7 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
                 lag_tolerance: 10.0,
                 slack_horizon: 0.01,
                 execution: Execution::Clock,
+                clock_caps: false,
                 ..config
             },
             uni,

@@ -527,6 +527,7 @@ fn the_monitor_paths_allocate_nothing() {
         lag_tolerance: 10.0,
         slack_horizon: 0.01,
         execution: Execution::Clock,
+        clock_caps: false,
         ..Config::default()
     };
     let (causes, recovering, blocked) = monitor_case(config);
@@ -536,6 +537,7 @@ fn the_monitor_paths_allocate_nothing() {
     assert_eq!(blocked, 0);
     let orders = Config {
         execution: Execution::Orders,
+        clock_caps: true,
         ..config
     };
     let (causes, _, blocked) = monitor_case(orders);

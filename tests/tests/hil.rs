@@ -455,3 +455,45 @@ fn golden_traces_are_unchanged() {
         failures.join("\n")
     );
 }
+
+/// A robot that stalls *inside* a conflict (S1 of star-six, in the central area all six
+/// cross, 10 s at 4.29 m along its path) is kept clear of in every execution: the robots
+/// behind it stop where they can still stop short of it as it actually is (with one plan
+/// clock too, whose stopping check alone let S5 run into it: true clearance 0). Judged at
+/// the true poses; the stall must have struck (S1 arrives at least 9 s late).
+#[test]
+fn a_robot_stalled_inside_a_conflict_is_kept_clear_of_in_every_execution() {
+    use paracord_executor::control::Execution;
+    use paracord_tests::golden::{schedule_by, Method};
+    let file = workspace().join("config/hard/star-six.toml");
+    let (_, sch) = schedule_by(&file, Method::Orders);
+    let script = faults::parse(
+        "name = \"s1-stall-inside\"\n[[fault]]\nkind = \"stall\"\nrobot = 0\nat_position = 4.29\nduration = 10.0\n",
+        Path::new("s1-stall-inside.toml"),
+    )
+    .unwrap();
+    let sim = unicycle_of(&file);
+    for execution in [Execution::Clock, Execution::Orders, Execution::Reschedule] {
+        let config = Config {
+            execution,
+            ..Config::default()
+        };
+        let out = lockstep::run(&sch, &script, config, sim, 1);
+        assert!(
+            out.violations.is_empty(),
+            "{execution:?}: {:?}",
+            out.violations
+        );
+        assert!(
+            out.min_clearance >= sch.margin,
+            "{execution:?}: {}",
+            out.min_clearance
+        );
+        assert_eq!(out.ending, Ending::Finished, "{execution:?}");
+        let late = out.arrivals[0] - out.planned_arrivals[0];
+        assert!(
+            late >= 9.0,
+            "{execution:?}: S1 only {late} s late: the stall did not strike"
+        );
+    }
+}

@@ -74,14 +74,6 @@ impl Executor {
     pub(super) fn advance_clocks(&mut self, rate: &[f64; MAX_ROBOTS], dt: f64, seen: &Seen) {
         let m = self.schedule.dim();
         let makespan = self.schedule.makespan();
-        if self.config.execution == Execution::Clock {
-            self.tau = (self.tau + rate[0] * dt).min(makespan);
-            for i in 0..m {
-                self.clocks.tau[i] = self.tau;
-                self.clocks.rate[i] = rate[0];
-            }
-            return;
-        }
         let k = self.config.uncertainty_k;
         // Where each robot is at least.
         let mut lower = [0.0f64; MAX_ROBOTS];
@@ -127,6 +119,16 @@ impl Executor {
                 self.stats.joint_cycles += 1;
                 ring[..m].fill(false);
             }
+        }
+        if self.config.execution == Execution::Clock {
+            // One plan time for all; the bounds only cap the commands.
+            self.tau = (self.tau + rate[0] * dt).min(makespan);
+            for i in 0..m {
+                self.clocks.tau[i] = self.tau;
+                self.clocks.rate[i] = rate[0];
+                self.clocks.bound[i] = self.bound_of(i, latest[i]);
+            }
+            return;
         }
         let mut least = makespan;
         for (i, &pace) in rate.iter().enumerate().take(m) {

@@ -66,6 +66,10 @@ pub struct Config {
     /// How plan time runs: one clock for the fleet, or one per robot bound by who passes
     /// whom first ([`Execution`]).
     pub execution: Execution,
+    /// With `execution = clock`: cap every command where the robot can still stop short of
+    /// the robots it lets pass first, as they actually are (default true). Not a key of
+    /// the runtime file: false only for tests of the monitor's own holds.
+    pub clock_caps: bool,
 }
 
 /// How plan time runs.
@@ -128,6 +132,7 @@ impl Default for Config {
             relocalisation_hold: 1.0,
             pose_tau: 0.0,
             execution: Execution::default(),
+            clock_caps: true,
         }
     }
 }

@@ -182,19 +182,23 @@ impl Executor {
         let slack = SlackTable::new(&schedule, config.slack_horizon);
         let rests = Rests::new(&schedule);
         let estimates = Estimates::new(&schedule, &limits, &config);
-        let precedence = match config.execution {
-            Execution::Clock => None,
-            Execution::Orders | Execution::Reschedule => {
-                // Kept out of the slow band of the risk too, so that a robot waiting at
-                // its step slows no one.
-                let how = Derivation {
-                    risk: config.u_warn_fraction,
-                    ..Derivation::default()
-                };
-                let p = Precedence::derive(&schedule, how).map_err(ConfigError::Orders)?;
-                p.check(&schedule).map_err(ConfigError::Orders)?;
-                Some(p)
+        // Kept out of the slow band of the risk too, so that a robot waiting at its step
+        // slows no one.
+        let how = Derivation {
+            risk: config.u_warn_fraction,
+            ..Derivation::default()
+        };
+        let derived =
+            Precedence::derive(&schedule, how).and_then(|p| p.check(&schedule).map(|_| p));
+        let precedence = match (config.execution, derived) {
+            (Execution::Orders | Execution::Reschedule, Err(e)) => {
+                return Err(ConfigError::Orders(e))
             }
+            // With one clock the orders only cap each robot's command at where it can
+            // still stop short of the robots it lets pass first, as they actually are
+            // (a schedule that reverses has none).
+            (Execution::Clock, _) if !config.clock_caps => None,
+            (_, derived) => derived.ok(),
         };
         let worker = match (&precedence, config.execution) {
             (Some(p), Execution::Reschedule) => crate::reschedule::Worker::start(&schedule, p),

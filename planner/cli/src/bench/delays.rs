@@ -127,7 +127,13 @@ fn delayed_robot(s: &Schedule) -> anyhow::Result<(usize, f64, f64)> {
 
 /// The fault cases of robot `r` whose first conflict spans `from` to `end` along its path.
 fn cases(r: usize, from: f64, end: f64, len: f64) -> Vec<FaultScript> {
-    let at = |x: f64| Trigger::Position(x.clamp(0.05, (len - 0.05).max(0.05)));
+    let place = |x: f64| x.clamp(0.05, (len - 0.05).max(0.05));
+    let at = |x: f64| Trigger::Position(place(x));
+    let (before, inside, after) = (
+        place(from - 0.5),
+        place(0.5 * (from + end)),
+        place(end + 0.3),
+    );
     let one = |name: String, kind: Kind, trigger: Trigger| FaultScript {
         description: name.clone(),
         name,
@@ -139,11 +145,31 @@ fn cases(r: usize, from: f64, end: f64, len: f64) -> Vec<FaultScript> {
     };
     let stall = |d: f64| Kind::Stall { duration: d };
     vec![
-        one("stall 10 s before".into(), stall(10.0), at(from - 0.5)),
-        one("stall 10 s in".into(), stall(10.0), at(0.5 * (from + end))),
-        one("stall 10 s after".into(), stall(10.0), at(end + 0.3)),
-        one("stall 20 s before".into(), stall(20.0), at(from - 0.5)),
-        one("stall 5 s in".into(), stall(5.0), at(0.5 * (from + end))),
+        one(
+            format!("stall 10 s before ({before:.2} m)"),
+            stall(10.0),
+            at(before),
+        ),
+        one(
+            format!("stall 10 s in ({inside:.2} m)"),
+            stall(10.0),
+            at(inside),
+        ),
+        one(
+            format!("stall 10 s after ({after:.2} m)"),
+            stall(10.0),
+            at(after),
+        ),
+        one(
+            format!("stall 20 s before ({before:.2} m)"),
+            stall(20.0),
+            at(before),
+        ),
+        one(
+            format!("stall 5 s in ({inside:.2} m)"),
+            stall(5.0),
+            at(inside),
+        ),
         one(
             "50% speed".into(),
             Kind::Slow { factor: 0.5 },
@@ -152,7 +178,7 @@ fn cases(r: usize, from: f64, end: f64, len: f64) -> Vec<FaultScript> {
         one(
             "driver lost 3 s".into(),
             Kind::Dropout { duration: 3.0 },
-            at(from - 0.5),
+            at(before),
         ),
     ]
 }
