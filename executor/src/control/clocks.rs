@@ -123,10 +123,10 @@ impl Executor {
         if self.config.execution == Execution::Clock {
             // One plan time for all; the bounds only cap the commands.
             self.tau = (self.tau + rate[0] * dt).min(makespan);
-            for i in 0..m {
+            for (i, &until) in latest.iter().enumerate().take(m) {
                 self.clocks.tau[i] = self.tau;
                 self.clocks.rate[i] = rate[0];
-                self.clocks.bound[i] = self.bound_of(i, latest[i]);
+                self.clocks.bound[i] = self.bound_of(i, until);
             }
             return;
         }
