@@ -89,7 +89,7 @@ impl Executor {
             let limit = self.limit_of(i, &lower[..m], &[]);
             let old = self.clocks.tau[i];
             free[i] = (old + pace * dt).min(makespan);
-            latest[i] = self.latest_for(i, limit.position - k * seen.sigma[i]);
+            latest[i] = self.latest_for(i, limit.position - self.allowance(i, limit.by, seen));
             let held = latest[i] < free[i] - 1e-12;
             self.clocks.waits_for[i] = if held { limit.by } else { None };
             self.clocks.waits_at[i] = if held { limit.conflict } else { None };
@@ -110,7 +110,8 @@ impl Executor {
                 let common = (common + pace * dt).min(makespan);
                 for i in (0..m).filter(|&i| ring[i]) {
                     let limit = self.limit_of(i, &lower[..m], &ring[..m]);
-                    let own = self.latest_for(i, limit.position - k * seen.sigma[i]);
+                    let own =
+                        self.latest_for(i, limit.position - self.allowance(i, limit.by, seen));
                     free[i] = common.max(self.clocks.tau[i]);
                     latest[i] = own;
                     self.clocks.waits_for[i] = None;
@@ -167,6 +168,16 @@ impl Executor {
                 conflict: None,
             },
         }
+    }
+
+    /// How far short of its limit robot `i` stays when it waits for `by`: its own
+    /// `uncertainty_k` standard deviations, and the monitor's allowance for the pair
+    /// (`uncertainty_k` times the hypotenuse of both standard deviations), so that a robot
+    /// waiting at its bound is not inside the clearance the monitor holds for.
+    fn allowance(&self, i: usize, by: Option<usize>, seen: &Seen) -> f64 {
+        let k = self.config.uncertainty_k;
+        let other = by.map_or(0.0, |f| seen.sigma[f]);
+        k * seen.sigma[i] + k * seen.sigma[i].hypot(other)
     }
 
     /// The latest plan time at which robot `i`'s plan is within `bound` (the makespan

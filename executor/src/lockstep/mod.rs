@@ -87,6 +87,10 @@ impl std::fmt::Display for Ending {
     }
 }
 
+/// A robot whose true position is this close to its path's end has arrived, m (its
+/// estimate, which the executor judges arrival by, may be a few centimetres off the truth).
+pub const ARRIVED: f64 = 0.05;
+
 /// One run's result.
 #[derive(Clone, Debug)]
 pub struct Outcome {
@@ -137,7 +141,8 @@ pub struct Outcome {
     /// fused, outliers, relocalisations, lost, normalised innovations.
     pub innovations: Vec<Innovations>,
     /// When each robot arrived (s since the start): the first cycle at which its true
-    /// position was within the goal tolerance of its path's end (infinite: never).
+    /// position was within [`ARRIVED`] (or the goal tolerance, if larger) of its path's end
+    /// (infinite: never).
     pub arrivals: Vec<f64>,
     /// When the plan has each robot arrive there, s.
     pub planned_arrivals: Vec<f64>,
@@ -420,7 +425,7 @@ fn run_inner(
         blocked_cycles: 0,
         planned_arrivals: (0..m)
             .map(|i| {
-                let goal = schedule.paths[i].length() - config.goal_tolerance;
+                let goal = schedule.paths[i].length() - config.goal_tolerance.max(ARRIVED);
                 schedule.time_reaching(i, goal)
             })
             .collect(),
@@ -508,7 +513,7 @@ fn run_inner(
         // Independent checks at the true poses (the simulated robots' own, in 2-D).
         let truth: Vec<f64> = drivers.iter().map(|d| d.sim().s()).collect();
         for (i, &s) in truth.iter().enumerate() {
-            let goal = schedule.paths[i].length() - config.goal_tolerance;
+            let goal = schedule.paths[i].length() - config.goal_tolerance.max(ARRIVED);
             if outcome.arrivals[i].is_infinite() && s >= goal {
                 outcome.arrivals[i] = t;
             }
