@@ -58,3 +58,21 @@ pub(crate) fn write_output(path: &std::path::Path, text: &str) -> anyhow::Result
     paracord_planner::export::write_atomic(path, text)
         .with_context(|| format!("cannot write {}", path.display()))
 }
+
+/// Prints `rows` under `header`: as Markdown (for BENCHMARKS.md), or as a table whose
+/// first `left` columns are aligned left and the rest right.
+pub(crate) fn print_table(header: &[&str], rows: &[Vec<String>], markdown: bool, left: usize) {
+    if markdown {
+        println!("| {} |", header.join(" | "));
+        println!("|{}", "---|".repeat(header.len()));
+        for r in rows {
+            println!("| {} |", r.join(" | "));
+        }
+    } else {
+        let mut t = table(header, left);
+        for r in rows {
+            t.add_row(r.clone());
+        }
+        println!("{t}");
+    }
+}

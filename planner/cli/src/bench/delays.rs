@@ -25,7 +25,7 @@ use paracord_planner::scenario::Scenario;
 use paracord_shared::precedence::{Derivation, Precedence};
 use paracord_shared::wire::Schedule;
 
-use crate::flags::{in_range, table};
+use crate::flags::{in_range, print_table};
 use crate::hil::{planned_within, HilMethod};
 use crate::sim_setup::sim_params;
 use crate::Outcome;
@@ -307,19 +307,8 @@ fn print_rows(rows: &[Row], modes: &[Execution], markdown: bool) {
          robot delayed; robot-seconds lost = the sum over robots of arrival less planned \
          arrival; vs clock = that share of what one plan clock loses"
     );
-    if markdown {
-        println!("| {} |", header.join(" | "));
-        println!("|{}", "---|".repeat(header.len()));
-        for r in rows {
-            println!("| {} |", cells(r).join(" | "));
-        }
-    } else {
-        let mut t = table(&header, 4);
-        for r in rows {
-            t.add_row(cells(r));
-        }
-        println!("{t}");
-    }
+    let cells: Vec<Vec<String>> = rows.iter().map(cells).collect();
+    print_table(&header, &cells, markdown, 4);
     // The totals per mode: what the issue's figures are about.
     for &mode in modes {
         let lost: f64 = rows.iter().filter(|r| r.mode == mode).map(|r| r.lost).sum();

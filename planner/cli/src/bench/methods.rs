@@ -11,7 +11,7 @@ use paracord_planner::generate::{scenario, Layout};
 use paracord_planner::scenario::Scenario;
 use paracord_shared::stats::median;
 
-use crate::flags::{count_in, fmt_opt, progress_bar, table, write_output};
+use crate::flags::{count_in, fmt_opt, print_table, progress_bar, write_output};
 use crate::Outcome;
 
 #[derive(Args)]
@@ -64,22 +64,6 @@ fn parse_gen(spec: &str) -> anyhow::Result<(Layout, usize)> {
 
 fn pct(value: Option<f64>, reference: f64) -> String {
     fmt_opt(value.map(|v| 100.0 * (v / reference - 1.0)), 1)
-}
-
-fn print(header: &[&str], rows: &[Vec<String>], markdown: bool, left: usize) {
-    if markdown {
-        println!("| {} |", header.join(" | "));
-        println!("|{}", "---|".repeat(header.len()));
-        for r in rows {
-            println!("| {} |", r.join(" | "));
-        }
-    } else {
-        let mut t = table(header, left);
-        for r in rows {
-            t.add_row(r.clone());
-        }
-        println!("{t}");
-    }
 }
 
 /// The best makespan and total any method found on `c`.
@@ -207,7 +191,7 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
             String::new(),
         ]);
     }
-    print(&header, &rows, args.markdown, 2);
+    print_table(&header, &rows, args.markdown, 2);
     // Medians over the seeds of each generated scenario.
     let groups: Vec<String> = {
         let mut g: Vec<String> = done.iter().map(|(g, _)| g.clone()).collect();
@@ -275,7 +259,7 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
                 rows.push(cells);
             }
         }
-        print(&header, &rows, args.markdown, 2);
+        print_table(&header, &rows, args.markdown, 2);
     }
     let all: Vec<&Comparison> = done.iter().map(|(_, c)| c).collect();
     let json = serde_json::to_string_pretty(&all).map_err(|e| input(e.into()))?;

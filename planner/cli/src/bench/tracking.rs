@@ -15,7 +15,7 @@ use paracord_planner::scenario::Scenario;
 use paracord_shared::limits::ACCEL;
 use paracord_shared::wire::Schedule;
 
-use crate::flags::{in_range, table};
+use crate::flags::{in_range, print_table};
 use crate::sim_setup::sim_params;
 use crate::Outcome;
 
@@ -258,17 +258,6 @@ fn print_rows(rows: &[Row], markdown: bool, model: Model) {
          simulated robots (each with its limited plan's limits) on the plan that jumps and \
          on the limited plan; bound: each robot alone on its profile"
     );
-    if markdown {
-        println!("| {} |", header.join(" | "));
-        println!("|{}", "---|".repeat(header.len()));
-        for r in rows {
-            println!("| {} |", cells(r).join(" | "));
-        }
-    } else {
-        let mut t = table(&header, 2);
-        for r in rows {
-            t.add_row(cells(r));
-        }
-        println!("{t}");
-    }
+    let cells: Vec<Vec<String>> = rows.iter().map(cells).collect();
+    print_table(&header, &cells, markdown, 2);
 }
