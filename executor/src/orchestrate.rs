@@ -182,6 +182,8 @@ pub struct Demo<'a> {
     pub trace: &'a Path,
     /// Where the executor records the run as MCAP (`paracord-exec --record`).
     pub record: &'a Path,
+    /// How plan time runs (`paracord-exec --execution`), if not its default.
+    pub execution: Option<crate::control::Execution>,
 }
 
 /// Runs a demo: the schedule on offer, the drivers and the executor in real time, until
@@ -222,6 +224,9 @@ pub fn demo(d: &Demo) -> Result<Exit, OrchestrateError> {
             .arg(d.trace)
             .arg("--record")
             .arg(d.record);
+        if let Some(e) = d.execution {
+            cmd.arg("--execution").arg(e.name());
+        }
         let mut exec = spawn(&mut cmd, &exec_bin)?;
         serve_until_done(&offer, &mut exec, Some(stop), Duration::from_millis(5))
     });

@@ -40,6 +40,12 @@ pub(crate) struct DemoArgs {
     /// Also draw the figures of the plan.
     #[arg(long)]
     figures: bool,
+    /// How the executor runs plan time: clock (one plan time for the fleet), orders (each
+    /// robot on its own, waiting only where the plan has it let another pass first) or
+    /// reschedule (orders, changing the order at a conflict where a delay makes that
+    /// gain); default: paracord-exec's (clock).
+    #[arg(long, value_enum)]
+    execution: Option<paracord_executor::control::Execution>,
     /// Run the robots through ROS 2: the bridge (paracord-ros2) as the fleet's driver and
     /// one simulated ROS 2 robot (paracord-ros2-sim) per robot, over DDS. Each simulated
     /// robot's odometry starts at its own origin; the bridge's file (written to
@@ -144,6 +150,7 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
         rate_hz: args.rate,
         trace: &trace,
         record: &record,
+        execution: args.execution,
     })
     .map_err(|e| input(e.into()))?;
     if args.figures && trace.exists() {
