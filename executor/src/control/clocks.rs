@@ -9,7 +9,7 @@
 //! are capped so that it can still stop at the bound (as at the plan's rests). A robot
 //! that waits for no one keeps its timing whatever the others do.
 
-use paracord_shared::precedence::{first_time_at_or_beyond, Precedence};
+use paracord_shared::precedence::{first_time_at_or_beyond, ring_through, Precedence};
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
@@ -25,9 +25,8 @@ pub(super) struct Clocks {
     pub(super) rate: [f64; MAX_ROBOTS],
     /// The furthest each robot may go, m (infinite: unbound).
     pub(super) bound: [f64; MAX_ROBOTS],
-    /// The robot each robot waits for, if its bound holds its plan time.
-    pub(super) waits_for: [Option<usize>; MAX_ROBOTS],
-    /// The conflict at which it waits (an index into the precedence's conflicts).
+    /// The conflict at which each robot waits, if its bound holds its plan time (an index
+    /// into the precedence's conflicts).
     pub(super) waits_at: [Option<usize>; MAX_ROBOTS],
     /// The constraints (with passing orders).
     pub(super) precedence: Option<Precedence>,
@@ -48,7 +47,6 @@ impl Clocks {
             tau: [0.0; MAX_ROBOTS],
             rate: [1.0; MAX_ROBOTS],
             bound: [f64::INFINITY; MAX_ROBOTS],
-            waits_for: [None; MAX_ROBOTS],
             waits_at: [None; MAX_ROBOTS],
             precedence,
         }
@@ -64,7 +62,8 @@ impl Executor {
     /// The robot robot `i` waited for in the last cycle (its plan time held by a passing
     /// order), if any.
     pub fn waits_for(&self, i: usize) -> Option<usize> {
-        self.clocks.waits_for.get(i).copied().flatten()
+        let k = self.clocks.waits_at.get(i).copied().flatten()?;
+        self.clocks.precedence.as_ref().map(|p| p.order(k).0)
     }
 
     /// Advances plan time by `dt` at each robot's pace `rate` (0 to 1; with one clock the
@@ -85,14 +84,15 @@ impl Executor {
         // Each robot's bound and the plan time its pace would take it to.
         let mut latest = [makespan; MAX_ROBOTS];
         let mut free = [makespan; MAX_ROBOTS];
+        let mut waits_for = [None; MAX_ROBOTS];
         for (i, &pace) in rate.iter().enumerate().take(m) {
             let limit = self.limit_of(i, &lower[..m], &[]);
             let old = self.clocks.tau[i];
             free[i] = (old + pace * dt).min(makespan);
             latest[i] = self.latest_for(i, limit.position - self.allowance(i, limit.by, seen));
             let held = latest[i] < free[i] - 1e-12;
-            self.clocks.waits_for[i] = if held { limit.by } else { None };
             self.clocks.waits_at[i] = if held { limit.conflict } else { None };
+            waits_for[i] = if held { limit.by } else { None };
         }
         // Robots that wait for each other in a ring (where the plan moves them together
         // through a tight spot, each a little behind its plan is held by the other) advance
@@ -100,7 +100,7 @@ impl Executor {
         // clock, bound only by the robots outside the ring.
         let mut ring = [false; MAX_ROBOTS];
         for start in 0..m {
-            if self.ring_through(start, &mut ring[..m]) {
+            if ring_through(&waits_for[..m], start, &mut ring[..m]) {
                 let mut common = f64::INFINITY;
                 let mut pace = 1.0f64;
                 for i in (0..m).filter(|&i| ring[i]) {
@@ -114,8 +114,8 @@ impl Executor {
                         self.latest_for(i, limit.position - self.allowance(i, limit.by, seen));
                     free[i] = common.max(self.clocks.tau[i]);
                     latest[i] = own;
-                    self.clocks.waits_for[i] = None;
                     self.clocks.waits_at[i] = None;
+                    waits_for[i] = None;
                 }
                 self.stats.joint_cycles += 1;
                 ring[..m].fill(false);
@@ -197,29 +197,5 @@ impl Executor {
         } else {
             self.schedule.position_at(i, latest)
         }
-    }
-
-    /// True (and the ring's robots marked in `ring`) when following from `start` the robot
-    /// each one waits for comes back to `start`.
-    fn ring_through(&self, start: usize, ring: &mut [bool]) -> bool {
-        let mut at = start;
-        for _ in 0..ring.len() {
-            match self.clocks.waits_for[at] {
-                Some(next) if next == start => {
-                    let mut i = start;
-                    loop {
-                        ring[i] = true;
-                        match self.clocks.waits_for[i] {
-                            Some(n) if n != start => i = n,
-                            _ => break,
-                        }
-                    }
-                    return true;
-                }
-                Some(next) => at = next,
-                None => return false,
-            }
-        }
-        false
     }
 }

@@ -1,7 +1,9 @@
 //! What the fleet would do from a state under a set of passing orders: each robot on its
 //! own plan time, at its plan's pace, stopping where its orders bind, positions exact.
 
-use paracord_shared::precedence::{first_time_at_or_beyond, last_time_at_or_before, Precedence};
+use paracord_shared::precedence::{
+    first_time_at_or_beyond, last_time_at_or_before, ring_through, Precedence,
+};
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
@@ -28,6 +30,46 @@ fn plan_time_at(schedule: &Schedule, i: usize, s: f64, tau: f64) -> f64 {
     let earliest = first_time_at_or_beyond(schedule, i, s);
     let latest = last_time_at_or_before(schedule, i, s).min(schedule.makespan());
     tau.clamp(earliest, latest.max(earliest))
+}
+
+/// Advances every ring of robots that wait for each other (`by`) by one step on one plan
+/// time, bound only by the robots outside it; true when one moved.
+fn advance_rings(
+    schedule: &Schedule,
+    precedence: &Precedence,
+    by: &mut [Option<usize>],
+    theta: &mut [f64; MAX_ROBOTS],
+    pos: &mut [f64; MAX_ROBOTS],
+) -> bool {
+    let m = by.len();
+    let mut ring = [false; MAX_ROBOTS];
+    let mut moved = false;
+    for start in 0..m {
+        if !ring_through(by, start, &mut ring[..m]) {
+            continue;
+        }
+        let members = || (0..m).filter(|&i| ring[i]);
+        let common = members().map(|i| theta[i]).fold(f64::INFINITY, f64::min) + STEP;
+        for i in members() {
+            let limit = precedence.limit_ignoring(schedule, i, &pos[..m], &ring[..m]);
+            let latest = if limit.position.is_finite() {
+                first_time_at_or_beyond(schedule, i, limit.position)
+            } else {
+                f64::INFINITY
+            };
+            let new = common.min(latest).max(theta[i]);
+            moved |= new > theta[i] + 1e-12;
+            theta[i] = new;
+            pos[i] = schedule.position_at(i, new).max(pos[i]);
+        }
+        for i in 0..m {
+            if ring[i] {
+                by[i] = None;
+            }
+        }
+        ring[..m].fill(false);
+    }
+    moved
 }
 
 /// Predicts the fleet from `at` under `precedence`'s orders, for at most `horizon` s;
@@ -64,6 +106,7 @@ pub fn predict(
         t += STEP;
         let mut moved = false;
         let mut next = pos;
+        let mut by = [None; MAX_ROBOTS];
         for i in 0..m {
             if arrivals[i].is_finite() {
                 continue;
@@ -76,6 +119,7 @@ pub fn predict(
                     if let Some(k) = limit.conflict {
                         waits[k] += STEP;
                     }
+                    by[i] = limit.by;
                 }
                 free.min(latest)
             } else {
@@ -90,7 +134,9 @@ pub fn predict(
             }
         }
         pos = next;
-        if !moved {
+        // Robots that wait for each other advance together, as in the executor; only when
+        // none can is it a deadlock.
+        if !moved && !advance_rings(schedule, precedence, &mut by[..m], &mut theta, &mut pos) {
             return None;
         }
     }

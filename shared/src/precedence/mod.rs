@@ -314,6 +314,32 @@ fn check_corners(
     Ok(())
 }
 
+/// True, with the ring's robots set in `ring`, when following from robot `start` the
+/// robot each one waits for (`waits_for`) comes back to `start`: robots that wait for each
+/// other (where the plan moves them together through a tight spot, each a little behind
+/// its plan is held by the other), which must advance together. Allocation-free.
+pub fn ring_through(waits_for: &[Option<usize>], start: usize, ring: &mut [bool]) -> bool {
+    let mut at = start;
+    for _ in 0..waits_for.len() {
+        match waits_for.get(at).copied().flatten() {
+            Some(next) if next == start => {
+                let mut i = start;
+                loop {
+                    ring[i] = true;
+                    match waits_for[i] {
+                        Some(n) if n != start => i = n,
+                        _ => break,
+                    }
+                }
+                return true;
+            }
+            Some(next) => at = next,
+            None => return false,
+        }
+    }
+    false
+}
+
 /// The boundary within `[0, dt]` between the times at which `before` holds (the earlier
 /// ones) and those at which it does not: (the last that does, the first that does not),
 /// by bisection.
