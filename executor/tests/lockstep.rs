@@ -286,9 +286,99 @@ fn rescheduling_lets_the_waiting_robot_pass_a_stalled_one_and_finishes_sooner() 
     );
 }
 
+/// Robot 1's reports are lost from `from` to `to` s of the run (of three crossing one by
+/// one, robot 1's turn from 10 s, robot 2's from 20 s), under `execution`, checking the
+/// margin at the true positions every step. Returns the run, the first step at which
+/// robot 1 was told to stand with its reports lost, whether the fleet was ever held,
+/// whether robot 2 waited for robot 1, and when robot 2 started, s.
+fn silent_robot_one(execution: Execution, from: f64, to: f64) -> (Run, f64, bool, bool, f64) {
+    let config = Config {
+        execution,
+        ..Config::default()
+    };
+    let mut run = Run::with(3, &[SimParams::default()], config);
+    let margin = run.exec.schedule().margin;
+    let start = run.now as f64 * 1e-9;
+    let lost = move |i: usize, t: f64| i == 1 && t - start > from && t - start < to;
+    let (mut steps, mut told_at, mut fleet_held) = (0u64, None, false);
+    let (mut waited, mut two_started) = (false, None);
+    while !run.exec.finished() && steps < 100_000 {
+        let mode = run.step(&lost);
+        let t = run.now as f64 * 1e-9 - start;
+        assert!(
+            run.clearance() >= margin,
+            "clearance {} at {t:.2} s (true positions)",
+            run.clearance()
+        );
+        let one = run.exec.output().setpoints[1];
+        if t > from && t < to && told_at.is_none() && one.velocity == 0.0 {
+            assert_eq!(Mode::from_code(one.mode), Some(Mode::Hold));
+            told_at = Some(t);
+        }
+        fleet_held |= mode == Mode::Hold && t > 1.0;
+        waited |= run.exec.waits_for(2) == Some(1);
+        if run.robots[2].s() > 0.01 && two_started.is_none() {
+            two_started = Some(t);
+        }
+        steps += 1;
+    }
+    assert!(run.exec.finished(), "the run did not finish");
+    let told = told_at.expect("robot 1 was never told to stand while silent");
+    let two = two_started.expect("robot 2 never started");
+    (run, told, fleet_held, waited, two)
+}
+
+#[test]
+fn with_passing_orders_a_silent_robot_is_held_alone_and_the_others_keep_their_timing() {
+    // Lost for 3 s at the start of its turn, before the centre: robot 1 is held within
+    // the timeout, the fleet is not, and robot 2 starts at its planned 20 s.
+    let (run, told, fleet_held, waited, two) = silent_robot_one(Execution::Orders, 10.5, 13.5);
+    let timeout = run.exec.config().feedback_timeout;
+    assert!(
+        told <= 10.5 + timeout + 2.0 * run.period as f64 * 1e-9 + 1e-9,
+        "robot 1 told to stand only at {told} s"
+    );
+    assert!(!fleet_held, "{:?}", run.exec.stats().holds);
+    let st = run.exec.stats();
+    assert!(
+        st.holds
+            .iter()
+            .any(|h| h.alone && h.cause == HoldCause::StaleFeedback(1)),
+        "{:?}",
+        st.holds
+    );
+    assert!(!waited, "robot 2 never needed to wait for robot 1 here");
+    assert!((20.0..20.3).contains(&two), "robot 2 started at {two} s");
+    // With one clock the same silence holds everyone, and robot 2 starts late.
+    let (_, _, clock_held, _, late) = silent_robot_one(Execution::Clock, 10.5, 13.5);
+    assert!(clock_held);
+    assert!(late > 22.5, "with one clock robot 2 started at {late} s");
+}
+
+#[test]
+fn a_robot_silent_inside_a_conflict_is_waited_for_where_it_stands() {
+    // Lost for 10 s from 14.5 s, at 4.5 m, in the centre robot 2 crosses from 20 s: robot
+    // 2 drives up to the conflict and waits there, never within the margin of robot 1's
+    // true position, until robot 1 is heard again and has passed.
+    for execution in [Execution::Orders, Execution::Reschedule] {
+        let (run, _, fleet_held, waited, two) = silent_robot_one(execution, 14.5, 24.5);
+        assert!(!fleet_held, "{execution:?}: {:?}", run.exec.stats().holds);
+        assert!(waited, "{execution:?}: robot 2 never waited for robot 1");
+        assert!(
+            (20.0..20.3).contains(&two),
+            "{execution:?}: robot 2 started at {two} s"
+        );
+    }
+}
+
 #[test]
 fn stale_feedback_holds_the_fleet_naming_the_robot_and_resumes() {
-    let mut run = Run::new(2, &[SimParams::default()]);
+    // With one clock: a silent robot holds everyone.
+    let one_clock = Config {
+        execution: Execution::Clock,
+        ..Config::default()
+    };
+    let mut run = Run::with(2, &[SimParams::default()], one_clock);
     // Robot 1's feedback is lost between 3 s and 4 s of the run.
     let start = run.now as f64 * 1e-9;
     let lost = move |i: usize, t: f64| i == 1 && t - start > 3.0 && t - start < 4.0;
@@ -332,29 +422,48 @@ fn good(robot: u32, seq: u64) -> Feedback {
 
 #[test]
 fn malformed_and_missing_feedback_hold_and_never_move_robots() {
-    let sch = common::crossing_one_by_one(2, 1.0);
-    let mut exec = Executor::new(sch, Config::default()).unwrap();
-    // Nothing received yet.
-    let out = exec.cycle(0, &[None, None]);
-    assert!(out.setpoints[..2]
-        .iter()
-        .all(|s| s.velocity == 0.0 && s.mode == Mode::Hold as u32));
-    assert_eq!(exec.hold(), Some(HoldCause::NoFeedback(0)));
-    let mut bad = good(1, 1);
-    bad.s = f64::NAN;
-    let out = exec.cycle(10_000_000, &[Some(good(0, 1)), Some(bad)]);
-    assert!(out.setpoints[..2].iter().all(|s| s.velocity == 0.0));
-    assert_eq!(exec.hold(), Some(HoldCause::Malformed(1)));
-    let mut unknown = good(1, 2);
-    unknown.status = 77;
-    exec.cycle(20_000_000, &[Some(good(0, 2)), Some(unknown)]);
-    assert_eq!(exec.hold(), Some(HoldCause::Malformed(1)));
-    let wrong_robot = good(0, 3);
-    exec.cycle(30_000_000, &[Some(good(0, 3)), Some(wrong_robot)]);
-    assert_eq!(exec.hold(), Some(HoldCause::Malformed(1)));
-    let out = exec.cycle(40_000_000, &[Some(good(0, 4)), Some(good(1, 4))]);
-    assert_eq!(out.status.mode, Mode::Run as u32);
-    assert!(out.setpoints[0].velocity > 0.0);
+    for execution in [Execution::Clock, Execution::Orders, Execution::Reschedule] {
+        let sch = common::crossing_one_by_one(2, 1.0);
+        let config = Config {
+            execution,
+            ..Config::default()
+        };
+        let mut exec = Executor::new(sch, config).unwrap();
+        // Nothing received yet (before the run every fault holds the fleet).
+        let out = exec.cycle(0, &[None, None]);
+        assert!(out.setpoints[..2]
+            .iter()
+            .all(|s| s.velocity == 0.0 && s.mode == Mode::Hold as u32));
+        assert_eq!(exec.hold(), Some(HoldCause::NoFeedback(0)));
+        // Robot 1's reports malformed three ways: with one clock the fleet holds; with
+        // passing orders robot 1 is held alone and robot 0 goes on.
+        let mut bad = good(1, 1);
+        bad.s = f64::NAN;
+        let mut unknown = good(1, 2);
+        unknown.status = 77;
+        let wrong_robot = good(0, 3);
+        for (k, one) in [bad, unknown, wrong_robot].into_iter().enumerate() {
+            let k = k as u64 + 1;
+            let out = exec
+                .cycle(10_000_000 * k, &[Some(good(0, k)), Some(one)])
+                .clone();
+            assert_eq!(out.setpoints[1].velocity, 0.0, "{execution:?}");
+            assert_eq!(out.setpoints[1].mode, Mode::Hold as u32, "{execution:?}");
+            if execution == Execution::Clock {
+                assert_eq!(exec.hold(), Some(HoldCause::Malformed(1)));
+                assert_eq!(out.setpoints[0].velocity, 0.0);
+            } else {
+                assert_eq!(exec.hold(), None, "{execution:?}");
+                assert_eq!(exec.held_alone(1), Some(HoldCause::Malformed(1)));
+                assert_eq!(exec.held_alone(0), None);
+                assert!(out.setpoints[0].velocity > 0.0, "{execution:?}");
+            }
+        }
+        let out = exec.cycle(40_000_000, &[Some(good(0, 4)), Some(good(1, 4))]);
+        assert_eq!(out.status.mode, Mode::Run as u32);
+        assert!(out.setpoints[0].velocity > 0.0);
+        assert_eq!(exec.held_alone(1), None);
+    }
 }
 
 #[test]
@@ -400,8 +509,13 @@ fn an_executor_taking_over_from_the_waiting_one_starts_without_a_hold() {
     let mode = adopted.cycle(10_000_000, &[Some(fb(0)), None]).status.mode;
     assert_eq!(adopted.hold(), None);
     assert_eq!(mode, Mode::Run as u32);
-    // The adopted reports still age: without new ones the fleet holds after the timeout.
+    // The adopted reports still age: without new ones every robot is held after the
+    // timeout (each alone, with passing orders, the default).
     let late = (Config::default().feedback_timeout * 1e9) as u64 + 20_000_000;
-    adopted.cycle(late, &[None, None]);
-    assert!(matches!(adopted.hold(), Some(HoldCause::StaleFeedback(_))));
+    let out = adopted.cycle(late, &[None, None]).clone();
+    for i in 0..2 {
+        assert_eq!(adopted.held_alone(i), Some(HoldCause::StaleFeedback(i)));
+        assert_eq!(out.setpoints[i].velocity, 0.0);
+        assert_eq!(out.setpoints[i].mode, Mode::Hold as u32);
+    }
 }

@@ -185,6 +185,13 @@ fn by_hand(
         if let Some(c) = exec.hold() {
             causes.insert(c.kind());
         }
+        // With passing orders (the default) a malformed report or a driver fault holds
+        // its robot alone.
+        for i in 0..m {
+            if let Some(c) = exec.held_alone(i) {
+                causes.insert(c.kind());
+            }
+        }
         modes.insert(Mode::from_code(exec.output().status.mode).unwrap().name());
     }
     (causes, modes)

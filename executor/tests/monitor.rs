@@ -516,6 +516,13 @@ fn every_hold_cause_and_every_mode_is_reached_by_name() {
         if let Some(c) = exec.hold() {
             causes.insert(c.name());
         }
+        // (With passing orders, the default, a robot whose reports stop, turn malformed
+        // or report a fault is held alone.)
+        for i in 0..2 {
+            if let Some(c) = exec.held_alone(i) {
+                causes.insert(c.name());
+            }
+        }
         modes.insert(Mode::from_code(exec.output().status.mode).unwrap().name());
     };
     let t = |k: u64| 1_000_000_000 + k * PERIOD;
@@ -690,7 +697,7 @@ fn a_malformed_report_is_not_fused_into_the_estimate() {
     let mut bad = at(&sch, 0, 2, t(1), 1.0, 0.0);
     bad.x = f64::NAN;
     exec.cycle(t(1), &[Some(bad), r1(1)]);
-    assert_eq!(exec.hold(), Some(HoldCause::Malformed(0)));
+    assert_eq!(exec.held_alone(0), Some(HoldCause::Malformed(0)));
     // 3 m further 20 ms later: an outlier of the last good report, skipped.
     exec.cycle(t(2), &[Some(at(&sch, 0, 3, t(2), 4.0, 0.0)), r1(2)]);
     let seen = exec.innovations(0);

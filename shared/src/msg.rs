@@ -513,7 +513,10 @@ pub struct ExecutorStatus {
     pub mode: u32,
     /// Number of robots.
     pub robots: u32,
-    /// Robot that caused the current hold, or -1.
+    /// Robot that caused the current hold, or -1: the fleet's hold, or, while the fleet
+    /// is not held (`mode` not hold), the first robot held alone (with passing orders a
+    /// robot whose feedback is stale or malformed, or whose driver reports a fault, is
+    /// told to stand by itself).
     pub hold_robot: i32,
     /// [`HoldKind`] code of the hold's cause ([`HoldCause::code`]), 0 when not holding.
     pub hold_cause: u32,

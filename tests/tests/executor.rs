@@ -189,6 +189,11 @@ struct Fleet {
 
 impl Fleet {
     fn start(test: &str, scenario: &str) -> Fleet {
+        Fleet::start_with(test, scenario, &[])
+    }
+
+    /// As [`Fleet::start`], with `exec_args` for paracord-exec.
+    fn start_with(test: &str, scenario: &str, exec_args: &[&str]) -> Fleet {
         build();
         let dir = plan(scenario);
         let sch = read_schedule(&dir.path().join("schedule.json"));
@@ -210,7 +215,9 @@ impl Fleet {
                 )
             })
             .collect();
-        let exec = Proc::exec("paracord-exec", &["--fleet", &name]);
+        let mut args = vec!["--fleet", name.as_str()];
+        args.extend_from_slice(exec_args);
+        let exec = Proc::exec("paracord-exec", &args);
         Fleet {
             _dir: dir,
             latest: vec![None; robots.len()],
@@ -465,9 +472,84 @@ fn after_an_executor_crash_the_drivers_stop_and_join_the_next_executor() {
 }
 
 #[test]
-fn killing_a_driver_holds_the_others() {
+fn with_passing_orders_killing_a_driver_holds_it_alone_and_the_other_drives_on() {
     let _serial = serial();
-    let mut f = Fleet::start("kill-sim", "config/paper-two-robots.toml");
+    let mut f = Fleet::start("kill-alone", "config/paper-two-robots.toml");
+    f.wait_until_moving();
+    let _ = f.monitor.newest_status(); // drain
+    let killed = monotonic_ns();
+    f.sims[1].kill();
+    // The status names A2 (index 1), stale, while the fleet runs on.
+    let bound = FEEDBACK_TIMEOUT + 0.2;
+    let t0 = Instant::now();
+    let mut last = None;
+    let held_at = loop {
+        if let Some(st) = f.monitor.newest_status() {
+            if st.time_ns >= killed
+                && st.hold_robot == 1
+                && st.hold_cause == HoldKind::StaleFeedback.code()
+            {
+                assert_ne!(st.mode, Mode::Hold as u32, "the fleet is held: {st:?}");
+                break secs(st.time_ns - killed);
+            }
+            last = Some(st);
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs_f64(bound + 1.0),
+            "A2 not held {:.2} s after killing its driver; last status {last:?}\n{}",
+            t0.elapsed().as_secs_f64(),
+            f.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    assert!(held_at <= bound, "A2 held {held_at:.3} s after the kill");
+    // A1 (which in paper-two-robots goes once A2 has passed) drives on: at least 0.5 m in
+    // the next 3 s, or to its goal.
+    let sch = read_schedule(&f._dir.path().join("schedule.json"));
+    let length = sch.robots[0].rebuild_path().length();
+    let from = f
+        .monitor
+        .newest_feedback(0)
+        .or(f.latest[0])
+        .map_or(0.0, |fb| fb.s);
+    let t1 = Instant::now();
+    let mut s = from;
+    while t1.elapsed() < Duration::from_secs(3) {
+        if let Some(fb) = f.monitor.newest_feedback(0) {
+            assert_eq!(fb.status, DriverStatus::Ok as u32, "{fb:?}");
+            s = fb.s;
+        }
+        if let Some(st) = f.monitor.newest_status() {
+            assert_ne!(st.mode, Mode::Hold as u32, "the fleet was held: {st:?}");
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    eprintln!("driver of A2 killed: A2 held alone after {held_at:.3} s; A1 drove from {from:.2} m to {s:.2} m (of {length:.2}) in 3 s");
+    assert!(
+        s > from + 0.5 || (length - s).abs() < 0.05,
+        "A1 stood at {s} m (from {from} m) while A2 was held alone\n{}",
+        f.stderr()
+    );
+    f.exec.signal(libc::SIGINT);
+    let status = f.exec.expect_exit(Duration::from_secs(5));
+    f.exec.drain();
+    assert_eq!(status.code(), Some(2), "{}", f.exec.stderr());
+    let summary = f.exec.stdout();
+    assert!(
+        summary.contains("feedback from A2 too old") && summary.contains("held alone"),
+        "the summary does not name A2's hold:\n{summary}"
+    );
+    shut_down(f);
+}
+
+#[test]
+fn with_one_clock_killing_a_driver_holds_the_others() {
+    let _serial = serial();
+    let mut f = Fleet::start_with(
+        "kill-sim",
+        "config/paper-two-robots.toml",
+        &["--execution", "clock"],
+    );
     assert_eq!(f.robots, ["A1", "A2"]);
     f.wait_until_moving();
     let _ = f.monitor.newest_status(); // drain

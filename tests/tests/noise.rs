@@ -418,7 +418,13 @@ fn a_lost_robot_holds_the_fleet_naming_it_and_the_margin_is_kept() {
 fn planned_with_a_clearance_allowance_a_ten_hertz_localiser_holds_less() {
     // The README's advice for noisier robots: plan room for the monitor's allowance
     // (uncertainty_k sqrt(2) sigma, sigma about 2.8 cm here: 12 cm) without claiming it.
-    let ten_hz = settings("config/runtime/localiser-10hz.toml");
+    // With one plan clock, where the plan's clearance is all the fleet has (each robot
+    // on its own clock keeps the allowance at its bounds instead: README, "Each robot on
+    // its own clock").
+    let ten_hz = Config {
+        execution: paracord_executor::control::Execution::Clock,
+        ..settings("config/runtime/localiser-10hz.toml")
+    };
     let script = script("localiser-10hz");
     let allowance = 0.1;
     let (mut failures, mut notes, mut lines) = (Vec::new(), Vec::new(), Vec::new());

@@ -194,6 +194,12 @@ fn start(
         args.push("--domain-id".into());
         args.push(domain.clone());
     }
+    if link.is_some() {
+        // A cut link silences every robot: with one plan clock the fleet's hold is the
+        // executor's trace to check (each robot on its own clock would be held alone).
+        args.push("--execution".into());
+        args.push("clock".into());
+    }
     if !robot_args.is_empty() {
         args.push(format!("--robot-args={robot_args}"));
     }

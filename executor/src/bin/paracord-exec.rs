@@ -56,7 +56,7 @@ struct Args {
     /// the plan has it let another pass first; a conflict at which a robot waits for one
     /// far behind is passed in the other order where that gains), orders (the same
     /// without changing orders) or clock (one plan time for the fleet: any robot's lag
-    /// slows all) [default: the --config file's execution, else clock].
+    /// slows all) [default: the --config file's execution, else reschedule].
     #[arg(long, value_enum)]
     execution: Option<paracord_executor::control::Execution>,
     /// Feedback older than this holds the fleet, s, in (0, 10] [default 0.1].

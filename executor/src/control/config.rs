@@ -77,7 +77,6 @@ pub struct Config {
 #[serde(rename_all = "lowercase")]
 pub enum Execution {
     /// One plan time for the fleet: when any robot lags, the plan slows or stops for all.
-    #[default]
     Clock,
     /// Each robot on its own plan time, waiting only where the plan has it let another
     /// pass first, up to that one's reported progress
@@ -86,6 +85,7 @@ pub enum Execution {
     /// As `orders`, and when a robot waits for one far behind at a conflict neither has
     /// entered, the conflict is passed in the other order where that is predicted to gain
     /// ([`crate::reschedule`]).
+    #[default]
     Reschedule,
 }
 

@@ -138,6 +138,13 @@ impl Estimates {
         })
     }
 
+    /// Robot `i`'s estimate at its newest report's measurement time (not moved on to
+    /// now), as [`Estimates::at`].
+    pub(super) fn measured(&self, i: usize, path: &Path, heading_error: f64) -> Option<Seen> {
+        let t = self.estimates[i].measured_at();
+        self.at(i, path, (t.max(0.0) * 1e9) as u64, heading_error)
+    }
+
     /// Robot `i`'s standard deviation once its newest report is twice as old as at
     /// `now_ns` (about when the next one is due), m; 0 before its first report.
     pub(super) fn sigma_ahead(&self, i: usize, now_ns: u64) -> f64 {

@@ -15,12 +15,19 @@ pub struct HoldRecord {
     /// The robot moved to end it (a hold on clearance, risk or off path with every robot
     /// at rest), if any.
     pub recovered_by: Option<usize>,
+    /// Only the cause's robot was held (with passing orders, a robot whose reports stopped
+    /// or turned malformed, or whose driver reports a fault): the others went on where
+    /// they cannot meet it.
+    pub alone: bool,
 }
 
 impl HoldRecord {
     /// The cause, described with the robots' names, and how the hold was recovered from.
     pub fn describe(&self, names: &[heapless::String<32>]) -> String {
-        let cause = self.cause.describe(names).to_string();
+        let mut cause = self.cause.describe(names).to_string();
+        if self.alone {
+            cause.push_str(" (held alone)");
+        }
         match self.recovered_by {
             Some(k) => format!(
                 "{cause}; recovered by moving {} on alone",

@@ -29,12 +29,14 @@ mod clocks;
 mod config;
 mod estimates;
 mod hold;
+mod isolate;
 pub mod monitor;
 mod observe;
 mod pace;
 mod recovery;
 mod reorder;
 mod rests;
+mod stats;
 
 pub use config::{
     out_of_range, range_of, short, Config, ConfigError, Execution, OutOfRange, MIN_TIMEOUT_PERIODS,
@@ -43,6 +45,7 @@ pub use config::{
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
 pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
 pub use reorder::{RescheduleRecord, MAX_RESCHEDULE_RECORDS};
+pub use stats::Stats;
 
 use paracord_shared::msg::{DriverStatus, ExecutorStatus, Feedback, Mode, Setpoint};
 use paracord_shared::precedence::{Derivation, Precedence};
@@ -55,51 +58,6 @@ use monitor::{Limits, SlackTable};
 use observe::StandOrder;
 use reorder::Reorder;
 use rests::{stoppable_speed, Rests};
-
-/// What the executor saw over a run.
-#[derive(Clone, Debug)]
-pub struct Stats {
-    /// Cycles run.
-    pub cycles: u64,
-    /// Largest |tracking error| per robot, m.
-    pub max_error: [f64; MAX_ROBOTS],
-    /// Largest |lateral error| per robot, m.
-    pub max_lateral: [f64; MAX_ROBOTS],
-    /// Largest `U_rep` at the actual state.
-    pub max_u: f64,
-    /// Smallest clearance at the reported poses, m.
-    pub min_clearance: f64,
-    /// Smallest clearance the fleet would have had if it stopped, m.
-    pub min_stop_clearance: f64,
-    /// Cycles spent slowed.
-    pub slow_cycles: u64,
-    /// Cycles spent holding.
-    pub hold_cycles: u64,
-    /// Cycles in which plan time was slowed or stopped because robots lagged.
-    pub lag_cycles: u64,
-    /// Robot-cycles in which a robot ahead of its plan was told to wait.
-    pub ahead_cycles: u64,
-    /// Robot-cycles in which a robot's command was lowered so that it can still stop where
-    /// the plan next has it at rest.
-    pub braked_cycles: u64,
-    /// Cycles in which a robot was moved to recover from a hold.
-    pub recovery_cycles: u64,
-    /// Robot-cycles in which a robot's plan time was held by a passing order (it waited
-    /// for a robot that passes first).
-    pub blocked_cycles: u64,
-    /// Cycles in which robots that wait for each other advanced together on one plan time.
-    pub joint_cycles: u64,
-    /// Decisions of the rescheduler that changed orders.
-    pub reschedule_count: u64,
-    /// The first [`MAX_RESCHEDULE_RECORDS`] of them.
-    pub reschedules: heapless::Vec<RescheduleRecord, MAX_RESCHEDULE_RECORDS>,
-    /// Decisions not ready when they were due (real time only), refused.
-    pub reschedules_refused: u64,
-    /// Holds in order (the first [`MAX_HOLD_RECORDS`]).
-    pub holds: heapless::Vec<HoldRecord, MAX_HOLD_RECORDS>,
-    /// Holds that began, including those not recorded.
-    pub hold_count: u64,
-}
 
 /// The output of a cycle.
 #[derive(Clone, Debug)]
@@ -161,6 +119,8 @@ pub struct Executor {
     recovery_from: Option<(usize, f64)>,
     retry_ns: u64,
     hold: Option<HoldCause>,
+    /// Robots held alone, and why (with passing orders, see `isolate`).
+    isolated: [Option<HoldCause>; MAX_ROBOTS],
     finished: bool,
     stopped: bool,
     /// Before the run starts (see [`Executor::hold_until_start`]).
@@ -234,6 +194,7 @@ impl Executor {
             recovery_from: None,
             retry_ns: 0,
             hold: None,
+            isolated: [None; MAX_ROBOTS],
             finished: false,
             stopped: false,
             starting: false,
@@ -241,27 +202,7 @@ impl Executor {
                 setpoints: [ZERO_SETPOINT; MAX_ROBOTS],
                 status,
             },
-            stats: Stats {
-                cycles: 0,
-                max_error: [0.0; MAX_ROBOTS],
-                max_lateral: [0.0; MAX_ROBOTS],
-                max_u: 0.0,
-                min_clearance: f64::INFINITY,
-                min_stop_clearance: f64::INFINITY,
-                slow_cycles: 0,
-                hold_cycles: 0,
-                lag_cycles: 0,
-                ahead_cycles: 0,
-                braked_cycles: 0,
-                recovery_cycles: 0,
-                blocked_cycles: 0,
-                joint_cycles: 0,
-                reschedule_count: 0,
-                reschedules: heapless::Vec::new(),
-                reschedules_refused: 0,
-                holds: heapless::Vec::new(),
-                hold_count: 0,
-            },
+            stats: Stats::new(),
         })
     }
 
@@ -450,7 +391,8 @@ impl Executor {
                 self.latest[i] = Some(*fb);
             }
         }
-        // The reported state, every cycle, held or not.
+        // Robots held alone, then the reported state, every cycle, held or not.
+        self.isolate(now_ns);
         let seen = self.see(now_ns);
         for i in 0..m {
             if self.latest[i].is_some() {
@@ -559,13 +501,14 @@ impl Executor {
                     plan_time: self.tau,
                     cycles: 0,
                     recovered_by: None,
+                    alone: false,
                 });
             }
             self.hold = cause;
         }
         if cause.is_some() {
             self.stats.hold_cycles += 1;
-            if let Some(last) = self.stats.holds.last_mut() {
+            if let Some(last) = self.stats.holds.iter_mut().rev().find(|h| !h.alone) {
                 if Some(last.cause) == cause {
                     last.cycles += 1;
                 }
@@ -592,7 +535,7 @@ impl Executor {
                     self.recovery_from = Some((k, seen.s[k]));
                 }
                 self.stats.recovery_cycles += 1;
-                if let Some(last) = self.stats.holds.last_mut() {
+                if let Some(last) = self.stats.holds.iter_mut().rev().find(|h| !h.alone) {
                     last.recovered_by = Some(k);
                 }
             }
@@ -666,10 +609,11 @@ impl Executor {
             if slowed[i] {
                 rate[i] = rate[i].min(self.config.slow_factor);
             }
-            if cause.is_some() {
+            if cause.is_some() || self.isolated[i].is_some() {
                 rate[i] = 0.0;
             }
         }
+        self.follow_pace(now_ns, dt, &rate[..m], cause.is_some());
         self.advance_clocks(&rate, dt, &seen);
         self.reorder(now_ns, &seen, cause.is_some());
         let makespan = self.schedule.makespan();
@@ -704,7 +648,10 @@ impl Executor {
             } else {
                 mode
             };
-            let v = if matches!(mode, Mode::Run | Mode::Slow) {
+            let v = if self.isolated[i].is_some() && matches!(mode, Mode::Run | Mode::Slow) {
+                robot_mode = Mode::Hold;
+                0.0
+            } else if matches!(mode, Mode::Run | Mode::Slow) {
                 let e = planned[i] - seen.s[i];
                 if e < -self.config.ahead_tolerance {
                     // Ahead of the plan: wait for it.
@@ -748,12 +695,12 @@ impl Executor {
             if v == 0.0 {
                 if self.stand[i].is_none() {
                     let speed = seen.v[i].abs().max(self.last_cmd[i].abs());
-                    self.stand[i] = Some(StandOrder::at(
-                        seen.s[i],
-                        seen.poses[i].position,
-                        speed,
-                        seen.sigma[i],
-                    ));
+                    let mut order =
+                        StandOrder::at(seen.s[i], seen.poses[i].position, speed, seen.sigma[i]);
+                    if isolate::frozen(self.isolated[i]) {
+                        order.unseen = seen.v[i].abs() * self.config.feedback_timeout;
+                    }
+                    self.stand[i] = Some(order);
                 }
             } else {
                 self.stand[i] = None;
@@ -786,8 +733,10 @@ impl Executor {
         st.tracking_error = error;
         st.position_sigma = seen.sigma;
         st.mode = mode as u32;
-        st.hold_robot = cause.map(|c| c.robot()).unwrap_or(-1);
-        st.hold_cause = cause.map(|c| c.code()).unwrap_or(0);
+        // The fleet's hold, else the first robot held alone (the mode then not hold).
+        let shown = cause.or_else(|| self.isolated[..m].iter().find_map(|c| *c));
+        st.hold_robot = shown.map(|c| c.robot()).unwrap_or(-1);
+        st.hold_cause = shown.map(|c| c.code()).unwrap_or(0);
         &self.output
     }
 }

@@ -63,6 +63,9 @@ pub(super) struct StandOrder {
     pub(super) speed: f64,
     /// The standard deviation of the estimate it was measured from, m.
     pub(super) sigma: f64,
+    /// How much further it may have gone unseen before it was told, m (a robot held
+    /// alone for silence, at its last measured speed for the feedback timeout).
+    pub(super) unseen: f64,
     pub(super) last_x: f64,
     pub(super) last_y: f64,
 }
@@ -80,6 +83,7 @@ impl StandOrder {
             y: p.y,
             speed,
             sigma,
+            unseen: 0.0,
             last_x: p.x,
             last_y: p.y,
         }
@@ -88,34 +92,41 @@ impl StandOrder {
 
 impl Executor {
     pub(super) fn feedback_fault(&self, now_ns: u64) -> Option<HoldCause> {
-        let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
         // A robot that drives while told to stand is named first: it is the one whose
         // motion the others' hold must be about, whatever else is wrong.
         if let Some(i) = (0..self.schedule.dim()).find(|&i| self.disobeying[i]) {
             return Some(HoldCause::Disobeying(i));
         }
-        for i in 0..self.schedule.dim() {
-            let Some(fb) = self.latest[i] else {
-                return Some(HoldCause::NoFeedback(i));
-            };
-            if !fb.is_well_formed() || fb.robot as usize != i {
-                return Some(HoldCause::Malformed(i));
-            }
-            if now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
-                return Some(HoldCause::StaleFeedback(i));
-            }
-            if DriverStatus::from_code(fb.status) == Some(DriverStatus::Fault) {
-                return Some(HoldCause::DriverFault(i));
-            }
-            if self.estimates.lost(i) {
-                return Some(HoldCause::Lost(i));
-            }
-            if self.estimates.relocalising(i, now_ns) {
-                return Some(HoldCause::Relocalised(i));
-            }
-            if self.replaced[i] {
-                return Some(HoldCause::Replaced(i));
-            }
+        // Robots held alone (with passing orders) do not hold the fleet.
+        (0..self.schedule.dim())
+            .filter(|&i| self.isolated[i].is_none())
+            .find_map(|i| self.robot_fault(i, now_ns))
+    }
+
+    /// What is wrong with robot `i`'s reports at `now_ns`, if anything (the first of:
+    /// none yet, malformed, stale, driver fault, lost, relocalising, replaced).
+    pub(super) fn robot_fault(&self, i: usize, now_ns: u64) -> Option<HoldCause> {
+        let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
+        let Some(fb) = self.latest[i] else {
+            return Some(HoldCause::NoFeedback(i));
+        };
+        if !fb.is_well_formed() || fb.robot as usize != i {
+            return Some(HoldCause::Malformed(i));
+        }
+        if now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
+            return Some(HoldCause::StaleFeedback(i));
+        }
+        if DriverStatus::from_code(fb.status) == Some(DriverStatus::Fault) {
+            return Some(HoldCause::DriverFault(i));
+        }
+        if self.estimates.lost(i) {
+            return Some(HoldCause::Lost(i));
+        }
+        if self.estimates.relocalising(i, now_ns) {
+            return Some(HoldCause::Relocalised(i));
+        }
+        if self.replaced[i] {
+            return Some(HoldCause::Replaced(i));
         }
         None
     }
@@ -158,6 +169,7 @@ impl Executor {
             self.config.reaction(),
         )
         .abs()
+            + order.unseen
             + self.config.disobey_tolerance
             // Both ends are estimates: where it stood when told (at the start one report's
             // noise) and where it is now.
@@ -198,7 +210,16 @@ impl Executor {
             let fb = self.latest[i].filter(|f| f.is_well_formed());
             // The estimate, moved on to now (so the measurement's age is in it), at the
             // newest report's heading and speed.
-            let est = fb.and_then(|f| self.estimates.at(i, path, now_ns, f.heading_error));
+            // A robot held alone for silence stands where it was last measured (it was
+            // told to stand): not moved on with its speed.
+            let frozen = super::isolate::frozen(self.isolated[i]);
+            let est = fb.and_then(|f| {
+                if frozen {
+                    self.estimates.measured(i, path, f.heading_error)
+                } else {
+                    self.estimates.at(i, path, now_ns, f.heading_error)
+                }
+            });
             let pose = match (fb, est) {
                 (Some(f), Some(e)) => {
                     seen.s[i] = e.s;
@@ -212,7 +233,15 @@ impl Executor {
                 _ => path.pose(0.0),
             };
             seen.curvature[i] = path.curvature(seen.s[i]);
-            let d = stopping_distance(seen.v[i], self.last_cmd[i], self.limits.decel[i], reaction);
+            let d = if frozen {
+                // As far on as it could have gone since: at its measured speed until it
+                // was found silent and for the reaction time, then braking.
+                let v = seen.v[i];
+                stopping_distance(v, v, self.limits.decel[i], reaction)
+                    + v * self.config.feedback_timeout
+            } else {
+                stopping_distance(seen.v[i], self.last_cmd[i], self.limits.decel[i], reaction)
+            };
             // Moved on from the estimated pose by the path's own displacement, extended
             // along the end tangents, so that a robot at or past an end of its path still
             // moves on in the prediction.

@@ -38,7 +38,27 @@ pub(super) struct Reorder {
     /// Wait for each decision LATENCY after its snapshot (lockstep, repeatable) instead of
     /// taking it when it is ready.
     pub(super) wait: bool,
+    /// Each robot's own pace while it moves (its plan time's, as its lag and holds of it
+    /// alone allow, before any passing order binds), filtered over PACE_TAU; 1 again
+    /// when it goes on after standing.
+    pace: [f64; MAX_ROBOTS],
+    /// Since when (ns) each robot's own pace has been below STANDING.
+    standing_since: [Option<u64>; MAX_ROBOTS],
 }
+
+/// Time constant of the filter of each robot's own pace, s.
+const PACE_TAU: f64 = 1.0;
+/// A robot whose own pace is below this stands (stalled, or held alone).
+const STANDING: f64 = 0.05;
+/// A robot that has stood this long, or whose plan time is this far behind the one's that
+/// waits for it, is behind, s: rescheduling is asked about the robots that wait for it (a
+/// prediction from a stall just begun knows nothing of its length).
+const DELAYED_AFTER: f64 = 1.0;
+/// How much further than its stopping distance a robot must be able to stop short of a
+/// conflict for the conflict to change order (2: braking at half its limit).
+const FLIP_BRAKING: f64 = 2.0;
+/// A robot whose own pace is below this is behind.
+const SLOW: f64 = 0.6;
 
 impl Reorder {
     pub(super) fn new(worker: Option<Worker>) -> Reorder {
@@ -48,6 +68,8 @@ impl Reorder {
             pending: None,
             seq: 0,
             wait: true,
+            pace: [1.0; MAX_ROBOTS],
+            standing_since: [None; MAX_ROBOTS],
         }
     }
 }
@@ -57,6 +79,28 @@ impl Executor {
     /// executor on the real clock (`paracord-exec` without `--lockstep`).
     pub fn reschedule_in_real_time(&mut self) {
         self.reorder.wait = false;
+    }
+
+    /// Follows each robot's own pace `rate` (before the passing orders bind) for the
+    /// prediction: how fast a slow robot goes and how long a stalled one has stood. Not
+    /// while the fleet is held (that is no robot's own pace).
+    pub(super) fn follow_pace(&mut self, now_ns: u64, dt: f64, rate: &[f64], held: bool) {
+        if self.reorder.worker.is_none() || held {
+            return;
+        }
+        let k = (dt / PACE_TAU).min(1.0);
+        for (i, &r) in rate.iter().enumerate().take(self.schedule.dim()) {
+            let standing = &mut self.reorder.standing_since[i];
+            let p = &mut self.reorder.pace[i];
+            if r < STANDING {
+                standing.get_or_insert(now_ns);
+            } else if standing.take().is_some() {
+                // Going on after a stand: at its plan's pace until seen otherwise.
+                *p = 1.0;
+            } else {
+                *p += k * (r - *p);
+            }
+        }
     }
 
     /// Where each robot is and would stand at most after braking, its plan time, and the
@@ -69,9 +113,14 @@ impl Executor {
             s: [0.0; MAX_ROBOTS],
             stop: [0.0; MAX_ROBOTS],
             tau: [0.0; MAX_ROBOTS],
+            v: [0.0; MAX_ROBOTS],
+            accel: [1.0; MAX_ROBOTS],
             waits_at: [u32::MAX; MAX_ROBOTS],
+            pace: [1.0; MAX_ROBOTS],
+            stood: [0.0; MAX_ROBOTS],
             swapped: [0; MAX_CONFLICTS / 64],
         };
+        let now_ns = self.last_now.unwrap_or(0);
         for i in 0..m {
             let d = stopping_distance(
                 seen.v[i],
@@ -81,9 +130,26 @@ impl Executor {
             )
             .max(0.0);
             at.s[i] = seen.s[i];
-            at.stop[i] = seen.s[i] + d + k * seen.sigma[i];
+            // Braking at half its limit: a robot made to wait by a flip stops without
+            // coming near the monitor's stopping check.
+            at.stop[i] = seen.s[i] + FLIP_BRAKING * d + k * seen.sigma[i];
             at.tau[i] = self.clocks.tau[i];
+            at.v[i] = seen.v[i];
+            let own = self
+                .schedule
+                .max_accels
+                .get(i)
+                .copied()
+                .unwrap_or(f64::INFINITY);
+            at.accel[i] = if own.is_finite() {
+                own
+            } else {
+                self.limits.decel[i]
+            };
             at.waits_at[i] = self.clocks.waits_at[i].map_or(u32::MAX, |k| k as u32);
+            at.pace[i] = self.reorder.pace[i].clamp(0.0, 1.0);
+            at.stood[i] = self.reorder.standing_since[i]
+                .map_or(0.0, |t| now_ns.saturating_sub(t) as f64 * 1e-9);
         }
         if let Some(p) = &self.clocks.precedence {
             for c in 0..p.conflicts().len().min(MAX_CONFLICTS) {
@@ -147,9 +213,17 @@ impl Executor {
             }
             return;
         }
-        let waiting = self.clocks.waits_at[..self.schedule.dim()]
-            .iter()
-            .any(|w| w.is_some());
+        // Only while some robot waits for one that is behind: it has stood for
+        // DELAYED_AFTER (stalled, or held alone), goes slower than SLOW, or its plan time
+        // is DELAYED_AFTER behind the waiting one's.
+        let delayed = |i: usize, f: usize| {
+            self.reorder.pace[f] < SLOW
+                || self.clocks.tau[f] + DELAYED_AFTER < self.clocks.tau[i]
+                || self.reorder.standing_since[f]
+                    .is_some_and(|t| now_ns.saturating_sub(t) as f64 * 1e-9 >= DELAYED_AFTER)
+        };
+        let waiting =
+            (0..self.schedule.dim()).any(|i| self.waits_for(i).is_some_and(|f| delayed(i, f)));
         if held || !waiting || now_ns < self.reorder.next_ns {
             return;
         }

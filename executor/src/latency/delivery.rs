@@ -180,8 +180,11 @@ pub fn delivery(
                 .map_err(fail("cannot open the executor's socket"))?,
         ),
     };
+    // One plan clock: a hold trial (robot 0's driver reports a fault) measures the time
+    // until every robot is told to hold (with passing orders robot 0 would be held alone).
     let config = Config {
         rate_hz: cfg.rate_hz,
+        execution: crate::control::Execution::Clock,
         ..Config::default()
     };
     let mut exec = Executor::new(schedule, config).map_err(fail("invalid executor settings"))?;

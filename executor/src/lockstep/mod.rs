@@ -40,6 +40,9 @@ pub const START_NS: u64 = 1_000_000_000;
 /// A hold that lasts this long, with no robot being moved to recover from it, ends the run
 /// as [`Ending::Held`] (a driver died, or a fault that does not clear), s.
 pub const HELD_FOR: f64 = 3.0;
+/// A robot commanded and reported below this fraction of its top speed stands (for the
+/// ending of a run whose only hold is of one robot alone).
+const STANDS: f64 = 0.02;
 
 /// How a lockstep run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -280,7 +283,8 @@ struct Termination {
     /// much longer than the executor's `stop_time` the slowest-braking robot needs to stop
     /// (a robot with a low deceleration limit is still braking when a quick one stands).
     held_for: f64,
-    /// Since when the fleet stands held with no robot moved to recover, s.
+    /// Since when the fleet stands held with no robot moved to recover (or with some
+    /// robot held alone and every other told to stand), s.
     held_since: Option<f64>,
 }
 
@@ -296,7 +300,21 @@ impl Termination {
 
     /// Notes the executor's cycle at time `t` (s since the start).
     fn observe(&mut self, t: f64, exec: &Executor) {
-        let held = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
+        let m = exec.schedule().dim();
+        let fleet = exec.output().status.mode == Mode::Hold as u32 && exec.recovering().is_none();
+        // A robot held alone for good (its driver dead) and the others at their goals or
+        // waiting for it: nothing moves any more.
+        let sch = exec.schedule();
+        let alone = (0..m).any(|i| exec.held_alone(i).is_some())
+            && (0..m).all(|i| {
+                let standing = STANDS * sch.max_speeds[i];
+                exec.held_alone(i).is_some()
+                    || exec.output().setpoints[i].velocity.abs() <= standing
+                        && exec
+                            .latest_feedback(i)
+                            .is_none_or(|f| f.v.abs() <= standing)
+            });
+        let held = fleet || alone;
         self.held_since = if held {
             self.held_since.or(Some(t))
         } else {
@@ -460,6 +478,7 @@ fn run_inner(
     let timeout = config.feedback_timeout;
     let mut died_at: Option<f64> = None;
     let mut last_hold = None;
+    let mut last_alone: [Option<HoldCause>; MAX_ROBOTS] = [None; MAX_ROBOTS];
     let mut k: u64 = 0;
     let ending = loop {
         let t = k as f64 * dt;
@@ -479,16 +498,17 @@ fn run_inner(
             exec.cycle(now, &delivered[..m]);
             outcome.cycle_ns.push(started.elapsed().as_nanos() as u64);
             let out = exec.output();
-            let mode = Mode::from_code(out.status.mode).unwrap_or(Mode::Hold);
             for (i, d) in drivers.iter().enumerate() {
                 inflight[i] = Some(out.setpoints[i]);
-                // A hold must begin in the cycle its cause becomes observable.
+                // A hold of the silent robot (the fleet's, or with passing orders its own)
+                // must begin in the cycle its cause becomes observable.
+                let mode = Mode::from_code(out.setpoints[i].mode).unwrap_or(Mode::Hold);
                 if k > 0
                     && t - d.last_delivery > timeout + dt + 1e-9
                     && !matches!(mode, Mode::Hold | Mode::Stop)
                 {
                     note(format!(
-                        "[hold-latency] {}: no feedback for {:.3} s but mode is {}",
+                        "[hold-latency] {}: no feedback for {:.3} s but its setpoint's mode is {}",
                         names[i],
                         t - d.last_delivery,
                         mode.name()
@@ -503,6 +523,16 @@ fn run_inner(
                 last_hold = exec.hold();
                 if let Some(cause) = last_hold {
                     outcome.hold_starts.push(HoldStart { t, cause });
+                }
+            }
+            // Holds of one robot alone (with passing orders) begin as the fleet's do.
+            for (i, last) in last_alone.iter_mut().enumerate().take(m) {
+                let now = exec.held_alone(i);
+                if now != *last {
+                    *last = now;
+                    if let Some(cause) = now {
+                        outcome.hold_starts.push(HoldStart { t, cause });
+                    }
                 }
             }
             // A hold being recovered from (a robot moved on alone) is no dead end.
@@ -563,7 +593,15 @@ fn run_inner(
         let gone = died_at.is_some_and(|d| t > d + watchdog + stop_time + 1.0);
         if let Some(ending) = rules.ending(t, &exec, gone) {
             for (i, dr) in drivers.iter().enumerate() {
-                let moving = dr.sim().v().abs() > 1e-9;
+                // Ended with one robot held alone for good: the others may still creep up
+                // to where they wait for it, below STANDS of their top speed.
+                let creeping = exec.hold().is_none() && exec.held_alone(i).is_none();
+                let still = if creeping {
+                    STANDS * schedule.max_speeds[i]
+                } else {
+                    1e-9
+                };
+                let moving = dr.sim().v().abs() > still;
                 match (ending, died_at) {
                     (Ending::Stopped, Some(d)) if moving => note(format!(
                         "[stop] {} still moving {:.2} s after the executor died",

@@ -51,12 +51,23 @@ pub struct Snapshot {
     pub seq: u64,
     /// Each robot's estimated position, m.
     pub s: [f64; MAX_ROBOTS],
-    /// Where each would stand at most after braking now, m.
+    /// Where each would stand at most after braking now at half its limit (plus its
+    /// `uncertainty_k` standard deviations), m.
     pub stop: [f64; MAX_ROBOTS],
     /// Each robot's plan time, s.
     pub tau: [f64; MAX_ROBOTS],
+    /// Each robot's speed, m/s.
+    pub v: [f64; MAX_ROBOTS],
+    /// How fast each robot speeds up at most, m/s^2.
+    pub accel: [f64; MAX_ROBOTS],
     /// The conflict at which each robot waits now (`u32::MAX`: none).
     pub waits_at: [u32; MAX_ROBOTS],
+    /// Each moving robot's own pace of late (0 to 1: what its lag lets its plan time keep,
+    /// before the orders bind).
+    pub pace: [f64; MAX_ROBOTS],
+    /// How long each robot has stood of its own accord, s (its own pace about 0: a stall,
+    /// or held alone; 0: it moves).
+    pub stood: [f64; MAX_ROBOTS],
     /// The conflicts passed in the other order than the plan's, a bit each.
     pub swapped: [u64; MAX_CONFLICTS / 64],
 }

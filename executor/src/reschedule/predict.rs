@@ -1,5 +1,9 @@
 //! What the fleet would do from a state under a set of passing orders: each robot on its
-//! own plan time, at its plan's pace, stopping where its orders bind, positions exact.
+//! own plan time, stopping where its orders bind, positions exact. A robot goes at its own
+//! pace of late ([`Snapshot::pace`]: a slow robot stays slow); one that stands (a stall,
+//! or held alone) is taken to stand as long again as it has stood
+//! ([`Snapshot::stood`]), then to go at its plan's pace: the longer a stall lasts, the
+//! longer it is expected to last.
 
 use paracord_shared::precedence::{
     first_time_at_or_beyond, last_time_at_or_before, ring_through, Precedence,
@@ -11,6 +15,8 @@ use super::Snapshot;
 
 /// Step of the prediction, s.
 pub const STEP: f64 = 0.1;
+/// Slowest pace a moving robot is taken to keep.
+const SLOWEST: f64 = 0.1;
 
 /// A prediction: when each robot arrives, and how long each conflict held its waiting
 /// robot.
@@ -30,6 +36,28 @@ fn plan_time_at(schedule: &Schedule, i: usize, s: f64, tau: f64) -> f64 {
     let earliest = first_time_at_or_beyond(schedule, i, s);
     let latest = last_time_at_or_before(schedule, i, s).min(schedule.makespan());
     tau.clamp(earliest, latest.max(earliest))
+}
+
+/// Robot `i` at plan time `theta`, from `pos` at `speed`, speeding up at most at `accel`:
+/// the plan time and position it reaches in a step (where it cannot keep up, its plan time
+/// is where it is: a robot that waited starts from rest). Updates `speed`.
+fn speed_limited(
+    schedule: &Schedule,
+    i: usize,
+    theta: f64,
+    pos: f64,
+    speed: &mut f64,
+    accel: f64,
+) -> (f64, f64) {
+    let want = schedule.position_at(i, theta).max(pos);
+    let most = pos + (speed.max(0.0) + accel * STEP) * STEP;
+    let (theta, p) = if want > most {
+        (first_time_at_or_beyond(schedule, i, most).min(theta), most)
+    } else {
+        (theta, want)
+    };
+    *speed = (p - pos) / STEP;
+    (theta, p)
 }
 
 /// Advances every ring of robots that wait for each other (`by`) by one step on one plan
@@ -91,6 +119,18 @@ pub fn predict(
         pos[i] = at.s[i];
         theta[i] = plan_time_at(schedule, i, at.s[i], at.tau[i]);
     }
+    // When each robot goes on, and at what pace.
+    let mut resume = [0.0f64; MAX_ROBOTS];
+    let mut pace = [1.0f64; MAX_ROBOTS];
+    for i in 0..m {
+        if at.stood[i] > 0.0 {
+            resume[i] = at.stood[i];
+        } else {
+            pace[i] = at.pace[i].clamp(SLOWEST, 1.0);
+        }
+    }
+    let mut speed = [0.0f64; MAX_ROBOTS];
+    speed[..m].copy_from_slice(&at.v[..m]);
     let mut t = 0.0;
     let mut left = m;
     for (i, a) in arrivals.iter_mut().enumerate().take(m) {
@@ -111,8 +151,14 @@ pub fn predict(
             if arrivals[i].is_finite() {
                 continue;
             }
+            if t <= resume[i] {
+                // Still standing: time passes, which is no deadlock.
+                moved = true;
+                speed[i] = 0.0;
+                continue;
+            }
             let limit = precedence.limit(schedule, i, &pos[..m]);
-            let free = theta[i] + STEP;
+            let free = theta[i] + STEP * pace[i];
             let new = if limit.position.is_finite() {
                 let latest = first_time_at_or_beyond(schedule, i, limit.position).max(theta[i]);
                 if latest < free {
@@ -125,9 +171,10 @@ pub fn predict(
             } else {
                 free
             };
+            let (new, p) = speed_limited(schedule, i, new, pos[i], &mut speed[i], at.accel[i]);
             moved |= new > theta[i] + 1e-12;
             theta[i] = new;
-            next[i] = schedule.position_at(i, new).max(pos[i]);
+            next[i] = p;
             if new >= done_at[i] {
                 arrivals[i] = t;
                 left -= 1;

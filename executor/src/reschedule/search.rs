@@ -9,9 +9,9 @@ use super::predict::{self, predict};
 use super::{Decision, Snapshot};
 
 /// A flip is kept when it gains at least this, robot-seconds.
-pub const MIN_GAIN: f64 = 0.5;
+pub const MIN_GAIN: f64 = 1.0;
 /// At most this many predictions per decision (the bound on its work).
-pub const MAX_PREDICTIONS: usize = 24;
+pub const MAX_PREDICTIONS: usize = 32;
 
 /// True when conflict `k` may change order at `at`: the robot that would wait after the
 /// change can still stop before its part of the conflict.
@@ -28,8 +28,25 @@ pub fn may_flip(precedence: &Precedence, k: usize, at: &Snapshot) -> bool {
     at.stop[first] < from
 }
 
+/// The stalls' lengths a flip must gain under, as fractions of how long each standing
+/// robot has stood: a stall that has lasted `d` is as likely to end within `d` as after it
+/// (half), and ends within `d / 3` one time in four. A flip must gain in both, so that a
+/// stall that ends sooner than the median does not make it lose.
+pub const STALL_FRACTIONS: [f64; 2] = [1.0, 1.0 / 3.0];
+
+/// `at` with every standing robot's stand taken to last `fraction` of how long it stood.
+fn scenario(at: &Snapshot, fraction: f64) -> Snapshot {
+    let mut s = *at;
+    for d in s.stood.iter_mut() {
+        *d *= fraction;
+    }
+    s
+}
+
 /// The flips that gain from `at`, with the costs of keeping the orders and of the new
-/// ones (the orders of `precedence` are left as they were).
+/// ones (the orders of `precedence` are left as they were). Costs are the prediction's
+/// with each stall lasting as long again as it has; a flip is kept only when it gains
+/// at least [`MIN_GAIN`] under every fraction of [`STALL_FRACTIONS`].
 pub fn decide(
     schedule: &Schedule,
     precedence: &mut Precedence,
@@ -45,15 +62,30 @@ pub fn decide(
         new: f64::INFINITY,
         took: 0.0,
     };
+    let standing = at.stood[..schedule.dim()].iter().any(|&d| d > 0.0);
+    let fractions = if standing {
+        &STALL_FRACTIONS[..]
+    } else {
+        &STALL_FRACTIONS[..1]
+    };
+    let scenarios: Vec<Snapshot> = fractions.iter().map(|&f| scenario(at, f)).collect();
     // Keeping the orders: a prediction that deadlocks (robots whose speeds made swapped
     // orders wait on each other) costs infinitely much, and any flip that resolves it gains.
-    let base = predict(schedule, precedence, done_at, at, horizon);
-    let keep = base.as_ref().map_or(f64::INFINITY, |p| p.cost);
-    decision.keep = keep;
-    decision.new = keep;
+    let base: Vec<_> = scenarios
+        .iter()
+        .map(|s| predict(schedule, precedence, done_at, s, horizon))
+        .collect();
+    let mut best: Vec<f64> = base
+        .iter()
+        .map(|p| p.as_ref().map_or(f64::INFINITY, |p| p.cost))
+        .collect();
+    decision.keep = best[0];
     // The conflicts that hold a robot longest in the prediction first, then those that
     // hold one now.
-    let mut waits = base.map(|p| p.waits).unwrap_or_default();
+    let mut waits = base[0]
+        .as_ref()
+        .map(|p| p.waits.clone())
+        .unwrap_or_default();
     waits.resize(precedence.conflicts().len(), 0.0);
     for &k in &at.waits_at[..schedule.dim()] {
         if let Some(w) = waits.get_mut(k as usize) {
@@ -67,22 +99,33 @@ pub fn decide(
         .map(|(k, &w)| (k, w))
         .collect();
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    let mut best = keep;
-    for &(k, _) in candidates.iter().take(MAX_PREDICTIONS - 1) {
-        if decision.flips.is_full() {
+    let mut predictions = scenarios.len();
+    for &(k, _) in &candidates {
+        if decision.flips.is_full() || predictions + scenarios.len() > MAX_PREDICTIONS {
             break;
         }
         let was = precedence.is_swapped(k);
         precedence.set_swapped(k, !was);
-        match predict(schedule, precedence, done_at, at, horizon) {
-            Some(p) if p.cost < best - MIN_GAIN => {
-                best = p.cost;
-                let _ = decision.flips.push(k as u32);
+        let mut costs = [f64::INFINITY; STALL_FRACTIONS.len()];
+        let mut gains = true;
+        for (n, s) in scenarios.iter().enumerate() {
+            predictions += 1;
+            match predict(schedule, precedence, done_at, s, horizon) {
+                Some(p) if p.cost < best[n] - MIN_GAIN => costs[n] = p.cost,
+                _ => {
+                    gains = false;
+                    break;
+                }
             }
-            _ => precedence.set_swapped(k, was),
+        }
+        if gains {
+            best.copy_from_slice(&costs[..scenarios.len()]);
+            let _ = decision.flips.push(k as u32);
+        } else {
+            precedence.set_swapped(k, was);
         }
     }
-    decision.new = best;
+    decision.new = best[0];
     decision.took = started.elapsed().as_secs_f64();
     // Leave the orders as they came: the executor applies the decision.
     for &k in &decision.flips {

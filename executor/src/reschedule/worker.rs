@@ -49,7 +49,9 @@ impl Worker {
                         let on = at.swapped[k / 64] >> (k % 64) & 1 == 1;
                         precedence.set_swapped(k, on);
                     }
-                    let d = decide(&schedule, &mut precedence, &done_at, &at, horizon);
+                    // Robots that stand are taken to stand as long again.
+                    let stood = at.stood[..m].iter().fold(0.0f64, |a, &b| a.max(b));
+                    let d = decide(&schedule, &mut precedence, &done_at, &at, horizon + stood);
                     if answer.send(d).is_err() {
                         break;
                     }
@@ -68,7 +70,11 @@ impl Worker {
             s: [0.0; paracord_shared::MAX_ROBOTS],
             stop: [0.0; paracord_shared::MAX_ROBOTS],
             tau: [0.0; paracord_shared::MAX_ROBOTS],
+            v: [0.0; paracord_shared::MAX_ROBOTS],
+            accel: [1.0; paracord_shared::MAX_ROBOTS],
             waits_at: [u32::MAX; paracord_shared::MAX_ROBOTS],
+            pace: [1.0; paracord_shared::MAX_ROBOTS],
+            stood: [0.0; paracord_shared::MAX_ROBOTS],
             swapped: [0; MAX_CONFLICTS / 64],
         };
         if w.ask(&warm) {

@@ -43,7 +43,7 @@ pub(crate) struct DemoArgs {
     /// How the executor runs plan time: clock (one plan time for the fleet), orders (each
     /// robot on its own, waiting only where the plan has it let another pass first) or
     /// reschedule (orders, changing the order at a conflict where a delay makes that
-    /// gain); default: paracord-exec's (clock).
+    /// gain); default: paracord-exec's (reschedule).
     #[arg(long, value_enum)]
     execution: Option<paracord_executor::control::Execution>,
     /// Run the robots through ROS 2: the bridge (paracord-ros2) as the fleet's driver and

@@ -65,7 +65,7 @@ pub(crate) struct HilArgs {
     /// which a robot waits for one far behind is passed in the other order where that is
     /// predicted to gain), orders (the same, the plan's orders kept) or clock (one plan
     /// time for the fleet: any robot's lag slows all); default: the --config file's
-    /// execution, else clock.
+    /// execution, else reschedule.
     #[arg(long, value_enum)]
     execution: Option<paracord_executor::control::Execution>,
 }
