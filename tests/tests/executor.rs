@@ -471,6 +471,37 @@ fn after_an_executor_crash_the_drivers_stop_and_join_the_next_executor() {
     shut_down(f);
 }
 
+/// Waits for the executor's status to name A2 (index 1) held for stale feedback after its
+/// driver was killed at `killed`, with the fleet held (`fleet`) or A2 alone; returns how
+/// long after the kill, s.
+fn stale_hold_of_a2(f: &mut Fleet, killed: u64, bound: f64, fleet: bool) -> f64 {
+    let t0 = Instant::now();
+    let mut last = None;
+    loop {
+        if let Some(st) = f.monitor.newest_status() {
+            if st.time_ns >= killed
+                && st.hold_robot == 1
+                && st.hold_cause == HoldKind::StaleFeedback.code()
+            {
+                let held = st.mode == Mode::Hold as u32;
+                assert_eq!(
+                    held, fleet,
+                    "the fleet held: {held}, expected {fleet}: {st:?}"
+                );
+                return secs(st.time_ns - killed);
+            }
+            last = Some(st);
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs_f64(bound + 1.0),
+            "no hold for A2's stale feedback {:.2} s after killing its driver; last status {last:?}\n{}",
+            t0.elapsed().as_secs_f64(),
+            f.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
 #[test]
 fn with_passing_orders_killing_a_driver_holds_it_alone_and_the_other_drives_on() {
     let _serial = serial();
@@ -481,27 +512,7 @@ fn with_passing_orders_killing_a_driver_holds_it_alone_and_the_other_drives_on()
     f.sims[1].kill();
     // The status names A2 (index 1), stale, while the fleet runs on.
     let bound = FEEDBACK_TIMEOUT + 0.2;
-    let t0 = Instant::now();
-    let mut last = None;
-    let held_at = loop {
-        if let Some(st) = f.monitor.newest_status() {
-            if st.time_ns >= killed
-                && st.hold_robot == 1
-                && st.hold_cause == HoldKind::StaleFeedback.code()
-            {
-                assert_ne!(st.mode, Mode::Hold as u32, "the fleet is held: {st:?}");
-                break secs(st.time_ns - killed);
-            }
-            last = Some(st);
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs_f64(bound + 1.0),
-            "A2 not held {:.2} s after killing its driver; last status {last:?}\n{}",
-            t0.elapsed().as_secs_f64(),
-            f.stderr()
-        );
-        std::thread::sleep(Duration::from_millis(1));
-    };
+    let held_at = stale_hold_of_a2(&mut f, killed, bound, false);
     assert!(held_at <= bound, "A2 held {held_at:.3} s after the kill");
     // A1 (which in paper-two-robots goes once A2 has passed) drives on: at least 0.5 m in
     // the next 3 s, or to its goal.
@@ -559,27 +570,7 @@ fn with_one_clock_killing_a_driver_holds_the_others() {
     f.sims[1].kill();
     // The executor's status: Hold naming A2 (index 1) for stale feedback.
     let bound = FEEDBACK_TIMEOUT + 0.2;
-    let t0 = Instant::now();
-    let mut last = None;
-    let held_at = loop {
-        if let Some(st) = f.monitor.newest_status() {
-            if st.time_ns >= killed
-                && st.mode == Mode::Hold as u32
-                && st.hold_robot == 1
-                && st.hold_cause == HoldKind::StaleFeedback.code()
-            {
-                break secs(st.time_ns - killed);
-            }
-            last = Some(st);
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs_f64(bound + 1.0),
-            "no hold for A2's stale feedback {:.2} s after killing its driver; last status {last:?}\n{}",
-            t0.elapsed().as_secs_f64(),
-            f.stderr()
-        );
-        std::thread::sleep(Duration::from_millis(1));
-    };
+    let held_at = stale_hold_of_a2(&mut f, killed, bound, true);
     let held_ns = killed + (held_at * 1e9) as u64;
     // A1 is held to a stop by the executor's setpoints, not by its watchdog.
     let mut rest_at = None;
