@@ -62,3 +62,52 @@ fn cross_process_lockstep_traces_hash_like_in_process_ones() {
         );
     }
 }
+
+#[test]
+fn a_rescheduled_run_hashes_alike_across_processes() {
+    // A 10 s stall of the robot that passes first at a crossing of the 16-robot dense
+    // warehouse: the executor reschedules (a decision of the worker thread, taken 0.2 s
+    // after its snapshot in lockstep) in one process and across processes alike.
+    exec_bin();
+    sim_bin();
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let faults = dir.path().join("stall.toml");
+    std::fs::write(
+        &faults,
+        "name = \"stall-e1\"\ndescription = \"E1 stalls 10 s at 2 m\"\n\
+         [[fault]]\nkind = \"stall\"\nrobot = 0\nat_position = 2.0\nduration = 10.0\n",
+    )
+    .unwrap();
+    let out = paracord(&[
+        "hil",
+        "config/hard/dense-warehouse-sixteen.toml",
+        "--method",
+        "orders",
+        "--execution",
+        "reschedule",
+        "--faults",
+        faults.to_str().unwrap(),
+        "--cross-process",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "exit {:?}\n{stdout}\n{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let reschedules = stdout
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("reschedules "))
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse::<u64>().ok())
+        .unwrap_or(0);
+    assert!(reschedules >= 1, "no reschedule in the run:\n{stdout}");
+    let hashes: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.contains("trace hash"))
+        .collect();
+    assert_eq!(hashes.len(), 2, "{stdout}");
+    assert!(hashes[1].contains("the same"), "{stdout}");
+    eprintln!("{reschedules} reschedule(s); {}", hashes[1].trim());
+}
