@@ -1,5 +1,5 @@
 //! The executor's side of rescheduling ([`crate::reschedule`]): asking for a decision
-//! while a robot waits at a conflict, taking it [`LATENCY`] s later, checking each flip
+//! while some robot is behind, taking it [`LATENCY`] s later, checking each flip
 //! against the state of that cycle, and keeping a record. Allocation-free.
 
 use paracord_shared::MAX_ROBOTS;
@@ -51,8 +51,8 @@ const PACE_TAU: f64 = 1.0;
 /// A robot whose own pace is below this stands (stalled, or held alone).
 const STANDING: f64 = 0.05;
 /// A robot that has stood this long, or whose plan time is this far behind the one's that
-/// waits for it, is behind, s: rescheduling is asked about the robots that wait for it (a
-/// prediction from a stall just begun knows nothing of its length).
+/// waits for it, is behind, s: rescheduling is asked about it (a prediction from a stall
+/// just begun knows nothing of its length).
 const DELAYED_AFTER: f64 = 1.0;
 /// How much further than its stopping distance a robot must be able to stop short of a
 /// conflict for the conflict to change order (2: braking at half its limit).
@@ -161,8 +161,8 @@ impl Executor {
         at
     }
 
-    /// Asks for a decision every PERIOD s while a robot waits at a conflict and nothing
-    /// holds the fleet; takes a pending one when it is due.
+    /// Asks for a decision every PERIOD s while some robot is behind and nothing holds
+    /// the fleet; takes a pending one when it is due.
     pub(super) fn reorder(&mut self, now_ns: u64, seen: &Seen, held: bool) {
         if self.reorder.worker.is_none() {
             return;
@@ -215,7 +215,7 @@ impl Executor {
         }
         // Only while some robot waits for one that is behind: it has stood for
         // DELAYED_AFTER (stalled, or held alone), goes slower than SLOW, or its plan time
-        // is DELAYED_AFTER behind the waiting one's.
+        // is DELAYED_AFTER behind the waiting one's;
         let delayed = |i: usize, f: usize| {
             self.reorder.pace[f] < SLOW
                 || self.clocks.tau[f] + DELAYED_AFTER < self.clocks.tau[i]
@@ -224,6 +224,14 @@ impl Executor {
         };
         let waiting =
             (0..self.schedule.dim()).any(|i| self.waits_for(i).is_some_and(|f| delayed(i, f)));
+        // Or one stands or is slow before anyone waits for it: the others may still be
+        // able to stop short of conflicts they would come to wait at.
+        let behind = (0..self.schedule.dim()).any(|f| {
+            self.reorder.pace[f] < SLOW
+                || self.reorder.standing_since[f]
+                    .is_some_and(|t| now_ns.saturating_sub(t) as f64 * 1e-9 >= DELAYED_AFTER)
+        });
+        let waiting = waiting || behind;
         if held || !waiting || now_ns < self.reorder.next_ns {
             return;
         }

@@ -2,18 +2,21 @@
 //! one far behind, at a conflict neither has entered), pass such conflicts in the other
 //! order, computed outside the control cycle and handed over without allocating.
 //!
-//! The executor takes a [`Snapshot`] of the fleet (estimated positions, where each robot
-//! would stand after braking, plan times, the orders as they are) every
-//! [`PERIOD`] s while some robot waits at a conflict, and hands it to a [`Worker`]
-//! thread. The worker predicts the fleet from the snapshot under the orders as they are
-//! ([`predict()`]: each robot on its own plan time at its plan's pace, stopping where its
-//! orders bind) and, conflict by conflict, under each order the flip of one conflict
-//! gives: only conflicts that hold a robot in the prediction, and only where the robot
-//! that would then wait can still stop before its part of the conflict ([`may_flip`]). A
-//! flip is kept when the prediction's sum of arrival times gains at least
-//! [`search::MIN_GAIN`]; at most [`search::MAX_PREDICTIONS`] predictions per decision. A
-//! flip that deadlocks the prediction is never kept, so rescheduling never makes the
-//! predicted plan worse than keeping the orders.
+//! The executor takes a [`Snapshot`] of the fleet (estimated positions and speeds, where
+//! each robot would stand after braking at half its limit, plan times, each robot's own
+//! pace and how long it has stood, the orders as they are) every [`PERIOD`] s while some
+//! robot is behind (it stands or is slow, or one waits for a robot far behind it), and
+//! hands it to a [`Worker`] thread. The worker predicts the fleet from the snapshot under
+//! the orders as they are ([`predict()`]: each robot on its own plan time at its own pace,
+//! speeding up at most at its acceleration limit, a standing robot standing as long again,
+//! stopping where its orders bind) and, conflict by conflict, under each order the flip of
+//! one conflict gives: only conflicts that hold a robot in the prediction, and only where
+//! the robot that would then wait can still stop before its part of the conflict
+//! ([`may_flip`]). A flip is kept when the prediction's sum of arrival times gains at
+//! least [`search::MIN_GAIN`] under every stall length of [`search::STALL_FRACTIONS`]; at
+//! most [`search::MAX_PREDICTIONS`] predictions per decision. A flip that deadlocks the
+//! prediction is never kept, so rescheduling never makes the predicted plan worse than
+//! keeping the orders.
 //!
 //! In lockstep the decision is taken [`LATENCY`] s after its snapshot, in that cycle, the
 //! executor waiting for it there, so runs stay repeatable; on the real clock it is taken in
@@ -35,7 +38,7 @@ use paracord_shared::MAX_ROBOTS;
 pub const MAX_CONFLICTS: usize = 16_384;
 /// Most flips one decision makes.
 pub const MAX_FLIPS: usize = 32;
-/// How often the executor asks for a decision while a robot waits at a conflict, s.
+/// How often the executor asks for a decision while some robot is behind, s.
 pub const PERIOD: f64 = 1.0;
 /// How long after its snapshot a decision is taken in lockstep, s: the cycle then waits
 /// for it, so that runs are repeatable.
