@@ -10,7 +10,8 @@
 //! the orders as they are ([`predict()`]: each robot on its own plan time at its own pace,
 //! speeding up at most at its acceleration limit, a standing robot standing as long again,
 //! stopping where its orders bind) and, conflict by conflict, under each order the flip of
-//! one conflict gives: only conflicts that hold a robot in the prediction, and only where
+//! one conflict gives (then of pairs of those that gained nothing alone,
+//! [`search::PAIRS`]): only conflicts that hold a robot in the prediction, and only where
 //! the robot that would then wait can still stop before its part of the conflict
 //! ([`may_flip`]). A flip is kept when the prediction's sum of arrival times gains at
 //! least [`search::MIN_GAIN`] under every stall length of [`search::STALL_FRACTIONS`]; at

@@ -1,12 +1,13 @@
 //! Which conflicts to pass in the other order: those at which a robot is predicted to wait
-//! for one that has not committed to the conflict yet, flipped one at a time and kept
-//! when the prediction from the current state gains.
+//! for one that has not committed to the conflict yet, flipped one at a time, then in
+//! pairs of those that gained nothing alone, and kept when the prediction from the current
+//! state gains.
 
 use paracord_shared::precedence::Precedence;
 use paracord_shared::wire::Schedule;
 
 use super::predict::{self, predict};
-use super::{Decision, Snapshot};
+use super::{Decision, Snapshot, MAX_FLIPS};
 
 /// A flip is kept when it gains at least this, robot-seconds.
 pub const MIN_GAIN: f64 = 1.0;
@@ -33,6 +34,53 @@ pub fn may_flip(precedence: &Precedence, k: usize, at: &Snapshot) -> bool {
 /// (half), and ends within `d / 3` one time in four. A flip must gain in both, so that a
 /// stall that ends sooner than the median does not make it lose.
 pub const STALL_FRACTIONS: [f64; 2] = [1.0, 1.0 / 3.0];
+
+/// Of the conflicts that gain nothing flipped alone, pairs among the first this many are
+/// tried flipped together.
+pub const PAIRS: usize = 4;
+
+/// One set of flips tried under every stall length: kept when each prediction gains at
+/// least [`MIN_GAIN`] over the best so far.
+struct Trial<'a> {
+    schedule: &'a Schedule,
+    done_at: &'a [f64],
+    scenarios: &'a [Snapshot],
+    horizon: f64,
+    best: &'a mut Vec<f64>,
+    predictions: &'a mut usize,
+}
+
+impl Trial<'_> {
+    /// Flips `ks` in `precedence`; keeps them (and the new best costs) when they gain
+    /// under every scenario, else flips them back.
+    fn gains(&mut self, precedence: &mut Precedence, ks: &[usize]) -> bool {
+        for &k in ks {
+            let was = precedence.is_swapped(k);
+            precedence.set_swapped(k, !was);
+        }
+        let mut costs = [f64::INFINITY; STALL_FRACTIONS.len()];
+        let mut gains = true;
+        for (n, s) in self.scenarios.iter().enumerate() {
+            *self.predictions += 1;
+            match predict(self.schedule, precedence, self.done_at, s, self.horizon) {
+                Some(p) if p.cost < self.best[n] - MIN_GAIN => costs[n] = p.cost,
+                _ => {
+                    gains = false;
+                    break;
+                }
+            }
+        }
+        if gains {
+            self.best.copy_from_slice(&costs[..self.scenarios.len()]);
+        } else {
+            for &k in ks {
+                let was = precedence.is_swapped(k);
+                precedence.set_swapped(k, !was);
+            }
+        }
+        gains
+    }
+}
 
 /// `at` with every standing robot's stand taken to last `fraction` of how long it stood.
 fn scenario(at: &Snapshot, fraction: f64) -> Snapshot {
@@ -100,29 +148,51 @@ pub fn decide(
         .collect();
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut predictions = scenarios.len();
+    let mut left_out = Vec::new();
     for &(k, _) in &candidates {
         if decision.flips.is_full() || predictions + scenarios.len() > MAX_PREDICTIONS {
             break;
         }
-        let was = precedence.is_swapped(k);
-        precedence.set_swapped(k, !was);
-        let mut costs = [f64::INFINITY; STALL_FRACTIONS.len()];
-        let mut gains = true;
-        for (n, s) in scenarios.iter().enumerate() {
-            predictions += 1;
-            match predict(schedule, precedence, done_at, s, horizon) {
-                Some(p) if p.cost < best[n] - MIN_GAIN => costs[n] = p.cost,
-                _ => {
-                    gains = false;
-                    break;
-                }
-            }
-        }
-        if gains {
-            best.copy_from_slice(&costs[..scenarios.len()]);
+        let mut trial = Trial {
+            schedule,
+            done_at,
+            scenarios: &scenarios,
+            horizon,
+            best: &mut best,
+            predictions: &mut predictions,
+        };
+        if trial.gains(precedence, &[k]) {
             let _ = decision.flips.push(k as u32);
         } else {
-            precedence.set_swapped(k, was);
+            left_out.push(k);
+        }
+    }
+    // Pairs of the conflicts that gained nothing alone (a robot that must let two others
+    // pass first gains only when both change), the most holding first.
+    let pairs = left_out.len().min(PAIRS);
+    'pairs: for a in 0..pairs {
+        for b in a + 1..pairs {
+            if decision.flips.len() + 2 > MAX_FLIPS
+                || predictions + scenarios.len() > MAX_PREDICTIONS
+            {
+                break 'pairs;
+            }
+            let (ka, kb) = (left_out[a], left_out[b]);
+            if decision.flips.contains(&(ka as u32)) || decision.flips.contains(&(kb as u32)) {
+                continue;
+            }
+            let mut trial = Trial {
+                schedule,
+                done_at,
+                scenarios: &scenarios,
+                horizon,
+                best: &mut best,
+                predictions: &mut predictions,
+            };
+            if trial.gains(precedence, &[ka, kb]) {
+                let _ = decision.flips.push(ka as u32);
+                let _ = decision.flips.push(kb as u32);
+            }
         }
     }
     decision.new = best[0];
