@@ -46,11 +46,18 @@ struct Trial<'a> {
     done_at: &'a [f64],
     scenarios: &'a [Snapshot],
     horizon: f64,
-    best: &'a mut Vec<f64>,
-    predictions: &'a mut usize,
+    /// The costs to beat, one per scenario.
+    best: Vec<f64>,
+    /// Predictions made so far.
+    predictions: usize,
 }
 
 impl Trial<'_> {
+    /// True while one more trial fits in [`MAX_PREDICTIONS`].
+    fn room(&self) -> bool {
+        self.predictions + self.scenarios.len() <= MAX_PREDICTIONS
+    }
+
     /// Flips `ks` in `precedence`; keeps them (and the new best costs) when they gain
     /// under every scenario, else flips them back.
     fn gains(&mut self, precedence: &mut Precedence, ks: &[usize]) -> bool {
@@ -61,7 +68,7 @@ impl Trial<'_> {
         let mut costs = [f64::INFINITY; STALL_FRACTIONS.len()];
         let mut gains = true;
         for (n, s) in self.scenarios.iter().enumerate() {
-            *self.predictions += 1;
+            self.predictions += 1;
             match predict(self.schedule, precedence, self.done_at, s, self.horizon) {
                 Some(p) if p.cost < self.best[n] - MIN_GAIN => costs[n] = p.cost,
                 _ => {
@@ -123,7 +130,7 @@ pub fn decide(
         .iter()
         .map(|s| predict(schedule, precedence, done_at, s, horizon))
         .collect();
-    let mut best: Vec<f64> = base
+    let best: Vec<f64> = base
         .iter()
         .map(|p| p.as_ref().map_or(f64::INFINITY, |p| p.cost))
         .collect();
@@ -147,20 +154,19 @@ pub fn decide(
         .map(|(k, &w)| (k, w))
         .collect();
     candidates.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    let mut predictions = scenarios.len();
+    let mut trial = Trial {
+        schedule,
+        done_at,
+        scenarios: &scenarios,
+        horizon,
+        best,
+        predictions: scenarios.len(),
+    };
     let mut left_out = Vec::new();
     for &(k, _) in &candidates {
-        if decision.flips.is_full() || predictions + scenarios.len() > MAX_PREDICTIONS {
+        if decision.flips.is_full() || !trial.room() {
             break;
         }
-        let mut trial = Trial {
-            schedule,
-            done_at,
-            scenarios: &scenarios,
-            horizon,
-            best: &mut best,
-            predictions: &mut predictions,
-        };
         if trial.gains(precedence, &[k]) {
             let _ = decision.flips.push(k as u32);
         } else {
@@ -172,30 +178,17 @@ pub fn decide(
     let pairs = left_out.len().min(PAIRS);
     'pairs: for a in 0..pairs {
         for b in a + 1..pairs {
-            if decision.flips.len() + 2 > MAX_FLIPS
-                || predictions + scenarios.len() > MAX_PREDICTIONS
-            {
+            if decision.flips.len() + 2 > MAX_FLIPS || !trial.room() {
                 break 'pairs;
             }
             let (ka, kb) = (left_out[a], left_out[b]);
-            if decision.flips.contains(&(ka as u32)) || decision.flips.contains(&(kb as u32)) {
-                continue;
-            }
-            let mut trial = Trial {
-                schedule,
-                done_at,
-                scenarios: &scenarios,
-                horizon,
-                best: &mut best,
-                predictions: &mut predictions,
-            };
             if trial.gains(precedence, &[ka, kb]) {
                 let _ = decision.flips.push(ka as u32);
                 let _ = decision.flips.push(kb as u32);
             }
         }
     }
-    decision.new = best[0];
+    decision.new = trial.best[0];
     decision.took = started.elapsed().as_secs_f64();
     // Leave the orders as they came: the executor applies the decision.
     for &k in &decision.flips {
