@@ -182,9 +182,12 @@ pub enum ConfigError {
         /// The least timeout at that rate, s.
         floor: f64,
     },
-    /// `execution = orders` with a schedule whose passing orders cannot be derived or do
-    /// not keep the margin.
-    #[error("executor configuration: execution = orders: {0}")]
+    /// `execution = orders` or `reschedule` (the default) with a schedule whose passing
+    /// orders cannot be derived or do not keep the margin.
+    #[error(
+        "executor configuration: execution = orders or reschedule (the default): {0}; \
+         --execution clock runs any verified schedule on one plan clock"
+    )]
     Orders(paracord_shared::precedence::PrecedenceError),
 }
 
