@@ -213,25 +213,19 @@ impl Executor {
             }
             return;
         }
-        // Only while some robot waits for one that is behind: it has stood for
-        // DELAYED_AFTER (stalled, or held alone), goes slower than SLOW, or its plan time
-        // is DELAYED_AFTER behind the waiting one's;
-        let delayed = |i: usize, f: usize| {
-            self.reorder.pace[f] < SLOW
-                || self.clocks.tau[f] + DELAYED_AFTER < self.clocks.tau[i]
-                || self.reorder.standing_since[f]
-                    .is_some_and(|t| now_ns.saturating_sub(t) as f64 * 1e-9 >= DELAYED_AFTER)
-        };
-        let waiting =
-            (0..self.schedule.dim()).any(|i| self.waits_for(i).is_some_and(|f| delayed(i, f)));
-        // Or one stands or is slow before anyone waits for it: the others may still be
-        // able to stop short of conflicts they would come to wait at.
-        let behind = (0..self.schedule.dim()).any(|f| {
+        // Only while some robot is behind: it has stood for DELAYED_AFTER (stalled, or held
+        // alone) or goes slower than SLOW (before anyone waits for it: the others may
+        // still stop short of conflicts they would come to wait at), or a robot waits for
+        // one whose plan time is DELAYED_AFTER behind its own.
+        let m = self.schedule.dim();
+        let behind = (0..m).any(|f| {
             self.reorder.pace[f] < SLOW
                 || self.reorder.standing_since[f]
                     .is_some_and(|t| now_ns.saturating_sub(t) as f64 * 1e-9 >= DELAYED_AFTER)
         });
-        let waiting = waiting || behind;
+        let far_behind =
+            |i: usize, f: usize| self.clocks.tau[f] + DELAYED_AFTER < self.clocks.tau[i];
+        let waiting = behind || (0..m).any(|i| self.waits_for(i).is_some_and(|f| far_behind(i, f)));
         if held || !waiting || now_ns < self.reorder.next_ns {
             return;
         }
