@@ -3,10 +3,11 @@
 //! `config/hard` scenario against white noise of 0.5 to 5 cm on every robot, a localiser
 //! that reports 2 cm of slowly wandering noise at 10 Hz and 0.1 s late, and a 0.3 m
 //! relocalisation of one robot: each finishes and keeps the margin at the true poses, and
-//! up to 3 cm of white noise it is held at most 5 % of its cycles (at 5 cm, where the plan
-//! has the room for the monitor's allowance for the uncertainty; the 10 Hz localiser's
-//! correlated errors need about 12 cm of it, so its holds are reported, and planned with a
-//! clearance allowance they are less than half). A lost robot (0.3 m of noise) holds
+//! up to 3 cm of white noise it is held at most 5 % of its cycles (at 5 cm, and with the
+//! 10 Hz localiser, where the plan has the room for the monitor's allowance for the
+//! uncertainty: the localiser's correlated errors need about 8.5 cm of it; where a plan
+//! has less, its holds are reported, and planned with a clearance allowance they are less
+//! than half). A lost robot (0.3 m of noise) holds
 //! the fleet with the cause naming it and the margin kept; noise on one robot with a stall
 //! of another keeps the margin. In every case the innovation statistics show that the
 //! noise reached the estimator.
@@ -308,9 +309,12 @@ fn a_localiser_at_ten_hertz_a_relocalisation_and_noise_with_a_stall_keep_the_mar
         match c.script.as_str() {
             "localiser-10hz" => {
                 // Correlated 2 cm errors leave each estimate about 2 cm of sigma, so the
-                // monitor allows about 8.5 cm: where the plan has less room it holds
-                // (noted; planned with a clearance allowance it seldom does, below).
-                c.note_holds(&mut notes);
+                // monitor allows about 8.5 cm: where the plan has that room it is held at
+                // most 5 % of its cycles, the reports 0.1 to 0.2 s old (a robot that
+                // brakes as planned is judged at the speed its commands brought it to);
+                // where it has less it holds (noted; planned with a clearance allowance
+                // it seldom does, below).
+                c.held_too_long(&ten_hz, c.slack, &mut failures, &mut notes);
                 // Reports at 10 Hz: about a tenth of the cycles.
                 for (i, r) in inn.iter().enumerate() {
                     let per_cycle = (r.accepted + r.outliers) as f64 / c.out.cycles as f64;

@@ -145,6 +145,12 @@ impl Estimates {
         self.at(i, path, (t.max(0.0) * 1e9) as u64, heading_error)
     }
 
+    /// When robot `i`'s newest report was measured, ns on the executor's clock (0 before
+    /// its first report).
+    pub(super) fn measured_ns(&self, i: usize) -> u64 {
+        (self.estimates[i].measured_at().max(0.0) * 1e9) as u64
+    }
+
     /// Robot `i`'s standard deviation once its newest report is twice as old as at
     /// `now_ns` (about when the next one is due), m; 0 before its first report.
     pub(super) fn sigma_ahead(&self, i: usize, now_ns: u64) -> f64 {

@@ -31,6 +31,7 @@ mod estimates;
 mod hold;
 mod isolate;
 pub mod monitor;
+mod obeyed;
 mod observe;
 mod pace;
 mod recovery;
@@ -55,6 +56,7 @@ use paracord_shared::MAX_ROBOTS;
 use clocks::Clocks;
 use estimates::Estimates;
 use monitor::{Limits, SlackTable};
+use obeyed::Obeyed;
 use observe::StandOrder;
 use reorder::Reorder;
 use rests::{stoppable_speed, Rests};
@@ -112,6 +114,8 @@ pub struct Executor {
     reports: [u32; MAX_ROBOTS],
     protective: Option<(usize, usize)>,
     last_cmd: [f64; MAX_ROBOTS],
+    /// What the commands since did to each robot's speed (see `obeyed`).
+    obeyed: Obeyed,
     steady_since_ns: [u64; MAX_ROBOTS],
     achieved: [f64; MAX_ROBOTS],
     held_since_ns: Option<u64>,
@@ -142,6 +146,7 @@ impl Executor {
         let slack = SlackTable::new(&schedule, config.slack_horizon);
         let rests = Rests::new(&schedule);
         let estimates = Estimates::new(&schedule, &limits, &config);
+        let obeyed = Obeyed::new(&schedule, &limits);
         // Kept out of the slow band of the risk too, so that a robot waiting at its step
         // slows no one.
         let how = Derivation {
@@ -187,6 +192,7 @@ impl Executor {
             reports: [0; MAX_ROBOTS],
             protective: None,
             last_cmd: [0.0; MAX_ROBOTS],
+            obeyed,
             steady_since_ns: [0; MAX_ROBOTS],
             achieved: [1.0; MAX_ROBOTS],
             held_since_ns: None,
@@ -368,6 +374,7 @@ impl Executor {
             None => 0.0,
         };
         self.last_now = Some(now_ns);
+        self.obeyed.step(now_ns, dt, &self.last_cmd, m);
         for (i, fb) in feedback.iter().enumerate().take(m) {
             if let Some(fb) = fb {
                 if self.latest[i].is_none_or(|old| old.seq != fb.seq) {

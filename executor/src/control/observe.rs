@@ -240,7 +240,10 @@ impl Executor {
                 stopping_distance(v, v, self.limits.decel[i], reaction)
                     + v * self.config.feedback_timeout
             } else {
-                stopping_distance(seen.v[i], self.last_cmd[i], self.limits.decel[i], reaction)
+                // From its speed now, had it obeyed the commands since it was measured.
+                let measured_ns = self.estimates.measured_ns(i);
+                let v = self.obeyed.speed_now(i, seen.v[i], measured_ns, reaction);
+                stopping_distance(v, self.last_cmd[i], self.limits.decel[i], reaction)
             };
             // Moved on from the estimated pose by the path's own displacement, extended
             // along the end tangents, so that a robot at or past an end of its path still
