@@ -2,7 +2,9 @@
 //! real-time settings, every key optional with the defaults of [`Config::default`] and
 //! [`RtSettings::default`]. Every number has a range ([`crate::control::RANGES`],
 //! [`PRIORITY`], [`crate::runner::check_cpu`]); unknown keys are errors; every error names
-//! the file, the line and column, and the key.
+//! the file, the line and column, and the key. `[robots.NAME]` tables give a robot its
+//! own `pose_sigma` and `heading_sigma` (a name the schedule does not have is refused when
+//! the executor starts, at the table's line: [`crate::control::ConfigError::in_file`]).
 //!
 //! Also the checks of command-line flags against the same ranges ([`flag_in`]), so that a
 //! flag's error names the flag.
@@ -13,8 +15,8 @@ use paracord_shared::limits::Range;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::control::Config;
 use crate::control::{out_of_range, range_of, short};
+use crate::control::{Config, NamedNoise, RobotName, RobotNoise, MAX_NAMED};
 use crate::input::{self, LoadError, ParseError, Problem};
 use crate::runner::RtSettings;
 
@@ -50,6 +52,16 @@ struct File {
     execution: Option<crate::control::Execution>,
     #[serde(default)]
     realtime: Realtime,
+    /// A robot's own noise, by name.
+    #[serde(default)]
+    robots: std::collections::BTreeMap<String, Spanned<RobotTable>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RobotTable {
+    pose_sigma: Num,
+    heading_sigma: Num,
 }
 
 #[derive(Deserialize, Default)]
@@ -121,6 +133,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
         pose_tau: get(&f.pose_tau, "pose_tau", d.pose_tau)?,
         execution: f.execution.unwrap_or(d.execution),
         clock_caps: d.clock_caps,
+        robots: named_noise(&f, text, path)?,
     };
     // Left out, the timeout is its default or two control periods, whichever is longer.
     if f.feedback_timeout.is_none() {
@@ -169,6 +182,58 @@ pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError
         cpu,
     };
     Ok((config, rt))
+}
+
+/// The `[robots.NAME]` tables: each robot's own `pose_sigma` and `heading_sigma`, in the
+/// fleet keys' ranges.
+fn named_noise(f: &File, text: &str, path: &Path) -> Result<NamedNoise, ParseError> {
+    let mut named = NamedNoise::default();
+    for (name, table) in &f.robots {
+        let start = table.span().start;
+        let here = |problem: Problem| ParseError::at(path, text, Some(start), problem).line_only();
+        let key = |k: &str| format!("robots.{name}.{k}");
+        let get = |v: &Num, k: &'static str| -> Result<Option<f64>, ParseError> {
+            let Some(v) = v else { return Ok(None) };
+            let (range, unit) = range_of(k).expect("a fleet key of the runtime file");
+            match out_of_range(k, *v.get_ref(), range, unit) {
+                Some(e) => {
+                    Err(
+                        ParseError::at(path, text, Some(v.span().start), Problem::OutOfRange(e))
+                            .in_entry(format!("robots.{name}"))
+                            .of_key(&key(k)),
+                    )
+                }
+                None => Ok(Some(*v.get_ref())),
+            }
+        };
+        let robot = RobotName::new(name).ok_or_else(|| {
+            here(Problem::Invalid {
+                key: format!("robots.{name}"),
+                why: format!(
+                    "a robot's name is at most {} bytes",
+                    paracord_shared::wire::MAX_NAME
+                ),
+            })
+        })?;
+        let t = table.get_ref();
+        let noise = RobotNoise {
+            name: robot,
+            pose_sigma: get(&t.pose_sigma, "pose_sigma")?,
+            heading_sigma: get(&t.heading_sigma, "heading_sigma")?,
+            line: u32::try_from(text[..start.min(text.len())].matches('\n').count() + 1)
+                .unwrap_or(u32::MAX),
+        };
+        named.push(noise).map_err(|_| {
+            here(Problem::Invalid {
+                key: format!("robots.{name}"),
+                why: format!(
+                    "at most {MAX_NAMED} robots may have a noise of their own here; \
+                         let their drivers state it in their reports instead"
+                ),
+            })
+        })?;
+    }
+    Ok(named)
 }
 
 /// A parser of a numeric command-line flag that must lie in `range` (`unit` follows the

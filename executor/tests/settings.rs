@@ -150,3 +150,61 @@ fn the_edges_of_every_range_load() {
     let (_, rt) = load(&path).unwrap();
     assert_eq!((rt.priority, rt.cpu), (Some(1), Some(cpu)));
 }
+
+/// `[robots.NAME]` tables give a robot a noise of its own, each key in the fleet key's
+/// range; bad ones name the file, the line and the key.
+#[test]
+fn a_robot_may_have_a_noise_of_its_own_and_bad_tables_name_file_line_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exec.toml");
+    std::fs::write(
+        &path,
+        "pose_sigma = 0.03\n[robots.A2]\npose_sigma = 0.01\n[robots.A1]\nheading_sigma = 0.2\n",
+    )
+    .unwrap();
+    let config = load(&path).unwrap().0;
+    let own: Vec<_> = config
+        .robots
+        .iter()
+        .map(|r| (r.name.to_string(), r.pose_sigma, r.heading_sigma, r.line))
+        .collect();
+    assert_eq!(
+        own,
+        [
+            ("A1".to_string(), None, Some(0.2), 4),
+            ("A2".to_string(), Some(0.01), None, 2)
+        ]
+    );
+    let long = "x".repeat(33);
+    for (text, want) in [
+        (
+            "[robots.A1]\npose_sigma = 0\n".to_string(),
+            ":2:14: robots.A1: pose_sigma = 0 is out of range".to_string(),
+        ),
+        (
+            "[robots.A1]\nheading_sigma = 2\n".to_string(),
+            ":2:17: robots.A1: heading_sigma = 2 is out of range".to_string(),
+        ),
+        (
+            "[robots.A1]\npose_tau = 1\n".to_string(),
+            ":2:1: unknown field `pose_tau`".to_string(),
+        ),
+        (
+            format!("rate_hz = 100\n[robots.{long}]\npose_sigma = 0.01\n"),
+            format!(":2: robots.{long}: a robot's name is at most 32 bytes"),
+        ),
+    ] {
+        std::fs::write(&path, &text).unwrap();
+        let e = load(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("exec.toml") && e.contains(&want),
+            "{text:?} gave {e}"
+        );
+    }
+    let many: String = (0..33)
+        .map(|k| format!("[robots.R{k}]\npose_sigma = 0.01\n"))
+        .collect();
+    std::fs::write(&path, many).unwrap();
+    let e = load(&path).unwrap_err().to_string();
+    assert!(e.contains("at most 32 robots"), "{e}");
+}

@@ -321,6 +321,37 @@ fn a_driver_missing_at_the_start_moves_no_robot_and_the_others_are_told_to_stop(
     let _ = paracord_executor::transport::remove_fleet(&name);
 }
 
+#[test]
+fn a_runtime_file_naming_a_robot_the_schedule_has_not_is_refused_at_its_line() {
+    // `[robots.A9]` in a two-robot fleet: paracord-exec exits 1 once it has the schedule,
+    // naming the file, the line and the robots it has, before it opens a port.
+    let _serial = serial();
+    build();
+    let dir = plan("config/paper-experiment.toml");
+    let name = fleet("unknown-robot");
+    let config = dir.path().join("exec.toml");
+    std::fs::write(&config, "rate_hz = 100\n\n[robots.A9]\npose_sigma = 0.02\n").unwrap();
+    let _publish = Proc::paracord(
+        "paracord publish",
+        &["publish", s(dir.path()), "--fleet", &name],
+    );
+    let mut exec = Proc::exec("paracord-exec", &["--fleet", &name, "--config", s(&config)]);
+    let status = exec.expect_exit(Duration::from_secs(20));
+    exec.drain();
+    let stderr = exec.stderr();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    let want = format!(
+        "{}:3: executor configuration: robots.A9: the schedule has no robot named A9; name one of its robots or remove the table (its robots are A1, A2)",
+        config.display()
+    );
+    assert!(
+        stderr.contains(&want) && stderr.contains("no robot was moved"),
+        "{stderr}"
+    );
+    clean_stale_resources(&name);
+    let _ = paracord_executor::transport::remove_fleet(&name);
+}
+
 /// Runs crossing-short's plan, with `key` of every robot in its schedule.json set to
 /// `value`, against drivers
 /// that declare the scenario's real bodies (0.4 x 0.3 m, 0.5 and 0.4 m/s, 0.3 m/s² up and

@@ -69,3 +69,39 @@ fn a_fault_aimed_at_no_robot_of_the_scenario_is_refused() {
         assert!(stderr.contains(&want), "robot = {robot}: {stderr}");
     }
 }
+
+#[test]
+fn a_runtime_file_giving_noise_to_no_robot_of_the_scenario_is_refused_before_planning() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exec.toml");
+    std::fs::write(&path, "rate_hz = 100\n[robots.ZZ]\npose_sigma = 0.02\n").unwrap();
+    let out = paracord(&[
+        "hil",
+        "config/crossing-short.toml",
+        "--config",
+        path.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(
+            "exec.toml:2: executor configuration: robots.ZZ: the schedule has no robot named ZZ"
+        ) && stderr.contains("(its robots are A1, A2)")
+            && !stderr.contains("planning"),
+        "{stderr}"
+    );
+    // The same table for a robot it has runs.
+    std::fs::write(&path, "rate_hz = 100\n[robots.A2]\npose_sigma = 0.02\n").unwrap();
+    let out = paracord(&[
+        "hil",
+        "config/crossing-short.toml",
+        "--config",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -137,6 +137,13 @@ fn run(args: Args) -> anyhow::Result<Ending> {
     if let Err(reason) = verdict {
         bail!("rejected the schedule: {reason}; no robot was moved");
     }
+    // A runtime file's robot that the schedule does not have, named at its line.
+    if let Err(e) = config.check_robots(&schedule.names) {
+        bail!(
+            "{}; no robot was moved",
+            e.in_file(args.config.as_deref(), &schedule.names)
+        );
+    }
     let names: Vec<String> = schedule.names.iter().map(|n| n.to_string()).collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
     eprintln!(

@@ -3,6 +3,8 @@
 
 use paracord_shared::limits::{self, Range};
 
+use super::noise::{NamedNoise, RobotName};
+
 /// Tuning of the control policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
@@ -50,6 +52,10 @@ pub struct Config {
     /// Standard deviation of a robot's reported heading when its driver does not state
     /// one, rad.
     pub heading_sigma: f64,
+    /// Robots whose reports have a noise of their own where their drivers state none
+    /// (the runtime file's `[robots.NAME]` tables); the others' is `pose_sigma` and
+    /// `heading_sigma`.
+    pub robots: NamedNoise,
     /// How many standard deviations of the position estimates the clearance checks add
     /// to the margin: a pair is within the margin when its clearance is below
     /// `margin + k * sqrt(sigma_i^2 + sigma_j^2)`.
@@ -127,6 +133,7 @@ impl Default for Config {
             disobey_tolerance: 0.05,
             pose_sigma: 0.05,
             heading_sigma: 0.05,
+            robots: NamedNoise::default(),
             uncertainty_k: 3.0,
             odometry_slip: 0.02,
             relocalisation_hold: 1.0,
@@ -189,6 +196,58 @@ pub enum ConfigError {
          --execution clock runs any verified schedule on one plan clock"
     )]
     Orders(paracord_shared::precedence::PrecedenceError),
+    /// A robot given a noise of its own (`[robots.NAME]`) that the schedule does not have.
+    #[error(
+        "executor configuration: robots.{name}: the schedule has no robot named {name}; name one of its robots or remove the table"
+    )]
+    UnknownRobot {
+        /// The name given.
+        name: RobotName,
+        /// The line of its table in the runtime file (0: not from a file).
+        line: u32,
+    },
+}
+
+impl Config {
+    /// Each of the robots `names`' noise where their reports state none: its own
+    /// (`robots`), else `pose_sigma` and `heading_sigma`. Refuses a robot of `robots`
+    /// that is not among `names`.
+    pub(super) fn noise_of<N: AsRef<str>>(
+        &self,
+        names: &[N],
+    ) -> Result<super::noise::Configured, ConfigError> {
+        self.robots
+            .resolve(names, self.pose_sigma, self.heading_sigma)
+            .map_err(|e| ConfigError::UnknownRobot {
+                name: e.name,
+                line: e.line,
+            })
+    }
+
+    /// `Err` when `robots` names a robot that is not among `names` (the schedule's), as
+    /// [`Executor::new`](super::Executor::new) would refuse it.
+    pub fn check_robots<N: AsRef<str>>(&self, names: &[N]) -> Result<(), ConfigError> {
+        self.noise_of(names).map(|_| ())
+    }
+}
+
+impl ConfigError {
+    /// The error as `FILE:LINE: error (the schedule's robots are ...)` where it is about
+    /// a line of the runtime file `file` (a `[robots.NAME]` table that names none of
+    /// `names`), else as it is.
+    pub fn in_file<N: AsRef<str>>(&self, file: Option<&std::path::Path>, names: &[N]) -> String {
+        match self {
+            ConfigError::UnknownRobot { line, .. } => {
+                let at = match file {
+                    Some(f) if *line > 0 => format!("{}:{line}: ", f.display()),
+                    _ => String::new(),
+                };
+                let list: Vec<&str> = names.iter().map(|n| n.as_ref()).collect();
+                format!("{at}{self} (its robots are {})", list.join(", "))
+            }
+            _ => self.to_string(),
+        }
+    }
 }
 
 /// The least `feedback_timeout`, in control periods.

@@ -12,6 +12,7 @@ use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
 
 use super::monitor::Limits;
+use super::noise::Configured;
 use super::Config;
 
 /// A report's measurement is taken to be at most this old, s (a driver's clock that is
@@ -50,13 +51,20 @@ pub(super) struct Estimates {
     motion: [Motion; MAX_ROBOTS],
     /// Until when (ns) each robot's relocalisation holds the fleet.
     relocalised_until: [u64; MAX_ROBOTS],
+    /// Each robot's noise where its reports state none.
+    configured: Configured,
 }
 
 impl Estimates {
     /// Estimates before any report of `schedule`'s robots, each speeding up at its
     /// schedule's `max_accel` and braking at the monitor's `limits` (the larger of the two
     /// bounds how far its speed can change).
-    pub(super) fn new(schedule: &Schedule, limits: &Limits, config: &Config) -> Estimates {
+    pub(super) fn new(
+        schedule: &Schedule,
+        limits: &Limits,
+        config: &Config,
+        configured: &Configured,
+    ) -> Estimates {
         let mut motion = [Motion {
             slip: config.odometry_slip,
             accel: 1.0,
@@ -74,6 +82,7 @@ impl Estimates {
             estimates: [Estimate::new(); MAX_ROBOTS],
             motion,
             relocalised_until: [0; MAX_ROBOTS],
+            configured: *configured,
         }
     }
 
@@ -94,7 +103,7 @@ impl Estimates {
         // How old the measurement is: since it was taken, when the driver's clock is the
         // executor's (one machine); a later stamp is taken as now.
         let age = (now_ns.saturating_sub(fb.time_ns) as f64 * 1e-9).min(MAX_AGE);
-        let sigma = stated_or(fb.pose_sigma, config.pose_sigma);
+        let sigma = stated_or(fb.pose_sigma, self.configured.pose_sigma[i]);
         let slope = fb.heading_error.tan().clamp(-MAX_SLOPE, MAX_SLOPE);
         let report = Report {
             s: at + u.dot(&on.tangent),
@@ -149,6 +158,12 @@ impl Estimates {
     /// its first report).
     pub(super) fn measured_ns(&self, i: usize) -> u64 {
         (self.estimates[i].measured_at().max(0.0) * 1e9) as u64
+    }
+
+    /// The standard deviation of robot `i`'s reported heading where its reports state
+    /// none, rad.
+    pub(super) fn configured_heading_sigma(&self, i: usize) -> f64 {
+        self.configured.heading_sigma[i]
     }
 
     /// Robot `i`'s standard deviation once its newest report is twice as old as at

@@ -31,6 +31,7 @@ mod estimates;
 mod hold;
 mod isolate;
 pub mod monitor;
+mod noise;
 mod obeyed;
 mod observe;
 mod pace;
@@ -44,6 +45,7 @@ pub use config::{
     RANGES,
 };
 pub use hold::{HoldRecord, MAX_HOLD_RECORDS};
+pub use noise::{NamedNoise, RobotName, RobotNoise, MAX_NAMED};
 pub use paracord_shared::msg::{HoldCause, HoldDescription, HoldKind};
 pub use reorder::{RescheduleRecord, MAX_RESCHEDULE_RECORDS};
 pub use stats::Stats;
@@ -145,7 +147,8 @@ impl Executor {
         let limits = Limits::new(&schedule, &config);
         let slack = SlackTable::new(&schedule, config.slack_horizon);
         let rests = Rests::new(&schedule);
-        let estimates = Estimates::new(&schedule, &limits, &config);
+        let noise = config.noise_of(&schedule.names)?;
+        let estimates = Estimates::new(&schedule, &limits, &config, &noise);
         let obeyed = Obeyed::new(&schedule, &limits);
         // Kept out of the slow band of the risk too, so that a robot waiting at its step
         // slows no one.

@@ -225,7 +225,8 @@ impl Executor {
                     seen.s[i] = e.s;
                     seen.lateral[i] = e.lateral;
                     seen.heading[i] = f.heading_error;
-                    seen.heading_sigma[i] = stated_or(f.heading_sigma, self.config.heading_sigma);
+                    seen.heading_sigma[i] =
+                        stated_or(f.heading_sigma, self.estimates.configured_heading_sigma(i));
                     seen.sigma[i] = e.sigma;
                     seen.v[i] = f.v;
                     e.pose

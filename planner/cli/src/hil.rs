@@ -174,6 +174,10 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
         None => FaultScript::none(),
     };
     config.validate().map_err(|e| input(e.into()))?;
+    // A robot of the runtime file's [robots] tables that the scenario does not have.
+    config
+        .check_robots(&robots)
+        .map_err(|e| input(anyhow::anyhow!(e.in_file(args.config.as_deref(), &robots))))?;
     let planning = Instant::now();
     eprintln!(
         "planning {} ({} robots, {}) ...",
