@@ -379,6 +379,44 @@ fn demo_ros2_finishes_on_the_paper_experiment_over_loopback_in_the_domain_of_ros
 }
 
 #[test]
+fn demo_ros2_with_two_centimetres_of_localisation_noise_on_every_robot_finishes_unheld() {
+    // The simulated ROS 2 robots publish their position with 2 cm of white noise on x and
+    // y, stated in the Odometry's covariance; the bridge passes it on, the executor's
+    // estimates average it: the run finishes without a hold and keeps the margin at the
+    // robots' true poses.
+    let _serial = serial();
+    let name = "crossing-short";
+    let (demo, out) = start(&scenario(name), None, "--noise 0.02", Domain::Flag);
+    let ran = finish(demo, out);
+    check_safe_and_done(&ran, name);
+    assert!(ran.stdout.contains("holds 0 (0 cycles)"), "{}", ran.stdout);
+    // The noise reached the executor: the reported positions (trace.csv, each report
+    // once) jump from report to report by more than motion at these speeds can.
+    let trace = std::fs::read_to_string(ran.out.path().join("trace.csv")).expect("trace.csv");
+    for r in &ran.sched.robots {
+        let mut s: Vec<f64> = Vec::new();
+        for line in trace.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            if f.get(3) == Some(&r.name.as_str()) {
+                let v: f64 = f[4].parse().expect("s");
+                if s.last() != Some(&v) {
+                    s.push(v);
+                }
+            }
+        }
+        let second: Vec<f64> = s.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
+        let rms = (second.iter().map(|d| d * d).sum::<f64>() / second.len().max(1) as f64).sqrt();
+        // White noise of 2 cm along the path: second differences of about sqrt(6) x 2 cm.
+        assert!(
+            second.len() > 200 && rms > 0.02,
+            "{}: {} reports, second differences' RMS {rms:.4} m",
+            r.name,
+            s.len()
+        );
+    }
+}
+
+#[test]
 fn across_a_link_with_loss_a_delay_a_burst_and_a_cut_the_fleet_holds_and_finishes_apart() {
     let _serial = serial();
     let link = link();
