@@ -246,6 +246,34 @@ fn finish(
     }
 }
 
+/// The delay plan as found, timed and evaluated once for both searches (neither the
+/// timing nor the evaluation depends on `mu`; each takes seconds for a large fleet):
+/// their fallback and, within acceleration limits, a candidate every plan must beat.
+/// `None` without a delay plan.
+fn delay_solved_once(
+    space: &Space,
+    rm: &Roadmap,
+    delay: &Delay,
+    seed: u64,
+    limits: &ramp::Limits,
+    budget: &Budget,
+) -> Option<Solution> {
+    delay
+        .solved
+        .get_or_init(|| {
+            let found = delay_found_once(space, rm, &delay.found)?;
+            Some(finish(space, rm, &found, 0.0, seed, limits, budget, true))
+        })
+        .clone()
+}
+
+/// The delay plan, found and solved, each once for both searches.
+#[derive(Default)]
+struct Delay {
+    found: std::sync::OnceLock<Option<search::Found>>,
+    solved: std::sync::OnceLock<Option<Solution>>,
+}
+
 #[allow(clippy::too_many_arguments)]
 fn solve(
     space: &Space,
@@ -255,16 +283,20 @@ fn solve(
     seed: u64,
     limits: &ramp::Limits,
     budget: &Budget,
-    delay: &std::sync::OnceLock<Option<search::Found>>,
+    delay: &Delay,
 ) -> Option<Solution> {
     let t0 = Instant::now();
-    let (found, is_delay) = match search::astar_within(space, rm, adj, mu, budget) {
-        Some(found) => (found, false),
+    let found = match search::astar_within(space, rm, adj, mu, budget) {
+        Some(found) => found,
         // Out of time: the delay plan, when there is one, is the best plan found so far.
-        None if budget.over() => {
-            let found = delay_found_once(space, rm, delay)?;
+        None if budget.over() || budget.short_of(budget.reserved()) => {
+            let solved = delay_solved_once(space, rm, delay, seed, limits, budget)?;
             budget.note(format!("the plan for mu = {mu} is the delay plan"));
-            (found, true)
+            return Some(Solution {
+                mu,
+                search_time: t0.elapsed(),
+                ..solved
+            });
         }
         None => return None,
     };
@@ -273,21 +305,26 @@ fn solve(
     // corners may be faster once every corner costs a blend. The delay plan (a few long
     // legs), as it is and shortcut, is the other candidate, so that more planning never
     // writes a slower schedule than the delay plan's (what a run cut short writes).
-    // (Out of time, the delay plan is not shortcut, so its one candidate is as found; and
-    // none when it is the plan already: each evaluation of a large fleet takes seconds.)
-    if !limits.is_none() && !is_delay {
-        if let Some(delay) = delay_found_once(space, rm, delay) {
-            let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
-            let short = budget.short_of(budget.reserved() * 2);
-            let variants: &[bool] = if short { &[true] } else { &[true, false] };
-            for &as_found in variants {
-                let alt = finish(space, rm, &delay, mu, seed, limits, budget, as_found);
-                if joint(&alt) < joint(&best) {
-                    best = Solution {
-                        expanded: found.expanded,
-                        ..alt
-                    };
-                }
+    // (The delay plan as found is timed and evaluated once for both searches; shortcut,
+    // only when there is the time for it: each evaluation of a large fleet takes seconds.)
+    if !limits.is_none() {
+        let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
+        let keep = |alt: Solution, best: &mut Solution| {
+            if joint(&alt) < joint(best) {
+                *best = Solution {
+                    mu,
+                    expanded: found.expanded,
+                    ..alt
+                };
+            }
+        };
+        if let Some(as_found) = delay_solved_once(space, rm, delay, seed, limits, budget) {
+            keep(as_found, &mut best);
+        }
+        if !budget.short_of(budget.reserved() * 2) {
+            if let Some(d) = delay_found_once(space, rm, &delay.found) {
+                let cut = finish(space, rm, &d, mu, seed, limits, budget, false);
+                keep(cut, &mut best);
             }
         }
     }
@@ -366,11 +403,22 @@ pub fn plan_within(
             cut_short: budget.notes(),
         }
     };
+    let limits = sc.accel_limits();
+    let delay = Delay::default();
+    // Under a time limit the delay plan is timed and evaluated first: the searches then
+    // know how long a plan's evaluation takes and stop in time for theirs.
+    if budget.limited() {
+        let t = Instant::now();
+        if delay_solved_once(&space, &roadmap, &delay, p.seed, &limits, budget).is_some() {
+            progress(&format!(
+                "delay plan timed and evaluated ({:.1} ms)",
+                t.elapsed().as_secs_f64() * 1e3
+            ));
+        }
+    }
     // The two searches run side by side and share the edge checks; an edge's check gives
     // the same result whichever search makes it, so the plans do not depend on the timing.
     progress("searching: time only and time + safety, side by side");
-    let limits = sc.accel_limits();
-    let delay = std::sync::OnceLock::new();
     let (time_only, time_safety) = rayon::join(
         || solve(&space, &roadmap, &adj, 0.0, p.seed, &limits, budget, &delay),
         || {

@@ -73,7 +73,14 @@ pub fn astar(space: &Space, rm: &Roadmap, adj: &Adjacency, mu: f64) -> Option<Fo
     astar_within(space, rm, adj, mu, &Budget::unlimited())
 }
 
-/// [`astar`] within a time budget: gives up (`None`, with a note) once it is spent.
+/// True once a search must give up: the budget is spent, or less of it is left than a
+/// plan's timing and evaluation took.
+fn out_of_time(budget: &Budget) -> bool {
+    budget.over() || budget.short_of(budget.reserved())
+}
+
+/// [`astar`] within a time budget: gives up (`None`, with a note) once it is spent, or
+/// when what is left would not time and evaluate the plan it found.
 pub fn astar_within(
     space: &Space,
     rm: &Roadmap,
@@ -124,8 +131,9 @@ pub fn astar_within(
         }
         // A path found at the deadline is kept (the goal is tested first). Checked at every
         // vertex: one expansion can check a dozen edges, each costly with many robots, and
-        // reading the clock costs tens of nanoseconds.
-        if budget.over() {
+        // reading the clock costs tens of nanoseconds. The search stops early enough to
+        // leave the time a plan's timing and evaluation took ([`Budget::reserved`]).
+        if out_of_time(budget) {
             budget.note(format!(
                 "the search (mu = {mu}) stopped after {expanded} vertices"
             ));
@@ -138,7 +146,7 @@ pub fn astar_within(
                 continue;
             }
             // And before each edge: with a hundred robots one check can take a second.
-            if budget.over() {
+            if out_of_time(budget) {
                 budget.note(format!(
                     "the search (mu = {mu}) stopped after {expanded} vertices"
                 ));

@@ -72,7 +72,9 @@ pub(crate) struct PlanArgs {
     /// Stop planning after this many seconds, in (0, 86400], and keep the best plans found
     /// so far (sampling stops at 40% of the time, choosing the candidate edges at 60%; the
     /// delay plan, which a search cut short falls back on, stops when the time is up but
-    /// not before 1 s). The output says what was cut short. Not with --method grid.
+    /// not before 1 s, and is timed and evaluated before the searches, which then stop
+    /// early enough to time and evaluate what they found). The output says what was cut
+    /// short. Not with --method grid.
     #[arg(long, value_name = "SECONDS")]
     pub(crate) time_limit: Option<f64>,
 }
