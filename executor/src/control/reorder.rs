@@ -44,6 +44,10 @@ pub(super) struct Reorder {
     pace: [f64; MAX_ROBOTS],
     /// Since when (ns) each robot's own pace has been below STANDING.
     standing_since: [Option<u64>; MAX_ROBOTS],
+    /// Until when (ns) each robot that went on after standing is catching up with its
+    /// plan: its lag then is its speeding up from rest, which the prediction models
+    /// itself, not a slow robot (its pace stays 1).
+    catching_up_until: [u64; MAX_ROBOTS],
 }
 
 /// Time constant of the filter of each robot's own pace, s.
@@ -70,6 +74,7 @@ impl Reorder {
             wait: true,
             pace: [1.0; MAX_ROBOTS],
             standing_since: [None; MAX_ROBOTS],
+            catching_up_until: [0; MAX_ROBOTS],
         }
     }
 }
@@ -95,11 +100,31 @@ impl Executor {
             if r < STANDING {
                 standing.get_or_insert(now_ns);
             } else if standing.take().is_some() {
-                // Going on after a stand: at its plan's pace until seen otherwise.
+                // Going on after a stand: at its plan's pace until seen otherwise, and not
+                // seen while it speeds up from rest to catch up with its plan (as long as
+                // reaching top speed takes, and the filter's time constant).
                 *p = 1.0;
-            } else {
+                let catch_up = self.schedule.max_speeds[i] / self.speed_up_limit(i) + PACE_TAU;
+                self.reorder.catching_up_until[i] = now_ns + (catch_up * 1e9) as u64;
+            } else if now_ns >= self.reorder.catching_up_until[i] {
                 *p += k * (r - *p);
             }
+        }
+    }
+
+    /// How fast robot `i` speeds up at most, m/s^2: its schedule's `max_accel`, else its
+    /// braking limit.
+    fn speed_up_limit(&self, i: usize) -> f64 {
+        let own = self
+            .schedule
+            .max_accels
+            .get(i)
+            .copied()
+            .unwrap_or(f64::INFINITY);
+        if own.is_finite() {
+            own
+        } else {
+            self.limits.decel[i]
         }
     }
 
@@ -135,17 +160,7 @@ impl Executor {
             at.stop[i] = seen.s[i] + FLIP_BRAKING * d + k * seen.sigma[i];
             at.tau[i] = self.clocks.tau[i];
             at.v[i] = seen.v[i];
-            let own = self
-                .schedule
-                .max_accels
-                .get(i)
-                .copied()
-                .unwrap_or(f64::INFINITY);
-            at.accel[i] = if own.is_finite() {
-                own
-            } else {
-                self.limits.decel[i]
-            };
+            at.accel[i] = self.speed_up_limit(i);
             at.waits_at[i] = self.clocks.waits_at[i].map_or(u32::MAX, |k| k as u32);
             at.pace[i] = self.reorder.pace[i].clamp(0.0, 1.0);
             at.stood[i] = self.reorder.standing_since[i]
