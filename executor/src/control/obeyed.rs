@@ -41,9 +41,14 @@ impl Obeyed {
         for (i, a) in accel.iter_mut().enumerate().take(schedule.dim()) {
             *a = schedule.max_accels.get(i).copied().unwrap_or(f64::INFINITY);
         }
+        Obeyed::with_limits(accel, limits.decel)
+    }
+
+    /// Every robot standing, speeding up at `accel` and braking at `decel` (m/s^2).
+    fn with_limits(accel: [f64; MAX_ROBOTS], decel: [f64; MAX_ROBOTS]) -> Obeyed {
         Obeyed {
             accel,
-            decel: limits.decel,
+            decel,
             v: [0.0; MAX_ROBOTS],
             now_ns: 0,
             times: [0; HISTORY],
@@ -134,16 +139,7 @@ mod tests {
     use super::*;
 
     fn model(accel: f64, decel: f64) -> Obeyed {
-        Obeyed {
-            accel: [accel; MAX_ROBOTS],
-            decel: [decel; MAX_ROBOTS],
-            v: [0.0; MAX_ROBOTS],
-            now_ns: 0,
-            times: [0; HISTORY],
-            speeds: Box::new([[0.0; MAX_ROBOTS]; HISTORY]),
-            head: 0,
-            len: 0,
-        }
+        Obeyed::with_limits([accel; MAX_ROBOTS], [decel; MAX_ROBOTS])
     }
 
     const MS: u64 = 1_000_000;
