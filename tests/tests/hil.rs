@@ -259,18 +259,33 @@ fn judge(
 }
 
 /// Every shipped scenario (the crossing of issue 12 among them) against every shipped
-/// fault script, with the differential-drive robot, checked at the true 2-D footprints:
+/// fault script, with the differential-drive robot, on one plan clock (`execution =
+/// clock`), checked at the true 2-D footprints:
 /// the margin holds in every case the executor can counter, each case shows its expected
 /// hold cause within its reaction time, and for a disobedient robot every other robot
 /// holds in time under a cause that names it. Prints the matrix and a summary per fault
 /// script (the table in BENCHMARKS.md).
 #[test]
 fn every_scenario_keeps_every_property_under_every_fault() {
-    matrix(Config::default());
+    matrix(Config {
+        execution: paracord_executor::control::Execution::Clock,
+        ..Config::default()
+    });
+}
+
+/// The same matrix with each robot on its own plan time, the plan's passing orders kept
+/// (`execution = orders`).
+#[test]
+fn every_scenario_keeps_every_property_under_every_fault_with_passing_orders() {
+    matrix(Config {
+        execution: paracord_executor::control::Execution::Orders,
+        ..Config::default()
+    });
 }
 
 /// The same matrix with each robot on its own plan time and rescheduling
-/// (`execution = reschedule`): the passing orders and the flips keep every property too.
+/// (`execution = reschedule`, the default): the passing orders and the flips keep every
+/// property too.
 #[test]
 fn every_scenario_keeps_every_property_under_every_fault_when_rescheduling() {
     matrix(Config {
