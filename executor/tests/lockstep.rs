@@ -286,6 +286,55 @@ fn rescheduling_lets_the_waiting_robot_pass_a_stalled_one_and_finishes_sooner() 
     );
 }
 
+#[test]
+fn on_the_real_clock_a_decision_not_taken_within_two_seconds_of_its_snapshot_is_refused() {
+    // Robot 1 stalls before the centre, as in `long_stall`; on the real clock the executor
+    // asks for a decision once it has stood a second. The next cycle comes 2.5 s later
+    // (the loop itself stalled): the decision is refused, ready or not, and no order
+    // changes; the run goes on and finishes.
+    let stall = SimParams {
+        stall_start: 10.5,
+        stall_duration: 12.0,
+        ..SimParams::default()
+    };
+    let config = Config {
+        execution: Execution::Reschedule,
+        ..Config::default()
+    };
+    let mut run = Run::with(
+        3,
+        &[SimParams::default(), stall, SimParams::default()],
+        config,
+    );
+    run.exec.reschedule_in_real_time();
+    let mut steps = 0;
+    while !run.exec.reschedule_pending() {
+        run.step(&|_, _| false);
+        steps += 1;
+        assert!(steps < 5_000, "no decision was asked for");
+    }
+    assert_eq!(run.exec.stats().reschedules_refused, 0);
+    // Long enough in real time for the worker to have answered (a few robots: a few
+    // milliseconds), so that the late cycle finds the decision ready.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    run.now += 2_500_000_000 - run.period;
+    run.step(&|_, _| false);
+    let st = run.exec.stats();
+    assert!(!run.exec.reschedule_pending());
+    assert_eq!(
+        st.reschedules_refused, 1,
+        "the late decision was not refused"
+    );
+    assert_eq!(st.reschedule_count, 0, "a late decision changed orders");
+    let margin = run.exec.schedule().margin;
+    while !run.exec.finished() && steps < 100_000 {
+        run.step(&|_, _| false);
+        assert!(run.clearance() >= margin, "clearance {}", run.clearance());
+        steps += 1;
+    }
+    assert!(run.exec.finished());
+}
+
 /// Robot 1's reports are lost from `from` to `to` s of the run (of three crossing one by
 /// one, robot 1's turn from 10 s, robot 2's from 20 s), under `execution`, checking the
 /// margin at the true positions every step. Returns the run, the first step at which

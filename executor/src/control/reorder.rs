@@ -86,6 +86,12 @@ impl Executor {
         self.reorder.wait = false;
     }
 
+    /// True while a rescheduling decision has been asked for and not yet taken or
+    /// refused.
+    pub fn reschedule_pending(&self) -> bool {
+        self.reorder.pending.is_some()
+    }
+
     /// Follows each robot's own pace `rate` (before the passing orders bind) for the
     /// prediction: how fast a slow robot goes and how long a stalled one has stood. Not
     /// while the fleet is held (that is no robot's own pace).
@@ -190,12 +196,16 @@ impl Executor {
             if wait && age < LATENCY {
                 return;
             }
+            // On the real clock a decision not taken within STALE of its snapshot is
+            // refused, ready or not (a cycle that came that late found a fleet that has
+            // moved on); its answer is dropped when the next one is taken.
+            if !wait && age >= STALE {
+                self.reorder.pending = None;
+                self.stats.reschedules_refused += 1;
+                return;
+            }
             let decision = self.reorder.worker.as_mut().and_then(|w| w.take(seq, wait));
             let Some(d) = decision else {
-                if age >= STALE {
-                    self.reorder.pending = None;
-                    self.stats.reschedules_refused += 1;
-                }
                 return;
             };
             self.reorder.pending = None;

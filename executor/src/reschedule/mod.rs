@@ -21,8 +21,8 @@
 //!
 //! In lockstep the decision is taken [`LATENCY`] s after its snapshot, in that cycle, the
 //! executor waiting for it there, so runs stay repeatable; on the real clock it is taken in
-//! the first cycle it is ready, and refused when it is not ready [`STALE`] s after its
-//! snapshot (the orders stay). Each flip is checked again against the state of the cycle
+//! the first cycle it is ready, and refused, ready or not, by a cycle [`STALE`] s or more
+//! after its snapshot (the orders stay). Each flip is checked again against the state of the cycle
 //! that takes it before it is applied.
 
 pub mod predict;
@@ -44,8 +44,8 @@ pub const PERIOD: f64 = 1.0;
 /// How long after its snapshot a decision is taken in lockstep, s: the cycle then waits
 /// for it, so that runs are repeatable.
 pub const LATENCY: f64 = 0.2;
-/// On the real clock a decision is taken in the first cycle it is ready, and refused when
-/// it is not ready this long after its snapshot, s.
+/// On the real clock a decision is taken in the first cycle it is ready, and refused by a
+/// cycle this long or longer after its snapshot, ready or not, s.
 pub const STALE: f64 = 2.0;
 
 /// The fleet's state a decision starts from (fixed size: it is copied, not allocated).
