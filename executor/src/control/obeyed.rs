@@ -6,9 +6,9 @@
 //! 0.1 s late: up to 0.2 s). The speed the monitor stops a robot from is that speed moved
 //! on by what the commands since have done to it, each taken effect the reaction time
 //! after it was sent ([`Obeyed::speed_now`]): a robot that brakes as the plan has it is
-//! not judged at its old, higher speed (which held plans whose robots slow before a
-//! crossing), nor one that speeds up at its old, lower one (which would stop it short on
-//! paper only). Allocation-free after [`Obeyed::new`].
+//! not judged at its old, higher speed (at which a pair slowing before a crossing as
+//! planned would be held with room to spare), nor one that speeds up at its old, lower
+//! one (which would stop it short on paper only). Allocation-free after [`Obeyed::new`].
 
 use paracord_shared::wire::Schedule;
 use paracord_shared::MAX_ROBOTS;
