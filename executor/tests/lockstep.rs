@@ -214,7 +214,8 @@ fn with_passing_orders_a_stalled_robot_delays_only_the_robot_that_lets_it_pass()
 /// crossed it yet. Runs the case under `execution`: the furthest robot 2 got while robot 1
 /// was before the centre, whether robot 2 waited for robot 1, the step at which robot 2
 /// arrived and the reschedules that changed orders.
-fn long_stall(execution: Execution) -> (f64, bool, u64, u64) {
+/// Three robots crossing one by one, robot 1 stalling 12 s from 10.5 s, before the centre.
+fn stalled_run(execution: Execution) -> Run {
     let stall = SimParams {
         stall_start: 10.5,
         stall_duration: 12.0,
@@ -224,11 +225,15 @@ fn long_stall(execution: Execution) -> (f64, bool, u64, u64) {
         execution,
         ..Config::default()
     };
-    let mut run = Run::with(
+    Run::with(
         3,
         &[SimParams::default(), stall, SimParams::default()],
         config,
-    );
+    )
+}
+
+fn long_stall(execution: Execution) -> (f64, bool, u64, u64) {
+    let mut run = stalled_run(execution);
     let margin = run.exec.schedule().margin;
     let (mut steps, mut furthest_waiting, mut arrived) = (0u64, 0.0f64, None);
     let mut waited = false;
@@ -292,20 +297,7 @@ fn on_the_real_clock_a_decision_not_taken_within_two_seconds_of_its_snapshot_is_
     // asks for a decision once it has stood a second. The next cycle comes 2.5 s later
     // (the loop itself stalled): the decision is refused, ready or not, and no order
     // changes; the run goes on and finishes.
-    let stall = SimParams {
-        stall_start: 10.5,
-        stall_duration: 12.0,
-        ..SimParams::default()
-    };
-    let config = Config {
-        execution: Execution::Reschedule,
-        ..Config::default()
-    };
-    let mut run = Run::with(
-        3,
-        &[SimParams::default(), stall, SimParams::default()],
-        config,
-    );
+    let mut run = stalled_run(Execution::Reschedule);
     run.exec.reschedule_in_real_time();
     let mut steps = 0;
     while !run.exec.reschedule_pending() {
