@@ -220,7 +220,7 @@ fn named_noise(f: &File, text: &str, path: &Path) -> Result<NamedNoise, ParseErr
             name: robot,
             pose_sigma: get(&t.pose_sigma, "pose_sigma")?,
             heading_sigma: get(&t.heading_sigma, "heading_sigma")?,
-            line: u32::try_from(text[..start.min(text.len())].matches('\n').count() + 1)
+            line: u32::try_from(text.get(..start).unwrap_or(text).matches('\n').count() + 1)
                 .unwrap_or(u32::MAX),
         };
         named.push(noise).map_err(|_| {
