@@ -379,17 +379,30 @@ fn demo_ros2_finishes_on_the_paper_experiment_over_loopback_in_the_domain_of_ros
 }
 
 #[test]
-fn demo_ros2_with_two_centimetres_of_localisation_noise_on_every_robot_finishes_unheld() {
+fn demo_ros2_with_2_cm_of_localisation_noise_finishes_and_blames_no_robot() {
     // The simulated ROS 2 robots publish their position with 2 cm of white noise on x and
     // y, stated in the Odometry's covariance; the bridge passes it on, the executor's
-    // estimates average it: the run finishes without a hold and keeps the margin at the
-    // robots' true poses.
+    // estimates average it: the run finishes and keeps the margin at the robots' true
+    // poses, and no hold names a robot as lost, relocalised, disobeying or off its path.
+    // (crossing-short's plan leaves 1 cm after stopping, less than the monitor's allowance
+    // for the noise: a clearance hold where the two pass is the monitor doing its job, and
+    // on the real clock over DDS it comes in some runs and not in others.)
     let _serial = serial();
     let name = "crossing-short";
     let (demo, out) = start(&scenario(name), None, "--noise 0.02", Domain::Flag);
     let ran = finish(demo, out);
     check_safe_and_done(&ran, name);
-    assert!(ran.stdout.contains("holds 0 (0 cycles)"), "{}", ran.stdout);
+    for line in ran
+        .stdout
+        .lines()
+        .filter(|l| l.trim_start().starts_with("at plan time"))
+    {
+        assert!(
+            line.contains("clearance after stopping below the margin"),
+            "a hold that blames a robot: {line}\n{}",
+            ran.stdout
+        );
+    }
     // The noise reached the executor: the reported positions (trace.csv, each report
     // once) jump from report to report by more than motion at these speeds can.
     let trace = std::fs::read_to_string(ran.out.path().join("trace.csv")).expect("trace.csv");
