@@ -122,11 +122,6 @@ impl NamedNoise {
         self.entries[..self.len].iter().flatten()
     }
 
-    /// True when no robot has a noise of its own.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
     /// Each of `names`' robots' noise: its own, else the fleet's `pose_sigma` and
     /// `heading_sigma`. `Err`: the first robot named here that `names` does not hold.
     pub(super) fn resolve<N: AsRef<str>>(
