@@ -50,6 +50,16 @@ fn plan_flags_out_of_range_are_refused() {
             vec!["--method", "grid", "--time-limit", "5"],
             "--time-limit is for --method prm",
         ),
+        // In range, but for the roadmap, which the default method does not build.
+        (
+            vec!["--samples", "300"],
+            "--samples is a setting of the roadmap, which only --method prm builds",
+        ),
+        (
+            vec!["--method", "grid", "--neighbours", "5"],
+            "--neighbours is a setting of the roadmap",
+        ),
+        (vec!["--roadmap"], "--roadmap is a setting of the roadmap"),
     ] {
         let mut args = vec![
             "plan",
@@ -74,6 +84,8 @@ fn plan_flags_out_of_range_are_refused() {
         "--out",
         case.out.to_str().unwrap(),
         "-q",
+        "--method",
+        "prm",
         "--samples",
         "1000000",
         "--neighbours",

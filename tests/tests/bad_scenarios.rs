@@ -279,7 +279,16 @@ fn head_on_on_one_line_has_no_coordination() {
         robot("B", DISC, "{ waypoints = [[10.0, 0.0], [2.0, 0.0]] }"),
     );
     let case = Case::new(&text);
+    // The default method, passing orders: no order works.
     let out = case.run();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "stderr:\n{stderr}");
+    assert!(!stderr.contains("panicked"), "paracord panicked:\n{stderr}");
+    assert!(!case.schedule_written(), "schedule.json was written");
+    assert_has(&stderr, "no order of passing works for A, B");
+    assert_has(&stderr, "change a path");
+    // The roadmap: no path through it, and why.
+    let out = case.run_with(&["--method", "prm"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "stderr:\n{stderr}");
     assert!(!stderr.contains("panicked"), "paracord panicked:\n{stderr}");

@@ -303,6 +303,8 @@ fn report_redraws_the_figures_from_saved_outputs_with_the_roadmap() {
         d,
         "-q",
         "--no-figures",
+        "--method",
+        "prm",
         "--samples",
         "200",
     ]);
@@ -331,6 +333,8 @@ fn report_redraws_the_figures_from_saved_outputs_with_the_roadmap() {
         d,
         "-q",
         "--roadmap",
+        "--method",
+        "prm",
         "--samples",
         "200",
     ]);
@@ -360,7 +364,7 @@ fn report_redraws_the_figures_from_saved_outputs_with_the_roadmap() {
 #[test]
 fn same_seed_gives_byte_identical_schedules_and_flags_override() {
     let file = "config/paper-experiment.toml";
-    let run = |extra: &[&str]| {
+    let run = |method: &str, extra: &[&str]| {
         let dir = tempfile::tempdir().unwrap();
         let mut args = vec![
             "plan",
@@ -369,6 +373,8 @@ fn same_seed_gives_byte_identical_schedules_and_flags_override() {
             dir.path().to_str().unwrap(),
             "-q",
             "--no-figures",
+            "--method",
+            method,
         ];
         args.extend_from_slice(extra);
         let out = paracord(&args);
@@ -384,22 +390,28 @@ fn same_seed_gives_byte_identical_schedules_and_flags_override() {
             read("trajectory.csv"),
         )
     };
-    let a = run(&[]);
-    let b = run(&[]);
-    assert!(
-        a == b,
-        "the same scenario and seed must give byte-identical outputs"
+    for method in ["orders", "prm"] {
+        let a = run(method, &[]);
+        let b = run(method, &[]);
+        assert!(
+            a == b,
+            "{method}: the same scenario and seed must give byte-identical outputs"
+        );
+    }
+    let a = run("prm", &[]);
+    let c = run(
+        "prm",
+        &[
+            "--seed",
+            "7",
+            "--samples",
+            "300",
+            "--mu",
+            "5",
+            "--dt",
+            "0.05",
+        ],
     );
-    let c = run(&[
-        "--seed",
-        "7",
-        "--samples",
-        "300",
-        "--mu",
-        "5",
-        "--dt",
-        "0.05",
-    ]);
     assert_ne!(a.0, c.0);
     let text = String::from_utf8(c.0).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();

@@ -162,7 +162,21 @@ fn publish_refuses_tampered_schedules_with_the_reason() {
         (
             "backwards",
             Box::new(|j| {
-                j["knots"][2]["s"][0] = 0.0.into();
+                // A knot 0.01 s after the last but one at which A1 is 5 cm behind where it
+                // was there: backwards at 5 m/s.
+                let knots = j["knots"].as_array_mut().expect("knots");
+                let n = knots.len();
+                let (a, b) = (&knots[n - 2], &knots[n - 1]);
+                let mut mid = b.clone();
+                let (ta, tb) = (num(&a["t"]), num(&b["t"]));
+                let f = 0.01 / (tb - ta);
+                mid["t"] = (ta + 0.01).into();
+                let mut s: Vec<f64> = (0..b["s"].as_array().expect("s").len())
+                    .map(|i| num(&a["s"][i]) + f * (num(&b["s"][i]) - num(&a["s"][i])))
+                    .collect();
+                s[0] = num(&a["s"][0]) - 0.05;
+                mid["s"] = s.into();
+                knots.insert(n - 1, mid);
                 rejump(j);
             }),
             "robot A1 drives at -",

@@ -40,6 +40,11 @@ pub(crate) struct DemoArgs {
     /// Also draw the figures of the plan.
     #[arg(long)]
     figures: bool,
+    /// The planner: orders (passing orders at the conflicts), prm (the paper's roadmap
+    /// method) or grid (the lattice reference, at most 4 robots), as `paracord plan
+    /// --method`.
+    #[arg(long, value_enum, default_value = "orders")]
+    method: Method,
     /// How the executor runs plan time: clock (one plan time for the fleet), orders (each
     /// robot on its own, waiting only where the plan has it let another pass first) or
     /// reschedule (orders, changing the order at a conflict where a delay makes that
@@ -94,7 +99,7 @@ pub(crate) fn run(args: DemoArgs) -> Outcome {
         orchestrate::sibling(name).map_err(|e| input(e.into()))?;
     }
     let plan_args = PlanArgs {
-        method: Method::Prm,
+        method: args.method,
         objective: Default::default(),
         scenario: args.scenario.clone(),
         out: args.out.clone(),

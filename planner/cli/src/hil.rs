@@ -50,10 +50,10 @@ pub(crate) struct HilArgs {
     /// --record`, on the lockstep clock from 0).
     #[arg(long, value_name = "FILE.mcap")]
     record: Option<PathBuf>,
-    /// The planner whose time + safety plan runs: prm (the paper's roadmap, as `paracord
-    /// plan`'s default) or orders (passing orders at the conflicts, as `paracord plan
-    /// --method orders` picks it: each robot timed on its own or the fleet ramped as one).
-    #[arg(long, value_enum, default_value = "prm")]
+    /// The planner whose time + safety plan runs: orders (passing orders at the conflicts,
+    /// as `paracord plan` picks it: each robot timed on its own or the fleet ramped as
+    /// one) or prm (the paper's roadmap, as `paracord plan --method prm`).
+    #[arg(long, value_enum, default_value = "orders")]
     method: HilMethod,
     /// Stop planning after this many seconds, in (0, 86400], and run the best plan found
     /// so far (as `paracord plan --time-limit`; for large fleets). A plan cut short depends
@@ -73,10 +73,10 @@ pub(crate) struct HilArgs {
 /// The planners `paracord hil` runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum HilMethod {
-    /// The paper's roadmap method.
-    Prm,
     /// Passing orders at the conflicts.
     Orders,
+    /// The paper's roadmap method.
+    Prm,
 }
 
 impl HilMethod {

@@ -12,27 +12,28 @@ use paracord_shared::limits;
 use crate::flags::{count_in, in_range, table};
 use crate::Outcome;
 
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum Method {
+    /// Passing orders at the conflicts, each order timed exactly (the earliest arrival of
+    /// every robot), searched exhaustively for few conflicts, else greedily and by local
+    /// search.
+    Orders,
     /// Probabilistic roadmap and A* (sections 4 and 5 of the paper).
     Prm,
     /// Dynamic programming on a lattice whose moves are {0, 1}^m steps of v_max * dt: an
     /// upper bound of the optimum, not the optimum (a reference).
     Grid,
-    /// Passing orders at the conflicts, each order timed exactly (the earliest arrival of
-    /// every robot), searched exhaustively for few conflicts, else greedily and by local
-    /// search.
-    Orders,
 }
 
 #[derive(Args)]
 pub(crate) struct PlanArgs {
     /// The scenario file (TOML), e.g. config/paper-experiment.toml.
     pub(crate) scenario: PathBuf,
-    /// prm: the paper's roadmap method; grid: the lattice reference (dynamic programming
-    /// with steps v_max * dt, an upper bound of the optimum; at most 4 robots and 100 M
-    /// lattice points, about 13 bytes each); orders: passing orders at the conflicts.
-    #[arg(long, value_enum, default_value = "prm")]
+    /// orders: passing orders at the conflicts (the default: the shortest plans on
+    /// crossings); prm: the paper's roadmap method (its Table 2 rows); grid: the lattice
+    /// reference (dynamic programming with steps v_max * dt, an upper bound of the
+    /// optimum; at most 4 robots and 100 M lattice points, about 13 bytes each).
+    #[arg(long, value_enum, default_value = "orders")]
     pub(crate) method: Method,
     /// What --method orders minimises: makespan (the last arrival) or total (the sum of
     /// arrival times). Each order is timed so that every robot arrives as early as it can;
@@ -46,11 +47,12 @@ pub(crate) struct PlanArgs {
     /// planner.mu, default 1].
     #[arg(long)]
     pub(crate) mu: Option<f64>,
-    /// Number of random samples n, 0 to 1000000 [scenario: planner.samples, default 1000].
+    /// Number of random samples n of the roadmap (--method prm), 0 to 1000000 [scenario:
+    /// planner.samples, default 1000].
     #[arg(long)]
     pub(crate) samples: Option<usize>,
-    /// Neighbours k per vertex and direction, 1 to 1000 [scenario: planner.neighbours,
-    /// default 10].
+    /// Neighbours k per vertex and direction in the roadmap (--method prm), 1 to 1000
+    /// [scenario: planner.neighbours, default 10].
     #[arg(long)]
     pub(crate) neighbours: Option<usize>,
     /// Seed of the sampler, any integer from 0 to 2^64 - 1 [scenario: planner.seed,
@@ -63,7 +65,8 @@ pub(crate) struct PlanArgs {
     /// Print only the table, no progress.
     #[arg(long, short)]
     pub(crate) quiet: bool,
-    /// Also write DIR/roadmap.json and draw the roadmap in the coordination-space figure.
+    /// Also write DIR/roadmap.json and draw the roadmap in the coordination-space figure
+    /// (--method prm).
     #[arg(long)]
     pub(crate) roadmap: bool,
     /// Do not draw figures (SVG, PNG and GIF); `paracord report DIR` can draw them later.
@@ -99,6 +102,21 @@ fn load(args: &PlanArgs) -> anyhow::Result<Scenario> {
             !matches!(args.method, Method::Grid),
             "--time-limit is for --method prm and orders; the lattice of --method grid is bounded by its size"
         );
+    }
+    if !matches!(args.method, Method::Prm) {
+        let roadmap_flags = [
+            ("--samples", args.samples.is_some()),
+            ("--neighbours", args.neighbours.is_some()),
+            ("--roadmap", args.roadmap),
+        ];
+        for (flag, given) in roadmap_flags {
+            anyhow::ensure!(
+                !given,
+                "{flag} is a setting of the roadmap, which only --method prm builds: add \
+                 --method prm, or leave {flag} out (the default method, orders, and grid \
+                 sample no roadmap)"
+            );
+        }
     }
     let mut sc = Scenario::load(&args.scenario)?;
     if let Some(mu) = args.mu {

@@ -43,13 +43,20 @@ impl Case {
 
     /// Runs `paracord plan FILE --out DIR -q`.
     pub fn run(&self) -> Output {
-        paracord(&[
+        self.run_with(&[])
+    }
+
+    /// `paracord plan` on the scenario with `extra` flags (for example `--method prm`).
+    pub fn run_with(&self, extra: &[&str]) -> Output {
+        let mut args = vec![
             "plan",
             self.file.to_str().expect("utf-8 temp path"),
             "--out",
             self.out.to_str().expect("utf-8 temp path"),
             "-q",
-        ])
+        ];
+        args.extend_from_slice(extra);
+        paracord(&args)
     }
 
     /// 1-based line of the `nth` (0-based) line that contains `needle`.

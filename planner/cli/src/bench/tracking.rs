@@ -16,6 +16,7 @@ use paracord_shared::limits::ACCEL;
 use paracord_shared::wire::Schedule;
 
 use crate::flags::{in_range, print_table};
+use crate::hil::HilMethod;
 use crate::sim_setup::sim_params;
 use crate::Outcome;
 
@@ -34,6 +35,10 @@ pub(crate) struct BenchTrackingArgs {
     /// The simulated robots: unicycle or path.
     #[arg(long, default_value_t = Model::Unicycle)]
     model: Model,
+    /// The planner: orders (passing orders at the conflicts) or prm (the paper's roadmap
+    /// method), as `paracord hil --method`.
+    #[arg(long, value_enum, default_value = "orders")]
+    method: HilMethod,
     /// Print the table as Markdown (for BENCHMARKS.md).
     #[arg(long)]
     markdown: bool,
@@ -118,10 +123,19 @@ fn jumping(sc: &Scenario) -> Scenario {
 
 /// Plans `sc` and returns the decoded schedule of its time + safety plan, the planning
 /// time (ms) and the lower bound of its limits (each robot alone on its trapezoid), s.
-fn schedule(sc: &Scenario) -> anyhow::Result<(Box<Schedule>, f64, f64)> {
+fn schedule(sc: &Scenario, method: HilMethod) -> anyhow::Result<(Box<Schedule>, f64, f64)> {
     let start = Instant::now();
-    let out =
-        paracord_planner::plan(sc, &mut |_| {}).map_err(|e| anyhow::anyhow!("{}: {e}", sc.name))?;
+    let no_plan = |e: &dyn std::fmt::Display| anyhow::anyhow!("{}: {e}", sc.name);
+    let out = match method {
+        HilMethod::Prm => paracord_planner::plan(sc, &mut |_| {}).map_err(|e| no_plan(&e))?,
+        HilMethod::Orders => {
+            let objective = paracord_planner::orders::Objective::Makespan;
+            let unlimited = paracord_planner::budget::Budget::unlimited();
+            paracord_planner::plan_orders(sc, objective, &unlimited, &mut |_| {})
+                .map_err(|e| no_plan(&e))?
+                .0
+        }
+    };
     let ms = start.elapsed().as_secs_f64() * 1e3;
     let names: Vec<String> = sc.robots.iter().map(|r| r.name.clone()).collect();
     let limits = sc.accel_limits();
@@ -182,7 +196,7 @@ pub(crate) fn run(args: BenchTrackingArgs) -> Outcome {
             .fold(0.0, f64::max);
         for (label, plan) in [("jumps", jumping(&sc)), ("ramps", ramps.clone())] {
             eprintln!("bench tracking: {} ({label})", sc.name);
-            let (s, plan_ms, bound) = schedule(&plan).map_err(input)?;
+            let (s, plan_ms, bound) = schedule(&plan, args.method).map_err(input)?;
             // The executor knows a limited robot's braking from its schedule; for the plan
             // that jumps it is told as an operator would: the slowest robot's stop time.
             let config = Config {
