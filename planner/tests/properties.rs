@@ -3,7 +3,9 @@
 //! every leg, no robot moving backwards, from the start state to the goal state; with
 //! acceleration limits (on some robots, or none), the same for the ramped profile, which
 //! keeps the limits and has a robot at its top speed or at a limit on every piece; and the
-//! same seed giving the same bytes.
+//! same seed giving the same bytes. Where every start and goal is clear of the other
+//! paths a plan must exist, and a failure to plan fails the test; elsewhere at least half
+//! the random scenarios must plan.
 
 #![allow(clippy::needless_range_loop)] // index loops over robots read clearer in checks
 
@@ -118,45 +120,143 @@ fn checked(sc: &Scenario, space: &Space, profile: &Profile) -> Result<(), String
         .map_err(|e| e.to_string())
 }
 
+/// Whether a plan must exist: every robot at its start and at its goal is clear of every
+/// other robot anywhere on its path (which makes the one-at-a-time delay plan, and so some
+/// plan, exist; `paracord_planner::seed`), with room to spare: the pairs checked `step / 4`
+/// apart with 0.1 m more than the margin and a quarter of `u_max`, so that no borderline
+/// case counts.
+fn must_plan(sc: &Scenario) -> bool {
+    let space = Space::new(sc);
+    let m = space.dim();
+    let h = space.step / 4.0;
+    for i in 0..m {
+        for j in (0..m).filter(|&j| j != i) {
+            let mut pair = space.pair(i, j);
+            pair.margin += 0.1;
+            pair.safety.u_max /= 4.0;
+            let n = (space.lengths[j] / h).ceil() as usize;
+            for end in [0.0, space.lengths[i]] {
+                for k in 0..=n {
+                    let s = (k as f64 * h).min(space.lengths[j]);
+                    if pair.usable(&[end, s]).is_none() {
+                        return false;
+                    }
+                }
+            }
+        }
+    }
+    true
+}
+
+/// The properties of both plans of `sc` (planned as `outcome`).
+fn plans_keep_the_properties(
+    sc: &Scenario,
+    text: &str,
+    outcome: &paracord_planner::Outcome,
+) -> Result<(), TestCaseError> {
+    for sol in [&outcome.time_only, &outcome.time_safety] {
+        if let Err(e) = verify(&outcome.space, &sol.plan) {
+            return Err(TestCaseError::fail(format!("{e}\nscenario:\n{text}")));
+        }
+        if let Err(e) = verify_profile(&outcome.space, &sol.profile, &sc.accel_limits()) {
+            return Err(TestCaseError::fail(format!(
+                "profile: {e}\nscenario:\n{text}"
+            )));
+        }
+        if let Err(e) = checked(sc, &outcome.space, &sol.profile) {
+            return Err(TestCaseError::fail(format!(
+                "the checker refuses: {e}\nscenario:\n{text}"
+            )));
+        }
+        prop_assert!(sol.metrics.min_clearance >= sc.params.margin - TOL);
+        prop_assert!(sol.metrics.max_potential <= sc.params.safety.u_max);
+        prop_assert!((sol.metrics.makespan - sol.profile.makespan()).abs() < TOL);
+        prop_assert!((sol.metrics.jump_makespan - sol.plan.makespan()).abs() < TOL);
+        // Never faster than each robot alone on its trapezoid. (It may beat the plan
+        // that jumps: the ramp first drops the via points of millimetre legs, and the
+        // straight leg past one can be quicker than the two it replaces.)
+        let bound = paracord_planner::ramp::lower_bound(&outcome.space, &sc.accel_limits());
+        prop_assert!(sol.metrics.makespan >= bound - TOL);
+    }
+    // Lower bound: no robot can finish faster than on its trapezoid alone.
+    let lower = paracord_planner::ramp::lower_bound(&outcome.space, &sc.accel_limits());
+    prop_assert!(outcome.time_only.metrics.makespan >= lower - TOL);
+    // The time-only plan is never slower than the time + safety plan.
+    prop_assert!(outcome.time_only.metrics.makespan <= outcome.time_safety.metrics.makespan + TOL);
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
 
+    /// Scenarios where a plan must exist (`must_plan`; random paths that are invalid, a
+    /// corner that does not fit, are refused by the parser, which other tests cover): every
+    /// one plans, and both plans keep every property.
     #[test]
     fn every_plan_is_collision_free_and_pareto_timed(
         robots in proptest::collection::vec(robot_gen(), 2..4),
         seed in 0u64..1000,
     ) {
         let text = scenario_toml(&robots, seed, false);
-        // Random paths may be invalid (a corner that does not fit) or start overlapping:
-        // those are rejected with an error, which other tests cover.
-        let Ok(sc) = Scenario::parse(&text, FsPath::new("random.toml")) else { return Ok(()) };
-        let Ok(outcome) = paracord_planner::plan(&sc, &mut |_| {}) else { return Ok(()) };
-        for sol in [&outcome.time_only, &outcome.time_safety] {
-            if let Err(e) = verify(&outcome.space, &sol.plan) {
-                return Err(TestCaseError::fail(format!("{e}\nscenario:\n{text}")));
+        let parsed = Scenario::parse(&text, FsPath::new("random.toml"));
+        prop_assume!(matches!(&parsed, Ok(sc) if must_plan(sc)));
+        let sc = parsed.unwrap();
+        let outcome = match paracord_planner::plan(&sc, &mut |_| {}) {
+            Ok(outcome) => outcome,
+            Err(e) => {
+                return Err(TestCaseError::fail(format!(
+                    "every start and goal is clear of the other paths, so a plan exists, \
+                     but planning failed: {e}\nscenario:\n{text}"
+                )))
             }
-            if let Err(e) = verify_profile(&outcome.space, &sol.profile, &sc.accel_limits()) {
-                return Err(TestCaseError::fail(format!("profile: {e}\nscenario:\n{text}")));
-            }
-            if let Err(e) = checked(&sc, &outcome.space, &sol.profile) {
-                return Err(TestCaseError::fail(format!("the checker refuses: {e}\nscenario:\n{text}")));
-            }
-            prop_assert!(sol.metrics.min_clearance >= sc.params.margin - TOL);
-            prop_assert!(sol.metrics.max_potential <= sc.params.safety.u_max);
-            prop_assert!((sol.metrics.makespan - sol.profile.makespan()).abs() < TOL);
-            prop_assert!((sol.metrics.jump_makespan - sol.plan.makespan()).abs() < TOL);
-            // Never faster than each robot alone on its trapezoid. (It may beat the plan
-            // that jumps: the ramp first drops the via points of millimetre legs, and the
-            // straight leg past one can be quicker than the two it replaces.)
-            let bound = paracord_planner::ramp::lower_bound(&outcome.space, &sc.accel_limits());
-            prop_assert!(sol.metrics.makespan >= bound - TOL);
-        }
-        // Lower bound: no robot can finish faster than on its trapezoid alone.
-        let lower = paracord_planner::ramp::lower_bound(&outcome.space, &sc.accel_limits());
-        prop_assert!(outcome.time_only.metrics.makespan >= lower - TOL);
-        // The time-only plan is never slower than the time + safety plan.
-        prop_assert!(outcome.time_only.metrics.makespan <= outcome.time_safety.metrics.makespan + TOL);
+        };
+        plans_keep_the_properties(&sc, &text, &outcome)?;
     }
+}
+
+/// Scenarios where some robot's start or goal lies on (or close to) another's path: a plan
+/// may not exist, but most do (about nine in ten here), and every plan keeps every
+/// property. At least half of the 40 cases must plan, so a planner that gave up on such
+/// scenarios fails (with nine in ten planning, fewer than 20 of 40 has a chance below
+/// 1e-12).
+#[test]
+fn plans_with_robots_waiting_near_other_paths_keep_the_properties() {
+    use proptest::test_runner::{Config, TestRunner};
+    use std::cell::Cell;
+    const CASES: u32 = 40;
+    let mut config = Config {
+        cases: CASES,
+        ..Config::default()
+    };
+    config.source_file = Some(file!());
+    config.test_name = Some(concat!(
+        module_path!(),
+        "::plans_with_robots_waiting_near_other_paths_keep_the_properties"
+    ));
+    let mut runner = TestRunner::new(config);
+    let (cases, planned) = (Cell::new(0u32), Cell::new(0u32));
+    let strategy = (proptest::collection::vec(robot_gen(), 2..4), 0u64..1000);
+    let result = runner.run(&strategy, |(robots, seed)| {
+        let text = scenario_toml(&robots, seed, false);
+        let parsed = Scenario::parse(&text, FsPath::new("random.toml"));
+        prop_assume!(matches!(&parsed, Ok(sc) if !must_plan(sc)));
+        let sc = parsed.unwrap();
+        cases.set(cases.get() + 1);
+        if let Ok(outcome) = paracord_planner::plan(&sc, &mut |_| {}) {
+            planned.set(planned.get() + 1);
+            plans_keep_the_properties(&sc, &text, &outcome)?;
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}\n{runner}");
+    }
+    let (cases, planned) = (cases.get(), planned.get());
+    assert!(cases >= CASES, "only {cases} cases ran");
+    assert!(
+        2 * planned >= cases,
+        "only {planned} of {cases} scenarios planned (about nine in ten do)"
+    );
 }
 
 #[test]
