@@ -1,13 +1,13 @@
 //! The monitor's paths in lockstep runs with simulated differential-drive robots, judged at
 //! their true poses: the stopping-distance hold alone keeps the margin, a robot that starts
 //! off its path slows or holds the fleet and creeps back, and every hold cause and mode
-//! is reached by name in some lockstep run.
+//! is reached by name in some lockstep run, each raised by its own situation.
 
 mod common;
 
 use std::collections::BTreeSet;
 
-use paracord_executor::control::{Config, Execution, Executor, HoldKind};
+use paracord_executor::control::{Config, Execution, Executor, HoldCause, HoldKind};
 use paracord_executor::faults::{Fault, FaultScript, Kind, RobotRef, Trigger};
 use paracord_executor::lockstep::{self, Ending, LockstepDriver};
 use paracord_executor::sim::SimParams;
@@ -157,13 +157,50 @@ fn a_risk_above_u_max_holds_the_fleet_in_a_lockstep_run() {
         .all(|l| l.split_whitespace().all(|s| s == "0.000000")));
 }
 
+/// What one situation raised: every hold cause (the fleet's, and each robot's held alone)
+/// and every mode, each once, in the order first seen.
+#[derive(Debug, Default)]
+struct Seen {
+    causes: Vec<HoldCause>,
+    modes: Vec<Mode>,
+}
+
+impl Seen {
+    fn cause(&mut self, c: HoldCause) {
+        if !self.causes.contains(&c) {
+            self.causes.push(c);
+        }
+    }
+
+    fn mode(&mut self, m: Mode) {
+        if !self.modes.contains(&m) {
+            self.modes.push(m);
+        }
+    }
+
+    /// What a lockstep run raised: its holds' causes and the modes of its trace.
+    fn of(out: &lockstep::Outcome) -> Seen {
+        let mut seen = Seen::default();
+        for h in &out.hold_starts {
+            seen.cause(h.cause);
+        }
+        let names = modes(out);
+        for m in [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop] {
+            if names.contains(m.name()) {
+                seen.mode(m);
+            }
+        }
+        seen
+    }
+}
+
 /// Drives the executor and lockstep drivers by hand for `steps`, letting `tamper` change
-/// what reaches the executor at step k; returns the names of the causes and modes seen.
+/// what reaches the executor at step k; returns the causes and modes seen.
 fn by_hand(
     sch: &Schedule,
     steps: u64,
     mut tamper: impl FnMut(u64, &mut [Option<Feedback>], &mut Executor),
-) -> (BTreeSet<HoldKind>, BTreeSet<&'static str>) {
+) -> Seen {
     let m = sch.dim();
     let mut exec = Executor::new(sch.boxed_copy(), Config::default()).unwrap();
     let period = exec.config().period_ns();
@@ -171,7 +208,7 @@ fn by_hand(
         .map(|i| LockstepDriver::new(sch, i, &FaultScript::none(), SimParams::unicycle(), 1))
         .collect();
     let mut inflight: [Option<Setpoint>; MAX_ROBOTS] = [None; MAX_ROBOTS];
-    let (mut causes, mut modes) = (BTreeSet::new(), BTreeSet::new());
+    let mut seen = Seen::default();
     for k in 0..steps {
         let mut fb: [Option<Feedback>; MAX_ROBOTS] = [None; MAX_ROBOTS];
         for (i, d) in drivers.iter_mut().enumerate() {
@@ -183,144 +220,198 @@ fn by_hand(
             *slot = Some(exec.output().setpoints[i]);
         }
         if let Some(c) = exec.hold() {
-            causes.insert(c.kind());
+            seen.cause(c);
         }
         // With passing orders (the default) a malformed report or a driver fault holds
         // its robot alone.
         for i in 0..m {
             if let Some(c) = exec.held_alone(i) {
-                causes.insert(c.kind());
+                seen.cause(c);
             }
         }
-        modes.insert(Mode::from_code(exec.output().status.mode).unwrap().name());
+        seen.mode(Mode::from_code(exec.output().status.mode).unwrap());
     }
-    (causes, modes)
+    seen
 }
 
+/// Every hold cause and mode a lockstep run can raise, each by its own situation: a table
+/// of situation -> the causes (with the robots they name) and a mode it must raise,
+/// checked row by row, and the table covers every cause and mode.
 #[test]
 fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
     let sch = common::crossing_one_by_one(2, 1.0);
-    let mut causes = BTreeSet::new();
-    let mut modes = BTreeSet::new();
-    // Feedback corrupted, then a driver fault, then a stop request, by hand.
-    let (c, m) = by_hand(&sch, 400, |k, fb, exec| {
-        if let Some(f) = fb[1].as_mut() {
-            if (100..110).contains(&k) {
-                f.theta = f64::NAN;
-            }
-            if (200..210).contains(&k) {
-                f.status = DriverStatus::Fault as u32;
-            }
-        }
-        if k == 300 {
-            exec.stop();
-        }
-    });
-    causes.extend(c);
-    modes.extend(m);
-    // The lockstep runs of the tests above and the fault scripts' kinds.
+    let sch = &*sch;
     let config = Config::default();
     let uni = SimParams::unicycle();
-    let cases: Vec<(Box<Schedule>, FaultScript, Config, SimParams)> = vec![
+    let lateral = |initial_lateral: f64| SimParams {
+        initial_lateral,
+        ..uni
+    };
+    let run = |s: &Schedule, f: FaultScript, c: Config, p: SimParams| {
+        Seen::of(&lockstep::run(s, &f, c, p, 1))
+    };
+    let stall = Config {
+        lag_tolerance: 10.0,
+        slack_horizon: 0.01,
+        execution: Execution::Clock,
+        clock_caps: false,
+        ..config
+    };
+    type Row<'a> = (&'a str, Vec<HoldCause>, Mode, Box<dyn Fn() -> Seen + 'a>);
+    let table: Vec<Row> = vec![
         (
-            sch.boxed_copy(),
-            script(
-                "stall",
-                vec![(Kind::Stall { duration: 12.0 }, 0, Trigger::Position(4.9))],
-            ),
-            Config {
-                lag_tolerance: 10.0,
-                slack_horizon: 0.01,
-                execution: Execution::Clock,
-                clock_caps: false,
-                ..config
-            },
-            uni,
+            "R1's heading reported NaN for 10 cycles (held alone: the fleet runs on)",
+            vec![HoldCause::Malformed(1)],
+            Mode::Run,
+            Box::new(|| {
+                by_hand(sch, 150, |k, fb, _| {
+                    if let (true, Some(f)) = ((100..110).contains(&k), fb[1].as_mut()) {
+                        f.theta = f64::NAN;
+                    }
+                })
+            }),
         ),
         (
-            sch.boxed_copy(),
-            FaultScript::none(),
-            config,
-            SimParams {
-                initial_lateral: 0.3,
-                ..uni
-            },
+            "R1's driver reports a fault for 10 cycles (held alone: the fleet runs on)",
+            vec![HoldCause::DriverFault(1)],
+            Mode::Run,
+            Box::new(|| {
+                by_hand(sch, 150, |k, fb, _| {
+                    if let (true, Some(f)) = ((100..110).contains(&k), fb[1].as_mut()) {
+                        f.status = DriverStatus::Fault as u32;
+                    }
+                })
+            }),
         ),
         (
-            common::crossing_with(2, 1.0, 0.02, 1e-9, 12.0),
-            FaultScript::none(),
-            config,
-            uni,
+            "a stop is requested",
+            vec![HoldCause::Stopped],
+            Mode::Stop,
+            Box::new(|| {
+                by_hand(sch, 150, |k, _, exec| {
+                    if k == 100 {
+                        exec.stop();
+                    }
+                })
+            }),
         ),
         (
-            sch.boxed_copy(),
-            script(
-                "delay",
-                vec![(Kind::Delay { seconds: 0.05 }, 0, Trigger::Time(0.0))],
-            ),
-            config,
-            uni,
+            "R0 stalls 12 s in the crossing, one plan clock, the lag rule off",
+            vec![HoldCause::Clearance(0, 1)],
+            Mode::Hold,
+            Box::new(move || {
+                let faults = script(
+                    "stall",
+                    vec![(Kind::Stall { duration: 12.0 }, 0, Trigger::Position(4.9))],
+                );
+                run(sch, faults, stall, uni)
+            }),
         ),
         (
-            sch.boxed_copy(),
-            script(
-                "dropout",
-                vec![(Kind::Dropout { duration: 0.5 }, 0, Trigger::Time(1.0))],
-            ),
-            config,
-            uni,
+            "both robots start 0.3 m beside their paths",
+            vec![HoldCause::OffPath(0), HoldCause::OffPath(1)],
+            Mode::Hold,
+            Box::new(move || run(sch, FaultScript::none(), config, lateral(0.3))),
         ),
         (
-            sch.boxed_copy(),
-            script(
-                "jump",
-                vec![(
-                    Kind::PoseJump {
-                        dx: 0.5,
-                        dy: 0.0,
-                        duration: None,
-                    },
-                    0,
-                    Trigger::Time(1.0),
-                )],
-            ),
-            config,
-            uni,
+            "both robots start 0.15 m beside their paths (slowed, not held)",
+            vec![],
+            Mode::Slow,
+            Box::new(move || run(sch, FaultScript::none(), config, lateral(0.15))),
         ),
         (
-            sch.boxed_copy(),
-            script(
-                "lost",
-                vec![(
-                    Kind::Noise {
-                        sigma: 0.3,
-                        tau: 0.0,
-                        stated: Some(0.02),
-                    },
-                    0,
-                    Trigger::Time(1.0),
-                )],
-            ),
-            config,
-            uni,
+            "U_rep above u_max at the start",
+            vec![HoldCause::Risk(0, 1)],
+            Mode::Hold,
+            Box::new(move || {
+                let risky = common::crossing_with(2, 1.0, 0.02, 1e-9, 12.0);
+                run(&risky, FaultScript::none(), config, uni)
+            }),
         ),
         (
-            sch.boxed_copy(),
-            script(
-                "disobey",
-                vec![
-                    (Kind::Overspeed { factor: 1.3 }, 0, Trigger::Time(0.5)),
-                    (Kind::IgnoreHold { duration: 3.0 }, 0, Trigger::Time(0.5)),
-                ],
-            ),
-            config,
-            uni,
+            "R0's reports delayed 50 ms from the start",
+            vec![HoldCause::NoFeedback(0)],
+            Mode::Hold,
+            Box::new(move || {
+                let faults = script(
+                    "delay",
+                    vec![(Kind::Delay { seconds: 0.05 }, 0, Trigger::Time(0.0))],
+                );
+                run(sch, faults, config, uni)
+            }),
+        ),
+        (
+            "R0's reports drop out for 0.5 s (held alone: the fleet runs on)",
+            vec![HoldCause::StaleFeedback(0)],
+            Mode::Run,
+            Box::new(move || {
+                let faults = script(
+                    "dropout",
+                    vec![(Kind::Dropout { duration: 0.5 }, 0, Trigger::Time(1.0))],
+                );
+                run(sch, faults, config, uni)
+            }),
+        ),
+        (
+            "R0's reports jump 0.5 m and stay",
+            vec![HoldCause::Relocalised(0)],
+            Mode::Hold,
+            Box::new(move || {
+                let jump = Kind::PoseJump {
+                    dx: 0.5,
+                    dy: 0.0,
+                    duration: None,
+                };
+                run(
+                    sch,
+                    script("jump", vec![(jump, 0, Trigger::Time(1.0))]),
+                    config,
+                    uni,
+                )
+            }),
+        ),
+        (
+            "R0's reports noisy by 0.3 m, stated as 2 cm",
+            vec![HoldCause::Lost(0)],
+            Mode::Hold,
+            Box::new(move || {
+                let noise = Kind::Noise {
+                    sigma: 0.3,
+                    tau: 0.0,
+                    stated: Some(0.02),
+                };
+                run(
+                    sch,
+                    script("lost", vec![(noise, 0, Trigger::Time(1.0))]),
+                    config,
+                    uni,
+                )
+            }),
+        ),
+        (
+            "R0 drives 30 % too fast and ignores holds for 3 s",
+            vec![HoldCause::Disobeying(0)],
+            Mode::Hold,
+            Box::new(move || {
+                let faults = script(
+                    "disobey",
+                    vec![
+                        (Kind::Overspeed { factor: 1.3 }, 0, Trigger::Time(0.5)),
+                        (Kind::IgnoreHold { duration: 3.0 }, 0, Trigger::Time(0.5)),
+                    ],
+                );
+                run(sch, faults, config, uni)
+            }),
         ),
     ];
-    for (s, f, c, p) in &cases {
-        let out = lockstep::run(s, f, *c, *p, 1);
-        causes.extend(out.hold_starts.iter().map(|h| h.cause.kind()));
-        modes.extend(modes_of(&out));
+    for (what, causes, mode, run) in &table {
+        let seen = run();
+        // The situation's own causes (with the robots they name) and no other.
+        assert_eq!(&seen.causes, causes, "{what}: saw {seen:?}");
+        assert!(
+            seen.modes.contains(mode),
+            "{what}: expected mode {mode:?}, saw {seen:?}"
+        );
     }
     // `replaced` is the link's verdict on a second driver process; lockstep runs have one
     // in-process driver per robot. It is reached in tests/monitor.rs and tests/roles.rs.
@@ -330,19 +421,15 @@ fn every_hold_cause_and_mode_is_reached_in_lockstep_runs() {
         .into_iter()
         .filter(|k| !matches!(k, HoldKind::Replaced | HoldKind::Starting))
         .collect();
-    assert_eq!(causes, all);
+    let covered: BTreeSet<HoldKind> = table
+        .iter()
+        .flat_map(|(_, c, _, _)| c.iter().map(HoldCause::kind))
+        .collect();
+    assert_eq!(covered, all, "the table leaves a cause out");
+    let modes: BTreeSet<&str> = table.iter().map(|(_, _, m, _)| m.name()).collect();
     let all_modes: BTreeSet<&str> = [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop]
         .map(Mode::name)
         .into_iter()
         .collect();
-    assert_eq!(modes, all_modes);
-}
-
-fn modes_of(out: &lockstep::Outcome) -> Vec<&'static str> {
-    let seen = modes(out);
-    [Mode::Run, Mode::Slow, Mode::Hold, Mode::Stop]
-        .into_iter()
-        .map(Mode::name)
-        .filter(|n| seen.contains(*n))
-        .collect()
+    assert_eq!(modes, all_modes, "the table leaves a mode out");
 }
