@@ -142,12 +142,15 @@ fn random_byte_flips_and_field_perturbations_never_panic() {
     let mut rng = Rng(0x5eed_0013);
     let mut accepted = 0;
     let mut checked = 0;
+    // Per scenario, this many of each kind (a check of warehouse-eight takes about 13 ms
+    // here; the fuzz target `wire_schedule` goes on with coverage-guided bytes).
+    const ROUNDS: usize = 1000;
     for name in ["paper-experiment", "warehouse-eight"] {
         let good = good(name);
         let mut s = Schedule::boxed();
         // Byte flips with the checksum made right again, so that they reach the decoder's
         // structure and the checker.
-        for _ in 0..3000 {
+        for _ in 0..ROUNDS {
             let mut bytes = good.to_vec();
             let body = bytes.len() - CHECKSUM_LEN;
             for _ in 0..1 + rng.below(4) {
@@ -165,7 +168,7 @@ fn random_byte_flips_and_field_perturbations_never_panic() {
             }
         }
         // One field at a time, and several at once: checked directly and through bytes.
-        for round in 0..3000 {
+        for round in 0..ROUNDS {
             let mut t = decoded(good);
             let mut what = Vec::new();
             for _ in 0..1 + round % 3 {

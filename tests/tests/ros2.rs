@@ -1,6 +1,6 @@
 //! The ROS 2 chain as a user runs it, `paracord demo --ros2`: the executor, the bridge
 //! (`paracord-ros2`) and one simulated ROS 2 robot (`paracord-ros2-sim`) per robot, over
-//! DDS. On loopback on the paper's experiment (in the domain of `ROS_DOMAIN_ID`), and on
+//! DDS. On loopback on two robots crossing (in the domain of `ROS_DOMAIN_ID`), and on
 //! four robots across a real network link: the executor and the bridge in one network
 //! namespace, the robots in another, joined by a veth pair, with 1% loss, a bandwidth limit
 //! and a 50 ms delay each way throughout, a 30% burst of loss and a 2 s cut of the link.
@@ -337,11 +337,12 @@ fn scenario(name: &str) -> String {
 }
 
 #[test]
-fn demo_ros2_finishes_on_the_paper_experiment_over_loopback_in_the_domain_of_ros_domain_id() {
+fn demo_ros2_finishes_over_loopback_in_the_domain_of_ros_domain_id() {
     let _serial = serial();
     // (The other runs give the domain as a flag; intersection-four runs across a link.)
+    // crossing-short: the two robots of the paper's experiment crossing in a 10 s run.
     {
-        let (name, domain_by) = ("paper-experiment", Domain::Env);
+        let (name, domain_by) = ("crossing-short", Domain::Env);
         let (demo, out) = start(&scenario(name), None, "", domain_by);
         let ran = finish(demo, out);
         check_safe_and_done(&ran, name);
@@ -512,7 +513,7 @@ fn across_a_link_with_loss_a_delay_a_burst_and_a_cut_the_fleet_holds_and_finishe
     );
 }
 
-/// The chain started by hand on the paper experiment: the schedule on offer, one
+/// The chain started by hand on crossing-short (two robots, A1 and A2): the schedule on offer, one
 /// simulated ROS 2 robot per robot (each switched on at the start of its path, so that
 /// its odometry frame is the world frame, the bridge's default), the bridge and the
 /// executor. Every process ends with its guard.
@@ -535,7 +536,8 @@ impl Chain {
     /// which publishes Odometry) instead of paracord-ros2-sim.
     fn start_with(cyclone: &[&str], pose_type: &str) -> Chain {
         ros2_bins();
-        let dir = paracord_tests::plan("config/paper-experiment.toml");
+        // Two robots, A1 and A2, crossing in a 10 s plan.
+        let dir = paracord_tests::plan("config/crossing-short.toml");
         let sched = read_schedule(&dir.path().join("schedule.json"));
         let n = unique();
         let fleet = format!("t-ros2-chain-{n}");
