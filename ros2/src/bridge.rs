@@ -5,11 +5,12 @@
 //!
 //! Fail closed, at every link:
 //! - a pose older than `pose_timeout` is not reported again: the executor's feedback goes
-//!   stale and it holds the fleet; the robot is commanded zero meanwhile (there is no pose
-//!   to steer by);
+//!   stale and it holds that robot (alone with passing orders, the fleet with one plan
+//!   clock); the robot is commanded zero meanwhile (there is no pose to steer by);
 //! - setpoints older than `setpoint_timeout` (the executor stopped, or its link did) make
 //!   the command zero, published at the command rate for as long as the bridge runs;
-//! - the bridge itself gone: the robot's own `cmd_vel` timeout must stop it (README).
+//! - the bridge itself gone: the robot's own `cmd_vel` timeout must stop it
+//!   (docs/ros2.md, "Fail closed, link by link").
 
 use paracord_executor::driver::{Driver, PoseSigma};
 use paracord_executor::sim::follower;

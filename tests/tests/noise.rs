@@ -102,8 +102,8 @@ impl Case {
     }
 
     /// Held more than 5 % of its cycles where the plan had room for the uncertainty: a
-    /// failure; where it had not, holding is right (the README: plan with a
-    /// `clearance_allowance`) and the case is noted. The plan's room is its `slack`: the
+    /// failure; where it had not, holding is right (docs/executing.md, "Planning for noisy
+    /// robots": plan with a `clearance_allowance`) and the case is noted. The plan's room is its `slack`: the
     /// smallest clearance after stopping, less the margin, that the executor saw when the
     /// same plan ran without faults.
     fn held_too_long(
@@ -420,11 +420,11 @@ fn a_lost_robot_holds_the_fleet_naming_it_and_the_margin_is_kept() {
 
 #[test]
 fn planned_with_a_clearance_allowance_a_ten_hertz_localiser_holds_less() {
-    // The README's advice for noisier robots: plan room for the monitor's allowance
-    // (uncertainty_k sqrt(2) sigma, sigma about 2.8 cm here: 12 cm) without claiming it.
-    // With one plan clock, where the plan's clearance is all the fleet has (each robot
-    // on its own clock keeps the allowance at its bounds instead: README, "Each robot on
-    // its own clock").
+    // The advice for noisier robots (docs/executing.md, "Planning for noisy robots"): plan
+    // room for the monitor's allowance (uncertainty_k sqrt(2) sigma, sigma about 2.8 cm
+    // here: 12 cm) without claiming it. With one plan clock, where the plan's clearance is
+    // all the fleet has (each robot on its own clock keeps the allowance at its bounds
+    // instead: docs/executing.md, "Each robot on its own clock").
     let ten_hz = Config {
         execution: paracord_executor::control::Execution::Clock,
         ..settings("config/runtime/localiser-10hz.toml")

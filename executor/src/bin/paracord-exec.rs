@@ -59,7 +59,9 @@ struct Args {
     /// slows all) [default: the --config file's execution, else reschedule].
     #[arg(long, value_enum)]
     execution: Option<paracord_executor::control::Execution>,
-    /// Feedback older than this holds the fleet, s, in (0, 10] [default 0.1].
+    /// Feedback older than this holds its robot (alone with passing orders, the fleet with
+    /// one plan clock or before the run starts), s, in [0.002, 10] and at least two
+    /// control periods [default: 0.1 or two periods, whichever is longer].
     #[arg(long, value_parser = flag_in(limits::FEEDBACK_TIMEOUT, "s"))]
     feedback_timeout: Option<f64>,
     /// Give up (and hold) after this many seconds, in (0, 86400]; default: 3 x makespan +

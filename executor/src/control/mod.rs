@@ -5,7 +5,8 @@
 //! Each cycle, held or not, it reads the newest report per robot (its pose, speed and the
 //! pose's projection onto its path), the planned state at plan time tau, and computes
 //! clearance and `U_rep` at the reported poses with the same `paracord_shared` functions
-//! the planner used (the README's "How the monitor keeps robots apart" explains it all):
+//! the planner used (docs/executing.md, "How the monitor keeps robots apart", explains it
+//! all):
 //!
 //! - nominal: tau advances with real time; setpoint = planned velocity (divided by the
 //!   fraction of its commands the robot is seen to achieve) plus a bounded correction;

@@ -31,10 +31,11 @@ use paracord_shared::limits;
 /// every key).
 ///
 /// Fail closed: a robot whose newest pose is older than the pose timeout is no longer
-/// reported (the executor holds the fleet) and is commanded zero; setpoints older than the
+/// reported (the executor holds it: alone with passing orders, with the fleet on one plan
+/// clock) and is commanded zero; setpoints older than the
 /// setpoint timeout (the executor or its link gone) make every command zero, published at
 /// --rate for as long as the bridge runs. If the bridge itself dies, the robot's own
-/// cmd_vel timeout must stop it (0.5 s: see the README, "Connecting ROS 2 robots").
+/// cmd_vel timeout must stop it (0.5 s: see docs/ros2.md, "Fail closed, link by link").
 ///
 /// The DDS domain is --domain-id, else the file's domain_id, else ROS_DOMAIN_ID, else 0.
 ///
