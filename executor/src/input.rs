@@ -1,4 +1,4 @@
-//! Errors in the executor's TOML files (the runtime settings of [`crate::settings`], the
+//! Errors in the executor's TOML files (the runtime settings of `settings`, the
 //! fault scripts of `faults`): [`ParseError`] names the file, the line and column, the
 //! entry and the key, and says what is wrong ([`Problem`]); [`LoadError`] adds a file that
 //! cannot be read.
@@ -19,7 +19,7 @@ pub enum Problem {
     /// A number out of its range.
     OutOfRange(OutOfRange),
     /// The settings' `realtime.priority` outside SCHED_FIFO's priorities
-    /// ([`crate::settings::PRIORITY`]).
+    /// ([`crate::runner::PRIORITY`]).
     Priority(i64),
     /// The settings' `realtime.cpu` is not a CPU this process may run on.
     Cpu {
@@ -180,8 +180,8 @@ impl fmt::Display for ParseError {
             Problem::Priority(p) => write!(
                 f,
                 "realtime.priority = {p} is out of range [{}, {}] (SCHED_FIFO)",
-                crate::settings::PRIORITY.start(),
-                crate::settings::PRIORITY.end()
+                crate::runner::PRIORITY.start(),
+                crate::runner::PRIORITY.end()
             )?,
             Problem::Cpu { value, why } => write!(f, "realtime.cpu = {value}: {why}")?,
             Problem::Config(e) => write!(f, "{e}")?,

@@ -23,6 +23,9 @@ use crate::control::Executor;
 use crate::link::ExecutorLink;
 use crate::trace::Trace;
 
+/// The SCHED_FIFO priorities `realtime.priority` and `--priority` may take.
+pub const PRIORITY: std::ops::RangeInclusive<i64> = 1..=99;
+
 /// What the process asks of the operating system for real-time work.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RtSettings {

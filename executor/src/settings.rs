@@ -1,7 +1,7 @@
 //! The executor's runtime file (`config/runtime/executor.toml`): the control policy and the
 //! real-time settings, every key optional with the defaults of [`Config::default`] and
 //! [`RtSettings::default`]. Every number has a range ([`crate::control::RANGES`],
-//! [`PRIORITY`], [`crate::runner::check_cpu`]); unknown keys are errors; every error names
+//! [`crate::runner::PRIORITY`], [`crate::runner::check_cpu`]); unknown keys are errors; every error names
 //! the file, the line and column, and the key. `[robots.NAME]` tables give a robot its
 //! own `pose_sigma` and `heading_sigma` (a name the schedule does not have is refused when
 //! the executor starts, at the table's line: [`crate::control::ConfigError::in_file`]).
@@ -20,8 +20,7 @@ use crate::control::{Config, NamedNoise, RobotName, RobotNoise, MAX_NAMED};
 use crate::input::{self, LoadError, ParseError, Problem};
 use crate::runner::RtSettings;
 
-/// The SCHED_FIFO priorities `realtime.priority` and `--priority` may take.
-pub const PRIORITY: std::ops::RangeInclusive<i64> = 1..=99;
+pub use crate::runner::PRIORITY;
 
 type Num = Option<Spanned<f64>>;
 
