@@ -9,21 +9,19 @@ use common::{decoded, good, through_wire};
 use paracord_shared::check::check;
 use paracord_shared::footprint::Footprint;
 use paracord_shared::path::{PathBuilder, Segment};
+use paracord_shared::rng::XorShift64Star;
 use paracord_shared::wire::{checksum, Schedule, CHECKSUM_LEN};
 
-/// xorshift64*: a seeded stream of numbers.
-struct Rng(u64);
+/// A seeded stream of numbers (the shared xorshift64*).
+struct Rng(XorShift64Star);
 
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        self.0.next_u64()
     }
 
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
+        self.0.below(n as u64) as usize
     }
 
     /// A value to put in a number field: special values, extremes and near misses.
@@ -139,7 +137,7 @@ fn perturb(s: &mut Schedule, rng: &mut Rng) -> &'static str {
 
 #[test]
 fn random_byte_flips_and_field_perturbations_never_panic() {
-    let mut rng = Rng(0x5eed_0013);
+    let mut rng = Rng(XorShift64Star::from_state(0x5eed_0013));
     let mut accepted = 0;
     let mut checked = 0;
     // Per scenario, this many of each kind (a check of warehouse-eight takes about 13 ms

@@ -30,6 +30,7 @@ pub mod path;
 #[cfg(any(feature = "alloc", test))]
 pub mod precedence;
 pub mod projection;
+pub mod rng;
 pub mod safety;
 pub mod stats;
 pub mod text;

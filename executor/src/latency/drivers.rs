@@ -107,13 +107,8 @@ pub fn drivers_peer(a: &DriversArgs) -> Result<(), BenchError> {
     // The phase of each trial within the control period, from a fixed-seed generator, so
     // that faults arrive at every point of the executor's cycle.
     let period_ns = (1e9 / a.rate_hz) as u64;
-    let mut phase = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next_phase = || {
-        phase ^= phase << 13;
-        phase ^= phase >> 7;
-        phase ^= phase << 17;
-        phase % period_ns.max(1)
-    };
+    let mut phase = paracord_shared::rng::XorShift64Star::new(1);
+    let mut next_phase = || phase.below(period_ns.max(1));
     loop {
         poll_ping();
         let now = monotonic_ns();

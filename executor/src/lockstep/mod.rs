@@ -223,7 +223,7 @@ pub fn robot_seed(seed: u64, i: usize) -> u64 {
 pub struct ExecFaults {
     kill: Option<Trigger>,
     jitter: Option<(Trigger, f64)>,
-    rng: u64,
+    rng: paracord_shared::rng::XorShift64Star,
 }
 
 impl ExecFaults {
@@ -232,7 +232,7 @@ impl ExecFaults {
         let mut ef = ExecFaults {
             kill: None,
             jitter: None,
-            rng: seed | 1,
+            rng: paracord_shared::rng::XorShift64Star::from_state(seed | 1),
         };
         for f in &script.faults {
             match f.kind {
@@ -263,10 +263,7 @@ impl ExecFaults {
         let t = k as f64 * period as f64 * 1e-9;
         match self.jitter {
             Some((tr, seconds)) if Self::hit(tr, t, plan_time) => {
-                self.rng ^= self.rng << 13;
-                self.rng ^= self.rng >> 7;
-                self.rng ^= self.rng << 17;
-                let u = (self.rng >> 11) as f64 / (1u64 << 53) as f64;
+                let u = self.rng.unit();
                 (now as i64 + ((u * 2.0 - 1.0) * seconds * 1e9) as i64) as u64
             }
             _ => now,
