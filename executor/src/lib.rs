@@ -17,12 +17,14 @@
 //! hardware-in-the-loop runs' child processes), [`netns`] (a network link between two
 //! namespaces, with loss, cuts and a bandwidth limit) and [`latency`] (the latency
 //! benchmark). A driver needs none of it: `default-features = false` leaves the driver API
-//! ([`driver`], [`link`]) and the transports.
+//! ([`driver`], [`link`], and [`follower`], the path follower a differential-drive driver
+//! steers its base with) and the transports.
 
 pub mod clock;
 pub mod control;
 pub mod driver;
 pub mod exit;
+pub mod follower;
 pub mod input;
 pub mod isolation;
 pub mod link;

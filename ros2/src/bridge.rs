@@ -13,7 +13,7 @@
 //!   (docs/ros2.md, "Fail closed, link by link").
 
 use paracord_executor::driver::{Driver, PoseSigma};
-use paracord_executor::sim::follower;
+use paracord_executor::follower;
 use paracord_shared::geometry::{vec2, Pose};
 use paracord_shared::msg::Mode;
 use paracord_shared::path::Path;

@@ -9,7 +9,9 @@
 //!   into the scenario's world frame ([`frame`]). It fails closed ([`bridge`]).
 //! - `paracord-ros2-sim`, a simulated ROS 2 robot: a node that takes Twist, drives the
 //!   differential-drive model of paracord's simulated robot ([`robot`]) and publishes
-//!   Odometry, for tests and `paracord demo --ros2`.
+//!   Odometry, for tests and `paracord demo --ros2` (feature `sim`, on by default: it
+//!   brings the executor's harness; the bridge alone builds with `default-features =
+//!   false`).
 //!
 //! ROS 2 over DDS is ros2-client on RustDDS: RTPS with CDR and ROS 2's topic and type
 //! names (`rt/A1/cmd_vel`, `geometry_msgs::msg::dds_::Twist_`), so nodes on Fast DDS or
@@ -20,4 +22,5 @@ pub mod config;
 pub mod frame;
 pub mod msgs;
 pub mod node;
+#[cfg(feature = "sim")]
 pub mod robot;

@@ -2,7 +2,7 @@
 //!
 //! - [`Model::Path`]: a point moving along the path's arc length, always exactly on it;
 //! - [`Model::Unicycle`]: a differential-drive base with a true pose in the plane that
-//!   follows its path with a path follower ([`follower`]: the Stanley law with curvature
+//!   follows its path with a path follower ([`crate::follower`]: the Stanley law with curvature
 //!   feedforward) under limits on speed, acceleration, turn rate and turn acceleration
 //!   ([`unicycle`]), and can be pushed off it.
 //!
@@ -16,7 +16,6 @@
 //! report is what paracord sees. Pure: time comes in as an argument; deterministic for a
 //! seed.
 
-pub mod follower;
 pub mod noise;
 pub mod reactive;
 pub mod rng;

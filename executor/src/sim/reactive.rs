@@ -23,8 +23,8 @@ use paracord_shared::geometry::{angle_of, wrap_angle, Pose};
 use paracord_shared::path::Path;
 use paracord_shared::projection::Projection;
 
-use super::follower;
 use super::unicycle::{Base, Limits, TRACK_WINDOW};
+use crate::follower;
 
 /// The front-avoid behaviour's parameters (eq. 19).
 #[derive(Clone, Copy, Debug, PartialEq)]

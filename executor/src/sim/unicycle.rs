@@ -7,7 +7,7 @@ use paracord_shared::geometry::{vec2, Pose, Vec2};
 use paracord_shared::path::Path;
 use paracord_shared::projection::Projection;
 
-use super::follower::{self, GATE_SPEED};
+use crate::follower::{self, GATE_SPEED};
 
 /// Arc length searched around the previous projection of the true pose beyond the distance
 /// driven since, m.

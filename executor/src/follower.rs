@@ -1,4 +1,5 @@
-//! The unicycle's path follower: the Stanley law with curvature feedforward, turned from a
+//! The path follower a differential-drive driver steers with (the simulated unicycle, the
+//! ROS 2 bridge): the Stanley law with curvature feedforward, turned from a
 //! steering angle into an angular rate for a differential-drive base.
 //!
 //! Given the robot's projection onto its path (arc length s, signed lateral error e, left
