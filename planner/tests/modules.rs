@@ -1,13 +1,25 @@
-//! The planner library's modules depend on each other one way: the graph of `crate::NAME`
-//! uses between the top-level modules of `src/` has no cycle, and every module uses only
-//! modules of the layers above its own in the order the crate docs (`src/lib.rs`, "Module
-//! dependencies") state. Comments are ignored (a doc link is no dependency).
+//! The planner library's modules depend on each other one way. The crate docs
+//! (`src/lib.rs`, "Module dependencies") list the library's modules in numbered layers; a
+//! listed module holds its file and every module below it that is not listed itself
+//! (`methods::orders` holds `methods/orders/*.rs`, `space::pairs` is listed on its own).
+//! Every use of another module (`crate::a::b`, `super::a`, `self::a` and a child's name,
+//! `a::b`, in `use` trees and in paths alike) is read from the source with comments and
+//! literals left out (a doc link is no dependency), and each listed module may use only
+//! modules of the layers above its own, so the graph of uses has no cycle.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 fn src() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// One source file: its module path (`[]` for `lib.rs`, `["a", "b"]` for `a/b.rs` or
+/// `a/b/mod.rs`) and its text.
+struct Source {
+    file: PathBuf,
+    module: Vec<String>,
+    text: String,
 }
 
 /// Every `.rs` file under `dir`.
@@ -22,75 +34,312 @@ fn files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The identifiers that follow `crate::` in `code`, including each of a group
-/// `crate::{a, b::c}` (only its first path segments count, which is enough here).
-fn crate_uses(code: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut rest = code;
-    while let Some(at) = rest.find("crate::") {
-        rest = &rest[at + "crate::".len()..];
-        if let Some(group) = rest.strip_prefix('{') {
-            let end = group.find('}').unwrap_or(group.len());
-            for item in group[..end].split(',') {
-                let name: String = item
-                    .trim()
-                    .chars()
-                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                    .collect();
-                out.push(name);
+/// The library's source files (the binary's `main.rs`, if any, is not part of it).
+fn sources() -> Vec<Source> {
+    let root = src();
+    let mut all = Vec::new();
+    files(&root, &mut all);
+    all.sort();
+    all.into_iter()
+        .filter(|path| path.file_name().is_some_and(|n| n != "main.rs"))
+        .map(|file| {
+            let rel = file.strip_prefix(&root).expect("under src/");
+            let mut module: Vec<String> = rel
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect();
+            let last = module.pop().expect("a file name");
+            let stem = last.trim_end_matches(".rs");
+            if stem != "mod" && stem != "lib" {
+                module.push(stem.to_string());
+            }
+            let text = std::fs::read_to_string(&file).expect("read a source file");
+            Source { file, module, text }
+        })
+        .collect()
+}
+
+/// `code` with comments, string literals and character literals blanked out (lines kept),
+/// so that what is left is code whose braces balance.
+fn code_only(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let ident = |x: char| x.is_ascii_alphanumeric() || x == '_';
+    let mut k = 0;
+    // Blanks c[from..to], keeping its newlines.
+    let blank = |out: &mut String, from: usize, to: usize| {
+        for &x in &c[from..to.min(c.len())] {
+            out.push(if x == '\n' { '\n' } else { ' ' });
+        }
+    };
+    while k < c.len() {
+        let next = c.get(k + 1).copied();
+        let prev_ident = k > 0 && ident(c[k - 1]);
+        // A byte literal's `b` is no identifier before its quote.
+        let byte = k > 0 && c[k - 1] == 'b' && (k < 2 || !ident(c[k - 2]));
+        if c[k] == '/' && next == Some('/') {
+            let end = c[k..]
+                .iter()
+                .position(|&x| x == '\n')
+                .map_or(c.len(), |e| k + e);
+            blank(&mut out, k, end);
+            k = end;
+        } else if c[k] == '/' && next == Some('*') {
+            let end = (k + 2..c.len().saturating_sub(1))
+                .find(|&e| c[e] == '*' && c[e + 1] == '/')
+                .map_or(c.len(), |e| e + 2);
+            blank(&mut out, k, end);
+            k = end;
+        } else if c[k] == 'r' && !prev_ident && matches!(next, Some('"') | Some('#')) {
+            // A raw string: r"..." or r#"..."#.
+            let hashes = c[k + 1..].iter().take_while(|&&x| x == '#').count();
+            if c.get(k + 1 + hashes) != Some(&'"') {
+                out.push(c[k]);
+                k += 1;
+                continue;
+            }
+            let mut e = k + 2 + hashes;
+            while e < c.len()
+                && !(c[e] == '"'
+                    && c[e + 1..]
+                        .iter()
+                        .take(hashes)
+                        .filter(|&&x| x == '#')
+                        .count()
+                        == hashes)
+            {
+                e += 1;
+            }
+            let end = (e + 1 + hashes).min(c.len());
+            blank(&mut out, k, end);
+            k = end;
+        } else if c[k] == '"' {
+            let mut e = k + 1;
+            while e < c.len() && c[e] != '"' {
+                e += if c[e] == '\\' { 2 } else { 1 };
+            }
+            blank(&mut out, k, e + 1);
+            k = e + 1;
+        } else if c[k] == '\'' && (!prev_ident || byte) {
+            // A character literal ('x', '\n', '\u{..}'), or a lifetime (kept).
+            let end = if next == Some('\\') {
+                c[k + 2..]
+                    .iter()
+                    .position(|&x| x == '\'')
+                    .map(|e| k + 3 + e)
+            } else if c.get(k + 2) == Some(&'\'') {
+                Some(k + 3)
+            } else {
+                None
+            };
+            match end {
+                Some(end) => {
+                    blank(&mut out, k, end);
+                    k = end;
+                }
+                None => {
+                    out.push(c[k]);
+                    k += 1;
+                }
             }
         } else {
-            out.push(
-                rest.chars()
-                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                    .collect(),
-            );
+            out.push(c[k]);
+            k += 1;
         }
     }
     out
 }
 
-/// The top-level modules of the library and the other top-level modules each uses.
-fn graph() -> BTreeMap<String, BTreeSet<String>> {
-    let root = src();
-    let mut all = Vec::new();
-    files(&root, &mut all);
-    let module_of = |path: &Path| -> String {
-        let rel = path.strip_prefix(&root).expect("under src/");
-        let first = rel.components().next().expect("a file name");
-        let name = first.as_os_str().to_string_lossy();
-        name.trim_end_matches(".rs").to_string()
-    };
-    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for path in &all {
-        let m = module_of(path);
-        // The library root uses everything; the binary is not part of the library.
-        if m == "lib" || m == "main" {
-            continue;
+/// A scanner over code (see [`code_only`]).
+struct Scan<'a> {
+    c: &'a [char],
+    k: usize,
+}
+
+impl Scan<'_> {
+    fn skip_space(&mut self) {
+        while self.k < self.c.len() && self.c[self.k].is_whitespace() {
+            self.k += 1;
         }
-        graph.entry(m).or_default();
     }
-    for path in &all {
-        let m = module_of(path);
-        if !graph.contains_key(&m) {
-            continue;
+
+    fn ident(&mut self) -> Option<String> {
+        let start = self.k;
+        while self.k < self.c.len()
+            && (self.c[self.k].is_ascii_alphanumeric() || self.c[self.k] == '_')
+        {
+            self.k += 1;
         }
-        let text = std::fs::read_to_string(path).expect("read a source file");
-        for line in text.lines() {
-            let code = line.split("//").next().unwrap_or("");
-            for used in crate_uses(code) {
-                if used != m && graph.contains_key(&used) {
-                    graph.get_mut(&m).unwrap().insert(used);
+        (self.k > start).then(|| self.c[start..self.k].iter().collect())
+    }
+
+    /// Whether `::` follows (after spaces); consumes it if so.
+    fn colons(&mut self) -> bool {
+        let at = self.k;
+        self.skip_space();
+        if self.c.get(self.k) == Some(&':') && self.c.get(self.k + 1) == Some(&':') {
+            self.k += 2;
+            self.skip_space();
+            true
+        } else {
+            self.k = at;
+            false
+        }
+    }
+
+    /// The paths of a use tree or a path after its first segments `prefix` and `::`: each
+    /// leaf as its full list of segments (a glob or a group's `self` ends at its parent).
+    fn tree(&mut self, prefix: Vec<String>, out: &mut Vec<Vec<String>>) {
+        match self.c.get(self.k) {
+            Some('{') => {
+                self.k += 1;
+                loop {
+                    self.skip_space();
+                    match self.c.get(self.k) {
+                        Some('}') => {
+                            self.k += 1;
+                            return;
+                        }
+                        Some(',') => self.k += 1,
+                        None => return,
+                        _ => {
+                            let at = self.k;
+                            self.branch(prefix.clone(), out);
+                            if self.k == at {
+                                self.k += 1;
+                            }
+                        }
+                    }
                 }
+            }
+            Some('*') => {
+                self.k += 1;
+                out.push(prefix);
+            }
+            _ => self.branch(prefix, out),
+        }
+    }
+
+    /// One branch of a tree: segments, then perhaps `::` and a group or a glob.
+    fn branch(&mut self, mut path: Vec<String>, out: &mut Vec<Vec<String>>) {
+        loop {
+            if matches!(self.c.get(self.k), Some('{') | Some('*')) {
+                self.tree(path, out);
+                return;
+            }
+            let Some(segment) = self.ident() else {
+                out.push(path);
+                return;
+            };
+            if segment != "self" {
+                path.push(segment);
+            }
+            if !self.colons() {
+                out.push(path);
+                return;
             }
         }
     }
-    graph
+}
+
+/// Every module path a source file names: `(the module it is written in, the path it
+/// names from the crate root)`. `crate::` starts at the root, `super::` and `self::` at the
+/// module the code is in (the file's, or an inline `mod name { .. }` inside it), and a
+/// bare first segment counts when it names a child module of that module.
+fn named_paths(s: &Source, modules: &BTreeSet<Vec<String>>) -> Vec<(Vec<String>, Vec<String>)> {
+    let code = code_only(&s.text);
+    let c: Vec<char> = code.chars().collect();
+    let mut scan = Scan { c: &c, k: 0 };
+    // Inline modules open now: (name, the brace depth inside them).
+    let mut inline: Vec<(String, usize)> = Vec::new();
+    let mut depth = 0usize;
+    let mut last_word: (String, String) = Default::default();
+    let mut out = Vec::new();
+    while scan.k < c.len() {
+        let x = c[scan.k];
+        if x == '{' {
+            depth += 1;
+            if last_word.0 == "mod" && !last_word.1.is_empty() {
+                inline.push((last_word.1.clone(), depth));
+            }
+            last_word = Default::default();
+            scan.k += 1;
+            continue;
+        }
+        if x == '}' {
+            if inline.last().is_some_and(|(_, d)| *d == depth) {
+                inline.pop();
+            }
+            depth = depth.saturating_sub(1);
+            scan.k += 1;
+            continue;
+        }
+        let after_colons = scan.k >= 2 && c[scan.k - 1] == ':' && c[scan.k - 2] == ':';
+        let starts = (x.is_ascii_alphabetic() || x == '_')
+            && (scan.k == 0 || !(c[scan.k - 1].is_ascii_alphanumeric() || c[scan.k - 1] == '_'));
+        if !starts {
+            if !x.is_whitespace() {
+                last_word = Default::default();
+            }
+            scan.k += 1;
+            continue;
+        }
+        let word = scan.ident().expect("an identifier");
+        let mut here = s.module.clone();
+        here.extend(inline.iter().map(|(n, _)| n.clone()));
+        last_word = (last_word.1.clone(), word.clone());
+        if after_colons || !scan.colons() {
+            continue;
+        }
+        let base: Option<Vec<String>> = match word.as_str() {
+            "crate" => Some(Vec::new()),
+            "self" => Some(here.clone()),
+            "super" => {
+                let mut b = here.clone();
+                b.pop();
+                // super::super::...
+                loop {
+                    let at = scan.k;
+                    if scan.ident().as_deref() == Some("super") && scan.colons() {
+                        b.pop();
+                    } else {
+                        scan.k = at;
+                        break;
+                    }
+                }
+                Some(b)
+            }
+            child => {
+                let mut b = here.clone();
+                b.push(child.to_string());
+                modules.contains(&b).then_some(b)
+            }
+        };
+        let Some(base) = base else { continue };
+        let mut paths = Vec::new();
+        scan.tree(base, &mut paths);
+        out.extend(paths.into_iter().map(|p| (here.clone(), p)));
+        last_word = Default::default();
+    }
+    out
+}
+
+/// The longest prefix of `path` that `set` holds.
+fn longest<'a>(path: &[String], set: &'a BTreeSet<Vec<String>>) -> Option<&'a Vec<String>> {
+    (0..=path.len()).rev().find_map(|n| set.get(&path[..n]))
+}
+
+fn name(path: &[String]) -> String {
+    if path.is_empty() {
+        "the crate root".to_string()
+    } else {
+        path.join("::")
+    }
 }
 
 /// The layers of the crate docs' "Module dependencies" list: the modules linked on each
-/// numbered item.
-fn documented_layers() -> Vec<Vec<String>> {
+/// numbered item, as module paths.
+fn documented_layers() -> Vec<Vec<Vec<String>>> {
     let lib = std::fs::read_to_string(src().join("lib.rs")).expect("read lib.rs");
     let section = lib
         .split("//! # Module dependencies")
@@ -127,7 +376,7 @@ fn documented_layers() -> Vec<Vec<String>> {
                     ')' => depth = depth.saturating_sub(1),
                     '[' if depth == 0 && rest.starts_with("[`") => {
                         let end = rest[2..].find('`').map(|e| e + 2).unwrap_or(rest.len());
-                        names.push(rest[2..end].to_string());
+                        names.push(rest[2..end].split("::").map(str::to_string).collect());
                     }
                     _ => {}
                 }
@@ -138,33 +387,84 @@ fn documented_layers() -> Vec<Vec<String>> {
         .collect()
 }
 
+/// The listed modules, and what each uses of the others; with every problem found on the
+/// way (a module in no listed one, a listed module that does not exist).
+struct Graph {
+    uses: BTreeMap<Vec<String>, BTreeSet<Vec<String>>>,
+    problems: Vec<String>,
+}
+
+fn graph() -> Graph {
+    let sources = sources();
+    let modules: BTreeSet<Vec<String>> = sources.iter().map(|s| s.module.clone()).collect();
+    let listed: BTreeSet<Vec<String>> = documented_layers().into_iter().flatten().collect();
+    let mut problems = Vec::new();
+    for m in &listed {
+        if !modules.contains(m) {
+            problems.push(format!("{} is listed in lib.rs but has no file", name(m)));
+        }
+    }
+    let mut uses: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = listed
+        .iter()
+        .map(|m| (m.clone(), BTreeSet::new()))
+        .collect();
+    for s in &sources {
+        // The library root uses everything.
+        if s.module.is_empty() {
+            continue;
+        }
+        let Some(unit) = longest(&s.module, &listed) else {
+            problems.push(format!(
+                "{} ({}) is in no module of the list of lib.rs",
+                name(&s.module),
+                s.file.display()
+            ));
+            continue;
+        };
+        for (_, path) in named_paths(s, &modules) {
+            let Some(used) = longest(&path, &modules) else {
+                continue;
+            };
+            match longest(used, &listed) {
+                Some(u) if u != unit => {
+                    uses.get_mut(unit).unwrap().insert(u.clone());
+                }
+                _ => {}
+            }
+        }
+    }
+    Graph { uses, problems }
+}
+
 #[test]
 fn module_uses_have_no_cycle() {
     let graph = graph();
-    assert!(graph.contains_key("space") && graph.contains_key("scenario"));
+    let uses = &graph.uses;
+    assert!(uses.keys().any(|m| m.last().is_some_and(|n| n == "space")));
     // Depth-first search; a module met again while still on the stack closes a cycle.
     fn visit(
-        m: &str,
-        graph: &BTreeMap<String, BTreeSet<String>>,
-        stack: &mut Vec<String>,
-        done: &mut BTreeSet<String>,
+        m: &Vec<String>,
+        uses: &BTreeMap<Vec<String>, BTreeSet<Vec<String>>>,
+        stack: &mut Vec<Vec<String>>,
+        done: &mut BTreeSet<Vec<String>>,
     ) {
         if done.contains(m) {
             return;
         }
         if let Some(at) = stack.iter().position(|s| s == m) {
-            panic!("import cycle: {} -> {m}", stack[at..].join(" -> "));
+            let names: Vec<String> = stack[at..].iter().map(|s| name(s)).collect();
+            panic!("import cycle: {} -> {}", names.join(" -> "), name(m));
         }
-        stack.push(m.to_string());
-        for d in &graph[m] {
-            visit(d, graph, stack, done);
+        stack.push(m.clone());
+        for d in &uses[m] {
+            visit(d, uses, stack, done);
         }
         stack.pop();
-        done.insert(m.to_string());
+        done.insert(m.clone());
     }
     let mut done = BTreeSet::new();
-    for m in graph.keys() {
-        visit(m, &graph, &mut Vec::new(), &mut done);
+    for m in uses.keys() {
+        visit(m, uses, &mut Vec::new(), &mut done);
     }
 }
 
@@ -178,21 +478,19 @@ fn modules_use_only_the_layers_above_their_own_as_documented() {
             layer_of.insert(n.clone(), k);
         }
     }
-    let mut wrong = Vec::new();
-    for (m, uses) in &graph {
-        let Some(&lm) = layer_of.get(m) else {
-            wrong.push(format!("{m} is not in the list of lib.rs"));
-            continue;
-        };
+    let mut wrong = graph.problems.clone();
+    for (m, uses) in &graph.uses {
+        let lm = layer_of[m];
         for u in uses {
-            match layer_of.get(u) {
-                Some(&lu) if lu < lm => {}
-                Some(&lu) => wrong.push(format!(
-                    "{m} (layer {}) uses {u} (layer {})",
+            let lu = layer_of[u];
+            if lu >= lm {
+                wrong.push(format!(
+                    "{} (layer {}) uses {} (layer {})",
+                    name(m),
                     lm + 1,
+                    name(u),
                     lu + 1
-                )),
-                None => wrong.push(format!("{u} is not in the list of lib.rs")),
+                ));
             }
         }
     }
@@ -200,5 +498,40 @@ fn modules_use_only_the_layers_above_their_own_as_documented() {
         wrong.is_empty(),
         "the module order of lib.rs does not hold:\n{}",
         wrong.join("\n")
+    );
+}
+
+/// The reader itself: uses in groups over several lines, `super::`, children, inline
+/// modules, and nothing from comments or strings.
+#[test]
+fn the_reader_finds_every_kind_of_use() {
+    let text = "//! docs: crate::a::x\n\
+                use crate::{\n    a::{self, b::C},\n    c::*,\n};\n\
+                use super::d;\n\
+                fn f() { let s = \"crate::e::x\"; let c = '{'; child::g(); }\n\
+                #[cfg(test)]\nmod tests {\n    use super::*;\n    use super::super::h;\n}\n";
+    let s = Source {
+        file: PathBuf::from("x/y.rs"),
+        module: vec!["x".into(), "y".into()],
+        text: text.to_string(),
+    };
+    let modules: BTreeSet<Vec<String>> = [vec!["x".to_string(), "y".into(), "child".into()]]
+        .into_iter()
+        .collect();
+    let found: Vec<String> = named_paths(&s, &modules)
+        .into_iter()
+        .map(|(here, p)| format!("{} @ {}", p.join("::"), here.join("::")))
+        .collect();
+    assert_eq!(
+        found,
+        [
+            "a @ x::y",
+            "a::b::C @ x::y",
+            "c @ x::y",
+            "x::d @ x::y",
+            "x::y::child::g @ x::y",
+            "x::y @ x::y::tests",
+            "x::h @ x::y::tests",
+        ]
     );
 }
