@@ -1,5 +1,5 @@
 //! The executor and its drivers as separate processes over iceoryx2, as a user runs them:
-//! `paracord demo` on every shipped scenario and the executor's refusals (a malformed
+//! `paracord demo` on every shipped scenario (all at once) and the executor's refusals (a malformed
 //! schedule, missing drivers, a schedule planned for other robots). Every process a test
 //! starts is ended and reaped by a [`paracord_tests::Proc`] guard, also when the test
 //! fails. (When a process dies: tests/crashes.rs.)
@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use paracord_executor::transport::{
     clean_stale_resources, receive_schedule, SchedulePublisher, StatusMonitor,
 };
+use paracord_planner::scenario::Scenario;
 use paracord_shared::wire::Schedule;
 use paracord_tests::{plan, read_schedule, shipped_scenarios, Proc};
 
@@ -30,27 +31,38 @@ fn number_after(line: &str, key: &str) -> f64 {
         .unwrap_or_else(|e| panic!("no number after {key:?} in {line:?}: {e}"))
 }
 
+/// `paracord demo` on every shipped scenario, all at once (each its own fleet, its own
+/// executor and drivers: the runs are independent, and at about a sixth of a core each
+/// they leave the machine's two cores free enough that their summaries are those of runs
+/// one after another; one after another took 2.5 minutes): every run finishes on its
+/// plan, is recorded, keeps the scenario's margin and is never held.
 #[test]
 fn demo_completes_on_every_shipped_scenario() {
     let _serial = serial();
     build();
     let scenarios = shipped_scenarios();
     assert!(!scenarios.is_empty());
-    for scenario in &scenarios {
-        let stem = scenario.file_stem().unwrap().to_string_lossy().to_string();
-        let out = tempfile::tempdir().expect("temporary directory");
-        let fleet = fleet(&format!("demo-{stem}"));
-        let mut demo = Proc::paracord(
-            &format!("paracord demo {stem}"),
-            &[
-                "demo",
-                s(scenario),
-                "--out",
-                s(out.path()),
-                "--fleet",
-                &fleet,
-            ],
-        );
+    let runs: Vec<(String, tempfile::TempDir, Proc)> = scenarios
+        .iter()
+        .map(|scenario| {
+            let stem = scenario.file_stem().unwrap().to_string_lossy().to_string();
+            let out = tempfile::tempdir().expect("temporary directory");
+            let fleet = fleet(&format!("demo-{stem}"));
+            let demo = Proc::paracord(
+                &format!("paracord demo {stem}"),
+                &[
+                    "demo",
+                    s(scenario),
+                    "--out",
+                    s(out.path()),
+                    "--fleet",
+                    &fleet,
+                ],
+            );
+            (stem, out, demo)
+        })
+        .collect();
+    for ((stem, out, mut demo), scenario) in runs.into_iter().zip(&scenarios) {
         let status = demo.expect_exit(Duration::from_secs(240));
         demo.drain();
         let (stdout, stderr) = (demo.stdout(), demo.stderr());
@@ -102,14 +114,27 @@ fn demo_completes_on_every_shipped_scenario() {
             "{stem}: {statuses} statuses of {cycles} cycles"
         );
         assert!(reports > 0, "{stem}: no reports recorded");
+        // The summary's clearance is the smallest between footprints at the executor's
+        // estimates of the reported poses, every cycle (`control::Executor::cycle`), the
+        // poses its monitor keeps the margin at: the scenario's [planner] margin, which
+        // the schedule claims and the summary repeats.
+        let margin = Scenario::load(scenario)
+            .unwrap_or_else(|e| panic!("{stem}: {e}"))
+            .params
+            .margin;
         let clearance_line = stdout
             .lines()
             .find(|l| l.contains("min clearance "))
             .unwrap_or_else(|| panic!("{stem}: no clearance in the summary:\n{stdout}"));
         let clearance = number_after(clearance_line, "min clearance ");
+        let claimed = number_after(clearance_line, "(margin ");
         assert!(
-            clearance > 0.0,
-            "{stem}: min clearance {clearance} m\n{stdout}"
+            (claimed - margin).abs() < 1e-9,
+            "{stem}: the summary's margin {claimed} m, the scenario's {margin} m"
+        );
+        assert!(
+            clearance >= margin,
+            "{stem}: min clearance {clearance} m below the margin {margin} m\n{stdout}"
         );
         let holds_line = stdout
             .lines()
@@ -129,7 +154,10 @@ fn demo_completes_on_every_shipped_scenario() {
                 || (!causes.is_empty() && causes.iter().all(anticipated)),
             "{stem}: the fleet was held\n{stdout}"
         );
-        eprintln!("{stem}: min clearance {clearance} m, {}", holds_line.trim());
+        eprintln!(
+            "{stem}: min clearance {clearance} m (margin {margin} m), {}",
+            holds_line.trim()
+        );
     }
 }
 
