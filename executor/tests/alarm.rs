@@ -5,7 +5,8 @@
 
 mod common;
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use common::report_on;
@@ -54,9 +55,11 @@ fn drive(
 fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
     let fleet = format!("alarm-loop-{}", std::process::id());
     let names: Vec<String> = (0..2).map(|i| format!("R{i}")).collect();
-    // The executor on its own thread (iceoryx2 ports are not Send: opened there).
+    let stop = Arc::new(AtomicBool::new(false));
+    // The executor on its own thread (iceoryx2 ports are not Send: opened there), until
+    // the test has seen the hold (30 s at most).
     let executor = {
-        let (fleet, names) = (fleet.clone(), names.clone());
+        let (fleet, names, stop) = (fleet.clone(), names.clone(), Arc::clone(&stop));
         std::thread::spawn(move || {
             let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
             let mut ports =
@@ -68,8 +71,7 @@ fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
             };
             let mut exec =
                 Executor::new(common::crossing_one_by_one(2, 1.0), config).expect("executor");
-            let stop = AtomicBool::new(false);
-            let stats = Loop::new().run(&mut exec, &mut ports, &MonotonicClock, &stop, 3.0);
+            let stats = Loop::new().run(&mut exec, &mut ports, &MonotonicClock, &stop, 30.0);
             (
                 stats.alarm_cycles,
                 exec.stats()
@@ -85,16 +87,35 @@ fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
         .collect();
     let mut seq = 0;
     let ok = [DriverStatus::Ok; 2];
-    let running = drive(&mut drivers, &mut seq, ok, |sp| sp.mode == Mode::Run as u32)
-        .expect("the executor never ran the fleet");
-    // Well inside the period, robot 0 reports a fault.
-    std::thread::sleep(Duration::from_millis(20));
+    // Robot 0 reports a fault well inside a period: within a quarter of it after a running
+    // cycle's setpoint was sent, judged on that setpoint's stamp (the executor's clock, the
+    // same monotonic clock). Should this test's thread come too late for that (a loaded
+    // machine), it waits for the next running cycle instead of faulting late.
+    let mut tries = 0;
+    let (running, fault_ns) = loop {
+        let running = drive(&mut drivers, &mut seq, ok, |sp| sp.mode == Mode::Run as u32)
+            .expect("the executor never ran the fleet");
+        std::thread::sleep(Duration::from_millis(20));
+        let fault_ns = monotonic_ns();
+        if fault_ns < running.send_time_ns + PERIOD_NS / 4 {
+            break (running, fault_ns);
+        }
+        tries += 1;
+        assert!(
+            tries < 20,
+            "this test's thread came more than a quarter period after 20 running setpoints"
+        );
+        eprintln!(
+            "came {} ms after the running setpoint: waiting for the next",
+            (fault_ns - running.send_time_ns) / 1_000_000
+        );
+    };
     let faulted = [DriverStatus::Fault, DriverStatus::Ok];
-    let fault_ns = monotonic_ns();
     let held = drive(&mut drivers, &mut seq, faulted, |sp| {
         sp.mode == Mode::Hold as u32
     })
     .expect("the executor never held the fleet");
+    stop.store(true, Ordering::Relaxed);
     let (alarm_cycles, holds) = executor.join().expect("executor thread");
 
     assert!(
@@ -106,10 +127,12 @@ fn a_fault_report_is_held_at_once_not_at_the_next_deadline() {
         running.seq + 1,
         "the hold is not the cycle right after the running one"
     );
-    // The next periodic cycle is a period after the running one (less its start lateness);
-    // the hold came long before it.
+    // The next deadline is a period after the running cycle's (which its setpoint was sent
+    // just after): a hold at the deadline would be stamped a period after the running one,
+    // less that cycle's lateness. The hold came at once, well before: within half a period
+    // of the fault, which came within a quarter period of the running setpoint.
     assert!(
-        held.send_time_ns < running.send_time_ns + PERIOD_NS / 2,
+        held.send_time_ns < running.send_time_ns + 3 * PERIOD_NS / 4,
         "the hold waited for the deadline: sent {} ms after the last running setpoint",
         (held.send_time_ns - running.send_time_ns) / 1_000_000
     );
