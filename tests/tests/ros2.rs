@@ -733,35 +733,67 @@ fn when_the_bridge_dies_each_robot_stops_by_its_own_timeout_and_the_executor_hol
     chain.bridge.kill();
     std::thread::sleep(Duration::from_secs(3));
     let rows = chain.robot_rows();
+    // Judged on each robot's own trace: every 2 ms step's time (its clock), the commands
+    // applied so far and whether its cmd_vel timeout has tripped (`base.timed_out`: more
+    // than CMD_TIMEOUT since the last command was applied). The test's clock only says
+    // which part of the trace follows the kill.
+    let timeout_ns = (CMD_TIMEOUT * 1e9) as u64;
+    // paracord-ros2-sim's step, ns.
+    const STEP_NS: u64 = 2_000_000;
     for (r, rows) in chain.sched.robots.iter().zip(&rows) {
-        let at_kill = rows
+        let t = |k: usize| rows[k].0.t_ns;
+        // The bridge died: the robot's last command is the last it ever applied.
+        let last = rows
+            .last()
+            .unwrap_or_else(|| panic!("{}: no trace", r.name))
+            .2;
+        let applied = rows
             .iter()
-            .find(|x| x.0.t_ns >= killed)
-            .unwrap_or_else(|| panic!("{}: no trace at the kill", r.name));
-        // The robots brake at 0.3 m/s² (--accel 0.3).
-        let bound = CMD_TIMEOUT + at_kill.0.v.abs() / 0.3 + 3.0 * LAG + 0.1;
-        let tripped = rows
-            .iter()
-            .find(|x| x.0.t_ns >= killed && x.3)
+            .position(|x| x.2 == last)
+            .expect("the row of the last command");
+        assert!(applied > 0, "{}: no command before the kill", r.name);
+        let trip = (applied..rows.len())
+            .find(|&k| rows[k].3)
             .unwrap_or_else(|| panic!("{}: its cmd_vel timeout never tripped", r.name));
-        let trip = (tripped.0.t_ns - killed) as f64 * 1e-9;
         assert!(
-            (CMD_TIMEOUT - 0.05..=CMD_TIMEOUT + 0.05).contains(&trip),
-            "{}: cmd_vel timeout after {trip:.3} s",
+            t(trip) >= killed,
+            "{}: its timeout tripped before the bridge died",
             r.name
         );
+        // The command was applied after the step before its row and by its row; the
+        // timeout tripped after the step before the trip's row and by that row. (Less a
+        // step: a command stamped on arrival between a step's clock reading and its read
+        // of the commands is applied a step later.)
+        let after = |a: usize, b: usize| (t(b) - t(a)) as f64 * 1e-9;
+        assert!(
+            t(trip - 1) - t(applied) <= timeout_ns
+                && t(trip) - t(applied - 1) + STEP_NS > timeout_ns,
+            "{}: cmd_vel timeout between {:.3} and {:.3} s after its last command, not {CMD_TIMEOUT} s",
+            r.name,
+            after(applied, trip - 1),
+            after(applied - 1, trip)
+        );
+        // From the trip it brakes at 0.3 m/s² (--accel 0.3) to rest, through its
+        // first-order lag.
+        let v = rows[trip].0.v.abs();
+        let stop = v / 0.3 + 3.0 * LAG;
+        let rest_by = t(trip) + (stop * 1e9) as u64;
         let late = rows
             .iter()
-            .find(|x| x.0.t_ns >= killed + (bound * 1e9) as u64 && x.0.v.abs() > AT_REST);
+            .find(|x| x.0.t_ns >= rest_by && x.0.v.abs() > AT_REST);
         assert!(
             late.is_none(),
-            "{}: still at {:.3} m/s {bound:.2} s after the bridge died",
+            "{}: still at {:.3} m/s {:.2} s after its timeout tripped at {v:.3} m/s",
             r.name,
-            late.map_or(0.0, |x| x.0.v)
+            late.map_or(0.0, |x| x.0.v),
+            late.map_or(0.0, |x| (x.0.t_ns - t(trip)) as f64 * 1e-9)
         );
         eprintln!(
-            "bridge killed: {} at {:.3} m/s, its timeout after {trip:.3} s, at rest within {bound:.2} s",
-            r.name, at_kill.0.v
+            "bridge killed: {} tripped {:.3} s after its last command, {:.3} s after the kill, at {v:.3} m/s, at rest within {:.2} s",
+            r.name,
+            after(applied, trip),
+            (t(trip) - killed) as f64 * 1e-9,
+            stop
         );
     }
     // The executor lost every report and held the fleet.
