@@ -77,7 +77,7 @@ impl Executor {
         // Where each robot is at least.
         let mut lower = [0.0f64; MAX_ROBOTS];
         for (f, low) in lower.iter_mut().enumerate().take(m) {
-            if self.latest[f].is_some() {
+            if self.robots[f].latest.is_some() {
                 *low = seen.s[f] - k * seen.sigma[f];
             }
         }

@@ -59,7 +59,7 @@ impl Executor {
             let Some(c) = cause else {
                 continue;
             };
-            if self.isolated[i] != cause {
+            if self.robots[i].isolated != cause {
                 self.stats.hold_count += 1;
                 let _ = self.stats.holds.push(HoldRecord {
                     cause: c,
@@ -79,11 +79,13 @@ impl Executor {
                 h.cycles += 1;
             }
         }
-        self.isolated = now;
+        for (r, c) in self.robots.iter_mut().zip(now) {
+            r.isolated = c;
+        }
     }
 
     /// The cause that holds robot `i` alone in this cycle, if any.
     pub fn held_alone(&self, i: usize) -> Option<HoldCause> {
-        self.isolated.get(i).copied().flatten()
+        self.robots.get(i).and_then(|r| r.isolated)
     }
 }

@@ -39,6 +39,7 @@ mod pace;
 mod recovery;
 mod reorder;
 mod rests;
+mod robot;
 mod stats;
 
 pub use config::{
@@ -63,6 +64,7 @@ use obeyed::Obeyed;
 use observe::StandOrder;
 use reorder::Reorder;
 use rests::{stoppable_speed, Rests};
+use robot::RobotState;
 
 /// The output of a cycle.
 #[derive(Clone, Debug)]
@@ -105,29 +107,17 @@ pub struct Executor {
     reorder: Reorder,
     last_now: Option<u64>,
     seq: u64,
-    latest: [Option<Feedback>; MAX_ROBOTS],
-    fresh_ns: [u64; MAX_ROBOTS],
+    /// Each robot's state between cycles.
+    robots: [RobotState; MAX_ROBOTS],
     estimates: Estimates,
-    /// Robots whose reports came from another driver process during the run.
-    replaced: [bool; MAX_ROBOTS],
-    disobeying: [bool; MAX_ROBOTS],
-    stand: [Option<StandOrder>; MAX_ROBOTS],
-    beyond: [u8; MAX_ROBOTS],
-    beyond_report: [u32; MAX_ROBOTS],
-    reports: [u32; MAX_ROBOTS],
     protective: Option<(usize, usize)>,
-    last_cmd: [f64; MAX_ROBOTS],
     /// What the commands since did to each robot's speed (see `obeyed`).
     obeyed: Obeyed,
-    steady_since_ns: [u64; MAX_ROBOTS],
-    achieved: [f64; MAX_ROBOTS],
     held_since_ns: Option<u64>,
     mover: Option<usize>,
     recovery_from: Option<(usize, f64)>,
     retry_ns: u64,
     hold: Option<HoldCause>,
-    /// Robots held alone, and why (with passing orders, see `isolate`).
-    isolated: [Option<HoldCause>; MAX_ROBOTS],
     finished: bool,
     stopped: bool,
     /// Before the run starts (see [`Executor::hold_until_start`]).
@@ -185,26 +175,15 @@ impl Executor {
             reorder: Reorder::new(worker),
             last_now: None,
             seq: 0,
-            latest: [None; MAX_ROBOTS],
-            fresh_ns: [0; MAX_ROBOTS],
+            robots: [RobotState::NEW; MAX_ROBOTS],
             estimates,
-            replaced: [false; MAX_ROBOTS],
-            disobeying: [false; MAX_ROBOTS],
-            stand: [None; MAX_ROBOTS],
-            beyond: [0; MAX_ROBOTS],
-            beyond_report: [0; MAX_ROBOTS],
-            reports: [0; MAX_ROBOTS],
             protective: None,
-            last_cmd: [0.0; MAX_ROBOTS],
             obeyed,
-            steady_since_ns: [0; MAX_ROBOTS],
-            achieved: [1.0; MAX_ROBOTS],
             held_since_ns: None,
             mover: None,
             recovery_from: None,
             retry_ns: 0,
             hold: None,
-            isolated: [None; MAX_ROBOTS],
             finished: false,
             stopped: false,
             starting: false,
@@ -302,7 +281,7 @@ impl Executor {
 
     /// The newest feedback of robot `i`.
     pub fn latest_feedback(&self, i: usize) -> Option<Feedback> {
-        self.latest.get(i).copied().flatten()
+        self.robots.get(i).and_then(|r| r.latest)
     }
 
     /// The plan's smallest clearance over the slack horizon from plan time `tau`, m.
@@ -314,10 +293,12 @@ impl Executor {
     /// an executor started after a waiting one does not hold the fleet in its first cycle
     /// for a driver whose next report is still on its way.
     pub fn adopt_feedback(&mut self, other: &Executor) {
-        self.latest = other.latest;
-        self.fresh_ns = other.fresh_ns;
+        for (mine, theirs) in self.robots.iter_mut().zip(&other.robots) {
+            mine.latest = theirs.latest;
+            mine.fresh_ns = theirs.fresh_ns;
+            mine.replaced = theirs.replaced;
+        }
         self.estimates = other.estimates;
-        self.replaced = other.replaced;
         // Setpoint numbers go on from the waiting one's: a driver that orders setpoints by
         // number must not take the run's first ones for stale.
         self.seq = other.seq;
@@ -332,7 +313,8 @@ impl Executor {
         let m = self.schedule.dim();
         let mut tau = self.schedule.makespan();
         for i in 0..m {
-            let s = self.latest[i]
+            let s = self.robots[i]
+                .latest
                 .filter(|fb| fb.is_well_formed())
                 .map(|fb| fb.s)
                 .unwrap_or(0.0);
@@ -355,7 +337,9 @@ impl Executor {
         let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
         let mut out = heapless::Vec::new();
         for i in 0..self.schedule.dim() {
-            if self.latest[i].is_none() || now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
+            if self.robots[i].latest.is_none()
+                || now_ns.saturating_sub(self.robots[i].fresh_ns) > timeout_ns
+            {
                 let _ = out.push(i);
             }
         }
@@ -378,10 +362,11 @@ impl Executor {
             None => 0.0,
         };
         self.last_now = Some(now_ns);
-        self.obeyed.step(now_ns, dt, &self.last_cmd, m);
+        let last_cmd: [f64; MAX_ROBOTS] = core::array::from_fn(|i| self.robots[i].last_cmd);
+        self.obeyed.step(now_ns, dt, &last_cmd, m);
         for (i, fb) in feedback.iter().enumerate().take(m) {
             if let Some(fb) = fb {
-                if self.latest[i].is_none_or(|old| old.seq != fb.seq) {
+                if self.robots[i].latest.is_none_or(|old| old.seq != fb.seq) {
                     // Into the robot's estimate (a malformed report is not).
                     if fb.is_well_formed() && fb.robot as usize == i {
                         let path = &self.schedule.paths[i];
@@ -389,24 +374,24 @@ impl Executor {
                         if verdict == paracord_shared::estimate::Verdict::Relocalised {
                             // Its estimate jumped, not the robot: a standing order is
                             // measured afresh from where it now is.
-                            self.stand[i] = None;
-                            self.beyond[i] = 0;
+                            self.robots[i].stand = None;
+                            self.robots[i].beyond = 0;
                         }
                     }
-                    self.fresh_ns[i] = now_ns;
-                    self.reports[i] = self.reports[i].wrapping_add(1);
+                    self.robots[i].fresh_ns = now_ns;
+                    self.robots[i].reports = self.robots[i].reports.wrapping_add(1);
                 }
                 if fb.status == DriverStatus::Replaced as u32 {
-                    self.replaced[i] = true;
+                    self.robots[i].replaced = true;
                 }
-                self.latest[i] = Some(*fb);
+                self.robots[i].latest = Some(*fb);
             }
         }
         // Robots held alone, then the reported state, every cycle, held or not.
         self.isolate(now_ns);
         let seen = self.see(now_ns);
         for i in 0..m {
-            if self.latest[i].is_some() {
+            if self.robots[i].latest.is_some() {
                 self.check_stand(i, &seen);
             }
         }
@@ -563,7 +548,7 @@ impl Executor {
         // How far each robot lags behind the plan, in metres of footprint motion.
         let (mut dev1, mut dev2) = (0.0f64, 0.0f64);
         for i in 0..m {
-            if self.latest[i].is_none() {
+            if self.robots[i].latest.is_none() {
                 continue;
             }
             error[i] = planned[i] - seen.s[i];
@@ -620,7 +605,7 @@ impl Executor {
             if slowed[i] {
                 rate[i] = rate[i].min(self.config.slow_factor);
             }
-            if cause.is_some() || self.isolated[i].is_some() {
+            if cause.is_some() || self.robots[i].isolated.is_some() {
                 rate[i] = 0.0;
             }
         }
@@ -659,7 +644,7 @@ impl Executor {
             } else {
                 mode
             };
-            let v = if self.isolated[i].is_some() && matches!(mode, Mode::Run | Mode::Slow) {
+            let v = if self.robots[i].isolated.is_some() && matches!(mode, Mode::Run | Mode::Slow) {
                 robot_mode = Mode::Hold;
                 0.0
             } else if matches!(mode, Mode::Run | Mode::Slow) {
@@ -671,7 +656,7 @@ impl Executor {
                 } else {
                     let c = self.config.max_correction * vmax;
                     // Feed-forward divided by what the robot makes of its commands.
-                    let ff = self.clocks.rate[i] * v_plan[i] / self.achieved[i];
+                    let ff = self.clocks.rate[i] * v_plan[i] / self.robots[i].achieved;
                     let mut v = ff + (self.config.gain * e).clamp(-c, c);
                     // Never reverse unless the plan itself does.
                     if v_plan[i] >= 0.0 {
@@ -689,7 +674,7 @@ impl Executor {
                         stop_by - seen.s[i],
                         self.limits.decel[i],
                         self.config.reaction(),
-                    ) / self.achieved[i].max(1.0);
+                    ) / self.robots[i].achieved.max(1.0);
                     if v > cap {
                         self.stats.braked_cycles += 1;
                         v = cap;
@@ -704,23 +689,23 @@ impl Executor {
             };
             // Remember standing orders, to see whether they are obeyed.
             if v == 0.0 {
-                if self.stand[i].is_none() {
-                    let speed = seen.v[i].abs().max(self.last_cmd[i].abs());
+                if self.robots[i].stand.is_none() {
+                    let speed = seen.v[i].abs().max(self.robots[i].last_cmd.abs());
                     let mut order =
                         StandOrder::at(seen.s[i], seen.poses[i].position, speed, seen.sigma[i]);
-                    if isolate::frozen(self.isolated[i]) {
+                    if isolate::frozen(self.robots[i].isolated) {
                         order.unseen = seen.v[i].abs() * self.config.feedback_timeout;
                     }
-                    self.stand[i] = Some(order);
+                    self.robots[i].stand = Some(order);
                 }
             } else {
-                self.stand[i] = None;
-                self.beyond[i] = 0;
+                self.robots[i].stand = None;
+                self.robots[i].beyond = 0;
             }
-            if (v - self.last_cmd[i]).abs() > STEADY_BAND * vmax {
-                self.steady_since_ns[i] = now_ns;
+            if (v - self.robots[i].last_cmd).abs() > STEADY_BAND * vmax {
+                self.robots[i].steady_since_ns = now_ns;
             }
-            self.last_cmd[i] = v;
+            self.robots[i].last_cmd = v;
             self.output.setpoints[i] = Setpoint {
                 seq: self.seq,
                 plan_time: self.clocks.tau[i],
@@ -745,7 +730,7 @@ impl Executor {
         st.position_sigma = seen.sigma;
         st.mode = mode as u32;
         // The fleet's hold, else the first robot held alone (the mode then not hold).
-        let shown = cause.or_else(|| self.isolated[..m].iter().find_map(|c| *c));
+        let shown = cause.or_else(|| self.robots[..m].iter().find_map(|r| r.isolated));
         st.hold_robot = shown.map(|c| c.robot()).unwrap_or(-1);
         st.hold_cause = shown.map(|c| c.code()).unwrap_or(0);
         &self.output

@@ -94,12 +94,12 @@ impl Executor {
     pub(super) fn feedback_fault(&self, now_ns: u64) -> Option<HoldCause> {
         // A robot that drives while told to stand is named first: it is the one whose
         // motion the others' hold must be about, whatever else is wrong.
-        if let Some(i) = (0..self.schedule.dim()).find(|&i| self.disobeying[i]) {
+        if let Some(i) = (0..self.schedule.dim()).find(|&i| self.robots[i].disobeying) {
             return Some(HoldCause::Disobeying(i));
         }
         // Robots held alone (with passing orders) do not hold the fleet.
         (0..self.schedule.dim())
-            .filter(|&i| self.isolated[i].is_none())
+            .filter(|&i| self.robots[i].isolated.is_none())
             .find_map(|i| self.robot_fault(i, now_ns))
     }
 
@@ -107,13 +107,13 @@ impl Executor {
     /// none yet, malformed, stale, driver fault, lost, relocalising, replaced).
     pub(super) fn robot_fault(&self, i: usize, now_ns: u64) -> Option<HoldCause> {
         let timeout_ns = (self.config.feedback_timeout * 1e9) as u64;
-        let Some(fb) = self.latest[i] else {
+        let Some(fb) = self.robots[i].latest else {
             return Some(HoldCause::NoFeedback(i));
         };
         if !fb.is_well_formed() || fb.robot as usize != i {
             return Some(HoldCause::Malformed(i));
         }
-        if now_ns.saturating_sub(self.fresh_ns[i]) > timeout_ns {
+        if now_ns.saturating_sub(self.robots[i].fresh_ns) > timeout_ns {
             return Some(HoldCause::StaleFeedback(i));
         }
         if DriverStatus::from_code(fb.status) == Some(DriverStatus::Fault) {
@@ -125,7 +125,7 @@ impl Executor {
         if self.estimates.relocalising(i, now_ns) {
             return Some(HoldCause::Relocalised(i));
         }
-        if self.replaced[i] {
+        if self.robots[i].replaced {
             return Some(HoldCause::Replaced(i));
         }
         None
@@ -135,28 +135,28 @@ impl Executor {
     /// (plus the tolerance). It is forgiven once it stands still.
     pub(super) fn check_stand(&mut self, i: usize, seen: &Seen) {
         // A jump of the report is not a drive (and is held for already).
-        let Some(order) = self.stand[i].filter(|_| !self.estimates.lost(i)) else {
+        let Some(order) = self.robots[i].stand.filter(|_| !self.estimates.lost(i)) else {
             return;
         };
         // One look per report, not per cycle.
-        if self.beyond_report[i] == self.reports[i] {
+        if self.robots[i].beyond_report == self.robots[i].reports {
             return;
         }
-        self.beyond_report[i] = self.reports[i];
+        self.robots[i].beyond_report = self.robots[i].reports;
         let vmax = self.schedule.max_speeds[i];
         // How far it went: along the path, or straight (past an end of the path s stops).
         let p = seen.poses[i].position;
         let went = (seen.s[i] - order.s)
             .abs()
             .max(((p.x - order.x).powi(2) + (p.y - order.y).powi(2)).sqrt());
-        if self.disobeying[i] {
+        if self.robots[i].disobeying {
             // Forgiven once it reports standing and its position stands too.
             let still = (p.x - order.last_x).hypot(p.y - order.last_y) < STILL;
             if seen.v[i].abs() < AT_REST * vmax && still {
-                self.disobeying[i] = false;
-                self.beyond[i] = 0;
-                self.stand[i] = Some(StandOrder::at(seen.s[i], p, 0.0, seen.sigma[i]));
-            } else if let Some(o) = self.stand[i].as_mut() {
+                self.robots[i].disobeying = false;
+                self.robots[i].beyond = 0;
+                self.robots[i].stand = Some(StandOrder::at(seen.s[i], p, 0.0, seen.sigma[i]));
+            } else if let Some(o) = self.robots[i].stand.as_mut() {
                 o.last_x = p.x;
                 o.last_y = p.y;
             }
@@ -176,14 +176,14 @@ impl Executor {
             + self.config.uncertainty_k * order.sigma.hypot(seen.sigma[i]);
         // Past it in DISOBEY_CYCLES reports in a row: one noisy report is no drive.
         if went > allowed {
-            self.beyond[i] = self.beyond[i].saturating_add(1);
+            self.robots[i].beyond = self.robots[i].beyond.saturating_add(1);
         } else {
-            self.beyond[i] = 0;
+            self.robots[i].beyond = 0;
         }
-        if self.beyond[i] >= DISOBEY_CYCLES {
-            self.disobeying[i] = true;
+        if self.robots[i].beyond >= DISOBEY_CYCLES {
+            self.robots[i].disobeying = true;
         }
-        if let Some(o) = self.stand[i].as_mut() {
+        if let Some(o) = self.robots[i].stand.as_mut() {
             o.last_x = p.x;
             o.last_y = p.y;
         }
@@ -207,12 +207,12 @@ impl Executor {
         let reaction = self.config.reaction();
         for i in 0..m {
             let path = &self.schedule.paths[i];
-            let fb = self.latest[i].filter(|f| f.is_well_formed());
+            let fb = self.robots[i].latest.filter(|f| f.is_well_formed());
             // The estimate, moved on to now (so the measurement's age is in it), at the
             // newest report's heading and speed.
             // A robot held alone for silence stands where it was last measured (it was
             // told to stand): not moved on with its speed.
-            let frozen = super::isolate::frozen(self.isolated[i]);
+            let frozen = super::isolate::frozen(self.robots[i].isolated);
             let est = fb.and_then(|f| {
                 if frozen {
                     self.estimates.measured(i, path, f.heading_error)
@@ -244,7 +244,7 @@ impl Executor {
                 // From its speed now, had it obeyed the commands since it was measured.
                 let measured_ns = self.estimates.measured_ns(i);
                 let v = self.obeyed.speed_now(i, seen.v[i], measured_ns, reaction);
-                stopping_distance(v, self.last_cmd[i], self.limits.decel[i], reaction)
+                stopping_distance(v, self.robots[i].last_cmd, self.limits.decel[i], reaction)
             };
             // Moved on from the estimated pose by the path's own displacement, extended
             // along the end tangents, so that a robot at or past an end of its path still

@@ -34,25 +34,28 @@ impl Executor {
                 continue;
             }
             let vmax = self.schedule.max_speeds[i];
-            let cmd = self.last_cmd[i];
-            let steady = now_ns.saturating_sub(self.steady_since_ns[i]) as f64 * 1e-9
+            let cmd = self.robots[i].last_cmd;
+            let steady = now_ns.saturating_sub(self.robots[i].steady_since_ns) as f64 * 1e-9
                 > self.config.stop_time + self.config.reaction();
             // A robot that stands (stalled, blocked) teaches nothing: it is not slow.
             let moving = seen.v[i] > 0.5 * ACHIEVED_MIN_COMMAND * vmax;
-            if !(steady && moving && cmd > ACHIEVED_MIN_COMMAND * vmax && self.latest[i].is_some())
+            if !(steady
+                && moving
+                && cmd > ACHIEVED_MIN_COMMAND * vmax
+                && self.robots[i].latest.is_some())
             {
                 continue;
             }
             let ratio = (seen.v[i] / cmd).clamp(ACHIEVED_RANGE.0, ACHIEVED_RANGE.1);
             let k = (dt / ACHIEVED_TAU).min(1.0);
-            self.achieved[i] += k * (ratio - self.achieved[i]);
+            self.robots[i].achieved += k * (ratio - self.robots[i].achieved);
         }
     }
 
     /// The fraction of its commanded speed robot `i` has been seen to achieve (1 until
     /// learnt).
     pub fn achieved(&self, i: usize) -> f64 {
-        self.achieved.get(i).copied().unwrap_or(1.0)
+        self.robots.get(i).map_or(1.0, |r| r.achieved)
     }
 
     /// The pace plan time may keep with the robots lagging by `lag` (m, >= 0): 1 when

@@ -155,7 +155,7 @@ impl Executor {
         for i in 0..m {
             let d = stopping_distance(
                 seen.v[i],
-                self.last_cmd[i],
+                self.robots[i].last_cmd,
                 self.limits.decel[i],
                 self.config.reaction(),
             )
