@@ -63,8 +63,11 @@ impl Worker {
             answers,
             thread: Some(thread),
         };
-        // One round trip now, so that the first wait in the loop finds everything the
-        // channel needs to block already made.
+        // A wait on the empty answer channel now, then one round trip, so that the first
+        // wait in the loop finds everything a blocking receive makes already made (the
+        // receiving thread's waiting context and the channel's list of waiting receivers,
+        // both made the first time a receive has to block: the round trip alone does not
+        // block when the thread answers first).
         let warm = Snapshot {
             seq: 0,
             s: [0.0; paracord_shared::MAX_ROBOTS],
@@ -77,6 +80,7 @@ impl Worker {
             stood: [0.0; paracord_shared::MAX_ROBOTS],
             swapped: [0; MAX_CONFLICTS / 64],
         };
+        let _ = w.answers.recv_timeout(std::time::Duration::from_millis(2));
         if w.ask(&warm) {
             let _ = w.answers.recv();
         }
