@@ -2,81 +2,85 @@
 //! paths, after *Pareto-optimal coordination of multiple robots with safety guarantees*
 //! (sections 2 to 6).
 //!
-//! The pipeline, one module per step:
-//! [`scenario`] (read and check) -> [`space`] (the coordination space, collision and
-//! forbidden regions) -> [`roadmap`] (sampling with transfer, k-nearest connection) ->
-//! [`search`] (A*) -> [`schedule`] (velocities, metrics) -> [`export`] (files).
-//! [`plan`] runs the whole pipeline twice on one roadmap: time only (mu = 0) and
+//! The pipeline, one folder per stage:
+//! [`io`] (the scenario read and checked, and every file written or read back) ->
+//! [`space`] (the coordination space, collision and forbidden regions, the pairwise
+//! tables) -> [`methods`] (the roadmap of the paper, passing orders, the lattice
+//! reference, the delay plan) -> [`timing`] (the plan at top speeds and its metrics,
+//! re-timed within acceleration limits) -> [`io`] again (files) and [`figures`];
+//! [`check`] judges plans apart from the methods, [`bench`](mod@bench) measures them,
+//! and [`resources`] holds the time budget and the memory estimate.
+//! [`plan`] runs the roadmap pipeline twice on one roadmap: time only (mu = 0) and
 //! time + safety.
 //!
 //! # Module dependencies
 //!
 //! The modules depend on each other one way, with no cycle: each uses only modules of the
-//! layers above its own (`tests/modules.rs` checks it).
+//! layers above its own (`tests/modules.rs` checks it; a module listed here holds the
+//! modules below it that are not listed themselves).
 //!
-//! 1. [`budget`], [`meter`] and [`pairs`] (the pairwise tables, made from
-//!    the robots' paths and footprints)
-//! 2. [`space`] (the coordination space; its edge checks read the tables of [`pairs`])
-//! 3. [`schedule`], [`seed`]
-//! 4. [`roadmap`], [`grid`], [`schedule_file`] (the one definition of `schedule.json`),
-//!    [`ramp`] (acceleration-limited re-timing)
-//! 5. [`search`], [`shortcut`], [`generate`], [`need`] (the memory estimate, from the sizes
-//!    of the tables, edges and roadmap), [`verify`] (the independent check of plans and of
-//!    their ramped profiles), [`pace`] (each robot timed within its own limits, for the
-//!    waits of passing orders)
-//! 6. [`scenario`] (read and check: it refuses starts and goals that collide under the
-//!    inflation of [`space`] and scenarios above the memory of [`need`], and makes the
-//!    [`Space`] of a checked scenario, [`Space::new`]); [`orders`] (passing orders at
-//!    the conflicts, timed exactly; its tests check the plans with [`verify`]); [`room`]
-//!    (the room a timed plan leaves the executor to stop, with [`pace`]'s reaction time)
-//! 7. [`export`], [`bench`](mod@bench), [`bound`] (the lower bound of the best plan)
-//! 8. [`saved`], [`compare`] (the coordination methods side by side, against [`bound`])
-//! 9. [`outputs`] (the files of `paracord plan`)
+//! 1. [`resources::budget`], [`bench::meter`] and [`space::pairs`] (the pairwise tables,
+//!    made from the robots' paths and footprints)
+//! 2. [`space`] (the coordination space; its edge checks read the tables of
+//!    [`space::pairs`])
+//! 3. [`timing::schedule`], [`methods::delay`]
+//! 4. [`methods::prm::roadmap`], [`methods::grid`], [`io::schedule_file`] (the one
+//!    definition of `schedule.json`), [`timing::ramp`] (acceleration-limited re-timing)
+//! 5. [`methods::prm::search`], [`methods::shortcut`], [`io::generate`],
+//!    [`resources::need`] (the memory estimate, from the sizes of the tables, edges and
+//!    roadmap), [`check::verify`] (the independent check of plans and of their ramped
+//!    profiles), [`timing::pace`] (each robot timed within its own limits, for the waits
+//!    of passing orders)
+//! 6. [`io::scenario`] (read and check: it refuses starts and goals that collide under the
+//!    inflation of [`space`] and scenarios above the memory of [`resources::need`], and
+//!    makes the [`space::Space`] of a checked scenario); [`methods::orders`]
+//!    (passing orders at the conflicts, timed exactly; its tests check the plans with
+//!    [`check::verify`]); [`timing::room`] (the room a timed plan leaves the executor to
+//!    stop, with [`timing::pace`]'s reaction time)
+//! 7. [`io::export`], [`bench`](mod@bench), [`check::bound`] (the lower bound of the best
+//!    plan)
+//! 8. [`io::saved`], [`bench::compare`] (the coordination methods side by side, against
+//!    [`check::bound`])
+//! 9. [`io::outputs`] (the files of `paracord plan`)
 //! 10. [`figures`]
 //!
-//! The pipeline starts with the scenario, yet [`scenario`] comes late in this order:
+//! The pipeline starts with the scenario, yet [`io::scenario`] comes late in this order:
 //! checking a scenario needs the inflation and the memory estimate, while the space, the
 //! roadmap and the searches need only paths, footprints and numbers, never the file format
-//! ([`saved`] makes a space from a schedule file, with no scenario).
+//! ([`io::saved`] makes a space from a schedule file, with no scenario). A folder's
+//! `mod.rs` that only declares its modules needs no place in the list.
 
 pub mod bench;
-pub mod bound;
-pub mod budget;
-pub mod compare;
-pub mod export;
+pub mod check;
 pub mod figures;
-pub mod generate;
-pub mod grid;
-pub mod meter;
-pub mod need;
-pub mod orders;
-pub mod outputs;
-pub mod pace;
-pub mod pairs;
-pub mod ramp;
-pub mod roadmap;
-pub mod room;
-pub mod saved;
-pub mod scenario;
-pub mod schedule;
-pub mod schedule_file;
-pub mod search;
-pub mod seed;
-pub mod shortcut;
+pub mod io;
+pub mod methods;
+pub mod resources;
 pub mod space;
-pub mod verify;
+pub mod timing;
+
+// The modules by their names before the folders, so that callers keep their paths.
+pub use bench::{compare, meter};
+pub use check::{bound, verify};
+pub use io::{export, generate, outputs, saved, scenario, schedule_file};
+pub use methods::delay as seed;
+pub use methods::prm::{roadmap, search};
+pub use methods::{grid, orders, shortcut};
+pub use resources::{budget, need};
+pub use space::pairs;
+pub use timing::{pace, ramp, room, schedule};
 
 use std::fmt;
 
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
-use budget::Budget;
-use roadmap::{Roadmap, GOAL, START};
-use scenario::Scenario;
-use schedule::{Metrics, Plan};
-use search::Adjacency;
+use io::scenario::Scenario;
+use methods::prm::roadmap::{Roadmap, GOAL, START};
+use methods::prm::search::Adjacency;
+use resources::budget::Budget;
 use space::Space;
+use timing::schedule::{Metrics, Plan};
 
 /// One optimised plan.
 #[derive(Clone, Debug)]

@@ -1,7 +1,8 @@
 //! The planner library's modules depend on each other one way. The crate docs
 //! (`src/lib.rs`, "Module dependencies") list the library's modules in numbered layers; a
 //! listed module holds its file and every module below it that is not listed itself
-//! (`methods::orders` holds `methods/orders/*.rs`, `space::pairs` is listed on its own).
+//! (`methods::orders` holds `methods/orders/*.rs`, `space::pairs` is listed on its own);
+//! a folder's `mod.rs` that only declares its modules needs no place in the list.
 //! Every use of another module (`crate::a::b`, `super::a`, `self::a` and a child's name,
 //! `a::b`, in `use` trees and in paths alike) is read from the source with comments and
 //! literals left out (a doc link is no dependency), and each listed module may use only
@@ -387,6 +388,20 @@ fn documented_layers() -> Vec<Vec<Vec<String>>> {
         .collect()
 }
 
+/// Whether `s` only declares modules (a folder's `mod.rs` with nothing but its docs and
+/// `mod name;` lines), which needs no place in the list.
+fn folder_index(s: &Source) -> bool {
+    code_only(&s.text).lines().all(|line| {
+        let line = line.trim();
+        let decl = line.strip_prefix("pub ").unwrap_or(line);
+        line.is_empty()
+            || decl
+                .strip_prefix("mod ")
+                .and_then(|d| d.strip_suffix(';'))
+                .is_some_and(|n| n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+    })
+}
+
 /// The listed modules, and what each uses of the others; with every problem found on the
 /// way (a module in no listed one, a listed module that does not exist).
 struct Graph {
@@ -414,6 +429,9 @@ fn graph() -> Graph {
             continue;
         }
         let Some(unit) = longest(&s.module, &listed) else {
+            if folder_index(s) {
+                continue;
+            }
             problems.push(format!(
                 "{} ({}) is in no module of the list of lib.rs",
                 name(&s.module),

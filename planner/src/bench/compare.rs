@@ -1,12 +1,12 @@
 //! The coordination methods side by side on one scenario, against the lower bound of
-//! [`crate::bound`]: what `paracord bench methods` measures.
+//! [`crate::check::bound`]: what `paracord bench methods` measures.
 //!
 //! Every method is judged on its plan at top speeds (speeds that jump, before re-timing
 //! within acceleration limits), which is what the bound bounds: its makespan and its sum of
-//! arrival times, and whether it passes the independent check ([`crate::verify`]).
+//! arrival times, and whether it passes the independent check ([`crate::check::verify`]).
 //!
-//! - `delay`: the prioritised plan of [`crate::seed`] (longest drive first, each robot
-//!   waits at its start until it can drive through).
+//! - `delay`: the prioritised plan of [`crate::methods::delay`] (longest drive first, each
+//!   robot waits at its start until it can drive through).
 //! - `fcfs`: first come, first served reservation of each conflict zone as a whole
 //!   ([`orders::Rule::Fcfs`] on [`orders::Shape::Box`]), what fleet managers commonly do.
 //! - `prm`: the paper's roadmap method, the scenario's own settings.
@@ -17,13 +17,13 @@
 
 use std::time::Instant;
 
-use crate::bound::{lower_bound, Bound};
-use crate::budget::Budget;
-use crate::orders::{self, arrivals, Objective, Settings, Shape};
-use crate::scenario::Scenario;
-use crate::schedule::Plan;
+use crate::check::bound::{lower_bound, Bound};
+use crate::check::verify::verify;
+use crate::io::scenario::Scenario;
+use crate::methods::orders::{self, arrivals, Objective, Settings, Shape};
+use crate::resources::budget::Budget;
 use crate::space::Space;
-use crate::verify::verify;
+use crate::timing::schedule::Plan;
 
 /// One method's plan.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -109,7 +109,7 @@ pub fn compare(sc: &Scenario, methods: &[&str]) -> Comparison {
     for &name in METHODS.iter().filter(|m| methods.contains(m)) {
         let t = Instant::now();
         let plan = match name {
-            "delay" => crate::seed::delay_plan(&space, &unlimited).map(|path| {
+            "delay" => crate::methods::delay::delay_plan(&space, &unlimited).map(|path| {
                 let states: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
                 Plan::timed(&space, &states)
             }),

@@ -1,17 +1,22 @@
-//! The planner benchmark behind `paracord bench planner`: for each scenario, the exact
-//! lattice reference ([`crate::grid`]) at `dt` and `dt / 2`, and the roadmap planner at
-//! several sample counts over several seeds, with the gap of each plan to the reference,
-//! the planning time, the roadmap's size and the peak heap ([`crate::meter`]).
+//! The planner's benchmarks. This module is the planner benchmark behind `paracord bench
+//! planner`: for each scenario, the exact lattice reference ([`crate::methods::grid`]) at
+//! `dt` and `dt / 2`, and the roadmap planner at several sample counts over several seeds,
+//! with the gap of each plan to the reference, the planning time, the roadmap's size and
+//! the peak heap ([`meter`]); [`compare`] sets the coordination methods side by side
+//! (`paracord bench methods`).
+
+pub mod compare;
+pub mod meter;
 
 use std::fmt;
 use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::generate::{self, GenerateError, Layout};
-use crate::scenario::{Scenario, ScenarioError};
-use crate::verify::{verify, verify_profile};
-use crate::{meter, plan, plan_grid, Solution};
+use crate::check::verify::{verify, verify_profile};
+use crate::io::generate::{self, GenerateError, Layout};
+use crate::io::scenario::{Scenario, ScenarioError};
+use crate::{plan, plan_grid, Solution};
 
 /// The lattice reference at one period.
 #[derive(Clone, Debug, Serialize)]
@@ -51,7 +56,7 @@ pub struct Run {
     pub checked: usize,
     /// Peak heap during the plan, bytes above what was in use before it.
     pub peak_bytes: usize,
-    /// Both plans passed the independent check at `step / 10` ([`crate::verify`]).
+    /// Both plans passed the independent check at `step / 10` ([`crate::check::verify`]).
     pub verified: bool,
     /// No plan can be faster than this: the slowest robot alone at top speed, s.
     pub lower_bound: f64,

@@ -1,30 +1,31 @@
 //! A lower bound of the best plan, computed apart from every search: no plan that keeps
-//! the margin (the exact footprints, as [`crate::verify`] checks them) can have a smaller
-//! makespan or sum of arrival times.
+//! the margin (the exact footprints, as [`crate::check::verify`] checks them) can have a
+//! smaller makespan or sum of arrival times.
 //!
 //! Two things bound a fleet from below:
 //! - **each robot alone**: it cannot arrive before `L_i / v_i`;
 //! - **each pair alone**: restricted to robots `i` and `j`, a plan of the fleet is a plan
-//!   of the two. Their obstacle, sampled at the grid points of [`crate::pairs`] with the
-//!   exact footprints and the margin (no inflation), is cut into pieces of cells joined
+//!   of the two. Their obstacle, sampled at the grid points of [`crate::space::pairs`] with
+//!   the exact footprints and the margin (no inflation), is cut into pieces of cells joined
 //!   side by side, where the point half way between two joined cells collides too; a plan
 //!   passes each piece in one order. For each order, the relaxed staircase of
-//!   [`crate::orders`] ([`Shape::Relaxed`]: `j` may not reach grid point `b` before `i`
-//!   reaches `F(b)`, a condition every plan of that order meets) gives the least arrival
-//!   times of the two, and the least over every combination of orders bounds the pair.
+//!   [`crate::methods::orders`] ([`Shape::Relaxed`]: `j` may not reach grid point `b`
+//!   before `i` reaches `F(b)`, a condition every plan of that order meets) gives the least
+//!   arrival times of the two, and the least over every combination of orders bounds the
+//!   pair.
 //!
 //! The makespan bound is the largest of these; the bound of the sum of arrival times adds
 //! the robots alone and, for pairs that share no robot (chosen greedily, largest extra
 //! first), each pair's least extra over its two alone. What it assumes: that cells joined
 //! this way belong to one connected piece of the true obstacle (they are a grid step apart,
 //! with a colliding point between them). Speeds only: with acceleration limits the robots
-//! alone on their trapezoids ([`crate::ramp::lower_bound`]) bound the ramped plans.
+//! alone on their trapezoids ([`crate::timing::ramp::lower_bound`]) bound the ramped plans.
 
 use rayon::prelude::*;
 
 use paracord_shared::footprint::{collides, Placed};
 
-use crate::orders::{grids, meeting_pairs, pieces, Problem, Run, Scratch, Shape};
+use crate::methods::orders::{grids, meeting_pairs, pieces, Problem, Run, Scratch, Shape};
 use crate::space::Space;
 
 /// Pairs with more pieces than this are bounded by their robots alone (every combination
@@ -221,8 +222,8 @@ mod tests {
     use paracord_shared::footprint::CIRCLE_SIDES;
 
     use super::*;
-    use crate::budget::Budget;
-    use crate::orders::{self, Objective, Settings};
+    use crate::methods::orders::{self, Objective, Settings};
+    use crate::resources::budget::Budget;
     use crate::space::fixtures::{self, RADIUS};
 
     #[test]

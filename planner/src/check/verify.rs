@@ -6,9 +6,9 @@
 
 use std::fmt;
 
-use crate::ramp::{Limits, Profile};
-use crate::schedule::Plan;
 use crate::space::Space;
+use crate::timing::ramp::{Limits, Profile};
+use crate::timing::schedule::Plan;
 
 /// Tolerance of the speed and end-state checks.
 const TOL: f64 = 1e-9;
@@ -256,8 +256,8 @@ pub fn verify_profile(space: &Space, p: &Profile, limits: &Limits) -> Result<(),
 
 /// [`verify_profile`] without the margin: the motion alone (ends, continuity, speeds,
 /// limits, some robot at a limit on every piece). For a caller that has sampled the
-/// clearance along the profile itself (as [`crate::ramp::min_clearance`] does, at the
-/// same points).
+/// clearance along the profile itself (as [`crate::timing::ramp::min_clearance`] does, at
+/// the same points).
 pub fn verify_motion(space: &Space, p: &Profile, limits: &Limits) -> Result<(), VerifyError> {
     check_profile(space, p, limits, false)
 }

@@ -13,7 +13,7 @@ use plotters::prelude::*;
 use super::style::{self, FONT};
 use super::workspace::{draw_paths, outline, world_ranges};
 use super::FigureError;
-use crate::saved::Saved;
+use crate::io::saved::Saved;
 
 /// Most frames in one animation.
 pub const MAX_FRAMES: usize = 150;

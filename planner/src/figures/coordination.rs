@@ -14,9 +14,9 @@ use rayon::prelude::*;
 
 use super::style::{self, FONT};
 use super::{FigureError, Inputs};
-use crate::ramp::Profile;
-use crate::saved::SavedRoadmap;
+use crate::io::saved::SavedRoadmap;
 use crate::space::Space;
+use crate::timing::ramp::Profile;
 
 /// Cell classes of the raster.
 const FREE: u8 = 0;

@@ -15,7 +15,7 @@ pub mod workspace;
 use std::fmt;
 use std::path::{Path as FsPath, PathBuf};
 
-use crate::saved::{Saved, SavedRoadmap, SavedTrace};
+use crate::io::saved::{Saved, SavedRoadmap, SavedTrace};
 
 /// A figure could not be drawn or written. The error underneath is its
 /// [`source`](std::error::Error::source).

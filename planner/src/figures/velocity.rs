@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use super::style::{self, FONT};
 use super::workspace::WorldChart;
 use super::{FigureError, Inputs};
-use crate::saved::{Saved, SavedTrace};
+use crate::io::saved::{Saved, SavedTrace};
 
 /// A speed-over-time chart with its axes drawn.
 fn speed_chart<'a, DB: DrawingBackend>(

@@ -11,7 +11,7 @@ use plotters::prelude::*;
 
 use super::style::{self, FONT};
 use super::FigureError;
-use crate::saved::Saved;
+use crate::io::saved::Saved;
 use crate::space::Space;
 
 /// World ranges with equal scale on both axes for a plotting area of `w` x `h` pixels.

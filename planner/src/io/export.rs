@@ -16,13 +16,13 @@ use paracord_shared::path::{Path, Segment};
 use paracord_shared::safety::SafetyParams;
 use paracord_shared::wire::{Knot, Schedule, WireError};
 
-use crate::ramp::{Limits, Profile};
-use crate::scenario::Scenario;
-use crate::schedule::Metrics;
-use crate::schedule_file::{KnotEntry, PlannerEntry, RobotEntry, ScheduleFile, SegmentEntry};
+use crate::io::scenario::Scenario;
+use crate::io::schedule_file::{KnotEntry, PlannerEntry, RobotEntry, ScheduleFile, SegmentEntry};
 use crate::space::Space;
+use crate::timing::ramp::{Limits, Profile};
+use crate::timing::schedule::Metrics;
 
-pub use crate::schedule_file::{FORMAT, FORMAT_VERSION};
+pub use crate::io::schedule_file::{FORMAT, FORMAT_VERSION};
 
 /// Roadmap size, for the record in `schedule.json`.
 #[derive(Clone, Copy, Debug)]

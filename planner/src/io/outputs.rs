@@ -8,10 +8,11 @@ use std::path::{Path, PathBuf};
 
 use paracord_shared::limits;
 
-use crate::export::{schedule_json, trajectory_csv, write_atomic, RoadmapSize};
-use crate::saved::SavedRoadmap;
-use crate::scenario::Scenario;
-use crate::{need, Outcome};
+use crate::io::export::{schedule_json, trajectory_csv, write_atomic, RoadmapSize};
+use crate::io::saved::SavedRoadmap;
+use crate::io::scenario::Scenario;
+use crate::resources::need;
+use crate::Outcome;
 
 /// Why a plan's files are not written.
 #[derive(Debug)]

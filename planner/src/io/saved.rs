@@ -12,14 +12,14 @@ use paracord_shared::safety::{SafetyError, SafetyParams};
 use paracord_shared::wire::WireError;
 use serde::{Deserialize, Serialize};
 
-use crate::export::WireParts;
-use crate::ramp::{Limits, Profile};
-use crate::roadmap::Roadmap;
-use crate::schedule::Metrics;
-use crate::schedule_file::{
+use crate::io::export::WireParts;
+use crate::io::schedule_file::{
     ScheduleFile as File, SegmentEntry, FORMAT, FORMAT_VERSION, OLDEST_VERSION,
 };
+use crate::methods::prm::roadmap::Roadmap;
 use crate::space::Space;
+use crate::timing::ramp::{Limits, Profile};
+use crate::timing::schedule::Metrics;
 
 /// Why a saved file could not be read: the file and what is wrong with it.
 ///
@@ -155,7 +155,7 @@ fn within(key: &str, x: f64, range: Range) -> Result<(), String> {
     } else {
         Err(format!(
             "{key}: must be a finite number in {range}, got {}",
-            crate::scenario::number(x)
+            crate::io::scenario::number(x)
         ))
     }
 }
@@ -163,7 +163,7 @@ fn within(key: &str, x: f64, range: Range) -> Result<(), String> {
 /// Every value of the file within its documented range (see `config/README.md`), before
 /// anything is rebuilt from it.
 fn check_bounds(f: &File) -> Result<(), String> {
-    use crate::scenario::{bad_robot_name, ranges, unprintable};
+    use crate::io::scenario::{bad_robot_name, ranges, unprintable};
     if f.scenario.len() > ranges::MAX_SCENARIO_NAME || unprintable(&f.scenario).is_some() {
         return Err(format!(
             "scenario: a scenario name is printable and at most {} bytes",
@@ -220,7 +220,7 @@ fn check_bounds(f: &File) -> Result<(), String> {
         -reach - limits::ARC_RADIUS.max,
         reach + limits::ARC_RADIUS.max,
     );
-    let vertex = crate::scenario::ranges::VERTEX;
+    let vertex = crate::io::scenario::ranges::VERTEX;
     for (i, r) in f.robots.iter().enumerate() {
         if let Some(why) = bad_robot_name(&r.name) {
             return Err(format!("robots[{i}].name: {why}"));
@@ -492,14 +492,14 @@ fn parse(text: &str, file: &FsPath) -> Result<Parsed, ReadError> {
     let times: Vec<f64> = f.knots.iter().map(|k| k.t).collect();
     let states: Vec<f64> = f.knots.iter().flat_map(|k| k.s.iter().copied()).collect();
     let profile = if f.version < 2 {
-        Profile::of_plan(&crate::schedule::Plan {
+        Profile::of_plan(&crate::timing::schedule::Plan {
             dim: m,
             times,
             states,
         })
     } else {
         // Checked above: version 2 knots have both lists.
-        let all = |pick: fn(&crate::schedule_file::KnotEntry) -> &Option<Vec<f64>>| {
+        let all = |pick: fn(&crate::io::schedule_file::KnotEntry) -> &Option<Vec<f64>>| {
             f.knots
                 .iter()
                 .flat_map(|k| pick(k).iter().flatten().copied())

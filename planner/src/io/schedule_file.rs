@@ -1,11 +1,11 @@
-//! The one definition of `schedule.json`: [`export`](crate::export) writes it and
-//! [`saved`](crate::saved) reads it back, so the two cannot drift apart. Unknown keys are
-//! errors when reading: a misspelt or injected key is never silently ignored. (The
+//! The one definition of `schedule.json`: [`export`](crate::io::export) writes it and
+//! [`saved`](crate::io::saved) reads it back, so the two cannot drift apart. Unknown keys
+//! are errors when reading: a misspelt or injected key is never silently ignored. (The
 //! cross-process tests keep an independent reader of their own, on purpose, as an oracle.)
 
 use serde::{Deserialize, Serialize};
 
-use crate::schedule::Metrics;
+use crate::timing::schedule::Metrics;
 
 /// Name of the format in `schedule.json`.
 pub const FORMAT: &str = "paracord-schedule";

@@ -11,8 +11,8 @@
 //! When some robot finds no wait that works (a robot waits on another's path, say), there is
 //! no delay plan and the roadmap is the samples alone.
 
-use crate::budget::Budget;
-use crate::pairs::PairTables;
+use crate::resources::budget::Budget;
+use crate::space::pairs::PairTables;
 use crate::space::Space;
 
 /// Resolution of the waits, s.

@@ -14,8 +14,8 @@
 
 use std::fmt;
 
-use crate::schedule::Plan;
 use crate::space::Space;
+use crate::timing::schedule::Plan;
 
 /// Largest lattice the solver accepts, points.
 pub const MAX_POINTS: usize = 100_000_000;

@@ -4,8 +4,8 @@
 //! between them, take it. The result is never worse than the search's path and keeps every
 //! guarantee of an edge.
 
-use crate::budget::Budget;
-use crate::roadmap::Sampler;
+use crate::methods::prm::roadmap::Sampler;
+use crate::resources::budget::Budget;
 use crate::space::Space;
 
 /// Most attempts per shortcutting pass, and the number of attempts in a row that find

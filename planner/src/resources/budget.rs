@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 
 /// Share of the budget the sampling may use; the rest is for the later stages.
 pub const SAMPLING_SHARE: f64 = 0.4;
-/// The delay plan ([`crate::seed`]) is the fallback of every search cut short, so it may
-/// run until the whole budget is spent, and at least this long.
+/// The delay plan ([`crate::methods::delay`]) is the fallback of every search cut short, so
+/// it may run until the whole budget is spent, and at least this long.
 pub const SEEDING_FLOOR: Duration = Duration::from_secs(1);
 /// Share of the budget by which the candidate edges must be chosen; the rest is for the
 /// searches.

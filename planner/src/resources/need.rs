@@ -1,8 +1,9 @@
 //! What planning a scenario needs, estimated before anything is allocated: the pairwise
-//! tables ([`crate::pairs`]), the roadmap ([`crate::roadmap`], with its candidate edges,
-//! their checks and the searches' adjacency) and the rows of `trajectory.csv`. A scenario
-//! whose estimate is above [`MAX_BYTES`] is refused with what it would need, as the
-//! lattice of `--method grid` is ([`crate::grid::MAX_POINTS`]).
+//! tables ([`crate::space::pairs`]), the roadmap ([`crate::methods::prm::roadmap`], with
+//! its candidate edges, their checks and the searches' adjacency) and the rows of
+//! `trajectory.csv`. A scenario whose estimate is above [`MAX_BYTES`] is refused with what
+//! it would need, as the lattice of `--method grid` is
+//! ([`crate::methods::grid::MAX_POINTS`]).
 //!
 //! The estimate covers what is laid out up front; the blocks of the pairwise tables that
 //! the edge checks fill lazily come on top (4 KB each, only where two paths come near; the
@@ -14,8 +15,8 @@ use paracord_shared::footprint::Placed;
 use paracord_shared::geometry::Vec2;
 use paracord_shared::safety::EstimatedPath;
 
-use crate::pairs::BLOCK;
-use crate::roadmap::Edge;
+use crate::methods::prm::roadmap::Edge;
+use crate::space::pairs::BLOCK;
 use crate::space::EdgeCost;
 
 /// The most memory the planner lays out for one scenario, bytes (4 GB).
@@ -109,8 +110,8 @@ impl Need {
     }
 
     /// The same estimate with the pairwise tables' rows and slots of near blocks, `bytes`
-    /// ([`crate::pairs::layout_bytes`], which needs the paths; worth computing only when the
-    /// rest fits).
+    /// ([`crate::space::pairs::layout_bytes`], which needs the paths; worth computing only
+    /// when the rest fits).
     pub fn with_layout(mut self, bytes: f64) -> Need {
         self.tables += bytes;
         self

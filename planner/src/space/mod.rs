@@ -12,7 +12,7 @@
 //!
 //! A space is made of its parts ([`Space::from_parts`]) and knows nothing of scenario
 //! files: [`Space::new`], the space of a checked scenario, is defined beside the scenario
-//! in [`crate::scenario`], which depends on this module and not the other way round.
+//! in [`crate::io::scenario`], which depends on this module and not the other way round.
 
 use paracord_shared::fleet::Fleet;
 use paracord_shared::footprint::{collides, Footprint};
@@ -24,7 +24,9 @@ use paracord_shared::MAX_ROBOTS;
 
 use std::sync::Arc;
 
-use crate::pairs::PairTables;
+pub mod pairs;
+
+use pairs::PairTables;
 
 /// Per-robot inflation that covers motion between check points `step` apart.
 pub fn inflation(paths: &[Path], footprints: &[Footprint], step: f64) -> Vec<f64> {
@@ -101,10 +103,10 @@ pub struct Space {
 }
 
 impl Space {
-    /// The same space with pairwise tables ([`crate::pairs`]): [`Space::check_edge`] then
+    /// The same space with pairwise tables ([`pairs`]): [`Space::check_edge`] then
     /// checks grid points `step / 2` apart from the tables instead of evaluating every pair
     /// at every check point. The inflation is unchanged (the module docs of
-    /// [`crate::pairs`] say why it still covers the edge).
+    /// [`pairs`] say why it still covers the edge).
     pub fn with_tables(mut self) -> Space {
         self.tables = Some(Arc::new(PairTables::new(
             self.fleet(),

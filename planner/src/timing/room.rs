@@ -8,9 +8,9 @@
 //! at the planned speeds, so that a planner can prefer plans the executor can follow
 //! without a hold.
 
-use crate::pace::REACTION;
-use crate::ramp::{Limits, Profile};
 use crate::space::Space;
+use crate::timing::pace::REACTION;
+use crate::timing::ramp::{Limits, Profile};
 use paracord_shared::geometry::Pose;
 
 /// The smallest clearance, m, between footprints over the plan `p`, now, half way and at
@@ -84,7 +84,7 @@ fn scan(space: &Space, p: &Profile, limits: &Limits, floor: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ramp::min_clearance;
+    use crate::timing::ramp::min_clearance;
     use paracord_shared::footprint::Footprint;
     use paracord_shared::geometry::vec2;
     use paracord_shared::path::Path;

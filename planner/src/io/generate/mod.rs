@@ -62,7 +62,7 @@
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
-use crate::roadmap::Sampler;
+use crate::methods::prm::roadmap::Sampler;
 
 /// Which layout to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

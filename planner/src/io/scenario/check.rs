@@ -319,14 +319,16 @@ impl Ctx<'_> {
         // largest part.
         if let Err(e) = scenario.need().check() {
             let (span, key) = match e.0.largest() {
-                crate::need::Largest::Tables => {
+                crate::resources::need::Largest::Tables => {
                     (raw.planner.step.as_ref().map(|v| v.span()), "planner.step")
                 }
-                crate::need::Largest::Roadmap => (
+                crate::resources::need::Largest::Roadmap => (
                     raw.planner.samples.as_ref().map(|v| v.span()),
                     "planner.samples",
                 ),
-                crate::need::Largest::Trajectory => (raw.dt.as_ref().map(|v| v.span()), "dt"),
+                crate::resources::need::Largest::Trajectory => {
+                    (raw.dt.as_ref().map(|v| v.span()), "dt")
+                }
             };
             return Err(self.err(span, key, e.to_string()));
         }

@@ -14,7 +14,7 @@ use paracord_shared::footprint::Footprint;
 use paracord_shared::path::Path;
 use paracord_shared::safety::SafetyParams;
 
-use crate::need::Need;
+use crate::resources::need::Need;
 use crate::space::Space;
 
 mod check;
@@ -304,9 +304,9 @@ impl Scenario {
     }
 
     /// The robots' acceleration limits (unlimited where a robot has none).
-    pub fn accel_limits(&self) -> crate::ramp::Limits {
+    pub fn accel_limits(&self) -> crate::timing::ramp::Limits {
         let or_inf = |a: Option<f64>| a.unwrap_or(f64::INFINITY);
-        crate::ramp::Limits {
+        crate::timing::ramp::Limits {
             accel: self.robots.iter().map(|r| or_inf(r.max_accel)).collect(),
             decel: self.robots.iter().map(|r| or_inf(r.max_decel)).collect(),
         }
@@ -326,7 +326,7 @@ impl Scenario {
     }
 
     /// The memory planning this scenario with its parameters and `dt` needs, estimated
-    /// before anything is allocated ([`crate::need`]).
+    /// before anything is allocated ([`crate::resources::need`]).
     pub fn need(&self) -> Need {
         let need = Need::of(
             &self.lengths(),
@@ -343,7 +343,7 @@ impl Scenario {
         let paths: Vec<_> = self.robots.iter().map(|r| r.path.clone()).collect();
         let footprints: Vec<_> = self.robots.iter().map(|r| r.footprint.clone()).collect();
         let inflation = crate::space::inflation(&paths, &footprints, self.params.step);
-        need.with_layout(crate::pairs::layout_bytes(
+        need.with_layout(crate::space::pairs::layout_bytes(
             paracord_shared::fleet::Fleet {
                 paths: &paths,
                 footprints: &footprints,

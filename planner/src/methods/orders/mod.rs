@@ -3,7 +3,7 @@
 //!
 //! Robots collide pairwise, so the obstacle of the coordination space is a union of
 //! cylinders over the pairs' two-dimensional obstacles. Cut each pair's obstacle (the cells
-//! of its table in [`crate::pairs`] that collide under the inflated test or pass a
+//! of its table in [`crate::space::pairs`] that collide under the inflated test or pass a
 //! potential threshold) into connected pieces: the *conflicts*. A collision-free plan passes
 //! every conflict of robots `i` and `j` on one side: `i` first or `j` first.
 //!
@@ -41,11 +41,11 @@
 
 use std::time::Instant;
 
-use crate::budget::Budget;
-use crate::pairs::PairTables;
-use crate::roadmap::Sampler;
-use crate::schedule::Plan;
+use crate::methods::prm::roadmap::Sampler;
+use crate::resources::budget::Budget;
+use crate::space::pairs::PairTables;
 use crate::space::Space;
+use crate::timing::schedule::Plan;
 
 /// At most this many conflicts with two possible sides are searched exhaustively.
 pub const EXHAUSTIVE: usize = 14;
@@ -102,7 +102,7 @@ pub enum Shape {
     Box,
     /// The staircase without the grid's padding: `j` may not reach `b` before `i` reaches
     /// `F(b)`. Necessary for any plan that passes cells that truly collide in this order,
-    /// not sufficient: the relaxation of [`crate::bound`].
+    /// not sufficient: the relaxation of [`crate::check::bound`].
     Relaxed,
 }
 
@@ -715,14 +715,14 @@ impl Problem {
         path
     }
 
-    /// The waits of `found`'s orders and what else [`crate::pace`] needs to time each
-    /// robot within its own limits, or `None` if a side is impossible.
-    pub fn waits(&self, found: &Found) -> Option<crate::pace::Waits> {
+    /// The waits of `found`'s orders and what else [`crate::timing::pace`] needs to time
+    /// each robot within its own limits, or `None` if a side is impossible.
+    pub fn waits(&self, found: &Found) -> Option<crate::timing::pace::Waits> {
         let mut waits = Vec::with_capacity(self.constraints);
         for (c, &s) in self.conflicts.iter().zip(&found.sides) {
             waits.extend_from_slice(c.sides[s as usize].as_deref()?);
         }
-        Some(crate::pace::Waits {
+        Some(crate::timing::pace::Waits {
             positions: self.positions.clone(),
             waits,
             speeds: self.speeds.clone(),
@@ -1143,14 +1143,15 @@ pub const CRAWL: [f64; 3] = [0.5, 0.0, 1.0];
 
 /// Plans `space` (with tables) by passing orders: one timed coordination path per shape of
 /// [`CRAWL`] (the same passing times; within acceleration limits they ramp differently),
-/// a report, and the orders' waits (for [`crate::pace`]); or the robots of a deadlock.
+/// a report, and the orders' waits (for [`crate::timing::pace`]); or the robots of a
+/// deadlock.
 pub fn plan(
     space: &Space,
     threshold: f64,
     shape: Shape,
     settings: &Settings,
     budget: &Budget,
-) -> Result<(Vec<Plan>, Report, Option<crate::pace::Waits>), Deadlock> {
+) -> Result<(Vec<Plan>, Report, Option<crate::timing::pace::Waits>), Deadlock> {
     let t0 = Instant::now();
     let problem = Problem::new(space, threshold, shape);
     let build_time = t0.elapsed().as_secs_f64();
@@ -1197,9 +1198,9 @@ mod tests {
     use paracord_shared::footprint::CIRCLE_SIDES;
 
     use super::*;
-    use crate::roadmap::Sampler;
+    use crate::check::verify::verify;
+    use crate::methods::prm::roadmap::Sampler;
     use crate::space::fixtures::{self, RADIUS, STEP};
-    use crate::verify::verify;
 
     /// The collision cells alone (no forbidden region).
     const COLLISIONS: f64 = f64::INFINITY;

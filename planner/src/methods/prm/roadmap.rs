@@ -24,7 +24,7 @@ use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 
-use crate::budget::Budget;
+use crate::resources::budget::Budget;
 use crate::space::{EdgeCost, Space};
 
 /// Index of the start vertex.
@@ -207,7 +207,7 @@ fn transfer(space: &Space, x: &mut [f64], rng: &mut Sampler, budget: &Budget) ->
                     return Some(u);
                 }
                 // A long path at a small step has many positions to try.
-                if k % 1024.0 == 0.0 && budget.spent(crate::budget::SAMPLING_SHARE) {
+                if k % 1024.0 == 0.0 && budget.spent(crate::resources::budget::SAMPLING_SHARE) {
                     x[robot] = orig;
                     return None;
                 }
@@ -240,7 +240,7 @@ fn sample(
     let at_goal = per_coordinate * 2.0 / 3.0;
     let draws = samples.saturating_mul(20).max(100);
     while potentials.len() < samples + 2 && stats.drawn < draws {
-        if budget.spent(crate::budget::SAMPLING_SHARE) {
+        if budget.spent(crate::resources::budget::SAMPLING_SHARE) {
             budget.note(format!(
                 "sampling stopped at {} of {samples} samples",
                 potentials.len() - 2
@@ -345,7 +345,7 @@ fn candidates(
         .map(|v| {
             // Out of time: the vertices left get no edges of their own (they may still be
             // joined from vertices done before).
-            if budget.spent(crate::budget::CANDIDATES_SHARE) {
+            if budget.spent(crate::resources::budget::CANDIDATES_SHARE) {
                 budget.note("not every vertex was joined to its nearest neighbours");
                 return Vec::new();
             }
@@ -462,7 +462,7 @@ pub fn build_within(
     let seed_path = if allow_reverse {
         None
     } else {
-        crate::seed::delay_plan(space, budget)
+        crate::methods::delay::delay_plan(space, budget)
     };
     // The delay plan's knots become vertices (its first and last are the start and the
     // goal) and its legs candidate edges.
@@ -482,7 +482,7 @@ pub fn build_within(
             prev = v;
         }
         stats.seeded = path.len();
-        let plan = crate::schedule::Plan::timed(
+        let plan = crate::timing::schedule::Plan::timed(
             space,
             &path.iter().map(|x| x.as_slice()).collect::<Vec<_>>(),
         );

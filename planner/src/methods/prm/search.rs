@@ -6,8 +6,8 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use crate::budget::Budget;
-use crate::roadmap::{Roadmap, GOAL, START};
+use crate::methods::prm::roadmap::{Roadmap, GOAL, START};
+use crate::resources::budget::Budget;
 use crate::space::Space;
 
 /// A path through the roadmap from start to goal.
@@ -202,7 +202,7 @@ pub fn components(rm: &Roadmap) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::roadmap::build;
+    use crate::methods::prm::roadmap::build;
     use crate::space::fixtures;
 
     /// A roadmap of the given vertices (start and goal first) and directed candidate edges.

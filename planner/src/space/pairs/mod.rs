@@ -154,8 +154,8 @@ fn chunk_circles(positions: &[Vec2]) -> Vec<(Vec2, f64)> {
 
 /// The bytes of the rows and slots [`PairTables::new`] lays out up front for `fleet` with
 /// these parameters (the per-robot samples and the blocks filled later come on top): what
-/// [`crate::need`] adds to its estimate. Samples the paths chunk by chunk, so it holds no
-/// more than the chunks' circles.
+/// [`crate::resources::need`] adds to its estimate. Samples the paths chunk by chunk, so it
+/// holds no more than the chunks' circles.
 pub fn layout_bytes(
     fleet: Fleet<'_>,
     inflation: &[f64],

@@ -1,12 +1,12 @@
 //! Each robot timed within its own acceleration limits, for a plan by passing orders.
 //!
-//! [`crate::ramp`] gives the whole fleet one speed factor along the coordination path, so
-//! every robot that sets off after a wait slows all the others through its blend. A plan by
-//! passing orders needs far less. By the safety argument of [`crate::orders`], *any*
-//! motions in which every robot moves forward and passes each of its nodes no earlier than
-//! the nodes it waits for keep every conflict on its side: with `T_r(p)` the first time
-//! robot `r` reaches position `p` (at its start: the time it leaves), the waits are
-//! `T_w >= T_o`. So each robot is timed on its own:
+//! [`crate::timing::ramp`] gives the whole fleet one speed factor along the coordination
+//! path, so every robot that sets off after a wait slows all the others through its blend.
+//! A plan by passing orders needs far less. By the safety argument of
+//! [`crate::methods::orders`], *any* motions in which every robot moves forward and passes
+//! each of its nodes no earlier than the nodes it waits for keep every conflict on its
+//! side: with `T_r(p)` the first time robot `r` reaches position `p` (at its start: the
+//! time it leaves), the waits are `T_w >= T_o`. So each robot is timed on its own:
 //!
 //! - **Latest braking.** A robot speeds up at its acceleration limit to its top speed and
 //!   cruises as long as braking at its deceleration limit from there would still keep
@@ -55,7 +55,7 @@
 
 use std::collections::VecDeque;
 
-use crate::ramp::{Limits, Profile};
+use crate::timing::ramp::{Limits, Profile};
 
 /// Switching instants are found to this many seconds, on the side that keeps the bounds.
 pub const INSTANT: f64 = 1e-9;
@@ -589,7 +589,7 @@ fn pace_within(
     // much, or waits for each other's commitments): a node this late means so.
     let alone = (0..m)
         .map(|i| {
-            crate::ramp::alone(
+            crate::timing::ramp::alone(
                 robots[i].length,
                 robots[i].vmax,
                 robots[i].accel,
@@ -738,7 +738,7 @@ mod tests {
         for length in [0.5, 2.0, 10.0] {
             let d = robot(length).drive(0.0, &[]).expect("a drive");
             let end = d.last().expect("pieces");
-            let t = crate::ramp::alone(length, 1.0, 0.5, 0.5);
+            let t = crate::timing::ramp::alone(length, 1.0, 0.5, 0.5);
             assert!(
                 (end.end_time() - t).abs() < 1e-6,
                 "{length}: {end:?} vs {t}"
@@ -873,7 +873,7 @@ mod tests {
         assert!(t > 30.0 && t < 31.0, "{t}");
         // From there on, the robot alone from rest to its goal.
         let end = d.last().expect("pieces").end_time();
-        let alone = crate::ramp::alone(20.0 - rest.s0, 1.0, 0.5, 0.5);
+        let alone = crate::timing::ramp::alone(20.0 - rest.s0, 1.0, 0.5, 0.5);
         assert!((end - 30.0 - alone).abs() < 1e-3, "{end}");
     }
 
@@ -901,7 +901,7 @@ mod tests {
             decel: vec![0.5; 2],
         };
         let p = pace(&w, &limits, 100).expect("a profile");
-        let alone = crate::ramp::alone(10.0, 1.0, 0.5, 0.5);
+        let alone = crate::timing::ramp::alone(10.0, 1.0, 0.5, 0.5);
         let mut x = [0.0; 2];
         p.state_at(alone - 1e-3, &mut x);
         assert!(
@@ -980,7 +980,7 @@ mod tests {
         assert_eq!(s[1], 0.0);
         p.state_at(4.001, &mut s);
         assert!(s[1] > 0.0);
-        let alone = crate::ramp::alone(10.0, 1.0, 0.5, 0.5);
+        let alone = crate::timing::ramp::alone(10.0, 1.0, 0.5, 0.5);
         assert!(
             (p.makespan() - 4.0 - alone).abs() < 1e-6,
             "{}",

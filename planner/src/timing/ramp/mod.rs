@@ -36,8 +36,8 @@
 //! Between two knots of the resulting [`Profile`] every robot's acceleration is constant;
 //! at every knot its velocity is continuous when it has a limit.
 
-use crate::schedule::{Metrics, Plan};
 use crate::space::Space;
+use crate::timing::schedule::{Metrics, Plan};
 
 /// Tries of slowing a corner's legs before the fleet stops at it instead.
 pub const MAX_SLOWDOWNS: usize = 8;
