@@ -450,7 +450,8 @@ fn golden_traces_are_unchanged() {
         }
         let path = workspace().join(format!("tests/golden/{scenario}--{fault}.txt"));
         if bless {
-            std::fs::write(&path, &text).unwrap();
+            // Prints what changed (the hash line and the first differing lines).
+            paracord_tests::golden::write_blessed(&path, text.as_bytes());
             continue;
         }
         let kept = std::fs::read_to_string(&path).unwrap_or_default();
