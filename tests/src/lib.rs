@@ -46,32 +46,43 @@ fn newest(dir: &std::path::Path) -> Option<std::time::SystemTime> {
     best
 }
 
-/// True when every binary in `bins` exists and is newer than every source and manifest of
-/// the crates it is built from (then `cargo test --workspace` has just built it, and a
-/// `cargo build` from here would only rebuild dependencies for another feature set).
-fn fresh(bins: &[&str]) -> bool {
-    let root = workspace();
+/// The workspace's crates the binaries are built from (`paracord` from the CLI, the
+/// planner, the executor and the shared crate; `paracord-exec` and `paracord-sim` from
+/// the executor; the ROS 2 binaries from `ros2`): every member but this one, which
+/// builds no binary (`tests/Cargo.toml` has no `[[bin]]` and there is no `tests/src/bin`;
+/// a unit test below keeps it so).
+const BINARY_CRATES: [&str; 5] = ["shared", "planner", "planner/cli", "executor", "ros2"];
+
+/// The modification time of `path` (a file), if it exists.
+fn modified(path: &FsPath) -> Option<std::time::SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// True when every binary in `bins` (in `bins_dir`) exists and is newer than every source
+/// and manifest under `root` it is built from: each of [`BINARY_CRATES`]'s `src` and
+/// `Cargo.toml`, the workspace's `Cargo.toml` (its dependencies and profiles) and
+/// `Cargo.lock`.
+fn fresh_in(root: &FsPath, bins_dir: &FsPath, bins: &[&str]) -> bool {
     let mut sources = Vec::new();
-    for c in ["shared", "planner", "executor", "ros2"] {
+    for c in BINARY_CRATES {
         sources.push(newest(&root.join(c).join("src")));
-        sources.push(
-            std::fs::metadata(root.join(c).join("Cargo.toml"))
-                .and_then(|m| m.modified())
-                .ok(),
-        );
+        sources.push(modified(&root.join(c).join("Cargo.toml")));
     }
-    sources.push(
-        std::fs::metadata(root.join("Cargo.lock"))
-            .and_then(|m| m.modified())
-            .ok(),
-    );
+    sources.push(modified(&root.join("Cargo.toml")));
+    sources.push(modified(&root.join("Cargo.lock")));
     let newest_source = sources.into_iter().flatten().max();
     bins.iter().all(|b| {
-        let built = std::fs::metadata(bin_dir().join(b))
-            .and_then(|m| m.modified())
-            .ok();
+        let built = modified(&bins_dir.join(b));
         matches!((built, newest_source), (Some(b), Some(s)) if b > s)
     })
+}
+
+/// True when every binary in `bins` exists and is newer than every source and manifest of
+/// the crates it is built from ([`fresh_in`] of this workspace and build profile; then
+/// `cargo test --workspace` has just built it, and a `cargo build` from here would only
+/// rebuild dependencies for another feature set).
+fn fresh(bins: &[&str]) -> bool {
+    fresh_in(&workspace(), &bin_dir(), bins)
 }
 
 /// Runs `cargo build --quiet ARGS` from the workspace root in this build profile.
@@ -631,4 +642,102 @@ pub fn provision_cyclonedds() -> bool {
         ]));
         present()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::{Duration, SystemTime};
+
+    /// Sets the modification time of `path` to `t`.
+    fn touch(path: &FsPath, t: SystemTime) {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        if !path.exists() {
+            std::fs::write(path, b"").unwrap();
+        }
+        std::fs::File::options()
+            .write(true)
+            .open(path)
+            .unwrap()
+            .set_modified(t)
+            .unwrap();
+    }
+
+    #[test]
+    fn a_binary_older_than_any_source_of_its_crates_is_stale() {
+        let root = tempfile::tempdir().unwrap();
+        let bins = root.path().join("target/debug");
+        let t0 = SystemTime::now() - Duration::from_secs(3600);
+        let at = |s: u64| t0 + Duration::from_secs(s);
+        let mut sources: Vec<PathBuf> = Vec::new();
+        for c in BINARY_CRATES {
+            sources.push(root.path().join(c).join("src/lib.rs"));
+            sources.push(root.path().join(c).join("Cargo.toml"));
+        }
+        sources.push(root.path().join("planner/cli/src/plan/mod.rs"));
+        sources.push(root.path().join("Cargo.toml"));
+        sources.push(root.path().join("Cargo.lock"));
+        for s in &sources {
+            touch(s, at(0));
+        }
+        touch(&bins.join("paracord"), at(10));
+        assert!(fresh_in(root.path(), &bins, &["paracord"]));
+        // Missing: stale.
+        assert!(!fresh_in(
+            root.path(),
+            &bins,
+            &["paracord", "paracord-exec"]
+        ));
+        // Any one source edited after the build makes it stale: the CLI's sources (which
+        // this missed once) and manifests as much as the libraries'.
+        for s in &sources {
+            touch(s, at(20));
+            assert!(
+                !fresh_in(root.path(), &bins, &["paracord"]),
+                "{} newer than the binary, yet fresh",
+                s.strip_prefix(root.path()).unwrap().display()
+            );
+            touch(s, at(0));
+        }
+        // This crate's own files are not sources of the binaries.
+        touch(&root.path().join("tests/src/lib.rs"), at(20));
+        assert!(fresh_in(root.path(), &bins, &["paracord"]));
+    }
+
+    #[test]
+    fn the_binaries_sources_are_every_workspace_member_but_this_binary_less_crate() {
+        let manifest = std::fs::read_to_string(workspace().join("Cargo.toml")).unwrap();
+        let members = manifest
+            .lines()
+            .find(|l| l.trim_start().starts_with("members"))
+            .expect("the workspace's members");
+        let members: Vec<&str> = members
+            .split('"')
+            .skip(1)
+            .step_by(2)
+            .filter(|m| *m != "tests")
+            .collect();
+        let mut want = BINARY_CRATES.to_vec();
+        want.sort();
+        let mut members = members;
+        members.sort();
+        assert_eq!(
+            members, want,
+            "a crate the binaries may be built from is not watched"
+        );
+        // This crate builds no binary; should it get one, its sources must be watched too.
+        let own = std::fs::read_to_string(workspace().join("tests/Cargo.toml")).unwrap();
+        assert!(
+            !own.contains("[[bin]]"),
+            "tests/Cargo.toml declares a binary"
+        );
+        assert!(
+            !workspace().join("tests/src/bin").exists(),
+            "tests/src/bin exists"
+        );
+        assert!(
+            !workspace().join("tests/src/main.rs").exists(),
+            "tests/src/main.rs exists"
+        );
+    }
 }
