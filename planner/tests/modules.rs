@@ -6,7 +6,9 @@
 //! Every use of another module (`crate::a::b`, `super::a`, `self::a` and a child's name,
 //! `a::b`, in `use` trees and in paths alike) is read from the source with comments and
 //! literals left out (a doc link is no dependency), and each listed module may use only
-//! modules of the layers above its own, so the graph of uses has no cycle.
+//! modules of the layers above its own, so the graph of uses has no cycle. `lib.rs` is the
+//! crate's front: docs, module declarations and re-exports, at most 200 lines; no module
+//! uses a re-export of the crate root (each names the module that holds what it uses).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -443,6 +445,14 @@ fn graph() -> Graph {
             let Some(used) = longest(&path, &modules) else {
                 continue;
             };
+            if used.is_empty() && !path.is_empty() {
+                problems.push(format!(
+                    "{} uses {}, a re-export of the crate root: name the module it lives in",
+                    s.file.display(),
+                    name(&path)
+                ));
+                continue;
+            }
             match longest(used, &listed) {
                 Some(u) if u != unit => {
                     uses.get_mut(unit).unwrap().insert(u.clone());
@@ -551,5 +561,44 @@ fn the_reader_finds_every_kind_of_use() {
             "x::y @ x::y::tests",
             "x::h @ x::y::tests",
         ]
+    );
+}
+
+/// Longest `lib.rs`, lines.
+const FRONT_LINES: usize = 200;
+
+/// `lib.rs` is the crate's front: its docs (the map of the pipeline and the layers), the
+/// module declarations and the re-exports of the public API, nothing else (no item of its
+/// own, so that every use inside the crate names the module that holds what it uses).
+#[test]
+fn lib_rs_is_a_front_of_declarations_and_re_exports() {
+    let text = std::fs::read_to_string(src().join("lib.rs")).expect("read lib.rs");
+    let lines = text.lines().count();
+    assert!(
+        lines <= FRONT_LINES,
+        "lib.rs has {lines} lines, more than {FRONT_LINES}"
+    );
+    let mut wrong = Vec::new();
+    // Inside a `pub use` that goes on over several lines.
+    let mut open = false;
+    for (k, line) in code_only(&text).lines().enumerate() {
+        let line = line.trim();
+        let declaration = open
+            || line.is_empty()
+            || line.starts_with("#![")
+            || ["pub mod ", "mod ", "pub use "]
+                .iter()
+                .any(|p| line.starts_with(p));
+        if !declaration {
+            wrong.push(format!("lib.rs:{}: {line}", k + 1));
+        }
+        if line.starts_with("pub use ") || open {
+            open = !line.ends_with(';');
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "lib.rs holds more than docs, declarations and re-exports:\n{}",
+        wrong.join("\n")
     );
 }

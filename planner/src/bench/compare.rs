@@ -114,7 +114,9 @@ pub fn compare(sc: &Scenario, methods: &[&str]) -> Comparison {
                 Plan::timed(&space, &states)
             }),
             "fcfs" => by_orders(Shape::Box, Settings::fcfs()),
-            "prm" => crate::plan(sc, &mut |_| {}).ok().map(|o| o.time_only.plan),
+            "prm" => crate::methods::prm::plan(sc, &mut |_| {})
+                .ok()
+                .map(|o| o.time_only.plan),
             "orders" => by_orders(
                 Shape::Staircase,
                 Settings::planner(Objective::Makespan, sc.params.seed),

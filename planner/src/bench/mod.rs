@@ -16,7 +16,9 @@ use serde::Serialize;
 use crate::check::verify::{verify, verify_profile};
 use crate::io::generate::{self, GenerateError, Layout};
 use crate::io::scenario::{Scenario, ScenarioError};
-use crate::{plan, plan_grid, Solution};
+use crate::methods::grid::plan_grid;
+use crate::methods::outcome::Solution;
+use crate::methods::prm::plan;
 
 /// The lattice reference at one period.
 #[derive(Clone, Debug, Serialize)]

@@ -11,8 +11,8 @@ use paracord_shared::limits;
 use crate::io::export::{schedule_json, trajectory_csv, write_atomic, RoadmapSize};
 use crate::io::saved::SavedRoadmap;
 use crate::io::scenario::Scenario;
+use crate::methods::outcome::Outcome;
 use crate::resources::need;
-use crate::Outcome;
 
 /// Why a plan's files are not written.
 #[derive(Debug)]

@@ -13,9 +13,13 @@
 #![allow(clippy::needless_range_loop)]
 
 use std::fmt;
+use std::time::Instant;
 
+use crate::io::scenario::Scenario;
+use crate::methods::outcome::{without_roadmap, Outcome, Solution};
 use crate::space::Space;
-use crate::timing::schedule::Plan;
+use crate::timing::ramp;
+use crate::timing::schedule::{self, Plan};
 
 /// Largest lattice the solver accepts, points.
 pub const MAX_POINTS: usize = 100_000_000;
@@ -250,4 +254,41 @@ pub fn plan(
     let path = merge_legs(lattice.solve(mu, progress)?);
     let refs: Vec<&[f64]> = path.iter().map(|x| x.as_slice()).collect();
     Ok(Plan::timed(space, &refs))
+}
+
+/// Plans a scenario on the lattice reference (an upper bound of the optimum) at
+/// period `dt`, both objectives. The returned roadmap is empty; `lattice_points` says how
+/// large the lattice was.
+pub fn plan_grid(
+    sc: &Scenario,
+    dt: f64,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(Outcome, usize), GridError> {
+    let space = Space::new(sc);
+    let points = Lattice::new(&lattice_space(&space, dt), dt)?.points();
+    let solve = |mu: f64, progress: &mut dyn FnMut(&str)| -> Result<Solution, GridError> {
+        let t = Instant::now();
+        let plan = plan(&space, dt, mu, progress)?;
+        let search_time = t.elapsed();
+        let (profile, metrics) = ramp::timed(
+            &space,
+            &plan,
+            &sc.accel_limits(),
+            schedule::evaluate(&space, &plan),
+        );
+        Ok(Solution {
+            mu,
+            plan,
+            profile,
+            metrics,
+            search_time,
+            expanded: points,
+        })
+    };
+    let time_only = solve(0.0, progress)?;
+    let time_safety = solve(sc.params.mu, progress)?;
+    Ok((
+        without_roadmap(space, time_only, time_safety, Vec::new()),
+        points,
+    ))
 }

@@ -38,6 +38,13 @@
 //! The first-come-first-served baseline ([`Rule::Fcfs`] with [`Shape::Box`]) is what fleet
 //! managers commonly do: each conflict zone is reserved, as a whole, by the robot that
 //! reaches it first, and the other waits before the zone until it has left it.
+//!
+//! [`plan_orders`] (in `pipeline`) plans a scenario by passing orders, on several
+//! obstacles, each result paced and ramped.
+
+mod pipeline;
+
+pub use pipeline::{plan_orders, Deadlocked, RAMP_ROBOTS, SAFETY_LADDER};
 
 use std::time::Instant;
 
