@@ -243,9 +243,14 @@ impl FaultScript {
     }
 }
 
+/// The version of the fault scripts' format this build reads (the file's optional
+/// `version` key).
+pub const VERSION: u32 = 1;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScript {
+    version: Option<Spanned<i64>>,
     name: Option<String>,
     description: Option<String>,
     #[serde(default)]
@@ -350,6 +355,7 @@ pub fn parse_for(
     names: Option<&[&str]>,
 ) -> Result<FaultScript, ParseError> {
     let raw: RawScript = toml::from_str(text).map_err(|e| ParseError::toml(file, text, e))?;
+    crate::input::check_version(&raw.version, VERSION, file, text)?;
     let mut faults = Vec::new();
     for (i, f) in raw.fault.iter().enumerate() {
         let entry = f.span().start;

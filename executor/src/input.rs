@@ -64,6 +64,13 @@ pub enum Problem {
         /// The schedule's robots, listed.
         names: String,
     },
+    /// The file's `version` is not one this build reads.
+    Version {
+        /// The version written.
+        found: i64,
+        /// The version this build reads.
+        reads: u32,
+    },
     /// A value the key cannot take, and why (used by files of other crates, such as the
     /// ROS 2 bridge's, whose keys have rules of their own).
     Invalid {
@@ -184,6 +191,11 @@ impl fmt::Display for ParseError {
                 crate::runner::PRIORITY.end()
             )?,
             Problem::Cpu { value, why } => write!(f, "realtime.cpu = {value}: {why}")?,
+            Problem::Version { found, reads } => write!(
+                f,
+                "version = {found}: this paracord reads version {reads} of this file (leave \
+                 the key out, or set {reads}; a newer format needs a newer paracord)"
+            )?,
             Problem::Config(e) => write!(f, "{e}")?,
             Problem::UnknownKind(kind) => write!(f, "unknown kind {kind:?}: one of {KINDS}")?,
             Problem::Missing { kind, key } => write!(f, "kind = {kind:?} needs {key}")?,
@@ -232,6 +244,29 @@ pub enum LoadError {
 }
 
 /// The text of `file`.
+/// Checks a file's optional top-level `version` key against `reads`, the format version
+/// this build reads (left out: the file is taken to be of that version).
+pub fn check_version(
+    version: &Option<toml::Spanned<i64>>,
+    reads: u32,
+    file: &Path,
+    text: &str,
+) -> Result<(), ParseError> {
+    match version {
+        Some(v) if *v.get_ref() != i64::from(reads) => Err(ParseError::at(
+            file,
+            text,
+            Some(v.span().start),
+            Problem::Version {
+                found: *v.get_ref(),
+                reads,
+            },
+        )
+        .of_key("version")),
+        _ => Ok(()),
+    }
+}
+
 pub(crate) fn read(file: &Path) -> Result<String, LoadError> {
     std::fs::read_to_string(file).map_err(|source| LoadError::Read {
         file: file.to_path_buf(),

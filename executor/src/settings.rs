@@ -24,9 +24,14 @@ pub use crate::runner::PRIORITY;
 
 type Num = Option<Spanned<f64>>;
 
+/// The version of the runtime settings' format this build reads (the file's optional
+/// `version` key).
+pub const VERSION: u32 = 1;
+
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct File {
+    version: Option<Spanned<i64>>,
     rate_hz: Num,
     lag_tolerance: Num,
     gain: Num,
@@ -79,6 +84,7 @@ pub fn load(path: &Path) -> Result<(Config, RtSettings), LoadError> {
 /// Parses runtime-file text; `path` names it in errors (`FILE:LINE:COL: message`).
 pub fn parse(text: &str, path: &Path) -> Result<(Config, RtSettings), ParseError> {
     let f: File = toml::from_str(text).map_err(|e| ParseError::toml(path, text, e))?;
+    input::check_version(&f.version, VERSION, path, text)?;
     let at = |span: std::ops::Range<usize>, problem: Problem| {
         ParseError::at(path, text, Some(span.start), problem)
     };

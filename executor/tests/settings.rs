@@ -208,3 +208,34 @@ fn a_robot_may_have_a_noise_of_its_own_and_bad_tables_name_file_line_and_key() {
     let e = load(&path).unwrap_err().to_string();
     assert!(e.contains("at most 32 robots"), "{e}");
 }
+
+/// The runtime file and the fault scripts carry an optional format `version`: 1 (or none)
+/// is read, another is refused naming the file, its line and the key.
+#[test]
+fn a_format_version_other_than_the_one_read_is_refused_with_its_line() {
+    use paracord_executor::faults;
+    use paracord_executor::settings;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exec.toml");
+    std::fs::write(&path, "version = 1\nrate_hz = 50\n").unwrap();
+    assert_eq!(load(&path).unwrap().0.rate_hz, 50.0);
+    std::fs::write(&path, "rate_hz = 50\nversion = 2\n").unwrap();
+    let e = load(&path).unwrap_err().to_string();
+    assert!(e.contains("exec.toml:2:"), "{e}");
+    assert!(
+        e.contains("version = 2: this paracord reads version 1"),
+        "{e}"
+    );
+    assert_eq!(settings::VERSION, 1);
+    let script = dir.path().join("f.toml");
+    let text = "version = 1\n[[fault]]\nkind = \"stall\"\nrobot = 0\nduration = 1.0\n";
+    assert_eq!(faults::parse(text, &script).unwrap().faults.len(), 1);
+    let e = faults::parse("\n\nversion = 0\n", &script)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("f.toml:3:"), "{e}");
+    assert!(
+        e.contains("version = 0: this paracord reads version 1"),
+        "{e}"
+    );
+}

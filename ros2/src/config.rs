@@ -187,9 +187,14 @@ impl BridgeConfig {
 
 type Num = Option<Spanned<f64>>;
 
+/// The version of the bridge settings' format this build reads (the file's optional
+/// `version` key).
+pub const VERSION: u32 = 1;
+
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct File {
+    version: Option<Spanned<i64>>,
     rate_hz: Num,
     pose_timeout: Num,
     setpoint_timeout: Num,
@@ -277,6 +282,7 @@ fn valid_name(name: &str, absolute: bool) -> Result<(), String> {
 /// Parses the bridge's file text; `path` names it in errors.
 pub fn parse(text: &str, path: &Path) -> Result<BridgeConfig, ParseError> {
     let f: File = toml::from_str(text).map_err(|e| ParseError::toml(path, text, e))?;
+    paracord_executor::input::check_version(&f.version, VERSION, path, text)?;
     let at = |span: std::ops::Range<usize>, problem: Problem, key: &str| {
         ParseError::at(path, text, Some(span.start), problem).of_key(key)
     };
@@ -641,5 +647,29 @@ mod tests {
             "{e}"
         );
         assert!(c.check_robots(&["B7".to_string()]).is_ok());
+    }
+
+    #[test]
+    fn a_format_version_other_than_1_is_refused_with_its_line() {
+        assert_eq!(
+            parse_str(
+                "version = 1
+"
+            )
+            .unwrap()
+            .rate_hz,
+            50.0
+        );
+        let e = parse_str(
+            "rate_hz = 40
+version = 3
+",
+        )
+        .unwrap_err();
+        assert!(e.contains("bridge.toml:2:"), "{e}");
+        assert!(
+            e.contains("version = 3: this paracord reads version 1"),
+            "{e}"
+        );
     }
 }
