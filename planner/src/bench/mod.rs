@@ -130,8 +130,9 @@ pub fn median(values: impl IntoIterator<Item = f64>) -> Option<f64> {
     paracord_shared::stats::median(&mut values.into_iter().collect::<Vec<f64>>())
 }
 
+/// The cost its own search minimised: `makespan + mu * safety_cost` at its `mu`.
 fn cost(s: &Solution) -> f64 {
-    s.metrics.makespan + s.mu * s.metrics.safety_cost
+    s.cost(s.mu)
 }
 
 /// The lattice reference of `sc` at period `dt`.

@@ -45,6 +45,14 @@ pub struct Outcome {
     pub cut_short: Vec<String>,
 }
 
+impl Solution {
+    /// Its cost with the safety weighted by `mu`: `makespan + mu * safety_cost`
+    /// ([`Metrics::cost`]).
+    pub fn cost(&self, mu: f64) -> f64 {
+        self.metrics.cost(mu)
+    }
+}
+
 /// The outcome of a method without a roadmap (its roadmap is empty).
 pub(crate) fn without_roadmap(
     space: Space,
@@ -74,14 +82,13 @@ pub(crate) fn without_roadmap(
 /// safety plan be the faster one, it is also the better time-only plan, and should the
 /// time-only plan cost less time + `mu` * safety, it is also the better time + safety plan.
 pub(crate) fn settle(time_only: Solution, time_safety: Solution, mu: f64) -> (Solution, Solution) {
-    let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
     if time_safety.metrics.makespan < time_only.metrics.makespan {
         let t = Solution {
             mu: 0.0,
             ..time_safety.clone()
         };
         (t, time_safety)
-    } else if joint(&time_only) < joint(&time_safety) {
+    } else if time_only.cost(mu) < time_safety.cost(mu) {
         let s = Solution {
             mu,
             ..time_only.clone()

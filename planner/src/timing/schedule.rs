@@ -111,6 +111,14 @@ pub struct Metrics {
     pub min_clearance: f64,
 }
 
+impl Metrics {
+    /// The cost the time + safety plan minimises: `makespan + mu * safety_cost` (eq. 14,
+    /// the time at the makespan of the timed plan).
+    pub fn cost(&self, mu: f64) -> f64 {
+        self.makespan + mu * self.safety_cost
+    }
+}
+
 /// A value a `schedule.json` of version 1 does not have (NaN; the reader fills it in).
 fn unknown() -> f64 {
     f64::NAN

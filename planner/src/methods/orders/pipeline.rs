@@ -303,7 +303,7 @@ pub fn plan_orders(
             budget.note(format!("the plan for mu = {mu} was not shortcut"));
             return (stamped(sol), roomy_sol);
         }
-        let cost = |s: &Solution| s.metrics.makespan + mu.max(1e-9) * s.metrics.safety_cost;
+        let cost = |s: &Solution| s.cost(mu.max(1e-9));
         let found: Vec<Vec<f64>> = (0..sol.plan.len())
             .map(|k| sol.plan.knot(k).to_vec())
             .collect();
@@ -349,20 +349,8 @@ pub fn plan_orders(
         best
     };
     let ((time_only, _), (time_safety, roomy_ts)) = rayon::join(
-        || {
-            best(
-                &|s| s.metrics.makespan + 1e-9 * s.metrics.safety_cost,
-                0.0,
-                false,
-            )
-        },
-        || {
-            best(
-                &|s| s.metrics.makespan + p.mu * s.metrics.safety_cost,
-                p.mu,
-                true,
-            )
-        },
+        || best(&|s| s.cost(1e-9), 0.0, false),
+        || best(&|s| s.cost(p.mu), p.mu, true),
     );
     // As for the roadmap: the faster plan is the time-only plan, the cheaper one by time +
     // mu * safety the time + safety plan; but a roomy time + safety plan is not given up

@@ -155,9 +155,8 @@ impl<'a> Searches<'a> {
         // (The delay plan as found is timed and evaluated once for both searches; shortcut,
         // only when there is the time for it: each evaluation of a large fleet takes seconds.)
         if !self.limits.is_none() {
-            let joint = |s: &Solution| s.metrics.makespan + mu * s.metrics.safety_cost;
             let keep = |alt: Solution, best: &mut Solution| {
-                if joint(&alt) < joint(best) {
+                if alt.cost(mu) < best.cost(mu) {
                     *best = Solution {
                         mu,
                         expanded: found.expanded,
