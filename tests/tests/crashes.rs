@@ -32,16 +32,26 @@ fn killing_the_executor_makes_drivers_stop_within_the_watchdog() {
     // watchdog + (speed at the trip / top speed) x acceleration time + 0.3 s slack.
     let mut watchdog_at: Vec<Option<(f64, f64)>> = vec![None; m];
     let mut rest_at: Vec<Option<f64>> = vec![None; m];
+    // Each driver's newest applied setpoint and the stamp of its first report of it (on
+    // the driver's own clock): its watchdog counts from there, not from the kill.
+    let mut applied: Vec<(u64, u64)> = (0..m)
+        .map(|i| f.latest[i].map_or((0, killed), |fb| (fb.setpoint_seq, fb.time_ns)))
+        .collect();
+    let mut tripped_after: Vec<Option<f64>> = vec![None; m];
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_secs(3) {
         for i in 0..m {
             if let Some(fb) = f.monitor.newest_feedback(i) {
+                if fb.status != DriverStatus::Watchdog as u32 && fb.setpoint_seq != applied[i].0 {
+                    applied[i] = (fb.setpoint_seq, fb.time_ns);
+                }
                 if fb.time_ns < killed {
                     continue;
                 }
                 let at = secs(fb.time_ns - killed);
-                if fb.status == DriverStatus::Watchdog as u32 {
-                    watchdog_at[i].get_or_insert((at, fb.v));
+                if fb.status == DriverStatus::Watchdog as u32 && watchdog_at[i].is_none() {
+                    watchdog_at[i] = Some((at, fb.v));
+                    tripped_after[i] = Some(secs(fb.time_ns.saturating_sub(applied[i].1)));
                 }
                 if fb.v.abs() < AT_REST {
                     rest_at[i].get_or_insert(at);
@@ -62,11 +72,12 @@ fn killing_the_executor_makes_drivers_stop_within_the_watchdog() {
     };
     for i in 0..m {
         eprintln!(
-            "executor killed: {} at {:.3} m/s (top {}): watchdog after {}, at rest after {} (bound {:.3} s)",
+            "executor killed: {} at {:.3} m/s (top {}): watchdog after {} ({:.3} s after its last setpoint), at rest after {} (bound {:.3} s)",
             f.robots[i],
             v0[i],
             f.max_speeds[i],
             watchdog_at[i].map_or("never".into(), |(t, v)| format!("{t:.3} s at {v:.3} m/s")),
+            tripped_after[i].unwrap_or(f64::NAN),
             rest_at[i].map_or("never".into(), |t| format!("{t:.3} s")),
             bound(i)
         );
@@ -86,11 +97,15 @@ fn killing_the_executor_makes_drivers_stop_within_the_watchdog() {
             "{r} came to rest {rest:.3} s after the executor was killed, bound {:.3} s",
             bound(i)
         );
-        let (wd, _) = watchdog_at[i]
+        let wd = tripped_after[i]
             .unwrap_or_else(|| panic!("{r}: the driver never reported its watchdog (status 2)"));
+        // On the driver's stamps: from its first report of the last setpoint it applied
+        // to its first report of the watchdog, the watchdog time within a report period
+        // (10 ms) before and five after (the setpoint may have come just after a report,
+        // the watchdog is checked and reported at the report rate).
         assert!(
-            (WATCHDOG - 0.05..=WATCHDOG + 0.1).contains(&wd),
-            "{r}: watchdog reported {wd:.3} s after the kill, expected {WATCHDOG} s"
+            (WATCHDOG - 0.015..=WATCHDOG + 0.05).contains(&wd),
+            "{r}: watchdog reported {wd:.3} s after its last setpoint, expected {WATCHDOG} s"
         );
         assert_eq!(
             f.latest[i].map(|fb| fb.status),
@@ -170,8 +185,29 @@ fn after_an_executor_crash_the_drivers_stop_and_join_the_next_executor() {
         "the second executor did not resume part way: {err}"
     );
     assert!(out.starts_with("run Finished"), "{out}");
+    // At the executor's estimates, the margin its monitor keeps: the scenario's, which the
+    // summary repeats, across the crash and the restart.
     let clearance = figure_after(&out, "min clearance ").expect("min clearance in the summary");
-    assert!(clearance > 0.0, "the robots touched: {out}");
+    let margin = paracord_planner::scenario::Scenario::load(
+        &paracord_tests::workspace().join("config/crossing-short.toml"),
+    )
+    .expect("the scenario")
+    .params
+    .margin;
+    let claimed: f64 = out
+        .split("(margin ")
+        .nth(1)
+        .and_then(|r| r.split(')').next())
+        .and_then(|x| x.parse().ok())
+        .expect("the margin in the summary");
+    assert!(
+        (claimed - margin).abs() < 1e-9,
+        "the summary's margin {claimed}, the scenario's {margin}"
+    );
+    assert!(
+        clearance >= margin,
+        "min clearance {clearance} m below the margin {margin} m: {out}"
+    );
     // Every driver followed the second run to the end of its path and then stopped.
     let sch = read_schedule(&f._dir.path().join("schedule.json"));
     for (i, sim) in f.sims.iter_mut().enumerate() {
