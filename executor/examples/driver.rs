@@ -1,4 +1,7 @@
-//! A minimal robot driver: connect, follow setpoints, report the measured pose.
+//! A minimal robot driver: connect, follow setpoints, report the measured pose, and end
+//! with the run (the executor's setpoints turn to mode `stop` when every robot has
+//! arrived, or when it is stopped; the driver ends once they have said so for half a
+//! second with the robot at rest).
 //!
 //! Replace `Robot` with your hardware. Run with a schedule on offer:
 //! `cargo run -p paracord-executor --example driver -- FLEET ROBOT [LENGTH WIDTH MAX_SPEED]`.
@@ -11,6 +14,7 @@ use std::time::Duration;
 use paracord_executor::clock::monotonic_ns;
 use paracord_executor::driver::{Driver, RobotBody};
 use paracord_shared::footprint::Footprint;
+use paracord_shared::msg::Mode;
 
 /// Stands in for a real robot: drives exactly along its path at the commanded speed and
 /// localises itself perfectly (a real one reads its localisation here).
@@ -49,9 +53,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut robot = Robot { s: 0.0, v: 0.0 };
     let period = Duration::from_millis(10);
+    // Since when the setpoints have said the run is over.
+    let mut stop_since: Option<u64> = None;
     loop {
         let now = monotonic_ns();
-        driver.poll(now);
+        if let Some(sp) = driver.poll(now) {
+            stop_since = if sp.mode == Mode::Stop as u32 {
+                stop_since.or(Some(now))
+            } else {
+                None
+            };
+        }
         // 0 when no fresh setpoint arrived within the watchdog time (0.5 s).
         let speed = driver.command(now);
         robot.drive(speed, period.as_secs_f64(), driver.path().length());
@@ -61,6 +73,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let pose = driver.path().pose(robot.s);
         let (x, y) = (pose.position.x, pose.position.y);
         driver.report_pose(now, x, y, pose.heading, robot.v, false);
+        if stop_since.is_some_and(|t| now.saturating_sub(t) > 500_000_000) && robot.v == 0.0 {
+            eprintln!(
+                "driver {name}: the run is over, stopped at s = {:.3} m",
+                robot.s
+            );
+            return Ok(());
+        }
         std::thread::sleep(period);
     }
 }

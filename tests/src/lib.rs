@@ -169,6 +169,21 @@ pub fn paracord(args: &[&str]) -> Output {
         .expect("run paracord")
 }
 
+/// The executor crate's example `name` (`executor/examples/NAME.rs`), built once per test
+/// process in this build profile (cargo's own check makes that a no-op when it is fresh).
+pub fn example_bin(name: &str) -> PathBuf {
+    static BUILT: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let mut built = BUILT.lock().unwrap_or_else(|p| p.into_inner());
+    if !built.iter().any(|b| b == name) {
+        cargo_build(
+            &["-p", "paracord-executor", "--example", name],
+            &format!("the example {name}"),
+        );
+        built.push(name.to_string());
+    }
+    bin_dir().join("examples").join(name)
+}
+
 /// `paracord plan SCENARIO --no-figures -q` into a new temporary directory; panics (with
 /// the planner's stderr) when planning fails.
 pub fn plan(scenario: &str) -> tempfile::TempDir {
