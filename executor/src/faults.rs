@@ -723,8 +723,8 @@ mod tests {
         }
     }
 
-    /// Issue 13: triggers, durations and robot indices had no upper bound (at_time =
-    /// 1e308 ran); every number out of range names the line and column of its key.
+    /// Triggers, durations and robot indices have upper bounds (at_time = 1e308 must not
+    /// run); every number out of range names the line and column of its key.
     #[test]
     fn out_of_range_triggers_durations_and_robots_name_the_key_and_its_line() {
         let cases = [

@@ -1,5 +1,5 @@
 //! Seeded random mutations of the shipped runtime file (`config/runtime/executor.toml`)
-//! and fault scripts (`config/faults/*.toml`), issue 13: values replaced by extremes (0,
+//! and fault scripts (`config/faults/*.toml`): values replaced by extremes (0,
 //! -0, ±1e308, ±1e-308, huge integers, nan and inf, as numbers and as strings, other
 //! types) and keys dropped, one to three at a time. The loaders must never panic, and
 //! must either load or return an error that names one of the keys mutated.

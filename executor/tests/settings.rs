@@ -60,8 +60,8 @@ fn bad_runtime_files_name_file_line_and_key() {
     }
 }
 
-/// Issue 13: `rate_hz = 0.01` (which slept through SIGINT) and tolerances of 1e308 were
-/// accepted; every key out of its range must be an error naming file, line and key.
+/// Out of range is refused (`rate_hz = 0.01` would sleep through SIGINT, tolerances of
+/// 1e308 mean nothing): every key out of its range is an error naming file, line and key.
 #[test]
 fn every_key_out_of_range_names_file_line_and_key() {
     let dir = tempfile::tempdir().unwrap();

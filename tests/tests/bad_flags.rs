@@ -1,5 +1,5 @@
 //! `paracord-exec`, `paracord-sim` and the flags `paracord hil` and `paracord demo` pass on
-//! to them, with numbers out of their documented ranges (issue 13): every case must exit
+//! to them, with numbers out of their documented ranges: every case must exit
 //! non-zero at once (never a panic, never a wait), naming the flag (or the file, line and
 //! key) and the range. Each case waits for a schedule that never comes with a long
 //! timeout, so a flag that slipped through shows as a process still running after 30 s.

@@ -1,4 +1,4 @@
-//! `paracord plan` on numbers at and beyond the ends of their ranges (issue 13). Each of
+//! `paracord plan` on numbers at and beyond the ends of their ranges. Each of
 //! the first cases here panicked, aborted or hung before the ranges of
 //! `paracord_shared::limits` were checked; now each is refused with the file, the line,
 //! the key and the range. Every range end itself plans, and just outside each end is

@@ -258,7 +258,7 @@ fn judge(
     }
 }
 
-/// Every shipped scenario (the crossing of issue 12 among them) against every shipped
+/// Every shipped scenario (crossing-short, the tight crossing, among them) against every shipped
 /// fault script, with the differential-drive robot, on one plan clock (`execution =
 /// clock`), checked at the true 2-D footprints:
 /// the margin holds in every case the executor can counter, each case shows its expected

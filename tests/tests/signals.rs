@@ -1,4 +1,4 @@
-//! SIGINT and SIGTERM end `paracord-exec` and `paracord-sim` at any point (issue 13): while
+//! SIGINT and SIGTERM end `paracord-exec` and `paracord-sim` at any point: while
 //! they wait for a schedule that never comes (with a timeout of 600 s), while the
 //! executor waits for its drivers at a low rate, and while a driver waits for its
 //! executor. The executor exits with code 2, and so does the simulated driver (its
