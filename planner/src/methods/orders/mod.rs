@@ -29,7 +29,7 @@
 //! free. (A wait until `F(b) = 0` waits until `i` has reached grid point 1; a side that
 //! would need a robot beyond its goal, or `j` to wait before its start, is impossible.)
 //!
-//! **Choosing the orders** ([`search`]): exhaustively when there are few conflicts
+//! **Choosing the orders** ([`search()`]): exhaustively when there are few conflicts
 //! ([`EXHAUSTIVE`]), else conflict by conflict in the order the robots reach them (the
 //! better of the two sides, judged on the robots decided so far), then local search: flip
 //! one conflict whose constraint binds (only those can gain), keep the flip when the
