@@ -14,7 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::io::export::WireParts;
 use crate::io::schedule_file::{
-    ScheduleFile as File, SegmentEntry, FORMAT, FORMAT_VERSION, OLDEST_VERSION,
+    KnotEntry, RobotEntry, ScheduleFile as File, SegmentEntry, FORMAT, FORMAT_VERSION,
+    OLDEST_VERSION,
 };
 use crate::methods::prm::roadmap::Roadmap;
 use crate::space::Space;
@@ -161,9 +162,43 @@ fn within(key: &str, x: f64, range: Range) -> Result<(), String> {
 }
 
 /// Every value of the file within its documented range (see `config/README.md`), before
-/// anything is rebuilt from it.
+/// anything is rebuilt from it; the first value out of range is the error.
 fn check_bounds(f: &File) -> Result<(), String> {
-    use crate::io::scenario::{bad_robot_name, ranges, unprintable};
+    check_header(f)?;
+    let n = f.robots.len();
+    if !(2..=paracord_shared::MAX_ROBOTS).contains(&n) {
+        return Err(format!(
+            "robots: a schedule has 2 to {} robots, got {n}",
+            paracord_shared::MAX_ROBOTS
+        ));
+    }
+    for (i, r) in f.robots.iter().enumerate() {
+        check_robot(f, i, r)?;
+    }
+    if f.knots.is_empty() {
+        return Err("knots: a schedule has at least one knot".into());
+    }
+    for (i, r) in f.robots.iter().enumerate() {
+        for (key, a) in [("max_accel", r.max_accel), ("max_decel", r.max_decel)] {
+            if f.version < 2 && a.is_some() {
+                return Err(format!(
+                    "robots[{i}].{key}: version 1 has no acceleration limits"
+                ));
+            }
+            if let Some(a) = a {
+                within(&format!("robots[{i}].{key}"), a, limits::ACCEL)?;
+            }
+        }
+    }
+    for (k, knot) in f.knots.iter().enumerate() {
+        check_knot(f, k, knot)?;
+    }
+    Ok(())
+}
+
+/// The file's scenario name, `dt`, `mu`, objective, planner parameters and metrics.
+fn check_header(f: &File) -> Result<(), String> {
+    use crate::io::scenario::{ranges, unprintable};
     if f.scenario.len() > ranges::MAX_SCENARIO_NAME || unprintable(&f.scenario).is_some() {
         return Err(format!(
             "scenario: a scenario name is printable and at most {} bytes",
@@ -205,13 +240,47 @@ fn check_bounds(f: &File) -> Result<(), String> {
             return Err(format!("{key}: must be a finite number, got {x}"));
         }
     }
-    let n = f.robots.len();
-    if !(2..=paracord_shared::MAX_ROBOTS).contains(&n) {
+    Ok(())
+}
+
+/// Robot `i` of the file: its name (valid, not used before it), top speed, path length,
+/// footprint and path segments.
+fn check_robot(f: &File, i: usize, r: &RobotEntry) -> Result<(), String> {
+    use crate::io::scenario::bad_robot_name;
+    let vertex = crate::io::scenario::ranges::VERTEX;
+    if let Some(why) = bad_robot_name(&r.name) {
+        return Err(format!("robots[{i}].name: {why}"));
+    }
+    if f.robots[..i].iter().any(|o| o.name == r.name) {
+        return Err(format!("robots[{i}].name: {:?} is used twice", r.name));
+    }
+    let key = |k: &str| format!("robots[{i}].{k} ({})", r.name);
+    within(&key("max_speed"), r.max_speed, limits::MAX_SPEED)?;
+    within(&key("path_length"), r.path_length, limits::PATH_LENGTH)?;
+    if r.footprint.len() > paracord_shared::MAX_FOOTPRINT_VERTICES {
         return Err(format!(
-            "robots: a schedule has 2 to {} robots, got {n}",
-            paracord_shared::MAX_ROBOTS
+            "{}: at most {} vertices",
+            key("footprint"),
+            paracord_shared::MAX_FOOTPRINT_VERTICES
         ));
     }
+    for (k, v) in r.footprint.iter().enumerate() {
+        within(&format!("{}[{k}].x", key("footprint")), v[0], vertex)?;
+        within(&format!("{}[{k}].y", key("footprint")), v[1], vertex)?;
+    }
+    if r.path.len() > paracord_shared::MAX_SEGMENTS {
+        return Err(format!(
+            "{}: at most {} segments",
+            key("path"),
+            paracord_shared::MAX_SEGMENTS
+        ));
+    }
+    check_path(&key("path"), &r.path)
+}
+
+/// The segments of a path (`key` names it), each within reach of a path that starts within
+/// the coordinates and is at most a path's length long.
+fn check_path(key: &str, path: &[SegmentEntry]) -> Result<(), String> {
     // A path starts within COORDINATE and is at most PATH_LENGTH long, so no point of it
     // is further out than this; arc centres are at most ARC_RADIUS further.
     let reach = limits::COORDINATE.max + limits::PATH_LENGTH.max;
@@ -220,115 +289,75 @@ fn check_bounds(f: &File) -> Result<(), String> {
         -reach - limits::ARC_RADIUS.max,
         reach + limits::ARC_RADIUS.max,
     );
-    let vertex = crate::io::scenario::ranges::VERTEX;
-    for (i, r) in f.robots.iter().enumerate() {
-        if let Some(why) = bad_robot_name(&r.name) {
-            return Err(format!("robots[{i}].name: {why}"));
-        }
-        if f.robots[..i].iter().any(|o| o.name == r.name) {
-            return Err(format!("robots[{i}].name: {:?} is used twice", r.name));
-        }
-        let key = |k: &str| format!("robots[{i}].{k} ({})", r.name);
-        within(&key("max_speed"), r.max_speed, limits::MAX_SPEED)?;
-        within(&key("path_length"), r.path_length, limits::PATH_LENGTH)?;
-        if r.footprint.len() > paracord_shared::MAX_FOOTPRINT_VERTICES {
-            return Err(format!(
-                "{}: at most {} vertices",
-                key("footprint"),
-                paracord_shared::MAX_FOOTPRINT_VERTICES
-            ));
-        }
-        for (k, v) in r.footprint.iter().enumerate() {
-            within(&format!("{}[{k}].x", key("footprint")), v[0], vertex)?;
-            within(&format!("{}[{k}].y", key("footprint")), v[1], vertex)?;
-        }
-        if r.path.len() > paracord_shared::MAX_SEGMENTS {
-            return Err(format!(
-                "{}: at most {} segments",
-                key("path"),
-                paracord_shared::MAX_SEGMENTS
-            ));
-        }
-        for (k, seg) in r.path.iter().enumerate() {
-            let sk = format!("{}[{k}]", key("path"));
-            match *seg {
-                SegmentEntry::Line {
-                    start,
-                    heading,
-                    length,
-                } => {
-                    within(&format!("{sk}.start.x"), start[0], points)?;
-                    within(&format!("{sk}.start.y"), start[1], points)?;
-                    within(&format!("{sk}.heading"), heading, ANGLE)?;
-                    within(&format!("{sk}.length"), length, limits::LINE_LENGTH)?;
-                }
-                SegmentEntry::Arc {
-                    center,
-                    radius,
-                    start_angle,
-                    turn,
-                } => {
-                    within(&format!("{sk}.center.x"), center[0], centres)?;
-                    within(&format!("{sk}.center.y"), center[1], centres)?;
-                    within(&format!("{sk}.radius"), radius, limits::ARC_RADIUS)?;
-                    within(&format!("{sk}.start_angle"), start_angle, ANGLE)?;
-                    within(&format!("{sk}.turn"), turn.abs(), limits::ARC_TURN)?;
-                }
+    for (k, seg) in path.iter().enumerate() {
+        let sk = format!("{key}[{k}]");
+        match *seg {
+            SegmentEntry::Line {
+                start,
+                heading,
+                length,
+            } => {
+                within(&format!("{sk}.start.x"), start[0], points)?;
+                within(&format!("{sk}.start.y"), start[1], points)?;
+                within(&format!("{sk}.heading"), heading, ANGLE)?;
+                within(&format!("{sk}.length"), length, limits::LINE_LENGTH)?;
+            }
+            SegmentEntry::Arc {
+                center,
+                radius,
+                start_angle,
+                turn,
+            } => {
+                within(&format!("{sk}.center.x"), center[0], centres)?;
+                within(&format!("{sk}.center.y"), center[1], centres)?;
+                within(&format!("{sk}.radius"), radius, limits::ARC_RADIUS)?;
+                within(&format!("{sk}.start_angle"), start_angle, ANGLE)?;
+                within(&format!("{sk}.turn"), turn.abs(), limits::ARC_TURN)?;
             }
         }
     }
-    if f.knots.is_empty() {
-        return Err("knots: a schedule has at least one knot".into());
+    Ok(())
+}
+
+/// Knot `k` of the file: its time, a position per robot on its path, and velocities and
+/// accelerations as its version has them.
+fn check_knot(f: &File, k: usize, knot: &KnotEntry) -> Result<(), String> {
+    let n = f.robots.len();
+    within(&format!("knots[{k}].t"), knot.t, limits::MAKESPAN)?;
+    if knot.s.len() != n {
+        return Err(format!("knots[{k}].s: every knot must have {n} positions"));
     }
-    for (i, r) in f.robots.iter().enumerate() {
-        for (key, a) in [("max_accel", r.max_accel), ("max_decel", r.max_decel)] {
-            if f.version < 2 && a.is_some() {
+    for (key, values) in [("v", &knot.v), ("a", &knot.a)] {
+        match values {
+            Some(_) if f.version < 2 => {
                 return Err(format!(
-                    "robots[{i}].{key}: version 1 has no acceleration limits"
-                ));
+                    "knots[{k}].{key}: version 1 knots have only t and s"
+                ))
             }
-            if let Some(a) = a {
-                within(&format!("robots[{i}].{key}"), a, limits::ACCEL)?;
+            None if f.version >= 2 => {
+                return Err(format!(
+                    "knots[{k}].{key}: missing (version 2 knots have t, s, v and a)"
+                ))
             }
+            Some(x) if x.len() != n => {
+                return Err(format!("knots[{k}].{key}: every knot must have {n} values"))
+            }
+            Some(x) => {
+                if let Some(i) = x.iter().position(|x| !x.is_finite()) {
+                    return Err(format!("knots[{k}].{key}[{i}]: must be a finite number"));
+                }
+            }
+            None => {}
         }
     }
-    for (k, knot) in f.knots.iter().enumerate() {
-        within(&format!("knots[{k}].t"), knot.t, limits::MAKESPAN)?;
-        if knot.s.len() != n {
-            return Err(format!("knots[{k}].s: every knot must have {n} positions"));
-        }
-        for (key, values) in [("v", &knot.v), ("a", &knot.a)] {
-            match values {
-                Some(_) if f.version < 2 => {
-                    return Err(format!(
-                        "knots[{k}].{key}: version 1 knots have only t and s"
-                    ))
-                }
-                None if f.version >= 2 => {
-                    return Err(format!(
-                        "knots[{k}].{key}: missing (version 2 knots have t, s, v and a)"
-                    ))
-                }
-                Some(x) if x.len() != n => {
-                    return Err(format!("knots[{k}].{key}: every knot must have {n} values"))
-                }
-                Some(x) => {
-                    if let Some(i) = x.iter().position(|x| !x.is_finite()) {
-                        return Err(format!("knots[{k}].{key}[{i}]: must be a finite number"));
-                    }
-                }
-                None => {}
-            }
-        }
-        for (i, (&s, r)) in knot.s.iter().zip(&f.robots).enumerate() {
-            // On the path, give or take a rounding.
-            let tolerance = 1e-6 * r.path_length.max(1.0);
-            if !(s.is_finite() && s >= -tolerance && s <= r.path_length + tolerance) {
-                return Err(format!(
-                    "knots[{k}].s[{i}]: must be a position on robot {}'s path, in [0, {}] m, got {s}",
-                    r.name, r.path_length
-                ));
-            }
+    for (i, (&s, r)) in knot.s.iter().zip(&f.robots).enumerate() {
+        // On the path, give or take a rounding.
+        let tolerance = 1e-6 * r.path_length.max(1.0);
+        if !(s.is_finite() && s >= -tolerance && s <= r.path_length + tolerance) {
+            return Err(format!(
+                "knots[{k}].s[{i}]: must be a position on robot {}'s path, in [0, {}] m, got {s}",
+                r.name, r.path_length
+            ));
         }
     }
     Ok(())

@@ -13,11 +13,14 @@ use paracord_shared::safety::SafetyParams;
 use paracord_shared::MAX_ROBOTS;
 use toml::Spanned;
 
-use super::parse::{Ctx, RawFootprint, RawPath, RawRobot, RawScenario};
+use super::parse::{
+    Ctx, RawFootprint, RawPath, RawPlanner, RawReactive, RawRobot, RawScenario, RawSim,
+};
 use super::{
     bad_robot_name, defaults, number, ranges, unprintable, FootprintSpec, PlannerParams, Reactive,
     Robot, Scenario, ScenarioError, SimLimits,
 };
+use crate::resources::need::Largest;
 
 /// "must be a finite number in RANGE UNIT, got X".
 fn out_of_range(x: f64, range: Bounds, unit: &str) -> String {
@@ -108,9 +111,37 @@ impl Ctx<'_> {
             .collect()
     }
 
-    /// Checks everything read and makes the scenario.
+    /// Checks everything read and makes the scenario: the name, `dt`, the planner's
+    /// parameters, the simulation's and the reactive baseline's, the robots, the memory the
+    /// plan needs and the robots' starts and goals, in this order (the first problem is the
+    /// error).
     pub(super) fn check(&self, raw: RawScenario) -> Result<Scenario, ScenarioError> {
-        let name = match &raw.name {
+        let name = self.name(raw.name.as_ref())?;
+        let dt = match &raw.dt {
+            Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
+            None => defaults::DT,
+        };
+        let params = self.planner(&raw.planner)?;
+        let sim = self.sim(&raw.sim)?;
+        let reactive = self.reactive(&raw.reactive)?;
+        let (robots, robots_raw) = self.robots(raw.robots, params.step)?;
+        let scenario = Scenario {
+            name,
+            dt,
+            robots,
+            params,
+            sim,
+            reactive,
+        };
+        self.memory(&scenario, &raw.planner, raw.dt.as_ref())?;
+        self.check_ends(&scenario, &robots_raw)?;
+        Ok(scenario)
+    }
+
+    /// The scenario's name: its `name` (printable, at most [`ranges::MAX_SCENARIO_NAME`]
+    /// bytes), else the file's, made printable and short enough.
+    fn name(&self, name: Option<&Spanned<String>>) -> Result<String, ScenarioError> {
+        Ok(match name {
             Some(n) => {
                 let name = n.get_ref().clone();
                 let bad = if name.len() > ranges::MAX_SCENARIO_NAME {
@@ -155,12 +186,11 @@ impl Ctx<'_> {
                 }
                 stem[..end].to_string()
             }
-        };
-        let dt = match &raw.dt {
-            Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
-            None => defaults::DT,
-        };
-        let p = &raw.planner;
+        })
+    }
+
+    /// The `[planner]` table, each key in range or its default.
+    fn planner(&self, p: &RawPlanner) -> Result<PlannerParams, ScenarioError> {
         let opt = |v: &Option<Spanned<f64>>, key: &str, range: Bounds, unit: &str, d: f64| match v {
             Some(v) => self.ranged(v, key, range, unit),
             None => Ok(d),
@@ -208,35 +238,61 @@ impl Ctx<'_> {
             Some(v) => self.count(v, "planner.seed", ranges::SEED)? as u64,
             None => defaults::SEED,
         };
-        let sim_opt = |v: &Option<Spanned<f64>>, key: &str, range: Bounds, unit: &str| {
-            v.as_ref()
-                .map(|v| self.ranged(v, key, range, unit))
-                .transpose()
-        };
-        let sim = SimLimits {
-            accel: sim_opt(&raw.sim.accel, "sim.accel", limits::ACCEL, "m/s²")?,
-            max_turn_rate: sim_opt(
-                &raw.sim.max_turn_rate,
+        Ok(PlannerParams {
+            samples,
+            neighbours,
+            step,
+            safety: SafetyParams { eta, d_star, u_max },
+            mu,
+            seed,
+            margin,
+            clearance_allowance,
+            allow_reverse: p.allow_reverse.unwrap_or(defaults::ALLOW_REVERSE),
+        })
+    }
+
+    /// An optional value, in range when given.
+    fn optional(
+        &self,
+        v: &Option<Spanned<f64>>,
+        key: &str,
+        range: Bounds,
+        unit: &str,
+    ) -> Result<Option<f64>, ScenarioError> {
+        v.as_ref()
+            .map(|v| self.ranged(v, key, range, unit))
+            .transpose()
+    }
+
+    /// The `[sim]` table: each limit in range when given.
+    fn sim(&self, s: &RawSim) -> Result<SimLimits, ScenarioError> {
+        Ok(SimLimits {
+            accel: self.optional(&s.accel, "sim.accel", limits::ACCEL, "m/s²")?,
+            max_turn_rate: self.optional(
+                &s.max_turn_rate,
                 "sim.max_turn_rate",
                 limits::TURN_RATE,
                 "rad/s",
             )?,
-            turn_accel: sim_opt(
-                &raw.sim.turn_accel,
+            turn_accel: self.optional(
+                &s.turn_accel,
                 "sim.turn_accel",
                 limits::TURN_ACCEL,
                 "rad/s²",
             )?,
-        };
-        let r = &raw.reactive;
+        })
+    }
+
+    /// The `[reactive]` table, each key in range or its default.
+    fn reactive(&self, r: &RawReactive) -> Result<Reactive, ScenarioError> {
         let or = |v: Option<f64>, default: f64| v.unwrap_or(default);
-        let reactive = Reactive {
+        Ok(Reactive {
             d_avoid: or(
-                sim_opt(&r.d_avoid, "reactive.d_avoid", limits::D_AVOID, "m")?,
+                self.optional(&r.d_avoid, "reactive.d_avoid", limits::D_AVOID, "m")?,
                 defaults::D_AVOID,
             ),
             delta_theta: or(
-                sim_opt(
+                self.optional(
                     &r.delta_theta,
                     "reactive.delta_theta",
                     limits::AVOID_TURN,
@@ -245,28 +301,24 @@ impl Ctx<'_> {
                 defaults::DELTA_THETA,
             ),
             v_avoid: or(
-                sim_opt(&r.v_avoid, "reactive.v_avoid", limits::V_AVOID, "m/s")?,
+                self.optional(&r.v_avoid, "reactive.v_avoid", limits::V_AVOID, "m/s")?,
                 defaults::V_AVOID,
             ),
             sector: or(
-                sim_opt(&r.sector, "reactive.sector", limits::SECTOR, "rad")?,
+                self.optional(&r.sector, "reactive.sector", limits::SECTOR, "rad")?,
                 defaults::SECTOR,
             ),
-        };
-        let safety = SafetyParams { eta, d_star, u_max };
-        let params = PlannerParams {
-            samples,
-            neighbours,
-            step,
-            safety,
-            mu,
-            seed,
-            margin,
-            clearance_allowance,
-            allow_reverse: p.allow_reverse.unwrap_or(defaults::ALLOW_REVERSE),
-        };
+        })
+    }
 
-        let Some(robots_raw) = raw.robots else {
+    /// The `[[robots]]`: 2 to [`MAX_ROBOTS`] of them, each checked (with the planner's
+    /// `step`), no name twice; and the robots as parsed, for the check of their ends.
+    fn robots(
+        &self,
+        raw: Option<Spanned<Vec<Spanned<RawRobot>>>>,
+        step: f64,
+    ) -> Result<(Vec<Robot>, Vec<Spanned<RawRobot>>), ScenarioError> {
+        let Some(robots_raw) = raw else {
             return Err(self.err(
                 None,
                 "robots",
@@ -307,33 +359,26 @@ impl Ctx<'_> {
             }
             robots.push(robot);
         }
-        let scenario = Scenario {
-            name,
-            dt,
-            robots,
-            params,
-            sim,
-            reactive,
-        };
-        // Memory before anything large is allocated; blamed on the key that sets the
-        // largest part.
+        Ok((robots, robots_raw))
+    }
+
+    /// The memory the plan needs, checked before anything large is allocated; blamed on
+    /// the key that sets the largest part (`planner.step`, `planner.samples` or `dt`).
+    fn memory(
+        &self,
+        scenario: &Scenario,
+        p: &RawPlanner,
+        dt: Option<&Spanned<f64>>,
+    ) -> Result<(), ScenarioError> {
         if let Err(e) = scenario.need().check() {
             let (span, key) = match e.0.largest() {
-                crate::resources::need::Largest::Tables => {
-                    (raw.planner.step.as_ref().map(|v| v.span()), "planner.step")
-                }
-                crate::resources::need::Largest::Roadmap => (
-                    raw.planner.samples.as_ref().map(|v| v.span()),
-                    "planner.samples",
-                ),
-                crate::resources::need::Largest::Trajectory => {
-                    (raw.dt.as_ref().map(|v| v.span()), "dt")
-                }
+                Largest::Tables => (p.step.as_ref().map(|v| v.span()), "planner.step"),
+                Largest::Roadmap => (p.samples.as_ref().map(|v| v.span()), "planner.samples"),
+                Largest::Trajectory => (dt.map(|v| v.span()), "dt"),
             };
             return Err(self.err(span, key, e.to_string()));
         }
-        self.check_ends(&scenario, &robots_raw)?;
-        Ok(scenario)
+        Ok(())
     }
 
     fn robot(&self, i: usize, r: &RawRobot, step: f64) -> Result<Robot, ScenarioError> {
