@@ -2,16 +2,30 @@
 //! paths, after *Pareto-optimal coordination of multiple robots with safety guarantees*
 //! (sections 2 to 6).
 //!
-//! The pipeline, one folder per stage:
-//! [`io`] (the scenario read and checked, and every file written or read back) ->
-//! [`space`] (the coordination space, collision and forbidden regions, the pairwise
-//! tables) -> [`methods`] (the roadmap of the paper, passing orders, the lattice
-//! reference, the delay plan) -> [`timing`] (the plan at top speeds and its metrics,
-//! re-timed within acceleration limits) -> [`io`] again (files) and [`figures`];
-//! [`check`] judges plans apart from the methods, [`bench`](mod@bench) measures them,
-//! and [`resources`] holds the time budget and the memory estimate.
-//! [`plan`] runs the roadmap pipeline twice on one roadmap: time only (mu = 0) and
-//! time + safety.
+//! # The pipeline
+//!
+//! scenario file -> [`io::scenario`] (read and checked) -> [`space`] (the coordination
+//! space: one arc length per robot, the collision and forbidden regions, the pairwise
+//! tables of [`space::pairs`]) -> a method of [`methods`] (a timed coordination path at
+//! top speeds) -> [`timing`] (its metrics, and the profile the robots follow within their
+//! acceleration limits) -> [`io::outputs`] (`schedule.json`, `trajectory.csv`) and
+//! [`figures`]. The folders:
+//!
+//! - [`io`]: the scenario, generated scenarios, the one definition of `schedule.json`,
+//!   writing and reading back schedules, roadmaps and traces, the files of `paracord plan`;
+//! - [`space`]: the coordination space and its pairwise tables;
+//! - [`methods`]: [`methods::prm`] (the paper's roadmap, [`plan`]: one roadmap searched
+//!   twice, time only (mu = 0) and time + safety), [`methods::orders`] (passing orders at
+//!   the conflicts, [`plan_orders`], the default), [`methods::grid`] (the lattice
+//!   reference, [`plan_grid`]), [`methods::delay`] (the delay plan), the shortcutting and
+//!   what every method returns ([`Outcome`]);
+//! - [`timing`]: the plan at top speeds and its metrics ([`timing::schedule`]), the fleet
+//!   ramped as one ([`timing::ramp`]), each robot paced within its own limits
+//!   ([`timing::pace`]), the room left to stop ([`timing::room`]);
+//! - [`check`]: the independent check of plans and the lower bound of the best plan;
+//! - [`bench`](mod@bench): the benchmarks (the planner's, the methods side by side, the
+//!   heap meter); [`resources`]: the time budget and the memory estimate;
+//! - [`figures`]: the figures, from the saved plans, roadmap and trace.
 //!
 //! # Module dependencies
 //!

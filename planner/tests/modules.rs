@@ -9,6 +9,7 @@
 //! modules of the layers above its own, so the graph of uses has no cycle. `lib.rs` is the
 //! crate's front: docs, module declarations and re-exports, at most 200 lines; no module
 //! uses a re-export of the crate root (each names the module that holds what it uses).
+//! Every file starts with its `//!` docs and has at most 800 lines.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -599,6 +600,30 @@ fn lib_rs_is_a_front_of_declarations_and_re_exports() {
     assert!(
         wrong.is_empty(),
         "lib.rs holds more than docs, declarations and re-exports:\n{}",
+        wrong.join("\n")
+    );
+}
+
+/// Longest source file, lines.
+const MAX_LINES: usize = 800;
+
+/// Every file of the library says what it holds (its first line is a `//!` doc) and is at
+/// most [`MAX_LINES`] long.
+#[test]
+fn every_file_is_documented_and_at_most_800_lines() {
+    let mut wrong = Vec::new();
+    for s in sources() {
+        let lines = s.text.lines().count();
+        if lines > MAX_LINES {
+            wrong.push(format!("{}: {lines} lines", s.file.display()));
+        }
+        if !s.text.starts_with("//!") {
+            wrong.push(format!("{}: no //! docs first", s.file.display()));
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "files over {MAX_LINES} lines or without docs:\n{}",
         wrong.join("\n")
     );
 }
