@@ -51,7 +51,7 @@ fn newest(dir: &std::path::Path) -> Option<std::time::SystemTime> {
 /// the executor; the ROS 2 binaries from `ros2`): every member but this one, which
 /// builds no binary (`tests/Cargo.toml` has no `[[bin]]` and there is no `tests/src/bin`;
 /// a unit test below keeps it so).
-const BINARY_CRATES: [&str; 5] = ["shared", "planner", "planner/cli", "executor", "ros2"];
+const BINARY_CRATES: [&str; 5] = ["shared", "planner", "cli", "executor", "ros2"];
 
 /// The modification time of `path` (a file), if it exists.
 fn modified(path: &FsPath) -> Option<std::time::SystemTime> {
@@ -689,7 +689,7 @@ mod tests {
             sources.push(root.path().join(c).join("src/lib.rs"));
             sources.push(root.path().join(c).join("Cargo.toml"));
         }
-        sources.push(root.path().join("planner/cli/src/plan/mod.rs"));
+        sources.push(root.path().join("cli/src/plan/mod.rs"));
         sources.push(root.path().join("Cargo.toml"));
         sources.push(root.path().join("Cargo.lock"));
         for s in &sources {

@@ -65,7 +65,7 @@ fn the_ros2_flags_of_demo_need_ros2() {
 fn bench_methods_runs_side_by_side_and_refuses_what_it_cannot_run() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("methods.json");
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
     let file = format!("{root}/config/crossing-short.toml");
     let (code, out, err) = run(&[
         "bench",

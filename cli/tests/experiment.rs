@@ -10,7 +10,7 @@ const PARACORD: &str = env!("CARGO_BIN_EXE_paracord");
 
 fn config(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../config")
+        .join("../config")
         .join(name)
 }
 
