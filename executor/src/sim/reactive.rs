@@ -5,7 +5,7 @@
 //! `v_avoid d_ro / d_avoid` when `d_avoid / 2 < d_ro <= d_avoid`, stops when
 //! `d_ro <= d_avoid / 2`, and either way asks for a heading `delta_theta` away from its
 //! current one, away from that robot; with nothing in front within `d_avoid` it follows
-//! its path at top speed (the Stanley follower of [`super::follower`], which also brings
+//! its path at top speed (the Stanley follower of [`crate::follower`], which also brings
 //! it back to its path after a detour).
 //!
 //! As ARIA's `ArActionAvoidFront` does: the front sector is the range devices' reading
