@@ -11,7 +11,7 @@ use paracord_tests::paracord;
 
 #[test]
 fn tiny_step_is_refused() {
-    // Panicked: index out of bounds at planner/src/pairs.rs:231.
+    // Accepted, it would index past the pairwise tables (planner/src/space/pairs/).
     let case = Case::new(&format!("[planner]\nstep = 1e-308\n\n{}", two_robots()));
     refused_at(
         &case,
@@ -23,7 +23,7 @@ fn tiny_step_is_refused() {
 
 #[test]
 fn huge_line_is_refused() {
-    // Panicked: index out of bounds at planner/src/pairs.rs:231.
+    // Accepted, it would index past the pairwise tables (planner/src/space/pairs/).
     let text = robot(
         "A",
         DISC,
@@ -40,7 +40,7 @@ fn huge_line_is_refused() {
 
 #[test]
 fn huge_turn_is_refused() {
-    // Panicked: index out of bounds at planner/src/pairs.rs:231.
+    // Accepted, it would index past the pairwise tables (planner/src/space/pairs/).
     let text = robot(
         "A",
         DISC,
@@ -57,7 +57,7 @@ fn huge_turn_is_refused() {
 
 #[test]
 fn huge_waypoint_coordinate_is_refused() {
-    // Panicked: index out of bounds at planner/src/pairs.rs:231.
+    // Accepted, it would index past the pairwise tables (planner/src/space/pairs/).
     let text = robot("A", DISC, "{ waypoints = [[0.0, 0.0], [5.0, 0.0]] }")
         + &robot(
             "B",
