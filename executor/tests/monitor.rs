@@ -1141,7 +1141,9 @@ fn a_feedback_timeout_below_two_control_periods_is_refused_with_the_reason() {
     };
     let e = config.validate().unwrap_err().to_string();
     assert!(
-        e.contains("feedback_timeout = 0.01 s is below 2 control periods at 100 Hz (0.02 s)"),
+        e.contains(
+            "feedback_timeout = 0.01 s is below 2 control periods at rate_hz = 100 Hz (0.02 s)"
+        ),
         "{e}"
     );
     config.feedback_timeout = 0.02;

@@ -43,11 +43,11 @@ fn bad_runtime_files_name_file_line_and_key() {
         // In range, but below two control periods: refused, with the reason.
         (
             "rate_hz = 100\nfeedback_timeout = 0.01\n",
-            ":2:20: executor configuration: feedback_timeout = 0.01 s is below 2 control periods at 100 Hz (0.02 s)",
+            ":2:20: executor configuration: feedback_timeout = 0.01 s is below 2 control periods at rate_hz = 100 Hz (0.02 s)",
         ),
         (
             "feedback_timeout = 0.1\nrate_hz = 10\n",
-            ":1:20: executor configuration: feedback_timeout = 0.1 s is below 2 control periods at 10 Hz (0.2 s)",
+            ":1:20: executor configuration: feedback_timeout = 0.1 s is below 2 control periods at rate_hz = 10 Hz (0.2 s)",
         ),
     ] {
         let path = dir.path().join("exec.toml");

@@ -178,7 +178,7 @@ pub enum ConfigError {
     EmptySchedule,
     /// `feedback_timeout` below [`MIN_TIMEOUT_PERIODS`] control periods.
     #[error(
-        "executor configuration: feedback_timeout = {} s is below {MIN_TIMEOUT_PERIODS} control periods at {} Hz ({} s): a report is up to a period old when a cycle reads it, so a shorter timeout either holds every robot as stale or lets the fleet run on a report the cycle it arrives and no longer; set feedback_timeout to at least {} s",
+        "executor configuration: feedback_timeout = {} s is below {MIN_TIMEOUT_PERIODS} control periods at rate_hz = {} Hz ({} s): a report is up to a period old when a cycle reads it, so a shorter timeout either holds every robot as stale or lets the fleet run on a report the cycle it arrives and no longer; set feedback_timeout to at least {} s or raise rate_hz",
         short(*timeout), short(*rate_hz), short(*floor), short(*floor)
     )]
     TimeoutBelowPeriods {
