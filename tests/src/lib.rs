@@ -169,12 +169,23 @@ pub fn paracord(args: &[&str]) -> Output {
         .expect("run paracord")
 }
 
-/// The executor crate's example `name` (`executor/examples/NAME.rs`), built once per test
-/// process in this build profile (cargo's own check makes that a no-op when it is fresh).
+/// The executor crate's example `name` (`executor/examples/NAME.rs`) of this build
+/// profile, built once per test process unless it is newer than its source and its
+/// crates' (`cargo test` builds the examples; a `cargo build` of one example alone would
+/// rebuild dependencies for its own feature set).
 pub fn example_bin(name: &str) -> PathBuf {
     static BUILT: Mutex<Vec<String>> = Mutex::new(Vec::new());
     let mut built = BUILT.lock().unwrap_or_else(|p| p.into_inner());
-    if !built.iter().any(|b| b == name) {
+    let examples = bin_dir().join("examples");
+    let source = workspace()
+        .join("executor/examples")
+        .join(format!("{name}.rs"));
+    let fresh = fresh_in(&workspace(), &examples, &[name])
+        && matches!(
+            (modified(&examples.join(name)), modified(&source)),
+            (Some(b), Some(s)) if b > s
+        );
+    if !fresh && !built.iter().any(|b| b == name) {
         cargo_build(
             &["-p", "paracord-executor", "--example", name],
             &format!("the example {name}"),
