@@ -411,3 +411,22 @@ fn values_of_the_wrong_type_name_their_key() {
     let case = Case::new(&format!("[planner]\nsamples = 1e308\n\n{}", two_robots()));
     refused_at(&case, "samples = 1e308", "samples", "invalid type");
 }
+
+#[test]
+fn a_scenario_of_another_format_version_is_refused_with_its_line() {
+    // Version 1, the one this paracord reads, plans; left out it is taken as 1.
+    let ok = Case::new(&format!("version = 1\n\n{}", two_robots()));
+    let out = ok.run();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let case = Case::new(&format!("version = 2\n\n{}", two_robots()));
+    refused_at(
+        &case,
+        "version = 2",
+        "version",
+        "this paracord reads version 1 of scenario files",
+    );
+}

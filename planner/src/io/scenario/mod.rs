@@ -20,6 +20,8 @@ use crate::space::Space;
 mod check;
 mod parse;
 
+pub use parse::VERSION;
+
 /// Ranges of the scenario keys that only the planner reads (the others are in
 /// [`paracord_shared::limits`]); `config/README.md` documents them all.
 pub mod ranges {

@@ -34,12 +34,34 @@ pub(super) fn parse(text: &str, file: &FsPath) -> Result<Scenario, ScenarioError
             message: e.message().trim().to_string(),
         }
     })?;
+    if let Some(v) = &raw.version {
+        if *v.get_ref() != i64::from(VERSION) {
+            let (line, column) = ctx.line_col(v.span().start);
+            return Err(ScenarioError {
+                file: file.to_path_buf(),
+                line,
+                column,
+                key: "version".into(),
+                message: format!(
+                    "version = {}: this paracord reads version {VERSION} of scenario files \
+                     (leave the key out, or set {VERSION}; a newer format needs a newer \
+                     paracord)",
+                    v.get_ref()
+                ),
+            });
+        }
+    }
     ctx.check(raw)
 }
+
+/// The version of the scenario format this build reads (the file's optional `version`
+/// key; left out, a file is of this version).
+pub const VERSION: u32 = 1;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawScenario {
+    pub(super) version: Option<Spanned<i64>>,
     pub(super) name: Option<Spanned<String>>,
     pub(super) dt: Option<Spanned<f64>>,
     #[serde(default)]
