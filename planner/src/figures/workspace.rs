@@ -92,12 +92,7 @@ pub fn closest_approach(saved: &Saved) -> (f64, Vec<f64>, f64) {
             Some(&t1) => (p.times[k], t1 - p.times[k]),
             None => (p.times[k], 0.0),
         };
-        let fastest = (0..p.dim)
-            .map(|i| {
-                let v = p.velocity(k)[i];
-                v.abs().max((v + p.acceleration(k, i) * dt).abs())
-            })
-            .fold(0.0, f64::max);
+        let fastest = p.fastest_after(k, dt);
         let n = ((fastest * dt) / (space.step / 2.0)).ceil().max(1.0) as usize;
         for j in 0..n {
             let t = t0 + dt * j as f64 / n as f64;

@@ -87,12 +87,7 @@ fn followed_path(space: &Space, p: &ramp::Profile) -> Plan {
             break;
         };
         let dt = next - p.times[k];
-        let fastest = (0..p.dim)
-            .map(|i| {
-                let v = p.velocity(k)[i];
-                v.abs().max((v + p.acceleration(k, i) * dt).abs())
-            })
-            .fold(0.0, f64::max);
+        let fastest = p.fastest_after(k, dt);
         let n = ((fastest * dt) / space.step).ceil().max(1.0) as usize;
         for j in 0..n {
             let t = p.times[k] + dt * j as f64 / n as f64;

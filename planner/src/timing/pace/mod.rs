@@ -40,9 +40,9 @@
 //!   before the drives are merged into one [`Profile`], with a knot wherever some robot's
 //!   acceleration changes.
 //! - **Knots.** A robot that follows another through a staircase of bounds brakes and
-//!   speeds up again at every step, two pieces each: 100 robots in crossing corridors give
-//!   (session 12, before the room to stop) 21,093 knots, more than a schedule holds. Then the bounds within a window are held as
-//!   one (see [`WINDOWS`]), which costs time and can deadlock (a robot then waits for a
+//!   speeds up again at every step, two pieces each: 100 robots in crossing corridors
+//!   paced without the room to stop give about 21,000 knots, more than a schedule holds.
+//!   Then the bounds within a window are held as one (see [`WINDOWS`]), which costs time and can deadlock (a robot then waits for a
 //!   node that another reaches only after it): the drives do not settle, and wider
 //!   windows, which hold more, are not tried.
 //!

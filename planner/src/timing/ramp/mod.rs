@@ -107,12 +107,7 @@ pub fn min_clearance(space: &Space, p: &Profile) -> f64 {
             break;
         };
         let dt = next - p.times[k];
-        let fastest = (0..p.dim)
-            .map(|i| {
-                let v = p.velocity(k)[i];
-                v.abs().max((v + p.acceleration(k, i) * dt).abs())
-            })
-            .fold(0.0, f64::max);
+        let fastest = p.fastest_after(k, dt);
         let n = ((fastest * dt) / (CHECK_FRACTION * space.step))
             .ceil()
             .max(1.0) as usize;

@@ -86,6 +86,17 @@ impl Profile {
         self.accelerations[k * self.dim + i]
     }
 
+    /// The fastest any robot goes on the `dt` s after knot `k` (speeds change linearly
+    /// there, so the fastest is at one of its ends), m/s: how finely to sample the leg.
+    pub fn fastest_after(&self, k: usize, dt: f64) -> f64 {
+        (0..self.dim)
+            .map(|i| {
+                let v = self.velocity(k)[i];
+                v.abs().max((v + self.acceleration(k, i) * dt).abs())
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// The interval holding `t` (the last knot at or before it) and the time into it.
     fn interval(&self, t: f64) -> Option<(usize, f64)> {
         let n = self.len();
