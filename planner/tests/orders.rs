@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use paracord_planner::budget::Budget;
-use paracord_planner::compare::{compare, METHODS};
+use paracord_planner::compare::{compare, BenchMethod};
 use paracord_planner::generate::{scenario, Layout};
 use paracord_planner::orders::{self, Objective, Settings, Shape};
 use paracord_planner::pace::pace;
@@ -34,14 +34,16 @@ fn no_plan_of_any_method_beats_the_lower_bound() {
     ] {
         for seed in [17, 29] {
             let sc = generated(layout, m, seed);
-            let c = compare(&sc, &METHODS);
+            let c = compare(&sc, &BenchMethod::ALL);
             assert!(c.bound_makespan.is_finite() && c.bound_total.is_finite());
             for r in &c.results {
                 let (Some(makespan), Some(total)) = (r.makespan, r.total) else {
                     assert_eq!(
-                        r.method, "delay",
+                        r.method,
+                        BenchMethod::Delay,
                         "{} {seed}: {} found no plan",
-                        c.scenario, r.method
+                        c.scenario,
+                        r.method
                     );
                     continue;
                 };
@@ -61,9 +63,10 @@ fn no_plan_of_any_method_beats_the_lower_bound() {
                 checked += 1;
             }
             // Passing orders are never later than first come, first served.
-            let of = |name: &str| c.results.iter().find(|r| r.method == name).unwrap();
-            assert!(of("orders").makespan <= of("fcfs").makespan.map(|x| x + 1e-6));
-            assert!(of("orders-total").total <= of("fcfs").total.map(|x| x + 1e-6));
+            let of = |m: BenchMethod| c.results.iter().find(|r| r.method == m).unwrap();
+            let fcfs = of(BenchMethod::Fcfs);
+            assert!(of(BenchMethod::Orders).makespan <= fcfs.makespan.map(|x| x + 1e-6));
+            assert!(of(BenchMethod::OrdersTotal).total <= fcfs.total.map(|x| x + 1e-6));
         }
     }
     assert!(checked >= 40, "{checked} plans checked");

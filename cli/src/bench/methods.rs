@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use paracord_executor::exit::Exit;
-use paracord_planner::compare::{compare, Comparison, METHODS};
+use paracord_planner::compare::{compare, BenchMethod, Comparison};
 use paracord_planner::generate::{scenario, Layout};
 use paracord_planner::scenario::Scenario;
 use paracord_shared::stats::median;
@@ -31,7 +31,7 @@ pub(crate) struct BenchMethodsArgs {
         value_delimiter = ',',
         default_value = "delay,fcfs,prm,orders,orders-total,orders-x10"
     )]
-    methods: Vec<String>,
+    methods: Vec<BenchMethod>,
     /// Print Markdown tables (for BENCHMARKS.md).
     #[arg(long)]
     markdown: bool,
@@ -81,15 +81,7 @@ fn best(c: &Comparison) -> (f64, f64) {
 pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
     let input = |e: anyhow::Error| (Exit::Input, e);
     count_in("seeds", args.seeds, 1, 100).map_err(input)?;
-    for m in &args.methods {
-        if !METHODS.contains(&m.as_str()) {
-            return Err(input(anyhow::anyhow!(
-                "--methods: no method {m:?}; one of {}",
-                METHODS.join(", ")
-            )));
-        }
-    }
-    let methods: Vec<&str> = args.methods.iter().map(String::as_str).collect();
+    let methods = &args.methods;
     let mut gens: Vec<(Layout, usize)> = args
         .gen
         .iter()
@@ -120,7 +112,7 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
     let mut done: Vec<(String, Comparison)> = Vec::new();
     for (group, sc) in jobs {
         bar.set_message(format!("{} ({} robots)", sc.name, sc.robots.len()));
-        let mut c = compare(&sc, &methods);
+        let mut c = compare(&sc, methods);
         if group != sc.name {
             c.scenario = format!(
                 "{group} seed {}",
@@ -158,7 +150,7 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
         for r in &c.results {
             rows.push(vec![
                 c.scenario.clone(),
-                r.method.to_string(),
+                r.method.name().to_string(),
                 c.robots.to_string(),
                 c.conflicts.to_string(),
                 fmt_opt(r.makespan, 3),
@@ -219,7 +211,7 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
                 .filter(|(x, _)| x == g)
                 .map(|(_, c)| c)
                 .collect();
-            for &m in METHODS.iter().filter(|m| methods.contains(m)) {
+            for m in BenchMethod::ALL.into_iter().filter(|m| methods.contains(m)) {
                 let mut gaps: [Vec<f64>; 5] = Default::default();
                 let (mut ms, mut ok) = (Vec::new(), 0);
                 for c in &runs {
@@ -227,7 +219,7 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
                     let fcfs = c
                         .results
                         .iter()
-                        .find(|r| r.method == "fcfs")
+                        .find(|r| r.method == BenchMethod::Fcfs)
                         .and_then(|r| r.total);
                     let Some(r) = c.results.iter().find(|r| r.method == m) else {
                         continue;
@@ -250,7 +242,7 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
                     }
                 }
                 let med = |v: &mut Vec<f64>| fmt_opt(median(v), 1);
-                let mut cells = vec![g.clone(), m.to_string(), runs.len().to_string()];
+                let mut cells = vec![g.clone(), m.name().to_string(), runs.len().to_string()];
                 for v in &mut gaps {
                     cells.push(med(v));
                 }
@@ -266,4 +258,39 @@ pub(crate) fn run(args: BenchMethodsArgs) -> Outcome {
     write_output(&args.json, &json).map_err(input)?;
     eprintln!("wrote {}", args.json.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+    use paracord_planner::compare::BenchMethod;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: super::BenchMethodsArgs,
+    }
+
+    #[test]
+    fn the_default_methods_are_every_method_in_order() {
+        let cli = Cli::try_parse_from(["bench-methods"]).unwrap();
+        assert_eq!(cli.args.methods, BenchMethod::ALL);
+    }
+
+    #[test]
+    fn methods_are_parsed_by_their_names() {
+        let cli = Cli::try_parse_from(["bench-methods", "--methods", "orders-x10,fcfs"]).unwrap();
+        assert_eq!(
+            cli.args.methods,
+            [BenchMethod::OrdersX10, BenchMethod::Fcfs]
+        );
+        let Err(e) = Cli::try_parse_from(["bench-methods", "--methods", "fastest"]) else {
+            panic!("--methods fastest parsed");
+        };
+        assert!(
+            e.to_string()
+                .contains("no method \"fastest\"; one of delay, fcfs"),
+            "{e}"
+        );
+    }
 }
