@@ -52,7 +52,7 @@
 //! 7. [`methods::prm`] (the roadmap pipeline, from a checked scenario), [`methods::orders`]
 //!    (passing orders at the conflicts, timed exactly, and their pipeline; its tests check
 //!    the plans with [`check::verify`]), [`methods::grid`] (the lattice reference),
-//!    [`io::export`]
+//!    [`io::export`], [`io::map`] (route maps and their routes; errors as a scenario's)
 //! 8. [`bench`](mod@bench), [`check::bound`] (the lower bound of the best plan, on the
 //!    conflicts of [`methods::orders`]), [`io::saved`]
 //! 9. [`bench::compare`] (the coordination methods side by side, against

@@ -37,7 +37,7 @@ fn out_of_range(x: f64, range: Bounds, unit: &str) -> String {
 
 impl Ctx<'_> {
     /// `v` when it is finite and inside `range` (`unit` follows the range in the message).
-    fn ranged(
+    pub(crate) fn ranged(
         &self,
         v: &Spanned<f64>,
         key: &str,
@@ -69,7 +69,7 @@ impl Ctx<'_> {
     }
 
     /// A point `[x, y]`: exactly two numbers, each inside `range`.
-    fn point(
+    pub(crate) fn point(
         &self,
         p: &Spanned<Vec<f64>>,
         key: &str,
@@ -95,7 +95,7 @@ impl Ctx<'_> {
         Ok([xy[0], xy[1]])
     }
 
-    fn points(
+    pub(crate) fn points(
         &self,
         pts: &Spanned<Vec<Spanned<Vec<f64>>>>,
         key: &str,
@@ -140,7 +140,7 @@ impl Ctx<'_> {
 
     /// The scenario's name: its `name` (printable, at most [`ranges::MAX_SCENARIO_NAME`]
     /// bytes), else the file's, made printable and short enough.
-    fn name(&self, name: Option<&Spanned<String>>) -> Result<String, ScenarioError> {
+    pub(crate) fn name(&self, name: Option<&Spanned<String>>) -> Result<String, ScenarioError> {
         Ok(match name {
             Some(n) => {
                 let name = n.get_ref().clone();

@@ -18,7 +18,7 @@ use crate::resources::need::Need;
 use crate::space::Space;
 
 mod check;
-mod parse;
+pub(crate) mod parse;
 
 pub use parse::VERSION;
 

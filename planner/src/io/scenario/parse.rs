@@ -145,20 +145,20 @@ pub(super) struct RawSegment {
 }
 
 /// The text being read and its file, for the positions and the file of errors.
-pub(super) struct Ctx<'a> {
-    pub(super) text: &'a str,
-    pub(super) file: &'a FsPath,
+pub(crate) struct Ctx<'a> {
+    pub(crate) text: &'a str,
+    pub(crate) file: &'a FsPath,
 }
 
 impl Ctx<'_> {
-    fn line_col(&self, offset: usize) -> (usize, usize) {
+    pub(crate) fn line_col(&self, offset: usize) -> (usize, usize) {
         paracord_shared::text::line_col(self.text, offset)
     }
 
     /// The key an error at `span` is about: the key written there when the span is a key
     /// (an unknown key, `colour` in `footprint = { radius = 1, colour = 2 }`), else the key
     /// whose value the span is ([`Ctx::key_before`]).
-    fn key_of(&self, span: Range<usize>) -> String {
+    pub(crate) fn key_of(&self, span: Range<usize>) -> String {
         let (Some(at), Some(after)) = (self.text.get(span.clone()), self.text.get(span.end..))
         else {
             return String::new();
@@ -198,7 +198,7 @@ impl Ctx<'_> {
         key[start..].to_string()
     }
 
-    pub(super) fn err(
+    pub(crate) fn err(
         &self,
         span: Option<Range<usize>>,
         key: impl Into<String>,
