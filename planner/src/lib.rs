@@ -54,9 +54,10 @@
 //!    the plans with [`check::verify`]), [`methods::grid`] (the lattice reference),
 //!    [`io::export`], [`io::map`] (route maps and their routes; errors as a scenario's)
 //! 8. [`bench`](mod@bench), [`check::bound`] (the lower bound of the best plan, on the
-//!    conflicts of [`methods::orders`]), [`io::saved`]
+//!    conflicts of [`methods::orders`]), [`io::saved`], [`io::cell`] (a fleet on a route
+//!    map)
 //! 9. [`bench::compare`] (the coordination methods side by side, against
-//!    [`check::bound`]), [`io::outputs`] (the files of `paracord plan`)
+//!    [`check::bound`]), [`io::outputs`] (the files of `paracord plan`), [`io::missions`]
 //! 10. [`figures`]
 //!
 //! The pipeline starts with the scenario, yet [`io::scenario`] comes late in this order:

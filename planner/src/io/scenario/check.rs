@@ -17,8 +17,8 @@ use super::parse::{
     Ctx, RawFootprint, RawPath, RawPlanner, RawReactive, RawRobot, RawScenario, RawSim,
 };
 use super::{
-    bad_robot_name, defaults, number, ranges, unprintable, FootprintSpec, PlannerParams, Reactive,
-    Robot, Scenario, ScenarioError, SimLimits,
+    bad_robot_name, defaults, number, ranges, unprintable, CellParts, FootprintSpec, PlannerParams,
+    Reactive, Robot, Scenario, ScenarioError, SimLimits, Vehicle, Written,
 };
 use crate::resources::need::Largest;
 
@@ -116,6 +116,17 @@ impl Ctx<'_> {
     /// plan needs and the robots' starts and goals, in this order (the first problem is the
     /// error).
     pub(super) fn check(&self, raw: RawScenario) -> Result<Scenario, ScenarioError> {
+        if let Some(map) = &raw.map {
+            return Err(self.err(
+                Some(map.span()),
+                "map",
+                format!(
+                    "this scenario drives its robots on the route map {:?}: it has no paths to \
+                     plan at once; run it with missions (paracord hil FILE --missions MISSIONS)",
+                    map.get_ref()
+                ),
+            ));
+        }
         let name = self.name(raw.name.as_ref())?;
         let dt = match &raw.dt {
             Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
@@ -311,27 +322,92 @@ impl Ctx<'_> {
         })
     }
 
-    /// The `[[robots]]`: 2 to [`MAX_ROBOTS`] of them, each checked (with the planner's
-    /// `step`), no name twice; and the robots as parsed, for the check of their ends.
-    fn robots(
+    /// Checks a scenario on a route map: as [`Ctx::check`] but each robot with a `start`
+    /// station instead of a path (the map is read by [`crate::io::cell`]).
+    pub(super) fn check_cell(&self, raw: RawScenario) -> Result<CellParts, ScenarioError> {
+        let Some(map) = &raw.map else {
+            return Err(self.err(
+                None,
+                "map",
+                "this scenario has no map = \"FILE.map.toml\": its robots have fixed paths; plan \
+                 it with paracord plan, or give it a route map and each robot a start station",
+            ));
+        };
+        let at = |span: Range<usize>| {
+            let (line, column) = self.line_col(span.start);
+            Written { line, column }
+        };
+        let name = self.name(raw.name.as_ref())?;
+        let dt = match &raw.dt {
+            Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
+            None => defaults::DT,
+        };
+        let params = self.planner(&raw.planner)?;
+        let sim = self.sim(&raw.sim)?;
+        let reactive = self.reactive(&raw.reactive)?;
+        let (vehicles, robots_raw) = self.vehicles(raw.robots, 1)?;
+        let mut starts = Vec::with_capacity(robots_raw.len());
+        for (i, r) in robots_raw.iter().enumerate() {
+            let r = r.get_ref();
+            let key = format!("robots[{i}].start ({})", vehicles[i].name);
+            if let Some(p) = &r.path {
+                return Err(self.err(
+                    Some(p.span()),
+                    format!("robots[{i}].path ({})", vehicles[i].name),
+                    "on a route map a robot has no fixed path: give it start = \"STATION\" and \
+                     its missions drive it along the map's routes",
+                ));
+            }
+            let Some(start) = &r.start else {
+                return Err(self.err(
+                    Some(r.name.span()),
+                    key,
+                    "give the robot the station it starts at: start = \"STATION\"",
+                ));
+            };
+            starts.push((start.get_ref().trim().to_string(), at(start.span())));
+        }
+        Ok(CellParts {
+            name,
+            dt,
+            params,
+            sim,
+            reactive,
+            vehicles,
+            map: (map.get_ref().clone(), at(map.span())),
+            starts,
+        })
+    }
+
+    /// The `[[robots]]`: `min` to [`MAX_ROBOTS`] of them, each robot's body and speeds
+    /// checked, no name twice; and the robots as parsed.
+    fn vehicles(
         &self,
         raw: Option<Spanned<Vec<Spanned<RawRobot>>>>,
-        step: f64,
-    ) -> Result<(Vec<Robot>, Vec<Spanned<RawRobot>>), ScenarioError> {
+        min: usize,
+    ) -> Result<(Vec<Vehicle>, Vec<Spanned<RawRobot>>), ScenarioError> {
         let Some(robots_raw) = raw else {
             return Err(self.err(
                 None,
                 "robots",
-                "the scenario has no [[robots]]: give at least two robots",
+                if min == 2 {
+                    "the scenario has no [[robots]]: give at least two robots".to_string()
+                } else {
+                    format!("the scenario has no [[robots]]: give at least {min}")
+                },
             ));
         };
         let robots_span = robots_raw.span();
         let robots_raw = robots_raw.into_inner();
-        if robots_raw.len() < 2 {
+        if robots_raw.len() < min {
             return Err(self.err(
                 Some(robots_span),
                 "robots",
-                "a coordination needs at least two robots",
+                if min == 2 {
+                    "a coordination needs at least two robots".to_string()
+                } else {
+                    format!("give at least {min} robots")
+                },
             ));
         }
         if robots_raw.len() > MAX_ROBOTS {
@@ -344,21 +420,39 @@ impl Ctx<'_> {
                 ),
             ));
         }
-        let mut robots: Vec<Robot> = Vec::with_capacity(robots_raw.len());
+        let mut vehicles: Vec<Vehicle> = Vec::with_capacity(robots_raw.len());
         for (i, r) in robots_raw.iter().enumerate() {
-            let robot = self.robot(i, r.get_ref(), step)?;
-            if let Some(other) = robots.iter().position(|o| o.name == robot.name) {
+            let vehicle = self.vehicle(i, r.get_ref())?;
+            if let Some(other) = vehicles.iter().position(|o| o.name == vehicle.name) {
                 return Err(self.err(
                     Some(r.get_ref().name.span()),
                     format!("robots[{i}].name"),
                     format!(
                         "the name {:?} is already used by robots[{other}]",
-                        robot.name
+                        vehicle.name
                     ),
                 ));
             }
-            robots.push(robot);
+            vehicles.push(vehicle);
         }
+        Ok((vehicles, robots_raw))
+    }
+
+    /// The `[[robots]]` of a scenario of fixed paths: 2 to [`MAX_ROBOTS`], each with its
+    /// path checked (with the planner's `step`); and the robots as parsed, for the check of
+    /// their ends.
+    fn robots(
+        &self,
+        raw: Option<Spanned<Vec<Spanned<RawRobot>>>>,
+        step: f64,
+    ) -> Result<(Vec<Robot>, Vec<Spanned<RawRobot>>), ScenarioError> {
+        let (vehicles, robots_raw) = self.vehicles(raw, 2)?;
+        let robots = vehicles
+            .into_iter()
+            .zip(&robots_raw)
+            .enumerate()
+            .map(|(i, (v, r))| self.robot(i, r.get_ref(), v, step))
+            .collect::<Result<_, _>>()?;
         Ok((robots, robots_raw))
     }
 
@@ -381,7 +475,8 @@ impl Ctx<'_> {
         Ok(())
     }
 
-    fn robot(&self, i: usize, r: &RawRobot, step: f64) -> Result<Robot, ScenarioError> {
+    /// A robot's name, speeds, acceleration limits and footprint.
+    fn vehicle(&self, i: usize, r: &RawRobot) -> Result<Vehicle, ScenarioError> {
         let name = r.name.get_ref().trim().to_string();
         if let Some(message) = bad_robot_name(&name) {
             return Err(self.err(Some(r.name.span()), format!("robots[{i}].name"), message));
@@ -407,10 +502,47 @@ impl Ctx<'_> {
         }
         let (footprint, footprint_spec) =
             self.footprint(r.footprint.get_ref(), r.footprint.span(), &key("footprint"))?;
-        let path = self.path(r.path.get_ref(), r.path.span(), &key("path"))?;
+        Ok(Vehicle {
+            name,
+            max_speed,
+            max_accel,
+            max_decel: max_decel.or(max_accel),
+            footprint,
+            footprint_spec,
+        })
+    }
+
+    /// A robot of a scenario of fixed paths: its vehicle and its path, checked.
+    fn robot(
+        &self,
+        i: usize,
+        r: &RawRobot,
+        vehicle: Vehicle,
+        step: f64,
+    ) -> Result<Robot, ScenarioError> {
+        let name = &vehicle.name;
+        let max_speed = vehicle.max_speed;
+        let key = |k: &str| format!("robots[{i}].{k} ({name})");
+        if let Some(start) = &r.start {
+            return Err(self.err(
+                Some(start.span()),
+                key("start"),
+                "start names a station of a route map, and this scenario has no map: give the \
+                 robot a path, or the scenario map = \"FILE.map.toml\"",
+            ));
+        }
+        let Some(raw_path) = &r.path else {
+            return Err(self.err(
+                Some(r.name.span()),
+                key("path"),
+                "the robot has no path: give path = { waypoints = [[x, y], ...] } or start, \
+                 heading and segments",
+            ));
+        };
+        let path = self.path(raw_path.get_ref(), raw_path.span(), &key("path"))?;
         if !limits::PATH_LENGTH.contains(path.length()) {
             return Err(self.err(
-                Some(r.path.span()),
+                Some(raw_path.span()),
                 key("path"),
                 format!(
                     "the path is {:.4} m long; a path is at most {} m long",
@@ -434,7 +566,7 @@ impl Ctx<'_> {
         }
         if path.length() < step {
             return Err(self.err(
-                Some(r.path.span()),
+                Some(raw_path.span()),
                 key("path"),
                 format!(
                     "the path is {:.4} m long, shorter than planner.step = {step} m: lengthen the \
@@ -443,15 +575,7 @@ impl Ctx<'_> {
                 ),
             ));
         }
-        Ok(Robot {
-            name,
-            max_speed,
-            max_accel,
-            max_decel: max_decel.or(max_accel),
-            path,
-            footprint,
-            footprint_spec,
-        })
+        Ok(vehicle.with_path(path))
     }
 
     fn footprint(

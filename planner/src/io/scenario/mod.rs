@@ -201,6 +201,78 @@ pub struct Robot {
     pub footprint_spec: FootprintSpec,
 }
 
+/// A robot's body and speeds: a [`Robot`] but for its path (a robot on a route map gets
+/// one path per mission).
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    /// Unique name.
+    pub name: String,
+    /// Top speed, m/s.
+    pub max_speed: f64,
+    /// Acceleration limit, m/s² (`None`: speeds may jump).
+    pub max_accel: Option<f64>,
+    /// Deceleration limit, m/s².
+    pub max_decel: Option<f64>,
+    /// The footprint polygon (body frame).
+    pub footprint: Footprint,
+    /// How the footprint was given.
+    pub footprint_spec: FootprintSpec,
+}
+
+impl Vehicle {
+    /// The robot driving this vehicle along `path`.
+    pub fn with_path(&self, path: Path) -> Robot {
+        Robot {
+            name: self.name.clone(),
+            max_speed: self.max_speed,
+            max_accel: self.max_accel,
+            max_decel: self.max_decel,
+            path,
+            footprint: self.footprint.clone(),
+            footprint_spec: self.footprint_spec.clone(),
+        }
+    }
+}
+
+/// Where a value is written in a file: 1-based line and column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Written {
+    /// Line.
+    pub line: usize,
+    /// Column.
+    pub column: usize,
+}
+
+/// A scenario on a route map as checked without its map ([`crate::io::cell`] reads the
+/// map and places the robots): everything a scenario has but the robots' paths, and what
+/// names the map and each robot's start station, with where it is written.
+#[derive(Debug, Clone)]
+pub struct CellParts {
+    /// Name (the file stem unless given).
+    pub name: String,
+    /// Trajectory sample period, s.
+    pub dt: f64,
+    /// Planner parameters.
+    pub params: PlannerParams,
+    /// The simulated robots' limits.
+    pub sim: SimLimits,
+    /// The reactive robots' behaviour (unused on a map).
+    pub reactive: Reactive,
+    /// The robots in order.
+    pub vehicles: Vec<Vehicle>,
+    /// The map file as written (relative to the scenario) and where.
+    pub map: (String, Written),
+    /// Each robot's start station as written and where.
+    pub starts: Vec<(String, Written)>,
+}
+
+impl CellParts {
+    /// Parses and checks the text of a scenario on a route map.
+    pub fn parse(text: &str, file: &FsPath) -> Result<CellParts, ScenarioError> {
+        parse::parse_cell(text, file)
+    }
+}
+
 /// The planner's parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerParams {

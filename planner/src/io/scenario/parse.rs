@@ -11,6 +11,14 @@ use super::{ranges, Scenario, ScenarioError};
 
 /// Parses and checks scenario text ([`Scenario::parse`]).
 pub(super) fn parse(text: &str, file: &FsPath) -> Result<Scenario, ScenarioError> {
+    let ctx = Ctx { text, file };
+    let raw = read(&ctx)?;
+    ctx.check(raw)
+}
+
+/// The raw tables of scenario text, its size and version checked.
+fn read(ctx: &Ctx) -> Result<RawScenario, ScenarioError> {
+    let (text, file) = (ctx.text, ctx.file);
     if text.len() as u64 > ranges::MAX_FILE_BYTES {
         return Err(ScenarioError {
             file: file.to_path_buf(),
@@ -23,7 +31,6 @@ pub(super) fn parse(text: &str, file: &FsPath) -> Result<Scenario, ScenarioError
             ),
         });
     }
-    let ctx = Ctx { text, file };
     let raw: RawScenario = toml::from_str(text).map_err(|e| {
         let (line, column) = e.span().map(|s| ctx.line_col(s.start)).unwrap_or((0, 0));
         ScenarioError {
@@ -51,7 +58,14 @@ pub(super) fn parse(text: &str, file: &FsPath) -> Result<Scenario, ScenarioError
             });
         }
     }
-    ctx.check(raw)
+    Ok(raw)
+}
+
+/// Reads the text of a scenario on a route map ([`super::CellParts`]).
+pub(crate) fn parse_cell(text: &str, file: &FsPath) -> Result<super::CellParts, ScenarioError> {
+    let ctx = Ctx { text, file };
+    let raw = read(&ctx)?;
+    ctx.check_cell(raw)
 }
 
 /// The version of the scenario format this build reads (the file's optional `version`
@@ -71,6 +85,7 @@ pub(super) struct RawScenario {
     #[serde(default)]
     pub(super) reactive: RawReactive,
     pub(super) robots: Option<Spanned<Vec<Spanned<RawRobot>>>>,
+    pub(super) map: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -114,7 +129,8 @@ pub(super) struct RawRobot {
     pub(super) max_accel: Option<Spanned<f64>>,
     pub(super) max_decel: Option<Spanned<f64>>,
     pub(super) footprint: Spanned<RawFootprint>,
-    pub(super) path: Spanned<RawPath>,
+    pub(super) path: Option<Spanned<RawPath>>,
+    pub(super) start: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
