@@ -4,6 +4,7 @@
 //! [`paracord_executor::exit`].
 
 mod bench;
+mod cell;
 mod demo;
 mod experiment;
 mod flags;
@@ -116,6 +117,17 @@ enum Command {
     /// and routes vary with the seed; every start and goal lies off the other paths, so a
     /// plan always exists.
     Gen(GenArgs),
+    /// Check a cell (a fleet on a route map) and, with --missions, its missions; print
+    /// its robots, the routes between its stations and its missions, and draw its map.
+    ///
+    /// The scenario names its map (map = "FILE.map.toml", relative to the scenario) and
+    /// gives every robot a start station. Prints the map's size, where each robot starts,
+    /// the length of the route from every station to every other (the shortest along the
+    /// lanes, corners rounded, never through a station), and with --missions how many each
+    /// robot has and how long their routes are; draws OUT/cell-NAME.svg and .png. Exit code
+    /// 0: the cell (and the missions) are usable; 1: bad input, the message names the file,
+    /// the line and the key.
+    Cell(cell::CellArgs),
 }
 
 #[derive(Subcommand)]
@@ -224,6 +236,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Ros2(args)) => bench::ros2::run(args),
         Command::Bench(BenchCommand::LatencyPeer(args)) => bench::latency::run_peer(args),
         Command::Gen(args) => gen::run(args),
+        Command::Cell(args) => cell::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -31,6 +31,7 @@ fn help_lists_every_subcommand_and_benchmark() {
         "experiment",
         "gen",
         "bench",
+        "cell",
     ] {
         assert!(out.contains(w), "--help lacks {w}:\n{out}");
     }

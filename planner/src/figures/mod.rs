@@ -1,10 +1,12 @@
 //! Figures people look at (as in the paper's Figs. 1, 7, 11, 14 and 15): the coordination
 //! space with the collision and forbidden regions, U_rep contours, the roadmap and both
-//! plans; velocity schedules; the workspace; and an animation. Each is written as SVG and
+//! plans; velocity schedules; the workspace; an animation; and a cell's route map
+//! ([`cell`], drawn from the cell itself by `paracord cell`). Each is written as SVG and
 //! PNG (the animation as GIF), from the saved `schedule.json` files, so `paracord report`
 //! redraws exactly what `paracord plan` drew.
 
 pub mod animation;
+pub mod cell;
 pub mod coordination;
 pub mod experiment;
 pub mod scaling;
