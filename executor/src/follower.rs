@@ -26,6 +26,10 @@
 //!
 //! The commanded speed is along the path; the body speed that gives it is
 //! v_path (1 − κ e) / cos θe (bounded to [0.5, 1.5] times v_path for large errors).
+//!
+//! On a turn on the spot (a pivot segment) the base stands and turns: forward speed 0,
+//! ω = v_path κ (the path speed there is the turn's arc length per second); the robot's
+//! heading is its position along the turn, so there is no error to correct.
 
 use paracord_shared::geometry::wrap_angle;
 use paracord_shared::path::Path;
@@ -55,8 +59,19 @@ pub struct Demand {
 /// The demand for a robot at `at` moving at `v` (m/s, forward positive) when the commanded
 /// speed along the path is `v_path` and the robot aims at lateral offset `offset` (m).
 pub fn follow(path: &Path, at: &Projection, v: f64, v_path: f64, offset: f64) -> Demand {
+    if path.pivots_at(at.s) {
+        return Demand {
+            v: 0.0,
+            omega: v_path * path.curvature(at.s),
+        };
+    }
     let ahead = (at.s + v * PREVIEW).clamp(0.0, path.length());
-    let kappa = path.curvature(ahead);
+    // (A turn on the spot ahead is no curvature to drive: the base stops there first.)
+    let kappa = if path.pivots_at(ahead) {
+        path.curvature(at.s)
+    } else {
+        path.curvature(ahead)
+    };
     let e = at.lateral - offset;
     let geometry = ((1.0 - path.curvature(at.s) * at.lateral) / at.heading_error.cos().max(0.5))
         .clamp(0.5, 1.5);

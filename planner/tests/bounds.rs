@@ -195,7 +195,8 @@ fn schedule_json_unknown_keys_and_values_out_of_range_are_refused() {
 }
 
 /// A `schedule.json` of version 1 (knots of `t` and `s` only, no limits) still reads, as a
-/// schedule that jumps between its knots; a version 3 is refused naming the versions read.
+/// schedule that jumps between its knots; version 2 reads as it is; a version 4 is refused
+/// naming the versions read.
 #[test]
 fn schedule_json_of_version_1_reads_as_a_plan_that_jumps() {
     let good = planned();
@@ -225,12 +226,17 @@ fn schedule_json_of_version_1_reads_as_a_plan_that_jumps() {
     }
     assert!(old.profile.accelerations.iter().all(|&a| a == 0.0));
     assert_eq!(old.metrics.jump_makespan, old.metrics.makespan);
-    let mut v3 = good.clone();
-    v3["version"] = 3.into();
-    let (kind, e) = read(&v3).expect_err("version 3");
+    // Version 2 (before turns on the spot) reads as the same plan.
+    let mut v2_file = good.clone();
+    v2_file["version"] = 2.into();
+    let old2 = read(&v2_file).expect("version 2 reads");
+    assert_eq!(old2.profile.states, v2.profile.states);
+    let mut v4 = good.clone();
+    v4["version"] = 4.into();
+    let (kind, e) = read(&v4).expect_err("version 4");
     assert!(matches!(kind, ReadErrorKind::Format { .. }), "{e}");
     assert!(
-        e.contains("version 3 is not paracord-schedule version 1 to 2"),
+        e.contains("version 4 is not paracord-schedule version 1 to 3"),
         "{e}"
     );
 }

@@ -109,6 +109,10 @@ fn perturb(s: &mut Schedule, rng: &mut Rng) -> &'static str {
                     (Segment::Arc { radius, turn, .. }, true) => {
                         b.clone().arc(radius * x, turn * y)
                     }
+                    (Segment::Pivot { radius, turn, .. }, false) => b.clone().pivot(radius, turn),
+                    (Segment::Pivot { radius, turn, .. }, true) => {
+                        b.clone().pivot(radius * x, turn * y)
+                    }
                 };
                 match r {
                     Ok(next) => b = next,

@@ -1,7 +1,12 @@
-//! Arc-length parameterised robot paths made of line and circular-arc segments.
+//! Arc-length parameterised robot paths made of line and circular-arc segments, and turns
+//! on the spot.
 //!
 //! A [`Path`] maps arc length `s` in `[0, length]` to a [`Pose`] and a signed curvature
-//! `K(s)` (positive when turning left). Paths are built either from explicit segments
+//! `K(s)` (positive when turning left). A turn on the spot ([`Segment::Pivot`]) has a
+//! length too: the angle turned times a radius, the distance the robot's farthest point
+//! travels (so a robot's top speed along the path bounds its turn rate there), while its
+//! position stays put; its curvature is `1 / radius`, so speed times curvature is the turn
+//! rate, as on an arc. Paths are built either from explicit segments
 //! ([`PathBuilder`]) or from waypoints whose interior corners are rounded into arcs tangent
 //! to both neighbouring segments ([`Path::from_waypoints`]).
 
@@ -39,6 +44,17 @@ pub enum Segment {
         /// Signed angle turned: positive is counter-clockwise (a left turn), radians.
         turn: f64,
     },
+    /// A turn on the spot at `at`: the heading turns by `turn`, the position stays.
+    Pivot {
+        /// The point turned about, metres.
+        at: Vec2,
+        /// Heading at the start of the turn, radians.
+        heading: f64,
+        /// The radius whose arc gives the segment's length, metres (> 0).
+        radius: f64,
+        /// Signed angle turned: positive is counter-clockwise, radians.
+        turn: f64,
+    },
 }
 
 impl Segment {
@@ -46,16 +62,25 @@ impl Segment {
     pub fn length(&self) -> f64 {
         match *self {
             Segment::Line { length, .. } => length,
-            Segment::Arc { radius, turn, .. } => radius * turn.abs(),
+            Segment::Arc { radius, turn, .. } | Segment::Pivot { radius, turn, .. } => {
+                radius * turn.abs()
+            }
         }
     }
 
-    /// Signed curvature (1/m), zero on lines.
+    /// Signed curvature (1/m), zero on lines: heading turned per metre of the segment.
     pub fn curvature(&self) -> f64 {
         match *self {
             Segment::Line { .. } => 0.0,
-            Segment::Arc { radius, turn, .. } => turn.signum() / radius,
+            Segment::Arc { radius, turn, .. } | Segment::Pivot { radius, turn, .. } => {
+                turn.signum() / radius
+            }
         }
+    }
+
+    /// Whether the robot turns on the spot here (its position does not move along it).
+    pub fn is_pivot(&self) -> bool {
+        matches!(self, Segment::Pivot { .. })
     }
 
     /// Pose at arc length `u` from the start of this segment.
@@ -84,6 +109,19 @@ impl Segment {
                     position: center + radial * radius,
                     heading: wrap_angle(phi + sign * PI / 2.0),
                     tangent: vec2(-radial.y, radial.x) * sign,
+                }
+            }
+            Segment::Pivot {
+                at,
+                heading,
+                radius,
+                turn,
+            } => {
+                let h = wrap_angle(heading + turn.signum() * u / radius);
+                Pose {
+                    position: at,
+                    heading: h,
+                    tangent: unit(h),
                 }
             }
         }
@@ -180,6 +218,7 @@ pub struct Path {
     starts: heapless::Vec<f64, MAX_SEGMENTS>,
     length: f64,
     max_abs_curvature: f64,
+    pivots: bool,
 }
 
 impl Path {
@@ -259,6 +298,17 @@ impl Path {
     /// The segments in order.
     pub fn segments(&self) -> &[Segment] {
         &self.segments
+    }
+
+    /// Whether the path turns on the spot anywhere ([`Segment::Pivot`]).
+    pub fn has_pivots(&self) -> bool {
+        self.pivots
+    }
+
+    /// Whether the robot turns on the spot at arc length `s` (the segment that starts
+    /// there, at a joint).
+    pub fn pivots_at(&self, s: f64) -> bool {
+        self.pivots && self.segments[self.locate(s).0].is_pivot()
     }
 
     /// Largest |K| over the path (1/m); 0 for a straight path.
@@ -383,6 +433,29 @@ impl PathBuilder {
         self.push(seg)
     }
 
+    /// Appends a turn on the spot by `turn` radians (positive: left), its length that of
+    /// an arc of `radius` metres through the same angle.
+    pub fn pivot(self, radius: f64, turn: f64) -> Result<PathBuilder, PathError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        if !radius.is_finite() || !turn.is_finite() {
+            return Err(PathError::NonFinite);
+        }
+        if radius <= 0.0 || turn == 0.0 {
+            return Err(PathError::NonPositive {
+                index: self.segments.len(),
+            });
+        }
+        let seg = Segment::Pivot {
+            at: self.position,
+            heading: self.heading,
+            radius,
+            turn,
+        };
+        self.push(seg)
+    }
+
     /// Finishes the path.
     pub fn build(self) -> Result<Path, PathError> {
         if let Some(e) = self.error {
@@ -400,11 +473,13 @@ impl PathBuilder {
             length += seg.length();
             max_abs_curvature = max_abs_curvature.max(seg.curvature().abs());
         }
+        let pivots = self.segments.iter().any(Segment::is_pivot);
         Ok(Path {
             segments: self.segments,
             starts,
             length,
             max_abs_curvature,
+            pivots,
         })
     }
 }
@@ -510,5 +585,40 @@ mod tests {
         let p = Path::from_waypoints(&[point(0.0, 0.0), point(1.0, 0.0), point(3.0, 0.0)], 0.0)
             .unwrap();
         assert!((p.length() - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_pivot_turns_on_the_spot_over_its_arc_length() {
+        let p = PathBuilder::new(point(1.0, 2.0), 0.0)
+            .line(1.0)
+            .and_then(|b| b.pivot(0.4, -PI / 2.0))
+            .and_then(|b| b.line(1.0))
+            .and_then(|b| b.build())
+            .unwrap();
+        let turn = 0.4 * PI / 2.0;
+        assert!((p.length() - (2.0 + turn)).abs() < 1e-12);
+        assert!(
+            p.has_pivots() && !p.pivots_at(0.5) && p.pivots_at(1.0) && !p.pivots_at(1.0 + turn)
+        );
+        for k in 0..=10 {
+            let u = turn * k as f64 / 10.0;
+            let (pose, kappa) = p.pose_and_curvature(1.0 + u.min(turn - 1e-12));
+            assert!((pose.position - point(2.0, 2.0)).norm() < 1e-12);
+            assert!((pose.heading + u.min(turn - 1e-12) / 0.4).abs() < 1e-9);
+            assert!((kappa + 1.0 / 0.4).abs() < 1e-12);
+        }
+        let end = p.pose(p.length());
+        assert!((end.position - point(2.0, 1.0)).norm() < 1e-12);
+        assert!(PathBuilder::new(point(0.0, 0.0), 0.0)
+            .pivot(0.0, 1.0)
+            .is_err());
+        assert!(PathBuilder::new(point(0.0, 0.0), 0.0)
+            .pivot(1.0, 0.0)
+            .is_err());
+        assert!(
+            !Path::from_waypoints(&[point(0.0, 0.0), point(1.0, 0.0)], 0.0)
+                .unwrap()
+                .has_pivots()
+        );
     }
 }

@@ -5,6 +5,13 @@
 //! Paths may come back near themselves (a loop, a U-turn), so a projection can be limited
 //! to a window of arc length around the previous one: a robot cannot jump along its path
 //! between two reports.
+//!
+//! A turn on the spot ([`Segment::Pivot`]) has one position for all its arc lengths: there
+//! the measured heading says how far through the turn the robot is. On a path with turns
+//! on the spot each candidate is scored by its distance plus [`PIVOT_HEADING_WEIGHT`] times
+//! its heading error, so that a robot standing at the turning point, a centimetre off,
+//! projects into the turn its heading is in rather than onto the end of the line before
+//! it; on other paths the score is the distance alone.
 
 use crate::geometry::{cross, wrap_angle, Pose, Vec2};
 use crate::path::{Path, Segment};
@@ -31,9 +38,22 @@ impl Projection {
     }
 }
 
-/// The closest point of `seg` (which starts at arc length `start`) to `p`, restricted to
-/// arc lengths in `[lo, hi]` of the path: (arc length, signed lateral, distance).
-fn closest_on(seg: &Segment, start: f64, p: Vec2, lo: f64, hi: f64) -> (f64, f64, f64) {
+/// On paths that turn on the spot, metres of distance a radian of heading error weighs as
+/// in choosing a projection.
+pub const PIVOT_HEADING_WEIGHT: f64 = 0.2;
+
+/// The closest point of `seg` (which starts at arc length `start`) to the measured pose
+/// (position `p`, heading `heading`), restricted to arc lengths in `[lo, hi]` of the path:
+/// (arc length, signed lateral, distance). On a turn on the spot, the point of the turn
+/// whose heading is the measured one (the nearer end of the window outside it).
+fn closest_on(
+    seg: &Segment,
+    start: f64,
+    p: Vec2,
+    heading: f64,
+    lo: f64,
+    hi: f64,
+) -> (f64, f64, f64) {
     let len = seg.length();
     let (ulo, uhi) = ((lo - start).clamp(0.0, len), (hi - start).clamp(0.0, len));
     let u = match *seg {
@@ -71,6 +91,28 @@ fn closest_on(seg: &Segment, start: f64, p: Vec2, lo: f64, hi: f64) -> (f64, f64
                 }
             }
         }
+        Segment::Pivot {
+            heading: h0,
+            radius,
+            turn,
+            ..
+        } => {
+            let tau = core::f64::consts::TAU;
+            let raw = turn.signum() * (heading - h0);
+            // Angle turned from the start in the turn's direction, in [0, 2 pi).
+            let swept = raw - tau * libm::floor(raw / tau);
+            let u = swept * radius;
+            if u >= ulo && u <= uhi {
+                u
+            } else {
+                let miss = |v: f64| wrap_angle(heading - seg.pose(v).heading).abs();
+                if miss(ulo) <= miss(uhi) {
+                    ulo
+                } else {
+                    uhi
+                }
+            }
+        }
     };
     let pose = seg.pose(u);
     let d = p - pose.position;
@@ -89,14 +131,26 @@ impl Path {
             ),
             _ => (0.0, self.length()),
         };
+        let weight = if self.has_pivots() {
+            PIVOT_HEADING_WEIGHT
+        } else {
+            0.0
+        };
+        // (arc length, lateral, score)
         let mut best: Option<(f64, f64, f64)> = None;
         let mut start = 0.0;
         for seg in self.segments() {
             let end = start + seg.length();
             if end >= lo && start <= hi {
-                let c = closest_on(seg, start, pose.position, lo, hi);
-                if best.is_none_or(|b| c.2 < b.2 - 1e-12) {
-                    best = Some(c);
+                let (s, lateral, d) = closest_on(seg, start, pose.position, pose.heading, lo, hi);
+                let score = if weight > 0.0 {
+                    let miss = wrap_angle(pose.heading - seg.pose(s - start).heading).abs();
+                    d + weight * miss
+                } else {
+                    d
+                };
+                if best.is_none_or(|b| score < b.2 - 1e-12) {
+                    best = Some((s, lateral, score));
                 }
             }
             start = end;

@@ -422,11 +422,12 @@ fn the_executor_refuses_tampered_bytes_before_anything_moves() {
 /// - This executor and a version 2 schedule (a real one: the paper experiment's golden
 ///   schedule as the planner wrote it before version 3, kept in
 ///   `tests/golden/schedules/v2/`): it says the planner was older and what to do.
-/// - A schedule of a later version (this one's bytes with the version made 4 and the
+/// - A schedule of a later version (this one's bytes with the version made 5 and the
 ///   checksum made right): it says to update the executor.
-/// - A version 2 executor and this version's bytes: its decoder reads the header (magic,
-///   then the version) first and refuses any version but its own; the header's first bytes
-///   are laid out as they were, so it reads version 3 at the same place and refuses.
+/// - An executor of an older version and this version's bytes: its decoder reads the
+///   header (magic, then the version) first and refuses any version but its own; the
+///   header's first bytes are laid out as they were, so it reads version 4 at the same
+///   place and refuses.
 #[test]
 fn the_executor_refuses_a_schedule_of_another_version_by_name() {
     assert!(exec_bin().exists());
@@ -436,21 +437,21 @@ fn the_executor_refuses_a_schedule_of_another_version_by_name() {
     exec_rejects(
         "version-2",
         &old,
-        "schedule format version 2, this executor reads version 3 (an older planner wrote \
+        "schedule format version 2, this executor reads version 4 (an older planner wrote \
          it: publish it again with this version's `paracord publish`)",
     );
     let mut newer = good_bytes();
     // Postcard writes the u16 version as one byte after the 4-byte magic.
-    assert_eq!(&newer[..5], b"PCSC\x03");
+    assert_eq!(&newer[..5], b"PCSC\x04");
     assert_eq!(&old[..5], b"PCSC\x02");
-    newer[4] = 4;
+    newer[4] = 5;
     let body = newer.len() - paracord_shared::wire::CHECKSUM_LEN;
     let crc = paracord_shared::wire::checksum(&newer[..body]).to_le_bytes();
     newer[body..].copy_from_slice(&crc);
     exec_rejects(
-        "version-4",
+        "version-5",
         &newer,
-        "schedule format version 4, this executor reads version 3 (a newer planner wrote it: \
+        "schedule format version 5, this executor reads version 4 (a newer planner wrote it: \
          update paracord-exec and the drivers)",
     );
     // The rest of the version 2 header is where it was: robots, knots, dt, ...

@@ -630,7 +630,12 @@ impl SimRobot {
                 };
                 let measured = Pose::new(pose.position + error + noise, pose.heading + turn);
                 fb.set_pose(&self.path, &measured, Some(window));
-                v * at.heading_error.cos()
+                if self.path.pivots_at(at.s) {
+                    // Turning on the spot: the speed along the path is the turn's.
+                    u.omega() / self.path.curvature(at.s)
+                } else {
+                    v * at.heading_error.cos()
+                }
             }
         };
         self.reported = Some((fb.s, now_ns));

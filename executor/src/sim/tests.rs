@@ -486,3 +486,68 @@ fn a_change_through_zero_brakes_then_speeds_up() {
     // Speeding up at the acceleration limit.
     assert!((limited_change(0.0, 1.0, 1.0, 2.0, 0.1) - 0.1).abs() < 1e-12);
 }
+
+/// A path that turns on the spot by 180 degrees (radius 0.5 m, 1.571 m long), then drives
+/// 2 m straight back the way the robot faced.
+fn about_turn() -> Path {
+    paracord_shared::path::PathBuilder::new(point(0.0, 0.0), 0.0)
+        .pivot(0.5, std::f64::consts::PI)
+        .and_then(|b| b.line(2.0))
+        .and_then(|b| b.build())
+        .unwrap()
+}
+
+#[test]
+fn the_unicycle_turns_on_the_spot_where_its_path_pivots() {
+    let path = about_turn();
+    let pivot = 0.5 * std::f64::consts::PI;
+    let mut d = Drive::new(path.clone(), 1.0, uni());
+    // Along the turn at 0.4 m/s (0.8 rad/s), slowing to stop at its end (0.5 m/s² along
+    // the path, 1 rad/s², within the base's turn acceleration): it stands where it is, its
+    // report's speed is the turn's, and the report's position along the path follows its
+    // heading.
+    let mut reported = Vec::new();
+    for _ in 0..600 {
+        let s = d.robot.s();
+        let v = (2.0 * 0.5 * (pivot - s).max(0.0)).sqrt().min(0.4);
+        d.step(Some((v, Mode::Run)));
+        let fb = d.robot.feedback(d.now);
+        reported.push((fb.s, fb.v));
+        let at = d.robot.true_pose().position;
+        assert!(at.norm() < 1e-9, "it moved off the spot to {at:?}");
+    }
+    assert!(
+        (d.robot.s() - pivot).abs() < 0.03,
+        "s {} of {pivot}",
+        d.robot.s()
+    );
+    assert!(reported.windows(2).all(|w| w[1].0 >= w[0].0 - 1e-9));
+    let fastest = reported.iter().map(|r| r.1).fold(0.0, f64::max);
+    assert!((fastest - 0.4).abs() < 0.02, "turn speed {fastest}");
+    let heading = d.robot.true_pose().heading;
+    assert!(
+        paracord_shared::geometry::wrap_angle(heading - std::f64::consts::PI).abs() < 0.06,
+        "heading {heading}"
+    );
+    // Then it drives the line and stops at its end, on the path.
+    d.run(0.5, 6.0, |_| {});
+    let end = d.robot.true_pose().position;
+    assert!((end - point(-2.0, 0.0)).norm() < 0.05, "ended at {end:?}");
+    assert!(d.robot.true_projection().lateral.abs() < 0.03);
+}
+
+#[test]
+fn a_pivot_projects_by_heading_at_its_point() {
+    let path = about_turn();
+    // (At the end of the turn a point ahead of it lies on the line that follows.)
+    for k in 0..20 {
+        let s = 0.5 * std::f64::consts::PI * k as f64 / 20.0;
+        // A centimetre off the turning point, behind it or to the side.
+        for off in [point(-0.01, 0.0), point(0.0, 0.01), point(0.007, -0.007)] {
+            let pose = paracord_shared::geometry::Pose::new(off, path.pose(s).heading);
+            let p = path.project(&pose, None);
+            assert!((p.s - s).abs() < 1e-6, "s {s} off {off:?}: {p:?}");
+            assert!(p.heading_error.abs() < 1e-6);
+        }
+    }
+}

@@ -78,6 +78,17 @@ pub fn schedule_json(
                         start_angle,
                         turn,
                     },
+                    Segment::Pivot {
+                        at,
+                        heading,
+                        radius,
+                        turn,
+                    } => SegmentEntry::Pivot {
+                        at: [at.x, at.y],
+                        heading,
+                        radius,
+                        turn,
+                    },
                 })
                 .collect(),
         })

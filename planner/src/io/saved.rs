@@ -314,6 +314,18 @@ fn check_path(key: &str, path: &[SegmentEntry]) -> Result<(), String> {
                 within(&format!("{sk}.start_angle"), start_angle, ANGLE)?;
                 within(&format!("{sk}.turn"), turn.abs(), limits::ARC_TURN)?;
             }
+            SegmentEntry::Pivot {
+                at,
+                heading,
+                radius,
+                turn,
+            } => {
+                within(&format!("{sk}.at.x"), at[0], points)?;
+                within(&format!("{sk}.at.y"), at[1], points)?;
+                within(&format!("{sk}.heading"), heading, ANGLE)?;
+                within(&format!("{sk}.radius"), radius, limits::ARC_RADIUS)?;
+                within(&format!("{sk}.turn"), turn.abs(), limits::ARC_TURN)?;
+            }
         }
     }
     Ok(())
@@ -402,6 +414,7 @@ fn rebuild_path(segs: &[SegmentEntry]) -> Option<Result<Path, PathError>> {
             ),
             start_angle + turn.signum() * std::f64::consts::FRAC_PI_2,
         ),
+        Some(SegmentEntry::Pivot { at, heading, .. }) => (vec2(at[0], at[1]), *heading),
         None => return None,
     };
     Some(build_path(PathBuilder::new(start, heading), segs))
@@ -412,6 +425,7 @@ fn build_path(mut b: PathBuilder, segs: &[SegmentEntry]) -> Result<Path, PathErr
         b = match *seg {
             SegmentEntry::Line { length, .. } => b.line(length),
             SegmentEntry::Arc { radius, turn, .. } => b.arc(radius, turn),
+            SegmentEntry::Pivot { radius, turn, .. } => b.pivot(radius, turn),
         }?;
     }
     b.build()

@@ -11,9 +11,10 @@ use crate::timing::schedule::Metrics;
 pub const FORMAT: &str = "paracord-schedule";
 /// Version of the format in `schedule.json`. Version 2 added each knot's velocities `v`
 /// and accelerations `a` (the schedule is piecewise quadratic in time) and each robot's
-/// `max_accel` and `max_decel` (`null` without limits); version 1 files are still read, as
-/// schedules that jump between their knots.
-pub const FORMAT_VERSION: u32 = 2;
+/// `max_accel` and `max_decel` (`null` without limits); version 3 turns on the spot (a
+/// segment of type `pivot`). Versions 1 and 2 are still read (version 1 as schedules that
+/// jump between their knots).
+pub const FORMAT_VERSION: u32 = 3;
 /// The oldest version still read.
 pub const OLDEST_VERSION: u32 = 1;
 
@@ -63,6 +64,13 @@ pub(crate) enum SegmentEntry {
         center: [f64; 2],
         radius: f64,
         start_angle: f64,
+        turn: f64,
+    },
+    /// A turn on the spot (version 3).
+    Pivot {
+        at: [f64; 2],
+        heading: f64,
+        radius: f64,
         turn: f64,
     },
 }

@@ -125,6 +125,7 @@ pub fn rebuilt(p: &Path, start: [f64; 2], seg: impl Fn(usize, Segment) -> Segmen
         b = match seg(k, *s) {
             Segment::Line { length, .. } => b.line(length),
             Segment::Arc { radius, turn, .. } => b.arc(radius, turn),
+            Segment::Pivot { radius, turn, .. } => b.pivot(radius, turn),
         }
         .unwrap();
     }

@@ -114,7 +114,8 @@ pub(super) fn check_robots(s: &Schedule) -> Result<(), CheckError> {
                         return bad("length of segment", Some(k), length, limits::LINE_LENGTH);
                     }
                 }
-                crate::path::Segment::Arc { radius, turn, .. } => {
+                crate::path::Segment::Arc { radius, turn, .. }
+                | crate::path::Segment::Pivot { radius, turn, .. } => {
                     if !limits::ARC_RADIUS.contains(radius) {
                         return bad("radius of segment", Some(k), radius, limits::ARC_RADIUS);
                     }

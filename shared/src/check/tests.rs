@@ -344,3 +344,46 @@ fn positions_speeds_and_times_follow_the_quadratic_pieces() {
     assert_eq!((x, v), ([100.0, 10.0], [0.0, 0.0]));
     assert_eq!(s.time_reaching(1, 11.0), 100.0);
 }
+
+#[test]
+fn a_turn_on_the_spot_travels_the_wire_and_its_sweep_is_checked() {
+    // A long thin robot (1 x 0.2 m) turns a quarter on the spot at the origin (radius 0.5 m,
+    // 0.785 m long) and drives 1 m north; B stands 0.3 m east of the origin's y axis,
+    // 0.45 m north of it: A's nose sweeps through B while it turns, not before or after.
+    let a = WireRobot {
+        segments: heapless::Vec::from_slice(&[
+            WireSegment::Pivot(0.5, FRAC_PI_2),
+            WireSegment::Line(1.0),
+        ])
+        .unwrap(),
+        footprint: heapless::Vec::from_slice(&[[-0.5, -0.1], [0.5, -0.1], [0.5, 0.1], [-0.5, 0.1]])
+            .unwrap(),
+        ..robot("A", [0.0, 0.0], 0.0, 1.0)
+    };
+    let b = robot("B", [0.3, 0.45], 0.0, 0.5);
+    let pivot = 0.5 * FRAC_PI_2;
+    let knots = [
+        (0.0, [0.0, 0.0]),
+        (10.0, [pivot + 1.0, 0.0]),
+        (20.0, [pivot + 1.0, 0.5]),
+    ];
+    let s = schedule(&[a.clone(), b.clone()], &knots, 0.01, 0.0);
+    // The path came through the wire as built: the turn, then the line north.
+    assert!(s.paths[0].has_pivots() && s.paths[0].pivots_at(0.1));
+    let end = s.paths[0].pose(pivot + 1.0);
+    assert!((end.position - crate::geometry::vec2(0.0, 1.0)).norm() < 1e-9);
+    match check(&s) {
+        Err(CheckError::Collision { t, .. }) => {
+            assert!(t < 10.0 * pivot / (pivot + 1.0), "t = {t}")
+        }
+        other => panic!("expected a collision while A turns, got {other:?}"),
+    }
+    // B away first (0.5 m east) and A's turn sweeps past it.
+    let b = robot("B", [0.3, 0.45], 0.0, 0.5);
+    let knots = [
+        (0.0, [0.0, 0.0]),
+        (5.0, [0.0, 0.5]),
+        (15.0, [pivot + 1.0, 0.5]),
+    ];
+    check(&schedule(&[a, b], &knots, 0.01, 0.0)).unwrap();
+}

@@ -95,6 +95,7 @@ impl Schedule {
                 b = match *seg {
                     WireSegment::Line(len) => b.line(len),
                     WireSegment::Arc(radius, turn) => b.arc(radius, turn),
+                    WireSegment::Pivot(radius, turn) => b.pivot(radius, turn),
                 }
                 .map_err(|_| bad("invalid path"))?;
             }

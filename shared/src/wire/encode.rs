@@ -77,6 +77,9 @@ impl Schedule {
                     crate::path::Segment::Arc { radius, turn, .. } => {
                         WireSegment::Arc(radius, turn)
                     }
+                    crate::path::Segment::Pivot { radius, turn, .. } => {
+                        WireSegment::Pivot(radius, turn)
+                    }
                 };
                 // Both capacities are MAX_SEGMENTS.
                 let _ = segments.push(w);

@@ -30,9 +30,10 @@ use crate::{MAX_FOOTPRINT_VERTICES, MAX_ROBOTS, MAX_SEGMENTS};
 pub const MAGIC: [u8; 4] = *b"PCSC";
 /// Version of the encoding; a decoder takes only its own version. Version 2 added the
 /// checksum trailer; version 3 each knot's velocities and accelerations (the schedule is
-/// piecewise quadratic in time) and each robot's acceleration limits. The header's first
-/// fields (magic, version) stay where they are, so every version refuses every other.
-pub const VERSION: u16 = 3;
+/// piecewise quadratic in time) and each robot's acceleration limits; version 4 turns on
+/// the spot (a third kind of segment, [`WireSegment::Pivot`]). The header's first fields
+/// (magic, version) stay where they are, so every version refuses every other.
+pub const VERSION: u16 = 4;
 /// Bytes of the checksum trailer.
 pub const CHECKSUM_LEN: usize = 4;
 /// Largest number of knots in a schedule.

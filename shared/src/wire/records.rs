@@ -39,6 +39,9 @@ pub enum WireSegment {
     Line(f64),
     /// An arc: radius (m) and signed turn (rad, positive left).
     Arc(f64, f64),
+    /// A turn on the spot: the radius giving its length (m) and the signed turn (rad,
+    /// positive left).
+    Pivot(f64, f64),
 }
 
 /// One robot.
