@@ -97,6 +97,7 @@ fn worst_case(m: usize) -> Box<Schedule> {
         u_max: 10.0,
         margin: 0.5,
         step: 0.001,
+        revision: 0,
     };
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = encode(&mut buf, &header, &robots, &knots).unwrap();

@@ -133,6 +133,7 @@ pub fn lines(
         u_max: limits.u_max,
         margin: limits.margin,
         step: 0.05,
+        revision: 0,
     };
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = encode(&mut buf, &header, &robots, &knots).unwrap();

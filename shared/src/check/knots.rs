@@ -9,9 +9,10 @@ use crate::limits;
 use crate::wire::{Schedule, MAX_KNOTS};
 
 /// 2 to [`MAX_KNOTS`] knots; times finite, from 0, increasing, within the makespan;
-/// positions on the paths, from the start to the end; every piece arriving at the next
-/// knot; no robot faster than its top speed; a robot with limits within them, its speed
-/// continuous and from rest; every robot at rest at the end.
+/// positions on the paths, from the start to the end (a revision from where the robots
+/// are); every piece arriving at the next knot; no robot faster than its top speed; a
+/// robot with limits within them, its speed continuous and from rest (a revision: from its
+/// speed at the handover); every robot at rest at the end.
 /// Needs the robots checked.
 pub(super) fn check_knots(s: &Schedule) -> Result<(), CheckError> {
     let n = s.knots.len();
@@ -54,8 +55,10 @@ pub(super) fn check_knots(s: &Schedule) -> Result<(), CheckError> {
         }
     }
     let (first, last) = (&s.knots[0], &s.knots[n - 1]);
+    // A revision starts where the robots are at its handover.
+    let from_start = s.revision == 0;
     for i in 0..m {
-        if first.s[i].abs() > POSITION_TOLERANCE {
+        if from_start && first.s[i].abs() > POSITION_TOLERANCE {
             return Err(CheckError::Start {
                 robot: s.names[i].clone(),
                 s: first.s[i],
@@ -121,10 +124,11 @@ pub(super) fn check_knots(s: &Schedule) -> Result<(), CheckError> {
             }
         }
     }
-    // A limited robot starts from rest, and every robot ends at rest.
+    // A limited robot starts from rest (unless the schedule is a revision, which starts
+    // as the robots move at its handover), and every robot ends at rest.
     for i in 0..m {
         let (v0, end) = (s.knots[0].v[i], s.knots[n - 1].v[i]);
-        if (s.is_limited(i) && v0.abs() > VELOCITY_TOLERANCE) || end != 0.0 {
+        if (from_start && s.is_limited(i) && v0.abs() > VELOCITY_TOLERANCE) || end != 0.0 {
             let (knot, from, to) = if end != 0.0 {
                 (n - 1, end, 0.0)
             } else {

@@ -11,13 +11,15 @@
 //! - **parameters**: `dt`, `step`, `eta`, `d_star`, `u_max` and `margin` within their ranges;
 //! - **knots**: 2 to [`MAX_KNOTS`](crate::wire::MAX_KNOTS); times finite, the first 0, strictly increasing, the
 //!   makespan within [`limits::MAKESPAN`](crate::limits::MAKESPAN); positions finite and on the path, every robot
-//!   starting at 0 and ending at the end of its path;
+//!   starting at 0 (in a revision, `revision > 0`: where it is at the handover) and ending
+//!   at the end of its path;
 //! - **pieces**: between two knots each robot moves at constant acceleration,
 //!   `s + v dt + a dt² / 2`, which must arrive at the next knot's position; its speed is at
 //!   most its top speed at both ends (backwards motion is allowed: plans of
 //!   `allow_reverse = true` scenarios have it); a robot with acceleration limits keeps
 //!   them (its acceleration limit speeding up, its deceleration limit slowing down), starts
-//!   from rest and its speed never jumps at a knot; every robot is at rest at the end;
+//!   from rest (a revision: as it moves at the handover) and its speed never jumps at a
+//!   knot; every robot is at rest at the end;
 //! - **collisions**: along the continuous schedule every pair of footprints keeps at
 //!   least `margin` and never overlaps.
 //!

@@ -69,6 +69,7 @@ fn decoded(robots: &[WireRobot; 2], knots: &[WireKnot], step: f64, margin: f64) 
         u_max: 10.0,
         margin,
         step,
+        revision: 0,
     };
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = encode(&mut buf, &header, robots, knots).unwrap();
@@ -386,4 +387,22 @@ fn a_turn_on_the_spot_travels_the_wire_and_its_sweep_is_checked() {
         (15.0, [pivot + 1.0, 0.5]),
     ];
     check(&schedule(&[a, b], &knots, 0.01, 0.0)).unwrap();
+}
+
+#[test]
+fn a_revision_starts_where_the_robots_are() {
+    // B is done waiting; A is 60 m along (past the crossing) when the revision takes over.
+    let knots = [
+        (0.0, [60.0, 0.0]),
+        (40.0, [100.0, 0.0]),
+        (50.0, [100.0, 10.0]),
+    ];
+    let mut s = schedule(&crossing(), &knots, 0.05, 0.0);
+    let e = check(&s).unwrap_err();
+    assert!(matches!(e, CheckError::Start { .. }), "{e:?}");
+    s.revision = 1;
+    check(&s).unwrap();
+    // Still on the path and still at rest at the end.
+    s.knots[0].s[0] = 101.0;
+    assert!(check(&s).is_err());
 }

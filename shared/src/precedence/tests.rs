@@ -59,6 +59,7 @@ fn schedule(
         u_max: 10.0,
         margin: MARGIN,
         step: 0.05,
+        revision: 0,
     };
     let mut buf = vec![0u8; MAX_ENCODED];
     let n = encode(&mut buf, &header, robots, &knots).unwrap();

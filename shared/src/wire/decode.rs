@@ -68,6 +68,7 @@ impl Schedule {
         }
         self.dt = h.dt;
         self.step = h.step;
+        self.revision = h.revision;
         self.margin = h.margin;
         self.safety = SafetyParams {
             eta: h.eta,

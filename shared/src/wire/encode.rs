@@ -55,6 +55,7 @@ impl Schedule {
             u_max: self.safety.u_max,
             margin: self.margin,
             step: self.step,
+            revision: self.revision,
         };
         if (
             self.max_speeds.len(),

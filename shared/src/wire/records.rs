@@ -30,6 +30,10 @@ pub struct WireHeader {
     pub margin: f64,
     /// Planner step, m.
     pub step: f64,
+    /// 0 for a plan that starts with every robot at the start of its path at rest; `k > 0`
+    /// for the `k`-th revision of a running fleet's schedule, which starts where the
+    /// robots are at its handover (moving or not).
+    pub revision: u32,
 }
 
 /// One segment of a robot's path.

@@ -48,6 +48,9 @@ pub struct Schedule {
     pub margin: f64,
     /// Planner step, m.
     pub step: f64,
+    /// 0 for a plan from rest at the paths' starts; `k > 0` for a running fleet's `k`-th
+    /// revision, which starts where the robots are at its handover.
+    pub revision: u32,
     /// Robot names.
     pub names: heapless::Vec<heapless::String<MAX_NAME>, MAX_ROBOTS>,
     /// Top speeds, m/s.
@@ -82,7 +85,7 @@ impl Schedule {
         }
         let empty = Schedule::new_params();
         // SAFETY: `p` is a fresh, zeroed allocation of a Schedule's layout from the global
-        // allocator, so a Box may own it. The four number fields are written here; every
+        // allocator, so a Box may own it. The five number fields are written here; every
         // other field is a `heapless::Vec` (a length and storage of `MaybeUninit`), for
         // which zero bytes are a valid, empty value.
         let b = unsafe {
@@ -90,6 +93,7 @@ impl Schedule {
             (&raw mut (*p).safety).write(empty.1);
             (&raw mut (*p).margin).write(empty.2);
             (&raw mut (*p).step).write(empty.3);
+            (&raw mut (*p).revision).write(0);
             alloc::boxed::Box::from_raw(p)
         };
         // Cheap next to the allocation, and it guards the layout assumption.
@@ -139,6 +143,7 @@ impl Schedule {
             safety,
             margin,
             step,
+            revision: 0,
             names: heapless::Vec::new(),
             max_speeds: heapless::Vec::new(),
             max_accels: heapless::Vec::new(),
@@ -156,6 +161,7 @@ impl Schedule {
         self.safety = other.safety;
         self.margin = other.margin;
         self.step = other.step;
+        self.revision = other.revision;
         // Same capacities: nothing is lost.
         let _ = self.names.extend_from_slice(&other.names);
         let _ = self.max_speeds.extend_from_slice(&other.max_speeds);
