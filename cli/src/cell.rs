@@ -24,6 +24,25 @@ pub(crate) struct CellArgs {
     /// Print the route table as Markdown.
     #[arg(long)]
     markdown: bool,
+    /// Write a random stream of this many missions for the cell into --write (the robots
+    /// take turns; each is sent to a station no other robot is bound for, so all can be
+    /// completed), then check it as --missions would.
+    #[arg(
+        long,
+        value_name = "N",
+        requires = "write",
+        conflicts_with = "missions"
+    )]
+    stream: Option<usize>,
+    /// The span of the stream's posting times, s.
+    #[arg(long, default_value_t = 300.0, requires = "stream")]
+    span: f64,
+    /// The stream's seed.
+    #[arg(long, default_value_t = 1, requires = "stream")]
+    seed: u64,
+    /// The missions file --stream writes.
+    #[arg(long, value_name = "FILE", requires = "stream")]
+    write: Option<PathBuf>,
 }
 
 pub(crate) fn run(args: CellArgs) -> Outcome {
@@ -85,6 +104,28 @@ pub(crate) fn run(args: CellArgs) -> Outcome {
     );
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     print_table(&header, &rows, args.markdown, 1);
+    if let (Some(n), Some(file)) = (args.stream, &args.write) {
+        crate::flags::count_in("stream", n, 1, missions::MAX_MISSIONS)
+            .map_err(|e| (Exit::Input, e))?;
+        crate::flags::in_range("span", args.span, paracord_shared::limits::MAKESPAN, " s")
+            .map_err(|e| (Exit::Input, e))?;
+        let ms = missions::generate(&cell, n, args.span, args.seed);
+        let header = format!(
+            "{} missions over {} s for the robots of {} (`paracord cell {} --stream {n} --span {} \
+             --seed {}`): each robot sent to a station no other robot is bound for.",
+            ms.len(),
+            args.span,
+            cell.name,
+            args.scenario.display(),
+            args.span,
+            args.seed
+        );
+        let text = missions::to_toml(&cell, &ms, &header);
+        crate::flags::write_output(file, &text).map_err(|e| (Exit::Input, e))?;
+        eprintln!("wrote {}", file.display());
+        missions::load(file, &cell).map_err(|e| (Exit::Input, e.into()))?;
+        summarise_missions(&cell, &ms);
+    }
     if let Some(file) = &args.missions {
         let ms = missions::load(file, &cell).map_err(|e| (Exit::Input, e.into()))?;
         summarise_missions(&cell, &ms);

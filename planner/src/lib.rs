@@ -58,7 +58,8 @@
 //!    map)
 //! 9. [`bench::compare`] (the coordination methods side by side, against
 //!    [`check::bound`]), [`io::outputs`] (the files of `paracord plan`), [`io::missions`]
-//! 10. [`figures`]
+//! 10. [`figures`], [`lifelong`] (missions planned into a running fleet as schedule
+//!     revisions, on a cell of [`io::cell`])
 //!
 //! The pipeline starts with the scenario, yet [`io::scenario`] comes late in this order:
 //! checking a scenario needs the inflation and the memory estimate, while the space, the
@@ -70,6 +71,7 @@ pub mod bench;
 pub mod check;
 pub mod figures;
 pub mod io;
+pub mod lifelong;
 pub mod methods;
 pub mod resources;
 pub mod space;

@@ -146,3 +146,60 @@ pub fn parse(text: &str, file: &FsPath, cell: &Cell) -> Result<Vec<Mission>, Sce
     missions.sort_by(|a, b| a.at.total_cmp(&b.at));
     Ok(missions)
 }
+
+/// A random stream of `n` missions over `span` seconds for `cell`'s robots (seeded): the
+/// robots take turns, each mission posted about `span / n` after the one before, and each
+/// sent to a station that is no other robot's latest destination (nor start, before its
+/// first mission), so every mission can be completed: a station is never promised twice,
+/// and a robot parked at a mission's station is always bound elsewhere.
+pub fn generate(cell: &Cell, n: usize, span: f64, seed: u64) -> Vec<Mission> {
+    let mut rng = paracord_shared::rng::XorShift64Star::new(seed ^ 0x6d69_7373_696f_6e73);
+    let stations = cell.map.stations();
+    let m = cell.vehicles.len();
+    let mut latest: Vec<usize> = cell.starts.clone();
+    let gap = span / n.max(1) as f64;
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let robot = k % m;
+        let free: Vec<usize> = stations
+            .iter()
+            .copied()
+            .filter(|s| !latest.contains(s))
+            .collect();
+        let Some(&to) = free.get(rng.below(free.len().max(1) as u64) as usize) else {
+            // As many robots as stations: nowhere to send one.
+            break;
+        };
+        latest[robot] = to;
+        let at = (k as f64 * gap + gap * rng.unit()).min(span);
+        out.push(Mission {
+            at: (at * 10.0).round() / 10.0,
+            robot,
+            to,
+            index: k,
+        });
+    }
+    out.sort_by(|a, b| a.at.total_cmp(&b.at));
+    for (k, mission) in out.iter_mut().enumerate() {
+        mission.index = k;
+    }
+    out
+}
+
+/// `missions` as a missions file for `cell`, with a `header` comment.
+pub fn to_toml(cell: &Cell, missions: &[Mission], header: &str) -> String {
+    use std::fmt::Write as _;
+    let mut text = String::new();
+    for line in header.lines() {
+        let _ = writeln!(text, "# {line}");
+    }
+    let _ = writeln!(text, "version = {VERSION}");
+    for m in missions {
+        let _ = write!(
+            text,
+            "\n[[mission]]\nat = {:?}\nrobot = \"{}\"\nto = \"{}\"\n",
+            m.at, cell.vehicles[m.robot].name, cell.map.nodes[m.to].name
+        );
+    }
+    text
+}
