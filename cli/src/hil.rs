@@ -68,6 +68,14 @@ pub(crate) struct HilArgs {
     /// execution, else reschedule.
     #[arg(long, value_enum)]
     execution: Option<paracord_executor::control::Execution>,
+    /// Run a cell's missions instead of one plan: SCENARIO is then a cell (a fleet on a
+    /// route map, see config/cells/README.md) and FILE its missions. Each mission is planned
+    /// into the running fleet as a schedule revision that takes over 0.5 s after it is
+    /// planned; prints `missions: C of N completed`, the throughput per hour and the mission
+    /// time over the same drive alone (p50, p95), and every property broken at the true
+    /// poses. Exit code 4 when a property broke or a mission did not complete.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["cross_process", "record", "method", "time_limit"])]
+    missions: Option<PathBuf>,
 }
 
 /// The planners `paracord hil` runs.
@@ -158,6 +166,9 @@ pub(crate) fn run(args: HilArgs) -> Outcome {
     }
     if let Some(e) = args.execution {
         config.execution = e;
+    }
+    if let Some(file) = &args.missions {
+        return run_missions(&args, file, config);
     }
     let rate = config.rate_hz;
     let budget = match args.time_limit {
@@ -442,4 +453,82 @@ fn print_innovations<N: AsRef<str>>(
     named
         .filter(|(_, i)| i.relocalisations > 0 || i.lost > 0)
         .for_each(|(n, i)| line(n, i));
+}
+
+/// `paracord hil CELL --missions FILE`: the cell's missions in lockstep.
+fn run_missions(
+    args: &HilArgs,
+    file: &std::path::Path,
+    config: paracord_executor::control::Config,
+) -> Outcome {
+    use paracord_executor::faults::{self, FaultScript};
+    let input = |e: anyhow::Error| (Exit::Input, e);
+    let cell =
+        paracord_planner::io::cell::Cell::load(&args.scenario).map_err(|e| input(e.into()))?;
+    let missions =
+        paracord_planner::io::missions::load(file, &cell).map_err(|e| input(e.into()))?;
+    let robots: Vec<&str> = cell.vehicles.iter().map(|v| v.name.as_str()).collect();
+    let script = match &args.faults {
+        Some(f) => faults::load_for(f, &robots).map_err(|e| input(e.into()))?,
+        None => FaultScript::none(),
+    };
+    config.validate().map_err(|e| input(e.into()))?;
+    config
+        .check_robots(&robots)
+        .map_err(|e| input(anyhow::anyhow!(e.in_file(args.config.as_deref(), &robots))))?;
+    let sim = sim_params(&cell.sim, args.model);
+    let (name, n) = (cell.name.clone(), missions.len());
+    eprintln!(
+        "running {n} missions of {name} ({} robots) in lockstep ...",
+        robots.len()
+    );
+    let started = Instant::now();
+    let run = crate::lifelong::run(cell, missions, &script, config, sim, args.seed)
+        .map_err(|e| input(anyhow::anyhow!("{}: {e}", args.scenario.display())))?;
+    let s = &run.summary;
+    println!(
+        "hil {name} x {} ({} model, {} execution): {} missions in {:.1} s of run time, {} revisions, {:.1} s of real time",
+        script.name,
+        args.model,
+        run.execution.name(),
+        n,
+        run.elapsed,
+        run.revisions,
+        started.elapsed().as_secs_f64()
+    );
+    println!(
+        "missions: {} of {} completed, {:.0} per hour; over free drive p50 {:.3} p95 {:.3} (worst {:.3})",
+        s.completed, s.total, s.per_hour, s.over_free_p50, s.over_free_p95, s.over_free_max
+    );
+    println!(
+        "true poses: min clearance {:.4} m, max U_rep {:.3}; {} holds",
+        run.min_clearance, run.max_u, run.holds
+    );
+    for w in &s.waits {
+        println!("  {w}");
+    }
+    for r in &run.refused {
+        println!("  refused: {r}");
+    }
+    println!("trace hash {:016x}", run.hash);
+    if let Some(path) = &args.trace {
+        crate::flags::write_output(path, &run.trace).map_err(input)?;
+    }
+    if run.violations.is_empty() && s.completed == s.total {
+        println!("all properties held");
+        Ok(())
+    } else {
+        for v in &run.violations {
+            println!("  violated: {v}");
+        }
+        Err((
+            Exit::Violation,
+            anyhow::anyhow!(
+                "{} properties broken, {} of {} missions completed",
+                run.violations.len(),
+                s.completed,
+                s.total
+            ),
+        ))
+    }
 }

@@ -10,6 +10,7 @@ mod experiment;
 mod flags;
 mod gen;
 mod hil;
+mod lifelong;
 mod plan;
 mod publish;
 mod report;

@@ -26,7 +26,7 @@ fn run(cell: Cell, ms: Vec<Mission>, limit: f64) -> (Lifelong, f64, usize) {
     let mut life = Lifelong::new(cell, ms);
     let first = life.first().unwrap();
     let mut current: Box<Schedule> = first.schedule;
-    let mut origin = 0.0;
+    let mut tau = vec![0.0; m];
     let mut pending: Option<Revision> = None;
     let mut revisions = 1;
     let mut now = 0.0;
@@ -36,11 +36,17 @@ fn run(cell: Cell, ms: Vec<Mission>, limit: f64) -> (Lifelong, f64, usize) {
             break;
         }
         if let Some(r) = pending.take_if(|r| r.handover <= now + 1e-9) {
-            // Continuity: where the old schedule has each robot at the handover, the new
-            // one starts.
+            // Continuity: where the old schedule has each robot at its plan time at the
+            // handover, the new one has it at its new plan time.
+            #[allow(clippy::needless_range_loop)]
             for i in 0..m {
-                let old = current.position_at(i, r.from[i]);
-                let new = r.schedule.knots[0].s[i];
+                let old = current.position_at(i, tau[i]);
+                let new_tau = if r.changed[i] {
+                    0.0
+                } else {
+                    tau[i] - r.from[i]
+                };
+                let new = r.schedule.position_at(i, new_tau);
                 if r.changed[i] {
                     assert!(
                         (old - current.paths[i].length()).abs() < 1e-6,
@@ -49,21 +55,23 @@ fn run(cell: Cell, ms: Vec<Mission>, limit: f64) -> (Lifelong, f64, usize) {
                     assert!(new.abs() < 1e-9);
                 } else {
                     assert!((old - new).abs() < 1e-6, "robot {i}: {old} then {new}");
-                    let (v0, v1) = (current.velocity_of(i, r.from[i]), r.schedule.knots[0].v[i]);
+                    let (v0, v1) = (
+                        current.velocity_of(i, tau[i]),
+                        r.schedule.velocity_of(i, new_tau),
+                    );
                     assert!((v0 - v1).abs() < 1e-6, "robot {i}: speed {v0} then {v1}");
                 }
+                tau[i] = new_tau;
             }
             current = r.schedule;
-            origin = r.handover;
             revisions += 1;
         }
-        let tau: Vec<f64> = vec![now - origin; m];
         // Drives only go forward: a robot has arrived once it reached its path's end.
         let arrived: Vec<bool> = (0..m)
             .map(|i| {
                 let end = current.paths[i].length();
-                now - origin >= current.time_reaching(i, end - 1e-6)
-                    && current.velocity_of(i, now - origin).abs() < 1e-9
+                tau[i] >= current.time_reaching(i, end - 1e-6)
+                    && current.velocity_of(i, tau[i]).abs() < 1e-9
             })
             .collect();
         let advancing = vec![true; m];
@@ -85,6 +93,9 @@ fn run(cell: Cell, ms: Vec<Mission>, limit: f64) -> (Lifelong, f64, usize) {
         }
         if life.done() {
             break;
+        }
+        for t in tau.iter_mut() {
+            *t += STEP;
         }
     }
     (life, now, revisions)

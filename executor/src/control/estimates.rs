@@ -120,6 +120,14 @@ impl Estimates {
         verdict
     }
 
+    /// Robot `i`'s estimate started afresh from its next report: its path was replaced
+    /// (what was along the old path may be across the new one).
+    pub(super) fn restart(&mut self, i: usize) {
+        if let Some(e) = self.estimates.get_mut(i) {
+            *e = paracord_shared::estimate::Estimate::new();
+        }
+    }
+
     /// Robot `i`'s estimate at `now_ns` on `path`, with the heading error `heading_error`
     /// reported; `None` before its first report.
     pub(super) fn at(

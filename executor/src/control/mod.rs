@@ -304,6 +304,53 @@ impl Executor {
         self.seq = other.seq;
     }
 
+    /// Takes over from `old`, the executor of the schedule this one's revises, at its
+    /// handover: the newest feedback and the estimates (a robot whose path `changed` was
+    /// parked at its old path's end, where its new one starts), what each robot was told
+    /// and makes of its commands, the statistics and the setpoint numbers; each robot's
+    /// plan time is its old one less `from` (the old plan time this revision's time 0 is),
+    /// so a robot behind or ahead of where the revision was planned stays so, and 0 for a
+    /// robot whose path changed (its new path's motion starts at the revision's start). Call it
+    /// before the new executor's first cycle, at the handover.
+    pub fn take_over(&mut self, old: &Executor, from: &[f64], changed: &[bool]) {
+        self.adopt_feedback(old);
+        let m = self.schedule.dim().min(old.schedule.dim());
+        for i in 0..m {
+            let mine = &mut self.robots[i];
+            let theirs = &old.robots[i];
+            mine.disobeying = theirs.disobeying;
+            mine.last_cmd = theirs.last_cmd;
+            mine.steady_since_ns = theirs.steady_since_ns;
+            mine.achieved = theirs.achieved;
+            mine.reports = theirs.reports;
+            if changed.get(i).copied().unwrap_or(false) {
+                let ds = -old.schedule.paths[i].length();
+                self.estimates.restart(i);
+                if let Some(fb) = &mut mine.latest {
+                    fb.s = (fb.s + ds).max(0.0);
+                }
+            }
+            let f = from.get(i).copied().unwrap_or(0.0);
+            self.clocks.tau[i] = if changed.get(i).copied().unwrap_or(false) {
+                0.0
+            } else {
+                (old.clocks.tau[i] - f).max(0.0)
+            };
+        }
+        self.tau = self.clocks.tau[..m]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+            .max(0.0);
+        if self.config.execution == Execution::Clock {
+            self.clocks.tau[..m].fill(self.tau);
+        }
+        self.last_now = old.last_now;
+        self.stats = old.stats.clone();
+        self.output = old.output.clone();
+        self.starting = false;
+    }
+
     /// Starts plan time where the robots are: at the earliest time at which the plan has
     /// some robot at its reported position, so that no robot is behind the plan and those
     /// ahead of it wait for it. That is 0 for robots at their starts; an executor started

@@ -71,6 +71,21 @@ impl LockstepDriver {
         }
     }
 
+    /// Puts the robot at rest `s` along its path (see [`SimRobot::place`]).
+    pub fn place(&mut self, s: f64) {
+        self.sim.place(s);
+    }
+
+    /// Moves the robot onto a revision's new `path`, which starts `ds` along its old one
+    /// (see [`SimRobot::set_path`]); reports still on their way are moved with it.
+    pub fn set_path(&mut self, path: paracord_shared::path::Path, ds: f64) {
+        let len = path.length();
+        for (_, fb) in self.queue.iter_mut() {
+            fb.s = (fb.s - ds).clamp(0.0, len);
+        }
+        self.sim.set_path(path, ds);
+    }
+
     /// The faults that have struck this robot, with the time each did (s since the start).
     pub fn onsets(&self) -> impl Iterator<Item = (Kind, f64)> + '_ {
         self.faults

@@ -355,6 +355,8 @@ pub struct SimRobot {
     wander: PositionNoise,
     /// The noise its reports state, when not the noise they carry.
     stated: Option<f64>,
+    /// Where it was put at rest before its first report (see [`SimRobot::place`]).
+    placed: f64,
 }
 
 impl SimRobot {
@@ -391,7 +393,42 @@ impl SimRobot {
             reported: None,
             wander: PositionNoise::default(),
             stated: None,
+            placed: 0.0,
         }
+    }
+
+    /// Moves the robot onto `path`, `ds` along the old path being the new one's start:
+    /// a schedule revision's new path for a robot parked at the end of its old one (`ds`
+    /// its old length). Its true pose, speed and everything else stay.
+    pub fn set_path(&mut self, path: Path, ds: f64) {
+        match &mut self.body {
+            Body::Path { s, .. } => *s = (*s - ds).clamp(0.0, path.length()),
+            Body::Unicycle(u) => {
+                let s = (u.projection().s - ds).clamp(0.0, path.length());
+                u.onto(&path, s);
+            }
+        }
+        if let Some((s, t)) = self.reported {
+            self.reported = Some(((s - ds).clamp(0.0, path.length()), t));
+        }
+        self.path = path;
+    }
+
+    /// Puts the robot at rest at `s` along its path (on the path, turned as it), as if it
+    /// had stopped there: a robot that starts a run parked at its path's end.
+    pub fn place(&mut self, s: f64) {
+        let s = s.clamp(0.0, self.path.length());
+        self.body = match self.params.model {
+            Model::Path => Body::Path { s, v: 0.0 },
+            Model::Unicycle => Body::Unicycle(Unicycle::at(&self.path, s, 0.0, 0.0)),
+        };
+        self.reported = None;
+        self.placed = s;
+    }
+
+    /// The path the robot follows.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// The model this robot runs.
@@ -594,7 +631,7 @@ impl SimRobot {
     fn report_window(&self, now_ns: u64) -> (f64, f64) {
         let (s, t) = self
             .reported
-            .unwrap_or((0.0, self.start_ns.unwrap_or(now_ns)));
+            .unwrap_or((self.placed, self.start_ns.unwrap_or(now_ns)));
         let elapsed = (now_ns.saturating_sub(t) as f64 * 1e-9).min(10.0);
         let top = self.max_speed * self.params.speed_factor.max(1.0);
         (s, top * elapsed + REPORT_WINDOW)

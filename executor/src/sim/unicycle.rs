@@ -116,6 +116,21 @@ impl Unicycle {
         }
     }
 
+    /// The same base on `path` instead, its pose kept, seen near `s` of the new path.
+    pub fn onto(&mut self, path: &Path, s: f64) {
+        self.at = path.project(&self.pose(), Some((s, TRACK_WINDOW)));
+    }
+
+    /// A base at rest `s` along `path`, `lateral` m to its left and turned by `heading` rad
+    /// from it.
+    pub fn at(path: &Path, s: f64, lateral: f64, heading: f64) -> Unicycle {
+        let pose = path.offset_pose(s, lateral, heading);
+        Unicycle {
+            base: Base::at_rest(pose),
+            at: path.project(&pose, Some((s, TRACK_WINDOW))),
+        }
+    }
+
     /// The true pose.
     pub fn pose(&self) -> Pose {
         self.base.pose()
@@ -141,6 +156,20 @@ impl Unicycle {
         if dt <= 0.0 {
             return;
         }
+        // Turning on the spot, the wheels' limits bound the turn: the path speed there is
+        // the turn's arc length per second.
+        let pivot;
+        let lim = if path.pivots_at(self.at.s) {
+            let k = path.curvature(self.at.s).abs();
+            pivot = Limits {
+                max_turn_rate: lim.max_turn_rate.min(lim.max_speed * k),
+                turn_accel: lim.turn_accel.min(lim.accel.max(lim.decel) * k),
+                ..*lim
+            };
+            &pivot
+        } else {
+            lim
+        };
         let b = &mut self.base;
         let demand = follower::follow(path, &self.at, b.v, v_path, d.offset);
         let v_target = demand.v.clamp(-lim.max_speed, lim.max_speed) * d.speed_factor;

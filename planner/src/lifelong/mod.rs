@@ -95,8 +95,9 @@ pub struct Revision {
     pub number: u32,
     /// When it takes over, run time, s.
     pub handover: f64,
-    /// Each robot's plan time of the previous revision it takes over from (the revision's
-    /// time 0), s.
+    /// The plan time of the previous revision that is this one's time 0, for each robot
+    /// whose path stays (one value for all: the robots keep their timing); a robot whose
+    /// path changed starts at 0.
     pub from: Vec<f64>,
     /// Whether each robot's path changed (it was parked at its old path's end, the new
     /// one starts there).
@@ -333,15 +334,25 @@ impl Lifelong {
         }
         let m = self.robots.len();
         let ahead = (handover - snap.now).max(0.0);
-        let from: Vec<f64> = (0..m)
+        // Each robot's plan time at the handover, predicted; the revision's time 0 is the
+        // earliest of those still moving in their plans (the others rest, whatever their
+        // plan time), so that no robot's plan time is before the revision's start and the
+        // robots keep the timing between them that their plans have: who is behind stays
+        // behind, and the executor's passing orders keep them apart.
+        let predicted: Vec<f64> = (0..m)
             .map(|i| snap.tau[i] + if snap.advancing[i] { ahead } else { 0.0 })
             .collect();
+        let origin = (0..m)
+            .filter(|&i| predicted[i] < self.robots[i].motion.end_time)
+            .map(|i| predicted[i])
+            .fold(f64::INFINITY, f64::min);
+        let origin = if origin.is_finite() { origin } else { 0.0 };
+        let from = vec![origin; m];
         let mut next: Vec<RobotPlan> = self
             .robots
             .iter()
-            .zip(&from)
-            .map(|(r, &f)| RobotPlan {
-                motion: r.motion.shifted(f),
+            .map(|r| RobotPlan {
+                motion: r.motion.shifted(origin),
                 ..r.clone()
             })
             .collect();
