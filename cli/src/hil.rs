@@ -510,6 +510,7 @@ fn run_missions(
     for r in &run.refused {
         println!("  refused: {r}");
     }
+
     println!("trace hash {:016x}", run.hash);
     if let Some(path) = &args.trace {
         crate::flags::write_output(path, &run.trace).map_err(input)?;

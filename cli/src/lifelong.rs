@@ -24,6 +24,8 @@ use paracord_shared::MAX_ROBOTS;
 
 /// A revision is handed over this long after it is planned, s.
 pub(crate) const LEAD: f64 = 0.5;
+/// A refused revision's missions are planned again this long after, s.
+const RETRY: f64 = 1.0;
 /// The run stops this long after the last mission is posted if missions are still open, s
 /// (plus the time every mission would take driven alone, one after another per robot).
 const GRACE: f64 = 120.0;
@@ -65,6 +67,37 @@ fn arrived(exec: &Executor, i: usize, tolerance: f64) -> bool {
     exec.plan_time_of(i) >= sch.time_reaching(i, end - tolerance)
         && fb.s >= end - tolerance
         && fb.v.abs() < 0.02 * sch.max_speeds[i]
+}
+
+/// Where each robot with an open mission is and what holds it, said.
+fn stuck(exec: &Executor, life: &Lifelong, drivers: &[LockstepDriver], tolerance: f64) -> String {
+    let sch = exec.schedule();
+    let names = &life.cell.vehicles;
+    let mut parts = Vec::new();
+    for (i, r) in life.robots.iter().enumerate() {
+        if r.mission.is_none() {
+            continue;
+        }
+        let end = sch.paths[i].length();
+        let mut why = format!(
+            "{} at {:.2} of {end:.2} m, plan time {:.2} s (its plan arrives at {:.2} s)",
+            names[i].name,
+            drivers[i].sim().s(),
+            exec.plan_time_of(i),
+            sch.time_reaching(i, end - tolerance)
+        );
+        if let Some(j) = exec.waits_for(i) {
+            why.push_str(&format!(", waits for {}", names[j].name));
+        }
+        if let Some(c) = exec.held_alone(i) {
+            why.push_str(&format!(", held alone: {}", c.name()));
+        }
+        parts.push(why);
+    }
+    if let Some(c) = exec.hold() {
+        parts.push(format!("the fleet is held: {}", c.name()));
+    }
+    parts.join("; ")
 }
 
 /// Runs `missions` on `cell` in lockstep with `faults`, the executor's `config` and the
@@ -131,6 +164,7 @@ pub(crate) fn run(
     let mut pending: Option<(Revision, Box<Executor>)> = None;
     let mut last_tau = vec![0.0; m];
     let mut last_hold = None;
+    let mut retry_at = 0.0;
     let mut k: u64 = 0;
     loop {
         let t = k as f64 * dt;
@@ -176,20 +210,39 @@ pub(crate) fn run(
         let advancing: Vec<bool> = (0..m).map(|i| tau[i] > last_tau[i] + 1e-12).collect();
         last_tau.clone_from(&tau);
         let done: Vec<bool> = (0..m).map(|i| arrived(&exec, i, tolerance)).collect();
+        let standing: Vec<bool> = (0..m)
+            .map(|i| !advancing[i] && !done[i] && exec.waits_for(i).is_none())
+            .collect();
+        let heading: Vec<f64> = (0..m)
+            .map(|i| exec.latest_feedback(i).map_or(f64::NAN, |f| f.theta))
+            .collect();
         let snap = Snapshot {
             now: t,
             tau: &tau,
             advancing: &advancing,
             arrived: &done,
             revision: exec.schedule().revision,
+            heading: &heading,
+            standing: &standing,
         };
-        if pending.is_none() {
+        if pending.is_none() && t >= retry_at {
             match life.revise(&snap, t + LEAD) {
                 Some(Ok(rev)) => match Executor::new(rev.schedule.boxed_copy(), config) {
                     Ok(next) => pending = Some((rev, Box::new(next))),
-                    Err(e) => out.refused.push(format!("revision {}: {e}", rev.number)),
+                    Err(e) => {
+                        // Its missions start again from the planner's state before it.
+                        life.withdraw(&rev);
+                        note(
+                            format!("revision {} at {t:.2} s: {e}", rev.number),
+                            &mut out.refused,
+                        );
+                        retry_at = t + RETRY;
+                    }
                 },
-                Some(Err(e)) => note(format!("[revision] at {t:.2} s: {e}"), &mut out.refused),
+                Some(Err(e)) => {
+                    note(format!("[revision] at {t:.2} s: {e}"), &mut out.refused);
+                    retry_at = t + RETRY;
+                }
                 None => {}
             }
         } else {
@@ -241,7 +294,10 @@ pub(crate) fn run(
         }
         if t > limit {
             note(
-                format!("[missions] not all completed within {limit:.0} s"),
+                format!(
+                    "[missions] not all completed within {limit:.0} s: {}",
+                    stuck(&exec, &life, &drivers, tolerance)
+                ),
                 &mut out.violations,
             );
             break;

@@ -81,6 +81,8 @@ fn run(cell: Cell, ms: Vec<Mission>, limit: f64) -> (Lifelong, f64, usize) {
             advancing: &advancing,
             arrived: &arrived,
             revision: current.revision,
+            heading: &[],
+            standing: &[],
         };
         if pending.is_none() {
             match life.revise(&snap, now + LEAD) {

@@ -31,6 +31,11 @@ pub(super) fn stated_or(stated: f64, configured: f64) -> f64 {
     }
 }
 
+/// How far from a turn on the spot a report is taken as at it, m.
+const PIVOT_NEAR: f64 = 0.15;
+/// The smallest standard deviation of a report at a turn on the spot, m.
+const PIVOT_SIGMA: f64 = 0.03;
+
 /// The estimate of one robot at a cycle's time.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Seen {
@@ -103,7 +108,14 @@ impl Estimates {
         // How old the measurement is: since it was taken, when the driver's clock is the
         // executor's (one machine); a later stamp is taken as now.
         let age = (now_ns.saturating_sub(fb.time_ns) as f64 * 1e-9).min(MAX_AGE);
-        let sigma = stated_or(fb.pose_sigma, self.configured.pose_sigma[i]);
+        let mut sigma = stated_or(fb.pose_sigma, self.configured.pose_sigma[i]);
+        // On a turn on the spot and just off its ends, the position along the path is
+        // the heading's (times the turn's radius), and where the turn hands over to a line
+        // it is the position's: a robot a little off its turning point, or a little turned,
+        // jumps by that much. The report counts for what it is there.
+        if (-1..=1).any(|k| path.pivots_at(at + f64::from(k) * PIVOT_NEAR)) {
+            sigma = sigma.max(PIVOT_SIGMA);
+        }
         let slope = fb.heading_error.tan().clamp(-MAX_SLOPE, MAX_SLOPE);
         let report = Report {
             s: at + u.dot(&on.tangent),

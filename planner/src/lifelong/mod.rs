@@ -86,6 +86,13 @@ pub struct Snapshot<'a> {
     pub arrived: &'a [bool],
     /// The revision the executor follows.
     pub revision: u32,
+    /// Each robot's newest measured heading, rad (NaN: none): a robot's turn on the spot
+    /// starts from it, not from the way its path arrived (robots park a little turned).
+    pub heading: &'a [f64],
+    /// Whether each robot stands against its plan: not at its end, its plan time not
+    /// advancing and not because it waits for another robot (stalled, lost, held). No
+    /// mission starts then: where it will be is not known.
+    pub standing: &'a [bool],
 }
 
 /// A schedule revision, ready to hand over.
@@ -117,6 +124,16 @@ pub struct Lifelong {
     pub missions: Vec<MissionRecord>,
     /// The current revision's number.
     pub revision: u32,
+    /// What the last revision replaced, to withdraw it ([`Lifelong::withdraw`]).
+    undo: Option<Undo>,
+}
+
+/// The state a revision replaced.
+#[derive(Debug)]
+struct Undo {
+    robots: Vec<RobotPlan>,
+    revision: u32,
+    missions: Vec<(usize, MissionRecord)>,
 }
 
 impl Lifelong {
@@ -152,6 +169,7 @@ impl Lifelong {
             robots,
             missions,
             revision: 0,
+            undo: None,
         }
     }
 
@@ -328,6 +346,9 @@ impl Lifelong {
         handover: f64,
     ) -> Option<Result<Revision, RevisionError>> {
         self.observe(snap);
+        if snap.standing.iter().any(|&x| x) {
+            return None;
+        }
         let starting = self.dispatchable(snap);
         if starting.is_empty() {
             return None;
@@ -363,7 +384,8 @@ impl Lifelong {
         for &k in &starting {
             let i = self.missions[k].mission.robot;
             let to = self.missions[k].mission.to;
-            let (path, pivot_end) = match self.mission_path(i, &next[i], to) {
+            let measured = snap.heading.get(i).copied().filter(|h| h.is_finite());
+            let (path, pivot_end) = match self.mission_path(i, &next[i], to, measured) {
                 Ok(p) => p,
                 Err(e) => return Some(Err(e)),
             };
@@ -401,6 +423,14 @@ impl Lifelong {
             Ok(s) => s,
             Err(e) => return Some(Err(e)),
         };
+        self.undo = Some(Undo {
+            robots: self.robots.clone(),
+            revision: self.revision,
+            missions: starting
+                .iter()
+                .map(|&k| (k, self.missions[k].clone()))
+                .collect(),
+        });
         for (&k, d) in starting.iter().zip(drives) {
             self.missions[k].dispatched = Some(handover);
             self.missions[k].drives = d;
@@ -415,6 +445,22 @@ impl Lifelong {
             changed,
             schedule,
         }))
+    }
+
+    /// Withdraws revision `rev`, the last one made, when it cannot be handed over (its
+    /// executor refused it): the plans before it are the current ones again and its
+    /// missions wait to be dispatched anew.
+    pub fn withdraw(&mut self, rev: &Revision) {
+        if rev.number != self.revision {
+            return;
+        }
+        if let Some(u) = self.undo.take() {
+            self.robots = u.robots;
+            self.revision = u.revision;
+            for (k, r) in u.missions {
+                self.missions[k] = r;
+            }
+        }
     }
 
     /// Robot `i`'s motion along its (new) path in `robots`, planned around every other
@@ -453,23 +499,25 @@ impl Lifelong {
         }
     }
 
-    /// The path of a mission to `to` for robot `i`, parked at the end of `r.path`: a turn
-    /// on the spot to the route's heading (when it needs one; its radius the robot's top
-    /// speed over [`PIVOT_TURN_RATE`], or its footprint's radius if larger), then the route;
-    /// and where the turn ends.
+    /// The path of a mission to `to` for robot `i`, parked at the end of `r.path` facing
+    /// `measured` (or the way the path arrived): a turn on the spot to the route's heading
+    /// (when it needs one; its radius the robot's top speed over [`PIVOT_TURN_RATE`], or
+    /// its footprint's radius if larger), then the route; and where the turn ends.
     fn mission_path(
         &self,
         i: usize,
         r: &RobotPlan,
         to: usize,
+        measured: Option<f64>,
     ) -> Result<(Path, f64), RevisionError> {
         let map = &self.cell.map;
         let route = map
             .route(r.station, to)
             .map_err(|e| RevisionError::Route(e.to_string()))?;
         let arrival = r.path.pose(r.path.length());
-        let turn = wrap_angle(route.start_heading() - arrival.heading);
-        let mut b = PathBuilder::new(arrival.position, arrival.heading);
+        let facing = measured.unwrap_or(arrival.heading);
+        let turn = wrap_angle(route.start_heading() - facing);
+        let mut b = PathBuilder::new(arrival.position, facing);
         let mut pivot_end = 0.0;
         if turn.abs() > 1e-6 {
             let v = &self.cell.vehicles[i];
