@@ -16,7 +16,9 @@ const RECOVERY_GAIN: f64 = 0.01;
 impl Executor {
     /// The robot of the pair `(i, j)` whose forward motion opens the gap soonest: walked
     /// on alone in RECOVERY_PROBE steps, up to RECOVERY_REACH, the fleet's clearance (for a
-    /// risk hold: the distance `d_e`) never shrinks and grows by RECOVERY_GAIN. For an
+    /// risk hold: the distance `d_e`) never shrinks and grows by RECOVERY_GAIN, whether the
+    /// robot keeps its offset from its path or its follower brings it back onto the path
+    /// at once (a robot standing off its path moves sideways as it drives on). For an
     /// off-path robot `i`, that robot if its first step keeps the margin.
     pub(super) fn choose_mover(&self, cause: HoldCause, seen: &Seen) -> Option<usize> {
         let fleet = self.schedule.fleet();
@@ -26,12 +28,20 @@ impl Executor {
             HoldCause::Risk(..) => fleet.distance_to(poses, &seen.curvature[..m], k),
             _ => fleet.closest_to(poses, k).clearance,
         };
-        let moved = |k: usize, d: f64| {
+        // Robot k moved on by d, off its path as it is now, or (`back`) already brought
+        // back onto it by its follower (which takes a few centimetres of driving): the walk
+        // must open the gap either way.
+        let moved_as = |k: usize, d: f64, back: bool| {
             let mut poses = seen.stops.clone();
-            poses[k] =
-                self.schedule.paths[k].offset_pose(seen.s[k] + d, seen.lateral[k], seen.heading[k]);
+            let kept = if back { 0.0 } else { 1.0 };
+            poses[k] = self.schedule.paths[k].offset_pose(
+                seen.s[k] + d,
+                seen.lateral[k] * kept,
+                seen.heading[k] * kept,
+            );
             poses
         };
+        let moved = |k: usize, d: f64| moved_as(k, d, false);
         let (i, j) = match cause {
             HoldCause::Clearance(i, j) | HoldCause::Risk(i, j) => (i, j),
             HoldCause::OffPath(i) => {
@@ -61,10 +71,12 @@ impl Executor {
             for n in 1..=steps {
                 let d = n as f64 * RECOVERY_PROBE;
                 let c = score(&moved(k, d), k);
-                if c < now - 1e-9 {
+                // Coming back onto its path must not close the gap either.
+                let c_back = score(&moved_as(k, d, true), k);
+                if c < now - 1e-9 || c_back < now - 1e-9 {
                     return None;
                 }
-                if c >= now + RECOVERY_GAIN {
+                if c >= now + RECOVERY_GAIN && c_back >= now + RECOVERY_GAIN {
                     return Some(d);
                 }
             }
