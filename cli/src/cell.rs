@@ -15,7 +15,7 @@ use crate::Outcome;
 pub(crate) struct CellArgs {
     /// The cell's scenario file (with map = "FILE.map.toml" and a start station per robot).
     scenario: PathBuf,
-    /// A missions file to check against the cell ([[mission]] at, robot, to).
+    /// A missions file to check against the cell (`[[mission]]` tables of at, robot, to).
     #[arg(long)]
     missions: Option<PathBuf>,
     /// Directory the map figure (cell-NAME.svg and .png) is written into.
