@@ -66,27 +66,8 @@ pub fn load(file: &FsPath, cell: &Cell) -> Result<Vec<Mission>, ScenarioError> {
 /// Parses and checks missions text for `cell`, in the order they are posted.
 pub fn parse(text: &str, file: &FsPath, cell: &Cell) -> Result<Vec<Mission>, ScenarioError> {
     let ctx = Ctx { text, file };
-    let raw: RawMissions = toml::from_str(text).map_err(|e| {
-        let span = e.span();
-        ctx.err(
-            span.clone(),
-            span.map(|s| ctx.key_of(s)).unwrap_or_default(),
-            e.message().trim(),
-        )
-    })?;
-    if let Some(v) = &raw.version {
-        if *v.get_ref() != i64::from(VERSION) {
-            return Err(ctx.err(
-                Some(v.span()),
-                "version",
-                format!(
-                    "version = {}: this paracord reads version {VERSION} of missions files \
-                     (leave the key out, or set {VERSION})",
-                    v.get_ref()
-                ),
-            ));
-        }
-    }
+    let raw: RawMissions = ctx.toml()?;
+    ctx.version(raw.version.as_ref(), VERSION, "missions")?;
     if raw.mission.is_empty() {
         return Err(ctx.err(
             None,

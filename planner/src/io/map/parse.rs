@@ -55,27 +55,8 @@ pub(super) fn parse(text: &str, file: &FsPath) -> Result<RouteMap, ScenarioError
             format!("a route map file has at most {MAX_FILE_BYTES} bytes; this one is larger"),
         ));
     }
-    let raw: RawMap = toml::from_str(text).map_err(|e| {
-        let span = e.span();
-        ctx.err(
-            span.clone(),
-            span.map(|s| ctx.key_of(s)).unwrap_or_default(),
-            e.message().trim(),
-        )
-    })?;
-    if let Some(v) = &raw.version {
-        if *v.get_ref() != i64::from(VERSION) {
-            return Err(ctx.err(
-                Some(v.span()),
-                "version",
-                format!(
-                    "version = {}: this paracord reads version {VERSION} of route map files \
-                     (leave the key out, or set {VERSION})",
-                    v.get_ref()
-                ),
-            ));
-        }
-    }
+    let raw: RawMap = ctx.toml()?;
+    ctx.version(raw.version.as_ref(), VERSION, "route map")?;
     let name = ctx.name(raw.name.as_ref())?;
     let corner_radius = match &raw.corner_radius {
         Some(r) => ctx.ranged(r, "corner_radius", CORNER_RADIUS, "m")?,

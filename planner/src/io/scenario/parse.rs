@@ -214,6 +214,39 @@ impl Ctx<'_> {
         key[start..].to_string()
     }
 
+    /// The text read as TOML into `T`, an error placed at its span and key.
+    pub(crate) fn toml<T: serde::de::DeserializeOwned>(&self) -> Result<T, ScenarioError> {
+        toml::from_str(self.text).map_err(|e| {
+            let span = e.span();
+            self.err(
+                span.clone(),
+                span.map(|s| self.key_of(s)).unwrap_or_default(),
+                e.message().trim(),
+            )
+        })
+    }
+
+    /// An error unless the file's optional `version` is `want` (`what`: the kind of file).
+    pub(crate) fn version(
+        &self,
+        v: Option<&Spanned<i64>>,
+        want: u32,
+        what: &str,
+    ) -> Result<(), ScenarioError> {
+        match v {
+            Some(v) if *v.get_ref() != i64::from(want) => Err(self.err(
+                Some(v.span()),
+                "version",
+                format!(
+                    "version = {}: this paracord reads version {want} of {what} files (leave \
+                     the key out, or set {want})",
+                    v.get_ref()
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+
     pub(crate) fn err(
         &self,
         span: Option<Range<usize>>,
