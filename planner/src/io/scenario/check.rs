@@ -127,14 +127,7 @@ impl Ctx<'_> {
                 ),
             ));
         }
-        let name = self.name(raw.name.as_ref())?;
-        let dt = match &raw.dt {
-            Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
-            None => defaults::DT,
-        };
-        let params = self.planner(&raw.planner)?;
-        let sim = self.sim(&raw.sim)?;
-        let reactive = self.reactive(&raw.reactive)?;
+        let (name, dt, params, sim, reactive) = self.common(&raw)?;
         let (robots, robots_raw) = self.robots(raw.robots, params.step)?;
         let scenario = Scenario {
             name,
@@ -322,6 +315,26 @@ impl Ctx<'_> {
         })
     }
 
+    /// What every scenario has, fixed paths or a route map: the name, `dt`, the planner's
+    /// parameters, the simulation's and the reactive baseline's, in this order.
+    fn common(
+        &self,
+        raw: &RawScenario,
+    ) -> Result<(String, f64, PlannerParams, SimLimits, Reactive), ScenarioError> {
+        let name = self.name(raw.name.as_ref())?;
+        let dt = match &raw.dt {
+            Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
+            None => defaults::DT,
+        };
+        Ok((
+            name,
+            dt,
+            self.planner(&raw.planner)?,
+            self.sim(&raw.sim)?,
+            self.reactive(&raw.reactive)?,
+        ))
+    }
+
     /// Checks a scenario on a route map: as [`Ctx::check`] but each robot with a `start`
     /// station instead of a path (the map is read by [`crate::io::cell`]).
     pub(super) fn check_cell(&self, raw: RawScenario) -> Result<CellParts, ScenarioError> {
@@ -337,14 +350,7 @@ impl Ctx<'_> {
             let (line, column) = self.line_col(span.start);
             Written { line, column }
         };
-        let name = self.name(raw.name.as_ref())?;
-        let dt = match &raw.dt {
-            Some(v) => self.ranged(v, "dt", limits::DT, "s")?,
-            None => defaults::DT,
-        };
-        let params = self.planner(&raw.planner)?;
-        let sim = self.sim(&raw.sim)?;
-        let reactive = self.reactive(&raw.reactive)?;
+        let (name, dt, params, sim, reactive) = self.common(&raw)?;
         let (vehicles, robots_raw) = self.vehicles(raw.robots, 1)?;
         let mut starts = Vec::with_capacity(robots_raw.len());
         for (i, r) in robots_raw.iter().enumerate() {
